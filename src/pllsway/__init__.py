@@ -1,0 +1,27 @@
+"""pllsway: the phase-locked-loop model of postural sway under periodic platform motion.
+
+Reference implementation of Schilling & Robinson, "A Phase-Locked Loop Model of the Response
+of the Postural Control System to Periodic Platform Motion", IEEE TNSRE 18(3), 2010.
+Conventions (units, phase, signs) are in docs/conventions.md.
+"""
+
+from ._validation import PllswayInputError
+from .analytic import hold_in_halfwidth_hz, lock_phase, normalized_frequency, residual_phase
+from .cohort import FitOptions, SubjectData, SubjectFit, TrialData, cohort_table, fit_subject
+from .evaluate import Evaluation, evaluate_model
+from .identify import Identification, PaperOptions, identify_paper
+from .noise import ARNoise, fit_ar, yule_walker
+from .pll import PLLModel, SimulationResult
+from .sinusoids import Sinusoid, extract_sinusoid
+from .trials import LockCriterion, TrialMeasurement, measure_trial
+
+__version__ = "0.1.0"
+
+__all__ = [
+    "PllswayInputError", "extract_sinusoid", "Sinusoid", "ARNoise", "fit_ar", "yule_walker",
+    "PLLModel", "SimulationResult", "lock_phase", "hold_in_halfwidth_hz",
+    "normalized_frequency", "residual_phase", "LockCriterion", "TrialMeasurement",
+    "measure_trial", "Identification", "PaperOptions", "identify_paper", "Evaluation",
+    "evaluate_model", "FitOptions", "SubjectData", "SubjectFit", "TrialData", "fit_subject",
+    "cohort_table", "__version__",
+]

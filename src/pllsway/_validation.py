@@ -1,0 +1,98 @@
+"""Shared argument checks for the numerical core.
+
+Every public function validates its inputs here, at the top, so that a bad value is
+reported once, by name, with the value echoed back (the scipy habit:
+``f"{noverlap=} must be less than {nperseg=}!"``).
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+__all__ = ["PllswayInputError", "as_signal", "check_fs", "check_positive", "check_band"]
+
+
+class PllswayInputError(ValueError):
+    """Bad input from a user: the message is one line naming what is wrong.
+
+    Parameters
+    ----------
+    message : str
+        What is wrong and what would be accepted.
+    source : str, optional
+        The file (or other origin) the bad value came from, prefixed to the message.
+    field : str, optional
+        The column, key or argument that holds the bad value.
+    """
+
+    def __init__(self, message: str, *, source: str | None = None, field: str | None = None):
+        self.source = source
+        self.field = field
+        self.problem = message
+        parts = []
+        if source:
+            parts.append(str(source))
+        if field:
+            parts.append(f"field '{field}'")
+        prefix = ": ".join(parts)
+        super().__init__(f"{prefix}: {message}" if prefix else message)
+
+
+def as_signal(x, name: str, *, min_length: int = 2) -> np.ndarray:
+    """Return `x` as a finite 1-D float64 array, or raise `PllswayInputError`.
+
+    Parameters
+    ----------
+    x : array_like
+        The samples.
+    name : str
+        Argument name used in the error message.
+    min_length : int
+        Fewest samples accepted.
+    """
+    try:
+        arr = np.asarray(x, dtype=float)
+    except (TypeError, ValueError) as exc:
+        raise PllswayInputError(f"{name} must be numeric ({exc})") from None
+    if arr.ndim != 1:
+        raise PllswayInputError(f"{name} must be 1-D, got shape {arr.shape}")
+    if arr.size < min_length:
+        raise PllswayInputError(f"{name} has {arr.size} samples, at least {min_length} needed")
+    bad = ~np.isfinite(arr)
+    if bad.any():
+        first = int(np.flatnonzero(bad)[0])
+        raise PllswayInputError(
+            f"{name} holds {int(bad.sum())} NaN/Inf value(s), the first at sample {first}"
+        )
+    return arr
+
+
+def check_positive(value, name: str, *, allow_zero: bool = False) -> float:
+    """Return `value` as float if it is finite and > 0 (or >= 0), else raise."""
+    try:
+        v = float(value)
+    except (TypeError, ValueError):
+        raise PllswayInputError(f"{name}={value!r} must be a number") from None
+    ok = np.isfinite(v) and (v >= 0 if allow_zero else v > 0)
+    if not ok:
+        rel = ">= 0" if allow_zero else "> 0"
+        raise PllswayInputError(f"{name}={value!r} must be finite and {rel}")
+    return v
+
+
+def check_fs(fs) -> float:
+    """Validate a sampling rate in Hz."""
+    return check_positive(fs, "fs")
+
+
+def check_band(band, fs: float, name: str = "band") -> tuple[float, float]:
+    """Validate a frequency band ``(lo, hi)`` in Hz with ``0 <= lo < hi <= fs/2``."""
+    try:
+        lo, hi = (float(b) for b in band)
+    except (TypeError, ValueError):
+        raise PllswayInputError(f"{name}={band!r} must be a pair (lo_hz, hi_hz)") from None
+    if not (np.isfinite(lo) and np.isfinite(hi) and 0 <= lo < hi <= fs / 2):
+        raise PllswayInputError(
+            f"{name}={band!r} must satisfy 0 <= lo < hi <= fs/2 = {fs / 2:g} Hz"
+        )
+    return lo, hi

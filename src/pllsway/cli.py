@@ -1,0 +1,269 @@
+"""Command line of pllsway: demo, fit, simulate, synth.
+
+Exit status (CONTRACT.md): 0 success; 2 bad input (one line on stderr naming the file and
+the problem, nothing half-written); 3 a cohort fit where some subjects failed (the others
+are written, the failures listed in DIR/errors.csv); 1 an internal error.
+"""
+
+from __future__ import annotations
+
+import functools
+import json
+import os
+import sys
+import time
+import traceback
+from pathlib import Path
+
+import click
+import numpy as np
+
+from . import __version__
+from ._validation import PllswayInputError
+from .cohort import TABLE_COLUMNS, FitOptions, cohort_table, fit_subject
+from .identify import PaperOptions
+from .io.atomic import atomic_write_text
+from .io.cohort_folder import read_cohort, read_platform_csv, read_subject, write_subject
+from .io.outputs import (RUN_MARKER, csv_text, prepare_output_dir, write_csv, write_fit_outputs,
+                         write_json)
+from .io.spec_table import demo_spec_path, read_spec_table
+from .pll import PLLModel
+from .sinusoids import DEFAULT_COP_BAND_HZ
+from .synth import synthesize_subject
+from .trials import LockCriterion
+
+EXIT_BAD_INPUT = 2
+EXIT_SOME_FAILED = 3
+EXIT_INTERNAL = 1
+
+
+def _fail(message: str, code: int):
+    click.echo(f"pllsway: error: {message}", err=True)
+    sys.exit(code)
+
+
+def handle_errors(func):
+    """Turn library errors into one clean line and the documented exit code."""
+
+    @functools.wraps(func)
+    def wrapper(*args, **kwargs):
+        try:
+            return func(*args, **kwargs)
+        except PllswayInputError as exc:
+            _fail(str(exc), EXIT_BAD_INPUT)
+        except KeyboardInterrupt:
+            _fail("interrupted", 130)
+        except (click.exceptions.Exit, click.ClickException, SystemExit):
+            raise
+        except Exception as exc:  # noqa: BLE001 - the last line of defence
+            if os.environ.get("PLLSWAY_DEBUG"):
+                traceback.print_exc()
+            _fail(f"internal error: {type(exc).__name__}: {exc} "
+                  f"(set PLLSWAY_DEBUG=1 for the traceback)", EXIT_INTERNAL)
+
+    return wrapper
+
+
+def _progress(items, desc):
+    try:
+        from tqdm import tqdm
+    except ImportError:  # pragma: no cover - tqdm is a dependency
+        return items
+    return tqdm(items, desc=desc, unit="subject", file=sys.stderr, disable=None, leave=False)
+
+
+def format_table(rows) -> str:
+    """Table I as aligned text (the paper's columns and precision)."""
+    head = ["subject", "tau_d s", "F_q Hz", "A_q mm", "T_f s", "A_f", "Lock %", "E_theta deg",
+            "E_a mm"]
+    fmts = [None, "{:.2f}", "{:.2f}", "{:.1f}", "{:.2f}", "{:.1f}", "{:.0f}", "{:.1f}",
+            "{:.1f}"]
+    body = []
+    for r in rows:
+        cells = [str(r["subject"])]
+        for col, f in zip(TABLE_COLUMNS[1:], fmts[1:]):
+            v = r[col]
+            cells.append("-" if v is None or not np.isfinite(v) else f.format(v))
+        body.append(cells)
+    widths = [max(len(x) for x in col) for col in zip(head, *body)]
+    line = lambda cells: "  ".join(c.rjust(w) for c, w in zip(cells, widths))  # noqa: E731
+    out = [line(head), line(["-" * w for w in widths])]
+    for i, cells in enumerate(body):
+        if len(body) > 2 and i == len(body) - 2:
+            out.append(line(["-" * w for w in widths]))
+        out.append(line(cells))
+    return "\n".join(out)
+
+
+def _fit_options(method, cop_band, rho_threshold, ar_order) -> FitOptions:
+    order = "aic" if ar_order == "aic" else _int_option(ar_order, "--ar-order")
+    return FitOptions(method=method, cop_band=tuple(cop_band),
+                      lock=LockCriterion(rho_threshold=rho_threshold),
+                      paper=PaperOptions(ar_order=order))
+
+
+def _int_option(value, name):
+    try:
+        v = int(value)
+    except ValueError:
+        raise PllswayInputError(f"{name}={value!r} must be 'aic' or a positive integer") from None
+    if v < 1:
+        raise PllswayInputError(f"{name}={value!r} must be 'aic' or a positive integer")
+    return v
+
+
+def run_fit(cohort: Path, out: Path, options: FitOptions, *, force: bool, command: str):
+    """Fit every subject of `cohort` into `out`; returns (table rows, failures)."""
+    subjects = read_cohort(cohort)
+    prepare_output_dir(out, force=force)
+    fits, failures = [], []
+    for folder in _progress(subjects, "fitting"):
+        try:
+            fits.append(fit_subject(read_subject(folder), options))
+        except PllswayInputError as exc:
+            failures.append({"subject": folder.name, "error": str(exc)})
+    if not fits:
+        raise PllswayInputError(f"no subject could be fitted; first failure: "
+                                f"{failures[0]['error']}", source=cohort)
+    rows = cohort_table(fits)
+    run_info = {"pllsway_version": __version__, "command": command,
+                "cohort": str(cohort), "options": options.to_dict(),
+                "subjects": [f.subject for f in fits],
+                "failed": [f["subject"] for f in failures]}
+    write_fit_outputs(out, fits, rows, run_info)
+    errors = out / "errors.csv"
+    if failures:
+        write_csv(errors, failures, ("subject", "error"))
+    elif errors.exists():
+        errors.unlink()
+    return rows, failures
+
+
+def _report_failures(failures):
+    if failures:
+        for f in failures:
+            click.echo(f"pllsway: subject {f['subject']} failed: {f['error']}", err=True)
+        click.echo(f"pllsway: {len(failures)} subject(s) failed; see errors.csv", err=True)
+        sys.exit(EXIT_SOME_FAILED)
+
+
+band_option = click.option(
+    "--cop-band", nargs=2, type=float, default=DEFAULT_COP_BAND_HZ, show_default=True,
+    metavar="LO HI", help="CoP frequency search band, Hz (drift dominates below 0.3 Hz).")
+rho_option = click.option(
+    "--rho-threshold", type=float, default=0.2, show_default=True,
+    help="Phase lock needs the CoP's rho_max above this (paper: 0.2).")
+ar_option = click.option(
+    "--ar-order", default="aic", show_default=True,
+    help="AR noise order, or 'aic' to choose it by Akaike's criterion (up to 12).")
+force_option = click.option("--force", is_flag=True,
+                            help="Write into an output folder that holds other files.")
+
+
+@click.group(context_settings={"help_option_names": ["-h", "--help"]})
+@click.version_option(__version__, prog_name="pllsway")
+def main():
+    """pllsway: the phase-locked-loop model of sway under periodic platform motion."""
+
+
+@main.command()
+@click.argument("cohort", type=click.Path(path_type=Path))
+@click.option("--out", "out", required=True, type=click.Path(path_type=Path),
+              help="Output folder (model.json and trials.csv per subject, table.csv).")
+@click.option("--method", type=click.Choice(["paper"]), default="paper", show_default=True,
+              help="Identification method: 'paper' is eq. 17-26 as published.")
+@band_option
+@rho_option
+@ar_option
+@force_option
+@handle_errors
+def fit(cohort, out, method, cop_band, rho_threshold, ar_order, force):
+    """Fit every subject of COHORT (folder format of CONTRACT.md) and print Table I."""
+    options = _fit_options(method, cop_band, rho_threshold, ar_order)
+    rows, failures = run_fit(cohort, out, options, force=force, command="fit")
+    click.echo(format_table(rows))
+    _report_failures(failures)
+
+
+def run_synth(specs, out: Path, *, seed: int, fs: float, force: bool):
+    """Write a synthetic cohort folder from subject specifications."""
+    prepare_output_dir(out, force=force)
+    for i, spec in enumerate(_progress(specs, "synthesising")):
+        data, truth = synthesize_subject(spec, fs, seed=[seed, i])
+        write_subject(out / spec.subject, data,
+                      metadata={"generator": f"pllsway {__version__} synth", "seed": seed,
+                                "truth": {k: v for k, v in truth.items() if k != "trials"}})
+        write_json(out / spec.subject / "truth.json", truth)
+    write_json(out / RUN_MARKER, {"pllsway_version": __version__, "command": "synth",
+                                  "seed": seed, "fs_hz": fs,
+                                  "subjects": [s.subject for s in specs]})
+
+
+@main.command()
+@click.argument("params", required=False, type=click.Path(path_type=Path))
+@click.option("--out", "out", required=True, type=click.Path(path_type=Path),
+              help="Cohort folder to write.")
+@click.option("--seed", type=int, default=2010, show_default=True, help="Random seed.")
+@click.option("--fs", type=float, default=100.0, show_default=True, help="Sampling rate, Hz.")
+@force_option
+@handle_errors
+def synth(params, out, seed, fs, force):
+    """Write a synthetic cohort from a table of model parameters (default: the demo)."""
+    specs = read_spec_table(params or demo_spec_path())
+    run_synth(specs, out, seed=seed, fs=fs, force=force)
+    click.echo(f"wrote {len(specs)} subject(s) to {out}")
+
+
+@main.command()
+@click.option("--out", "out", default=Path("demo-output"), show_default=True,
+              type=click.Path(path_type=Path), help="Folder for the cohort and the fit.")
+@click.option("--seed", type=int, default=2010, show_default=True, help="Random seed.")
+@force_option
+@handle_errors
+def demo(out, seed, force):
+    """Generate the bundled nine-subject cohort, fit it, print Table I."""
+    t0 = time.perf_counter()
+    prepare_output_dir(out, force=force)
+    atomic_write_text(out / RUN_MARKER, json.dumps({"pllsway_version": __version__,
+                                                    "command": "demo"}) + "\n")
+    run_synth(read_spec_table(demo_spec_path()), out / "cohort", seed=seed, fs=100.0,
+              force=True)
+    rows, failures = run_fit(out / "cohort", out / "fit", FitOptions(), force=True,
+                             command="demo")
+    click.echo("Table I of the demo cohort (method 'paper'):")
+    click.echo(format_table(rows))
+    click.echo(f"outputs in {out / 'fit'}; {time.perf_counter() - t0:.1f} s")
+    _report_failures(failures)
+
+
+@main.command()
+@click.option("--model", "model_path", required=True, type=click.Path(path_type=Path),
+              help="model.json of a fitted subject.")
+@click.option("--platform", "platform_path", required=True, type=click.Path(path_type=Path),
+              help="CSV with time_s, platform_mm.")
+@click.option("--out", "out", required=True, type=click.Path(path_type=Path),
+              help="Output CSV (time_s, platform_mm, cop_mm).")
+@click.option("--noise", is_flag=True, help="Add the model's AR noise (seeded).")
+@click.option("--seed", type=int, default=0, show_default=True, help="Seed of the noise.")
+@handle_errors
+def simulate(model_path, platform_path, out, noise, seed):
+    """Drive a fitted model with a platform signal."""
+    if not model_path.is_file():
+        raise PllswayInputError("file not found", source=model_path)
+    try:
+        d = json.loads(model_path.read_text(encoding="utf-8"))
+    except (json.JSONDecodeError, UnicodeDecodeError) as exc:
+        raise PllswayInputError(f"invalid JSON ({exc})", source=model_path) from None
+    model = PLLModel.from_dict(d, source=str(model_path))
+    if model.g is None:
+        raise PllswayInputError("g is null (undetermined by the fit): the model gives no "
+                                "amplitude", source=model_path, field="g")
+    u, fs = read_platform_csv(platform_path)
+    r = model.simulate(u, fs, noise=noise, seed=seed)
+    rows = [{"time_s": t, "platform_mm": p, "cop_mm": c} for t, p, c in zip(r.time, u, r.cop)]
+    atomic_write_text(out, csv_text(rows, ("time_s", "platform_mm", "cop_mm")))
+    click.echo(f"wrote {out} ({u.size} samples at {fs:g} Hz)")
+
+
+if __name__ == "__main__":  # pragma: no cover
+    main()

@@ -1,0 +1,287 @@
+"""Subjects and cohorts: fit one subject end to end, build the paper's Table I.
+
+This module holds the data containers the readers fill (`SubjectData`, `TrialData`), the
+per-subject pipeline (measure every trial, identify, evaluate) and the cohort table with
+its mean and standard-deviation rows. It works on arrays only; reading and writing files
+is the job of `pllsway.io`.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from ._validation import PllswayInputError
+from .evaluate import DEFAULT_STEADY_STATE_FRACTION, Evaluation, evaluate_model
+from .identify import Identification, PaperOptions, identify_paper
+from .sinusoids import DEFAULT_COP_BAND_HZ, DEFAULT_PLATFORM_BAND_HZ
+from .trials import LockCriterion, TrialMeasurement, measure_trial
+
+__all__ = ["TrialData", "SubjectData", "FitOptions", "SubjectFit", "fit_subject",
+           "cohort_table", "TABLE_COLUMNS", "TRIAL_COLUMNS", "METHODS"]
+
+METHODS = ("paper",)
+
+#: Columns of table.csv (CONTRACT.md), the paper's Table I.
+TABLE_COLUMNS = ("subject", "tau_d_s", "f_q_hz", "A_q_mm", "tau_f_s", "A_f", "lock_pct",
+                 "E_theta_deg", "E_a_mm")
+
+#: Columns of trials.csv (CONTRACT.md first, then extras).
+TRIAL_COLUMNS = ("trial", "f_platform_hz", "A_platform_mm", "phi_platform_rad", "f_cop_hz",
+                 "rho_max", "locked", "theta_deg", "B_mm", "theta_model_deg", "B_model_mm",
+                 "lambda", "rho_platform", "f_model_hz", "rho_model", "model_locked")
+
+
+@dataclass(frozen=True)
+class TrialData:
+    """One sinusoidal trial: platform and CoP samples on one clock.
+
+    Attributes
+    ----------
+    name : str
+        Trial name (``trial_<name>.csv``).
+    platform : ndarray
+        Platform displacement, mm.
+    cop : ndarray
+        AP CoP, mm.
+    """
+
+    name: str
+    platform: np.ndarray
+    cop: np.ndarray
+
+
+@dataclass(frozen=True)
+class SubjectData:
+    """Everything recorded for one subject.
+
+    Attributes
+    ----------
+    subject : str
+        Subject id (folder name).
+    fs : float
+        Sampling rate shared by all records, Hz.
+    quiet : ndarray or None
+        Quiet-standing CoP, mm (None when the subject has no quiet.csv).
+    trials : tuple of TrialData
+    metadata : dict
+        Contents of subject.toml.
+    """
+
+    subject: str
+    fs: float
+    quiet: np.ndarray | None
+    trials: tuple
+    metadata: dict = field(default_factory=dict)
+
+
+@dataclass(frozen=True)
+class FitOptions:
+    """Options of a fit, recorded in model.json.
+
+    Attributes
+    ----------
+    method : str
+        Identification method; "paper" (eq. 17-26).
+    cop_band, platform_band : (float, float)
+        Frequency search bands, Hz.
+    lock : LockCriterion
+        Phase-lock thresholds.
+    paper : PaperOptions
+        Options of the paper's chain.
+    precision : float
+        Frequency precision of the searches, Hz.
+    steady_state_fraction : float
+        Final fraction of each trial used for the model's peak amplitude.
+    """
+
+    method: str = "paper"
+    cop_band: tuple = DEFAULT_COP_BAND_HZ
+    platform_band: tuple = DEFAULT_PLATFORM_BAND_HZ
+    lock: LockCriterion = field(default_factory=LockCriterion)
+    paper: PaperOptions = field(default_factory=PaperOptions)
+    precision: float = 1e-4
+    steady_state_fraction: float = DEFAULT_STEADY_STATE_FRACTION
+
+    def __post_init__(self):
+        if self.method not in METHODS:
+            raise PllswayInputError(f"method={self.method!r} must be one of {METHODS}")
+
+    def to_dict(self) -> dict:
+        """Plain dictionary for model.json."""
+        return {
+            "method": self.method,
+            "cop_band_hz": [float(x) for x in self.cop_band],
+            "platform_band_hz": [float(x) for x in self.platform_band],
+            "lock_rho_threshold": float(self.lock.rho_threshold),
+            "lock_freq_tolerance_factor": float(self.lock.freq_tolerance_factor),
+            "theta_m_rad": float(self.paper.theta_m_rad),
+            "min_amplitude_mm": float(self.paper.min_amplitude_mm),
+            "ar_order": self.paper.ar_order,
+            "max_ar_order": int(self.paper.max_ar_order),
+            "precision_hz": float(self.precision),
+            "steady_state_fraction": float(self.steady_state_fraction),
+        }
+
+
+def _none_or_float(x):
+    return None if x is None or not np.isfinite(x) else float(x)
+
+
+@dataclass(frozen=True)
+class SubjectFit:
+    """Result of fitting one subject.
+
+    Attributes
+    ----------
+    subject : str
+    fs : float
+        Sampling rate, Hz.
+    identification : Identification
+    measurements : list of TrialMeasurement
+    evaluation : Evaluation or None
+        None when no simulatable model was identified.
+    options : FitOptions
+    """
+
+    subject: str
+    fs: float
+    identification: Identification
+    measurements: list
+    evaluation: Evaluation | None
+    options: FitOptions
+
+    @property
+    def warnings(self) -> list:
+        """The identification's warnings."""
+        return list(self.identification.warnings)
+
+    def model_dict(self) -> dict:
+        """Contents of model.json (CONTRACT.md keys first, then extras)."""
+        idn = self.identification
+        ev = self.evaluation
+        noise = idn.noise
+        return {
+            "subject": self.subject,
+            "fs_hz": float(self.fs),
+            "method": idn.method,
+            "tau_d_s": _none_or_float(idn.tau_d_s),
+            "f_q_hz": _none_or_float(idn.f_q_hz),
+            "A_q_mm": _none_or_float(idn.A_q_mm),
+            "phi_q_rad": _none_or_float(idn.phi_q_rad),
+            "tau_f_s": _none_or_float(idn.tau_f_s),
+            "A_f": _none_or_float(idn.A_f),
+            "g": None if idn.g is None else [float(x) for x in idn.g],
+            "ar_coeffs": [] if noise is None else [float(a) for a in noise.coeffs],
+            "ar_sigma2_mm2": None if noise is None else float(noise.sigma2),
+            "n_trials": int(idn.n_trials),
+            "n_locked": int(idn.n_locked),
+            "warnings": list(idn.warnings),
+            "platform_unit": "mm",
+            "A_f_unit": "rad/s per mm",
+            "lock_pct": float(ev.lock_pct) if ev else self.lock_pct,
+            "E_theta_deg": _none_or_float(ev.E_theta_deg) if ev else None,
+            "E_a_mm": _none_or_float(ev.E_a_mm) if ev else None,
+            "details": {k: _none_or_float(v) if isinstance(v, float) else v
+                        for k, v in sorted(idn.details.items())},
+            "options": self.options.to_dict(),
+        }
+
+    @property
+    def lock_pct(self) -> float:
+        """Percentage of trials phase locked in the data."""
+        m = self.measurements
+        return 100.0 * sum(t.locked for t in m) / max(1, len(m))
+
+    def trial_rows(self) -> list:
+        """Rows of trials.csv, one dict per trial."""
+        idn = self.identification
+        model_rows = self.evaluation.trials if self.evaluation else [None] * len(self.measurements)
+        rows = []
+        for m, r in zip(self.measurements, model_rows):
+            lam = float("nan")
+            if idn.f_q_hz is not None and idn.A_f is not None:
+                lam = 2 * (m.omega - 2 * np.pi * idn.f_q_hz) / (m.A_platform_mm * idn.A_f)
+            rows.append({
+                "trial": m.name, "f_platform_hz": m.f_platform_hz,
+                "A_platform_mm": m.A_platform_mm, "phi_platform_rad": m.phi_platform_rad,
+                "f_cop_hz": m.f_cop_hz, "rho_max": m.rho_max, "locked": m.locked,
+                "theta_deg": m.theta_deg,
+                "B_mm": m.B_mm,
+                "theta_model_deg": r.theta_model_deg if r else float("nan"),
+                "B_model_mm": r.B_model_mm if r else float("nan"),
+                "lambda": lam, "rho_platform": m.rho_platform,
+                "f_model_hz": r.f_model_hz if r else float("nan"),
+                "rho_model": r.rho_model if r else float("nan"),
+                "model_locked": r.model_locked if r else False,
+            })
+        return rows
+
+    def table_row(self) -> dict:
+        """This subject's row of table.csv."""
+        idn = self.identification
+        ev = self.evaluation
+        nan = float("nan")
+
+        def val(x):
+            return nan if x is None else float(x)
+
+        return {
+            "subject": self.subject, "tau_d_s": val(idn.tau_d_s), "f_q_hz": val(idn.f_q_hz),
+            "A_q_mm": val(idn.A_q_mm), "tau_f_s": val(idn.tau_f_s), "A_f": val(idn.A_f),
+            "lock_pct": self.lock_pct,
+            "E_theta_deg": ev.E_theta_deg if ev else nan,
+            "E_a_mm": ev.E_a_mm if ev else nan,
+        }
+
+
+def fit_subject(data: SubjectData, options: FitOptions | None = None) -> SubjectFit:
+    """Measure, identify and evaluate one subject.
+
+    Parameters
+    ----------
+    data : SubjectData
+    options : FitOptions, optional
+
+    Returns
+    -------
+    SubjectFit
+    """
+    options = options or FitOptions()
+    if not data.trials:
+        raise PllswayInputError(f"subject {data.subject!r} has no trial to fit")
+    measurements: list[TrialMeasurement] = [
+        measure_trial(t.platform, t.cop, data.fs, name=t.name, cop_band=options.cop_band,
+                      platform_band=options.platform_band, lock=options.lock,
+                      precision=options.precision)
+        for t in data.trials
+    ]
+    idn: Identification = identify_paper(measurements, data.quiet, data.fs,
+                                         options=options.paper)
+    model = idn.model
+    evaluation = None
+    if model is not None:
+        evaluation = evaluate_model(
+            model, [t.platform for t in data.trials], measurements, cop_band=options.cop_band,
+            lock=options.lock, steady_state_fraction=options.steady_state_fraction)
+    return SubjectFit(subject=data.subject, fs=data.fs, identification=idn,
+                      measurements=measurements, evaluation=evaluation, options=options)
+
+
+def cohort_table(fits: list[SubjectFit]) -> list[dict]:
+    """Table I: one row per subject, then a mean row and a standard-deviation row.
+
+    The mean and the (sample, ddof = 1, as the paper's sigma row) standard deviation of
+    each column are taken over the subjects for which the value is determined (NaN
+    entries are left out).
+    """
+    rows = [f.table_row() for f in fits]
+    mean = {"subject": "mean"}
+    std = {"subject": "std"}
+    for col in TABLE_COLUMNS[1:]:
+        vals = np.array([r[col] for r in rows], dtype=float)
+        vals = vals[np.isfinite(vals)]
+        mean[col] = float(vals.mean()) if vals.size else float("nan")
+        std[col] = float(vals.std(ddof=1)) if vals.size > 1 else float("nan")
+    return rows + [mean, std]

@@ -1,0 +1,10 @@
+"""Readers and writers at the edge of pllsway: cohort folders, fit outputs, parameter tables.
+
+Nothing in the numerical core imports this package.
+"""
+
+from .cohort_folder import read_cohort, read_subject, read_platform_csv, write_subject
+from .outputs import write_fit_outputs, write_json, write_csv, prepare_output_dir
+
+__all__ = ["read_cohort", "read_subject", "read_platform_csv", "write_subject",
+           "write_fit_outputs", "write_json", "write_csv", "prepare_output_dir"]

@@ -1,0 +1,110 @@
+"""Write the outputs of a fit: model.json, trials.csv, table.csv (CONTRACT.md).
+
+Files are written atomically (temporary name, then rename). JSON has a fixed key order,
+two-space indentation and no NaN (undetermined values are ``null``); CSV cells use a fixed
+float format, ``true``/``false`` for booleans and an empty cell for an undetermined value,
+so the same inputs give byte-identical files. Text cells that a spreadsheet would run as a
+formula (starting with = + - @) are prefixed with a single quote.
+"""
+
+from __future__ import annotations
+
+import csv
+import io
+import json
+import math
+from pathlib import Path
+
+from .._validation import PllswayInputError
+from ..cohort import TABLE_COLUMNS, TRIAL_COLUMNS
+from .atomic import atomic_write_text
+
+__all__ = ["write_json", "write_csv", "write_fit_outputs", "prepare_output_dir", "json_text",
+           "csv_text", "RUN_MARKER"]
+
+#: File that marks a folder as written by pllsway (it may then be overwritten).
+RUN_MARKER = "pllsway-run.json"
+_FLOAT_FORMAT = "{:.10g}"
+
+
+def _clean(obj):
+    """Replace NaN/Inf by None, tuples by lists, numpy scalars by Python ones."""
+    if isinstance(obj, dict):
+        return {str(k): _clean(v) for k, v in obj.items()}
+    if isinstance(obj, (list, tuple)):
+        return [_clean(v) for v in obj]
+    if hasattr(obj, "item") and not isinstance(obj, (str, bytes)):
+        obj = obj.item()
+    if isinstance(obj, float) and not math.isfinite(obj):
+        return None
+    return obj
+
+
+def json_text(obj) -> str:
+    """Deterministic JSON text (key order as given, no NaN)."""
+    return json.dumps(_clean(obj), indent=2, allow_nan=False, ensure_ascii=False) + "\n"
+
+
+def write_json(path, obj) -> None:
+    """Write `obj` as deterministic JSON, atomically."""
+    atomic_write_text(path, json_text(obj))
+
+
+def _cell(v) -> str:
+    if v is None:
+        return ""
+    if isinstance(v, bool):
+        return "true" if v else "false"
+    if isinstance(v, (int,)):
+        return str(v)
+    if isinstance(v, float) or hasattr(v, "dtype"):
+        v = float(v)
+        return "" if not math.isfinite(v) else _FLOAT_FORMAT.format(v)
+    s = str(v)
+    return "'" + s if s[:1] in ("=", "+", "-", "@") else s
+
+
+def csv_text(rows, columns) -> str:
+    """CSV text of dict rows in the given column order."""
+    buf = io.StringIO()
+    writer = csv.writer(buf, lineterminator="\n")
+    writer.writerow(columns)
+    for r in rows:
+        writer.writerow([_cell(r.get(c)) for c in columns])
+    return buf.getvalue()
+
+
+def write_csv(path, rows, columns) -> None:
+    """Write dict rows as CSV, atomically."""
+    atomic_write_text(path, csv_text(rows, columns))
+
+
+def prepare_output_dir(path, *, force: bool = False) -> Path:
+    """Create the output folder, refusing a non-empty folder pllsway did not write.
+
+    Raises
+    ------
+    PllswayInputError
+        If `path` is a file, or a non-empty folder without pllsway's run marker and
+        `force` is False.
+    """
+    path = Path(path)
+    if path.exists() and not path.is_dir():
+        raise PllswayInputError("output path exists and is not a folder", source=path)
+    if path.is_dir() and any(path.iterdir()) and not (path / RUN_MARKER).exists() and not force:
+        raise PllswayInputError(
+            "output folder exists and holds other files; choose another --out or pass --force",
+            source=path)
+    path.mkdir(parents=True, exist_ok=True)
+    return path
+
+
+def write_fit_outputs(out_dir, fits, table_rows, run_info: dict) -> None:
+    """Write every subject's model.json and trials.csv, then table.csv and the marker."""
+    out_dir = Path(out_dir)
+    for fit in fits:
+        sub = out_dir / fit.subject
+        write_json(sub / "model.json", fit.model_dict())
+        write_csv(sub / "trials.csv", fit.trial_rows(), TRIAL_COLUMNS)
+    write_csv(out_dir / "table.csv", table_rows, TABLE_COLUMNS)
+    write_json(out_dir / RUN_MARKER, run_info)

@@ -1,0 +1,99 @@
+"""Read a table of synthetic-subject parameters (the input of `pllsway synth`).
+
+One row per subject, comma separated, with the columns
+
+``subject, label, tau_d_s, f_q_hz, A_q_mm, phi_q_rad, tau_f_s, A_f, g1, g2, g3,
+noise_sd_mm, noise_peaks_hz, noise_peak_radius, trials``
+
+``noise_peaks_hz`` is a space-separated list of resonance frequencies (Hz) of the noise
+spectrum; ``trials`` a space-separated list of ``FREQ@AMPLITUDE`` items, FREQ in Hz or
+``psd1`` / ``psd2`` (the largest / second-largest quiet-standing PSD peak in 0.3-1.1 Hz),
+AMPLITUDE in mm. Lines starting with ``#`` are comments.
+"""
+
+from __future__ import annotations
+
+from importlib import resources
+from pathlib import Path
+
+import pandas as pd
+
+from .._validation import PllswayInputError
+from ..pll import PLLModel
+from ..synth import SubjectSpec, TrialSpec
+
+__all__ = ["read_spec_table", "demo_spec_path", "SPEC_COLUMNS"]
+
+SPEC_COLUMNS = ("subject", "label", "tau_d_s", "f_q_hz", "A_q_mm", "phi_q_rad", "tau_f_s",
+                "A_f", "g1", "g2", "g3", "noise_sd_mm", "noise_peaks_hz",
+                "noise_peak_radius", "trials")
+_NUMERIC = SPEC_COLUMNS[2:12] + ("noise_peak_radius",)
+
+
+def demo_spec_path() -> Path:
+    """Path of the bundled demo table (nine subjects, the paper's Table I)."""
+    return Path(str(resources.files("pllsway") / "data" / "demo_cohort.csv"))
+
+
+def _trials(text: str, path, row: int) -> tuple:
+    out = []
+    for item in str(text).split():
+        try:
+            f, a = item.split("@")
+            freq = f if f in ("psd1", "psd2") else float(f)
+            out.append(TrialSpec(freq=freq, amplitude_mm=float(a)))
+        except ValueError:
+            raise PllswayInputError(
+                f"row {row}: trial {item!r} must be FREQ@AMPLITUDE (FREQ in Hz, psd1 or psd2)",
+                source=path, field="trials") from None
+    if not out:
+        raise PllswayInputError(f"row {row}: no trial", source=path, field="trials")
+    return tuple(out)
+
+
+def read_spec_table(path) -> list[SubjectSpec]:
+    """Parse a parameter table into subject specifications."""
+    path = Path(path)
+    if not path.is_file():
+        raise PllswayInputError("file not found", source=path)
+    try:
+        df = pd.read_csv(path, comment="#", dtype=str, keep_default_na=False)
+    except pd.errors.EmptyDataError:
+        raise PllswayInputError("file is empty", source=path) from None
+    df.columns = [c.strip() for c in df.columns]
+    for col in SPEC_COLUMNS:
+        if col not in df.columns:
+            raise PllswayInputError("missing column", source=path, field=col)
+    specs = []
+    for i, r in enumerate(df.to_dict("records"), start=2):
+        try:
+            num = {c: float(r[c]) for c in _NUMERIC}
+        except ValueError:
+            bad = next(c for c in _NUMERIC if not _is_float(r[c]))
+            raise PllswayInputError(f"row {i}: non-numeric value {r[bad]!r}", source=path,
+                                    field=bad) from None
+        try:
+            model = PLLModel(tau_d_s=num["tau_d_s"], f_q_hz=num["f_q_hz"],
+                             A_q_mm=num["A_q_mm"], phi_q_rad=num["phi_q_rad"],
+                             tau_f_s=num["tau_f_s"], A_f=num["A_f"],
+                             g=(num["g1"], num["g2"], num["g3"]))
+        except PllswayInputError as exc:
+            raise PllswayInputError(f"row {i}: {exc.problem}", source=path,
+                                    field=exc.field) from None
+        peaks = tuple(float(x) for x in str(r["noise_peaks_hz"]).split())
+        specs.append(SubjectSpec(
+            subject=str(r["subject"]).strip(), model=model, trials=_trials(r["trials"], path, i),
+            noise_sd_mm=num["noise_sd_mm"], noise_peaks_hz=peaks,
+            noise_peak_radius=num["noise_peak_radius"],
+            metadata={"label": str(r["label"]).strip()}))
+    if not specs:
+        raise PllswayInputError("no subject row", source=path)
+    return specs
+
+
+def _is_float(s) -> bool:
+    try:
+        float(s)
+        return True
+    except ValueError:
+        return False

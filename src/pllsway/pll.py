@@ -1,0 +1,323 @@
+"""The phase-locked-loop model of sway (paper Fig. 2 and Fig. 4).
+
+Signal flow, all at the sampling rate fs (T = 1/fs):
+
+* delay: the platform u(t) reaches the loop as u_d(t) = u(t - tau_d) (linear interpolation
+  between samples; before the record the platform holds its first value);
+* phase detector: multiplier, x_d = u_d * x_p (eq. 13);
+* loop filter: A_f / (tau_f s + 1), discretised by backward Euler,
+  x_f(k) = (tau_f x_f(k-1) + T A_f x_d(k)) / (tau_f + T);
+* QS oscillator: unit amplitude, frequency omega = omega_q + x_f, phase integrated by the
+  trapezoid rule, x_p = cos(phase). Backward Euler and the trapezoid rule are both implicit,
+  so x_d(k) depends on x_p(k): the scalar equation for the phase is solved exactly at each
+  sample by fixed-point iteration (its contraction factor is T^2 A_f |u| / (2 tau_f),
+  ~1e-3, so three iterations reach machine precision);
+* smoothed frequency x_F: omega through a 4th-order Butterworth low-pass at 0.1 Hz (second
+  order sections), started in its quiet-standing steady state x_F = omega_q;
+* envelope detector: x_A = H_L{(pi/2)|u_d|} with the same low-pass, started at 0 (eq. 20);
+* amplitude a = G(x_A, x_F) of eq. 23 and output y = a x_p (+ AR noise when asked).
+
+With u = 0 the oscillator runs at omega_q: x_p(k) = cos(omega_q k T + phi_q), the QS
+oscillator of eq. 3.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import asdict, dataclass, field, fields
+
+import numpy as np
+from scipy.signal import butter, sosfilt, sosfilt_zi
+
+from ._validation import PllswayInputError, as_signal, check_fs
+from .noise import ARNoise
+
+__all__ = ["PLLModel", "SimulationResult", "smoothing_filter", "SMOOTHING_CUTOFF_HZ"]
+
+#: Cut-off of the low-pass H_L used for x_F and x_A, Hz (paper: "for example ... 0.1 Hz").
+SMOOTHING_CUTOFF_HZ = 0.1
+#: Order of the Butterworth low-pass H_L (paper: fourth order).
+SMOOTHING_ORDER = 4
+
+_MODEL_KEYS = ("tau_d_s", "f_q_hz", "A_q_mm", "phi_q_rad", "tau_f_s", "A_f", "g")
+
+
+def smoothing_filter(fs: float, cutoff_hz: float = SMOOTHING_CUTOFF_HZ,
+                     order: int = SMOOTHING_ORDER) -> np.ndarray:
+    """Second-order sections of the Butterworth low-pass H_L at `cutoff_hz` (Hz)."""
+    return butter(order, cutoff_hz, btype="low", fs=fs, output="sos")
+
+
+@dataclass(frozen=True)
+class SimulationResult:
+    """Every internal signal of one simulation, sampled at `fs`.
+
+    Attributes
+    ----------
+    fs : float
+        Sampling rate, Hz.
+    time : ndarray
+        Sample times, s (k / fs).
+    u : ndarray
+        Platform input, mm (or deg for tilt).
+    u_delayed : ndarray
+        Input after the propagation delay tau_d.
+    x_d : ndarray
+        Phase-detector (multiplier) output.
+    x_f : ndarray
+        Loop-filter output, rad/s.
+    omega : ndarray
+        Instantaneous oscillator frequency omega_q + x_f, rad/s.
+    phase : ndarray
+        Oscillator phase, rad (unwrapped).
+    x_p : ndarray
+        Oscillator output cos(phase), unit amplitude.
+    x_F : ndarray
+        Smoothed frequency, rad/s (x_F / 2 pi is the F(t) of Fig. 3, Hz).
+    x_A : ndarray
+        Envelope-detector output, estimate of the platform amplitude, mm.
+    a : ndarray
+        Oscillator amplitude G(x_A, x_F), mm (NaN when the model's g is undetermined).
+    cop : ndarray
+        Model CoP a * x_p (+ noise), mm.
+    noise : ndarray or None
+        The AR noise added to `cop`, mm, when asked for.
+    """
+
+    fs: float
+    time: np.ndarray
+    u: np.ndarray
+    u_delayed: np.ndarray
+    x_d: np.ndarray
+    x_f: np.ndarray
+    omega: np.ndarray
+    phase: np.ndarray
+    x_p: np.ndarray
+    x_F: np.ndarray
+    x_A: np.ndarray
+    a: np.ndarray
+    cop: np.ndarray
+    noise: np.ndarray | None = None
+
+    @property
+    def F(self) -> np.ndarray:
+        """Smoothed PLL frequency F(t) = x_F / (2 pi), Hz (Fig. 3)."""
+        return self.x_F / (2 * np.pi)
+
+    def to_dict(self) -> dict:
+        """Signals as lists, keyed by field name."""
+        return {k: (v.tolist() if isinstance(v, np.ndarray) else v)
+                for k, v in ((f.name, getattr(self, f.name)) for f in fields(self))}
+
+
+def _loop(ud: np.ndarray, fs: float, w_q: float, phi_q: float, tau_f: float, A_f: float):
+    """Integrate the loop sample by sample; returns (x_d, x_f, omega, phase).
+
+    A per-sample loop is unavoidable here: x_p(k) feeds back into x_d(k). It runs in plain
+    Python (about 20 ms per 12000 samples); batching and compilation belong to the speed work.
+    """
+    n = ud.size
+    T = 1.0 / fs
+    c1 = tau_f / (tau_f + T)
+    c2 = T * A_f / (tau_f + T)
+    x_d = np.empty(n)
+    x_f = np.empty(n)
+    omega = np.empty(n)
+    phase = np.empty(n)
+    ph = phi_q - w_q * T  # state at k = -1: quiet standing at omega_q
+    xf = 0.0
+    om = w_q
+    cos = math.cos
+    for k in range(n):
+        u = float(ud[k])
+        base = ph + 0.5 * T * (om + w_q + c1 * xf)
+        beta = 0.5 * T * c2 * u
+        p = base + beta * cos(ph)
+        p = base + beta * cos(p)
+        p = base + beta * cos(p)
+        p = base + beta * cos(p)
+        xp = cos(p)
+        xd = u * xp
+        xf = c1 * xf + c2 * xd
+        om = w_q + xf
+        ph = p
+        x_d[k] = xd
+        x_f[k] = xf
+        omega[k] = om
+        phase[k] = p
+    return x_d, x_f, omega, phase
+
+
+@dataclass(frozen=True)
+class PLLModel:
+    """PLL model of one subject's sway (Fig. 4), parameters as in model.json.
+
+    Attributes
+    ----------
+    tau_d_s : float
+        Propagation delay tau_d, s (>= 0).
+    f_q_hz : float
+        QS oscillator (PLL centre) frequency F_q = omega_q / 2 pi, Hz.
+    A_q_mm : float
+        QS oscillator amplitude A_q, mm.
+    phi_q_rad : float
+        QS oscillator phase phi_q, rad.
+    tau_f_s : float
+        Loop-filter time constant tau_f, s (> 0).
+    A_f : float
+        Loop-filter gain A_f, rad/s per mm (> 0).
+    g : tuple of 3 float, or None
+        Amplitude-gain coefficients (g1 mm/mm, g2 mm per rad/s, g3 per rad/s) of eq. 23;
+        None when they were not determined (the amplitude is then NaN).
+    ar_coeffs : tuple of float
+        AR noise coefficients a_1..a_n (eq. 4), empty for no noise model.
+    ar_sigma2_mm2 : float
+        Driving white-noise variance of the AR model, mm^2.
+    """
+
+    tau_d_s: float
+    f_q_hz: float
+    A_q_mm: float
+    phi_q_rad: float
+    tau_f_s: float
+    A_f: float
+    g: tuple | None = (0.0, 0.0, 0.0)
+    ar_coeffs: tuple = field(default_factory=tuple)
+    ar_sigma2_mm2: float = 0.0
+
+    def __post_init__(self):
+        checks = {
+            "tau_d_s": self.tau_d_s >= 0,
+            "f_q_hz": self.f_q_hz > 0,
+            "tau_f_s": self.tau_f_s > 0,
+            "A_f": self.A_f > 0,
+            "A_q_mm": self.A_q_mm >= 0,
+            "ar_sigma2_mm2": self.ar_sigma2_mm2 >= 0,
+        }
+        for name, ok in checks.items():
+            value = getattr(self, name)
+            if not (np.isfinite(value) and ok):
+                raise PllswayInputError(f"{name}={value!r} is not physical", field=name)
+        if self.g is not None:
+            g = tuple(float(x) for x in self.g)
+            if len(g) != 3 or not all(np.isfinite(g)):
+                raise PllswayInputError(f"g={self.g!r} must be 3 finite numbers", field="g")
+            object.__setattr__(self, "g", g)
+        object.__setattr__(self, "ar_coeffs", tuple(float(a) for a in self.ar_coeffs))
+
+    @property
+    def omega_q(self) -> float:
+        """QS oscillator angular frequency, rad/s."""
+        return 2 * np.pi * self.f_q_hz
+
+    @property
+    def noise(self) -> ARNoise | None:
+        """The AR noise model, or None when the model has none."""
+        if not self.ar_coeffs and self.ar_sigma2_mm2 == 0:
+            return None
+        return ARNoise(coeffs=self.ar_coeffs, sigma2=self.ar_sigma2_mm2)
+
+    def amplitude(self, x_A, x_F):
+        """Amplitude gain a = G(x_A, x_F) of eq. 23, mm (x_A mm, x_F rad/s)."""
+        if self.g is None:
+            return np.full(np.broadcast(x_A, x_F).shape, np.nan)
+        g1, g2, g3 = self.g
+        dw = np.asarray(x_F) - self.omega_q
+        return self.A_q_mm + g1 * np.asarray(x_A) + g2 * dw + g3 * np.asarray(x_A) * dw
+
+    def simulate(self, u, fs, *, noise: bool = False, seed=None) -> SimulationResult:
+        """Drive the model with platform samples.
+
+        Parameters
+        ----------
+        u : array_like, shape (N,)
+            Platform displacement, mm (deg for a tilting platform), on a uniform clock.
+        fs : float
+            Sampling rate, Hz.
+        noise : bool, optional
+            Add AR noise from the model's noise model (default False: noise-free).
+        seed : int or numpy.random.Generator, optional
+            Seed of the noise; required for reproducible noisy output.
+
+        Returns
+        -------
+        SimulationResult
+            All internal signals (x_p, omega, x_F, x_A, a, cop, ...).
+
+        Examples
+        --------
+        >>> import numpy as np
+        >>> m = PLLModel(tau_d_s=0.2, f_q_hz=0.6, A_q_mm=0.5, phi_q_rad=0.0,
+        ...              tau_f_s=1.0, A_f=8.0, g=(1.0, 0.0, 0.0))
+        >>> fs = 100.0
+        >>> r = m.simulate(np.zeros(1000), fs)
+        >>> bool(np.allclose(r.cop, 0.5 * np.cos(2 * np.pi * 0.6 * np.arange(1000) / fs)))
+        True
+        """
+        fs = check_fs(fs)
+        u = as_signal(u, "u", min_length=2)
+        n = u.size
+        t = np.arange(n) / fs
+        ud = np.interp(t - self.tau_d_s, t, u, left=u[0])
+        x_d, x_f, omega, phase = _loop(ud, fs, self.omega_q, self.phi_q_rad, self.tau_f_s,
+                                       self.A_f)
+        sos = smoothing_filter(fs)
+        zi = sosfilt_zi(sos)
+        x_F, _ = sosfilt(sos, omega, zi=zi * self.omega_q)
+        x_A = sosfilt(sos, 0.5 * np.pi * np.abs(ud))
+        x_p = np.cos(phase)
+        a = self.amplitude(x_A, x_F)
+        cop = a * x_p
+        d = None
+        if noise:
+            model = self.noise
+            if model is None:
+                raise PllswayInputError("noise=True but the model has no AR noise model")
+            rng = seed if isinstance(seed, np.random.Generator) else np.random.default_rng(seed)
+            d = model.synthesize(n, rng)
+            cop = cop + d
+        return SimulationResult(fs=fs, time=t, u=u, u_delayed=ud, x_d=x_d, x_f=x_f,
+                                omega=omega, phase=phase, x_p=x_p, x_F=x_F, x_A=x_A, a=a,
+                                cop=cop, noise=d)
+
+    def to_dict(self) -> dict:
+        """The model's keys of model.json (plain floats; g a list or None)."""
+        d = asdict(self)
+        d["g"] = None if self.g is None else [float(x) for x in self.g]
+        d["ar_coeffs"] = [float(x) for x in self.ar_coeffs]
+        return {k: (float(v) if isinstance(v, (int, float, np.floating)) else v)
+                for k, v in d.items()}
+
+    @classmethod
+    def from_dict(cls, d: dict, *, source: str | None = None) -> "PLLModel":
+        """Build a model from a model.json dictionary; other keys are ignored.
+
+        Raises
+        ------
+        PllswayInputError
+            On a missing key, a wrong type or a non-physical value (the key is named).
+        """
+        if not isinstance(d, dict):
+            raise PllswayInputError("model must be a JSON object", source=source)
+        kwargs = {}
+        for key in _MODEL_KEYS:
+            if key not in d:
+                raise PllswayInputError("missing key", source=source, field=key)
+            kwargs[key] = d[key]
+        kwargs["ar_coeffs"] = d.get("ar_coeffs", [])
+        kwargs["ar_sigma2_mm2"] = d.get("ar_sigma2_mm2", 0.0)
+        for key, value in kwargs.items():
+            if key in ("g", "ar_coeffs"):
+                if value is None and key == "g":
+                    continue
+                ok = isinstance(value, list) and all(
+                    isinstance(x, (int, float)) and not isinstance(x, bool) for x in value)
+            else:
+                ok = isinstance(value, (int, float)) and not isinstance(value, bool)
+            if not ok:
+                raise PllswayInputError(f"wrong type {type(value).__name__}: {value!r}",
+                                        source=source, field=key)
+        try:
+            return cls(**kwargs)
+        except PllswayInputError as exc:
+            raise PllswayInputError(exc.problem, source=source, field=exc.field) from None

@@ -1,0 +1,317 @@
+"""Sinusoid extraction by normalised cross-correlation (paper eq. 5-10).
+
+A record y(k), 0 <= k < N, is compared with unit cosines x(k) = cos(w k) (eq. 5). For each
+candidate frequency the normalised cross-correlation rho(j) is evaluated over the lags j of
+one period of that frequency, and its peak rho_max(w) (eq. 6) is maximised over w (eq. 7):
+first on the DFT grid df = fs/N inside a search band, then by step-wise refinement around
+the best grid point until the grid spacing is below ``precision``. The phase comes from the
+lag J of the peak, phi = -w J (eq. 8), the amplitude from least squares (eq. 9).
+
+Conventions (CONTRACT.md)
+-------------------------
+* The mean is removed first; the component is ``A cos(2 pi f k / fs + phi)`` with k = 0 at
+  the first sample and ``A >= 0``.
+* Lags: by default only ``0 <= j < ceil(fs / f)`` (one period). The correlation with a
+  cosine repeats every period, so this finds the same phase as the paper's ``0 <= j < N``
+  without letting a far lag with a few overlapping samples win by accident.
+* Normalisation: by default over the overlapping samples only,
+  ``sum_{k>=j} y(k) x(k-j) / sqrt(sum_{k>=j} y(k)^2 * sum_{k<N-j} x(k)^2)``, so that
+  ``-1 <= rho <= 1``. The textbook full-length form (``normalization="full"``) snaps
+  phases near zero to zero and biases the frequency of short records; it is kept only to
+  reproduce the paper literally.
+* A candidate frequency must give at least two cycles in the record (``f >= 2 fs / N``),
+  and refinement never leaves the search band.
+
+Speed
+-----
+The correlation at lag j equals ``Re[exp(i w j) (Y(w) - S_j(w))]`` with ``Y`` the DTFT of y
+at w and ``S_j`` its partial sum over the first j samples. On the DFT grid all ``Y`` come
+from one ``rfft``; the partial sums need only the first period of samples. Each candidate
+frequency therefore costs O(period) plus one DTFT, instead of the literal O(N^2).
+"""
+
+from __future__ import annotations
+
+from dataclasses import asdict, dataclass
+
+import numpy as np
+
+from ._validation import PllswayInputError, as_signal, check_band, check_fs, check_positive
+
+__all__ = ["Sinusoid", "extract_sinusoid", "DEFAULT_COP_BAND_HZ", "DEFAULT_PLATFORM_BAND_HZ"]
+
+#: Default search band for CoP sway, Hz. CoP power is dominated by drift below 0.3 Hz
+#: (a whole-band search finds the drift, CONTRACT.md); the paper's stimuli lie in
+#: 0.3-1.1 Hz. The band leaves a margin on both sides of that range.
+DEFAULT_COP_BAND_HZ = (0.25, 1.5)
+
+#: Default search band for a platform channel, Hz: the platform signal is clean, so a wide
+#: band is safe (tilt protocols go down to 0.1 Hz).
+DEFAULT_PLATFORM_BAND_HZ = (0.05, 5.0)
+
+_REFINE_POINTS = 11  # candidate frequencies per refinement step (spacing shrinks 5x a step)
+
+
+@dataclass(frozen=True)
+class Sinusoid:
+    """A sinusoidal component ``amplitude * cos(2 pi freq k / fs + phase)``.
+
+    Attributes
+    ----------
+    freq : float
+        Frequency, Hz.
+    amplitude : float
+        Amplitude (>= 0), in the unit of the input signal (mm for CoP).
+    phase : float
+        Phase at the first sample, rad, wrapped to (-pi, pi].
+    rho : float
+        Peak normalised cross-correlation rho_max at `freq` (eq. 6), in [-1, 1].
+    lag : int
+        Lag J of the correlation peak, samples (eq. 8).
+    snr_db : float
+        10 log10 of the power of the extracted sinusoid over that of the residual, dB.
+    fs : float
+        Sampling rate of the record, Hz.
+    n : int
+        Number of samples of the record.
+    """
+
+    freq: float
+    amplitude: float
+    phase: float
+    rho: float
+    lag: int
+    snr_db: float
+    fs: float
+    n: int
+
+    def waveform(self, n: int | None = None) -> np.ndarray:
+        """Samples of the sinusoid for k = 0..n-1 (default: the record length)."""
+        k = np.arange(self.n if n is None else n)
+        return self.amplitude * np.cos(2 * np.pi * self.freq * k / self.fs + self.phase)
+
+    def to_dict(self) -> dict:
+        """Plain-Python dictionary of the fields."""
+        return {k: (int(v) if k in ("lag", "n") else float(v)) for k, v in asdict(self).items()}
+
+
+def _wrap(phase):
+    """Wrap an angle in rad to (-pi, pi]."""
+    return np.pi - np.mod(np.pi - phase, 2 * np.pi)
+
+
+def _cos2_sum(w: np.ndarray, m: np.ndarray) -> np.ndarray:
+    """sum_{k=0}^{m-1} cos^2(w k) in closed form, broadcasting over w and m."""
+    theta = 2.0 * w
+    s = np.sin(theta / 2.0)
+    safe = np.abs(s) > 1e-12
+    with np.errstate(divide="ignore", invalid="ignore"):
+        geo = np.where(
+            safe,
+            np.sin(m * theta / 2.0) * np.cos((m - 1) * theta / 2.0) / np.where(safe, s, 1.0),
+            m * np.cos((m - 1) * theta / 2.0),
+        )
+    return m / 2.0 + geo / 2.0
+
+
+def _dtft(y: np.ndarray, w: np.ndarray) -> np.ndarray:
+    """Y(w) = sum_k y(k) exp(-i w k) at each angular frequency w (rad/sample)."""
+    k = np.arange(y.size)
+    out = np.empty(w.size, dtype=complex)
+    for i in range(0, w.size, 16):  # blocks bound the temporary (16 x N) matrix
+        out[i : i + 16] = np.exp(-1j * np.outer(w[i : i + 16], k)) @ y
+    return out
+
+
+def _peak_correlation(y, w, Y, n_lags, ey_tail, normalization):
+    """Peak of rho(j) over lags 0..n_lags-1 for each frequency in w.
+
+    Returns (rho_max, J) arrays. ``Y`` is the DTFT of y at w; ``ey_tail[j]`` is
+    sum_{k>=j} y(k)^2.
+    """
+    n = y.size
+    L = int(n_lags.max())
+    j = np.arange(L)
+    prefix = np.zeros((w.size, L), dtype=complex)
+    if L > 1:
+        terms = y[: L - 1] * np.exp(-1j * np.outer(w, np.arange(L - 1)))
+        prefix[:, 1:] = np.cumsum(terms, axis=1)
+    c = np.real(np.exp(1j * np.outer(w, j)) * (Y[:, None] - prefix))
+    if normalization == "overlap":
+        ex = _cos2_sum(w[:, None], (n - j)[None, :])
+        den = np.sqrt(ey_tail[None, :L] * ex)
+    else:
+        ex = _cos2_sum(w, np.full(w.shape, n))
+        den = np.sqrt(ey_tail[0] * ex)[:, None] * np.ones((1, L))
+    with np.errstate(divide="ignore", invalid="ignore"):
+        rho = np.where(den > 0, c / den, 0.0)
+    rho = np.clip(rho, -1.0, 1.0)
+    rho[j[None, :] >= n_lags[:, None]] = -np.inf  # lags beyond this frequency's range
+    J = np.argmax(rho, axis=1)
+    return rho[np.arange(w.size), J], J
+
+
+def _lag_count(freqs, fs, n, lags):
+    if lags == "period":
+        return np.minimum(np.ceil(fs / freqs).astype(int), n)
+    return np.full(freqs.shape, n)
+
+
+def _evaluate(y, fs, freqs, Y, ey_tail, lags, normalization):
+    w = 2 * np.pi * freqs / fs
+    n_lags = _lag_count(freqs, fs, y.size, lags)
+    # Blocks of neighbouring frequencies: each block's lag matrix is as wide as its own
+    # longest period (not the band's), and its size stays bounded.
+    block = int(np.clip(2_000_000 // max(1, int(n_lags.max())), 1, 32))
+    parts = [
+        _peak_correlation(y, w[i : i + block], Y[i : i + block], n_lags[i : i + block],
+                          ey_tail, normalization)
+        for i in range(0, w.size, block)
+    ]
+    return np.concatenate([p[0] for p in parts]), np.concatenate([p[1] for p in parts])
+
+
+def _search_frequency(y, fs, lo, hi, precision, lags, normalization, ey_tail):
+    """Grid search on the DFT grid inside [lo, hi], then step-wise refinement (eq. 7)."""
+    n = y.size
+    df = fs / n
+    kmin, kmax = int(np.ceil(lo / df)), int(np.floor(hi / df))
+    if kmax >= kmin:
+        freqs = np.arange(kmin, kmax + 1) * df
+        Y = np.fft.rfft(y)[kmin : kmax + 1]
+    else:  # band narrower than one DFT bin: start from its centre
+        freqs = np.array([(lo + hi) / 2])
+        Y = _dtft(y, 2 * np.pi * freqs / fs)
+    rho, J = _evaluate(y, fs, freqs, Y, ey_tail, lags, normalization)
+    best = int(np.argmax(rho))
+    f_best, rho_best, lag_best = freqs[best], rho[best], J[best]
+    half = df
+    while True:
+        step = 2 * half / (_REFINE_POINTS - 1)
+        cand = np.clip(f_best + np.linspace(-half, half, _REFINE_POINTS), lo, hi)
+        cand = np.unique(cand)
+        rho, J = _evaluate(y, fs, cand, _dtft(y, 2 * np.pi * cand / fs), ey_tail, lags,
+                           normalization)
+        i = int(np.argmax(rho))
+        if rho[i] >= rho_best:
+            f_best, rho_best, lag_best = cand[i], rho[i], J[i]
+        if step <= precision:
+            break
+        half = step
+    return float(f_best), float(rho_best), int(lag_best)
+
+
+def _amplitude_and_snr(y, fs, freq, phase):
+    """Least-squares amplitude (eq. 9) for the given frequency and phase, and the SNR."""
+    z = np.cos(2 * np.pi * freq * np.arange(y.size) / fs + phase)
+    zz = float(z @ z)
+    amp = float(y @ z) / zz if zz > 0 else 0.0
+    if amp < 0:  # keep A >= 0: a negative amplitude is a half-period phase shift
+        amp, phase = -amp, float(_wrap(phase + np.pi))
+        z = -z
+    xhat = amp * z
+    ps, pn = float(xhat @ xhat), float((y - xhat) @ (y - xhat))
+    if ps == 0:
+        snr = -np.inf
+    elif pn == 0:
+        snr = np.inf
+    else:
+        snr = 10 * np.log10(ps / pn)
+    return amp, float(phase), float(snr)
+
+
+def extract_sinusoid(
+    y,
+    fs,
+    *,
+    band=DEFAULT_COP_BAND_HZ,
+    at=None,
+    precision=1e-4,
+    lags="period",
+    normalization="overlap",
+) -> Sinusoid:
+    """Extract the dominant sinusoidal component of a record (paper eq. 5-10).
+
+    Parameters
+    ----------
+    y : array_like, shape (N,)
+        The record (CoP or platform), any unit; the mean is removed first.
+    fs : float
+        Sampling rate, Hz.
+    band : (float, float), optional
+        Frequency search band (lo, hi), Hz. Default `DEFAULT_COP_BAND_HZ` = (0.25, 1.5) Hz,
+        suited to CoP sway (below 0.3 Hz the drift dominates). For a platform channel use a
+        wider band such as `DEFAULT_PLATFORM_BAND_HZ`. Ignored when `at` is given.
+    at : float, optional
+        Frequency, Hz, at which to measure phase and amplitude without a search
+        (eq. 8-9 with the frequency given).
+    precision : float, optional
+        Frequency precision of the search, Hz: refinement stops once the candidate grid
+        spacing is at most this value. Default 1e-4 Hz.
+    lags : {"period", "all"}, optional
+        Lags searched: one period of the candidate frequency (default), or every lag
+        ``0 <= j < N`` as printed in eq. 6.
+    normalization : {"overlap", "full"}, optional
+        Normalise each lag over its overlapping samples (default), or over the full
+        record length (the textbook form; biased, for reproducing the paper only).
+
+    Returns
+    -------
+    Sinusoid
+        Frequency (Hz), amplitude (unit of `y`), phase (rad), rho_max, lag, SNR (dB).
+
+    Raises
+    ------
+    PllswayInputError
+        If `y` is not a finite 1-D signal, is constant, is too short for two cycles of
+        the lowest frequency searched, or an option is out of range.
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> fs = 100.0
+    >>> k = np.arange(6000)
+    >>> y = 2.0 * np.cos(2 * np.pi * 0.6 * k / fs + 0.5)
+    >>> s = extract_sinusoid(y, fs)
+    >>> round(s.freq, 3), round(s.amplitude, 2), round(s.rho, 3)
+    (0.6, 2.0, 1.0)
+    """
+    fs = check_fs(fs)
+    y = as_signal(y, "y", min_length=4)
+    if lags not in ("period", "all"):
+        raise PllswayInputError(f"lags={lags!r} must be 'period' or 'all'")
+    if normalization not in ("overlap", "full"):
+        raise PllswayInputError(f"normalization={normalization!r} must be 'overlap' or 'full'")
+    precision = check_positive(precision, "precision")
+    scale = float(np.max(np.abs(y)))
+    if float(np.ptp(y)) <= 1e-12 * scale or scale == 0:
+        raise PllswayInputError("y is constant: there is no sinusoid to extract")
+    y = y - y.mean()
+    n = y.size
+    f_min = 2 * fs / n  # at least two cycles in the record
+    ey_tail = np.concatenate([np.cumsum((y * y)[::-1])[::-1], [0.0]])
+    if at is not None:
+        f = check_positive(at, "at")
+        if f < f_min or f > fs / 2:
+            raise PllswayInputError(
+                f"at={at!r} Hz must lie in [2 fs/N, fs/2] = [{f_min:.4g}, {fs / 2:g}] Hz "
+                f"for a record of {n} samples (two cycles at least)"
+            )
+        freqs = np.array([f])
+        rho, J = _evaluate(y, fs, freqs, _dtft(y, 2 * np.pi * freqs / fs), ey_tail, lags,
+                           normalization)
+        freq, rho_max, lag = f, float(rho[0]), int(J[0])
+    else:
+        lo, hi = check_band(band, fs)
+        if hi < f_min:
+            raise PllswayInputError(
+                f"record of {n} samples ({n / fs:g} s) is too short for band={band!r} Hz: "
+                f"two cycles need f >= {f_min:.4g} Hz"
+            )
+        freq, rho_max, lag = _search_frequency(
+            y, fs, max(lo, f_min), hi, precision, lags, normalization, ey_tail
+        )
+    phase = float(_wrap(-2 * np.pi * freq * lag / fs))  # eq. 8
+    amp, phase, snr = _amplitude_and_snr(y, fs, freq, phase)
+    return Sinusoid(freq=float(freq), amplitude=amp, phase=phase, rho=rho_max, lag=lag,
+                    snr_db=snr, fs=fs, n=n)

@@ -1,0 +1,165 @@
+"""Per-trial measurement: platform and CoP sinusoids, phase lock, phase shift, amplitude.
+
+For each sinusoidal trial (paper, Results A):
+
+1. the platform's frequency f_i, amplitude A_i and phase phi_i by extraction (eq. 7-9),
+   searched over a wide band;
+2. the CoP's frequency Omega_i and peak correlation rho_max by extraction over the CoP band;
+3. phase lock when |f_i - Omega_i| < fs / (2 P) and rho_max > 0.2 (P samples in the trial);
+   both thresholds are options;
+4. the CoP's phase psi_i and amplitude B_i measured at the platform frequency (eq. 8-9 with
+   omega = omega_i), and the phase shift theta_i = psi_i - phi_i - 90 deg wrapped to
+   (-180, 180] deg (CONTRACT.md: with no delay the PLL's response to A sin(omega_q t) is
+   cos(omega_q t), theta = 0).
+"""
+
+from __future__ import annotations
+
+from dataclasses import asdict, dataclass
+
+import numpy as np
+
+from ._validation import PllswayInputError, as_signal, check_fs
+from .sinusoids import DEFAULT_COP_BAND_HZ, DEFAULT_PLATFORM_BAND_HZ, Sinusoid, extract_sinusoid
+
+__all__ = ["LockCriterion", "TrialMeasurement", "measure_trial", "phase_shift",
+           "DEFAULT_RHO_THRESHOLD"]
+
+#: Paper's threshold on the CoP's rho_max for phase lock (Results A).
+DEFAULT_RHO_THRESHOLD = 0.2
+
+
+@dataclass(frozen=True)
+class LockCriterion:
+    """Phase-lock criterion of the paper (Results A).
+
+    Attributes
+    ----------
+    rho_threshold : float
+        Lock needs the CoP's rho_max above this value (paper: 0.2).
+    freq_tolerance_factor : float
+        Lock needs |f_platform - f_cop| < factor * fs / P, Hz, P the trial's samples
+        (paper: 0.5, i.e. fs / (2 P), half the DFT bin).
+    """
+
+    rho_threshold: float = DEFAULT_RHO_THRESHOLD
+    freq_tolerance_factor: float = 0.5
+
+    def tolerance_hz(self, fs: float, n: int) -> float:
+        """Frequency tolerance for a trial of n samples at fs, Hz."""
+        return self.freq_tolerance_factor * fs / n
+
+    def is_locked(self, f_platform: float, f_cop: float, rho: float, fs: float, n: int) -> bool:
+        """Whether the CoP is phase locked to the platform."""
+        return bool(abs(f_platform - f_cop) < self.tolerance_hz(fs, n)
+                    and rho > self.rho_threshold)
+
+
+def phase_shift(psi_cop: float, phi_platform: float) -> float:
+    """theta = psi - phi - pi/2, wrapped to (-pi, pi], rad (CONTRACT.md convention)."""
+    th = psi_cop - phi_platform - np.pi / 2
+    return float(np.pi - np.mod(np.pi - th, 2 * np.pi))
+
+
+@dataclass(frozen=True)
+class TrialMeasurement:
+    """What the data of one trial say (one row of trials.csv, data part).
+
+    Attributes
+    ----------
+    name : str
+        Trial name (from ``trial_<name>.csv``).
+    fs : float
+        Sampling rate, Hz.
+    n : int
+        Samples in the trial.
+    f_platform_hz, A_platform_mm, phi_platform_rad : float
+        Platform sinusoid: frequency (Hz), amplitude (mm), phase (rad).
+    rho_platform : float
+        Platform's rho_max (about 0.99 with a start-up transient).
+    f_cop_hz, rho_max : float
+        CoP frequency (Hz) and peak correlation from the CoP's own search.
+    locked : bool
+        Paper's lock criterion.
+    psi_cop_rad : float
+        CoP phase at the platform frequency, rad.
+    B_mm : float
+        CoP amplitude at the platform frequency, mm.
+    theta_rad : float
+        Phase shift theta, rad.
+    """
+
+    name: str
+    fs: float
+    n: int
+    f_platform_hz: float
+    A_platform_mm: float
+    phi_platform_rad: float
+    rho_platform: float
+    f_cop_hz: float
+    rho_max: float
+    locked: bool
+    psi_cop_rad: float
+    B_mm: float
+    theta_rad: float
+
+    @property
+    def theta_deg(self) -> float:
+        """Phase shift, deg."""
+        return float(np.degrees(self.theta_rad))
+
+    @property
+    def omega(self) -> float:
+        """Platform angular frequency omega_i, rad/s."""
+        return 2 * np.pi * self.f_platform_hz
+
+    def to_dict(self) -> dict:
+        """Plain-Python dictionary (theta also in deg)."""
+        d = asdict(self)
+        d["theta_deg"] = self.theta_deg
+        return d
+
+
+def measure_trial(platform, cop, fs, *, name: str = "", cop_band=DEFAULT_COP_BAND_HZ,
+                  platform_band=DEFAULT_PLATFORM_BAND_HZ, lock: LockCriterion | None = None,
+                  precision: float = 1e-4) -> TrialMeasurement:
+    """Measure one sinusoidal trial as in the paper's Results A.
+
+    Parameters
+    ----------
+    platform : array_like, shape (P,)
+        Platform displacement, mm (deg for tilt).
+    cop : array_like, shape (P,)
+        AP centre of pressure, mm, on the same clock.
+    fs : float
+        Sampling rate, Hz.
+    name : str, optional
+        Trial name carried into the result.
+    cop_band, platform_band : (float, float), optional
+        Search bands for the CoP and the platform, Hz.
+    lock : LockCriterion, optional
+        Lock thresholds (default: the paper's).
+    precision : float, optional
+        Frequency precision of the searches, Hz.
+
+    Returns
+    -------
+    TrialMeasurement
+    """
+    fs = check_fs(fs)
+    platform = as_signal(platform, "platform", min_length=4)
+    cop = as_signal(cop, "cop", min_length=4)
+    if platform.size != cop.size:
+        raise PllswayInputError(
+            f"platform ({platform.size} samples) and cop ({cop.size}) differ in length")
+    lock = lock or LockCriterion()
+    plat: Sinusoid = extract_sinusoid(platform, fs, band=platform_band, precision=precision)
+    search: Sinusoid = extract_sinusoid(cop, fs, band=cop_band, precision=precision)
+    at = extract_sinusoid(cop, fs, at=plat.freq)
+    locked = lock.is_locked(plat.freq, search.freq, search.rho, fs, cop.size)
+    return TrialMeasurement(
+        name=name, fs=fs, n=int(cop.size), f_platform_hz=plat.freq,
+        A_platform_mm=plat.amplitude, phi_platform_rad=plat.phase, rho_platform=plat.rho,
+        f_cop_hz=search.freq, rho_max=search.rho, locked=locked, psi_cop_rad=at.phase,
+        B_mm=at.amplitude, theta_rad=phase_shift(at.phase, plat.phase),
+    )
