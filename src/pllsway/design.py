@@ -18,7 +18,7 @@ __all__ = ["psd_peaks", "STIMULUS_BAND_HZ"]
 STIMULUS_BAND_HZ = (0.3, 1.1)
 
 
-def psd_peaks(y, fs, *, band=STIMULUS_BAND_HZ, n_peaks: int = 2, segment_s: float = 40.0):
+def psd_peaks(y, fs, *, band=STIMULUS_BAND_HZ, n_peaks: int = 2, segment_s: float = 20.0):
     """Frequencies of the largest local maxima of the Welch PSD inside `band`.
 
     Parameters
@@ -33,7 +33,8 @@ def psd_peaks(y, fs, *, band=STIMULUS_BAND_HZ, n_peaks: int = 2, segment_s: floa
         Number of peaks returned (default 2, the paper's protocol).
     segment_s : float, optional
         Welch segment length, s (Hamming window, 50 % overlap, zero-padded 8x so the peak
-        position is read on a fine grid). 40 s resolves about 0.025 Hz.
+        position is read on a fine grid). 20 s resolves about 0.05 Hz with about five
+        averaged segments in a 60 s record, enough to tell a peak from estimation noise.
 
     Returns
     -------

@@ -42,8 +42,10 @@ __all__ = ["Sinusoid", "extract_sinusoid", "DEFAULT_COP_BAND_HZ", "DEFAULT_PLATF
 
 #: Default search band for CoP sway, Hz. CoP power is dominated by drift below 0.3 Hz
 #: (a whole-band search finds the drift, CONTRACT.md); the paper's stimuli lie in
-#: 0.3-1.1 Hz. The band leaves a margin on both sides of that range.
-DEFAULT_COP_BAND_HZ = (0.25, 1.5)
+#: 0.3-1.1 Hz. The band leaves a small margin on both sides of that range, and stops at
+#: 1.2 Hz so that the third harmonic of a distorted response at 0.4 Hz or above (large
+#: loop gain, FINDINGS.md) is not taken for the entrained component.
+DEFAULT_COP_BAND_HZ = (0.25, 1.2)
 
 #: Default search band for a platform channel, Hz: the platform signal is clean, so a wide
 #: band is safe (tilt protocols go down to 0.1 Hz).
@@ -239,7 +241,7 @@ def extract_sinusoid(
     fs : float
         Sampling rate, Hz.
     band : (float, float), optional
-        Frequency search band (lo, hi), Hz. Default `DEFAULT_COP_BAND_HZ` = (0.25, 1.5) Hz,
+        Frequency search band (lo, hi), Hz. Default `DEFAULT_COP_BAND_HZ` = (0.25, 1.2) Hz,
         suited to CoP sway (below 0.3 Hz the drift dominates). For a platform channel use a
         wider band such as `DEFAULT_PLATFORM_BAND_HZ`. Ignored when `at` is given.
     at : float, optional

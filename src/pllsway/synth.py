@@ -60,8 +60,8 @@ class SubjectSpec:
         Stationary standard deviation of the AR noise, mm.
     noise_peaks_hz : tuple of float
         Resonances of the noise spectrum, Hz.
-    noise_peak_radius : float
-        Pole radius of the resonances (closer to 1: sharper).
+    noise_peak_radius : float or tuple of float
+        Pole radius of the resonances (closer to 1: sharper), one for all or one per peak.
     noise_drift_pole : float
         Real pole of the low-frequency drift, in [0, 1).
     quiet_s, trial_s : float
@@ -77,7 +77,7 @@ class SubjectSpec:
     trials: tuple
     noise_sd_mm: float
     noise_peaks_hz: tuple = ()
-    noise_peak_radius: float = 0.998
+    noise_peak_radius: float | tuple = 0.998
     noise_drift_pole: float = 0.995
     quiet_s: float = 60.0
     trial_s: float = 120.0
@@ -85,7 +85,7 @@ class SubjectSpec:
     metadata: dict = field(default_factory=dict)
 
 
-def design_noise(sd_mm: float, peaks_hz, fs: float, *, radius: float = 0.998,
+def design_noise(sd_mm: float, peaks_hz, fs: float, *, radius=0.998,
                  drift_pole: float = 0.995) -> ARNoise:
     """AR noise with a drift pole and resonances at `peaks_hz`, of stationary std `sd_mm`.
 
@@ -97,8 +97,10 @@ def design_noise(sd_mm: float, peaks_hz, fs: float, *, radius: float = 0.998,
         Resonance frequencies, Hz.
     fs : float
         Sampling rate, Hz.
-    radius : float, optional
-        Pole radius of each resonance.
+    radius : float or sequence of float, optional
+        Pole radius of the resonances: one for all, or one per peak. A higher-frequency
+        peak needs a sharper resonance (radius closer to 1) to stand as high as a
+        lower one in an all-pole spectrum.
     drift_pole : float, optional
         Real pole for the low-frequency drift (0 for none).
 
@@ -108,14 +110,15 @@ def design_noise(sd_mm: float, peaks_hz, fs: float, *, radius: float = 0.998,
         Coefficients in the paper's sign (eq. 4).
     """
     check_positive(sd_mm, "noise_sd_mm")
-    if not (0 <= drift_pole < 1 and 0 < radius < 1):
+    radii = np.broadcast_to(np.asarray(radius, float), (len(peaks_hz),))
+    if not (0 <= drift_pole < 1 and np.all((radii > 0) & (radii < 1))):
         raise PllswayInputError(f"{drift_pole=} and {radius=} must lie in [0, 1) and (0, 1)")
     den = np.array([1.0])
     if drift_pole > 0:
         den = np.convolve(den, [1.0, -drift_pole])
-    for f in peaks_hz:
+    for f, r in zip(peaks_hz, radii):
         w = 2 * np.pi * float(f) / fs
-        den = np.convolve(den, [1.0, -2 * radius * np.cos(w), radius ** 2])
+        den = np.convolve(den, [1.0, -2 * r * np.cos(w), r ** 2])
     unit = ARNoise(coeffs=tuple(den[1:]), sigma2=1.0)
     return ARNoise(coeffs=unit.coeffs, sigma2=sd_mm ** 2 / unit.variance())
 

@@ -3,10 +3,11 @@
 One row per subject, comma separated, with the columns
 
 ``subject, label, tau_d_s, f_q_hz, A_q_mm, phi_q_rad, tau_f_s, A_f, g1, g2, g3,
-noise_sd_mm, noise_peaks_hz, noise_peak_radius, trials``
+noise_sd_mm, noise_peaks_hz, noise_peak_radius, noise_drift_pole, trials``
 
 ``noise_peaks_hz`` is a space-separated list of resonance frequencies (Hz) of the noise
-spectrum; ``trials`` a space-separated list of ``FREQ@AMPLITUDE`` items, FREQ in Hz or
+spectrum and ``noise_peak_radius`` their pole radii (one value for all, or one per
+peak); ``trials`` a space-separated list of ``FREQ@AMPLITUDE`` items, FREQ in Hz or
 ``psd1`` / ``psd2`` (the largest / second-largest quiet-standing PSD peak in 0.3-1.1 Hz),
 AMPLITUDE in mm. Lines starting with ``#`` are comments.
 """
@@ -27,7 +28,7 @@ __all__ = ["read_spec_table", "demo_spec_path", "SPEC_COLUMNS"]
 SPEC_COLUMNS = ("subject", "label", "tau_d_s", "f_q_hz", "A_q_mm", "phi_q_rad", "tau_f_s",
                 "A_f", "g1", "g2", "g3", "noise_sd_mm", "noise_peaks_hz",
                 "noise_peak_radius", "trials")
-_NUMERIC = SPEC_COLUMNS[2:12] + ("noise_peak_radius",)
+_NUMERIC = SPEC_COLUMNS[2:12] + ("noise_drift_pole",)
 
 
 def demo_spec_path() -> Path:
@@ -80,11 +81,21 @@ def read_spec_table(path) -> list[SubjectSpec]:
         except PllswayInputError as exc:
             raise PllswayInputError(f"row {i}: {exc.problem}", source=path,
                                     field=exc.field) from None
-        peaks = tuple(float(x) for x in str(r["noise_peaks_hz"]).split())
+        try:
+            peaks = tuple(float(x) for x in str(r["noise_peaks_hz"]).split())
+            radii = tuple(float(x) for x in str(r["noise_peak_radius"]).split())
+        except ValueError:
+            raise PllswayInputError(f"row {i}: noise_peaks_hz and noise_peak_radius must be "
+                                    f"space-separated numbers", source=path,
+                                    field="noise_peaks_hz") from None
+        if len(radii) not in (1, len(peaks)):
+            raise PllswayInputError(f"row {i}: {len(radii)} radii for {len(peaks)} peaks",
+                                    source=path, field="noise_peak_radius")
         specs.append(SubjectSpec(
             subject=str(r["subject"]).strip(), model=model, trials=_trials(r["trials"], path, i),
             noise_sd_mm=num["noise_sd_mm"], noise_peaks_hz=peaks,
-            noise_peak_radius=num["noise_peak_radius"],
+            noise_peak_radius=radii if len(radii) > 1 else radii[0],
+            noise_drift_pole=num["noise_drift_pole"],
             metadata={"label": str(r["label"]).strip()}))
     if not specs:
         raise PllswayInputError("no subject row", source=path)
