@@ -1,0 +1,30 @@
+"""Layering: the numerical core imports numpy and scipy only, never the edges."""
+
+import subprocess
+import sys
+
+import pytest
+
+CORE = ["pllsway", "pllsway.sinusoids", "pllsway.noise", "pllsway.pll", "pllsway.identify",
+        "pllsway.cohort", "pllsway.trials", "pllsway.evaluate", "pllsway.analytic",
+        "pllsway.synth", "pllsway.design"]
+FORBIDDEN = ["matplotlib", "click", "pandas", "tqdm", "pllsway.io", "pllsway.cli"]
+
+
+@pytest.mark.parametrize("module", CORE)
+def test_core_does_not_import_edges(module):
+    code = (f"import sys, {module}; "
+            f"bad = [m for m in {FORBIDDEN!r} if m in sys.modules]; print(','.join(bad))")
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True,
+                         check=True).stdout.strip()
+    assert out == "", f"{module} pulls in {out}"
+
+
+def test_every_command_has_help():
+    from click.testing import CliRunner
+
+    from pllsway.cli import main
+
+    for name, cmd in main.commands.items():
+        r = CliRunner().invoke(main, [name, "--help"])
+        assert r.exit_code == 0 and cmd.help and len(cmd.help) > 20, name

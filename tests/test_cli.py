@@ -1,0 +1,144 @@
+"""The command line end to end: synth, fit, simulate, demo; contracted files and fields."""
+
+import csv
+import json
+import subprocess
+import sys
+
+import numpy as np
+import pytest
+from click.testing import CliRunner
+
+from pllsway import PLLModel
+from pllsway.cli import main
+from pllsway.cohort import TABLE_COLUMNS, TRIAL_COLUMNS
+
+MODEL_KEYS = ["subject", "fs_hz", "method", "tau_d_s", "f_q_hz", "A_q_mm", "phi_q_rad",
+              "tau_f_s", "A_f", "g", "ar_coeffs", "ar_sigma2_mm2", "n_trials", "n_locked",
+              "warnings"]
+CONTRACT_TRIAL_COLUMNS = ["trial", "f_platform_hz", "A_platform_mm", "phi_platform_rad",
+                          "f_cop_hz", "rho_max", "locked", "theta_deg", "B_mm",
+                          "theta_model_deg", "B_model_mm", "lambda"]
+CONTRACT_TABLE_COLUMNS = ["subject", "tau_d_s", "f_q_hz", "A_q_mm", "tau_f_s", "A_f",
+                          "lock_pct", "E_theta_deg", "E_a_mm"]
+
+SPEC = """subject,label,tau_d_s,f_q_hz,A_q_mm,phi_q_rad,tau_f_s,A_f,g1,g2,g3,noise_sd_mm,\
+noise_peaks_hz,noise_peak_radius,noise_drift_pole,trials
+A1,F30,0.2,0.6,0.5,0.0,0.5,6.0,2.0,0.0,0.3,0.8,0.4 0.9,0.99,0.9,0.45@1.0 0.55@1.2 0.7@1.0 0.8@1.4
+B2,M40,0.3,0.7,0.8,1.0,0.4,8.0,2.5,0.0,0.3,1.0,0.4 0.9,0.99,0.9,0.5@1.0 0.6@1.0 0.75@1.2 0.85@1.0
+"""
+
+
+def run(*args):
+    return CliRunner().invoke(main, [str(a) for a in args], catch_exceptions=False)
+
+
+@pytest.fixture(scope="module")
+def fitted(tmp_path_factory):
+    root = tmp_path_factory.mktemp("e2e")
+    spec = root / "spec.csv"
+    spec.write_text(SPEC)
+    r1 = run("synth", spec, "--out", root / "cohort", "--seed", 3)
+    r2 = run("fit", root / "cohort", "--out", root / "out")
+    return root, spec, r1, r2
+
+
+def read_csv(path):
+    with open(path, newline="") as fh:
+        return list(csv.DictReader(fh))
+
+
+def test_fit_writes_every_contracted_file_and_field(fitted):
+    root, _, r1, r2 = fitted
+    assert r1.exit_code == 0 and r2.exit_code == 0, r2.output
+    for sub in ("A1", "B2"):
+        model = json.loads((root / "out" / sub / "model.json").read_text())
+        assert list(model)[: len(MODEL_KEYS)] == MODEL_KEYS
+        assert model["subject"] == sub and model["method"] == "paper"
+        assert model["fs_hz"] == pytest.approx(100.0)
+        assert len(model["g"]) == 3 and model["n_trials"] == 4
+        rows = read_csv(root / "out" / sub / "trials.csv")
+        assert list(rows[0])[: len(CONTRACT_TRIAL_COLUMNS)] == CONTRACT_TRIAL_COLUMNS
+        assert list(rows[0]) == list(TRIAL_COLUMNS)
+        assert len(rows) == 4
+    table = read_csv(root / "out" / "table.csv")
+    assert list(table[0]) == CONTRACT_TABLE_COLUMNS == list(TABLE_COLUMNS)
+    assert [r["subject"] for r in table] == ["A1", "B2", "mean", "std"]
+    vals = np.array([float(r["tau_d_s"]) for r in table[:2]])
+    assert float(table[2]["tau_d_s"]) == pytest.approx(vals.mean(), rel=1e-9)
+    assert float(table[3]["tau_d_s"]) == pytest.approx(vals.std(ddof=1), rel=1e-9)
+    assert "E_theta deg" in r2.output and "mean" in r2.output
+
+
+def test_same_seed_gives_identical_files(fitted, tmp_path):
+    root, spec, _, _ = fitted
+    assert run("synth", spec, "--out", tmp_path / "cohort", "--seed", 3).exit_code == 0
+    assert run("fit", tmp_path / "cohort", "--out", tmp_path / "out").exit_code == 0
+    names = ["table.csv", "A1/model.json", "A1/trials.csv", "B2/model.json", "B2/trials.csv"]
+    for name in names:
+        assert (tmp_path / "out" / name).read_bytes() == (root / "out" / name).read_bytes()
+    for name in ["A1/quiet.csv", "A1/trial_1.csv", "B2/trial_4.csv"]:
+        assert (tmp_path / "cohort" / name).read_bytes() == (root / "cohort" / name).read_bytes()
+    assert run("synth", spec, "--out", tmp_path / "other", "--seed", 4).exit_code == 0
+    assert (tmp_path / "other" / "A1" / "quiet.csv").read_bytes() != \
+        (root / "cohort" / "A1" / "quiet.csv").read_bytes()
+
+
+def test_simulate_drives_a_fitted_model(fitted, tmp_path):
+    root, _, _, _ = fitted
+    t = np.arange(3000) / 100.0
+    u = 1.2 * np.sin(2 * np.pi * 0.55 * t)
+    plat = tmp_path / "plat.csv"
+    plat.write_text("time_s,platform_mm\n" + "".join(f"{a:.2f},{b:.9g}\n" for a, b in zip(t, u)))
+    out = tmp_path / "sim.csv"
+    r = run("simulate", "--model", root / "out" / "A1" / "model.json", "--platform", plat,
+            "--out", out)
+    assert r.exit_code == 0, r.output
+    rows = read_csv(out)
+    assert list(rows[0]) == ["time_s", "platform_mm", "cop_mm"] and len(rows) == 3000
+    model = PLLModel.from_dict(json.loads((root / "out" / "A1" / "model.json").read_text()))
+    expected = model.simulate(np.array([float(x["platform_mm"]) for x in rows]), 100.0).cop
+    got = np.array([float(x["cop_mm"]) for x in rows])
+    np.testing.assert_allclose(got, expected, rtol=1e-8, atol=1e-9)  # 10 significant digits
+
+
+@pytest.mark.parametrize("make, args, match", [
+    (None, ["fit", "{tmp}/nowhere", "--out", "{tmp}/o"], "nowhere: cohort folder not found"),
+    ("missing_column", ["fit", "{tmp}/c", "--out", "{tmp}/o"],
+     "trial_1.csv: field 'cop_mm': missing column"),
+    ("occupied", ["fit", "{cohort}", "--out", "{tmp}/busy"],
+     "output folder exists and holds other files"),
+    (None, ["simulate", "--model", "{tmp}/m.json", "--platform", "{tmp}/p.csv", "--out",
+            "{tmp}/s.csv"], "m.json: file not found"),
+])
+def test_bad_input_gives_one_line_and_exit_2(fitted, tmp_path, make, args, match):
+    root = fitted[0]
+    if make == "missing_column":
+        (tmp_path / "c" / "s1").mkdir(parents=True)
+        (tmp_path / "c" / "s1" / "trial_1.csv").write_text("time_s,platform_mm\n0,1\n0.01,2\n")
+    if make == "occupied":
+        (tmp_path / "busy").mkdir()
+        (tmp_path / "busy" / "notes.txt").write_text("mine")
+    argv = [a.format(tmp=tmp_path, cohort=root / "cohort") for a in args]
+    proc = subprocess.run([sys.executable, "-m", "pllsway.cli", *argv], capture_output=True,
+                          text=True)
+    assert proc.returncode == 2
+    lines = proc.stderr.strip().splitlines()
+    assert len(lines) == 1 and match in lines[0] and "Traceback" not in proc.stderr
+    if make == "occupied":
+        assert sorted(p.name for p in (tmp_path / "busy").iterdir()) == ["notes.txt"]
+
+
+def test_demo_prints_nine_subjects_with_mean_and_std(tmp_path):
+    r = run("demo", "--out", tmp_path / "demo")
+    assert r.exit_code == 0, r.output
+    table = read_csv(tmp_path / "demo" / "fit" / "table.csv")
+    assert [row["subject"] for row in table] == [f"S{i}" for i in range(1, 10)] + ["mean", "std"]
+    # DEMO.md: eq. 17 must give back Table I's T_f column (the lowest locked frequency)
+    paper_tf = [0.22, 0.20, 0.16, 0.16, 0.16, 0.26, 0.19, 0.24, 0.20]
+    assert [round(float(row["tau_f_s"]), 2) for row in table[:9]] == paper_tf
+    # and subjects 3 and 5 lock in 2 of 4 trials, the rest in all
+    assert [float(row["lock_pct"]) for row in table[:9]] == [100, 100, 50, 100, 50, 100, 100,
+                                                             100, 100]
+    for line in ("Table I", "mean", "std"):
+        assert line in r.output
