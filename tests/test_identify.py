@@ -3,9 +3,10 @@
 import numpy as np
 import pytest
 
-from reference import literal_rho
 from pllsway import PLLModel, evaluate_model, fit_ar, identify_paper, measure_trial
 from pllsway.trials import TrialMeasurement
+
+from reference import literal_rho
 
 FS = 100.0
 TRUTH = PLLModel(tau_d_s=0.25, f_q_hz=0.62, A_q_mm=0.8, phi_q_rad=0.4, tau_f_s=1.0, A_f=8.0,

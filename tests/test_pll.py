@@ -6,9 +6,16 @@ import numpy as np
 import pytest
 from scipy.signal import welch
 
+from pllsway import (
+    PLLModel,
+    PllswayInputError,
+    extract_sinusoid,
+    hold_in_halfwidth_hz,
+    lock_phase,
+    normalized_frequency,
+)
+
 from reference import ls_phase, wrap_deg
-from pllsway import (PLLModel, PllswayInputError, extract_sinusoid, hold_in_halfwidth_hz,
-                     lock_phase, normalized_frequency)
 
 FS = 100.0
 # tau_f = 3 s attenuates the 2 omega ripple by |1 + i 2 omega tau_f| >= 17 at 0.45 Hz, the

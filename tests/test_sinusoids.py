@@ -4,8 +4,9 @@ import numpy as np
 import pytest
 from scipy.signal import lfilter
 
-from reference import FS, literal_extract, literal_rho
 from pllsway import PllswayInputError, extract_sinusoid
+
+from reference import FS, literal_extract, literal_rho
 
 N = 12000  # a 120 s trial at 100 Hz, as in the paper
 

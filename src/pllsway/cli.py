@@ -24,8 +24,14 @@ from .cohort import TABLE_COLUMNS, FitOptions, cohort_table, fit_subject
 from .identify import PaperOptions
 from .io.atomic import atomic_write_text
 from .io.cohort_folder import read_cohort, read_platform_csv, read_subject, write_subject
-from .io.outputs import (RUN_MARKER, csv_text, prepare_output_dir, write_csv, write_fit_outputs,
-                         write_json)
+from .io.outputs import (
+    RUN_MARKER,
+    csv_text,
+    prepare_output_dir,
+    write_csv,
+    write_fit_outputs,
+    write_json,
+)
 from .io.spec_table import demo_spec_path, read_spec_table
 from .pll import PLLModel
 from .sinusoids import DEFAULT_COP_BAND_HZ

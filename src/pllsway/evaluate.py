@@ -130,7 +130,7 @@ def evaluate_model(model: PLLModel, platforms, measurements: list[TrialMeasureme
     """
     lock = lock or LockCriterion()
     rows = [_model_trial(model, p, m, cop_band, lock, steady_state_fraction)
-            for p, m in zip(platforms, measurements)]
+            for p, m in zip(platforms, measurements, strict=True)]
     locked = [(m, r) for m, r in zip(measurements, rows) if m.locked]
     if locked:
         e_theta = float(np.degrees(np.mean(

@@ -193,6 +193,12 @@ def _ripple_check(locked, tau_f, A_f, warnings, details):
 
 def _quiet_oscillator(quiet, fs, f_q, options, warnings, details):
     """A_q, phi_q at f_q (eq. 8-9) and the AR model of the residual (eq. 3-4)."""
+    f_min = 2 * fs / quiet.size
+    if not f_min <= f_q <= fs / 2:
+        warnings.append(f"F_q = {f_q:.4g} Hz is outside what the quiet trial can resolve "
+                        f"([{f_min:.3g}, {fs / 2:g}] Hz): A_q, phi_q, g and the noise model are "
+                        f"undetermined")
+        return None, None, None
     s = extract_sinusoid(quiet, fs, at=f_q)
     details.update(quiet_rho=s.rho, quiet_snr_db=s.snr_db)
     residual = quiet - quiet.mean() - s.waveform()
@@ -254,6 +260,7 @@ def identify_paper(trials: list[TrialMeasurement], quiet=None, fs=None, *,
         else:
             out["A_q_mm"], out["phi_q_rad"], out["noise"] = _quiet_oscillator(
                 np.asarray(quiet, float), fs, out["f_q_hz"], options, warnings, details)
+        if out["A_q_mm"] is not None:
             out["g"] = _gain_coefficients(locked, out["A_q_mm"], w_q, warnings)
             if out["g"] is not None:
                 _check_gain_domain(out["g"], out["A_q_mm"], w_q, trials, warnings)

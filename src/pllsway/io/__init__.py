@@ -3,8 +3,8 @@
 Nothing in the numerical core imports this package.
 """
 
-from .cohort_folder import read_cohort, read_subject, read_platform_csv, write_subject
-from .outputs import write_fit_outputs, write_json, write_csv, prepare_output_dir
+from .cohort_folder import read_cohort, read_platform_csv, read_subject, write_subject
+from .outputs import prepare_output_dir, write_csv, write_fit_outputs, write_json
 
 __all__ = ["read_cohort", "read_subject", "read_platform_csv", "write_subject",
            "write_fit_outputs", "write_json", "write_csv", "prepare_output_dir"]

@@ -45,7 +45,10 @@ def _fs_from_time(t: np.ndarray, path: Path) -> float:
             f"sampling is not uniform: interval at row {k + 1} is {dt[k - 1]:.6g} s against "
             f"the median {step:.6g} s (tolerance {UNIFORM_TOLERANCE:.0%})",
             source=path, field="time_s")
-    return 1.0 / step
+    # the span of the record is a better estimate than one interval; time stamps carry a
+    # few decimals, so fs is rounded to 10 significant digits (100.00000000000213 -> 100)
+    fs = (t.size - 1) / float(t[-1] - t[0])
+    return float(f"{fs:.10g}")
 
 
 def read_signal_csv(path, columns) -> tuple[dict, float]:
