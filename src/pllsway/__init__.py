@@ -6,6 +6,7 @@ Conventions (units, phase, signs) are in docs/conventions.md.
 """
 
 from ._validation import PllswayInputError
+from ._version import __version__
 from .analytic import hold_in_halfwidth_hz, lock_phase, normalized_frequency, residual_phase
 from .cohort import FitOptions, SubjectData, SubjectFit, TrialData, cohort_table, fit_subject
 from .evaluate import Evaluation, evaluate_model
@@ -14,8 +15,6 @@ from .noise import ARNoise, fit_ar, yule_walker
 from .pll import PLLModel, SimulationResult
 from .sinusoids import Sinusoid, extract_sinusoid
 from .trials import LockCriterion, TrialMeasurement, measure_trial
-
-__version__ = "0.1.0"
 
 __all__ = [
     "PllswayInputError", "extract_sinusoid", "Sinusoid", "ARNoise", "fit_ar", "yule_walker",

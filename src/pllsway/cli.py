@@ -18,8 +18,8 @@ from pathlib import Path
 import click
 import numpy as np
 
-from . import __version__
 from ._validation import PllswayInputError
+from ._version import __version__
 from .cohort import TABLE_COLUMNS, FitOptions, cohort_table, fit_subject
 from .identify import PaperOptions
 from .io.atomic import atomic_write_text

@@ -13,6 +13,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from ._validation import PllswayInputError
+from ._version import __version__
 from .evaluate import DEFAULT_STEADY_STATE_FRACTION, Evaluation, evaluate_model
 from .identify import Identification, PaperOptions, identify_paper
 from .sinusoids import DEFAULT_COP_BAND_HZ, DEFAULT_PLATFORM_BAND_HZ
@@ -186,6 +187,7 @@ class SubjectFit:
             "details": {k: _none_or_float(v) if isinstance(v, float) else v
                         for k, v in sorted(idn.details.items())},
             "options": self.options.to_dict(),
+            "pllsway_version": __version__,
         }
 
     @property

@@ -18,6 +18,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from ._angles import wrap
 from .pll import PLLModel
 from .sinusoids import DEFAULT_COP_BAND_HZ, extract_sinusoid
 from .trials import LockCriterion, TrialMeasurement, phase_shift
@@ -84,10 +85,6 @@ class Evaluation:
     lock_pct: float
 
 
-def _wrap(x):
-    return np.pi - np.mod(np.pi - np.asarray(x, float), 2 * np.pi)
-
-
 def _model_trial(model, platform, meas: TrialMeasurement, cop_band, lock, ss_fraction):
     fs = meas.fs
     r = model.simulate(np.asarray(platform, float) - np.mean(platform), fs)
@@ -134,7 +131,7 @@ def evaluate_model(model: PLLModel, platforms, measurements: list[TrialMeasureme
     locked = [(m, r) for m, r in zip(measurements, rows) if m.locked]
     if locked:
         e_theta = float(np.degrees(np.mean(
-            [abs(_wrap(m.theta_rad - r.theta_model_rad)) for m, r in locked])))
+            [abs(wrap(m.theta_rad - r.theta_model_rad)) for m, r in locked])))
         e_a = float(np.mean([abs(m.B_mm - r.B_model_mm) for m, r in locked]))
     else:
         e_theta = e_a = float("nan")

@@ -36,6 +36,7 @@ from dataclasses import asdict, dataclass
 
 import numpy as np
 
+from ._angles import wrap
 from ._validation import PllswayInputError, as_signal, check_band, check_fs, check_positive
 
 __all__ = ["Sinusoid", "extract_sinusoid", "DEFAULT_COP_BAND_HZ", "DEFAULT_PLATFORM_BAND_HZ"]
@@ -95,11 +96,6 @@ class Sinusoid:
     def to_dict(self) -> dict:
         """Plain-Python dictionary of the fields."""
         return {k: (int(v) if k in ("lag", "n") else float(v)) for k, v in asdict(self).items()}
-
-
-def _wrap(phase):
-    """Wrap an angle in rad to (-pi, pi]."""
-    return np.pi - np.mod(np.pi - phase, 2 * np.pi)
 
 
 def _cos2_sum(w: np.ndarray, m: np.ndarray) -> np.ndarray:
@@ -209,7 +205,7 @@ def _amplitude_and_snr(y, fs, freq, phase):
     zz = float(z @ z)
     amp = float(y @ z) / zz if zz > 0 else 0.0
     if amp < 0:  # keep A >= 0: a negative amplitude is a half-period phase shift
-        amp, phase = -amp, float(_wrap(phase + np.pi))
+        amp, phase = -amp, wrap(phase + np.pi)
         z = -z
     xhat = amp * z
     ps, pn = float(xhat @ xhat), float((y - xhat) @ (y - xhat))
@@ -313,7 +309,7 @@ def extract_sinusoid(
         freq, rho_max, lag = _search_frequency(
             y, fs, max(lo, f_min), hi, precision, lags, normalization, ey_tail
         )
-    phase = float(_wrap(-2 * np.pi * freq * lag / fs))  # eq. 8
+    phase = wrap(-2 * np.pi * freq * lag / fs)  # eq. 8
     amp, phase, snr = _amplitude_and_snr(y, fs, freq, phase)
     return Sinusoid(freq=float(freq), amplitude=amp, phase=phase, rho=rho_max, lag=lag,
                     snr_db=snr, fs=fs, n=n)

@@ -19,6 +19,7 @@ from dataclasses import asdict, dataclass
 
 import numpy as np
 
+from ._angles import wrap
 from ._validation import PllswayInputError, as_signal, check_fs
 from .sinusoids import DEFAULT_COP_BAND_HZ, DEFAULT_PLATFORM_BAND_HZ, Sinusoid, extract_sinusoid
 
@@ -57,8 +58,7 @@ class LockCriterion:
 
 def phase_shift(psi_cop: float, phi_platform: float) -> float:
     """theta = psi - phi - pi/2, wrapped to (-pi, pi], rad (CONTRACT.md convention)."""
-    th = psi_cop - phi_platform - np.pi / 2
-    return float(np.pi - np.mod(np.pi - th, 2 * np.pi))
+    return wrap(psi_cop - phi_platform - np.pi / 2)
 
 
 @dataclass(frozen=True)
