@@ -1,0 +1,143 @@
+"""Delimited text exports (CSV, TSV, ...) read with pandas.
+
+Columns are chosen by name or by 0-based index. Units come from the options or from the
+header (``COPx[cm]``, ``temps (en ms)``, ``Angle(degre)``); when neither names a unit the
+reader refuses rather than guesses.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+import pandas as pd
+
+from .._validation import PllswayInputError
+from .recording import LENGTH_TO_MM, TIME_TO_S, Recording, resolve_unit, to_mm
+
+__all__ = ["DelimitedOptions", "read_delimited"]
+
+
+@dataclass(frozen=True)
+class DelimitedOptions:
+    """How to read a delimited file.
+
+    Attributes
+    ----------
+    sep : str or None
+        Field separator; None detects it (comma, tab, semicolon or whitespace).
+    skiprows : int
+        Lines to skip before the header (e.g. 1 for a file that starts with its own path).
+    encoding : str
+        Text encoding (latin-1 for many Windows lab exports).
+    time_col, platform_col, cop_col : str or None
+        Column names, or 0-based indices written as digits. No time column: give `fs`.
+        No platform column: the file is quiet standing.
+    time_unit : str or None
+        "s" or "ms" (else read from the header).
+    cop_unit : str or None
+        "mm", "cm" or "m" (else read from the header).
+    platform_unit : str or None
+        "mm", "cm", "m" (translation) or "deg" (tilt) (else read from the header).
+    fs : float or None
+        Sampling rate, Hz, when there is no time column.
+    """
+
+    sep: str | None = None
+    skiprows: int = 0
+    encoding: str = "utf-8"
+    time_col: str | None = None
+    platform_col: str | None = None
+    cop_col: str | None = None
+    time_unit: str | None = None
+    cop_unit: str | None = None
+    platform_unit: str | None = None
+    fs: float | None = None
+
+
+def _column(df: pd.DataFrame, spec: str, path, role: str) -> str:
+    cols = list(df.columns)
+    if spec in cols:
+        return spec
+    if str(spec).isdigit() and int(spec) < len(cols):
+        return cols[int(spec)]
+    raise PllswayInputError(
+        f"no column {spec!r} (the header has: {', '.join(map(str, cols))}); "
+        f"check the separator and --skiprows", source=path, field=role)
+
+
+def _numeric(df, col, path) -> np.ndarray:
+    values = pd.to_numeric(df[col], errors="coerce").to_numpy(float)
+    bad = np.isnan(values) & df[col].notna().to_numpy()
+    if bad.any():
+        k = int(np.flatnonzero(bad)[0])
+        raise PllswayInputError(f"non-numeric value {df[col].iloc[k]!r} at data row {k + 1}",
+                                source=path, field=str(col))
+    return values
+
+
+def _read_table(path: Path, opt: DelimitedOptions) -> pd.DataFrame:
+    sep = opt.sep
+    kwargs = {"sep": sep} if sep not in (None, "whitespace") else (
+        {"sep": r"\s+"} if sep == "whitespace" else {"sep": None, "engine": "python"})
+    try:
+        return pd.read_csv(path, skiprows=opt.skiprows, encoding=opt.encoding, **kwargs)
+    except pd.errors.EmptyDataError:
+        raise PllswayInputError("file is empty", source=path) from None
+    except (pd.errors.ParserError, UnicodeDecodeError, ValueError) as exc:
+        first = str(exc).strip().splitlines()[0] if str(exc).strip() else type(exc).__name__
+        raise PllswayInputError(f"cannot parse ({first}); check --sep, --skiprows and "
+                                f"--encoding", source=path) from None
+
+
+def _sampling(df, opt, path):
+    if opt.time_col is None:
+        if opt.fs is None:
+            raise PllswayInputError("no time column: pass --time-col or --fs", source=path)
+        return float(opt.fs), {"time": None}
+    col = _column(df, opt.time_col, path, "time")
+    unit = resolve_unit(opt.time_unit, col, tuple(TIME_TO_S), source=path, field_name=str(col))
+    t = _numeric(df, col, path) * TIME_TO_S[unit]
+    dt = np.diff(t)
+    if t.size < 2 or np.any(dt <= 0):
+        raise PllswayInputError("time does not increase", source=path, field=str(col))
+    step = float(np.median(dt))
+    if np.max(np.abs(dt - step)) > 0.01 * step:
+        k = int(np.argmax(np.abs(dt - step)))
+        raise PllswayInputError(f"sampling is not uniform near data row {k + 2} "
+                                f"({dt[k]:.6g} s against the median {step:.6g} s)",
+                                source=path, field=str(col))
+    fs = float(f"{(t.size - 1) / (t[-1] - t[0]):.10g}")
+    return fs, {"time": str(col), "time_unit": unit}
+
+
+def read_delimited(path, options: DelimitedOptions) -> Recording:
+    """Read a delimited export into a `Recording` (CoP in mm, platform in mm or deg)."""
+    path = Path(path)
+    if not path.is_file():
+        raise PllswayInputError("file not found", source=path)
+    if options.cop_col is None:
+        raise PllswayInputError("the CoP column is not named: pass --cop-col (the AP axis)",
+                                source=path)
+    df = _read_table(path, options)
+    if len(df) < 2:
+        raise PllswayInputError("fewer than 2 data rows", source=path)
+    fs, prov = _sampling(df, options, path)
+    cop_col = _column(df, options.cop_col, path, "cop")
+    cop_unit = resolve_unit(options.cop_unit, cop_col, tuple(LENGTH_TO_MM), source=path,
+                            field_name=str(cop_col))
+    cop = to_mm(_numeric(df, cop_col, path), cop_unit)
+    prov.update(cop=str(cop_col), cop_unit=cop_unit)
+    platform = unit = None
+    if options.platform_col is not None:
+        pcol = _column(df, options.platform_col, path, "platform")
+        unit = resolve_unit(options.platform_unit, pcol, (*LENGTH_TO_MM, "deg"), source=path,
+                            field_name=str(pcol))
+        platform = _numeric(df, pcol, path)
+        prov.update(platform=str(pcol), platform_unit_in_file=unit)
+        if unit != "deg":
+            platform, unit = to_mm(platform, unit), "mm"
+    prov["reader"] = f"delimited (pandas {pd.__version__})"
+    return Recording(source=str(path), fs=fs, cop_mm=cop, platform=platform,
+                     platform_unit=unit, provenance=prov)

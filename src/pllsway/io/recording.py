@@ -1,0 +1,105 @@
+"""A recording as read from a lab file, before it is cut into quiet standing and trials.
+
+Readers (`delimited`, `matlab`, `c3d`) return `Recording` objects: AP CoP in mm, the platform
+signal in mm (translation) or deg (tilt) or absent, one sampling rate, and the provenance
+that `pllsway import` writes to subject.toml.
+"""
+
+from __future__ import annotations
+
+import re
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from .._validation import PllswayInputError
+
+__all__ = ["Recording", "LENGTH_TO_MM", "to_mm", "unit_from_header", "interpolate_gaps"]
+
+#: Factors from a displacement unit to mm.
+LENGTH_TO_MM = {"mm": 1.0, "cm": 10.0, "m": 1000.0}
+#: Factors from a time unit to s.
+TIME_TO_S = {"s": 1.0, "ms": 1e-3}
+_ANGLE_UNITS = {"deg": "deg", "degre": "deg", "degree": "deg", "degrees": "deg", "°": "deg"}
+_UNIT_WORDS = {**{u: u for u in LENGTH_TO_MM}, **{u: u for u in TIME_TO_S}, **_ANGLE_UNITS}
+_UNIT_PATTERN = re.compile(r"[\[(]\s*(?:en\s+)?([a-z°]+)\s*[\])]", re.IGNORECASE)
+
+
+@dataclass(frozen=True)
+class Recording:
+    """One file's signals on one clock.
+
+    Attributes
+    ----------
+    source : str
+        File path.
+    fs : float
+        Sampling rate, Hz.
+    cop_mm : ndarray
+        Anterior-posterior CoP, mm.
+    platform : ndarray or None
+        Platform signal, in `platform_unit`; None when the file has no platform channel.
+    platform_unit : str or None
+        "mm" (translation) or "deg" (tilt).
+    provenance : dict
+        Reader name and version, channel names, units found, sample offsets.
+    """
+
+    source: str
+    fs: float
+    cop_mm: np.ndarray
+    platform: np.ndarray | None = None
+    platform_unit: str | None = None
+    provenance: dict = field(default_factory=dict)
+
+
+def unit_from_header(name: str) -> str | None:
+    """The unit a column header names in brackets, e.g. "COPx[cm]" -> "cm", or None."""
+    for word in _UNIT_PATTERN.findall(str(name)):
+        unit = _UNIT_WORDS.get(word.lower())
+        if unit:
+            return unit
+    return None
+
+
+def resolve_unit(given: str | None, header: str, allowed, *, source, field_name) -> str:
+    """The unit of a column: the one given, else the header's, never a guess."""
+    found = unit_from_header(header)
+    if given is not None and found is not None and given != found:
+        raise PllswayInputError(
+            f"unit {given!r} given but the header {header!r} says {found!r}",
+            source=source, field=field_name)
+    unit = given or found
+    if unit is None:
+        raise PllswayInputError(
+            f"unit unknown: the header {header!r} names none; pass it "
+            f"(one of {', '.join(allowed)})", source=source, field=field_name)
+    if unit not in allowed:
+        raise PllswayInputError(f"unit {unit!r} is not one of {', '.join(allowed)}",
+                                source=source, field=field_name)
+    return unit
+
+
+def to_mm(values: np.ndarray, unit: str) -> np.ndarray:
+    """Convert a displacement from `unit` (mm, cm, m) to mm."""
+    return np.asarray(values, float) * LENGTH_TO_MM[unit]
+
+
+def interpolate_gaps(x: np.ndarray, fs: float, max_gap_s: float, *, source, field_name):
+    """Fill NaN runs of at most `max_gap_s` seconds by linear interpolation; refuse longer."""
+    x = np.asarray(x, float).copy()
+    bad = ~np.isfinite(x)
+    if not bad.any():
+        return x, 0
+    edges = np.diff(np.r_[0, bad.astype(int), 0])
+    starts, stops = np.flatnonzero(edges == 1), np.flatnonzero(edges == -1)
+    longest = int(np.max(stops - starts))
+    if longest > max_gap_s * fs or bad.all():
+        k = int(starts[np.argmax(stops - starts)])
+        raise PllswayInputError(
+            f"{int(bad.sum())} undefined sample(s); the longest gap is {longest / fs:.3g} s "
+            f"from {k / fs:.3f} s (allowed: {max_gap_s:g} s; see --max-gap)",
+            source=source, field=field_name)
+    idx = np.arange(x.size)
+    x[bad] = np.interp(idx[bad], idx[~bad], x[~bad])
+    return x, int(bad.sum())
