@@ -101,8 +101,11 @@ def _forces_moments(kind, ch, origin, cal, poly):
 
 
 def _kistler_poly(x, y, p):
-    dx = (p[0] * y ** 4 + p[1] * y ** 2 + p[2]) * x ** 3 + (p[3] * y ** 4 + p[4] * y ** 2 + p[5]) * x
-    dy = (p[6] * x ** 4 + p[7] * x ** 2 + p[8]) * y ** 3 + (p[9] * x ** 4 + p[10] * x ** 2 + p[11]) * y
+    """Kistler's CoP correction: x -= (p0 y^4 + p1 y^2 + p2) x^3 + (p3 y^4 + p4 y^2 + p5) x."""
+    dx = (p[0] * y ** 4 + p[1] * y ** 2 + p[2]) * x ** 3 \
+        + (p[3] * y ** 4 + p[4] * y ** 2 + p[5]) * x
+    dy = (p[6] * x ** 4 + p[7] * x ** 2 + p[8]) * y ** 3 \
+        + (p[9] * x ** 4 + p[10] * x ** 2 + p[11]) * y
     return x - dx, y - dy
 
 
@@ -154,7 +157,8 @@ def plate_cop(c3d, idx: int, path, min_force_n: float = 20.0):
             cop = np.vstack([-M[1] / fz, M[0] / fz])
         if kind == 3 and "FPCOPPOLY" in params["FORCE_PLATFORM"]:
             # C3D stores parameters column-major: 12 coefficients per plate, in order
-            poly = np.asarray(params["FORCE_PLATFORM"]["FPCOPPOLY"]["value"], float).ravel(order="F")
+            poly = np.asarray(params["FORCE_PLATFORM"]["FPCOPPOLY"]["value"], float)
+            poly = poly.ravel(order="F")
             if poly.size >= 12 * (idx + 1):
                 cop = np.vstack(_kistler_poly(cop[0], cop[1], poly[12 * idx: 12 * idx + 12]))
     cop[:, ~(np.abs(fz) >= min_force_n)] = np.nan
