@@ -20,6 +20,7 @@ import numpy as np
 
 from ._validation import PllswayInputError
 from ._version import __version__
+from .cli_import import register as register_import_commands
 from .cohort import TABLE_COLUMNS, FitOptions, cohort_table, fit_subject
 from .identify import PaperOptions
 from .io.atomic import atomic_write_text
@@ -246,7 +247,7 @@ def demo(out, seed, force):
 @click.option("--model", "model_path", required=True, type=click.Path(path_type=Path),
               help="model.json of a fitted subject.")
 @click.option("--platform", "platform_path", required=True, type=click.Path(path_type=Path),
-              help="CSV with time_s, platform_mm.")
+              help="CSV with time_s and platform_mm (or platform_deg for a tilt model).")
 @click.option("--out", "out", required=True, type=click.Path(path_type=Path),
               help="Output CSV (time_s, platform_mm, cop_mm).")
 @click.option("--noise", is_flag=True, help="Add the model's AR noise (seeded).")
@@ -264,12 +265,20 @@ def simulate(model_path, platform_path, out, noise, seed):
     if model.g is None:
         raise PllswayInputError("g is null (undetermined by the fit): the model gives no "
                                 "amplitude", source=model_path, field="g")
-    u, fs = read_platform_csv(platform_path)
+    u, fs, unit = read_platform_csv(platform_path)
+    model_unit = d.get("platform_unit", "mm")
+    if unit != model_unit:
+        raise PllswayInputError(f"the platform is in {unit} but the model was fitted in "
+                                f"{model_unit} (A_f per {model_unit})", source=platform_path,
+                                field=f"platform_{unit}")
     r = model.simulate(u, fs, noise=noise, seed=seed)
-    rows = [{"time_s": t, "platform_mm": p, "cop_mm": c} for t, p, c in zip(r.time, u, r.cop)]
-    atomic_write_text(out, csv_text(rows, ("time_s", "platform_mm", "cop_mm")))
+    col = f"platform_{unit}"
+    rows = [{"time_s": t, col: p, "cop_mm": c} for t, p, c in zip(r.time, u, r.cop)]
+    atomic_write_text(out, csv_text(rows, ("time_s", col, "cop_mm")))
     click.echo(f"wrote {out} ({u.size} samples at {fs:g} Hz)")
 
+
+register_import_commands(main, handle_errors)
 
 if __name__ == "__main__":  # pragma: no cover
     main()

@@ -20,7 +20,8 @@ from .sinusoids import DEFAULT_COP_BAND_HZ, DEFAULT_PLATFORM_BAND_HZ
 from .trials import LockCriterion, TrialMeasurement, measure_trial
 
 __all__ = ["TrialData", "SubjectData", "FitOptions", "SubjectFit", "fit_subject",
-           "cohort_table", "TABLE_COLUMNS", "TRIAL_COLUMNS", "METHODS"]
+           "cohort_table", "TABLE_COLUMNS", "TRIAL_COLUMNS", "METHODS", "trial_columns",
+           "PLATFORM_UNITS"]
 
 METHODS = ("paper",)
 
@@ -28,10 +29,19 @@ METHODS = ("paper",)
 TABLE_COLUMNS = ("subject", "tau_d_s", "f_q_hz", "A_q_mm", "tau_f_s", "A_f", "lock_pct",
                  "E_theta_deg", "E_a_mm")
 
-#: Columns of trials.csv (CONTRACT.md first, then extras).
+#: Columns of trials.csv (CONTRACT.md first, then extras), for a translating platform.
 TRIAL_COLUMNS = ("trial", "f_platform_hz", "A_platform_mm", "phi_platform_rad", "f_cop_hz",
                  "rho_max", "locked", "theta_deg", "B_mm", "theta_model_deg", "B_model_mm",
                  "lambda", "rho_platform", "f_model_hz", "rho_model", "model_locked")
+
+#: Platform units: translation in mm, tilt in deg (CONTRACT.md).
+PLATFORM_UNITS = ("mm", "deg")
+
+
+def trial_columns(platform_unit: str = "mm") -> tuple:
+    """trials.csv columns; a tilting platform has ``A_platform_deg`` for ``A_platform_mm``."""
+    return tuple(c.replace("A_platform_mm", f"A_platform_{platform_unit}")
+                 for c in TRIAL_COLUMNS)
 
 
 @dataclass(frozen=True)
@@ -46,11 +56,14 @@ class TrialData:
         Platform displacement, mm.
     cop : ndarray
         AP CoP, mm.
+    platform_unit : str
+        "mm" (translation) or "deg" (tilt); a tilt model's A_f is in rad/s per deg.
     """
 
     name: str
     platform: np.ndarray
     cop: np.ndarray
+    platform_unit: str = "mm"
 
 
 @dataclass(frozen=True)
@@ -75,6 +88,15 @@ class SubjectData:
     quiet: np.ndarray | None
     trials: tuple
     metadata: dict = field(default_factory=dict)
+
+    @property
+    def platform_unit(self) -> str:
+        """The platform unit shared by all trials ("mm" or "deg")."""
+        units = sorted({t.platform_unit for t in self.trials}) or ["mm"]
+        if len(units) > 1 or units[0] not in PLATFORM_UNITS:
+            raise PllswayInputError(f"subject {self.subject!r}: trials mix platform units "
+                                    f"{units}; one subject needs one unit (mm or deg)")
+        return units[0]
 
 
 @dataclass(frozen=True)
@@ -144,6 +166,10 @@ class SubjectFit:
     evaluation : Evaluation or None
         None when no simulatable model was identified.
     options : FitOptions
+    platform_unit : str
+        "mm" or "deg".
+    notes : list of str
+        Warnings about the data found before identification.
     """
 
     subject: str
@@ -152,11 +178,18 @@ class SubjectFit:
     measurements: list
     evaluation: Evaluation | None
     options: FitOptions
+    platform_unit: str = "mm"
+    notes: list = field(default_factory=list)
 
     @property
     def warnings(self) -> list:
-        """The identification's warnings."""
-        return list(self.identification.warnings)
+        """Data notes, then the identification's warnings."""
+        return list(self.notes) + list(self.identification.warnings)
+
+    @property
+    def trial_columns(self) -> tuple:
+        """Columns of this subject's trials.csv."""
+        return trial_columns(self.platform_unit)
 
     def model_dict(self) -> dict:
         """Contents of model.json (CONTRACT.md keys first, then extras)."""
@@ -178,9 +211,9 @@ class SubjectFit:
             "ar_sigma2_mm2": None if noise is None else float(noise.sigma2),
             "n_trials": int(idn.n_trials),
             "n_locked": int(idn.n_locked),
-            "warnings": list(idn.warnings),
-            "platform_unit": "mm",
-            "A_f_unit": "rad/s per mm",
+            "warnings": self.warnings,
+            "platform_unit": self.platform_unit,
+            "A_f_unit": f"rad/s per {self.platform_unit}",
             "lock_pct": float(ev.lock_pct) if ev else self.lock_pct,
             "E_theta_deg": _none_or_float(ev.E_theta_deg) if ev else None,
             "E_a_mm": _none_or_float(ev.E_a_mm) if ev else None,
@@ -207,7 +240,8 @@ class SubjectFit:
                 lam = 2 * (m.omega - 2 * np.pi * idn.f_q_hz) / (m.A_platform_mm * idn.A_f)
             rows.append({
                 "trial": m.name, "f_platform_hz": m.f_platform_hz,
-                "A_platform_mm": m.A_platform_mm, "phi_platform_rad": m.phi_platform_rad,
+                f"A_platform_{self.platform_unit}": m.A_platform_mm,
+                "phi_platform_rad": m.phi_platform_rad,
                 "f_cop_hz": m.f_cop_hz, "rho_max": m.rho_max, "locked": m.locked,
                 "theta_deg": m.theta_deg,
                 "B_mm": m.B_mm,
@@ -253,12 +287,17 @@ def fit_subject(data: SubjectData, options: FitOptions | None = None) -> Subject
     options = options or FitOptions()
     if not data.trials:
         raise PllswayInputError(f"subject {data.subject!r} has no trial to fit")
+    unit = data.platform_unit
     measurements: list[TrialMeasurement] = [
         measure_trial(t.platform, t.cop, data.fs, name=t.name, cop_band=options.cop_band,
                       platform_band=options.platform_band, lock=options.lock,
                       precision=options.precision)
         for t in data.trials
     ]
+    lo, hi = options.cop_band
+    notes = [f"trial {m.name}: the platform frequency {m.f_platform_hz:.4g} Hz lies outside "
+             f"the CoP search band {lo:g}-{hi:g} Hz, so it cannot lock; widen --cop-band"
+             for m in measurements if not lo <= m.f_platform_hz <= hi]
     idn: Identification = identify_paper(measurements, data.quiet, data.fs,
                                          options=options.paper)
     model = idn.model
@@ -268,7 +307,8 @@ def fit_subject(data: SubjectData, options: FitOptions | None = None) -> Subject
             model, [t.platform for t in data.trials], measurements, cop_band=options.cop_band,
             lock=options.lock, steady_state_fraction=options.steady_state_fraction)
     return SubjectFit(subject=data.subject, fs=data.fs, identification=idn,
-                      measurements=measurements, evaluation=evaluation, options=options)
+                      measurements=measurements, evaluation=evaluation, options=options,
+                      platform_unit=unit, notes=notes)
 
 
 def cohort_table(fits: list[SubjectFit]) -> list[dict]:

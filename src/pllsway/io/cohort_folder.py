@@ -103,10 +103,33 @@ def read_signal_csv(path, columns) -> tuple[dict, float]:
     return out, fs
 
 
-def read_platform_csv(path) -> tuple[np.ndarray, float]:
-    """Read a platform record (time_s, platform_mm) for `pllsway simulate`."""
-    cols, fs = read_signal_csv(path, ("time_s", "platform_mm"))
-    return cols["platform_mm"], fs
+def _platform_unit(path: Path) -> str:
+    """ "deg" when the header has platform_deg (a tilting platform), else "mm"."""
+    try:
+        with open(path, encoding="utf-8", errors="replace") as fh:
+            header = [c.strip() for c in fh.readline().split(",")]
+    except OSError:
+        return "mm"
+    if "platform_deg" in header and "platform_mm" in header:
+        raise PllswayInputError("both platform_mm and platform_deg: keep one", source=path,
+                                field="platform_deg")
+    return "deg" if "platform_deg" in header else "mm"
+
+
+def read_platform_csv(path) -> tuple[np.ndarray, float, str]:
+    """Read a platform record (time_s, platform_mm or platform_deg) for `pllsway simulate`.
+
+    Returns
+    -------
+    platform : ndarray
+    fs : float
+        Hz.
+    unit : str
+        "mm" or "deg".
+    """
+    unit = _platform_unit(Path(path))
+    cols, fs = read_signal_csv(path, ("time_s", f"platform_{unit}"))
+    return cols[f"platform_{unit}"], fs, unit
 
 
 def _read_toml(path: Path) -> dict:
@@ -142,9 +165,10 @@ def read_subject(folder) -> SubjectData:
         quiet = cols["cop_mm"]
     trials = []
     for p in trial_files:
-        cols, rates[str(p)] = read_signal_csv(p, ("time_s", "platform_mm", "cop_mm"))
-        trials.append(TrialData(name=p.stem[len("trial_"):], platform=cols["platform_mm"],
-                                cop=cols["cop_mm"]))
+        unit = _platform_unit(p)
+        cols, rates[str(p)] = read_signal_csv(p, ("time_s", f"platform_{unit}", "cop_mm"))
+        trials.append(TrialData(name=p.stem[len("trial_"):], platform=cols[f"platform_{unit}"],
+                                cop=cols["cop_mm"], platform_unit=unit))
     meta = _read_toml(folder / "subject.toml") if (folder / "subject.toml").exists() else {}
     return SubjectData(subject=folder.name, fs=_same_fs(rates, folder), quiet=quiet,
                        trials=tuple(trials), metadata=meta)
@@ -172,24 +196,32 @@ def _csv_text(columns: dict, fmt: str = "%.9g") -> str:
 def _toml_value(v) -> str:
     if isinstance(v, bool):
         return "true" if v else "false"
-    if isinstance(v, (int, float)):
-        return repr(float(v)) if isinstance(v, float) else str(v)
+    if isinstance(v, int):
+        return str(v)
+    if isinstance(v, float):
+        return repr(v) if np.isfinite(v) else ("nan" if np.isnan(v) else
+                                               ("inf" if v > 0 else "-inf"))
     if isinstance(v, (list, tuple)):
         return "[" + ", ".join(_toml_value(x) for x in v) + "]"
     s = str(v).replace("\\", "\\\\").replace('"', '\\"').replace("\n", "\\n")
     return f'"{s}"'
 
 
-def toml_text(meta: dict) -> str:
-    """Render a flat dictionary (values, and one level of tables) as TOML."""
-    flat = [f"{k} = {_toml_value(v)}" for k, v in meta.items() if not isinstance(v, dict)]
-    tables = []
+def _toml_key(k) -> str:
+    k = str(k)
+    return k if k and all(c.isalnum() or c in "_-" for c in k) else _toml_value(k)
+
+
+def toml_text(meta: dict, _prefix: str = "") -> str:
+    """Render a dictionary (nested dictionaries as tables) as TOML."""
+    lines = [f"{_toml_key(k)} = {_toml_value(v)}" for k, v in meta.items()
+             if not isinstance(v, dict)]
     for k, v in meta.items():
         if isinstance(v, dict):
-            tables.append(f"\n[{k}]")
-            tables += [f"{kk} = {_toml_value(vv)}" for kk, vv in v.items()
-                       if not isinstance(vv, dict)]
-    return "\n".join(flat + tables) + "\n"
+            name = f"{_prefix}.{_toml_key(k)}" if _prefix else _toml_key(k)
+            lines.append(f"\n[{name}]")
+            lines.append(toml_text(v, name).rstrip("\n"))
+    return "\n".join(x for x in lines if x != "") + "\n"
 
 
 def write_subject(folder, data: SubjectData, metadata: dict | None = None) -> None:
@@ -201,7 +233,8 @@ def write_subject(folder, data: SubjectData, metadata: dict | None = None) -> No
                           _csv_text({"time_s": t(data.quiet.size), "cop_mm": data.quiet}))
     for tr in data.trials:
         atomic_write_text(folder / f"trial_{tr.name}.csv", _csv_text(
-            {"time_s": t(tr.cop.size), "platform_mm": tr.platform, "cop_mm": tr.cop}))
+            {"time_s": t(tr.cop.size), f"platform_{tr.platform_unit}": tr.platform,
+             "cop_mm": tr.cop}))
     meta = dict(data.metadata)
     meta.update(metadata or {})
     if meta:

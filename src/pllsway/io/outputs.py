@@ -16,7 +16,7 @@ import math
 from pathlib import Path
 
 from .._validation import PllswayInputError
-from ..cohort import TABLE_COLUMNS, TRIAL_COLUMNS
+from ..cohort import TABLE_COLUMNS
 from .atomic import atomic_write_text
 
 __all__ = ["write_json", "write_csv", "write_fit_outputs", "prepare_output_dir", "json_text",
@@ -105,6 +105,6 @@ def write_fit_outputs(out_dir, fits, table_rows, run_info: dict) -> None:
     for fit in fits:
         sub = out_dir / fit.subject
         write_json(sub / "model.json", fit.model_dict())
-        write_csv(sub / "trials.csv", fit.trial_rows(), TRIAL_COLUMNS)
+        write_csv(sub / "trials.csv", fit.trial_rows(), fit.trial_columns)
     write_csv(out_dir / "table.csv", table_rows, TABLE_COLUMNS)
     write_json(out_dir / RUN_MARKER, run_info)

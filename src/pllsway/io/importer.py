@@ -1,0 +1,244 @@
+"""`pllsway import`: lab files of one subject -> one subject folder of a cohort.
+
+Each file is read by its reader (C3D, MATLAB, delimited text), cut into its parts
+(`pllsway.segment`), and written as quiet.csv and trial_<name>.csv, with subject.toml
+recording where each part came from. Rules, documented in docs/import.md:
+
+* a recording whose platform does not move (or that has no platform) is quiet standing;
+* otherwise `--segment auto` cuts it into the still part before motion (a quiet candidate)
+  and the steady moving part (the trial); `none` takes the whole file as the trial;
+  `START:END` takes that span (s) as the trial and what lies before it as quiet standing;
+* the subject's quiet.csv is the first quiet candidate: whole quiet files first, in the
+  order given, then pre-motion parts in the order given;
+* the stimulus frequency is measured on the platform; a file name that claims another
+  frequency is reported (stderr and subject.toml), never believed.
+"""
+
+from __future__ import annotations
+
+import re
+import shutil
+from dataclasses import dataclass, field
+from pathlib import Path
+
+from .._validation import PllswayInputError
+from .._version import __version__
+from ..cohort import SubjectData, TrialData
+from ..segment import DEFAULT_MIN_QUIET_S, segment_recording
+from .c3d import C3DOptions, read_c3d
+from .cohort_folder import write_subject
+from .delimited import DelimitedOptions, read_delimited
+from .matlab import MatOptions, read_mat
+from .recording import Recording, interpolate_gaps
+
+__all__ = ["ImportOptions", "ImportReport", "import_subject", "detect_format",
+           "DEFAULT_NAME_HZ"]
+
+#: Default pattern for a frequency in a file name: "0.5Hz", "0p75hz", "1hz".
+DEFAULT_NAME_HZ = r"(\d+(?:[.p]\d+)?)\s*hz"
+_SAFE = re.compile(r"[^A-Za-z0-9_.-]+")
+
+
+@dataclass(frozen=True)
+class ImportOptions:
+    """Options of `import_subject` (see the CLI for each)."""
+
+    fmt: str = "auto"
+    segment: object = "auto"
+    name_hz: str | None = DEFAULT_NAME_HZ
+    max_gap_s: float = 0.0
+    condition: str | None = None
+    delimited: DelimitedOptions = field(default_factory=DelimitedOptions)
+    mat: MatOptions = field(default_factory=MatOptions)
+    c3d: C3DOptions = field(default_factory=C3DOptions)
+
+
+@dataclass
+class ImportReport:
+    """What an import wrote and noticed."""
+
+    subject: str
+    folder: Path
+    trials: list = field(default_factory=list)
+    quiet_from: str | None = None
+    warnings: list = field(default_factory=list)
+
+
+def detect_format(path: Path) -> str:
+    """"c3d", "mat" or "csv" from the file's extension and first bytes."""
+    suffix = path.suffix.lower()
+    if suffix == ".c3d":
+        return "c3d"
+    if suffix == ".mat":
+        return "mat"
+    try:
+        head = path.read_bytes()[:128]
+    except OSError:
+        raise PllswayInputError("file not found", source=path) from None
+    if head.startswith(b"MATLAB") or head[:8] == b"\x89HDF\r\n\x1a\n":
+        return "mat"
+    if len(head) > 1 and head[1:2] == b"\x50":  # C3D: byte 2 of the header is 0x50
+        return "c3d"
+    return "csv"
+
+
+def _read(path: Path, opt: ImportOptions) -> list[Recording]:
+    fmt = detect_format(path) if opt.fmt == "auto" else opt.fmt
+    if fmt == "c3d":
+        return [read_c3d(path, opt.c3d)]
+    if fmt == "mat":
+        return read_mat(path, opt.mat)
+    if fmt == "csv":
+        return [read_delimited(path, opt.delimited)]
+    raise PllswayInputError(f"--format {fmt!r} must be auto, c3d, mat or csv")
+
+
+def _name_frequency(name: str, pattern: str | None):
+    if not pattern:
+        return None
+    pat, _, scale = pattern.partition("*")
+    m = re.search(pat, name, re.IGNORECASE)
+    if not m:
+        return None
+    try:
+        return float(m.group(1).replace("p", ".")) * (float(scale) if scale else 1.0)
+    except (ValueError, IndexError):
+        raise PllswayInputError(f"--name-hz {pattern!r}: the pattern needs one numeric group "
+                                f"and an optional *SCALE") from None
+
+
+def _parts(rec: Recording, mode, label: str):
+    """(quiet range or None, trial range or None, segmentation dict) of one recording."""
+    n = rec.cop_mm.size
+    if rec.platform is None:
+        return (0, n), None, {"rule": "no platform channel: quiet standing"}
+    if mode == "none":
+        seg = segment_recording(rec.platform, rec.fs)
+        if seg.trial is None:
+            return (0, n), None, seg.to_dict()
+        return None, (0, n), {**seg.to_dict(), "rule": "none: the whole file is the trial"}
+    if isinstance(mode, tuple):
+        a, b = (int(round(x * rec.fs)) for x in mode)
+        if b > n:
+            raise PllswayInputError(f"--segment end {mode[1]:g} s is past the end of the record "
+                                    f"({n / rec.fs:g} s)", source=rec.source)
+        quiet = (0, a) if a >= DEFAULT_MIN_QUIET_S * rec.fs else None
+        return quiet, (a, b), {"rule": f"manual {mode[0]:g}:{mode[1]:g} s"}
+    seg = segment_recording(rec.platform, rec.fs)
+    return seg.quiet, seg.trial, seg.to_dict()
+
+
+def _trial_name(label: str, used: set) -> str:
+    name = _SAFE.sub("_", label).strip("_") or "trial"
+    base, k = name, 2
+    while name in used:
+        name, k = f"{base}_{k}", k + 1
+    used.add(name)
+    return name
+
+
+def _clean(x, rec, role, max_gap_s, warnings):
+    filled, count = interpolate_gaps(x, rec.fs, max_gap_s, source=rec.source, field_name=role)
+    if count:
+        warnings.append(f"{rec.source}: {count} undefined {role} sample(s) interpolated "
+                        f"(gaps <= {max_gap_s:g} s)")
+    return filled
+
+
+@dataclass
+class _Collected:
+    """Parts gathered from the files, before they are written."""
+
+    quiet_whole: list = field(default_factory=list)
+    quiet_pre: list = field(default_factory=list)
+    trials: list = field(default_factory=list)
+    parts: dict = field(default_factory=dict)
+    units: set = field(default_factory=set)
+    used: set = field(default_factory=set)
+
+
+def _collect(rec: Recording, path: Path, label: str, options, report, got: _Collected):
+    q, t, seg = _parts(rec, options.segment, label)
+    cop = _clean(rec.cop_mm, rec, "cop", options.max_gap_s, report.warnings)
+    info = {"file": str(path), "fs_hz": rec.fs, **rec.provenance, "segmentation": seg}
+    if t is not None:
+        name = _trial_name(label, got.used)
+        plat = _clean(rec.platform, rec, "platform", options.max_gap_s, report.warnings)
+        got.units.add(rec.platform_unit)
+        got.trials.append(TrialData(name=name, platform=plat[t[0]:t[1]], cop=cop[t[0]:t[1]],
+                                    platform_unit=rec.platform_unit))
+        got.parts[f"trial_{name}"] = {**info, "samples": list(t)}
+        claimed = _name_frequency(path.name, options.name_hz)
+        measured = seg.get("freq_hz")
+        report.trials.append((name, measured, claimed))
+        if claimed and measured and abs(measured - claimed) > 0.05 * claimed:
+            report.warnings.append(
+                f"{path.name}: the name says {claimed:g} Hz but the platform moves at "
+                f"{measured:.3g} Hz (measured); the measured frequency is used")
+    if q is not None:
+        target = got.quiet_whole if t is None else got.quiet_pre
+        target.append((cop[q[0]:q[1]], rec.fs, {**info, "samples": list(q)}))
+
+
+def _check_collected(got: _Collected, folder: Path) -> float:
+    if len(got.units) > 1:
+        raise PllswayInputError(f"the files mix platform units {sorted(got.units)}: one "
+                                f"subject needs one unit")
+    if not got.trials:
+        raise PllswayInputError("no file has a moving platform: nothing to fit as a trial "
+                                "(check --platform-col / --segment)", source=folder)
+    rates = {round(fs, 6) for _, fs, _ in got.quiet_whole + got.quiet_pre}
+    rates |= {round(v["fs_hz"], 6) for v in got.parts.values()}
+    if len(rates) > 1:
+        raise PllswayInputError(f"the files have different sampling rates {sorted(rates)} Hz; "
+                                f"resample them to one rate", source=folder)
+    return float(rates.pop())
+
+
+def _write_swapped(folder: Path, data: SubjectData, meta: dict):
+    """Write beside the target, then swap: an interrupted import leaves the old folder or none."""
+    tmp = folder.with_name(f".{folder.name}.importing")
+    if tmp.exists():
+        shutil.rmtree(tmp)
+    write_subject(tmp, data, metadata=meta)
+    if folder.exists():
+        shutil.rmtree(folder)
+    tmp.rename(folder)
+
+
+def import_subject(files, subject: str, cohort, options: ImportOptions | None = None, *,
+                   force: bool = False) -> ImportReport:
+    """Read `files` of one subject and write `cohort/subject/` (see module docstring)."""
+    options = options or ImportOptions()
+    if not subject or _SAFE.search(subject) or subject in (".", ".."):
+        raise PllswayInputError(f"--subject {subject!r} must be letters, digits, '_', '-', '.'")
+    folder = Path(cohort) / subject
+    if folder.exists() and any(folder.iterdir()) and not force:
+        raise PllswayInputError("subject folder exists; pass --force to replace it",
+                                source=folder)
+    report = ImportReport(subject=subject, folder=folder)
+    got = _Collected()
+    for f in files:
+        path = Path(f)
+        recs = _read(path, options)
+        for i, rec in enumerate(recs):
+            label = path.stem if len(recs) == 1 else f"{path.stem}_{i + 1}"
+            _collect(rec, path, label, options, report, got)
+    fs = _check_collected(got, folder)
+    quiet = (got.quiet_whole + got.quiet_pre)[:1]
+    if quiet:
+        got.parts["quiet"] = quiet[0][2]
+        report.quiet_from = quiet[0][2]["file"]
+    else:
+        report.warnings.append("no quiet-standing part found: A_q, phi_q, g and the noise "
+                               "model will be undetermined")
+    meta = {"subject": subject, "importer": f"pllsway {__version__} import"}
+    if options.condition:
+        meta["condition"] = options.condition
+    if report.warnings:
+        meta["warnings"] = list(report.warnings)
+    meta["parts"] = got.parts
+    data = SubjectData(subject=subject, fs=fs, quiet=quiet[0][0] if quiet else None,
+                       trials=tuple(got.trials))
+    _write_swapped(folder, data, meta)
+    return report
