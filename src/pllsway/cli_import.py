@@ -62,14 +62,15 @@ def reader_options(func):
     return func
 
 
-def build_import_options(kw, *, segment="auto", name_hz=DEFAULT_NAME_HZ, max_gap=0.0,
-                         condition=None) -> ImportOptions:
+def build_import_options(kw, *, segment="auto", name_hz=DEFAULT_NAME_HZ, name_hz_scale=1.0,
+                         max_gap=0.0, condition=None) -> ImportOptions:
     """ImportOptions from the shared reader options."""
     sep = kw["sep"]
     if sep == "\\t":
         sep = "\t"
     return ImportOptions(
         fmt=kw["fmt"], segment=parse_segment(segment), name_hz=name_hz or None,
+        name_hz_scale=name_hz_scale,
         max_gap_s=max_gap, condition=condition,
         delimited=DelimitedOptions(
             sep=sep, skiprows=kw["skiprows"], encoding=kw["encoding"], time_col=kw["time_col"],
@@ -98,8 +99,10 @@ def register(main, handle_errors):
                   help="auto: cut still / moving parts from the platform; none: whole file "
                        "is the trial; START:END: the trial span in s.")
     @click.option("--name-hz", default=DEFAULT_NAME_HZ, show_default=True,
-                  help="Regex (one numeric group, optional *SCALE) for a frequency claimed "
-                       "by a file name, checked against the measured one; '' to skip.")
+                  help="Regex with one numeric group for a frequency claimed by a file "
+                       "name, checked against the measured one; '' to skip.")
+    @click.option("--name-hz-scale", type=float, default=1.0, show_default=True,
+                  help="Factor from the --name-hz number to Hz (f2 meaning 0.2 Hz: 0.1).")
     @click.option("--max-gap", type=float, default=0.0, show_default=True,
                   help="Longest run of undefined samples (s) to interpolate; longer fails.")
     @click.option("--condition", default=None, help="Condition recorded in subject.toml "
@@ -107,9 +110,11 @@ def register(main, handle_errors):
     @click.option("--force", is_flag=True, help="Replace an existing subject folder.")
     @reader_options
     @handle_errors
-    def import_cmd(files, subject, out, segment, name_hz, max_gap, condition, force, **kw):
+    def import_cmd(files, subject, out, segment, name_hz, name_hz_scale, max_gap, condition,
+                   force, **kw):
         """Turn lab files of one subject (C3D, MAT, delimited) into a cohort subject."""
-        options = build_import_options(kw, segment=segment, name_hz=name_hz, max_gap=max_gap,
+        options = build_import_options(kw, segment=segment, name_hz=name_hz,
+                                       name_hz_scale=name_hz_scale, max_gap=max_gap,
                                        condition=condition)
         report = import_subject(files, subject, out, options, force=force)
         for w in report.warnings:

@@ -46,6 +46,7 @@ class ImportOptions:
     fmt: str = "auto"
     segment: object = "auto"
     name_hz: str | None = DEFAULT_NAME_HZ
+    name_hz_scale: float = 1.0
     max_gap_s: float = 0.0
     condition: str | None = None
     delimited: DelimitedOptions = field(default_factory=DelimitedOptions)
@@ -93,18 +94,22 @@ def _read(path: Path, opt: ImportOptions) -> list[Recording]:
     raise PllswayInputError(f"--format {fmt!r} must be auto, c3d, mat or csv")
 
 
-def _name_frequency(name: str, pattern: str | None):
+def _name_frequency(name: str, pattern: str | None, scale: float = 1.0):
+    """The frequency a file name claims (Hz), by `pattern`'s first group times `scale`."""
     if not pattern:
         return None
-    pat, _, scale = pattern.partition("*")
-    m = re.search(pat, name, re.IGNORECASE)
+    try:
+        m = re.search(pattern, name, re.IGNORECASE)
+    except re.error as exc:
+        raise PllswayInputError(f"--name-hz {pattern!r} is not a regular expression ({exc})"
+                                ) from None
     if not m:
         return None
     try:
-        return float(m.group(1).replace("p", ".")) * (float(scale) if scale else 1.0)
+        return float(m.group(1).replace("p", ".")) * scale
     except (ValueError, IndexError):
-        raise PllswayInputError(f"--name-hz {pattern!r}: the pattern needs one numeric group "
-                                f"and an optional *SCALE") from None
+        raise PllswayInputError(f"--name-hz {pattern!r}: the pattern needs one numeric "
+                                f"group") from None
 
 
 def _parts(rec: Recording, mode, label: str):
@@ -168,7 +173,7 @@ def _collect(rec: Recording, path: Path, label: str, options, report, got: _Coll
         got.trials.append(TrialData(name=name, platform=plat[t[0]:t[1]], cop=cop[t[0]:t[1]],
                                     platform_unit=rec.platform_unit))
         got.parts[f"trial_{name}"] = {**info, "samples": list(t)}
-        claimed = _name_frequency(path.name, options.name_hz)
+        claimed = _name_frequency(path.name, options.name_hz, options.name_hz_scale)
         measured = seg.get("freq_hz")
         report.trials.append((name, measured, claimed))
         if claimed and measured and abs(measured - claimed) > 0.05 * claimed:

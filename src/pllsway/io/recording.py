@@ -23,6 +23,7 @@ TIME_TO_S = {"s": 1.0, "ms": 1e-3}
 _ANGLE_UNITS = {"deg": "deg", "degre": "deg", "degree": "deg", "degrees": "deg", "°": "deg"}
 _UNIT_WORDS = {**{u: u for u in LENGTH_TO_MM}, **{u: u for u in TIME_TO_S}, **_ANGLE_UNITS}
 _UNIT_PATTERN = re.compile(r"[\[(]\s*(?:en\s+)?([a-z°]+)\s*[\])]", re.IGNORECASE)
+_SUFFIX_PATTERN = re.compile(r"_(mm|cm|m|ms|s|deg)$", re.IGNORECASE)  # time_s, cop_mm
 
 
 @dataclass(frozen=True)
@@ -54,12 +55,13 @@ class Recording:
 
 
 def unit_from_header(name: str) -> str | None:
-    """The unit a column header names in brackets, e.g. "COPx[cm]" -> "cm", or None."""
+    """The unit a column header names: "COPx[cm]" -> "cm", "cop_mm" -> "mm"; else None."""
     for word in _UNIT_PATTERN.findall(str(name)):
         unit = _UNIT_WORDS.get(word.lower())
         if unit:
             return unit
-    return None
+    m = _SUFFIX_PATTERN.search(str(name).strip())
+    return m.group(1).lower() if m else None
 
 
 def resolve_unit(given: str | None, header: str, allowed, *, source, field_name) -> str:
