@@ -7,8 +7,9 @@ import pytest
 
 CORE = ["pllsway", "pllsway.sinusoids", "pllsway.noise", "pllsway.pll", "pllsway.identify",
         "pllsway.cohort", "pllsway.trials", "pllsway.evaluate", "pllsway.analytic",
-        "pllsway.synth", "pllsway.design"]
-FORBIDDEN = ["matplotlib", "click", "pandas", "tqdm", "pllsway.io", "pllsway.cli"]
+        "pllsway.synth", "pllsway.design", "pllsway.segment", "pllsway.quiet"]
+FORBIDDEN = ["matplotlib", "click", "pandas", "tqdm", "ezc3d", "h5py", "pllsway.io",
+             "pllsway.cli"]
 
 
 @pytest.mark.parametrize("module", CORE)

@@ -13,6 +13,8 @@ from .evaluate import Evaluation, evaluate_model
 from .identify import Identification, PaperOptions, identify_paper
 from .noise import ARNoise, fit_ar, yule_walker
 from .pll import PLLModel, SimulationResult
+from .quiet import QuietAnalysis, analyse_quiet
+from .segment import Segmentation, segment_recording
 from .sinusoids import Sinusoid, extract_sinusoid
 from .trials import LockCriterion, TrialMeasurement, measure_trial
 
@@ -22,5 +24,6 @@ __all__ = [
     "normalized_frequency", "residual_phase", "LockCriterion", "TrialMeasurement",
     "measure_trial", "Identification", "PaperOptions", "identify_paper", "Evaluation",
     "evaluate_model", "FitOptions", "SubjectData", "SubjectFit", "TrialData", "fit_subject",
-    "cohort_table", "__version__",
+    "cohort_table", "QuietAnalysis", "analyse_quiet", "Segmentation", "segment_recording",
+    "__version__",
 ]
