@@ -21,18 +21,12 @@ import numpy as np
 from ._validation import PllswayInputError
 from ._version import __version__
 from .cli_import import register as register_import_commands
-from .cohort import TABLE_COLUMNS, FitOptions, cohort_table, fit_subject
+from .cohort import TABLE_COLUMNS, FitOptions
 from .identify import PaperOptions
 from .io.atomic import atomic_write_text
-from .io.cohort_folder import read_cohort, read_platform_csv, read_subject, write_subject
-from .io.outputs import (
-    RUN_MARKER,
-    csv_text,
-    prepare_output_dir,
-    write_csv,
-    write_fit_outputs,
-    write_json,
-)
+from .io.cohort_folder import read_platform_csv, write_subject
+from .io.cohort_run import fit_cohort
+from .io.outputs import RUN_MARKER, csv_text, prepare_output_dir, write_json
 from .io.spec_table import demo_spec_path, read_spec_table
 from .pll import PLLModel
 from .sinusoids import DEFAULT_COP_BAND_HZ
@@ -119,39 +113,23 @@ def _int_option(value, name):
     return v
 
 
-def run_fit(cohort: Path, out: Path, options: FitOptions, *, force: bool, command: str):
-    """Fit every subject of `cohort` into `out`; returns (table rows, failures)."""
-    subjects = read_cohort(cohort)
-    prepare_output_dir(out, force=force)
-    fits, failures = [], []
-    for folder in _progress(subjects, "fitting"):
-        try:
-            fits.append(fit_subject(read_subject(folder), options))
-        except PllswayInputError as exc:
-            failures.append({"subject": folder.name, "error": str(exc)})
-    if not fits:
-        raise PllswayInputError(f"no subject could be fitted; first failure: "
-                                f"{failures[0]['error']}", source=cohort)
-    rows = cohort_table(fits)
-    run_info = {"pllsway_version": __version__, "command": command,
-                "cohort": str(cohort), "options": options.to_dict(),
-                "subjects": [f.subject for f in fits],
-                "failed": [f["subject"] for f in failures]}
-    write_fit_outputs(out, fits, rows, run_info)
-    errors = out / "errors.csv"
-    if failures:
-        write_csv(errors, failures, ("subject", "error"))
-    elif errors.exists():
-        errors.unlink()
-    return rows, failures
+def run_fit(cohort: Path, out: Path, options: FitOptions, *, force: bool, command: str,
+            resume: bool = False, max_gap: float = 0.0, drop_bad_trials: bool = False):
+    """Fit every subject of `cohort` into `out` (see `pllsway.io.cohort_run`)."""
+    return fit_cohort(cohort, out, options, force=force, resume=resume, max_gap_s=max_gap,
+                      drop_bad_trials=drop_bad_trials,
+                      progress=lambda items: _progress(items, "fitting"), command=command)
 
 
-def _report_failures(failures):
-    if failures:
-        for f in failures:
-            click.echo(f"pllsway: subject {f['subject']} failed: {f['error']}", err=True)
-        click.echo(f"pllsway: {len(failures)} subject(s) failed; see errors.csv", err=True)
-        sys.exit(EXIT_SOME_FAILED)
+def _report_failures(run):
+    """Print the failures; exit 3 when subjects failed on input, 1 on an internal error."""
+    if not run.failures:
+        return
+    for f in run.failures:
+        click.echo(f"pllsway: subject {f['subject']} failed: {f['error']}", err=True)
+    click.echo(f"pllsway: {len(run.failures)} subject(s) failed; see errors.csv", err=True)
+    internal = any(f["kind"] == "internal" for f in run.failures)
+    sys.exit(EXIT_INTERNAL if internal else EXIT_SOME_FAILED)
 
 
 band_option = click.option(
@@ -165,6 +143,15 @@ ar_option = click.option(
     help="AR noise order, or 'aic' to choose it by Akaike's criterion (up to 12).")
 force_option = click.option("--force", is_flag=True,
                             help="Write into an output folder that holds other files.")
+resume_option = click.option("--resume", is_flag=True,
+                             help="Fit only subjects whose outputs are missing, failed or "
+                                  "out of date (inputs, options or version changed).")
+gap_option = click.option("--max-gap", type=float, default=0.0, show_default=True,
+                          help="Interpolate runs of empty/NaN samples up to this many "
+                               "seconds (default: refuse them).")
+drop_option = click.option("--drop-bad-trials", is_flag=True,
+                           help="Leave out trial files that fail validation (recorded as a "
+                                "warning in model.json) instead of failing the subject.")
 
 
 @click.group(context_settings={"help_option_names": ["-h", "--help"]})
@@ -183,13 +170,22 @@ def main():
 @rho_option
 @ar_option
 @force_option
+@resume_option
+@gap_option
+@drop_option
 @handle_errors
-def fit(cohort, out, method, cop_band, rho_threshold, ar_order, force):
+def fit(cohort, out, method, cop_band, rho_threshold, ar_order, force, resume, max_gap,
+        drop_bad_trials):
     """Fit every subject of COHORT (folder format of CONTRACT.md) and print Table I."""
     options = _fit_options(method, cop_band, rho_threshold, ar_order)
-    rows, failures = run_fit(cohort, out, options, force=force, command="fit")
-    click.echo(format_table(rows))
-    _report_failures(failures)
+    if max_gap < 0:
+        raise PllswayInputError(f"--max-gap {max_gap:g} must be >= 0")
+    run = run_fit(cohort, out, options, force=force, command="fit", resume=resume,
+                  max_gap=max_gap, drop_bad_trials=drop_bad_trials)
+    click.echo(format_table(run.rows))
+    if run.resumed:
+        click.echo(f"resumed {len(run.resumed)} subject(s) from the previous run", err=True)
+    _report_failures(run)
 
 
 def run_synth(specs, out: Path, *, seed: int, fs: float, force: bool):
@@ -235,12 +231,11 @@ def demo(out, seed, force):
                                                     "command": "demo"}) + "\n")
     run_synth(read_spec_table(demo_spec_path()), out / "cohort", seed=seed, fs=100.0,
               force=True)
-    rows, failures = run_fit(out / "cohort", out / "fit", FitOptions(), force=True,
-                             command="demo")
+    run = run_fit(out / "cohort", out / "fit", FitOptions(), force=True, command="demo")
     click.echo("Table I of the demo cohort (method 'paper'):")
-    click.echo(format_table(rows))
+    click.echo(format_table(run.rows))
     click.echo(f"outputs in {out / 'fit'}; {time.perf_counter() - t0:.1f} s")
-    _report_failures(failures)
+    _report_failures(run)
 
 
 @main.command()

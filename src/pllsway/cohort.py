@@ -20,8 +20,8 @@ from .sinusoids import DEFAULT_COP_BAND_HZ, DEFAULT_PLATFORM_BAND_HZ
 from .trials import LockCriterion, TrialMeasurement, measure_trial
 
 __all__ = ["TrialData", "SubjectData", "FitOptions", "SubjectFit", "fit_subject",
-           "cohort_table", "TABLE_COLUMNS", "TRIAL_COLUMNS", "METHODS", "trial_columns",
-           "PLATFORM_UNITS"]
+           "cohort_table", "table_with_summary", "table_row_from_model", "TABLE_COLUMNS",
+           "TRIAL_COLUMNS", "METHODS", "trial_columns", "PLATFORM_UNITS"]
 
 METHODS = ("paper",)
 
@@ -81,6 +81,9 @@ class SubjectData:
     trials : tuple of TrialData
     metadata : dict
         Contents of subject.toml.
+    notes : tuple of str
+        What the reader noticed (dropped trials, interpolated gaps), carried into the
+        fit's warnings.
     """
 
     subject: str
@@ -88,6 +91,7 @@ class SubjectData:
     quiet: np.ndarray | None
     trials: tuple
     metadata: dict = field(default_factory=dict)
+    notes: tuple = ()
 
     @property
     def platform_unit(self) -> str:
@@ -130,6 +134,14 @@ class FitOptions:
     def __post_init__(self):
         if self.method not in METHODS:
             raise PllswayInputError(f"method={self.method!r} must be one of {METHODS}")
+        for name in ("cop_band", "platform_band"):
+            lo, hi = (float(x) for x in getattr(self, name))
+            if not (np.isfinite(lo) and np.isfinite(hi) and 0 < lo < hi):
+                flag = "--" + name.replace("_", "-")
+                raise PllswayInputError(f"{flag} {lo:g} {hi:g}: need 0 < LO < HI (Hz)")
+        if not 0 < self.steady_state_fraction <= 1:
+            raise PllswayInputError(
+                f"steady_state_fraction={self.steady_state_fraction!r} must lie in (0, 1]")
 
     def to_dict(self) -> dict:
         """Plain dictionary for model.json."""
@@ -295,9 +307,10 @@ def fit_subject(data: SubjectData, options: FitOptions | None = None) -> Subject
         for t in data.trials
     ]
     lo, hi = options.cop_band
-    notes = [f"trial {m.name}: the platform frequency {m.f_platform_hz:.4g} Hz lies outside "
-             f"the CoP search band {lo:g}-{hi:g} Hz, so it cannot lock; widen --cop-band"
-             for m in measurements if not lo <= m.f_platform_hz <= hi]
+    notes = list(data.notes) + [
+        f"trial {m.name}: the platform frequency {m.f_platform_hz:.4g} Hz lies outside the "
+        f"CoP search band {lo:g}-{hi:g} Hz, so it cannot lock; widen --cop-band"
+        for m in measurements if not lo <= m.f_platform_hz <= hi]
     idn: Identification = identify_paper(measurements, data.quiet, data.fs,
                                          options=options.paper)
     model = idn.model
@@ -312,13 +325,27 @@ def fit_subject(data: SubjectData, options: FitOptions | None = None) -> Subject
 
 
 def cohort_table(fits: list[SubjectFit]) -> list[dict]:
+    """Table I from fitted subjects (see `table_with_summary`)."""
+    return table_with_summary([f.table_row() for f in fits])
+
+
+def table_row_from_model(d: dict) -> dict:
+    """A subject's table.csv row rebuilt from its model.json (None becomes NaN)."""
+    def val(key):
+        v = d.get(key)
+        return float("nan") if v is None else float(v)
+
+    return {"subject": d["subject"], **{c: val(c) for c in TABLE_COLUMNS[1:]}}
+
+
+def table_with_summary(rows: list[dict]) -> list[dict]:
     """Table I: one row per subject, then a mean row and a standard-deviation row.
 
     The mean and the (sample, ddof = 1, as the paper's sigma row) standard deviation of
     each column are taken over the subjects for which the value is determined (NaN
     entries are left out).
     """
-    rows = [f.table_row() for f in fits]
+    rows = list(rows)
     mean = {"subject": "mean"}
     std = {"subject": "std"}
     for col in TABLE_COLUMNS[1:]:

@@ -7,4 +7,4 @@ from .cohort_folder import read_cohort, read_platform_csv, read_subject, write_s
 from .outputs import prepare_output_dir, write_csv, write_fit_outputs, write_json
 
 __all__ = ["read_cohort", "read_subject", "read_platform_csv", "write_subject",
-           "write_fit_outputs", "write_json", "write_csv", "prepare_output_dir"]
+           "fit_cohort", "write_json", "write_csv", "prepare_output_dir"]

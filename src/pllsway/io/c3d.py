@@ -250,6 +250,9 @@ def read_c3d(path, options: C3DOptions) -> Recording:
     rate = float(np.ravel(params["ANALOG"]["RATE"]["value"])[0])
     ap = _resample(sign * cop[axis] * LENGTH_TO_MM[punit], rate, options.fs_out)
     platform = unit = None
+    if options.platform_channel and options.platform_marker:
+        raise PllswayInputError("--platform-channel and --platform-marker conflict: give one",
+                                source=path)
     if options.platform_channel or options.platform_marker:
         platform, unit = _platform_signal(c3d, options, path, options.fs_out)
         n = min(platform.size, ap.size)

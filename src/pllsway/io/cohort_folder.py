@@ -11,6 +11,7 @@ is reported as a `PllswayInputError` naming the file and the field.
 
 from __future__ import annotations
 
+import difflib
 import tomllib
 from pathlib import Path
 
@@ -20,6 +21,7 @@ import pandas as pd
 from .._validation import PllswayInputError
 from ..cohort import SubjectData, TrialData
 from .atomic import atomic_write_text
+from .recording import interpolate_gaps
 
 __all__ = ["read_cohort", "read_subject", "read_signal_csv", "read_platform_csv",
            "write_subject", "UNIFORM_TOLERANCE"]
@@ -51,7 +53,45 @@ def _fs_from_time(t: np.ndarray, path: Path) -> float:
     return float(f"{fs:.10g}")
 
 
-def read_signal_csv(path, columns) -> tuple[dict, float]:
+def _check_header(header, columns, path):
+    if len(header) == 1 and len(columns) > 1:
+        for sep, name in ((";", "semicolons"), ("\t", "tabs"), ("|", "bars"), (" ", "spaces")):
+            if sep in header[0]:
+                raise PllswayInputError(
+                    f"the header is separated by {name}; the cohort format is comma separated "
+                    f"(convert it, or read it with pllsway import --sep)", source=path)
+    for col in columns:
+        if col not in header:
+            close = difflib.get_close_matches(col, header, n=1, cutoff=0.6)
+            hint = f"did you mean {close[0]!r}? " if close else ""
+            raise PllswayInputError(
+                f"missing column ({hint}the header has {', '.join(header) or 'nothing'}; "
+                f"expected {', '.join(columns)})", source=path, field=col)
+
+
+def _column_values(df, col, path, fs_hint, max_gap_s):
+    raw = df[col].astype(str).str.strip()
+    values = pd.to_numeric(raw, errors="coerce").to_numpy(float)
+    text = raw.to_numpy()
+    blank = text == ""
+    bad = np.isnan(values) & ~np.isin(np.char.lower(text.astype(str)), ["nan", "inf", "-inf"])
+    bad &= ~blank
+    if bad.any():
+        k = int(np.flatnonzero(bad)[0])
+        raise PllswayInputError(f"non-numeric value {text[k]!r} at row {k + 2}", source=path,
+                                field=col)
+    undefined = ~np.isfinite(values)
+    if undefined.any():
+        k = int(np.flatnonzero(undefined)[0])
+        if max_gap_s <= 0 or fs_hint is None:
+            raise PllswayInputError(
+                f"{int(undefined.sum())} empty, NaN or Inf value(s), the first at row {k + 2} "
+                f"(--max-gap S interpolates gaps up to S seconds)", source=path, field=col)
+        values, _ = interpolate_gaps(values, fs_hint, max_gap_s, source=path, field_name=col)
+    return values
+
+
+def read_signal_csv(path, columns, *, max_gap_s: float = 0.0) -> tuple[dict, float]:
     """Read a comma-separated record and return ({column: array}, fs in Hz).
 
     Parameters
@@ -60,10 +100,14 @@ def read_signal_csv(path, columns) -> tuple[dict, float]:
         The CSV file (one header line).
     columns : sequence of str
         Required columns, ``time_s`` first.
+    max_gap_s : float, optional
+        Interpolate runs of empty/NaN/Inf samples up to this length, s (default 0: refuse).
     """
     path = Path(path)
     if not path.is_file():
         raise PllswayInputError("file not found", source=path)
+    if path.stat().st_size == 0:
+        raise PllswayInputError("file is empty", source=path)
     try:
         df = pd.read_csv(path, sep=",", dtype=str, keep_default_na=False)
     except pd.errors.EmptyDataError:
@@ -71,36 +115,45 @@ def read_signal_csv(path, columns) -> tuple[dict, float]:
     except (pd.errors.ParserError, UnicodeDecodeError) as exc:
         first = str(exc).strip().splitlines()[0]
         raise PllswayInputError(f"cannot parse as CSV ({first})", source=path) from None
-    header = [c.strip() for c in df.columns]
+    header = [str(c).strip() for c in df.columns]
     df.columns = header
-    for col in columns:
-        if col not in header:
-            raise PllswayInputError(
-                f"missing column (the header has {', '.join(header) or 'nothing'}; "
-                f"expected {', '.join(columns)}, comma separated)", source=path, field=col)
+    _check_header(header, columns, path)
     if len(df) == 0:
         raise PllswayInputError("no data rows", source=path)
-    out = {}
-    for col in columns:
-        values = pd.to_numeric(df[col].str.strip(), errors="coerce").to_numpy(float)
-        raw = df[col].to_numpy()
-        bad = np.isnan(values) & ~np.isin(np.char.lower(raw.astype(str)), ["nan"])
-        if bad.any():
-            k = int(np.flatnonzero(bad)[0])
-            raise PllswayInputError(f"non-numeric value {raw[k]!r} at row {k + 2}",
-                                    source=path, field=col)
-        nonfinite = ~np.isfinite(values)
-        if nonfinite.any():
-            k = int(np.flatnonzero(nonfinite)[0])
-            raise PllswayInputError(
-                f"{int(nonfinite.sum())} NaN/Inf value(s), the first at row {k + 2}",
-                source=path, field=col)
-        out[col] = values
-    fs = _fs_from_time(out[columns[0]], path)
+    t = _column_values(df, columns[0], path, None, 0.0)
+    fs = _fs_from_time(t, path)
+    out = {columns[0]: t}
     for col in columns[1:]:
+        out[col] = _column_values(df, col, path, fs, max_gap_s)
         if np.ptp(out[col]) == 0:
-            raise PllswayInputError("signal is constant", source=path, field=col)
+            kind = "all zero" if not out[col].any() else "constant"
+            raise PllswayInputError(f"signal is {kind}", source=path, field=col)
     return out, fs
+
+
+#: Plausible peak-to-peak ranges (CoP and platform in mm, platform in deg). Outside them the
+#: unit is probably wrong: metres read as mm give a CoP spanning a fraction of a mm.
+MAGNITUDE_RANGES = {"cop_mm": (0.2, 1000.0), "platform_mm": (0.0, 1000.0),
+                    "platform_deg": (0.0, 90.0)}
+#: A platform spanning less than this (mm or deg) does not move.
+STILL_PTP = 0.1
+
+
+def check_magnitudes(cols: dict, path) -> None:
+    """Refuse magnitudes that suggest a wrong unit, and a platform that does not move."""
+    for col, (lo, hi) in MAGNITUDE_RANGES.items():
+        if col not in cols:
+            continue
+        span = float(np.ptp(cols[col]))
+        if col.startswith("platform") and span < STILL_PTP:
+            raise PllswayInputError(
+                f"the platform does not move (peak-to-peak {span:.3g}); a trial needs a "
+                f"moving platform (quiet standing goes in quiet.csv)", source=path, field=col)
+        if not lo <= span <= hi:
+            unit = col.rsplit("_", 1)[1]
+            raise PllswayInputError(
+                f"peak-to-peak {span:.3g} {unit} is implausible (expected {lo:g}-{hi:g} {unit}): "
+                f"is the unit wrong (metres or cm written as mm)?", source=path, field=col)
 
 
 def _platform_unit(path: Path) -> str:
@@ -149,29 +202,68 @@ def _same_fs(fs_values: dict, folder: Path) -> float:
     return float(next(iter(fs_values.values())))
 
 
-def read_subject(folder) -> SubjectData:
-    """Read one subject folder (quiet.csv, trial_*.csv, optional subject.toml)."""
+#: Fewest periods of the lowest CoP search frequency a trial must hold (the extraction's
+#: lags span one period, and a candidate frequency needs two cycles in the record).
+MIN_PERIODS = 2
+
+
+def _read_trial(p: Path, max_gap_s: float, lowest_hz):
+    unit = _platform_unit(p)
+    cols, fs = read_signal_csv(p, ("time_s", f"platform_{unit}", "cop_mm"), max_gap_s=max_gap_s)
+    check_magnitudes(cols, p)
+    n = cols["cop_mm"].size
+    if lowest_hz and n / fs < MIN_PERIODS / lowest_hz:
+        raise PllswayInputError(
+            f"the trial lasts {n / fs:.3g} s: fewer than {MIN_PERIODS} periods of the lowest "
+            f"CoP search frequency {lowest_hz:g} Hz ({MIN_PERIODS / lowest_hz:g} s needed)",
+            source=p, field="time_s")
+    trial = TrialData(name=p.stem[len("trial_"):], platform=cols[f"platform_{unit}"],
+                      cop=cols["cop_mm"], platform_unit=unit)
+    return trial, fs
+
+
+def read_subject(folder, *, max_gap_s: float = 0.0, lowest_hz: float | None = None,
+                 drop_bad_trials: bool = False) -> SubjectData:
+    """Read one subject folder (quiet.csv, trial_*.csv, optional subject.toml).
+
+    Parameters
+    ----------
+    folder : path-like
+    max_gap_s : float, optional
+        Interpolate runs of undefined samples up to this length, s (default: refuse).
+    lowest_hz : float, optional
+        Lowest CoP search frequency, Hz: a trial must hold `MIN_PERIODS` of its periods.
+    drop_bad_trials : bool, optional
+        Leave out a trial file that fails validation, with a note, instead of failing the
+        subject (a bad trial changes the science, so this is off by default).
+    """
     folder = Path(folder)
     if not folder.is_dir():
         raise PllswayInputError("subject folder not found", source=folder)
     trial_files = sorted(folder.glob("trial_*.csv"))
     if not trial_files:
         raise PllswayInputError("no trial_<name>.csv file", source=folder)
-    rates = {}
+    rates, notes, trials = {}, [], []
     quiet = None
     qpath = folder / "quiet.csv"
     if qpath.exists():
-        cols, rates[str(qpath)] = read_signal_csv(qpath, ("time_s", "cop_mm"))
+        cols, rates[str(qpath)] = read_signal_csv(qpath, ("time_s", "cop_mm"),
+                                                  max_gap_s=max_gap_s)
+        check_magnitudes(cols, qpath)
         quiet = cols["cop_mm"]
-    trials = []
     for p in trial_files:
-        unit = _platform_unit(p)
-        cols, rates[str(p)] = read_signal_csv(p, ("time_s", f"platform_{unit}", "cop_mm"))
-        trials.append(TrialData(name=p.stem[len("trial_"):], platform=cols[f"platform_{unit}"],
-                                cop=cols["cop_mm"], platform_unit=unit))
+        try:
+            trial, rates[str(p)] = _read_trial(p, max_gap_s, lowest_hz)
+            trials.append(trial)
+        except PllswayInputError as exc:
+            if not drop_bad_trials:
+                raise
+            notes.append(f"trial file {p.name} dropped (--drop-bad-trials): {exc.problem}")
+    if not trials:
+        raise PllswayInputError("every trial file was dropped", source=folder)
     meta = _read_toml(folder / "subject.toml") if (folder / "subject.toml").exists() else {}
     return SubjectData(subject=folder.name, fs=_same_fs(rates, folder), quiet=quiet,
-                       trials=tuple(trials), metadata=meta)
+                       trials=tuple(trials), metadata=meta, notes=tuple(notes))
 
 
 def read_cohort(folder) -> list[Path]:

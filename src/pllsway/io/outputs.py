@@ -16,10 +16,9 @@ import math
 from pathlib import Path
 
 from .._validation import PllswayInputError
-from ..cohort import TABLE_COLUMNS
 from .atomic import atomic_write_text
 
-__all__ = ["write_json", "write_csv", "write_fit_outputs", "prepare_output_dir", "json_text",
+__all__ = ["write_json", "write_csv", "prepare_output_dir", "json_text",
            "csv_text", "RUN_MARKER"]
 
 #: File that marks a folder as written by pllsway (it may then be overwritten).
@@ -97,14 +96,3 @@ def prepare_output_dir(path, *, force: bool = False) -> Path:
             source=path)
     path.mkdir(parents=True, exist_ok=True)
     return path
-
-
-def write_fit_outputs(out_dir, fits, table_rows, run_info: dict) -> None:
-    """Write every subject's model.json and trials.csv, then table.csv and the marker."""
-    out_dir = Path(out_dir)
-    for fit in fits:
-        sub = out_dir / fit.subject
-        write_json(sub / "model.json", fit.model_dict())
-        write_csv(sub / "trials.csv", fit.trial_rows(), fit.trial_columns)
-    write_csv(out_dir / "table.csv", table_rows, TABLE_COLUMNS)
-    write_json(out_dir / RUN_MARKER, run_info)
