@@ -1,10 +1,11 @@
-"""Readers and writers at the edge of pllsway: cohort folders, fit outputs, parameter tables.
+"""Readers and writers at the edge of pllsway: cohort folders, fit outputs, lab files.
 
 Nothing in the numerical core imports this package.
 """
 
 from .cohort_folder import read_cohort, read_platform_csv, read_subject, write_subject
-from .outputs import prepare_output_dir, write_csv, write_fit_outputs, write_json
+from .cohort_run import fit_cohort
+from .outputs import prepare_output_dir, write_csv, write_json
 
-__all__ = ["read_cohort", "read_subject", "read_platform_csv", "write_subject",
-           "fit_cohort", "write_json", "write_csv", "prepare_output_dir"]
+__all__ = ["read_cohort", "read_subject", "read_platform_csv", "write_subject", "fit_cohort",
+           "write_json", "write_csv", "prepare_output_dir"]
