@@ -37,15 +37,16 @@ def _fs_from_time(t: np.ndarray, path: Path) -> float:
     dt = np.diff(t)
     if np.any(dt <= 0):
         k = int(np.flatnonzero(dt <= 0)[0]) + 1
-        raise PllswayInputError(f"time does not increase at row {k + 1}", source=path,
+        raise PllswayInputError(f"time does not increase at line {k + 2}", source=path,
                                 field="time_s")
     step = float(np.median(dt))
     worst = float(np.max(np.abs(dt - step)))
     if worst > UNIFORM_TOLERANCE * step:
         k = int(np.argmax(np.abs(dt - step))) + 1
         raise PllswayInputError(
-            f"sampling is not uniform: interval at row {k + 1} is {dt[k - 1]:.6g} s against "
-            f"the median {step:.6g} s (tolerance {UNIFORM_TOLERANCE:.0%})",
+            f"sampling is not uniform: the interval ending at line {k + 2} is "
+            f"{dt[k - 1]:.6g} s against the median {step:.6g} s "
+            f"(tolerance {UNIFORM_TOLERANCE:.0%})",
             source=path, field="time_s")
     # the span of the record is a better estimate than one interval; time stamps carry a
     # few decimals, so fs is rounded to 10 significant digits (100.00000000000213 -> 100)
@@ -78,14 +79,14 @@ def _column_values(df, col, path, fs_hint, max_gap_s):
     bad &= ~blank
     if bad.any():
         k = int(np.flatnonzero(bad)[0])
-        raise PllswayInputError(f"non-numeric value {text[k]!r} at row {k + 2}", source=path,
+        raise PllswayInputError(f"non-numeric value {text[k]!r} at line {k + 2}", source=path,
                                 field=col)
     undefined = ~np.isfinite(values)
     if undefined.any():
         k = int(np.flatnonzero(undefined)[0])
         if max_gap_s <= 0 or fs_hint is None:
             raise PllswayInputError(
-                f"{int(undefined.sum())} empty, NaN or Inf value(s), the first at row {k + 2} "
+                f"{int(undefined.sum())} empty, NaN or Inf value(s), the first at line {k + 2} "
                 f"(--max-gap S interpolates gaps up to S seconds)", source=path, field=col)
         values, _ = interpolate_gaps(values, fs_hint, max_gap_s, source=path, field_name=col)
     return values

@@ -97,6 +97,7 @@ def fit_cohort(cohort, out, options: FitOptions, *, force=False, resume=False,
     """Fit every subject of `cohort` into `out` (see the module docstring)."""
     cohort, out = Path(cohort), Path(out)
     subjects = read_cohort(cohort)
+    created = not out.exists()
     prepare_output_dir(out, force=force or resume)
     _clean_stale(out)
     started = datetime.now(timezone.utc).isoformat(timespec="seconds")
@@ -129,6 +130,8 @@ def fit_cohort(cohort, out, options: FitOptions, *, force=False, resume=False,
             shutil.rmtree(out / folder.name, ignore_errors=True)
     if not rows:
         first = run.failures[0]["error"] if run.failures else "no subject"
+        if created:  # nothing to show: leave nothing behind
+            shutil.rmtree(out, ignore_errors=True)
         raise PllswayInputError(f"no subject could be fitted; first failure: {first}",
                                 source=cohort)
     run.rows = table_with_summary(rows)

@@ -29,6 +29,7 @@ from .c3d import C3DOptions, read_c3d
 from .cohort_folder import write_subject
 from .delimited import DelimitedOptions, read_delimited
 from .matlab import MatOptions, read_mat
+from .outputs import check_subject_id
 from .recording import Recording, interpolate_gaps
 
 __all__ = ["ImportOptions", "ImportReport", "import_subject", "detect_format",
@@ -215,8 +216,7 @@ def import_subject(files, subject: str, cohort, options: ImportOptions | None = 
                    force: bool = False) -> ImportReport:
     """Read `files` of one subject and write `cohort/subject/` (see module docstring)."""
     options = options or ImportOptions()
-    if not subject or _SAFE.search(subject) or subject in (".", ".."):
-        raise PllswayInputError(f"--subject {subject!r} must be letters, digits, '_', '-', '.'")
+    check_subject_id(subject, field="--subject")
     folder = Path(cohort) / subject
     if folder.exists() and any(folder.iterdir()) and not force:
         raise PllswayInputError("subject folder exists; pass --force to replace it",

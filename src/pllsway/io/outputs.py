@@ -13,12 +13,13 @@ import csv
 import io
 import json
 import math
+import re
 from pathlib import Path
 
 from .._validation import PllswayInputError
 from .atomic import atomic_write_text
 
-__all__ = ["write_json", "write_csv", "prepare_output_dir", "json_text",
+__all__ = ["write_json", "write_csv", "prepare_output_dir", "json_text", "check_subject_id",
            "csv_text", "RUN_MARKER"]
 
 #: File that marks a folder as written by pllsway (it may then be overwritten).
@@ -76,6 +77,22 @@ def csv_text(rows, columns) -> str:
 def write_csv(path, rows, columns) -> None:
     """Write dict rows as CSV, atomically."""
     atomic_write_text(path, csv_text(rows, columns))
+
+
+_SUBJECT_ID = re.compile(r"^[A-Za-z0-9_=+@-][A-Za-z0-9_.=+@-]*$")
+
+
+def check_subject_id(subject: str, *, source=None, field="subject") -> str:
+    """A subject id that is a plain folder name: no path separator, no '..', no leading dot.
+
+    Formula characters (= + - @) are allowed in the name; they are neutralised in CSV.
+    """
+    s = str(subject)
+    if not _SUBJECT_ID.match(s) or ".." in s or len(s) > 100:
+        raise PllswayInputError(
+            f"subject id {s!r} must be a plain name (letters, digits, _ . - = + @; no path "
+            f"separators or '..'; at most 100 characters)", source=source, field=field)
+    return s
 
 
 def prepare_output_dir(path, *, force: bool = False) -> Path:

@@ -22,6 +22,7 @@ import pandas as pd
 from .._validation import PllswayInputError
 from ..pll import PLLModel
 from ..synth import SubjectSpec, TrialSpec
+from .outputs import check_subject_id
 
 __all__ = ["read_spec_table", "demo_spec_path", "SPEC_COLUMNS"]
 
@@ -91,8 +92,9 @@ def read_spec_table(path) -> list[SubjectSpec]:
         if len(radii) not in (1, len(peaks)):
             raise PllswayInputError(f"row {i}: {len(radii)} radii for {len(peaks)} peaks",
                                     source=path, field="noise_peak_radius")
+        subject = check_subject_id(str(r["subject"]).strip(), source=f"{path}: row {i}")
         specs.append(SubjectSpec(
-            subject=str(r["subject"]).strip(), model=model, trials=_trials(r["trials"], path, i),
+            subject=subject, model=model, trials=_trials(r["trials"], path, i),
             noise_sd_mm=num["noise_sd_mm"], noise_peaks_hz=peaks,
             noise_peak_radius=radii if len(radii) > 1 else radii[0],
             noise_drift_pole=num["noise_drift_pole"],

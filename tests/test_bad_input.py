@@ -1,0 +1,246 @@
+"""A corpus of malformed inputs: each gives exit code 2, one line naming the file, no
+traceback, and nothing written."""
+
+import json
+import subprocess
+import sys
+
+import numpy as np
+import pytest
+
+from lab_files import write_c3d, write_mat_v5
+
+FS = 100.0
+
+
+def _signal_csv(columns: dict) -> str:
+    names = list(columns)
+    rows = zip(*[columns[c] for c in names])
+    return ",".join(names) + "\n" + "".join(",".join(f"{v:.6f}" for v in r) + "\n" for r in rows)
+
+
+def good_cohort(root):
+    """A valid one-subject cohort: 20 s quiet standing and one 30 s trial at 0.5 Hz."""
+    rng = np.random.default_rng(0)
+    sub = root / "cohort" / "S1"
+    sub.mkdir(parents=True)
+    tq = np.arange(2000) / FS
+    quiet = 3 * np.sin(2 * np.pi * 0.2 * tq) + rng.normal(0, 1, tq.size)
+    (sub / "quiet.csv").write_text(_signal_csv({"time_s": tq, "cop_mm": quiet}))
+    t = np.arange(3000) / FS
+    plat = 1.2 * np.sin(2 * np.pi * 0.5 * t)
+    cop = 2 * np.cos(2 * np.pi * 0.5 * t) + rng.normal(0, 1, t.size)
+    (sub / "trial_1.csv").write_text(_signal_csv({"time_s": t, "platform_mm": plat,
+                                                  "cop_mm": cop}))
+    return sub
+
+
+def edit_trial(fn):
+    """A case that rewrites trial_1.csv of the good cohort."""
+    def make(root):
+        sub = good_cohort(root)
+        path = sub / "trial_1.csv"
+        lines = path.read_text().splitlines()
+        path.write_text(fn(lines))
+        return ["fit", root / "cohort", "--out", root / "out"], "trial_1.csv", root / "out"
+    return make
+
+
+def edit_rows(row, col, value):
+    def fn(lines):
+        cells = lines[row].split(",")
+        cells[col] = value
+        lines[row] = ",".join(cells)
+        return "\n".join(lines) + "\n"
+    return edit_trial(fn)
+
+
+def column_values(col, func):
+    def fn(lines):
+        out = [lines[0]]
+        for i, line in enumerate(lines[1:]):
+            cells = line.split(",")
+            cells[col] = f"{func(i, float(cells[col])):.6f}"
+            out.append(",".join(cells))
+        return "\n".join(out) + "\n"
+    return edit_trial(fn)
+
+
+def fit_case(prepare, name):
+    def make(root):
+        sub = good_cohort(root)
+        prepare(root, sub)
+        return ["fit", root / "cohort", "--out", root / "out"], name, root / "out"
+    return make
+
+
+def model_case(change, name="model.json", raw=None):
+    def make(root):
+        d = {"tau_d_s": 0.2, "f_q_hz": 0.6, "A_q_mm": 0.5, "phi_q_rad": 0.0, "tau_f_s": 0.3,
+             "A_f": 6.0, "g": [1.0, 0.0, 0.0], "ar_coeffs": [], "ar_sigma2_mm2": 0.0}
+        change(d)
+        (root / "model.json").write_text(raw if raw is not None else json.dumps(d))
+        t = np.arange(1000) / FS
+        (root / "plat.csv").write_text(_signal_csv({"time_s": t,
+                                                    "platform_mm": np.sin(2 * np.pi * 0.5 * t)}))
+        return (["simulate", "--model", root / "model.json", "--platform", root / "plat.csv",
+                 "--out", root / "sim.csv"], name, root / "sim.csv")
+    return make
+
+
+def import_case(write, args, name):
+    def make(root):
+        path = write(root)
+        return (["import", path, "--subject", "X", "--out", root / "cohort", *args], name,
+                root / "cohort" / "X")
+    return make
+
+
+def _truncated_c3d(root):
+    write_c3d(root / "p.c3d")
+    (root / "cut.c3d").write_bytes((root / "p.c3d").read_bytes()[:1500])
+    return root / "cut.c3d"
+
+
+def _truncated_mat(root):
+    write_mat_v5(root / "g.mat", np.ones(100), np.ones((200, 1)), np.ones((200, 1)), FS)
+    (root / "cut.mat").write_bytes((root / "g.mat").read_bytes()[:150])
+    return root / "cut.mat"
+
+
+def _struct_mat(root):
+    import scipy.io
+
+    scipy.io.savemat(root / "s.mat", {"U": {"a": np.ones(3)}, "Y": np.ones((3, 1)), "fs": 100.0})
+    return root / "s.mat"
+
+
+def _csv_export(root):
+    t = np.arange(2000) / FS
+    (root / "e.csv").write_text(_signal_csv({"t_s": t, "p_mm": np.sin(t), "c_mm": np.cos(t)}))
+    return root / "e.csv"
+
+
+def _unitless_export(root):
+    t = np.arange(2000) / FS
+    (root / "u.csv").write_text(_signal_csv({"t": t, "cop": np.cos(t)}))
+    return root / "u.csv"
+
+
+def _mkdir(path):
+    path.mkdir(parents=True)
+
+
+def _no_trials(root, sub):
+    (sub / "trial_1.csv").unlink()
+
+
+def _other_rate(root, sub):
+    tq = np.arange(1000) / 50.0
+    (sub / "quiet.csv").write_text(_signal_csv({"time_s": tq, "cop_mm": np.sin(tq) * 3}))
+
+
+def _quiet_missing_column(root, sub):
+    (sub / "quiet.csv").write_text("time_s,cop\n0,1\n0.01,2\n")
+
+
+def _bad_toml(root, sub):
+    (sub / "subject.toml").write_text("age = = 3\n")
+
+
+def _occupied(root, sub):
+    (root / "out").mkdir()
+    (root / "out" / "notes.txt").write_text("mine")
+
+
+def _garbage(root, sub):
+    (sub / "trial_1.csv").write_bytes(b"\xff\xfe\x00\x81" * 200)
+
+
+def _remove(key):
+    return lambda d: d.pop(key)
+
+
+def _set(key, value):
+    return lambda d: d.update({key: value})
+
+
+CORPUS = {
+    "cohort folder missing": lambda root: (["fit", root / "nowhere", "--out", root / "out"],
+                                           "nowhere", root / "out"),
+    "cohort folder empty": lambda root: (_mkdir(root / "empty") or
+                                         ["fit", root / "empty", "--out", root / "out"],
+                                         "empty", root / "out"),
+    "subject without trials": fit_case(_no_trials, "S1"),
+    "empty file": edit_trial(lambda lines: ""),
+    "header only": edit_trial(lambda lines: lines[0] + "\n"),
+    "missing column": edit_trial(lambda lines: "\n".join(
+        [",".join(x.split(",")[:2]) for x in lines]) + "\n"),
+    "misspelled column": edit_trial(lambda lines: "\n".join(
+        [lines[0].replace("cop_mm", "cop_m")] + lines[1:]) + "\n"),
+    "wrong separator": edit_trial(lambda lines: "\n".join(x.replace(",", ";") for x in lines)),
+    "non-numeric value": edit_rows(50, 2, "abc"),
+    "NaN in a signal": edit_rows(80, 2, "nan"),
+    "Inf in a signal": edit_rows(81, 1, "inf"),
+    "empty cell": edit_rows(82, 2, ""),
+    "time not increasing": edit_rows(100, 0, "0.5"),
+    "time not uniform": column_values(0, lambda i, v: v * (1.0 if i < 1500 else 1.05)),
+    "rates differ between files": fit_case(_other_rate, "quiet.csv"),
+    "record too short": edit_trial(lambda lines: "\n".join(lines[:301]) + "\n"),
+    "constant signal": column_values(2, lambda i, v: 1.0),
+    "all-zero platform": column_values(1, lambda i, v: 0.0),
+    "platform does not move": column_values(1, lambda i, v: 0.01 * np.sin(i / 10)),
+    "metres read as mm": column_values(2, lambda i, v: v / 1000),
+    "absurdly large CoP": column_values(2, lambda i, v: v * 1000),
+    "quiet.csv missing column": fit_case(_quiet_missing_column, "quiet.csv"),
+    "both platform units": edit_trial(lambda lines: "\n".join(
+        [lines[0] + ",platform_deg"] + [x + ",0" for x in lines[1:]]) + "\n"),
+    "invalid subject.toml": fit_case(_bad_toml, "subject.toml"),
+    "binary garbage": fit_case(_garbage, "trial_1.csv"),
+    "conflicting band": lambda root: (good_cohort(root) and
+                                      ["fit", root / "cohort", "--out", root / "out",
+                                       "--cop-band", "1.0", "0.5"], "--cop-band", root / "out"),
+    "output folder holds other files": fit_case(_occupied, "out"),
+    "model.json missing key": model_case(_remove("A_f")),
+    "model.json wrong type": model_case(_set("tau_d_s", "0.2")),
+    "model.json negative tau_f": model_case(_set("tau_f_s", -0.2)),
+    "model.json A_f <= 0": model_case(_set("A_f", 0.0)),
+    "model.json truncated": model_case(lambda d: None, raw='{"tau_d_s": 0.2, "f_q'),
+    "model.json null g": model_case(_set("g", None)),
+    "truncated C3D": import_case(_truncated_c3d, ["--ap-axis", "x"], "cut.c3d"),
+    "truncated MAT": import_case(_truncated_mat, [], "cut.mat"),
+    "MAT struct": import_case(_struct_mat, [], "s.mat"),
+    "bad --segment syntax": import_case(_csv_export, ["--time-col", "t_s", "--cop-col", "c_mm",
+                                                      "--segment", "x:y"], "--segment"),
+    "unit missing": import_case(_unitless_export, ["--time-col", "t", "--cop-col", "cop",
+                                                   "--time-unit", "s"], "u.csv"),
+    "subject id escapes": lambda root: (["import", _csv_export(root), "--subject", "../evil",
+                                         "--out", root / "cohort", "--time-col", "t_s",
+                                         "--cop-col", "c_mm"], "--subject",
+                                        root / "evil"),
+}
+
+
+@pytest.mark.parametrize("case", sorted(CORPUS))
+def test_malformed_input(tmp_path, case):
+    args, name, must_not_exist = CORPUS[case](tmp_path)
+    before = sorted(p.relative_to(tmp_path) for p in tmp_path.rglob("*"))
+    proc = subprocess.run([sys.executable, "-m", "pllsway.cli", *map(str, args)],
+                          capture_output=True, text=True)
+    lines = proc.stderr.strip().splitlines()
+    assert proc.returncode == 2, (proc.returncode, proc.stderr)
+    assert len(lines) == 1, proc.stderr
+    assert name in lines[0], lines[0]
+    assert "Traceback" not in proc.stderr
+    after = sorted(p.relative_to(tmp_path) for p in tmp_path.rglob("*"))
+    assert after == before, "something was written"
+    if case != "output folder holds other files":
+        assert not must_not_exist.exists()
+    CORPUS_MESSAGES[case] = lines[0].replace(str(tmp_path), "<tmp>")
+
+
+CORPUS_MESSAGES: dict = {}
+
+
+def test_corpus_is_large_enough():
+    assert len(CORPUS) >= 30
