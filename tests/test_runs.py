@@ -1,0 +1,130 @@
+"""Cohort runs that are interrupted, resumed, or fed hostile names."""
+
+import csv
+import json
+import signal
+import subprocess
+import sys
+import time
+
+import pytest
+from click.testing import CliRunner
+
+from pllsway.cli import main
+
+
+@pytest.fixture(scope="module")
+def cohort(tmp_path_factory):
+    root = tmp_path_factory.mktemp("runs")
+    r = CliRunner().invoke(main, ["synth", "--out", str(root / "cohort"), "--seed", "5"])
+    assert r.exit_code == 0, r.output
+    ref = CliRunner().invoke(main, ["fit", str(root / "cohort"), "--out", str(root / "ref")])
+    assert ref.exit_code == 0, ref.output
+    return root
+
+
+def read_rows(path):
+    with open(path, newline="") as fh:
+        return list(csv.DictReader(fh))
+
+
+def outputs(folder):
+    """Every data file of a fit folder (the provenance file excluded), by relative path."""
+    return {str(p.relative_to(folder)): p.read_bytes() for p in sorted(folder.rglob("*"))
+            if p.is_file() and p.name != "pllsway-run.json"}
+
+
+def assert_complete(folder):
+    for p in folder.rglob("*"):
+        assert not p.name.endswith(".tmp"), f"temporary file left: {p}"
+        if p.suffix == ".json":
+            json.loads(p.read_text())
+        if p.name == "trials.csv":
+            rows = read_rows(p)
+            assert len(rows) == 4 and all(r["B_model_mm"] is not None for r in rows)
+
+
+@pytest.mark.parametrize("sig", [signal.SIGINT, signal.SIGKILL])
+def test_interrupted_run_leaves_no_partial_file_and_resumes(cohort, tmp_path, sig):
+    out = tmp_path / "out"
+    proc = subprocess.Popen([sys.executable, "-m", "pllsway.cli", "fit", str(cohort / "cohort"),
+                             "--out", str(out)], stdout=subprocess.DEVNULL,
+                            stderr=subprocess.PIPE)
+    deadline = time.time() + 60
+    while not (out / "S1" / "trials.csv").exists() and time.time() < deadline:
+        time.sleep(0.005)
+    proc.send_signal(sig)
+    _, err = proc.communicate(timeout=60)
+    assert proc.returncode != 0, "the run finished before it could be interrupted"
+    if sig == signal.SIGINT:
+        assert proc.returncode == 130 and b"interrupted" in err
+    assert not (out / "table.csv").exists()
+    assert_complete(out)
+    r = CliRunner().invoke(main, ["fit", str(cohort / "cohort"), "--out", str(out), "--resume"])
+    assert r.exit_code == 0, r.output
+    assert "resumed" in r.stderr
+    assert outputs(out) == outputs(cohort / "ref")
+
+
+def test_resume_refits_changed_inputs(cohort, tmp_path):
+    import shutil
+
+    shutil.copytree(cohort / "cohort", tmp_path / "cohort")
+    out = tmp_path / "out"
+    assert CliRunner().invoke(main, ["fit", str(tmp_path / "cohort"), "--out",
+                                     str(out)]).exit_code == 0
+    meta = tmp_path / "cohort" / "S2" / "subject.toml"
+    meta.write_text(meta.read_text() + "\nnote = \"edited\"\n")
+    r = CliRunner().invoke(main, ["fit", str(tmp_path / "cohort"), "--out", str(out), "--resume"])
+    assert r.exit_code == 0
+    run = json.loads((out / "pllsway-run.json").read_text())
+    assert "S2" not in run["resumed"] and "S1" in run["resumed"]
+
+
+def test_one_bad_subject_does_not_stop_the_others(cohort, tmp_path):
+    import shutil
+
+    shutil.copytree(cohort / "cohort", tmp_path / "cohort")
+    (tmp_path / "cohort" / "S3" / "trial_2.csv").write_text("time_s,platform_mm\n0,1\n")
+    out = tmp_path / "out"
+    r = CliRunner().invoke(main, ["fit", str(tmp_path / "cohort"), "--out", str(out)])
+    assert r.exit_code == 3
+    assert "subject S3 failed" in r.stderr and "trial_2.csv" in r.stderr
+    errors = read_rows(out / "errors.csv")
+    assert [e["subject"] for e in errors] == ["S3"] and errors[0]["kind"] == "input"
+    table = read_rows(out / "table.csv")
+    assert [t["subject"] for t in table] == ["S1", "S2", "S4", "S5", "S6", "S7", "S8", "S9",
+                                             "mean", "std"]
+    assert not (out / "S3").exists()
+    # an explicit option drops the bad trial instead, and says so in model.json
+    r = CliRunner().invoke(main, ["fit", str(tmp_path / "cohort"), "--out", str(out),
+                                  "--drop-bad-trials"])
+    assert r.exit_code == 0
+    model = json.loads((out / "S3" / "model.json").read_text())
+    assert model["n_trials"] == 3
+    assert any("trial_2.csv dropped" in w for w in model["warnings"])
+    assert not (out / "errors.csv").exists()
+
+
+def test_hostile_subject_names_are_neutralised(tmp_path):
+    import shutil
+
+    spec = tmp_path / "spec.csv"
+    header = ("subject,label,tau_d_s,f_q_hz,A_q_mm,phi_q_rad,tau_f_s,A_f,g1,g2,g3,noise_sd_mm,"
+              "noise_peaks_hz,noise_peak_radius,noise_drift_pole,trials\n")
+    row = ",F,0.2,0.6,0.5,0,0.5,6,2,0,0.3,0.8,0.4 0.9,0.99,0.9,0.45@1 0.55@1.2 0.7@1 0.8@1.4\n"
+    spec.write_text(header + "../escape" + row)
+    r = CliRunner().invoke(main, ["synth", str(spec), "--out", str(tmp_path / "c")])
+    assert r.exit_code == 2 and "must be a plain name" in r.stderr
+    assert not (tmp_path / "escape").exists()
+    spec.write_text(header + '"=HYPERLINK(""x"")"' + row)
+    r = CliRunner().invoke(main, ["synth", str(spec), "--out", str(tmp_path / "c")])
+    assert r.exit_code == 2  # quotes and parentheses are not allowed in a folder name
+    spec.write_text(header + "=SUM" + row)
+    assert CliRunner().invoke(main, ["synth", str(spec), "--out",
+                                     str(tmp_path / "c")]).exit_code == 0
+    r = CliRunner().invoke(main, ["fit", str(tmp_path / "c"), "--out", str(tmp_path / "o")])
+    assert r.exit_code == 0, r.output
+    first = (tmp_path / "o" / "table.csv").read_text().splitlines()[1]
+    assert first.startswith("'=SUM,")  # a spreadsheet shows the text, does not run it
+    shutil.rmtree(tmp_path / "c")
