@@ -9,9 +9,10 @@ Signal flow, all at the sampling rate fs (T = 1/fs):
   x_f(k) = (tau_f x_f(k-1) + T A_f x_d(k)) / (tau_f + T);
 * QS oscillator: unit amplitude, frequency omega = omega_q + x_f, phase integrated by the
   trapezoid rule, x_p = cos(phase). Backward Euler and the trapezoid rule are both implicit,
-  so x_d(k) depends on x_p(k): the scalar equation for the phase is solved exactly at each
-  sample by fixed-point iteration (its contraction factor is T^2 A_f |u| / (2 tau_f),
-  ~1e-3, so three iterations reach machine precision);
+  so x_d(k) depends on x_p(k): the scalar equation for the phase is solved at each sample
+  by fixed-point iteration from the previous phase (contraction factor
+  T^2 A_f |u| / (2 tau_f) ~ 1e-3: two corrections leave an error below 1e-9 rad). The
+  loop is compiled with numba (`pllsway._pll_kernel`) on first use;
 * smoothed frequency x_F: omega through a 4th-order Butterworth low-pass at 0.1 Hz (second
   order sections), started in its quiet-standing steady state x_F = omega_q;
 * envelope detector: x_A = H_L{(pi/2)|u_d|} with the same low-pass, started at 0 (eq. 20);
@@ -23,7 +24,6 @@ oscillator of eq. 3.
 
 from __future__ import annotations
 
-import math
 from dataclasses import asdict, dataclass, field, fields
 
 import numpy as np
@@ -32,7 +32,8 @@ from scipy.signal import butter, sosfilt, sosfilt_zi
 from ._validation import PllswayInputError, as_signal, check_fs
 from .noise import ARNoise
 
-__all__ = ["PLLModel", "SimulationResult", "smoothing_filter", "SMOOTHING_CUTOFF_HZ"]
+__all__ = ["PLLModel", "SimulationResult", "BatchResult", "simulate_batch", "smoothing_filter",
+           "SMOOTHING_CUTOFF_HZ"]
 
 #: Cut-off of the low-pass H_L used for x_F and x_A, Hz (paper: "for example ... 0.1 Hz").
 SMOOTHING_CUTOFF_HZ = 0.1
@@ -110,42 +111,87 @@ class SimulationResult:
                 for k, v in ((f.name, getattr(self, f.name)) for f in fields(self))}
 
 
-def _loop(ud: np.ndarray, fs: float, w_q: float, phi_q: float, tau_f: float, A_f: float):
-    """Integrate the loop sample by sample; returns (x_d, x_f, omega, phase).
+def _delay(U: np.ndarray, fs: float, tau_d) -> np.ndarray:
+    """u(t - tau_d) for each row, linear interpolation, the first value held before t = 0."""
+    B, n = U.shape
+    shift = np.asarray(tau_d, float).reshape(-1, 1) * fs * np.ones((B, 1))
+    pos = np.arange(n)[None, :] - shift
+    pos = np.clip(pos, 0.0, n - 1.0)
+    k0 = np.floor(pos).astype(np.int64)
+    k1 = np.minimum(k0 + 1, n - 1)
+    frac = pos - k0
+    rows = np.arange(B)[:, None]
+    return (1 - frac) * U[rows, k0] + frac * U[rows, k1]
 
-    A per-sample loop is unavoidable here: x_p(k) feeds back into x_d(k). It runs in plain
-    Python (about 20 ms per 12000 samples); batching and compilation belong to the speed work.
+
+def _loop(ud: np.ndarray, fs: float, w_q, phi_q, tau_f, A_f):
+    """Integrate the loop sample by sample (compiled kernel): (omega, phase), each (B, N)."""
+    from ._pll_kernel import loop_batch  # numba: imported on first simulation only
+
+    return loop_batch(ud, fs, w_q, phi_q, tau_f, A_f)
+
+
+@dataclass(frozen=True)
+class BatchResult:
+    """Signals of many simulations, each of shape (B, N) (see `SimulationResult`)."""
+
+    fs: float
+    u_delayed: np.ndarray
+    omega: np.ndarray
+    phase: np.ndarray
+    x_p: np.ndarray
+    x_F: np.ndarray
+    x_A: np.ndarray
+    a: np.ndarray
+    cop: np.ndarray
+    x_d: np.ndarray
+    x_f: np.ndarray
+
+    @property
+    def F(self) -> np.ndarray:
+        """Smoothed frequency x_F / 2 pi, Hz."""
+        return self.x_F / (2 * np.pi)
+
+
+def simulate_batch(models, U, fs) -> BatchResult:
+    """Simulate B cases at once: one model or B models, B platform signals of equal length.
+
+    Parameters
+    ----------
+    models : PLLModel or sequence of PLLModel
+        One model for every row, or one per row.
+    U : array_like, shape (B, N)
+        Platform signals, mm (deg for tilt).
+    fs : float
+        Sampling rate, Hz.
+
+    Returns
+    -------
+    BatchResult
+        Noise-free signals, row b for case b; row b equals ``models[b].simulate(U[b], fs)``.
     """
-    n = ud.size
-    T = 1.0 / fs
-    c1 = tau_f / (tau_f + T)
-    c2 = T * A_f / (tau_f + T)
-    x_d = np.empty(n)
-    x_f = np.empty(n)
-    omega = np.empty(n)
-    phase = np.empty(n)
-    ph = phi_q - w_q * T  # state at k = -1: quiet standing at omega_q
-    xf = 0.0
-    om = w_q
-    cos = math.cos
-    for k in range(n):
-        u = float(ud[k])
-        base = ph + 0.5 * T * (om + w_q + c1 * xf)
-        beta = 0.5 * T * c2 * u
-        p = base + beta * cos(ph)
-        p = base + beta * cos(p)
-        p = base + beta * cos(p)
-        p = base + beta * cos(p)
-        xp = cos(p)
-        xd = u * xp
-        xf = c1 * xf + c2 * xd
-        om = w_q + xf
-        ph = p
-        x_d[k] = xd
-        x_f[k] = xf
-        omega[k] = om
-        phase[k] = p
-    return x_d, x_f, omega, phase
+    fs = check_fs(fs)
+    U = np.asarray(U, dtype=float)
+    if U.ndim != 2 or U.shape[1] < 2 or not np.all(np.isfinite(U)):
+        raise PllswayInputError(f"U must be a finite (B, N) array with N >= 2, got {U.shape}")
+    B = U.shape[0]
+    models = [models] * B if isinstance(models, PLLModel) else list(models)
+    if len(models) != B:
+        raise PllswayInputError(f"{len(models)} models for {B} platform signals")
+    get = lambda name: np.array([getattr(m, name) for m in models], float)  # noqa: E731
+    w_q = 2 * np.pi * get("f_q_hz")
+    ud = _delay(U, fs, get("tau_d_s"))
+    omega, phase = _loop(ud, fs, w_q, get("phi_q_rad"), get("tau_f_s"), get("A_f"))
+    x_p = np.cos(phase)
+    x_d = ud * x_p
+    x_f = omega - w_q[:, None]
+    sos = smoothing_filter(fs)
+    zi = sosfilt_zi(sos)[:, None, :] * w_q[None, :, None]
+    x_F, _ = sosfilt(sos, omega, axis=-1, zi=zi)
+    x_A = sosfilt(sos, 0.5 * np.pi * np.abs(ud), axis=-1)
+    a = np.vstack([m.amplitude(x_A[b], x_F[b]) for b, m in enumerate(models)])
+    return BatchResult(fs=fs, u_delayed=ud, omega=omega, phase=phase, x_p=x_p, x_F=x_F,
+                       x_A=x_A, a=a, cop=a * x_p, x_d=x_d, x_f=x_f)
 
 
 @dataclass(frozen=True)
@@ -258,16 +304,8 @@ class PLLModel:
         u = as_signal(u, "u", min_length=2)
         n = u.size
         t = np.arange(n) / fs
-        ud = np.interp(t - self.tau_d_s, t, u, left=u[0])
-        x_d, x_f, omega, phase = _loop(ud, fs, self.omega_q, self.phi_q_rad, self.tau_f_s,
-                                       self.A_f)
-        sos = smoothing_filter(fs)
-        zi = sosfilt_zi(sos)
-        x_F, _ = sosfilt(sos, omega, zi=zi * self.omega_q)
-        x_A = sosfilt(sos, 0.5 * np.pi * np.abs(ud))
-        x_p = np.cos(phase)
-        a = self.amplitude(x_A, x_F)
-        cop = a * x_p
+        r = simulate_batch(self, u[None, :], fs)
+        cop = r.cop[0]
         d = None
         if noise:
             model = self.noise
@@ -276,9 +314,10 @@ class PLLModel:
             rng = seed if isinstance(seed, np.random.Generator) else np.random.default_rng(seed)
             d = model.synthesize(n, rng)
             cop = cop + d
-        return SimulationResult(fs=fs, time=t, u=u, u_delayed=ud, x_d=x_d, x_f=x_f,
-                                omega=omega, phase=phase, x_p=x_p, x_F=x_F, x_A=x_A, a=a,
-                                cop=cop, noise=d)
+        return SimulationResult(fs=fs, time=t, u=u, u_delayed=r.u_delayed[0], x_d=r.x_d[0],
+                                x_f=r.x_f[0], omega=r.omega[0], phase=r.phase[0],
+                                x_p=r.x_p[0], x_F=r.x_F[0], x_A=r.x_A[0], a=r.a[0], cop=cop,
+                                noise=d)
 
     def to_dict(self) -> dict:
         """The model's keys of model.json (plain floats; g a list or None)."""
