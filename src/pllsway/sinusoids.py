@@ -32,6 +32,7 @@ frequency therefore costs O(period) plus one DTFT, instead of the literal O(N^2)
 
 from __future__ import annotations
 
+import functools
 from dataclasses import asdict, dataclass
 
 import numpy as np
@@ -121,6 +122,66 @@ def _dtft(y: np.ndarray, w: np.ndarray) -> np.ndarray:
     return out
 
 
+def _dtft_spaced(y: np.ndarray, w0: float, dw: float, count: int) -> np.ndarray:
+    """DTFT at the equally spaced w0 + j dw, j < count, by a recurrence across frequencies.
+
+    Y_j = sum_k z_k r_k^j with z_k = y_k exp(-i w0 k) and r_k = exp(-i dw k): two complex
+    exponentials of length N instead of one per frequency.
+    """
+    k = np.arange(y.size)
+    v = y * np.exp(-1j * w0 * k)
+    r = np.exp(-1j * dw * k)
+    out = np.empty(count, dtype=complex)
+    for j in range(count):
+        out[j] = v.sum()
+        if j + 1 < count:
+            v *= r
+    return out
+
+
+@functools.lru_cache(maxsize=8)
+def _unit_roots(n: int) -> np.ndarray:
+    """exp(-2 pi i q / n) for q = 0..n-1 (read-only, cached per record length)."""
+    table = np.exp(-2j * np.pi * np.arange(n) / n)
+    table.setflags(write=False)
+    return table
+
+
+def _grid_correlation(y, bins, n_lags, ey_tail, normalization, Y):
+    """`_peak_correlation` on DFT bins m (w = 2 pi m / N), from lookup tables.
+
+    On the DFT grid every exponential is exp(-2 pi i q / N) for an integer q, so the
+    lag-sum terms, the rotations and the closed-form cos^2 sums are table look-ups instead
+    of transcendental evaluations.
+    """
+    n = y.size
+    table = _unit_roots(n)
+    L = int(n_lags.max())
+    j = np.arange(L)
+    m = bins[:, None]
+    prefix = np.zeros((bins.size, L), dtype=complex)
+    if L > 1:
+        prefix[:, 1:] = np.cumsum(y[: L - 1] * table[(m * np.arange(L - 1)) % n], axis=1)
+    c = np.real(np.conj(table[(m * j) % n]) * (Y[:, None] - prefix))
+    if normalization == "overlap":
+        M = (n - j)[None, :]
+        # sum_{k<M} cos^2(w k) = M/2 + Re[(1 - e^{2iwM}) / (1 - e^{2iw})] / 2
+        num = 1 - np.conj(table[(2 * m * M) % n])
+        den2 = 1 - np.conj(table[(2 * m) % n])
+        with np.errstate(divide="ignore", invalid="ignore"):
+            geo = np.where(np.abs(den2) > 1e-12, np.real(num / den2), M)
+        den = np.sqrt(ey_tail[None, :L] * (M / 2 + geo / 2))
+    else:
+        w = 2 * np.pi * bins / n
+        den = np.sqrt(ey_tail[0] * _cos2_sum(w, np.full(w.shape, n)))[:, None] * np.ones((1, L))
+    with np.errstate(divide="ignore", invalid="ignore"):
+        rho = np.where(den > 0, c / den, 0.0)
+    rho = np.clip(rho, -1.0, 1.0)
+    rho[j[None, :] >= n_lags[:, None]] = -np.inf
+    J = np.argmax(rho, axis=1)
+    return rho[np.arange(bins.size), J], J
+
+
 def _peak_correlation(y, w, Y, n_lags, ey_tail, normalization):
     """Peak of rho(j) over lags 0..n_lags-1 for each frequency in w.
 
@@ -169,27 +230,54 @@ def _evaluate(y, fs, freqs, Y, ey_tail, lags, normalization):
     return np.concatenate([p[0] for p in parts]), np.concatenate([p[1] for p in parts])
 
 
+def _refinement_candidates(y, fs, f_best, half, lo, hi):
+    """The 11 candidates f_best + linspace(-half, half) clipped to the band, and their DTFT.
+
+    Equally spaced candidates share one recurrence; a candidate clipped to a band edge is
+    replaced by the edge itself (evaluated directly).
+    """
+    grid = f_best + np.linspace(-half, half, _REFINE_POINTS)
+    inside = (grid >= lo) & (grid <= hi)
+    w = 2 * np.pi / fs
+    Y_all = _dtft_spaced(y, w * grid[0], w * (grid[1] - grid[0]), grid.size)
+    freqs, Y = list(grid[inside]), list(Y_all[inside])
+    for edge, outside in ((lo, grid < lo), (hi, grid > hi)):
+        if outside.any() and edge not in freqs:
+            freqs.append(edge)
+            Y.append(_dtft(y, np.array([w * edge]))[0])
+    order = np.argsort(freqs)
+    return np.asarray(freqs)[order], np.asarray(Y)[order]
+
+
 def _search_frequency(y, fs, lo, hi, precision, lags, normalization, ey_tail):
     """Grid search on the DFT grid inside [lo, hi], then step-wise refinement (eq. 7)."""
     n = y.size
     df = fs / n
     kmin, kmax = int(np.ceil(lo / df)), int(np.floor(hi / df))
     if kmax >= kmin:
-        freqs = np.arange(kmin, kmax + 1) * df
+        bins = np.arange(kmin, kmax + 1)
+        freqs = bins * df
         Y = np.fft.rfft(y)[kmin : kmax + 1]
+        n_lags = _lag_count(freqs, fs, n, lags)
+        # blocks of 16 neighbouring bins: each block's lag matrix is only as wide as its own
+        # longest period
+        block = int(np.clip(2_000_000 // max(1, int(n_lags.max())), 1, 16))
+        parts = [_grid_correlation(y, bins[i:i + block], n_lags[i:i + block], ey_tail,
+                                   normalization, Y[i:i + block])
+                 for i in range(0, bins.size, block)]
+        rho = np.concatenate([p[0] for p in parts])
+        J = np.concatenate([p[1] for p in parts])
     else:  # band narrower than one DFT bin: start from its centre
         freqs = np.array([(lo + hi) / 2])
         Y = _dtft(y, 2 * np.pi * freqs / fs)
-    rho, J = _evaluate(y, fs, freqs, Y, ey_tail, lags, normalization)
+        rho, J = _evaluate(y, fs, freqs, Y, ey_tail, lags, normalization)
     best = int(np.argmax(rho))
     f_best, rho_best, lag_best = freqs[best], rho[best], J[best]
     half = df
     while True:
         step = 2 * half / (_REFINE_POINTS - 1)
-        cand = np.clip(f_best + np.linspace(-half, half, _REFINE_POINTS), lo, hi)
-        cand = np.unique(cand)
-        rho, J = _evaluate(y, fs, cand, _dtft(y, 2 * np.pi * cand / fs), ey_tail, lags,
-                           normalization)
+        cand, Y = _refinement_candidates(y, fs, f_best, half, lo, hi)
+        rho, J = _evaluate(y, fs, cand, Y, ey_tail, lags, normalization)
         i = int(np.argmax(rho))
         if rho[i] >= rho_best:
             f_best, rho_best, lag_best = cand[i], rho[i], J[i]

@@ -92,6 +92,35 @@ def _column_values(df, col, path, fs_hint, max_gap_s):
     return values
 
 
+def _read_numeric(path: Path, columns):
+    """Fast path: a well-formed numeric file parsed straight to floats, else None.
+
+    Anything unusual (a missing column, text, an empty cell, NaN/Inf, a parse error) falls
+    back to the careful reader, which says exactly what and where.
+    """
+    try:
+        df = pd.read_csv(path, sep=",", dtype=float, engine="c", na_filter=False)
+    except (ValueError, pd.errors.ParserError, pd.errors.EmptyDataError, UnicodeDecodeError):
+        return None
+    df.columns = [str(c).strip() for c in df.columns]
+    if len(df) == 0 or any(c not in df.columns for c in columns):
+        return None
+    out = {c: df[c].to_numpy(float) for c in columns}
+    if not all(np.all(np.isfinite(v)) for v in out.values()):
+        return None
+    return out
+
+
+def _validated(cols: dict, columns, path, max_gap_s):
+    """Sampling and constancy checks shared by both readers."""
+    fs = _fs_from_time(cols[columns[0]], path)
+    for col in columns[1:]:
+        if np.ptp(cols[col]) == 0:
+            kind = "all zero" if not cols[col].any() else "constant"
+            raise PllswayInputError(f"signal is {kind}", source=path, field=col)
+    return cols, fs
+
+
 def read_signal_csv(path, columns, *, max_gap_s: float = 0.0) -> tuple[dict, float]:
     """Read a comma-separated record and return ({column: array}, fs in Hz).
 
@@ -109,6 +138,9 @@ def read_signal_csv(path, columns, *, max_gap_s: float = 0.0) -> tuple[dict, flo
         raise PllswayInputError("file not found", source=path)
     if path.stat().st_size == 0:
         raise PllswayInputError("file is empty", source=path)
+    fast = _read_numeric(path, columns)
+    if fast is not None:
+        return _validated(fast, columns, path, max_gap_s)
     try:
         df = pd.read_csv(path, sep=",", dtype=str, keep_default_na=False)
     except pd.errors.EmptyDataError:
@@ -126,10 +158,7 @@ def read_signal_csv(path, columns, *, max_gap_s: float = 0.0) -> tuple[dict, flo
     out = {columns[0]: t}
     for col in columns[1:]:
         out[col] = _column_values(df, col, path, fs, max_gap_s)
-        if np.ptp(out[col]) == 0:
-            kind = "all zero" if not out[col].any() else "constant"
-            raise PllswayInputError(f"signal is {kind}", source=path, field=col)
-    return out, fs
+    return _validated(out, columns, path, max_gap_s)
 
 
 #: Plausible peak-to-peak ranges (CoP and platform in mm, platform in deg). Outside them the
