@@ -47,8 +47,9 @@ def assert_complete(folder):
 @pytest.mark.parametrize("sig", [signal.SIGINT, signal.SIGKILL])
 def test_interrupted_run_leaves_no_partial_file_and_resumes(cohort, tmp_path, sig):
     out = tmp_path / "out"
+    # --jobs 1: a killed parent must not leave worker processes writing behind it
     proc = subprocess.Popen([sys.executable, "-m", "pllsway.cli", "fit", str(cohort / "cohort"),
-                             "--out", str(out)], stdout=subprocess.DEVNULL,
+                             "--out", str(out), "--jobs", "1"], stdout=subprocess.DEVNULL,
                             stderr=subprocess.PIPE)
     deadline = time.time() + 60
     while not (out / "S1" / "trials.csv").exists() and time.time() < deadline:
@@ -128,3 +129,19 @@ def test_hostile_subject_names_are_neutralised(tmp_path):
     first = (tmp_path / "o" / "table.csv").read_text().splitlines()[1]
     assert first.startswith("'=SUM,")  # a spreadsheet shows the text, does not run it
     shutil.rmtree(tmp_path / "c")
+
+
+def test_parallel_and_dask_runs_equal_the_serial_run(cohort, tmp_path):
+    serial, pool, dask_out = tmp_path / "serial", tmp_path / "pool", tmp_path / "dask"
+    assert CliRunner().invoke(main, ["fit", str(cohort / "cohort"), "--out", str(serial),
+                                     "--jobs", "1"]).exit_code == 0
+    assert CliRunner().invoke(main, ["fit", str(cohort / "cohort"), "--out", str(pool),
+                                     "--jobs", "2"]).exit_code == 0
+    from distributed import LocalCluster
+
+    with LocalCluster(n_workers=2, threads_per_worker=1, processes=True,
+                      dashboard_address=None) as cluster:
+        r = CliRunner().invoke(main, ["fit", str(cohort / "cohort"), "--out", str(dask_out),
+                                      "--scheduler", cluster.scheduler_address])
+    assert r.exit_code == 0, r.output
+    assert outputs(pool) == outputs(serial) == outputs(dask_out) == outputs(cohort / "ref")

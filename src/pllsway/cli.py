@@ -70,7 +70,9 @@ def _progress(items, desc):
         from tqdm import tqdm
     except ImportError:  # pragma: no cover - tqdm is a dependency
         return items
-    return tqdm(items, desc=desc, unit="subject", file=sys.stderr, disable=None, leave=False)
+    total = len(items) if hasattr(items, "__len__") else None
+    return tqdm(items, desc=desc, unit="subject", file=sys.stderr, disable=None, leave=False,
+                total=total)
 
 
 def format_table(rows) -> str:
@@ -114,10 +116,11 @@ def _int_option(value, name):
 
 
 def run_fit(cohort: Path, out: Path, options: FitOptions, *, force: bool, command: str,
-            resume: bool = False, max_gap: float = 0.0, drop_bad_trials: bool = False):
+            resume: bool = False, max_gap: float = 0.0, drop_bad_trials: bool = False,
+            jobs: int | None = None, scheduler: str | None = None):
     """Fit every subject of `cohort` into `out` (see `pllsway.io.cohort_run`)."""
     return fit_cohort(cohort, out, options, force=force, resume=resume, max_gap_s=max_gap,
-                      drop_bad_trials=drop_bad_trials,
+                      drop_bad_trials=drop_bad_trials, jobs=jobs, scheduler=scheduler,
                       progress=lambda items: _progress(items, "fitting"), command=command)
 
 
@@ -149,6 +152,10 @@ resume_option = click.option("--resume", is_flag=True,
 gap_option = click.option("--max-gap", type=float, default=0.0, show_default=True,
                           help="Interpolate runs of empty/NaN samples up to this many "
                                "seconds (default: refuse them).")
+jobs_option = click.option("--jobs", type=int, default=None,
+                           help="Worker processes (default: every core; 1: in this process).")
+scheduler_option = click.option("--scheduler", default=None, metavar="ADDRESS",
+                                help="Run the subjects on a Dask cluster (tcp://host:port).")
 drop_option = click.option("--drop-bad-trials", is_flag=True,
                            help="Leave out trial files that fail validation (recorded as a "
                                 "warning in model.json) instead of failing the subject.")
@@ -173,15 +180,21 @@ def main():
 @resume_option
 @gap_option
 @drop_option
+@jobs_option
+@scheduler_option
 @handle_errors
 def fit(cohort, out, method, cop_band, rho_threshold, ar_order, force, resume, max_gap,
-        drop_bad_trials):
+        drop_bad_trials, jobs, scheduler):
     """Fit every subject of COHORT (folder format of CONTRACT.md) and print Table I."""
     options = _fit_options(method, cop_band, rho_threshold, ar_order)
     if max_gap < 0:
         raise PllswayInputError(f"--max-gap {max_gap:g} must be >= 0")
+    if scheduler and jobs:
+        raise PllswayInputError("--jobs and --scheduler conflict: the Dask cluster decides "
+                                "how many workers run")
     run = run_fit(cohort, out, options, force=force, command="fit", resume=resume,
-                  max_gap=max_gap, drop_bad_trials=drop_bad_trials)
+                  max_gap=max_gap, drop_bad_trials=drop_bad_trials, jobs=jobs,
+                  scheduler=scheduler)
     click.echo(format_table(run.rows))
     if run.resumed:
         click.echo(f"resumed {len(run.resumed)} subject(s) from the previous run", err=True)

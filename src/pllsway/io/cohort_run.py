@@ -15,6 +15,7 @@ from __future__ import annotations
 
 import hashlib
 import json
+import os
 import shutil
 from dataclasses import dataclass, field
 from datetime import datetime, timezone
@@ -32,7 +33,7 @@ from ..cohort import (
 from .cohort_folder import read_cohort, read_subject
 from .outputs import RUN_MARKER, prepare_output_dir, write_csv, write_json
 
-__all__ = ["CohortRun", "fit_cohort", "input_hashes", "ERRORS_FILE"]
+__all__ = ["CohortRun", "fit_cohort", "input_hashes", "default_jobs", "ERRORS_FILE"]
 
 ERRORS_FILE = "errors.csv"
 
@@ -91,10 +92,103 @@ def _write_subject(out: Path, fit, hashes: dict) -> None:
     write_csv(sub / "trials.csv", fit.trial_rows(), fit.trial_columns)
 
 
+@dataclass(frozen=True)
+class _Task:
+    """One subject's work, sent to a worker process (plain, picklable values only)."""
+
+    folder: str
+    out: str
+    options: FitOptions
+    resume: bool
+    max_gap_s: float
+    drop_bad_trials: bool
+
+
+def _fit_one(task: _Task) -> dict:
+    """Fit and write one subject in a single BLAS thread (see `_fit_one_here`)."""
+    from threadpoolctl import threadpool_limits
+
+    # BLAS reductions split over threads round differently: with one thread everywhere,
+    # serial, process-pool and Dask runs give the same bytes (Dask workers run one thread)
+    with threadpool_limits(limits=1):
+        return _fit_one_here(task)
+
+
+def _fit_one_here(task: _Task) -> dict:
+    """Fit and write one subject; returns its row, or its failure. Runs in any process."""
+    folder, out = Path(task.folder), Path(task.out)
+    hashes = input_hashes(folder)
+    if task.resume:
+        row = _resumable_row(out / folder.name / "model.json", hashes, task.options)
+        if row is not None:
+            return {"subject": folder.name, "row": row, "resumed": True}
+    try:
+        data = read_subject(folder, max_gap_s=task.max_gap_s,
+                            lowest_hz=task.options.cop_band[0],
+                            drop_bad_trials=task.drop_bad_trials)
+        fit = fit_subject(data, task.options)
+        _write_subject(out, fit, hashes)
+        return {"subject": folder.name, "row": fit.table_row()}
+    except PllswayInputError as exc:
+        failure = {"subject": folder.name, "kind": "input", "error": str(exc)}
+    except Exception as exc:  # noqa: BLE001 - one subject's bug must not stop the others
+        failure = {"subject": folder.name, "kind": "internal",
+                   "error": f"internal error: {type(exc).__name__}: {exc}"}
+    shutil.rmtree(out / folder.name, ignore_errors=True)  # no stale outputs that look current
+    return {"subject": folder.name, "failure": failure}
+
+
+def _run_tasks(tasks, jobs, scheduler, progress):
+    """Results of `_fit_one` for every task, in task order (serial, process pool or Dask)."""
+    wrap = progress or (lambda items: items)
+    if scheduler:
+        try:
+            from distributed import Client, as_completed
+        except ImportError:
+            raise PllswayInputError("--scheduler needs the 'distributed' package "
+                                    "(pip install distributed)") from None
+        try:
+            client = Client(scheduler, timeout=30)
+        except (OSError, TimeoutError, ValueError) as exc:
+            raise PllswayInputError(f"cannot reach the Dask scheduler {scheduler!r} "
+                                    f"({exc})") from None
+        with client:
+            futures = client.map(_fit_one, tasks, pure=False)
+            for _ in wrap(as_completed(futures)):
+                pass
+            return client.gather(futures)
+    if jobs <= 1 or len(tasks) <= 1:
+        return [_fit_one(t) for t in wrap(tasks)]
+    import multiprocessing
+    from concurrent.futures import ProcessPoolExecutor
+
+    # spawned workers: no state inherited from the parent (threads, numba's thread pool)
+    ctx = multiprocessing.get_context("spawn")
+    with ProcessPoolExecutor(max_workers=jobs, mp_context=ctx) as pool:
+        return list(wrap(pool.map(_fit_one, tasks)))
+
+
+def default_jobs() -> int:
+    """Worker processes used by default: every core the process may run on."""
+    try:
+        return max(1, len(os.sched_getaffinity(0)))
+    except AttributeError:  # pragma: no cover - not Linux
+        return max(1, os.cpu_count() or 1)
+
+
 def fit_cohort(cohort, out, options: FitOptions, *, force=False, resume=False,
-               max_gap_s=0.0, drop_bad_trials=False, progress=None,
-               command="fit") -> CohortRun:
-    """Fit every subject of `cohort` into `out` (see the module docstring)."""
+               max_gap_s=0.0, drop_bad_trials=False, progress=None, command="fit",
+               jobs: int | None = None, scheduler: str | None = None) -> CohortRun:
+    """Fit every subject of `cohort` into `out` (see the module docstring).
+
+    Parameters
+    ----------
+    jobs : int, optional
+        Worker processes (default: every core). 1 fits in this process.
+    scheduler : str, optional
+        Address of a Dask scheduler; the subjects then run on its cluster. The results are
+        the same files, byte for byte, however the work is spread.
+    """
     cohort, out = Path(cohort), Path(out)
     subjects = read_cohort(cohort)
     created = not out.exists()
@@ -105,29 +199,20 @@ def fit_cohort(cohort, out, options: FitOptions, *, force=False, resume=False,
     write_json(out / RUN_MARKER, {"pllsway_version": __version__, "command": command,
                                   "cohort": str(cohort), "started_utc": started,
                                   "status": "running"})
+    jobs = default_jobs() if jobs is None else int(jobs)
+    if jobs < 1:
+        raise PllswayInputError(f"--jobs {jobs} must be >= 1")
+    tasks = [_Task(str(f), str(out), options, resume, float(max_gap_s), bool(drop_bad_trials))
+             for f in subjects]
     run = CohortRun()
     rows = []
-    for folder in (progress(subjects) if progress else subjects):
-        hashes = input_hashes(folder)
-        if resume:
-            row = _resumable_row(out / folder.name / "model.json", hashes, options)
-            if row is not None:
-                rows.append(row)
-                run.resumed.append(folder.name)
-                continue
-        try:
-            data = read_subject(folder, max_gap_s=max_gap_s, lowest_hz=options.cop_band[0],
-                                drop_bad_trials=drop_bad_trials)
-            fit = fit_subject(data, options)
-            _write_subject(out, fit, hashes)
-            rows.append(fit.table_row())
-        except PllswayInputError as exc:
-            run.failures.append({"subject": folder.name, "kind": "input", "error": str(exc)})
-        except Exception as exc:  # noqa: BLE001 - one subject's bug must not stop the others
-            run.failures.append({"subject": folder.name, "kind": "internal",
-                                 "error": f"internal error: {type(exc).__name__}: {exc}"})
-        if run.failures and run.failures[-1]["subject"] == folder.name:
-            shutil.rmtree(out / folder.name, ignore_errors=True)
+    for res in _run_tasks(tasks, jobs, scheduler, progress):
+        if "failure" in res:
+            run.failures.append(res["failure"])
+        else:
+            rows.append(res["row"])
+            if res.get("resumed"):
+                run.resumed.append(res["subject"])
     if not rows:
         first = run.failures[0]["error"] if run.failures else "no subject"
         if created:  # nothing to show: leave nothing behind
@@ -145,7 +230,7 @@ def fit_cohort(cohort, out, options: FitOptions, *, force=False, resume=False,
         "pllsway_version": __version__, "command": command, "cohort": str(cohort),
         "options": options.to_dict(), "started_utc": started,
         "finished_utc": datetime.now(timezone.utc).isoformat(timespec="seconds"),
-        "status": "finished", "subjects": [r["subject"] for r in rows],
-        "resumed": run.resumed,
+        "status": "finished", "jobs": jobs, "scheduler": scheduler,
+        "subjects": [r["subject"] for r in rows], "resumed": run.resumed,
         "failed": [f["subject"] for f in run.failures]})
     return run
