@@ -24,6 +24,7 @@ oscillator of eq. 3.
 
 from __future__ import annotations
 
+import functools
 from dataclasses import asdict, dataclass, field, fields
 
 import numpy as np
@@ -43,10 +44,18 @@ SMOOTHING_ORDER = 4
 _MODEL_KEYS = ("tau_d_s", "f_q_hz", "A_q_mm", "phi_q_rad", "tau_f_s", "A_f", "g")
 
 
+@functools.lru_cache(maxsize=16)
+def _smoothing_sos(fs: float, cutoff_hz: float, order: int) -> np.ndarray:
+    return butter(order, cutoff_hz, btype="low", fs=fs, output="sos")
+
+
 def smoothing_filter(fs: float, cutoff_hz: float = SMOOTHING_CUTOFF_HZ,
                      order: int = SMOOTHING_ORDER) -> np.ndarray:
-    """Second-order sections of the Butterworth low-pass H_L at `cutoff_hz` (Hz)."""
-    return butter(order, cutoff_hz, btype="low", fs=fs, output="sos")
+    """Second-order sections of the Butterworth low-pass H_L at `cutoff_hz` (Hz).
+
+    The design is cached per sampling rate (it costs more than filtering a trial).
+    """
+    return _smoothing_sos(float(fs), float(cutoff_hz), int(order)).copy()
 
 
 @dataclass(frozen=True)
@@ -153,6 +162,14 @@ class BatchResult:
         return self.x_F / (2 * np.pi)
 
 
+def _amplitudes(models, x_A, x_F, w_q):
+    """G of eq. 23 for every row at once (NaN rows where g is undetermined)."""
+    g = np.array([m.g if m.g is not None else (np.nan,) * 3 for m in models], float)
+    A_q = np.array([m.A_q_mm for m in models], float)[:, None]
+    dw = x_F - w_q[:, None]
+    return A_q + g[:, :1] * x_A + g[:, 1:2] * dw + g[:, 2:3] * x_A * dw
+
+
 def simulate_batch(models, U, fs) -> BatchResult:
     """Simulate B cases at once: one model or B models, B platform signals of equal length.
 
@@ -189,7 +206,7 @@ def simulate_batch(models, U, fs) -> BatchResult:
     zi = sosfilt_zi(sos)[:, None, :] * w_q[None, :, None]
     x_F, _ = sosfilt(sos, omega, axis=-1, zi=zi)
     x_A = sosfilt(sos, 0.5 * np.pi * np.abs(ud), axis=-1)
-    a = np.vstack([m.amplitude(x_A[b], x_F[b]) for b, m in enumerate(models)])
+    a = _amplitudes(models, x_A, x_F, w_q)
     return BatchResult(fs=fs, u_delayed=ud, omega=omega, phase=phase, x_p=x_p, x_F=x_F,
                        x_A=x_A, a=a, cop=a * x_p, x_d=x_d, x_f=x_f)
 
