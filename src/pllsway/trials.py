@@ -86,7 +86,12 @@ class TrialMeasurement:
     B_mm : float
         CoP amplitude at the platform frequency, mm.
     theta_rad : float
-        Phase shift theta, rad.
+        Phase shift theta, rad (from the lags of eq. 8: quantised to 2 pi f / fs).
+    theta_ls_rad : float
+        The same phase shift from least squares at the platform frequency (continuous,
+        FINDINGS.md: for optimisers, which would see a step function in theta_rad).
+    lock_p : float
+        Lock p-value (`pllsway.lock`), NaN until computed.
     """
 
     name: str
@@ -102,6 +107,8 @@ class TrialMeasurement:
     psi_cop_rad: float
     B_mm: float
     theta_rad: float
+    theta_ls_rad: float = float("nan")
+    lock_p: float = float("nan")
 
     @property
     def theta_deg(self) -> float:
@@ -118,6 +125,12 @@ class TrialMeasurement:
         d = asdict(self)
         d["theta_deg"] = self.theta_deg
         return d
+
+
+def ls_phase(y: np.ndarray, fs: float, f_hz: float) -> float:
+    """Phase (rad) of the least-squares sinusoid at f_hz in y, continuous in the data."""
+    k = np.arange(y.size)
+    return float(np.angle(np.sum((y - y.mean()) * np.exp(-2j * np.pi * f_hz * k / fs))))
 
 
 def measure_trial(platform, cop, fs, *, name: str = "", cop_band=DEFAULT_COP_BAND_HZ,
@@ -162,4 +175,5 @@ def measure_trial(platform, cop, fs, *, name: str = "", cop_band=DEFAULT_COP_BAN
         A_platform_mm=plat.amplitude, phi_platform_rad=plat.phase, rho_platform=plat.rho,
         f_cop_hz=search.freq, rho_max=search.rho, locked=locked, psi_cop_rad=at.phase,
         B_mm=at.amplitude, theta_rad=phase_shift(at.phase, plat.phase),
+        theta_ls_rad=phase_shift(ls_phase(cop, fs, plat.freq), ls_phase(platform, fs, plat.freq)),
     )

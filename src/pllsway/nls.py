@@ -1,0 +1,262 @@
+"""Identification by nonlinear least squares, method "nls": a consistent fit of eq. 15.
+
+The paper's chain (eq. 17-26) is a set of heuristics: A_f from a design rule (eq. 19),
+omega_q from a straight line through residual phases that really follow an arcsine which
+depends on the platform amplitude too, A_q read off the quiet trial. Here:
+
+* tau_d, F_q and A_f are fitted jointly to the locked trials' phase shifts with the full
+  eq. 15, theta_i = -asin(2 (omega_i - omega_q) / (A_i A_f)) - tau_d omega_i, on wrapped
+  residuals, within bounds, from a grid of starting points (the cost is multi-modal). The
+  phases are the continuous least-squares ones (`theta_ls_rad`): the lag phase of eq. 8
+  moves in steps of 2 pi f / fs, which an optimiser sees as a staircase. A trial outside
+  the model's hold-in range (|lambda| >= 1) adds a penalty, so the fit stays where every
+  locked trial can lock.
+* With four or more locked trials, A_q and g come from the trials' amplitudes B_i (eq. 23
+  with A_q as the intercept); otherwise A_q from the quiet trial at F_q (eq. 8-9) and g by
+  eq. 24-26. phi_q and the AR noise come from the quiet trial as in the paper.
+* Identifiability is reported: locked trials against free parameters, the rank and the
+  condition number of the Jacobian at the optimum, and which parameters trade off. A
+  parameter the data do not determine is None, with a plain-language warning.
+
+Any parameter can be fixed (`fixed`) or bounded (`bounds`) by the user.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+import numpy as np
+from scipy.optimize import least_squares
+
+from ._angles import wrap
+from ._validation import PllswayInputError
+from .identify import Identification, _gain_coefficients, _quiet_oscillator
+from .noise import DEFAULT_MAX_AR_ORDER
+
+__all__ = ["NLSOptions", "identify_nls", "PHASE_PARAMETERS", "DEFAULT_BOUNDS"]
+
+PHASE_PARAMETERS = ("tau_d_s", "f_q_hz", "A_f")
+
+#: Default bounds: delays up to 1 s, centre frequencies 0.05-3 Hz, loop gains 0.01-1000.
+DEFAULT_BOUNDS = {"tau_d_s": (0.0, 1.0), "f_q_hz": (0.05, 3.0), "A_f": (0.01, 1000.0)}
+
+_PENALTY = 10.0  # rad of residual per unit of |lambda| beyond 1
+_COND_LIMIT = 1e6  # Jacobian condition number above which parameters are called traded off
+
+
+@dataclass(frozen=True)
+class NLSOptions:
+    """Options of the "nls" fit.
+
+    Attributes
+    ----------
+    fixed : dict
+        Parameters held at a value, e.g. ``{"tau_d_s": 0.25}`` (keys of PHASE_PARAMETERS,
+        and tau_f_s, which the steady-state phases do not determine: eq. 17 otherwise).
+    bounds : dict
+        ``{key: (lo, hi)}`` replacing `DEFAULT_BOUNDS` entries.
+    f_q_starts : int
+        Starting values of F_q spread over the trials' frequency range (+-0.2 Hz).
+    ar_order, max_ar_order
+        Noise model order (AIC by default).
+    """
+
+    fixed: dict = field(default_factory=dict)
+    bounds: dict = field(default_factory=dict)
+    f_q_starts: int = 9
+    ar_order: int | str = "aic"
+    max_ar_order: int = DEFAULT_MAX_AR_ORDER
+
+    def __post_init__(self):
+        for key in list(self.fixed) + list(self.bounds):
+            if key == "tau_f_s" and key in self.fixed and key not in self.bounds:
+                if not float(self.fixed[key]) > 0:
+                    raise PllswayInputError(f"tau_f_s={self.fixed[key]!r} must be > 0")
+                continue
+            if key not in PHASE_PARAMETERS:
+                raise PllswayInputError(f"{key!r} cannot be fixed or bounded; the phase "
+                                        f"parameters are {', '.join(PHASE_PARAMETERS)}")
+        for key, (lo, hi) in self.bounds.items():
+            if not lo < hi:
+                raise PllswayInputError(f"bound {key}={lo:g}:{hi:g}: need lo < hi")
+
+    def bound(self, key):
+        """(lo, hi) of a parameter."""
+        return tuple(float(x) for x in self.bounds.get(key, DEFAULT_BOUNDS[key]))
+
+    def to_dict(self) -> dict:
+        """Plain dictionary for model.json."""
+        return {"fixed": {k: float(v) for k, v in sorted(self.fixed.items())},
+                "bounds": {k: list(self.bound(k)) for k in PHASE_PARAMETERS},
+                "f_q_starts": int(self.f_q_starts)}
+
+
+def _predict(tau_d, f_q, A_f, w, A):
+    """Model phase (rad) and lambda of each trial (eq. 15 plus the delay, eq. 29)."""
+    lam = 2 * (w - 2 * np.pi * f_q) / (A * A_f)
+    return -np.arcsin(np.clip(lam, -1.0, 1.0)) - tau_d * w, lam
+
+
+class _Problem:
+    """Residuals in the free parameters (tau_d, F_q, log A_f minus the fixed ones)."""
+
+    def __init__(self, theta, w, A, options: NLSOptions):
+        self.theta, self.w, self.A = theta, w, A
+        self.fixed = {k: float(v) for k, v in options.fixed.items() if k in PHASE_PARAMETERS}
+        self.free = [k for k in PHASE_PARAMETERS if k not in self.fixed]
+        lo, hi = [], []
+        for k in self.free:
+            a, b = options.bound(k)
+            if k == "A_f":
+                a, b = np.log(max(a, 1e-9)), np.log(b)
+            lo.append(a)
+            hi.append(b)
+        self.lo, self.hi = np.array(lo), np.array(hi)
+
+    def params(self, x):
+        p = dict(self.fixed)
+        for k, v in zip(self.free, x):
+            p[k] = float(np.exp(v)) if k == "A_f" else float(v)
+        return p
+
+    def residuals(self, x):
+        p = self.params(x)
+        pred, lam = _predict(p["tau_d_s"], p["f_q_hz"], p["A_f"], self.w, self.A)
+        over = np.maximum(np.abs(lam) - 1.0, 0.0)
+        return np.r_[wrap(self.theta - pred), _PENALTY * over]
+
+    def starts(self, n_f):
+        f = self.w / (2 * np.pi)
+        f_lo, f_hi = self.bound_of("f_q_hz")
+        grid_f = np.linspace(max(f_lo, f.min() - 0.2), min(f_hi, f.max() + 0.2), max(1, n_f))
+        out = []
+        for fq in grid_f:
+            dw = np.abs(self.w - 2 * np.pi * fq)
+            af_min = max(float(np.max(2 * dw / self.A)), 1e-2)
+            for tau in (0.1, 0.3):
+                for mult in (1.5, 5.0):
+                    cand = {"tau_d_s": tau, "f_q_hz": fq, "A_f": af_min * mult}
+                    x = [np.log(cand[k]) if k == "A_f" else cand[k] for k in self.free]
+                    out.append(np.clip(x, self.lo + 1e-9, self.hi - 1e-9))
+        return out
+
+    def bound_of(self, key):
+        if key in self.free:
+            i = self.free.index(key)
+            return self.lo[i], self.hi[i]
+        return self.fixed[key], self.fixed[key]
+
+
+def _fit_phases(problem: _Problem, n_starts: int):
+    best = None
+    for x0 in problem.starts(n_starts):
+        sol = least_squares(problem.residuals, x0, bounds=(problem.lo, problem.hi),
+                            method="trf", x_scale="jac", max_nfev=400)
+        if best is None or sol.cost < best.cost - 1e-12:
+            best = sol
+    return best
+
+
+def _identifiability(problem, sol, n_locked, warnings, details):
+    """Rank and condition of the Jacobian; warnings for what the data do not determine."""
+    J = sol.jac[:n_locked]  # phase residuals only (the penalty is zero at a valid optimum)
+    s = np.linalg.svd(J, compute_uv=False) if J.size else np.array([])
+    n_free = len(problem.free)
+    rank = int(np.sum(s > s.max() * 1e-8)) if s.size else 0
+    cond = float(s.max() / s.min()) if s.size and s.min() > 0 else float("inf")
+    details.update(n_free=n_free, dof=n_locked - n_free, jacobian_rank=rank,
+                   jacobian_cond=cond, cost=float(sol.cost))
+    traded = []
+    if rank < n_free or cond > _COND_LIMIT:
+        _, _, vt = np.linalg.svd(J)
+        weak = vt[-1]
+        traded = [problem.free[i] for i in np.argsort(-np.abs(weak)) if abs(weak[i]) > 0.3]
+        warnings.append(
+            f"{', '.join(traded)} trade off: the Jacobian of the phase fit has rank {rank} of "
+            f"{n_free} (condition {cond:.3g}); the data do not pin them down separately. "
+            f"Trials that spread lambda over -1..1 at two or more amplitudes would.")
+    elif n_locked == n_free:
+        warnings.append(f"{n_locked} locked trials for {n_free} phase parameters: the fit "
+                        f"passes through every phase, with no residual to judge it by; use "
+                        f"the bootstrap (--ci) for its uncertainty")
+    return traded
+
+
+def _amplitudes(locked, quiet, fs, f_q, options, warnings, details):
+    """A_q, phi_q, g and the noise model (see module docstring)."""
+    out = {"A_q_mm": None, "phi_q_rad": None, "g": None, "noise": None}
+    w_q = 2 * np.pi * f_q
+    if quiet is not None:
+        out["A_q_mm"], out["phi_q_rad"], out["noise"] = _quiet_oscillator(
+            np.asarray(quiet, float), fs, f_q, options, warnings, details)
+    if len(locked) >= 4:
+        A = np.array([t.A_platform_mm for t in locked])
+        dw = np.array([t.omega for t in locked]) - w_q
+        D = np.column_stack([np.ones_like(A), A, dw, A * dw])
+        coef, *_ = np.linalg.lstsq(D, np.array([t.B_mm for t in locked]), rcond=None)
+        if np.linalg.matrix_rank(D) == 4 and coef[0] >= 0:
+            details["A_q_source"] = "trial amplitudes (eq. 23 intercept)"
+            out["A_q_mm"], out["g"] = float(coef[0]), tuple(float(c) for c in coef[1:])
+            return out
+        warnings.append("the trial amplitudes do not give a non-negative A_q (eq. 23 "
+                        "intercept); A_q is taken from the quiet trial")
+    if out["A_q_mm"] is not None:
+        details["A_q_source"] = "quiet trial at F_q (eq. 8-9)"
+        out["g"] = _gain_coefficients(locked, out["A_q_mm"], w_q, warnings)
+    return out
+
+
+def identify_nls(trials, quiet=None, fs=None, *, options: NLSOptions | None = None
+                 ) -> Identification:
+    """Fit tau_d, F_q, A_f (eq. 15) and the amplitude model by least squares.
+
+    Parameters
+    ----------
+    trials : list of TrialMeasurement
+        The subject's trials; the locked ones are used.
+    quiet : ndarray, optional
+        Quiet-standing CoP, mm.
+    fs : float, optional
+        Sampling rate of `quiet`, Hz.
+    options : NLSOptions, optional
+
+    Returns
+    -------
+    Identification
+        method "nls"; undetermined parameters are None with warnings.
+    """
+    options = options or NLSOptions()
+    warnings: list[str] = []
+    details: dict = {"nls": options.to_dict()}
+    locked = [t for t in trials if t.locked]
+    empty = dict(tau_d_s=None, f_q_hz=None, A_q_mm=None, phi_q_rad=None, tau_f_s=None,
+                 A_f=None, g=None, noise=None)
+    w = np.array([t.omega for t in locked])
+    theta = np.array([t.theta_ls_rad if np.isfinite(t.theta_ls_rad) else t.theta_rad
+                      for t in locked])
+    A = np.array([t.A_platform_mm for t in locked])
+    problem = _Problem(theta, w, A, options)
+    n_free = len(problem.free)
+    if len(locked) < max(n_free, 1):
+        warnings.append(
+            f"{len(locked)} locked trial(s) for {n_free} free phase parameters "
+            f"({', '.join(problem.free)}): under-determined; fix some (--fix) or add trials")
+        return Identification("nls", n_trials=len(trials), n_locked=len(locked),
+                              warnings=warnings, details=details, **empty)
+    sol = _fit_phases(problem, options.f_q_starts) if n_free else None
+    p = problem.params(sol.x) if n_free else dict(problem.fixed)
+    traded = _identifiability(problem, sol, len(locked), warnings, details) if n_free else []
+    _, lam = _predict(p["tau_d_s"], p["f_q_hz"], p["A_f"], w, A)
+    details["lambda_range"] = [float(lam.min()), float(lam.max())]
+    out = dict(empty)
+    out.update({k: (None if k in traded else float(p[k])) for k in PHASE_PARAMETERS})
+    if "tau_f_s" in options.fixed:
+        out["tau_f_s"] = float(options.fixed["tau_f_s"])
+        details["tau_f_source"] = "fixed by the user"
+    else:
+        out["tau_f_s"] = float(np.max(1 / (2 * w)))  # eq. 17: not identifiable from phases
+        details["tau_f_source"] = "eq. 17 (the steady-state phase does not depend on tau_f)"
+    if out["f_q_hz"] is not None:
+        out.update(_amplitudes(locked, quiet, fs, out["f_q_hz"], options, warnings, details))
+    return Identification("nls", n_trials=len(trials), n_locked=len(locked),
+                          warnings=warnings, details=details, **out)
