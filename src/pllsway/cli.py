@@ -28,6 +28,7 @@ from .io.cohort_folder import read_platform_csv, write_subject
 from .io.cohort_run import fit_cohort
 from .io.outputs import RUN_MARKER, csv_text, prepare_output_dir, write_json
 from .io.spec_table import demo_spec_path, read_spec_table
+from .nls import NLSOptions
 from .pll import PLLModel
 from .sinusoids import DEFAULT_COP_BAND_HZ
 from .synth import synthesize_subject
@@ -98,11 +99,33 @@ def format_table(rows) -> str:
     return "\n".join(out)
 
 
-def _fit_options(method, cop_band, rho_threshold, ar_order) -> FitOptions:
+def _key_values(items, flag, parse):
+    out = {}
+    for item in items:
+        key, sep, value = item.partition("=")
+        if not sep:
+            raise PllswayInputError(f"{flag} {item!r} must be KEY=VALUE")
+        try:
+            out[key.strip()] = parse(value)
+        except ValueError:
+            raise PllswayInputError(f"{flag} {item!r}: {value!r} is not valid") from None
+    return out
+
+
+def _fit_options(method, cop_band, rho_threshold, ar_order, *, fix=(), bound=(),
+                 lock_test=None, lock_alpha=0.05, ci=False, replicates=200, level=0.95,
+                 seed=0) -> FitOptions:
     order = "aic" if ar_order == "aic" else _int_option(ar_order, "--ar-order")
+    if (fix or bound) and method != "nls":
+        raise PllswayInputError("--fix and --bound apply to --method nls only")
+    nls = NLSOptions(fixed=_key_values(fix, "--fix", float),
+                     bounds=_key_values(bound, "--bound",
+                                        lambda v: tuple(float(x) for x in v.split(":"))))
     return FitOptions(method=method, cop_band=tuple(cop_band),
                       lock=LockCriterion(rho_threshold=rho_threshold),
-                      paper=PaperOptions(ar_order=order))
+                      paper=PaperOptions(ar_order=order), nls=nls, lock_test=lock_test,
+                      lock_alpha=lock_alpha, replicates=replicates if ci else 0, level=level,
+                      seed=seed)
 
 
 def _int_option(value, name):
@@ -171,8 +194,26 @@ def main():
 @click.argument("cohort", type=click.Path(path_type=Path))
 @click.option("--out", "out", required=True, type=click.Path(path_type=Path),
               help="Output folder (model.json and trials.csv per subject, table.csv).")
-@click.option("--method", type=click.Choice(["paper"]), default="paper", show_default=True,
-              help="Identification method: 'paper' is eq. 17-26 as published.")
+@click.option("--method", type=click.Choice(["paper", "nls"]), default="paper",
+              show_default=True,
+              help="'paper': eq. 17-26 as published; 'nls': tau_d, F_q, A_f fitted jointly to "
+                   "eq. 15 (docs/nls.md).")
+@click.option("--fix", multiple=True, metavar="KEY=VALUE",
+              help="nls: hold a parameter (tau_d_s, f_q_hz, A_f, tau_f_s); repeatable.")
+@click.option("--bound", multiple=True, metavar="KEY=LO:HI",
+              help="nls: bounds of a parameter (tau_d_s, f_q_hz, A_f); repeatable.")
+@click.option("--lock-test", type=click.Choice(["paper", "pvalue"]), default=None,
+              help="Lock criterion: the paper's (default for paper) or the surrogate p-value "
+                   "(default for nls).")
+@click.option("--lock-alpha", type=float, default=0.05, show_default=True,
+              help="p-value below which a trial counts as locked (--lock-test pvalue).")
+@click.option("--ci", is_flag=True, help="Confidence intervals by parametric bootstrap.")
+@click.option("--replicates", type=int, default=200, show_default=True,
+              help="Bootstrap replicates (with --ci).")
+@click.option("--level", type=float, default=0.95, show_default=True,
+              help="Coverage of the intervals (with --ci).")
+@click.option("--seed", type=int, default=0, show_default=True,
+              help="Seed of the lock surrogates and the bootstrap.")
 @band_option
 @rho_option
 @ar_option
@@ -183,10 +224,13 @@ def main():
 @jobs_option
 @scheduler_option
 @handle_errors
-def fit(cohort, out, method, cop_band, rho_threshold, ar_order, force, resume, max_gap,
-        drop_bad_trials, jobs, scheduler):
+def fit(cohort, out, method, fix, bound, lock_test, lock_alpha, ci, replicates, level, seed,
+        cop_band, rho_threshold, ar_order, force, resume, max_gap, drop_bad_trials, jobs,
+        scheduler):
     """Fit every subject of COHORT (folder format of CONTRACT.md) and print Table I."""
-    options = _fit_options(method, cop_band, rho_threshold, ar_order)
+    options = _fit_options(method, cop_band, rho_threshold, ar_order, fix=fix, bound=bound,
+                           lock_test=lock_test, lock_alpha=lock_alpha, ci=ci,
+                           replicates=replicates, level=level, seed=seed)
     if max_gap < 0:
         raise PllswayInputError(f"--max-gap {max_gap:g} must be >= 0")
     if scheduler and jobs:

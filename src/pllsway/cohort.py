@@ -8,22 +8,27 @@ is the job of `pllsway.io`.
 
 from __future__ import annotations
 
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 
 import numpy as np
 
 from ._validation import PllswayInputError
 from ._version import __version__
+from .bootstrap import CI_KEYS, bootstrap_subject
 from .evaluate import DEFAULT_STEADY_STATE_FRACTION, Evaluation, evaluate_model
 from .identify import Identification, PaperOptions, identify_paper
-from .sinusoids import DEFAULT_COP_BAND_HZ, DEFAULT_PLATFORM_BAND_HZ
+from .lock import DEFAULT_SURROGATES, lock_pvalue
+from .nls import NLSOptions, identify_nls
+from .noise import fit_ar
+from .sinusoids import DEFAULT_COP_BAND_HZ, DEFAULT_PLATFORM_BAND_HZ, Sinusoid
 from .trials import LockCriterion, TrialMeasurement, measure_trial
 
 __all__ = ["TrialData", "SubjectData", "FitOptions", "SubjectFit", "fit_subject",
            "cohort_table", "table_with_summary", "table_row_from_model", "TABLE_COLUMNS",
            "TRIAL_COLUMNS", "METHODS", "trial_columns", "PLATFORM_UNITS"]
 
-METHODS = ("paper",)
+METHODS = ("paper", "nls")
+LOCK_TESTS = ("paper", "pvalue")
 
 #: Columns of table.csv (CONTRACT.md), the paper's Table I.
 TABLE_COLUMNS = ("subject", "tau_d_s", "f_q_hz", "A_q_mm", "tau_f_s", "A_f", "lock_pct",
@@ -32,7 +37,8 @@ TABLE_COLUMNS = ("subject", "tau_d_s", "f_q_hz", "A_q_mm", "tau_f_s", "A_f", "lo
 #: Columns of trials.csv (CONTRACT.md first, then extras), for a translating platform.
 TRIAL_COLUMNS = ("trial", "f_platform_hz", "A_platform_mm", "phi_platform_rad", "f_cop_hz",
                  "rho_max", "locked", "theta_deg", "B_mm", "theta_model_deg", "B_model_mm",
-                 "lambda", "rho_platform", "f_model_hz", "rho_model", "model_locked")
+                 "lambda", "rho_platform", "f_model_hz", "rho_model", "model_locked",
+                 "lock_p", "theta_ls_deg", "theta_model_lo_deg", "theta_model_hi_deg")
 
 #: Platform units: translation in mm, tilt in deg (CONTRACT.md).
 PLATFORM_UNITS = ("mm", "deg")
@@ -130,10 +136,27 @@ class FitOptions:
     paper: PaperOptions = field(default_factory=PaperOptions)
     precision: float = 1e-4
     steady_state_fraction: float = DEFAULT_STEADY_STATE_FRACTION
+    nls: NLSOptions = field(default_factory=NLSOptions)
+    lock_test: str | None = None
+    lock_alpha: float = 0.05
+    surrogates: int = DEFAULT_SURROGATES
+    seed: int = 0
+    replicates: int = 0
+    level: float = 0.95
 
     def __post_init__(self):
         if self.method not in METHODS:
             raise PllswayInputError(f"method={self.method!r} must be one of {METHODS}")
+        if self.lock_test is None:  # the paper's criterion for the paper's method
+            object.__setattr__(self, "lock_test", "paper" if self.method == "paper"
+                               else "pvalue")
+        if self.lock_test not in LOCK_TESTS:
+            raise PllswayInputError(f"lock_test={self.lock_test!r} must be one of {LOCK_TESTS}")
+        if not 0 < self.lock_alpha < 1:
+            raise PllswayInputError(f"--lock-alpha {self.lock_alpha:g} must lie in (0, 1)")
+        if self.replicates and (self.replicates < 2 or not 0 < self.level < 1):
+            raise PllswayInputError(f"--replicates {self.replicates} must be >= 2 and "
+                                    f"--level {self.level:g} in (0, 1)")
         for name in ("cop_band", "platform_band"):
             lo, hi = (float(x) for x in getattr(self, name))
             if not (np.isfinite(lo) and np.isfinite(hi) and 0 < lo < hi):
@@ -157,6 +180,10 @@ class FitOptions:
             "max_ar_order": int(self.paper.max_ar_order),
             "precision_hz": float(self.precision),
             "steady_state_fraction": float(self.steady_state_fraction),
+            "lock_test": self.lock_test, "lock_alpha": float(self.lock_alpha),
+            "lock_surrogates": int(self.surrogates), "seed": int(self.seed),
+            "nls": self.nls.to_dict(), "bootstrap_replicates": int(self.replicates),
+            "ci_level": float(self.level),
         }
 
 
@@ -182,6 +209,8 @@ class SubjectFit:
         "mm" or "deg".
     notes : list of str
         Warnings about the data found before identification.
+    ci : BootstrapResult or None
+        Bootstrap intervals, when asked for.
     """
 
     subject: str
@@ -192,6 +221,7 @@ class SubjectFit:
     options: FitOptions
     platform_unit: str = "mm"
     notes: list = field(default_factory=list)
+    ci: object = None
 
     @property
     def warnings(self) -> list:
@@ -232,6 +262,7 @@ class SubjectFit:
             "details": {k: _none_or_float(v) if isinstance(v, float) else v
                         for k, v in sorted(idn.details.items())},
             "options": self.options.to_dict(),
+            "ci": self.ci.to_dict() if self.ci is not None else None,
             "pllsway_version": __version__,
         }
 
@@ -246,7 +277,7 @@ class SubjectFit:
         idn = self.identification
         model_rows = self.evaluation.trials if self.evaluation else [None] * len(self.measurements)
         rows = []
-        for m, r in zip(self.measurements, model_rows):
+        for i, (m, r) in enumerate(zip(self.measurements, model_rows)):
             lam = float("nan")
             if idn.f_q_hz is not None and idn.A_f is not None:
                 lam = 2 * (m.omega - 2 * np.pi * idn.f_q_hz) / (m.A_platform_mm * idn.A_f)
@@ -263,8 +294,15 @@ class SubjectFit:
                 "f_model_hz": r.f_model_hz if r else float("nan"),
                 "rho_model": r.rho_model if r else float("nan"),
                 "model_locked": r.model_locked if r else False,
+                "lock_p": m.lock_p, "theta_ls_deg": float(np.degrees(m.theta_ls_rad)),
+                **self._trial_ci(i),
             })
         return rows
+
+    def _trial_ci(self, i: int) -> dict:
+        iv = self.ci.intervals.get(f"theta_model_deg[{i}]") if self.ci is not None else None
+        return {"theta_model_lo_deg": iv[0] if iv else float("nan"),
+                "theta_model_hi_deg": iv[1] if iv else float("nan")}
 
     def table_row(self) -> dict:
         """This subject's row of table.csv."""
@@ -284,13 +322,52 @@ class SubjectFit:
         }
 
 
-def fit_subject(data: SubjectData, options: FitOptions | None = None) -> SubjectFit:
-    """Measure, identify and evaluate one subject.
+def _lock_pvalues(measurements, data, options):
+    """lock_p of every trial against the AR model of the whole quiet record (`pllsway.lock`).
+
+    With the p-value test, locked means: the CoP's own frequency matches the platform's (the
+    paper's frequency criterion: the oscillator follows the platform) and lock_p < alpha
+    (the component is beyond the subject's noise), in place of the paper's rho_max > 0.2.
+    """
+    if data.quiet is None:
+        return measurements
+    noise = fit_ar(data.quiet - data.quiet.mean(), "aic")
+    lo, hi = options.cop_band
+    out = []
+    for i, (m, t) in enumerate(zip(measurements, data.trials)):
+        p = lock_pvalue(t.cop, data.fs, m.f_platform_hz, noise,
+                        n_surrogates=options.surrogates, rng=np.random.default_rng(
+                            [options.seed, 7919, i]))
+        locked = m.locked
+        if options.lock_test == "pvalue":
+            same_f = abs(m.f_platform_hz - m.f_cop_hz) < options.lock.tolerance_hz(data.fs, m.n)
+            locked = bool(p < options.lock_alpha and same_f and lo <= m.f_platform_hz <= hi)
+        out.append(replace(m, lock_p=p, locked=locked))
+    return out
+
+
+def _identify(measurements, data, options) -> Identification:
+    if options.method == "nls":
+        nls = options.nls
+        if nls.ar_order != options.paper.ar_order:
+            nls = replace(nls, ar_order=options.paper.ar_order)
+        return identify_nls(measurements, data.quiet, data.fs, options=nls)
+    return identify_paper(measurements, data.quiet, data.fs, options=options.paper)
+
+
+def fit_subject(data: SubjectData, options: FitOptions | None = None, *, platforms=None,
+                progress=None) -> SubjectFit:
+    """Measure, identify and evaluate one subject (and bootstrap it when asked).
 
     Parameters
     ----------
     data : SubjectData
     options : FitOptions, optional
+    platforms : list of TrialMeasurement, optional
+        Earlier measurements of the same platform signals, whose platform sinusoids and lock
+        decisions are re-used (a bootstrap replicate is conditional on the data's locks).
+    progress : callable, optional
+        Wraps the bootstrap's replicate range (a progress bar).
 
     Returns
     -------
@@ -300,28 +377,56 @@ def fit_subject(data: SubjectData, options: FitOptions | None = None) -> Subject
     if not data.trials:
         raise PllswayInputError(f"subject {data.subject!r} has no trial to fit")
     unit = data.platform_unit
+    known = [None] * len(data.trials) if platforms is None else [
+        Sinusoid(freq=m.f_platform_hz, amplitude=m.A_platform_mm, phase=m.phi_platform_rad,
+                 rho=m.rho_platform, lag=0, snr_db=float("nan"), fs=m.fs, n=m.n)
+        for m in platforms]
     measurements: list[TrialMeasurement] = [
         measure_trial(t.platform, t.cop, data.fs, name=t.name, cop_band=options.cop_band,
                       platform_band=options.platform_band, lock=options.lock,
-                      precision=options.precision)
-        for t in data.trials
+                      precision=options.precision, platform_sinusoid=k)
+        for t, k in zip(data.trials, known)
     ]
+    if platforms is None:
+        measurements = _lock_pvalues(measurements, data, options)
+    else:  # a bootstrap replicate keeps the data's lock decisions (conditional bootstrap)
+        measurements = [replace(m, locked=k.locked, lock_p=k.lock_p)
+                        for m, k in zip(measurements, platforms)]
     lo, hi = options.cop_band
     notes = list(data.notes) + [
         f"trial {m.name}: the platform frequency {m.f_platform_hz:.4g} Hz lies outside the "
         f"CoP search band {lo:g}-{hi:g} Hz, so it cannot lock; widen --cop-band"
         for m in measurements if not lo <= m.f_platform_hz <= hi]
-    idn: Identification = identify_paper(measurements, data.quiet, data.fs,
-                                         options=options.paper)
+    idn = _identify(measurements, data, options)
     model = idn.model
     evaluation = None
     if model is not None:
         evaluation = evaluate_model(
             model, [t.platform for t in data.trials], measurements, cop_band=options.cop_band,
             lock=options.lock, steady_state_fraction=options.steady_state_fraction)
-    return SubjectFit(subject=data.subject, fs=data.fs, identification=idn,
-                      measurements=measurements, evaluation=evaluation, options=options,
-                      platform_unit=unit, notes=notes)
+    fit = SubjectFit(subject=data.subject, fs=data.fs, identification=idn,
+                     measurements=measurements, evaluation=evaluation, options=options,
+                     platform_unit=unit, notes=notes)
+    if options.replicates and platforms is None:
+        fit = _with_bootstrap(data, fit, options, progress)
+    return fit
+
+
+def _with_bootstrap(data, fit, options, progress):
+    model = fit.identification.model
+    if model is None or model.g is None or model.noise is None:
+        return replace(fit, notes=fit.notes + [
+            "no confidence intervals: the bootstrap needs a model with g, A_q and a noise "
+            "model, which this fit did not determine"])
+    ci = bootstrap_subject(data, fit, options, replicates=options.replicates,
+                           level=options.level, seed=options.seed, fit_fn=fit_subject,
+                           progress=progress)
+    notes = list(fit.notes)
+    bad = max((v for k, v in ci.failures.items() if k in CI_KEYS), default=0)
+    if bad > 0.1 * options.replicates:
+        notes.append(f"{bad} of {options.replicates} bootstrap replicates left a parameter "
+                     f"undetermined: its interval is wide or missing")
+    return replace(fit, ci=ci, notes=notes)
 
 
 def cohort_table(fits: list[SubjectFit]) -> list[dict]:

@@ -182,6 +182,19 @@ def _identifiability(problem, sol, n_locked, warnings, details):
     return traded
 
 
+def _at_bounds(problem, sol, warnings):
+    """Parameters the optimiser pushed onto a bound: the data do not determine them."""
+    out = []
+    for i, k in enumerate(problem.free):
+        span = problem.hi[i] - problem.lo[i]
+        if min(sol.x[i] - problem.lo[i], problem.hi[i] - sol.x[i]) < 1e-6 * span:
+            value = problem.params(sol.x)[k]
+            out.append(k)
+            warnings.append(f"{k} ends on its bound ({value:.4g}): undetermined by the data "
+                            f"(widen --bound {k}=LO:HI if the bound is wrong)")
+    return out
+
+
 def _amplitudes(locked, quiet, fs, f_q, options, warnings, details):
     """A_q, phi_q, g and the noise model (see module docstring)."""
     out = {"A_q_mm": None, "phi_q_rad": None, "g": None, "noise": None}
@@ -246,6 +259,7 @@ def identify_nls(trials, quiet=None, fs=None, *, options: NLSOptions | None = No
     sol = _fit_phases(problem, options.f_q_starts) if n_free else None
     p = problem.params(sol.x) if n_free else dict(problem.fixed)
     traded = _identifiability(problem, sol, len(locked), warnings, details) if n_free else []
+    traded += _at_bounds(problem, sol, warnings) if n_free else []
     _, lam = _predict(p["tau_d_s"], p["f_q_hz"], p["A_f"], w, A)
     details["lambda_range"] = [float(lam.min()), float(lam.max())]
     out = dict(empty)

@@ -135,7 +135,8 @@ def ls_phase(y: np.ndarray, fs: float, f_hz: float) -> float:
 
 def measure_trial(platform, cop, fs, *, name: str = "", cop_band=DEFAULT_COP_BAND_HZ,
                   platform_band=DEFAULT_PLATFORM_BAND_HZ, lock: LockCriterion | None = None,
-                  precision: float = 1e-4) -> TrialMeasurement:
+                  precision: float = 1e-4, platform_sinusoid: Sinusoid | None = None
+                  ) -> TrialMeasurement:
     """Measure one sinusoidal trial as in the paper's Results A.
 
     Parameters
@@ -154,6 +155,8 @@ def measure_trial(platform, cop, fs, *, name: str = "", cop_band=DEFAULT_COP_BAN
         Lock thresholds (default: the paper's).
     precision : float, optional
         Frequency precision of the searches, Hz.
+    platform_sinusoid : Sinusoid, optional
+        The platform's extraction when already known (a bootstrap replicate re-uses it).
 
     Returns
     -------
@@ -166,7 +169,8 @@ def measure_trial(platform, cop, fs, *, name: str = "", cop_band=DEFAULT_COP_BAN
         raise PllswayInputError(
             f"platform ({platform.size} samples) and cop ({cop.size}) differ in length")
     lock = lock or LockCriterion()
-    plat: Sinusoid = extract_sinusoid(platform, fs, band=platform_band, precision=precision)
+    plat: Sinusoid = platform_sinusoid or extract_sinusoid(platform, fs, band=platform_band,
+                                                           precision=precision)
     search: Sinusoid = extract_sinusoid(cop, fs, band=cop_band, precision=precision)
     at = extract_sinusoid(cop, fs, at=plat.freq)
     locked = lock.is_locked(plat.freq, search.freq, search.rho, fs, cop.size)

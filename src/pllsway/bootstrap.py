@@ -1,0 +1,144 @@
+"""Confidence intervals by parametric bootstrap.
+
+Each replicate simulates the subject again from the fitted model: every trial is driven by
+its own measured platform signal (same lengths) and gets fresh AR noise from the fitted
+noise model; the quiet trial is re-simulated the same way. The replicate is measured,
+identified and evaluated exactly as the data were, and the percentile interval of each
+quantity over the replicates is reported (default 95 %, R = 200, seeded: replicate r uses
+the random stream (seed, r)). Replicates keep the data's lock decisions (the intervals are
+conditional on which trials locked). A replicate in which a quantity is undetermined counts as a
+failure for that quantity; the number of failures is reported with the interval.
+"""
+
+from __future__ import annotations
+
+import time
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from ._validation import PllswayInputError
+
+__all__ = ["BootstrapResult", "bootstrap_subject", "CI_KEYS"]
+
+#: Quantities that get an interval.
+CI_KEYS = ("tau_d_s", "f_q_hz", "A_q_mm", "tau_f_s", "A_f", "E_theta_deg", "E_a_mm")
+
+
+@dataclass(frozen=True)
+class BootstrapResult:
+    """Percentile intervals of a parametric bootstrap.
+
+    Attributes
+    ----------
+    level : float
+        Coverage of the intervals (0.95).
+    replicates : int
+        Replicates run.
+    intervals : dict
+        ``{key: (lower, upper)}`` for the keys of `CI_KEYS` (None where too few replicates
+        gave the value) and ``theta_model_deg[i]`` per trial.
+    failures : dict
+        ``{key: count}`` of replicates in which the quantity was undetermined.
+    seconds : float
+        Wall time.
+    """
+
+    level: float
+    replicates: int
+    intervals: dict = field(default_factory=dict)
+    failures: dict = field(default_factory=dict)
+    seconds: float = 0.0
+
+    def to_dict(self) -> dict:
+        """model.json's ``ci`` entry."""
+        out = {"level": self.level, "replicates": self.replicates,
+               "seconds": round(self.seconds, 1)}
+        for k, v in self.intervals.items():
+            out[k] = None if v is None else {"lower": v[0], "upper": v[1]}
+        out["undetermined_replicates"] = dict(self.failures)
+        return out
+
+
+def _replicate(data, fit, options, seed, r, fit_fn):
+    rng = np.random.default_rng([int(seed), int(r)])
+    model = fit.identification.model
+    fs = data.fs
+    trials = []
+    for t in data.trials:
+        sim = model.simulate(t.platform - np.mean(t.platform), fs, noise=True, seed=rng)
+        trials.append(type(t)(name=t.name, platform=t.platform, cop=sim.cop,
+                              platform_unit=t.platform_unit))
+    quiet = None
+    if data.quiet is not None:
+        quiet = model.simulate(np.zeros(data.quiet.size), fs, noise=True, seed=rng).cop
+    replica = type(data)(subject=data.subject, fs=fs, quiet=quiet, trials=tuple(trials),
+                         metadata={}, notes=())
+    return fit_fn(replica, options, platforms=[m for m in fit.measurements])
+
+
+def _summary(rep) -> dict:
+    idn, ev = rep.identification, rep.evaluation
+    out = {k: getattr(idn, k) for k in CI_KEYS[:5]}
+    out["E_theta_deg"] = ev.E_theta_deg if ev else None
+    out["E_a_mm"] = ev.E_a_mm if ev else None
+    if ev:
+        for i, t in enumerate(ev.trials):
+            out[f"theta_model_deg[{i}]"] = t.theta_model_deg
+    return out
+
+
+def bootstrap_subject(data, fit, options, *, replicates: int = 200, level: float = 0.95,
+                      seed: int = 0, fit_fn=None, progress=None) -> BootstrapResult:
+    """Parametric-bootstrap intervals for one fitted subject.
+
+    Parameters
+    ----------
+    data : SubjectData
+        The subject's records (platform signals and lengths are re-used).
+    fit : SubjectFit
+        The fit of `data`; its model must be simulatable with a noise model.
+    options : FitOptions
+        The options of the fit (the replicates are fitted the same way).
+    replicates : int, optional
+        R (default 200).
+    level : float, optional
+        Coverage (default 0.95).
+    seed : int, optional
+        Seed of the replicate streams.
+    fit_fn : callable
+        ``fit_fn(data, options, platforms=...)`` fitting one replicate (the cohort's
+        `fit_subject`, passed in to keep this module free of import cycles).
+    progress : callable, optional
+        Wraps the replicate range (a progress bar).
+    """
+    model = fit.identification.model
+    if model is None or model.g is None or model.noise is None:
+        raise PllswayInputError("the bootstrap needs a fitted model with amplitude and noise "
+                                "(g, A_q and the AR model determined)")
+    if not 0 < level < 1 or replicates < 2:
+        raise PllswayInputError(f"{level=} must lie in (0, 1) and {replicates=} be >= 2")
+    t0 = time.perf_counter()
+    rows = []
+    rng_range = range(replicates)
+    for r in (progress(rng_range) if progress else rng_range):
+        try:
+            rows.append(_summary(_replicate(data, fit, options, seed, r, fit_fn)))
+        except PllswayInputError:
+            rows.append({})
+    keys = list(CI_KEYS) + [k for k in rows[0] if k.startswith("theta_model")] if rows else []
+    alpha = (1 - level) / 2
+    intervals, failures = {}, {}
+    for k in keys:
+        vals = np.array([row.get(k) if row.get(k) is not None else np.nan for row in rows],
+                        float)
+        ok = vals[np.isfinite(vals)]
+        failures[k] = int(replicates - ok.size)
+        if k.startswith("theta_model") and ok.size:
+            # circular: centre on the circular mean before taking percentiles
+            c = np.degrees(np.angle(np.mean(np.exp(1j * np.radians(ok)))))
+            ok = c + (ok - c + 180) % 360 - 180
+        intervals[k] = (None if ok.size < max(10, replicates // 2) else
+                        (float(np.quantile(ok, alpha)), float(np.quantile(ok, 1 - alpha))))
+    return BootstrapResult(level=level, replicates=replicates, intervals=intervals,
+                           failures=failures, seconds=time.perf_counter() - t0)
