@@ -87,7 +87,11 @@ def format_table(rows) -> str:
         cells = [str(r["subject"])]
         for col, f in zip(TABLE_COLUMNS[1:], fmts[1:]):
             v = r[col]
-            cells.append("-" if v is None or not np.isfinite(v) else f.format(v))
+            cell = "-" if v is None or not np.isfinite(v) else f.format(v)
+            lo, hi = r.get(f"{col}_lo"), r.get(f"{col}_hi")
+            if cell != "-" and lo is not None and np.isfinite(lo) and np.isfinite(hi):
+                cell += f" [{f.format(lo)}, {f.format(hi)}]"
+            cells.append(cell)
         body.append(cells)
     widths = [max(len(x) for x in col) for col in zip(head, *body)]
     line = lambda cells: "  ".join(c.rjust(w) for c, w in zip(cells, widths))  # noqa: E731

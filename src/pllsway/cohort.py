@@ -25,7 +25,7 @@ from .trials import LockCriterion, TrialMeasurement, measure_trial
 
 __all__ = ["TrialData", "SubjectData", "FitOptions", "SubjectFit", "fit_subject",
            "cohort_table", "table_with_summary", "table_row_from_model", "TABLE_COLUMNS",
-           "TRIAL_COLUMNS", "METHODS", "trial_columns", "PLATFORM_UNITS"]
+           "TRIAL_COLUMNS", "METHODS", "trial_columns", "table_columns", "PLATFORM_UNITS"]
 
 METHODS = ("paper", "nls")
 LOCK_TESTS = ("paper", "pvalue")
@@ -39,6 +39,17 @@ TRIAL_COLUMNS = ("trial", "f_platform_hz", "A_platform_mm", "phi_platform_rad", 
                  "rho_max", "locked", "theta_deg", "B_mm", "theta_model_deg", "B_model_mm",
                  "lambda", "rho_platform", "f_model_hz", "rho_model", "model_locked",
                  "lock_p", "theta_ls_deg", "theta_model_lo_deg", "theta_model_hi_deg")
+
+#: Table I columns that get a bootstrap interval (extra columns KEY_lo, KEY_hi with --ci).
+CI_COLUMNS_OF = ("tau_d_s", "f_q_hz", "A_q_mm", "A_f", "E_theta_deg", "E_a_mm")
+
+
+def table_columns(rows) -> tuple:
+    """table.csv columns: CONTRACT.md's, then interval columns when any row has them."""
+    extra = [f"{k}_{e}" for k in CI_COLUMNS_OF for e in ("lo", "hi")
+             if any(f"{k}_{e}" in r for r in rows)]
+    return TABLE_COLUMNS + tuple(extra)
+
 
 #: Platform units: translation in mm, tilt in deg (CONTRACT.md).
 PLATFORM_UNITS = ("mm", "deg")
@@ -313,13 +324,18 @@ class SubjectFit:
         def val(x):
             return nan if x is None else float(x)
 
-        return {
+        row = {
             "subject": self.subject, "tau_d_s": val(idn.tau_d_s), "f_q_hz": val(idn.f_q_hz),
             "A_q_mm": val(idn.A_q_mm), "tau_f_s": val(idn.tau_f_s), "A_f": val(idn.A_f),
             "lock_pct": self.lock_pct,
             "E_theta_deg": ev.E_theta_deg if ev else nan,
             "E_a_mm": ev.E_a_mm if ev else nan,
         }
+        if self.ci is not None:
+            for key in CI_COLUMNS_OF:
+                iv = self.ci.intervals.get(key)
+                row[f"{key}_lo"], row[f"{key}_hi"] = (iv if iv else (nan, nan))
+        return row
 
 
 def _lock_pvalues(measurements, data, options):
@@ -440,7 +456,14 @@ def table_row_from_model(d: dict) -> dict:
         v = d.get(key)
         return float("nan") if v is None else float(v)
 
-    return {"subject": d["subject"], **{c: val(c) for c in TABLE_COLUMNS[1:]}}
+    row = {"subject": d["subject"], **{c: val(c) for c in TABLE_COLUMNS[1:]}}
+    ci = d.get("ci")
+    if ci:
+        for key in CI_COLUMNS_OF:
+            iv = ci.get(key)
+            row[f"{key}_lo"] = float("nan") if not iv else float(iv["lower"])
+            row[f"{key}_hi"] = float("nan") if not iv else float(iv["upper"])
+    return row
 
 
 def table_with_summary(rows: list[dict]) -> list[dict]:
@@ -453,7 +476,7 @@ def table_with_summary(rows: list[dict]) -> list[dict]:
     rows = list(rows)
     mean = {"subject": "mean"}
     std = {"subject": "std"}
-    for col in TABLE_COLUMNS[1:]:
+    for col in TABLE_COLUMNS[1:]:  # intervals are per subject: no mean or std of them
         vals = np.array([r[col] for r in rows], dtype=float)
         vals = vals[np.isfinite(vals)]
         mean[col] = float(vals.mean()) if vals.size else float("nan")

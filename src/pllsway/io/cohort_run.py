@@ -24,9 +24,9 @@ from pathlib import Path
 from .._validation import PllswayInputError
 from .._version import __version__
 from ..cohort import (
-    TABLE_COLUMNS,
     FitOptions,
     fit_subject,
+    table_columns,
     table_row_from_model,
     table_with_summary,
 )
@@ -220,7 +220,7 @@ def fit_cohort(cohort, out, options: FitOptions, *, force=False, resume=False,
         raise PllswayInputError(f"no subject could be fitted; first failure: {first}",
                                 source=cohort)
     run.rows = table_with_summary(rows)
-    write_csv(out / "table.csv", run.rows, TABLE_COLUMNS)
+    write_csv(out / "table.csv", run.rows, table_columns(run.rows))
     errors = out / ERRORS_FILE
     if run.failures:
         write_csv(errors, run.failures, ("subject", "kind", "error"))
