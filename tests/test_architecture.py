@@ -7,7 +7,8 @@ import pytest
 
 CORE = ["pllsway", "pllsway.sinusoids", "pllsway.noise", "pllsway.pll", "pllsway.identify",
         "pllsway.cohort", "pllsway.trials", "pllsway.evaluate", "pllsway.analytic",
-        "pllsway.synth", "pllsway.design", "pllsway.segment", "pllsway.quiet"]
+        "pllsway.synth", "pllsway.design", "pllsway.segment", "pllsway.quiet", "pllsway.nls",
+        "pllsway.lock", "pllsway.bootstrap", "pllsway.capture", "pllsway.stats"]
 FORBIDDEN = ["matplotlib", "click", "pandas", "tqdm", "ezc3d", "h5py", "pllsway.io",
              "pllsway.cli"]
 

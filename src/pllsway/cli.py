@@ -282,9 +282,11 @@ def synth(params, out, seed, fs, force):
 @click.option("--out", "out", default=Path("demo-output"), show_default=True,
               type=click.Path(path_type=Path), help="Folder for the cohort and the fit.")
 @click.option("--seed", type=int, default=2010, show_default=True, help="Random seed.")
+@click.option("--report/--no-report", default=True, show_default=True,
+              help="Write report.html with the figures at the end.")
 @force_option
 @handle_errors
-def demo(out, seed, force):
+def demo(out, seed, report, force):
     """Generate the bundled nine-subject cohort, fit it, print Table I."""
     t0 = time.perf_counter()
     prepare_output_dir(out, force=force)
@@ -295,6 +297,10 @@ def demo(out, seed, force):
     run = run_fit(out / "cohort", out / "fit", FitOptions(), force=True, command="demo")
     click.echo("Table I of the demo cohort (method 'paper'):")
     click.echo(format_table(run.rows))
+    if report:
+        from .report import build_report
+
+        click.echo(f"report: {build_report(out / 'fit', cohort=out / 'cohort')}")
     click.echo(f"outputs in {out / 'fit'}; {time.perf_counter() - t0:.1f} s")
     _report_failures(run)
 

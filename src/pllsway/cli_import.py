@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import sys
 from pathlib import Path
 
 import click
@@ -87,7 +88,7 @@ def build_import_options(kw, *, segment="auto", name_hz=DEFAULT_NAME_HZ, name_hz
     )
 
 
-def register(main, handle_errors):
+def register(main, handle_errors):  # noqa: C901 - one flat list of command definitions
     """Add the commands to the `main` group."""
 
     @main.command("import")
@@ -160,5 +161,102 @@ def register(main, handle_errors):
             raise PllswayInputError("no quiet-standing part in the files given")
         if json_out:
             atomic_write_text(json_out, json_text(results))
+
+    @main.command("design")
+    @click.argument("quiet", type=click.Path(path_type=Path))
+    @click.option("--model", "model_path", type=click.Path(path_type=Path), default=None,
+                  help="A fitted model.json: suggest stimuli inside its hold-in range.")
+    @click.option("--amplitudes", default="0.5,1.5", show_default=True,
+                  help="Platform amplitudes of the suggested trials, comma separated.")
+    @reader_options
+    @handle_errors
+    def design_cmd(quiet, model_path, amplitudes, **kw):
+        """Stimulus design: the paper's two PSD peaks, and a well-conditioned set of trials."""
+        import json as _json
+
+        from .design import psd_peaks, suggest_stimuli
+        from .pll import PLLModel
+
+        if kw["cop_col"] is None and kw["time_col"] is None:
+            kw.update(time_col="time_s", cop_col="cop_mm")  # a cohort quiet.csv
+        recs = _read(Path(quiet), build_import_options(kw, name_hz=""))
+        rec = recs[0]
+        peaks, power = psd_peaks(rec.cop_mm, rec.fs)
+        click.echo("the paper's protocol: the two largest quiet-standing PSD peaks in "
+                   "0.3-1.1 Hz: " + ", ".join(f"{p:.3f} Hz" for p in peaks))
+        if model_path is None:
+            click.echo("pass --model model.json for trials spread over the hold-in range")
+            return
+        try:
+            model = PLLModel.from_dict(_json.loads(model_path.read_text()), source=str(model_path))
+        except (OSError, ValueError) as exc:
+            raise PllswayInputError(f"cannot read ({exc})", source=model_path) from None
+        try:
+            amps = tuple(float(a) for a in amplitudes.split(","))
+        except ValueError:
+            raise PllswayInputError(f"--amplitudes {amplitudes!r} must be numbers") from None
+        click.echo("suggested trials (lambda spread over -0.75..0.75 at each amplitude):")
+        click.echo(f"{'f Hz':>7} {'A':>6} {'lambda':>7}")
+        for row in suggest_stimuli(model.f_q_hz, model.A_f, amplitudes=amps):
+            click.echo(f"{row['f_hz']:7.3f} {row['amplitude']:6.2f} {row['lambda']:7.2f}")
+
+    @main.command("capture-map")
+    @click.option("--model", "model_path", required=True, type=click.Path(path_type=Path),
+                  help="model.json of a fitted subject.")
+    @click.option("--out", "out", required=True, type=click.Path(path_type=Path),
+                  help="Folder for capture_map.png, .svg and .csv.")
+    @click.option("--freqs", nargs=3, type=float, default=None, metavar="LO HI N",
+                  help="Frequency grid, Hz (default F_q +- 0.6 Hz, 41 points).")
+    @click.option("--amplitudes", "amps", nargs=3, type=float, default=(0.1, 2.0, 12),
+                  show_default=True, metavar="LO HI N", help="Amplitude grid.")
+    @handle_errors
+    def capture_cmd(model_path, out, freqs, amps):
+        """Map where a fitted model locks (frequency x amplitude) against eq. 16."""
+        import json as _json
+
+        import numpy as np
+
+        from . import plotting
+        from .capture import capture_map, check_claims
+        from .io.outputs import prepare_output_dir, write_csv
+        from .pll import PLLModel
+
+        if not model_path.is_file():
+            raise PllswayInputError("file not found", source=model_path)
+        try:
+            model = PLLModel.from_dict(_json.loads(model_path.read_text()), source=str(model_path))
+        except ValueError as exc:
+            raise PllswayInputError(f"invalid JSON ({exc})", source=model_path) from None
+        f_lo, f_hi, f_n = freqs or (max(0.05, model.f_q_hz - 0.6), model.f_q_hz + 0.6, 41)
+        if not (0 < f_lo < f_hi and f_n >= 2 and 0 < amps[0] < amps[1] and amps[2] >= 1):
+            raise PllswayInputError("--freqs and --amplitudes need 0 < LO < HI and N >= 2")
+        prepare_output_dir(out, force=True)
+        from tqdm import tqdm
+
+        cmap = capture_map(model, np.linspace(f_lo, f_hi, int(f_n)),
+                           np.linspace(amps[0], amps[1], int(amps[2])),
+                           progress=lambda c: tqdm(c, desc="simulating", file=sys.stderr,
+                                                   disable=None, leave=False))
+        write_csv(out / "capture_map.csv", cmap.rows(),
+                  ("f_platform_hz", "A_platform", "locked", "theta_deg", "mean_freq_hz",
+                   "hold_in"))
+        fig = plotting.plot_capture_map(cmap)
+        fig.savefig(out / "capture_map.png", dpi=120)
+        fig.savefig(out / "capture_map.svg")
+        for c in check_claims(cmap):
+            click.echo(f"claim {c['claim']}: {'pass' if c['passed'] else 'fail'} ({c['detail']})")
+        click.echo(f"wrote {out}/capture_map.png, .svg, .csv")
+
+    @main.command("report")
+    @click.argument("fit_dir", type=click.Path(path_type=Path))
+    @click.option("--cohort", type=click.Path(path_type=Path), default=None,
+                  help="The cohort folder (default: the one the fit recorded).")
+    @handle_errors
+    def report_cmd(fit_dir, cohort):
+        """Write FIT_DIR/report.html: Table I, the paper's figures, every subject."""
+        from .report import build_report
+
+        path = build_report(fit_dir, cohort=cohort)
+        click.echo(f"wrote {path}")
 
     return import_cmd, quiet_cmd

@@ -12,7 +12,7 @@ from scipy.signal import find_peaks, welch
 
 from ._validation import PllswayInputError, as_signal, check_band, check_fs
 
-__all__ = ["psd_peaks", "STIMULUS_BAND_HZ"]
+__all__ = ["psd_peaks", "suggest_stimuli", "STIMULUS_BAND_HZ"]
 
 #: The paper's stimulus band, Hz (Discussion C: "[0.3, 1.1] Hz").
 STIMULUS_BAND_HZ = (0.3, 1.1)
@@ -56,3 +56,28 @@ def psd_peaks(y, fs, *, band=STIMULUS_BAND_HZ, n_peaks: int = 2, segment_s: floa
         raise PllswayInputError(f"no spectral peak inside band={band!r} Hz")
     order = idx[np.argsort(p[idx])[::-1]][:n_peaks]
     return f[order], p[order]
+
+
+def suggest_stimuli(f_q_hz: float, A_f: float, *, amplitudes=(0.5, 1.5),
+                    lambdas=(-0.75, -0.25, 0.25, 0.75), band=STIMULUS_BAND_HZ):
+    """Stimuli inside the predicted hold-in range that spread lambda, at two amplitudes.
+
+    A trial at normalised frequency lambda (eq. 29) and amplitude A sits at
+    f = F_q + lambda A A_f / (4 pi). Spreading lambda over most of -1..1 at two or more
+    amplitudes makes tau_d, F_q and A_f identifiable (FINDINGS.md); |lambda| <= 0.75 keeps a
+    margin from the hold-in edge, where lock is fragile. Frequencies outside `band` are
+    left out.
+
+    Returns
+    -------
+    list of dict
+        ``{"f_hz", "amplitude", "lambda"}`` rows, by amplitude then frequency.
+    """
+    lo, hi = band
+    out = []
+    for a in amplitudes:
+        for lam in lambdas:
+            f = f_q_hz + lam * a * A_f / (4 * np.pi)
+            if lo <= f <= hi:
+                out.append({"f_hz": float(f), "amplitude": float(a), "lambda": float(lam)})
+    return out

@@ -1,0 +1,175 @@
+"""Capture-range map: where the fitted model locks, over platform frequency x amplitude.
+
+Eq. 16 gives the hold-in range |omega - omega_q| <= A A_f / 2, where lock is possible; the
+capture range, where it actually happens from quiet standing, is a subset (paper, section
+III-B). The map simulates the model (noise-free, batched) at every grid point with
+u = A sin(2 pi f t) and calls a point locked when the oscillator's mean frequency over the
+second half of the record (the least-squares trend of its phase) equals f within
+`tolerance_hz`; where it locks, the steady-state
+phase shift is measured (least squares, continuous). The paper's qualitative claims A-D are
+then checked on the map.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from ._angles import wrap
+from ._validation import PllswayInputError, check_fs
+from .analytic import hold_in_halfwidth_hz, residual_phase
+from .pll import PLLModel, simulate_batch
+
+__all__ = ["CaptureMap", "capture_map", "check_claims"]
+
+
+@dataclass(frozen=True)
+class CaptureMap:
+    """Lock and phase over a frequency x amplitude grid.
+
+    Attributes
+    ----------
+    freqs_hz : ndarray, shape (F,)
+    amplitudes : ndarray, shape (A,)
+        Platform amplitudes, mm (deg for tilt).
+    locked : ndarray of bool, shape (A, F)
+    theta_deg : ndarray, shape (A, F)
+        Steady-state phase shift where locked (NaN elsewhere), deg.
+    mean_freq_hz : ndarray, shape (A, F)
+        Oscillator mean frequency over the second half, Hz.
+    f_q_hz, A_f, tau_d_s : float
+        The model's centre frequency, loop gain and delay.
+    """
+
+    freqs_hz: np.ndarray
+    amplitudes: np.ndarray
+    locked: np.ndarray
+    theta_deg: np.ndarray
+    mean_freq_hz: np.ndarray
+    f_q_hz: float
+    A_f: float
+    tau_d_s: float
+
+    def hold_in(self) -> np.ndarray:
+        """Analytic hold-in mask of eq. 16 on the grid, shape (A, F)."""
+        half = hold_in_halfwidth_hz(self.amplitudes[:, None], self.A_f)
+        return np.abs(self.freqs_hz[None, :] - self.f_q_hz) <= half
+
+    def rows(self) -> list:
+        """The grid as rows for a CSV file."""
+        inside = self.hold_in()
+        out = []
+        for i, a in enumerate(self.amplitudes):
+            for j, f in enumerate(self.freqs_hz):
+                out.append({"f_platform_hz": float(f), "A_platform": float(a),
+                            "locked": bool(self.locked[i, j]),
+                            "theta_deg": float(self.theta_deg[i, j]),
+                            "mean_freq_hz": float(self.mean_freq_hz[i, j]),
+                            "hold_in": bool(inside[i, j])})
+        return out
+
+
+def capture_map(model: PLLModel, freqs_hz, amplitudes, *, fs: float = 100.0,
+                duration_s: float = 60.0, tolerance_hz: float = 2e-3, block: int = 400,
+                progress=None) -> CaptureMap:
+    """Simulate `model` over the grid and map where it locks.
+
+    Parameters
+    ----------
+    model : PLLModel
+    freqs_hz, amplitudes : array_like
+        Grid axes: platform frequencies (Hz) and amplitudes (mm).
+    fs : float, optional
+        Sampling rate of the simulations, Hz.
+    duration_s : float, optional
+        Length of each simulation, s (the second half is the steady state).
+    tolerance_hz : float, optional
+        Largest |mean oscillator frequency - f| that counts as locked, Hz.
+    block : int, optional
+        Grid points simulated together (bounds memory).
+    progress : callable, optional
+        Wraps the iterable of blocks (a progress bar).
+    """
+    fs = check_fs(fs)
+    F = np.asarray(freqs_hz, float)
+    A = np.asarray(amplitudes, float)
+    if F.ndim != 1 or A.ndim != 1 or F.size < 2 or A.size < 1 or np.any(F <= 0) or np.any(A <= 0):
+        raise PllswayInputError("the grid needs 2+ positive frequencies and 1+ positive "
+                                "amplitudes")
+    n = int(round(duration_s * fs))
+    t = np.arange(n) / fs
+    pts = [(i, j) for i in range(A.size) for j in range(F.size)]
+    locked = np.zeros((A.size, F.size), bool)
+    theta = np.full((A.size, F.size), np.nan)
+    mean_f = np.full((A.size, F.size), np.nan)
+    half = slice(n // 2, None)
+    chunks = [pts[k:k + block] for k in range(0, len(pts), block)]
+    for chunk in (progress(chunks) if progress else chunks):
+        U = np.array([A[i] * np.sin(2 * np.pi * F[j] * t) for i, j in chunk])
+        r = simulate_batch(model, U, fs)
+        # frequency offset from the least-squares trend of the phase error: the 2 omega
+        # ripple (up to ~1 rad) averages out of a trend, not out of the mean of omega
+        th = t[half]
+        err = r.phase[:, half] - 2 * np.pi * np.array([F[j] for _, j in chunk])[:, None] * th
+        tc = th - th.mean()
+        slope = (err - err.mean(axis=1, keepdims=True)) @ tc / (tc @ tc)
+        mf = np.array([F[j] for _, j in chunk]) + slope / (2 * np.pi)
+        e = np.exp(-2j * np.pi * np.outer([F[j] for _, j in chunk], t[half]))
+        ph_x = np.angle(np.sum(r.x_p[:, half] * e, axis=1))
+        ph_u = np.angle(np.sum(U[:, half] * e, axis=1))
+        for k, (i, j) in enumerate(chunk):
+            mean_f[i, j] = mf[k]
+            if abs(mf[k] - F[j]) < tolerance_hz:
+                locked[i, j] = True
+                theta[i, j] = np.degrees(wrap(ph_x[k] - ph_u[k] - np.pi / 2))
+    return CaptureMap(freqs_hz=F, amplitudes=A, locked=locked, theta_deg=theta,
+                      mean_freq_hz=mean_f, f_q_hz=model.f_q_hz, A_f=model.A_f,
+                      tau_d_s=model.tau_d_s)
+
+
+def check_claims(cmap: CaptureMap) -> list:
+    """The paper's observations A-D, checked on a capture map: [{claim, passed, detail}].
+
+    A: lock only over a finite range of frequencies; B: that range shrinks with amplitude;
+    C: the residual phase (theta + omega tau_d) falls with frequency, positive below F_q and
+    negative above; D: its magnitude falls with amplitude.
+    """
+    F, A, L = cmap.freqs_hz, cmap.amplitudes, cmap.locked
+    cell = F[1] - F[0]
+    width = L.sum(axis=1) * cell
+    outside = L & ~cmap.hold_in()
+    row0 = L[0]
+    finite = bool(row0.any() and (~row0 & (F < cmap.f_q_hz)).any()
+                  and (~row0 & (F > cmap.f_q_hz)).any())
+    bounded = bool(outside.sum(axis=1).max() <= 2)  # a cell either side of eq. 16's edges
+    resid = cmap.theta_deg + 360 * F[None, :] * cmap.tau_d_s
+    resid = (resid + 180) % 360 - 180
+    out = [{"claim": "A", "passed": finite and bounded,
+            "detail": f"at A = {A[0]:.3g} the model locks over {width[0]:.3g} Hz and not on "
+                      f"either side: {finite}; locked points outside eq. 16's hold-in range: "
+                      f"{int(outside.sum())} (at most 2 per amplitude allowed: {bounded})"}]
+    out.append({"claim": "B", "passed": bool(np.all(np.diff(width) >= -2 * cell)
+                                             and width[-1] > width[0]),
+                "detail": f"width {width[0]:.3g} Hz at {A[0]:.3g} -> {width[-1]:.3g} Hz at "
+                          f"{A[-1]:.3g}"})
+    i = A.size - 1
+    row = resid[i]
+    ok = np.isfinite(row)
+    below, above = ok & (F < cmap.f_q_hz), ok & (F > cmap.f_q_hz)
+    mono = bool(np.all(np.diff(row[ok]) <= 1.0))  # 1 deg: the ripple's wiggle
+    signs = bool(below.any() and above.any() and np.all(row[below] > -1) and
+                 np.all(row[above] < 1))
+    out.append({"claim": "C", "passed": mono and signs,
+                "detail": f"at A = {A[i]:.3g}: residual phase from {np.nanmax(row):.3g} to "
+                          f"{np.nanmin(row):.3g} deg, falling: {mono}, sign change at F_q: "
+                          f"{signs}"})
+    # D: at the frequencies locked at every amplitude, |residual| falls with amplitude
+    cols = [j for j in range(F.size) if L[:, j].all() and abs(F[j] - cmap.f_q_hz) > 0.02]
+    falls = [bool(np.all(np.diff(np.abs(resid[:, j])) <= 1.0)) for j in cols]
+    theory = residual_phase(F[cols], A[:, None], cmap.f_q_hz, cmap.A_f) if cols else []
+    out.append({"claim": "D", "passed": bool(cols) and all(falls),
+                "detail": f"{sum(falls)} of {len(cols)} frequencies locked at every amplitude "
+                          f"show |residual phase| falling with amplitude"
+                          + ("" if len(theory) else "; no such frequency on the grid")})
+    return out

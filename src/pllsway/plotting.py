@@ -1,0 +1,190 @@
+"""Figures of the paper (Fig. 1, 3, 5-10) and the capture-range map.
+
+Every function takes results (and ``ax=None``) and returns the matplotlib Figure. Trial
+tables are the rows of trials.csv (dicts or a pandas DataFrame with those columns) and
+may hold a ``subject`` column for the cohort figures. matplotlib is imported here only.
+"""
+
+from __future__ import annotations
+
+import matplotlib
+
+matplotlib.use("Agg")  # no display needed; figures go to files and the report
+
+import matplotlib.pyplot as plt  # noqa: E402
+import numpy as np  # noqa: E402
+import pandas as pd  # noqa: E402
+from scipy.signal import welch  # noqa: E402
+
+from .stats import linear_fit  # noqa: E402
+
+__all__ = ["plot_extraction", "plot_smoothed_frequency", "plot_phase_vs_frequency",
+           "plot_amplitude_vs_frequency", "plot_phase_vs_lambda", "plot_gain",
+           "plot_residual_phase", "plot_dual_frequency", "plot_capture_map"]
+
+
+def _axes(ax, size=(6.4, 4.0)):
+    if ax is None:
+        fig, ax = plt.subplots(figsize=size, layout="constrained")
+    return ax.figure, ax
+
+
+def _frame(trials) -> pd.DataFrame:
+    return trials if isinstance(trials, pd.DataFrame) else pd.DataFrame(list(trials))
+
+
+def _locked(df):
+    col = df["locked"]
+    if col.dtype != bool:
+        col = col.astype(str).str.lower() == "true"
+    return df[col.to_numpy()]
+
+
+def plot_extraction(time_s, platform, cop, platform_sinusoid, cop_sinusoid, ax=None):
+    """Fig. 1: CoP and platform with their extracted sinusoids; rho_max in the legend."""
+    fig, ax = _axes(ax, (7.5, 3.6))
+    ax.plot(time_s, cop - np.mean(cop), lw=0.6, color="0.6", label="CoP")
+    ax.plot(time_s, cop_sinusoid.waveform(len(time_s)), lw=1.8, color="C0",
+            label=f"CoP sinusoid ({cop_sinusoid.rho:.2f})")
+    ax.plot(time_s, platform - np.mean(platform), lw=0.6, color="C3", alpha=0.5,
+            label="platform")
+    ax.plot(time_s, platform_sinusoid.waveform(len(time_s)), lw=1.8, color="C1",
+            label=f"platform sinusoid ({platform_sinusoid.rho:.2f})")
+    ax.set(xlabel="time (s)", ylabel="displacement (mm)",
+           title="Extracted sinusoids (peak correlation in brackets)")
+    ax.legend(fontsize=7, ncols=2, loc="upper right")
+    return fig
+
+
+def plot_smoothed_frequency(results, ax=None):
+    """Fig. 3: F(t) = x_F / 2 pi for simulations given as (label, SimulationResult) pairs."""
+    fig, ax = _axes(ax)
+    for label, r in results:
+        ax.plot(r.time, r.F, lw=1.0, label=str(label))
+    ax.set(xlabel="time (s)", ylabel="F (Hz)", title="Smoothed PLL frequency")
+    ax.legend(fontsize=7)
+    return fig
+
+
+def plot_phase_vs_frequency(trials, ax=None):
+    """Fig. 5: measured and model phase shift against platform frequency (locked trials)."""
+    fig, ax = _axes(ax)
+    df = _locked(_frame(trials)).sort_values("f_platform_hz")
+    ax.plot(df["f_platform_hz"], df["theta_deg"], "o", label="CoP")
+    ax.plot(df["f_platform_hz"], df["theta_model_deg"], "s-", mfc="none", label="PLL model")
+    ax.set(xlabel="platform frequency (Hz)", ylabel="phase shift (deg)", title="Phase shift")
+    ax.legend(fontsize=8)
+    return fig
+
+
+def plot_amplitude_vs_frequency(trials, ax=None):
+    """Fig. 6: measured and model amplitude against platform frequency (locked trials)."""
+    fig, ax = _axes(ax)
+    df = _locked(_frame(trials)).sort_values("f_platform_hz")
+    ax.plot(df["f_platform_hz"], df["B_mm"], "o", label="CoP")
+    ax.plot(df["f_platform_hz"], df["B_model_mm"], "s-", mfc="none", label="PLL model")
+    ax.set(xlabel="platform frequency (Hz)", ylabel="amplitude (mm)",
+           title="Amplitude of the sinusoidal component")
+    ax.legend(fontsize=8)
+    return fig
+
+
+def _scatter_with_lines(ax, x, ys, labels):
+    stats = {}
+    for (y, label, marker) in zip(ys, labels, ("o", "s")):
+        slope, icpt, r2 = linear_fit(x, y)
+        stats[label] = (slope, icpt, r2)
+        line = ax.plot(x, y, marker, mfc="none" if marker == "s" else None, ls="none",
+                       label=label)[0]
+        xs = np.linspace(np.nanmin(x), np.nanmax(x), 2)
+        ax.plot(xs, slope * xs + icpt, color=line.get_color(),
+                label=f"{label} fit, r$^2$ = {r2:.2f}")
+    ax.legend(fontsize=7)
+    return stats
+
+
+def plot_phase_vs_lambda(trials, ax=None):
+    """Fig. 7: phase shift of data and model against the normalised frequency lambda."""
+    fig, ax = _axes(ax)
+    df = _locked(_frame(trials))
+    fig.stats = _scatter_with_lines(ax, df["lambda"].to_numpy(float),
+                                    [df["theta_deg"].to_numpy(float),
+                                     df["theta_model_deg"].to_numpy(float)],
+                                    ["CoP", "PLL"])
+    ax.set(xlabel=r"normalised frequency $\lambda$ (eq. 29)", ylabel="phase shift (deg)",
+           title="Phase shift against normalised frequency")
+    return fig
+
+
+def plot_gain(trials, ax=None):
+    """Fig. 8: amplitude gain B/A of data and model against platform frequency."""
+    fig, ax = _axes(ax)
+    df = _locked(_frame(trials))
+    A = df[[c for c in df.columns if c.startswith("A_platform_")][0]].to_numpy(float)
+    f = df["f_platform_hz"].to_numpy(float)
+    fig.stats = _scatter_with_lines(ax, f, [df["B_mm"].to_numpy(float) / A,
+                                            df["B_model_mm"].to_numpy(float) / A],
+                                    ["CoP", "PLL"])
+    ax.set(xlabel="platform frequency (Hz)", ylabel=r"gain $\gamma = B/A$",
+           title="Amplitude gain")
+    return fig
+
+
+def plot_residual_phase(trials, tau_d_by_subject: dict, freqs_hz=(0.5, 0.75), ax=None,
+                        tol_hz=0.01):
+    """Fig. 9: residual phase theta + omega tau_d against platform amplitude, per frequency."""
+    fig, ax = _axes(ax)
+    df = _locked(_frame(trials))
+    A_col = [c for c in df.columns if c.startswith("A_platform_")][0]
+    fig.stats = {}
+    for k, f0 in enumerate(freqs_hz):
+        sel = df[np.abs(df["f_platform_hz"].astype(float) - f0) < tol_hz]
+        tau = sel["subject"].map(tau_d_by_subject).astype(float).to_numpy()
+        res = sel["theta_deg"].to_numpy(float) + 360 * sel["f_platform_hz"].to_numpy(float) * tau
+        res = (res + 180) % 360 - 180
+        A = sel[A_col].to_numpy(float)
+        slope, icpt, r2 = linear_fit(A, res)
+        fig.stats[f0] = (slope, icpt, r2)
+        pts = ax.plot(A, res, "os"[k % 2], ls="none", label=f"F = {f0:g} Hz")[0]
+        if np.isfinite(slope):
+            xs = np.linspace(np.nanmin(A), np.nanmax(A), 2)
+            ax.plot(xs, slope * xs + icpt, color=pts.get_color(), label=f"{f0:g} Hz fit")
+    ax.axhline(0, color="0.7", lw=0.8)
+    ax.set(xlabel="platform amplitude", ylabel="residual phase (deg)",
+           title=r"Residual phase $\theta + \omega\tau_d$ (observations C, D)")
+    ax.legend(fontsize=7)
+    return fig
+
+
+def plot_dual_frequency(model, fs=100.0, f1=0.5, f2=0.9, amplitude=2.0, duration_s=327.68,
+                        ax=None):
+    """Fig. 10: Welch PSD (Hamming) of the model's response to single and dual inputs."""
+    fig, ax = _axes(ax)
+    t = np.arange(int(round(duration_s * fs))) / fs
+    u1 = amplitude * np.cos(2 * np.pi * f1 * t)
+    u2 = amplitude * np.cos(2 * np.pi * f2 * t)
+    for u, label in ((u1, f"{f1:g} Hz"), (u2, f"{f2:g} Hz"), (u1 + u2, "dual")):
+        f, p = welch(model.simulate(u, fs).cop, fs, window="hamming", nperseg=4096)
+        ax.semilogy(f, p, label=label)
+    ax.set(xlim=(0, 2), xlabel="frequency (Hz)", ylabel="PSD (mm$^2$/Hz)",
+           title="Single- and dual-frequency responses (no superposition)")
+    ax.legend(fontsize=8)
+    return fig
+
+
+def plot_capture_map(cmap, ax=None):
+    """Capture-range map: steady phase where the model locks, eq. 16's hold-in edges."""
+    fig, ax = _axes(ax)
+    F, A = cmap.freqs_hz, cmap.amplitudes
+    th = np.ma.masked_invalid(cmap.theta_deg)
+    mesh = ax.pcolormesh(F, A, th, shading="nearest", cmap="twilight", vmin=-180, vmax=180)
+    fig.colorbar(mesh, ax=ax, label="steady-state phase (deg)")
+    a = np.linspace(A.min(), A.max(), 100)
+    half = a * cmap.A_f / (4 * np.pi)
+    ax.plot(cmap.f_q_hz - half, a, "k--", lw=1, label="hold-in edge (eq. 16)")
+    ax.plot(cmap.f_q_hz + half, a, "k--", lw=1)
+    ax.set(xlim=(F.min(), F.max()), xlabel="platform frequency (Hz)",
+           ylabel="platform amplitude", title="Where the model locks (grey: no lock)")
+    ax.set_facecolor("0.85")
+    ax.legend(fontsize=7, loc="upper right")
+    return fig

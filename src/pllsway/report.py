@@ -1,0 +1,203 @@
+"""`pllsway report DIR`: one self-contained report.html for a fitted cohort.
+
+Everything is embedded (figures as base64 PNG, styles inline): the file opens offline and can
+be shared alone. Every piece of text that comes from input files (subject ids, warnings,
+metadata) is HTML-escaped.
+"""
+
+from __future__ import annotations
+
+import base64
+import html
+import io
+import json
+from pathlib import Path
+
+import numpy as np
+import pandas as pd
+
+from ._validation import PllswayInputError
+from ._version import __version__
+from .capture import capture_map, check_claims
+from .cohort import TABLE_COLUMNS
+from .io.atomic import atomic_write_text
+from .io.cohort_folder import read_subject
+from .io.outputs import RUN_MARKER
+from .pll import PLLModel
+from .sinusoids import DEFAULT_PLATFORM_BAND_HZ, extract_sinusoid
+from .stats import circular_mean_deg, circular_std_deg
+
+__all__ = ["build_report", "FIGURE_FILES"]
+
+#: Figure files written beside report.html (PNG and SVG), by paper figure.
+FIGURE_FILES = {
+    "fig07_phase_vs_lambda": "Fig. 7: phase shift against normalised frequency",
+    "fig08_gain": "Fig. 8: amplitude gain against frequency",
+    "fig09_residual_phase": "Fig. 9: residual phase against amplitude",
+    "fig10_dual_frequency": "Fig. 10: single and dual-frequency PSD",
+    "capture_map": "Capture-range map of the first subject's model",
+}
+
+_STYLE = """body{font-family:sans-serif;max-width:1100px;margin:2em auto;color:#222}
+table{border-collapse:collapse;font-size:13px}td,th{border:1px solid #ccc;padding:3px 6px;
+text-align:right}th{background:#eee}img{max-width:100%;border:1px solid #ddd;margin:4px 0}
+.warn{color:#a40}.pass{color:#070}.fail{color:#a00}section{margin-top:2em}
+figure{display:inline-block;width:48%;margin:0.5%;vertical-align:top}
+figcaption{font-size:12px;color:#555}"""
+
+
+def _png(fig, stem: Path | None = None) -> str:
+    import matplotlib.pyplot as plt
+
+    buf = io.BytesIO()
+    fig.savefig(buf, format="png", dpi=110)
+    if stem is not None:
+        fig.savefig(stem.with_suffix(".png"), dpi=110)
+        fig.savefig(stem.with_suffix(".svg"))
+    plt.close(fig)
+    return base64.b64encode(buf.getvalue()).decode("ascii")
+
+
+def _figure(b64: str, caption: str) -> str:
+    return (f'<figure><img alt="{html.escape(caption)}" src="data:image/png;base64,{b64}">'
+            f"<figcaption>{html.escape(caption)}</figcaption></figure>")
+
+
+def _table(rows: list, columns) -> str:
+    head = "".join(f"<th>{html.escape(str(c))}</th>" for c in columns)
+    body = []
+    for r in rows:
+        cells = []
+        for c in columns:
+            v = r.get(c, "")
+            if isinstance(v, float):
+                v = "-" if not np.isfinite(v) else f"{v:.3g}"
+            cells.append(f"<td>{html.escape(str(v))}</td>")
+        body.append("<tr>" + "".join(cells) + "</tr>")
+    return f"<table><tr>{head}</tr>{''.join(body)}</table>"
+
+
+def _subject_section(sub_dir: Path, cohort: Path | None, figdir: Path) -> tuple[str, list]:
+    from . import plotting
+
+    model_d = json.loads((sub_dir / "model.json").read_text(encoding="utf-8"))
+    trials = pd.read_csv(sub_dir / "trials.csv")
+    sid = model_d["subject"]
+    parts = [f"<section><h3>Subject {html.escape(str(sid))}</h3>"]
+    keys = ("tau_d_s", "f_q_hz", "A_q_mm", "tau_f_s", "A_f", "n_trials", "n_locked",
+            "lock_pct", "E_theta_deg", "E_a_mm")
+    parts.append(_table([{k: model_d.get(k) for k in keys}], keys))
+    if model_d.get("ci"):
+        ci = model_d["ci"]
+        rows = [{"quantity": k, "lower": v["lower"], "upper": v["upper"]}
+                for k, v in ci.items() if isinstance(v, dict) and "lower" in v]
+        parts.append(f"<p>{ci['level']:.0%} bootstrap intervals ({ci['replicates']} "
+                     f"replicates):</p>" + _table(rows, ("quantity", "lower", "upper")))
+    for w in model_d.get("warnings", []):
+        parts.append(f'<p class="warn">warning: {html.escape(str(w))}</p>')
+    figs = []
+    if {"theta_model_deg", "theta_deg"} <= set(trials.columns):
+        figs.append(_figure(_png(plotting.plot_phase_vs_frequency(trials)), "Fig. 5: phase"))
+        figs.append(_figure(_png(plotting.plot_amplitude_vs_frequency(trials)),
+                            "Fig. 6: amplitude"))
+    if cohort is not None and (cohort / sid).is_dir():
+        data = read_subject(cohort / sid)
+        t0 = data.trials[0]
+        fs = data.fs
+        plat = extract_sinusoid(t0.platform, fs, band=DEFAULT_PLATFORM_BAND_HZ)
+        band = tuple(model_d.get("options", {}).get("cop_band_hz", (0.25, 1.2)))
+        cop = extract_sinusoid(t0.cop, fs, band=band)
+        t = np.arange(t0.cop.size) / fs
+        figs.insert(0, _figure(_png(plotting.plot_extraction(t, t0.platform, t0.cop, plat,
+                                                              cop)),
+                               f"Fig. 1: trial {t0.name}"))
+        try:
+            model = PLLModel.from_dict(model_d)
+            sims = [(f"trial {t.name}", model.simulate(t.platform - t.platform.mean(), fs))
+                    for t in data.trials]
+            figs.append(_figure(_png(plotting.plot_smoothed_frequency(sims)),
+                                "Fig. 3: smoothed PLL frequency"))
+        except PllswayInputError:
+            pass
+    parts.append("".join(figs) + "</section>")
+    trials["subject"] = sid
+    return "".join(parts), [trials, model_d]
+
+
+def _cohort_figures(all_trials: pd.DataFrame, models: list, figdir: Path) -> str:
+    from . import plotting
+
+    out = []
+    taus = {m["subject"]: m.get("tau_d_s") for m in models}
+    f7 = plotting.plot_phase_vs_lambda(all_trials)
+    s7 = f7.stats
+    out.append(_figure(_png(f7, figdir / "fig07_phase_vs_lambda"),
+                       f"Fig. 7 (r2: CoP {s7['CoP'][2]:.2f}, PLL {s7['PLL'][2]:.2f})"))
+    f8 = plotting.plot_gain(all_trials)
+    s8 = f8.stats
+    out.append(_figure(_png(f8, figdir / "fig08_gain"),
+                       f"Fig. 8 (r2: CoP {s8['CoP'][2]:.2f}, PLL {s8['PLL'][2]:.2f})"))
+    out.append(_figure(_png(plotting.plot_residual_phase(all_trials, taus),
+                            figdir / "fig09_residual_phase"), "Fig. 9"))
+    usable = [m for m in models if m.get("g") and m.get("A_f")]
+    if usable:
+        model = PLLModel.from_dict(usable[0])
+        out.append(_figure(_png(plotting.plot_dual_frequency(model),
+                                figdir / "fig10_dual_frequency"),
+                           f"Fig. 10: subject {usable[0]['subject']}"))
+        F = np.linspace(max(0.05, model.f_q_hz - 0.6), model.f_q_hz + 0.6, 41)
+        A = np.linspace(0.1, 2.0, 10)
+        cmap = capture_map(model, F, A, duration_s=40.0)
+        out.append(_figure(_png(plotting.plot_capture_map(cmap), figdir / "capture_map"),
+                           f"Capture map: subject {usable[0]['subject']}"))
+        claims = check_claims(cmap)
+        out.append("<h3>The paper's observations A-D on this model</h3><ul>" + "".join(
+            f'<li class="{"pass" if c["passed"] else "fail"}">{c["claim"]}: '
+            f'{"pass" if c["passed"] else "fail"} ({html.escape(c["detail"])})</li>'
+            for c in claims) + "</ul>")
+    return "".join(out)
+
+
+def _phase_stats(all_trials: pd.DataFrame) -> str:
+    rows = []
+    locked = all_trials[all_trials["locked"].astype(str).str.lower() == "true"]
+    for f0, grp in locked.groupby(locked["f_platform_hz"].round(2)):
+        rows.append({"f_platform_hz": float(f0), "n": len(grp),
+                     "circular_mean_deg": circular_mean_deg(grp["theta_deg"]),
+                     "circular_std_deg": circular_std_deg(grp["theta_deg"])})
+    return _table(rows, ("f_platform_hz", "n", "circular_mean_deg", "circular_std_deg"))
+
+
+def build_report(fit_dir, *, cohort=None, out=None) -> Path:
+    """Write fit_dir/report.html (and the figure files in fit_dir/figures)."""
+    fit_dir = Path(fit_dir)
+    if not (fit_dir / "table.csv").is_file():
+        raise PllswayInputError("no table.csv: not the output folder of pllsway fit",
+                                source=fit_dir)
+    if cohort is None and (fit_dir / RUN_MARKER).is_file():
+        c = json.loads((fit_dir / RUN_MARKER).read_text()).get("cohort")
+        cohort = Path(c) if c and Path(c).is_dir() else None
+    figdir = fit_dir / "figures"
+    figdir.mkdir(exist_ok=True)
+    table = pd.read_csv(fit_dir / "table.csv").to_dict("records")
+    sections, trial_frames, models = [], [], []
+    for sub in sorted(p for p in fit_dir.iterdir() if (p / "model.json").is_file()):
+        text, (trials, model_d) = _subject_section(sub, cohort, figdir)
+        sections.append(text)
+        trial_frames.append(trials)
+        models.append(model_d)
+    all_trials = pd.concat(trial_frames, ignore_index=True) if trial_frames else pd.DataFrame()
+    method = html.escape(str(models[0].get("method", "?"))) if models else "?"
+    doc = [f"<!DOCTYPE html><html><head><meta charset='utf-8'><title>pllsway report</title>"
+           f"<style>{_STYLE}</style></head><body>",
+           f"<h1>PLL model of sway: cohort report</h1><p>pllsway {__version__}, method "
+           f"{method}; conventions: theta = psi_cop - phi_platform - 90 deg (negative: the CoP "
+           f"lags), A_f in rad/s per platform unit; Schilling &amp; Robinson, IEEE TNSRE "
+           f"18(3), 2010.</p>",
+           "<h2>Table I</h2>", _table(table, TABLE_COLUMNS),
+           "<h2>Phase shifts by frequency (circular statistics)</h2>", _phase_stats(all_trials),
+           "<h2>Cohort figures</h2>", _cohort_figures(all_trials, models, figdir),
+           "<h2>Subjects</h2>", *sections, "</body></html>"]
+    path = Path(out) if out else fit_dir / "report.html"
+    atomic_write_text(path, "\n".join(doc))
+    return path

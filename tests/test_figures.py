@@ -1,0 +1,141 @@
+"""Figures, the capture-range map, the paper's claims A-D and the HTML report."""
+
+import csv
+import html
+import re
+
+import numpy as np
+import pandas as pd
+import pytest
+from click.testing import CliRunner
+from scipy import stats
+
+from pllsway import PLLModel, extract_sinusoid
+from pllsway.capture import capture_map, check_claims
+from pllsway.cli import main
+from pllsway.stats import circular_mean_deg, circular_std_deg, linear_fit
+
+FS = 100.0
+
+
+@pytest.fixture(scope="module")
+def fitted(tmp_path_factory):
+    root = tmp_path_factory.mktemp("fig")
+    assert CliRunner().invoke(main, ["synth", "--out", str(root / "cohort"),
+                                     "--seed", "4"]).exit_code == 0
+    # a hostile folder name: text from inputs must be escaped in the report
+    (root / "cohort" / "S9").rename(root / "cohort" / "a<b>&c")
+    r = CliRunner().invoke(main, ["fit", str(root / "cohort"), "--out", str(root / "fit")])
+    assert r.exit_code == 0, r.output
+    frames = []
+    for sub in sorted((root / "fit").iterdir()):
+        if (sub / "trials.csv").is_file():
+            df = pd.read_csv(sub / "trials.csv")
+            df["subject"] = sub.name
+            frames.append(df)
+    return root, pd.concat(frames, ignore_index=True)
+
+
+def n_series(fig):
+    ax = fig.axes[0]
+    return len(ax.lines) + len(ax.collections)
+
+
+def test_linear_fit_matches_scipy():
+    rng = np.random.default_rng(0)
+    x, y = rng.normal(size=30), rng.normal(size=30)
+    y = 0.7 * x + 0.3 * y
+    slope, icpt, r2 = linear_fit(x, y)
+    ref = stats.linregress(x, y)
+    assert slope == pytest.approx(ref.slope) and icpt == pytest.approx(ref.intercept)
+    assert r2 == pytest.approx(ref.rvalue ** 2)
+
+
+def test_circular_statistics():
+    assert circular_mean_deg([170, -170]) == pytest.approx(180.0)  # not 0, as a mean would be
+    assert circular_std_deg([10, 10, 10]) == pytest.approx(0.0, abs=1e-4)  # round-off
+
+
+def test_cohort_figures_have_their_series_and_r2(fitted):
+    from pllsway import plotting
+
+    _, trials = fitted
+    locked = trials[trials["locked"]]
+    f7 = plotting.plot_phase_vs_lambda(trials)
+    assert len(f7.axes[0].lines) == 4  # data and model points, and their two lines
+    for label, col in (("CoP", "theta_deg"), ("PLL", "theta_model_deg")):
+        ok = np.isfinite(locked["lambda"]) & np.isfinite(locked[col])
+        ref = stats.linregress(locked["lambda"][ok], locked[col][ok])
+        assert f7.stats[label][2] == pytest.approx(ref.rvalue ** 2, rel=1e-9)
+    f8 = plotting.plot_gain(trials)
+    assert len(f8.axes[0].lines) == 4
+    ok = np.isfinite(locked["B_model_mm"])
+    ref = stats.linregress(locked["f_platform_hz"][ok],
+                           (locked["B_model_mm"] / locked["A_platform_mm"])[ok])
+    assert f8.stats["PLL"][2] == pytest.approx(ref.rvalue ** 2, rel=1e-9)
+    taus = {s: 0.25 for s in trials["subject"].unique()}
+    f9 = plotting.plot_residual_phase(trials, taus)
+    assert set(f9.stats) == {0.5, 0.75}
+    assert len(f9.axes[0].lines) == 5  # two point sets, two fit lines, the zero line
+
+
+def test_subject_figures(fitted):
+    from pllsway import plotting
+
+    _, trials = fitted
+    one = trials[trials["subject"] == "S1"]
+    assert n_series(plotting.plot_phase_vs_frequency(one)) == 2
+    assert n_series(plotting.plot_amplitude_vs_frequency(one)) == 2
+    t = np.arange(3000) / FS
+    u = np.sin(2 * np.pi * 0.5 * t)
+    y = 2 * np.cos(2 * np.pi * 0.5 * t) + 0.1 * t
+    f1 = plotting.plot_extraction(t, u, y, extract_sinusoid(u, FS, band=(0.05, 5)),
+                                  extract_sinusoid(y, FS))
+    labels = [ln.get_label() for ln in f1.axes[0].lines]
+    assert len(labels) == 4 and any("(1.00)" in lb for lb in labels)  # rho in the legend
+    m = PLLModel(tau_d_s=0.18, f_q_hz=0.62, A_q_mm=0.6, phi_q_rad=0, tau_f_s=0.19, A_f=2.9,
+                 g=(0, 0, 0))
+    f3 = plotting.plot_smoothed_frequency([("a", m.simulate(u, FS)), ("b", m.simulate(u, FS))])
+    assert len(f3.axes[0].lines) == 2
+    assert len(plotting.plot_dual_frequency(m, duration_s=100).axes[0].lines) == 3
+
+
+def test_capture_map_follows_eq16():
+    m = PLLModel(tau_d_s=0.2, f_q_hz=0.6, A_q_mm=0.5, phi_q_rad=0.0, tau_f_s=0.5, A_f=4.0,
+                 g=(1.0, 0.0, 0.0))
+    F, A = np.linspace(0.2, 1.0, 41), np.linspace(0.25, 2.0, 8)
+    cmap = capture_map(m, F, A)
+    lam = 2 * 2 * np.pi * (F[None, :] - 0.6) / (A[:, None] * 4.0)
+    assert cmap.locked[np.abs(lam) < 0.5].all()          # well inside eq. 16: locks
+    assert not cmap.locked[np.abs(lam) > 1.5].any()      # well outside: does not
+    # the edge of the locked region lies within a few grid cells of eq. 16's
+    cell = F[1] - F[0]
+    for i, a in enumerate(A):
+        fl = F[cmap.locked[i]]
+        half = a * 4.0 / (4 * np.pi)
+        assert abs(fl.max() - (0.6 + half)) <= 3 * cell or fl.max() >= F[-1] - cell
+    claims = {c["claim"]: c["passed"] for c in check_claims(cmap)}
+    assert claims == {"A": True, "B": True, "C": True, "D": True}
+
+
+def test_capture_map_command_and_report(fitted, tmp_path):
+    root, _ = fitted
+    r = CliRunner().invoke(main, ["capture-map", "--model", str(root / "fit" / "S1" /
+                                                                 "model.json"),
+                                  "--out", str(tmp_path / "cap"), "--amplitudes", "0.2", "2",
+                                  "4", "--freqs", "0.2", "1.2", "11"])
+    assert r.exit_code == 0, r.output
+    with open(tmp_path / "cap" / "capture_map.csv") as fh:
+        assert len(list(csv.DictReader(fh))) == 44
+    assert (tmp_path / "cap" / "capture_map.svg").stat().st_size > 1000
+    r = CliRunner().invoke(main, ["report", str(root / "fit")])
+    assert r.exit_code == 0, r.output
+    text = (root / "fit" / "report.html").read_text()
+    assert "a&lt;b&gt;&amp;c" in text and "<b>&c" not in text  # escaped
+    imgs = re.findall(r'<img alt="([^"]*)" src="data:image/png;base64,', text)
+    assert len(imgs) >= 5 + 2 * 9  # cohort figures and two per subject at least
+    assert "http" not in text.replace("https://", "")  # nothing to fetch: works offline
+    for name in ("fig07_phase_vs_lambda", "fig08_gain", "fig09_residual_phase",
+                 "fig10_dual_frequency", "capture_map"):
+        assert (root / "fit" / "figures" / f"{name}.png").is_file()
+    assert html.escape("Table I") in text
