@@ -46,6 +46,15 @@ figure{display:inline-block;width:48%;margin:0.5%;vertical-align:top}
 figcaption{font-size:12px;color:#555}"""
 
 
+# After loading, the page records whether every figure decoded (a check for tests and for
+# anyone who opens the page with the developer tools): body[data-figures] = "N ok" or the
+# number that failed.
+_SELF_CHECK = ("<script>window.addEventListener('load',function(){var im=document.images,"
+               "bad=0;for(var i=0;i<im.length;i++){if(!im[i].naturalWidth){bad++;}}"
+               "document.body.setAttribute('data-figures',bad?('broken '+bad):(im.length+' ok'"
+               "));});</script>")
+
+
 def _png(fig, stem: Path | None = None) -> str:
     import matplotlib.pyplot as plt
 
@@ -197,7 +206,7 @@ def build_report(fit_dir, *, cohort=None, out=None) -> Path:
            "<h2>Table I</h2>", _table(table, TABLE_COLUMNS),
            "<h2>Phase shifts by frequency (circular statistics)</h2>", _phase_stats(all_trials),
            "<h2>Cohort figures</h2>", _cohort_figures(all_trials, models, figdir),
-           "<h2>Subjects</h2>", *sections, "</body></html>"]
+           "<h2>Subjects</h2>", *sections, _SELF_CHECK, "</body></html>"]
     path = Path(out) if out else fit_dir / "report.html"
     atomic_write_text(path, "\n".join(doc))
     return path

@@ -40,4 +40,4 @@ def circular_std_deg(angles_deg) -> float:
     if not a.size:
         return float("nan")
     R = min(1.0, float(np.abs(np.mean(np.exp(1j * a)))))
-    return float(np.degrees(np.sqrt(-2 * np.log(R)))) if R > 0 else float("inf")
+    return float(np.degrees(np.sqrt(max(0.0, -2 * np.log(R))))) if R > 0 else float("inf")
