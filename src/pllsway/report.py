@@ -29,7 +29,8 @@ from .stats import circular_mean_deg, circular_std_deg
 
 __all__ = ["build_report", "FIGURE_FILES"]
 
-#: Figure files written beside report.html (PNG and SVG), by paper figure.
+#: Figure files written to figures/ beside report.html (PNG and SVG), by paper figure; per
+#: subject also SUBJECT_fig01_extraction, _fig03_frequency, _fig05_phase, _fig06_amplitude.
 FIGURE_FILES = {
     "fig07_phase_vs_lambda": "Fig. 7: phase shift against normalised frequency",
     "fig08_gain": "Fig. 8: amplitude gain against frequency",
@@ -105,10 +106,12 @@ def _subject_section(sub_dir: Path, cohort: Path | None, figdir: Path) -> tuple[
     for w in model_d.get("warnings", []):
         parts.append(f'<p class="warn">warning: {html.escape(str(w))}</p>')
     figs = []
+    stem = figdir / str(sid)
     if {"theta_model_deg", "theta_deg"} <= set(trials.columns):
-        figs.append(_figure(_png(plotting.plot_phase_vs_frequency(trials)), "Fig. 5: phase"))
-        figs.append(_figure(_png(plotting.plot_amplitude_vs_frequency(trials)),
-                            "Fig. 6: amplitude"))
+        figs.append(_figure(_png(plotting.plot_phase_vs_frequency(trials),
+                                 Path(f"{stem}_fig05_phase")), "Fig. 5: phase"))
+        figs.append(_figure(_png(plotting.plot_amplitude_vs_frequency(trials),
+                                 Path(f"{stem}_fig06_amplitude")), "Fig. 6: amplitude"))
     if cohort is not None and (cohort / sid).is_dir():
         data = read_subject(cohort / sid)
         t0 = data.trials[0]
@@ -118,13 +121,15 @@ def _subject_section(sub_dir: Path, cohort: Path | None, figdir: Path) -> tuple[
         cop = extract_sinusoid(t0.cop, fs, band=band)
         t = np.arange(t0.cop.size) / fs
         figs.insert(0, _figure(_png(plotting.plot_extraction(t, t0.platform, t0.cop, plat,
-                                                              cop)),
+                                                              cop),
+                                    Path(f"{stem}_fig01_extraction")),
                                f"Fig. 1: trial {t0.name}"))
         try:
             model = PLLModel.from_dict(model_d)
             sims = [(f"trial {t.name}", model.simulate(t.platform - t.platform.mean(), fs))
                     for t in data.trials]
-            figs.append(_figure(_png(plotting.plot_smoothed_frequency(sims)),
+            figs.append(_figure(_png(plotting.plot_smoothed_frequency(sims),
+                                     Path(f"{stem}_fig03_frequency")),
                                 "Fig. 3: smoothed PLL frequency"))
         except PllswayInputError:
             pass
