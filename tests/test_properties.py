@@ -73,4 +73,4 @@ def test_aic_fit_raises_only_the_documented_error(d):
         m = fit_ar(d, max_order=6)
     except PllswayInputError:
         return
-    assert 1 <= m.order <= 6 and m.sigma2 >= 0
+    assert m.order in range(1, 7) and m.sigma2 >= 0
