@@ -31,7 +31,8 @@ from scipy.optimize import least_squares
 from ._angles import wrap
 from ._validation import PllswayInputError
 from .identify import Identification, _gain_coefficients, _quiet_oscillator
-from .noise import DEFAULT_MAX_AR_ORDER
+from .noise import DEFAULT_MAX_AR_ORDER, fit_ar
+from .sinusoids import extract_sinusoid
 
 __all__ = ["NLSOptions", "identify_nls", "PHASE_PARAMETERS", "DEFAULT_BOUNDS"]
 
@@ -195,13 +196,31 @@ def _at_bounds(problem, sol, warnings):
     return out
 
 
+def _quiet_noise(quiet, fs, f_q, options):
+    """AR model of the quiet trial without its own oscillator.
+
+    The oscillator is removed at the quiet record's best frequency within two DFT bins of
+    F_q, not at F_q itself: a residual that keeps the part of the oscillator an error in F_q
+    misses is noisier than the noise, and the bootstrap's intervals then over-cover.
+    """
+    bin_hz = fs / quiet.size
+    lo = max(f_q - 2 * bin_hz, 2 * fs / quiet.size)
+    hi = min(f_q + 2 * bin_hz, fs / 2)
+    s = extract_sinusoid(quiet, fs, band=(lo, hi)) if hi > lo else extract_sinusoid(
+        quiet, fs, at=f_q)
+    return fit_ar(quiet - quiet.mean() - s.waveform(), options.ar_order,
+                  max_order=options.max_ar_order)
+
+
 def _amplitudes(locked, quiet, fs, f_q, options, warnings, details):
     """A_q, phi_q, g and the noise model (see module docstring)."""
     out = {"A_q_mm": None, "phi_q_rad": None, "g": None, "noise": None}
     w_q = 2 * np.pi * f_q
     if quiet is not None:
-        out["A_q_mm"], out["phi_q_rad"], out["noise"] = _quiet_oscillator(
-            np.asarray(quiet, float), fs, f_q, options, warnings, details)
+        q = np.asarray(quiet, float)
+        out["A_q_mm"], out["phi_q_rad"], _ = _quiet_oscillator(q, fs, f_q, options, warnings,
+                                                                details)
+        out["noise"] = _quiet_noise(q, fs, f_q, options)
     if len(locked) >= 4:
         A = np.array([t.A_platform_mm for t in locked])
         dw = np.array([t.omega for t in locked]) - w_q
