@@ -32,6 +32,7 @@ __all__ = ["build_report", "FIGURE_FILES"]
 #: Figure files written to figures/ beside report.html (PNG and SVG), by paper figure; per
 #: subject also SUBJECT_fig01_extraction, _fig03_frequency, _fig05_phase, _fig06_amplitude.
 FIGURE_FILES = {
+    "fig03_common_frequencies": "Fig. 3: smoothed PLL frequency at 0.5 and 0.75 Hz",
     "fig07_phase_vs_lambda": "Fig. 7: phase shift against normalised frequency",
     "fig08_gain": "Fig. 8: amplitude gain against frequency",
     "fig09_residual_phase": "Fig. 9: residual phase against amplitude",
@@ -138,10 +139,45 @@ def _subject_section(sub_dir: Path, cohort: Path | None, figdir: Path) -> tuple[
     return "".join(parts), [trials, model_d]
 
 
-def _cohort_figures(all_trials: pd.DataFrame, models: list, figdir: Path) -> str:
+def _common_frequency_figure(models: list, cohort: Path | None, figdir: Path) -> str:
+    """Fig. 3 as in the paper: F(t) of every subject's model at 0.5 and 0.75 Hz."""
+    import matplotlib.pyplot as plt
+
     from . import plotting
 
-    out = []
+    if cohort is None:
+        return ""
+    fig, axes = plt.subplots(1, 2, figsize=(10, 3.6), layout="constrained", sharey=True)
+    drawn = 0
+    for ax, f0 in zip(axes, (0.5, 0.75)):
+        sims = []
+        for m in models:
+            folder = cohort / str(m["subject"])
+            if not (m.get("g") and m.get("A_f") and folder.is_dir()):
+                continue
+            data = read_subject(folder)
+            for t in data.trials:
+                f = extract_sinusoid(t.platform, data.fs, band=DEFAULT_PLATFORM_BAND_HZ).freq
+                if abs(f - f0) < 0.01:
+                    model = PLLModel.from_dict(m)
+                    sims.append((m["subject"], model.simulate(t.platform - t.platform.mean(),
+                                                              data.fs)))
+        plotting.plot_smoothed_frequency(sims, ax=ax)
+        ax.axhline(f0, color="k", lw=0.8, ls="--")
+        ax.set_title(f"Smoothed PLL frequency, platform at {f0:g} Hz")
+        drawn += len(sims)
+    if not drawn:
+        plt.close(fig)
+        return ""
+    return _figure(_png(fig, figdir / "fig03_common_frequencies"),
+                   "Fig. 3: every subject's model at 0.5 and 0.75 Hz")
+
+
+def _cohort_figures(all_trials: pd.DataFrame, models: list, figdir: Path,
+                    cohort: Path | None = None) -> str:
+    from . import plotting
+
+    out = [_common_frequency_figure(models, cohort, figdir)]
     taus = {m["subject"]: m.get("tau_d_s") for m in models}
     f7 = plotting.plot_phase_vs_lambda(all_trials)
     s7 = f7.stats
@@ -210,7 +246,7 @@ def build_report(fit_dir, *, cohort=None, out=None) -> Path:
            f"18(3), 2010.</p>",
            "<h2>Table I</h2>", _table(table, TABLE_COLUMNS),
            "<h2>Phase shifts by frequency (circular statistics)</h2>", _phase_stats(all_trials),
-           "<h2>Cohort figures</h2>", _cohort_figures(all_trials, models, figdir),
+           "<h2>Cohort figures</h2>", _cohort_figures(all_trials, models, figdir, cohort),
            "<h2>Subjects</h2>", *sections, _SELF_CHECK, "</body></html>"]
     path = Path(out) if out else fit_dir / "report.html"
     atomic_write_text(path, "\n".join(doc))
