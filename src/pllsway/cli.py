@@ -24,12 +24,11 @@ from .cli_import import register as register_import_commands
 from .cohort import TABLE_COLUMNS, FitOptions
 from .identify import PaperOptions
 from .io.atomic import atomic_write_text
-from .io.cohort_folder import read_platform_csv, write_subject
+from .io.cohort_folder import read_model_json, read_platform_csv, write_subject
 from .io.cohort_run import fit_cohort
 from .io.outputs import RUN_MARKER, csv_text, prepare_output_dir, write_json
 from .io.spec_table import demo_spec_path, read_spec_table
 from .nls import NLSOptions
-from .pll import PLLModel
 from .sinusoids import DEFAULT_COP_BAND_HZ
 from .synth import synthesize_subject
 from .trials import LockCriterion
@@ -317,13 +316,7 @@ def demo(out, seed, report, force):
 @handle_errors
 def simulate(model_path, platform_path, out, noise, seed):
     """Drive a fitted model with a platform signal."""
-    if not model_path.is_file():
-        raise PllswayInputError("file not found", source=model_path)
-    try:
-        d = json.loads(model_path.read_text(encoding="utf-8"))
-    except (json.JSONDecodeError, UnicodeDecodeError) as exc:
-        raise PllswayInputError(f"invalid JSON ({exc})", source=model_path) from None
-    model = PLLModel.from_dict(d, source=str(model_path))
+    d, model = read_model_json(model_path)
     if model.g is None:
         raise PllswayInputError("g is null (undetermined by the fit): the model gives no "
                                 "amplitude", source=model_path, field="g")

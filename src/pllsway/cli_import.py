@@ -10,6 +10,7 @@ import click
 from ._validation import PllswayInputError
 from .io.atomic import atomic_write_text
 from .io.c3d import C3DOptions
+from .io.cohort_folder import read_model_json
 from .io.delimited import DelimitedOptions
 from .io.importer import DEFAULT_NAME_HZ, ImportOptions, _read, import_subject
 from .io.matlab import MatOptions
@@ -172,10 +173,8 @@ def register(main, handle_errors):  # noqa: C901 - one flat list of command defi
     @handle_errors
     def design_cmd(quiet, model_path, amplitudes, **kw):
         """Stimulus design: the paper's two PSD peaks, and a well-conditioned set of trials."""
-        import json as _json
 
         from .design import psd_peaks, suggest_stimuli
-        from .pll import PLLModel
 
         if kw["cop_col"] is None and kw["time_col"] is None:
             kw.update(time_col="time_s", cop_col="cop_mm")  # a cohort quiet.csv
@@ -187,10 +186,7 @@ def register(main, handle_errors):  # noqa: C901 - one flat list of command defi
         if model_path is None:
             click.echo("pass --model model.json for trials spread over the hold-in range")
             return
-        try:
-            model = PLLModel.from_dict(_json.loads(model_path.read_text()), source=str(model_path))
-        except (OSError, ValueError) as exc:
-            raise PllswayInputError(f"cannot read ({exc})", source=model_path) from None
+        _, model = read_model_json(model_path)
         try:
             amps = tuple(float(a) for a in amplitudes.split(","))
         except ValueError:
@@ -212,21 +208,14 @@ def register(main, handle_errors):  # noqa: C901 - one flat list of command defi
     @handle_errors
     def capture_cmd(model_path, out, freqs, amps):
         """Map where a fitted model locks (frequency x amplitude) against eq. 16."""
-        import json as _json
 
         import numpy as np
 
         from . import plotting
         from .capture import capture_map, check_claims
         from .io.outputs import prepare_output_dir, write_csv
-        from .pll import PLLModel
 
-        if not model_path.is_file():
-            raise PllswayInputError("file not found", source=model_path)
-        try:
-            model = PLLModel.from_dict(_json.loads(model_path.read_text()), source=str(model_path))
-        except ValueError as exc:
-            raise PllswayInputError(f"invalid JSON ({exc})", source=model_path) from None
+        _, model = read_model_json(model_path)
         f_lo, f_hi, f_n = freqs or (max(0.05, model.f_q_hz - 0.6), model.f_q_hz + 0.6, 41)
         if not (0 < f_lo < f_hi and f_n >= 2 and 0 < amps[0] < amps[1] and amps[2] >= 1):
             raise PllswayInputError("--freqs and --amplitudes need 0 < LO < HI and N >= 2")

@@ -66,27 +66,27 @@ def plot_smoothed_frequency(results, ax=None):
     return fig
 
 
-def plot_phase_vs_frequency(trials, ax=None):
-    """Fig. 5: measured and model phase shift against platform frequency (locked trials)."""
+def _data_and_model(trials, data_col, model_col, ylabel, title, ax):
+    """Locked trials' measured and model values against platform frequency."""
     fig, ax = _axes(ax)
     df = _locked(_frame(trials)).sort_values("f_platform_hz")
-    ax.plot(df["f_platform_hz"], df["theta_deg"], "o", label="CoP")
-    ax.plot(df["f_platform_hz"], df["theta_model_deg"], "s-", mfc="none", label="PLL model")
-    ax.set(xlabel="platform frequency (Hz)", ylabel="phase shift (deg)", title="Phase shift")
+    ax.plot(df["f_platform_hz"], df[data_col], "o", label="CoP")
+    ax.plot(df["f_platform_hz"], df[model_col], "s-", mfc="none", label="PLL model")
+    ax.set(xlabel="platform frequency (Hz)", ylabel=ylabel, title=title)
     ax.legend(fontsize=8)
     return fig
+
+
+def plot_phase_vs_frequency(trials, ax=None):
+    """Fig. 5: measured and model phase shift against platform frequency (locked trials)."""
+    return _data_and_model(trials, "theta_deg", "theta_model_deg", "phase shift (deg)",
+                           "Phase shift", ax)
 
 
 def plot_amplitude_vs_frequency(trials, ax=None):
     """Fig. 6: measured and model amplitude against platform frequency (locked trials)."""
-    fig, ax = _axes(ax)
-    df = _locked(_frame(trials)).sort_values("f_platform_hz")
-    ax.plot(df["f_platform_hz"], df["B_mm"], "o", label="CoP")
-    ax.plot(df["f_platform_hz"], df["B_model_mm"], "s-", mfc="none", label="PLL model")
-    ax.set(xlabel="platform frequency (Hz)", ylabel="amplitude (mm)",
-           title="Amplitude of the sinusoidal component")
-    ax.legend(fontsize=8)
-    return fig
+    return _data_and_model(trials, "B_mm", "B_model_mm", "amplitude (mm)",
+                           "Amplitude of the sinusoidal component", ax)
 
 
 def _scatter_with_lines(ax, x, ys, labels):

@@ -12,6 +12,7 @@ import html
 import io
 import json
 from pathlib import Path
+from types import SimpleNamespace
 
 import numpy as np
 import pandas as pd
@@ -88,7 +89,14 @@ def _table(rows: list, columns) -> str:
     return f"<table><tr>{head}</tr>{''.join(body)}</table>"
 
 
-def _subject_section(sub_dir: Path, cohort: Path | None, figdir: Path) -> tuple[str, list]:
+#: Platform frequencies of the paper's cohort Fig. 3, Hz, and the match tolerance.
+_COMMON_HZ = (0.5, 0.75)
+_COMMON_TOL_HZ = 0.01
+
+
+def _subject_section(sub_dir: Path, cohort: Path | None, figdir: Path,
+                     common: dict) -> tuple[str, list]:
+    """One subject's HTML; adds its model's F(t) at the common frequencies to `common`."""
     from . import plotting
 
     model_d = json.loads((sub_dir / "model.json").read_text(encoding="utf-8"))
@@ -129,6 +137,12 @@ def _subject_section(sub_dir: Path, cohort: Path | None, figdir: Path) -> tuple[
             model = PLLModel.from_dict(model_d)
             sims = [(f"trial {t.name}", model.simulate(t.platform - t.platform.mean(), fs))
                     for t in data.trials]
+            f_by_trial = dict(zip(trials["trial"].astype(str), trials["f_platform_hz"]))
+            for (_, r), t in zip(sims, data.trials):
+                for f0 in _COMMON_HZ:
+                    if model.g is not None and abs(f_by_trial.get(str(t.name), np.nan) - f0) \
+                            < _COMMON_TOL_HZ:
+                        common[f0].append((sid, SimpleNamespace(time=r.time, F=r.F)))
             figs.append(_figure(_png(plotting.plot_smoothed_frequency(sims),
                                      Path(f"{stem}_fig03_frequency")),
                                 "Fig. 3: smoothed PLL frequency"))
@@ -139,45 +153,28 @@ def _subject_section(sub_dir: Path, cohort: Path | None, figdir: Path) -> tuple[
     return "".join(parts), [trials, model_d]
 
 
-def _common_frequency_figure(models: list, cohort: Path | None, figdir: Path) -> str:
+def _common_frequency_figure(common: dict, figdir: Path) -> str:
     """Fig. 3 as in the paper: F(t) of every subject's model at 0.5 and 0.75 Hz."""
     import matplotlib.pyplot as plt
 
     from . import plotting
 
-    if cohort is None:
+    if not any(common.values()):
         return ""
     fig, axes = plt.subplots(1, 2, figsize=(10, 3.6), layout="constrained", sharey=True)
-    drawn = 0
-    for ax, f0 in zip(axes, (0.5, 0.75)):
-        sims = []
-        for m in models:
-            folder = cohort / str(m["subject"])
-            if not (m.get("g") and m.get("A_f") and folder.is_dir()):
-                continue
-            data = read_subject(folder)
-            for t in data.trials:
-                f = extract_sinusoid(t.platform, data.fs, band=DEFAULT_PLATFORM_BAND_HZ).freq
-                if abs(f - f0) < 0.01:
-                    model = PLLModel.from_dict(m)
-                    sims.append((m["subject"], model.simulate(t.platform - t.platform.mean(),
-                                                              data.fs)))
-        plotting.plot_smoothed_frequency(sims, ax=ax)
+    for ax, f0 in zip(axes, _COMMON_HZ):
+        plotting.plot_smoothed_frequency(common[f0], ax=ax)
         ax.axhline(f0, color="k", lw=0.8, ls="--")
         ax.set_title(f"Smoothed PLL frequency, platform at {f0:g} Hz")
-        drawn += len(sims)
-    if not drawn:
-        plt.close(fig)
-        return ""
     return _figure(_png(fig, figdir / "fig03_common_frequencies"),
                    "Fig. 3: every subject's model at 0.5 and 0.75 Hz")
 
 
 def _cohort_figures(all_trials: pd.DataFrame, models: list, figdir: Path,
-                    cohort: Path | None = None) -> str:
+                    common: dict) -> str:
     from . import plotting
 
-    out = [_common_frequency_figure(models, cohort, figdir)]
+    out = [_common_frequency_figure(common, figdir)]
     taus = {m["subject"]: m.get("tau_d_s") for m in models}
     f7 = plotting.plot_phase_vs_lambda(all_trials)
     s7 = f7.stats
@@ -231,8 +228,9 @@ def build_report(fit_dir, *, cohort=None, out=None) -> Path:
     figdir.mkdir(exist_ok=True)
     table = pd.read_csv(fit_dir / "table.csv").to_dict("records")
     sections, trial_frames, models = [], [], []
+    common = {f0: [] for f0 in _COMMON_HZ}
     for sub in sorted(p for p in fit_dir.iterdir() if (p / "model.json").is_file()):
-        text, (trials, model_d) = _subject_section(sub, cohort, figdir)
+        text, (trials, model_d) = _subject_section(sub, cohort, figdir, common)
         sections.append(text)
         trial_frames.append(trials)
         models.append(model_d)
@@ -246,7 +244,7 @@ def build_report(fit_dir, *, cohort=None, out=None) -> Path:
            f"18(3), 2010.</p>",
            "<h2>Table I</h2>", _table(table, TABLE_COLUMNS),
            "<h2>Phase shifts by frequency (circular statistics)</h2>", _phase_stats(all_trials),
-           "<h2>Cohort figures</h2>", _cohort_figures(all_trials, models, figdir, cohort),
+           "<h2>Cohort figures</h2>", _cohort_figures(all_trials, models, figdir, common),
            "<h2>Subjects</h2>", *sections, _SELF_CHECK, "</body></html>"]
     path = Path(out) if out else fit_dir / "report.html"
     atomic_write_text(path, "\n".join(doc))

@@ -12,6 +12,7 @@ is reported as a `PllswayInputError` naming the file and the field.
 from __future__ import annotations
 
 import difflib
+import json
 import tomllib
 from pathlib import Path
 
@@ -20,39 +21,13 @@ import pandas as pd
 
 from .._validation import PllswayInputError
 from ..cohort import SubjectData, TrialData
+from ..pll import PLLModel
 from .atomic import atomic_write_text
-from .recording import interpolate_gaps
+from .recording import UNIFORM_TOLERANCE, fs_from_time, interpolate_gaps
 
 __all__ = ["read_cohort", "read_subject", "read_signal_csv", "read_platform_csv",
+           "read_model_json",
            "write_subject", "UNIFORM_TOLERANCE"]
-
-#: Largest accepted deviation of a sampling interval from the median interval, as a
-#: fraction of it (time stamps written with a few decimals jitter by far less).
-UNIFORM_TOLERANCE = 0.01
-
-
-def _fs_from_time(t: np.ndarray, path: Path) -> float:
-    if t.size < 2:
-        raise PllswayInputError("fewer than 2 samples", source=path, field="time_s")
-    dt = np.diff(t)
-    if np.any(dt <= 0):
-        k = int(np.flatnonzero(dt <= 0)[0]) + 1
-        raise PllswayInputError(f"time does not increase at line {k + 2}", source=path,
-                                field="time_s")
-    step = float(np.median(dt))
-    worst = float(np.max(np.abs(dt - step)))
-    if worst > UNIFORM_TOLERANCE * step:
-        k = int(np.argmax(np.abs(dt - step))) + 1
-        raise PllswayInputError(
-            f"sampling is not uniform: the interval ending at line {k + 2} is "
-            f"{dt[k - 1]:.6g} s against the median {step:.6g} s "
-            f"(tolerance {UNIFORM_TOLERANCE:.0%})",
-            source=path, field="time_s")
-    # the span of the record is a better estimate than one interval; time stamps carry a
-    # few decimals, so fs is rounded to 10 significant digits (100.00000000000213 -> 100)
-    fs = (t.size - 1) / float(t[-1] - t[0])
-    return float(f"{fs:.10g}")
-
 
 def _check_header(header, columns, path):
     if len(header) == 1 and len(columns) > 1:
@@ -113,7 +88,7 @@ def _read_numeric(path: Path, columns):
 
 def _validated(cols: dict, columns, path, max_gap_s):
     """Sampling and constancy checks shared by both readers."""
-    fs = _fs_from_time(cols[columns[0]], path)
+    fs = fs_from_time(cols[columns[0]], source=path, field=columns[0])
     for col in columns[1:]:
         if np.ptp(cols[col]) == 0:
             kind = "all zero" if not cols[col].any() else "constant"
@@ -154,7 +129,7 @@ def read_signal_csv(path, columns, *, max_gap_s: float = 0.0) -> tuple[dict, flo
     if len(df) == 0:
         raise PllswayInputError("no data rows", source=path)
     t = _column_values(df, columns[0], path, None, 0.0)
-    fs = _fs_from_time(t, path)
+    fs = fs_from_time(t, source=path, field=columns[0])
     out = {columns[0]: t}
     for col in columns[1:]:
         out[col] = _column_values(df, col, path, fs, max_gap_s)
@@ -213,6 +188,18 @@ def read_platform_csv(path) -> tuple[np.ndarray, float, str]:
     unit = _platform_unit(Path(path))
     cols, fs = read_signal_csv(path, ("time_s", f"platform_{unit}"))
     return cols[f"platform_{unit}"], fs, unit
+
+
+def read_model_json(path) -> tuple[dict, PLLModel]:
+    """Read a model.json: (its dictionary, the PLLModel), or one clear PllswayInputError."""
+    path = Path(path)
+    if not path.is_file():
+        raise PllswayInputError("file not found", source=path)
+    try:
+        d = json.loads(path.read_text(encoding="utf-8"))
+    except (json.JSONDecodeError, UnicodeDecodeError) as exc:
+        raise PllswayInputError(f"invalid JSON ({exc})", source=path) from None
+    return d, PLLModel.from_dict(d, source=str(path))
 
 
 def _read_toml(path: Path) -> dict:

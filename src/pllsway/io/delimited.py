@@ -14,7 +14,7 @@ import numpy as np
 import pandas as pd
 
 from .._validation import PllswayInputError
-from .recording import LENGTH_TO_MM, TIME_TO_S, Recording, resolve_unit, to_mm
+from .recording import LENGTH_TO_MM, TIME_TO_S, Recording, fs_from_time, resolve_unit, to_mm
 
 __all__ = ["DelimitedOptions", "read_delimited"]
 
@@ -99,16 +99,7 @@ def _sampling(df, opt, path):
     col = _column(df, opt.time_col, path, "time")
     unit = resolve_unit(opt.time_unit, col, tuple(TIME_TO_S), source=path, field_name=str(col))
     t = _numeric(df, col, path) * TIME_TO_S[unit]
-    dt = np.diff(t)
-    if t.size < 2 or np.any(dt <= 0):
-        raise PllswayInputError("time does not increase", source=path, field=str(col))
-    step = float(np.median(dt))
-    if np.max(np.abs(dt - step)) > 0.01 * step:
-        k = int(np.argmax(np.abs(dt - step)))
-        raise PllswayInputError(f"sampling is not uniform near data row {k + 2} "
-                                f"({dt[k]:.6g} s against the median {step:.6g} s)",
-                                source=path, field=str(col))
-    fs = float(f"{(t.size - 1) / (t[-1] - t[0]):.10g}")
+    fs = fs_from_time(t, source=path, field=str(col), first_line=opt.skiprows + 2)
     return fs, {"time": str(col), "time_unit": unit}
 
 

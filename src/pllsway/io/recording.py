@@ -14,7 +14,12 @@ import numpy as np
 
 from .._validation import PllswayInputError
 
-__all__ = ["Recording", "LENGTH_TO_MM", "to_mm", "unit_from_header", "interpolate_gaps"]
+__all__ = ["Recording", "LENGTH_TO_MM", "to_mm", "unit_from_header", "interpolate_gaps",
+           "fs_from_time", "UNIFORM_TOLERANCE"]
+
+#: Largest accepted deviation of a sampling interval from the median interval, as a
+#: fraction of it (time stamps written with a few decimals jitter by far less).
+UNIFORM_TOLERANCE = 0.01
 
 #: Factors from a displacement unit to mm.
 LENGTH_TO_MM = {"mm": 1.0, "cm": 10.0, "m": 1000.0}
@@ -105,3 +110,34 @@ def interpolate_gaps(x: np.ndarray, fs: float, max_gap_s: float, *, source, fiel
     idx = np.arange(x.size)
     x[bad] = np.interp(idx[bad], idx[~bad], x[~bad])
     return x, int(bad.sum())
+
+
+def fs_from_time(t: np.ndarray, *, source, field: str, first_line: int = 2) -> float:
+    """Sampling rate (Hz) of time stamps t (s), refusing time that is not uniform.
+
+    Parameters
+    ----------
+    t : ndarray
+        Time stamps, s.
+    source, field : str
+        File and column named in the error messages.
+    first_line : int, optional
+        File line of the first sample (2: one header line), for the messages.
+    """
+    if t.size < 2:
+        raise PllswayInputError("fewer than 2 samples", source=source, field=field)
+    dt = np.diff(t)
+    if np.any(dt <= 0):
+        k = int(np.flatnonzero(dt <= 0)[0]) + 1
+        raise PllswayInputError(f"time does not increase at line {k + first_line}",
+                                source=source, field=field)
+    step = float(np.median(dt))
+    if float(np.max(np.abs(dt - step))) > UNIFORM_TOLERANCE * step:
+        k = int(np.argmax(np.abs(dt - step))) + 1
+        raise PllswayInputError(
+            f"sampling is not uniform: the interval ending at line {k + first_line} is "
+            f"{dt[k - 1]:.6g} s against the median {step:.6g} s "
+            f"(tolerance {UNIFORM_TOLERANCE:.0%})", source=source, field=field)
+    # the span of the record is a better estimate than one interval; time stamps carry a
+    # few decimals, so fs is rounded to 10 significant digits (100.00000000000213 -> 100)
+    return float(f"{(t.size - 1) / float(t[-1] - t[0]):.10g}")
