@@ -100,12 +100,17 @@ def bench_extraction(repeat):
     t0 = time.perf_counter()
     f_lit, rho_lit, lag_lit = literal_extract(y, FS, band)
     base = time.perf_counter() - t0
+    from pllsway.sinusoids import _grid_tables
+
+    _grid_tables.cache_clear()  # the first call of a record length builds the grid tables
+    first, _ = timed(lambda: extract_sinusoid(y, FS, band=band), 1)
     ours, s = timed(lambda: extract_sinusoid(y, FS, band=band), repeat)
     check(abs(s.freq - f_lit) <= 1e-4 and abs(s.rho - rho_lit) < 1e-9 and s.lag == lag_lit,
           f"extraction: ours ({s.freq}, {s.rho}, {s.lag}) vs literal ({f_lit}, {rho_lit}, "
           f"{lag_lit})")
     report("extraction, 120 s trial at 100 Hz (median)", base, ours, f"N = {n}, band "
-           f"{band[0]}-{band[1]} Hz", f"same f, lag, rho; ours {ours * 1e3:.2f} ms")
+           f"{band[0]}-{band[1]} Hz", f"same f, lag, rho; first call of this length "
+           f"{first * 1e3:.2f} ms (builds the cached grid tables)")
 
 
 # ----------------------------------------------------------------- PLL simulation
@@ -144,11 +149,11 @@ def plain_python_pll(model: PLLModel, u, fs):
         k0 = int(math.floor(pos))
         fr = pos - k0
         ud = (1 - fr) * u[k0] + fr * u[min(k0 + 1, n - 1)]
+        # implicit trapezoid step p = base + beta cos(p): predictor, then one Newton step
         base = ph + 0.5 * T * (om + w_q + c1 * xf)
         beta = 0.5 * T * c2 * ud
         p = base + beta * xp
-        p = base + beta * math.cos(p)
-        p = base + beta * math.cos(p)
+        p -= (p - base - beta * math.cos(p)) / (1 + beta * math.sin(p))
         xp = math.cos(p)
         xf = c1 * xf + c2 * ud * xp
         om = w_q + xf
@@ -189,18 +194,23 @@ def bench_batch(base_rate, cases):
                        tau_f_s=float(t), A_f=float(a), g=(1.0, 0.0, 0.2))
               for t, a in zip(rng.uniform(0.2, 2.0, cases), rng.uniform(2, 30, cases))]
     simulate_batch(models[:2], U[:2], FS)
-    t0 = time.perf_counter()
-    r = simulate_batch(models, U, FS)
-    ours = time.perf_counter() - t0
-    for b in (0, cases // 2, cases - 1):
-        single = models[b].simulate(U[b], FS).cop
-        check(np.array_equal(single, r.cop[b]), f"batch row {b} differs from the single run")
     cores = os.cpu_count() or 1
-    rate = U.size / ours
     base = U.size / base_rate
-    report(f"batched simulation, {cases} cases", base, ours, f"{cases} x {n} samples",
-           f"{rate / 1e6:.1f} M sample-steps/s on {cores} cores = {rate / cores / 1e6:.1f} M "
-           f"per core (incl. filters and G)")
+    for label, signals in (("every signal", None), ("phase and x_p, as capture maps",
+                                                    ("phase", "x_p"))):
+        t0 = time.perf_counter()
+        r = simulate_batch(models, U, FS, signals=signals)
+        ours = time.perf_counter() - t0
+        for b in (0, cases // 2, cases - 1):
+            single = models[b].simulate(U[b], FS)
+            name = "cop" if signals is None else "x_p"
+            check(np.array_equal(getattr(single, name), getattr(r, name)[b]),
+                  f"batch row {b} ({label}) differs from the single run")
+        del r
+        rate = U.size / ours
+        report(f"batched simulation, {cases} cases, {label}", base, ours,
+               f"{cases} x {n} samples", f"{rate / 1e6:.1f} M sample-steps/s on {cores} cores "
+               f"= {rate / cores / 1e6:.1f} M per core")
 
 
 # ----------------------------------------------------------------- cohort

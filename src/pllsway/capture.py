@@ -107,7 +107,7 @@ def capture_map(model: PLLModel, freqs_hz, amplitudes, *, fs: float = 100.0,
     chunks = [pts[k:k + block] for k in range(0, len(pts), block)]
     for chunk in (progress(chunks) if progress else chunks):
         U = np.array([A[i] * np.sin(2 * np.pi * F[j] * t) for i, j in chunk])
-        r = simulate_batch(model, U, fs)
+        r = simulate_batch(model, U, fs, signals=("phase", "x_p"))
         # frequency offset from the least-squares trend of the phase error: the 2 omega
         # ripple (up to ~1 rad) averages out of a trend, not out of the mean of omega
         th = t[half]

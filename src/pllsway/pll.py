@@ -10,9 +10,9 @@ Signal flow, all at the sampling rate fs (T = 1/fs):
 * QS oscillator: unit amplitude, frequency omega = omega_q + x_f, phase integrated by the
   trapezoid rule, x_p = cos(phase). Backward Euler and the trapezoid rule are both implicit,
   so x_d(k) depends on x_p(k): the scalar equation for the phase is solved at each sample
-  by fixed-point iteration from the previous phase (contraction factor
-  T^2 A_f |u| / (2 tau_f) ~ 1e-3: two corrections leave an error below 1e-9 rad). The
-  loop is compiled with numba (`pllsway._pll_kernel`) on first use;
+  by one Newton step from the explicit predictor (it starts within ~1e-4 rad of the root and
+  leaves less than 1e-12 rad). The whole model runs in one loop compiled with numba
+  (`pllsway._pll_kernel`) on first use;
 * smoothed frequency x_F: omega through a 4th-order Butterworth low-pass at 0.1 Hz (second
   order sections), started in its quiet-standing steady state x_F = omega_q;
 * envelope detector: x_A = H_L{(pi/2)|u_d|} with the same low-pass, started at 0 (eq. 20);
@@ -28,7 +28,7 @@ import functools
 from dataclasses import asdict, dataclass, field, fields
 
 import numpy as np
-from scipy.signal import butter, sosfilt, sosfilt_zi
+from scipy.signal import butter, sosfilt_zi
 
 from ._validation import PllswayInputError, as_signal, check_fs
 from .noise import ARNoise
@@ -120,41 +120,35 @@ class SimulationResult:
                 for k, v in ((f.name, getattr(self, f.name)) for f in fields(self))}
 
 
-def _delay(U: np.ndarray, fs: float, tau_d) -> np.ndarray:
-    """u(t - tau_d) for each row, linear interpolation, the first value held before t = 0."""
-    B, n = U.shape
-    shift = np.asarray(tau_d, float).reshape(-1, 1) * fs * np.ones((B, 1))
-    pos = np.arange(n)[None, :] - shift
-    pos = np.clip(pos, 0.0, n - 1.0)
-    k0 = np.floor(pos).astype(np.int64)
-    k1 = np.minimum(k0 + 1, n - 1)
-    frac = pos - k0
-    rows = np.arange(B)[:, None]
-    return (1 - frac) * U[rows, k0] + frac * U[rows, k1]
+@functools.lru_cache(maxsize=16)
+def _smoothing_zi(fs: float) -> np.ndarray:
+    return sosfilt_zi(_smoothing_sos(fs, SMOOTHING_CUTOFF_HZ, SMOOTHING_ORDER))
 
 
-def _loop(ud: np.ndarray, fs: float, w_q, phi_q, tau_f, A_f):
-    """Integrate the loop sample by sample (compiled kernel): (omega, phase), each (B, N)."""
-    from ._pll_kernel import loop_batch  # numba: imported on first simulation only
+def _run(U: np.ndarray, fs: float, par: np.ndarray, signals) -> dict:
+    """The whole model sample by sample (compiled kernel): the signals asked for, (B, N)."""
+    from ._pll_kernel import run_batch  # numba: imported on first simulation only
 
-    return loop_batch(ud, fs, w_q, phi_q, tau_f, A_f)
+    sos = _smoothing_sos(float(fs), SMOOTHING_CUTOFF_HZ, SMOOTHING_ORDER)
+    return run_batch(U, fs, par, sos, _smoothing_zi(float(fs)), signals)
 
 
 @dataclass(frozen=True)
 class BatchResult:
-    """Signals of many simulations, each of shape (B, N) (see `SimulationResult`)."""
+    """Signals of many simulations, each of shape (B, N) (see `SimulationResult`); a signal
+    not asked for (``simulate_batch(..., signals=...)``) is None."""
 
     fs: float
-    u_delayed: np.ndarray
-    omega: np.ndarray
-    phase: np.ndarray
-    x_p: np.ndarray
-    x_F: np.ndarray
-    x_A: np.ndarray
-    a: np.ndarray
-    cop: np.ndarray
-    x_d: np.ndarray
-    x_f: np.ndarray
+    u_delayed: np.ndarray | None = None
+    omega: np.ndarray | None = None
+    phase: np.ndarray | None = None
+    x_p: np.ndarray | None = None
+    x_F: np.ndarray | None = None
+    x_A: np.ndarray | None = None
+    a: np.ndarray | None = None
+    cop: np.ndarray | None = None
+    x_d: np.ndarray | None = None
+    x_f: np.ndarray | None = None
 
     @property
     def F(self) -> np.ndarray:
@@ -162,15 +156,16 @@ class BatchResult:
         return self.x_F / (2 * np.pi)
 
 
-def _amplitudes(models, x_A, x_F, w_q):
-    """G of eq. 23 for every row at once (NaN rows where g is undetermined)."""
-    g = np.array([m.g if m.g is not None else (np.nan,) * 3 for m in models], float)
-    A_q = np.array([m.A_q_mm for m in models], float)[:, None]
-    dw = x_F - w_q[:, None]
-    return A_q + g[:, :1] * x_A + g[:, 1:2] * dw + g[:, 2:3] * x_A * dw
+def _parameters(models, fs: float) -> np.ndarray:
+    """Per-case parameter rows in the kernel's order (`_pll_kernel.PARAMS`)."""
+    rows = []
+    for m in models:
+        g = m.g if m.g is not None else (np.nan,) * 3  # undetermined g: NaN amplitude
+        rows.append((m.tau_d_s * fs, m.omega_q, m.phi_q_rad, m.tau_f_s, m.A_f, m.A_q_mm, *g))
+    return np.array(rows, dtype=float)
 
 
-def simulate_batch(models, U, fs) -> BatchResult:
+def simulate_batch(models, U, fs, *, signals=None) -> BatchResult:
     """Simulate B cases at once: one model or B models, B platform signals of equal length.
 
     Parameters
@@ -181,6 +176,10 @@ def simulate_batch(models, U, fs) -> BatchResult:
         Platform signals, mm (deg for tilt).
     fs : float
         Sampling rate, Hz.
+    signals : sequence of str, optional
+        Names of the `BatchResult` signals to keep (for example ``("phase", "x_p")`` for a
+        capture map); the others are not stored and come back as None. Default: all. Large
+        batches are bound by memory traffic, so keeping fewer is faster.
 
     Returns
     -------
@@ -195,20 +194,14 @@ def simulate_batch(models, U, fs) -> BatchResult:
     models = [models] * B if isinstance(models, PLLModel) else list(models)
     if len(models) != B:
         raise PllswayInputError(f"{len(models)} models for {B} platform signals")
-    get = lambda name: np.array([getattr(m, name) for m in models], float)  # noqa: E731
-    w_q = 2 * np.pi * get("f_q_hz")
-    ud = _delay(U, fs, get("tau_d_s"))
-    omega, phase = _loop(ud, fs, w_q, get("phi_q_rad"), get("tau_f_s"), get("A_f"))
-    x_p = np.cos(phase)
-    x_d = ud * x_p
-    x_f = omega - w_q[:, None]
-    sos = smoothing_filter(fs)
-    zi = sosfilt_zi(sos)[:, None, :] * w_q[None, :, None]
-    x_F, _ = sosfilt(sos, omega, axis=-1, zi=zi)
-    x_A = sosfilt(sos, 0.5 * np.pi * np.abs(ud), axis=-1)
-    a = _amplitudes(models, x_A, x_F, w_q)
-    return BatchResult(fs=fs, u_delayed=ud, omega=omega, phase=phase, x_p=x_p, x_F=x_F,
-                       x_A=x_A, a=a, cop=a * x_p, x_d=x_d, x_f=x_f)
+    from ._pll_kernel import SIGNALS
+
+    signals = SIGNALS if signals is None else tuple(signals)
+    unknown = sorted(set(signals) - set(SIGNALS))
+    if unknown:
+        raise PllswayInputError(f"signals={unknown!r} unknown; choose from {SIGNALS}")
+    sig = _run(U, fs, _parameters(models, fs), signals)
+    return BatchResult(fs=fs, **sig)
 
 
 @dataclass(frozen=True)

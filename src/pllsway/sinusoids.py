@@ -113,12 +113,40 @@ def _cos2_sum(w: np.ndarray, m: np.ndarray) -> np.ndarray:
     return m / 2.0 + geo / 2.0
 
 
+def _overlap_cos2(w: np.ndarray, rot: np.ndarray, n: int) -> np.ndarray:
+    """sum_{k < n-j} cos^2(w k) for each row frequency w and lag j, from rot = exp(-i w j).
+
+    = (n-j)/2 + Re[(1 - e^{2iw(n-j)}) / (1 - e^{2iw})] / 2 with e^{2iw(n-j)} = e^{2iwn} rot^2:
+    one complex exponential a row instead of sin and cos of every (w, j).
+    """
+    M = (n - np.arange(rot.shape[1]))[None, :]
+    e2n = np.exp(2j * w * n)[:, None]
+    den2 = (1 - np.exp(2j * w))[:, None]
+    with np.errstate(divide="ignore", invalid="ignore"):
+        geo = np.where(np.abs(den2) > 1e-12, np.real((1 - e2n * rot * rot) / den2), M)
+    return M / 2 + geo / 2
+
+
+def _phasors(w, n: int, sign: float = -1.0) -> np.ndarray:
+    """exp(sign i w k) for k = 0..n-1, shape (len(w), n), from two short tables.
+
+    k = q M + r with M ~ sqrt(n): exp(i w k) = exp(i w q M) exp(i w r), so a row costs
+    ~2 sqrt(n) complex exponentials and n products instead of n exponentials (numpy's
+    complex exp is ~25 ns an element; the products are ~1 ns). The error is a few ulp.
+    """
+    w = np.atleast_1d(np.asarray(w, dtype=float))[:, None]
+    M = max(1, int(np.ceil(np.sqrt(n))))
+    Q = -(-n // M)
+    lo = np.exp(sign * 1j * w * np.arange(M))
+    hi = np.exp(sign * 1j * w * (M * np.arange(Q)))
+    return (hi[:, :, None] * lo[:, None, :]).reshape(w.shape[0], Q * M)[:, :n]
+
+
 def _dtft(y: np.ndarray, w: np.ndarray) -> np.ndarray:
     """Y(w) = sum_k y(k) exp(-i w k) at each angular frequency w (rad/sample)."""
-    k = np.arange(y.size)
     out = np.empty(w.size, dtype=complex)
     for i in range(0, w.size, 16):  # blocks bound the temporary (16 x N) matrix
-        out[i : i + 16] = np.exp(-1j * np.outer(w[i : i + 16], k)) @ y
+        out[i : i + 16] = _phasors(w[i : i + 16], y.size) @ y
     return out
 
 
@@ -128,9 +156,8 @@ def _dtft_spaced(y: np.ndarray, w0: float, dw: float, count: int) -> np.ndarray:
     Y_j = sum_k z_k r_k^j with z_k = y_k exp(-i w0 k) and r_k = exp(-i dw k): two complex
     exponentials of length N instead of one per frequency.
     """
-    k = np.arange(y.size)
-    v = y * np.exp(-1j * w0 * k)
-    r = np.exp(-1j * dw * k)
+    v = y * _phasors(w0, y.size)[0]
+    r = _phasors(dw, y.size)[0]
     out = np.empty(count, dtype=complex)
     for j in range(count):
         out[j] = v.sum()
@@ -139,47 +166,58 @@ def _dtft_spaced(y: np.ndarray, w0: float, dw: float, count: int) -> np.ndarray:
     return out
 
 
-@functools.lru_cache(maxsize=8)
-def _unit_roots(n: int) -> np.ndarray:
-    """exp(-2 pi i q / n) for q = 0..n-1 (read-only, cached per record length)."""
-    table = np.exp(-2j * np.pi * np.arange(n) / n)
-    table.setflags(write=False)
-    return table
+@functools.lru_cache(maxsize=4)
+def _grid_tables(n: int, fs: float, kmin: int, kmax: int, lags: str,
+                 normalization: str) -> tuple:
+    """Signal-independent parts of the correlation on DFT bins kmin..kmax, per block.
 
-
-def _grid_correlation(y, bins, n_lags, ey_tail, normalization, Y):
-    """`_peak_correlation` on DFT bins m (w = 2 pi m / N), from lookup tables.
-
-    On the DFT grid every exponential is exp(-2 pi i q / N) for an integer q, so the
-    lag-sum terms, the rotations and the closed-form cos^2 sums are table look-ups instead
-    of transcendental evaluations.
+    Each block of neighbouring bins m (w = 2 pi m / N) holds the lag rotations
+    ``rot = exp(-i w j)``, the cos^2 sums of the normalisation and a mask of the lags beyond
+    each bin's period. They depend only on N, fs and the bins, so the trials of a cohort,
+    which share a length, share them (read-only, cached; the first extraction of a length
+    pays for them, ~1 ms for 120 s at 100 Hz).
     """
-    n = y.size
-    table = _unit_roots(n)
-    L = int(n_lags.max())
-    j = np.arange(L)
-    m = bins[:, None]
-    prefix = np.zeros((bins.size, L), dtype=complex)
-    if L > 1:
-        prefix[:, 1:] = np.cumsum(y[: L - 1] * table[(m * np.arange(L - 1)) % n], axis=1)
-    c = np.real(np.conj(table[(m * j) % n]) * (Y[:, None] - prefix))
-    if normalization == "overlap":
-        M = (n - j)[None, :]
-        # sum_{k<M} cos^2(w k) = M/2 + Re[(1 - e^{2iwM}) / (1 - e^{2iw})] / 2
-        num = 1 - np.conj(table[(2 * m * M) % n])
-        den2 = 1 - np.conj(table[(2 * m) % n])
+    bins = np.arange(kmin, kmax + 1)
+    n_lags = _lag_count(bins * (fs / n), fs, n, lags)
+    # blocks of 16 neighbouring bins: a block's lag matrix is only as wide as its own
+    # longest period, and stays in cache (larger blocks measured slower)
+    block = int(np.clip(2_000_000 // max(1, int(n_lags.max())), 1, 16))
+    out = []
+    for i in range(0, bins.size, block):
+        m, L_m = bins[i:i + block], n_lags[i:i + block]
+        L = int(L_m.max())
+        j = np.arange(L)
+        w = 2 * np.pi * m / n
+        rot = _phasors(w, L)
+        if normalization == "overlap":
+            ex = _overlap_cos2(w, rot, n)
+        else:
+            ex = _cos2_sum(w, np.full(w.shape, n))[:, None] * np.ones((1, L))
+        beyond = j[None, :] >= L_m[:, None]
+        for arr in (rot, ex, beyond):
+            arr.setflags(write=False)
+        out.append((i, L, rot, ex, beyond))
+    return tuple(out)
+
+
+def _grid_correlation(y, ey_tail, Y, table):
+    """Peak correlation (rho_max, J) of every DFT bin of the band, from `_grid_tables`."""
+    rho_all, J_all = [], []
+    for i, L, rot, ex, beyond in table:
+        Yb = Y[i:i + rot.shape[0], None]
+        prefix = np.zeros(rot.shape, dtype=complex)
+        if L > 1:
+            np.cumsum(y[: L - 1] * rot[:, : L - 1], axis=1, out=prefix[:, 1:])
+        c = np.real(np.conj(rot) * (Yb - prefix))
+        den = np.sqrt(ey_tail[None, :L] * ex) if rot.shape[0] else ex
         with np.errstate(divide="ignore", invalid="ignore"):
-            geo = np.where(np.abs(den2) > 1e-12, np.real(num / den2), M)
-        den = np.sqrt(ey_tail[None, :L] * (M / 2 + geo / 2))
-    else:
-        w = 2 * np.pi * bins / n
-        den = np.sqrt(ey_tail[0] * _cos2_sum(w, np.full(w.shape, n)))[:, None] * np.ones((1, L))
-    with np.errstate(divide="ignore", invalid="ignore"):
-        rho = np.where(den > 0, c / den, 0.0)
-    rho = np.clip(rho, -1.0, 1.0)
-    rho[j[None, :] >= n_lags[:, None]] = -np.inf
-    J = np.argmax(rho, axis=1)
-    return rho[np.arange(bins.size), J], J
+            rho = np.where(den > 0, c / den, 0.0)
+        rho = np.clip(rho, -1.0, 1.0)
+        rho[beyond] = -np.inf
+        J = np.argmax(rho, axis=1)
+        rho_all.append(rho[np.arange(rho.shape[0]), J])
+        J_all.append(J)
+    return np.concatenate(rho_all), np.concatenate(J_all)
 
 
 def _peak_correlation(y, w, Y, n_lags, ey_tail, normalization):
@@ -192,13 +230,12 @@ def _peak_correlation(y, w, Y, n_lags, ey_tail, normalization):
     L = int(n_lags.max())
     j = np.arange(L)
     prefix = np.zeros((w.size, L), dtype=complex)
+    rot = _phasors(w, L)  # exp(-i w j)
     if L > 1:
-        terms = y[: L - 1] * np.exp(-1j * np.outer(w, np.arange(L - 1)))
-        prefix[:, 1:] = np.cumsum(terms, axis=1)
-    c = np.real(np.exp(1j * np.outer(w, j)) * (Y[:, None] - prefix))
+        prefix[:, 1:] = np.cumsum(y[: L - 1] * rot[:, : L - 1], axis=1)
+    c = np.real(np.conj(rot) * (Y[:, None] - prefix))
     if normalization == "overlap":
-        ex = _cos2_sum(w[:, None], (n - j)[None, :])
-        den = np.sqrt(ey_tail[None, :L] * ex)
+        den = np.sqrt(ey_tail[None, :L] * _overlap_cos2(w, rot, n))
     else:
         ex = _cos2_sum(w, np.full(w.shape, n))
         den = np.sqrt(ey_tail[0] * ex)[:, None] * np.ones((1, L))
@@ -258,15 +295,8 @@ def _search_frequency(y, fs, lo, hi, precision, lags, normalization, ey_tail):
         bins = np.arange(kmin, kmax + 1)
         freqs = bins * df
         Y = np.fft.rfft(y)[kmin : kmax + 1]
-        n_lags = _lag_count(freqs, fs, n, lags)
-        # blocks of 16 neighbouring bins: each block's lag matrix is only as wide as its own
-        # longest period
-        block = int(np.clip(2_000_000 // max(1, int(n_lags.max())), 1, 16))
-        parts = [_grid_correlation(y, bins[i:i + block], n_lags[i:i + block], ey_tail,
-                                   normalization, Y[i:i + block])
-                 for i in range(0, bins.size, block)]
-        rho = np.concatenate([p[0] for p in parts])
-        J = np.concatenate([p[1] for p in parts])
+        rho, J = _grid_correlation(y, ey_tail, Y,
+                                   _grid_tables(n, fs, kmin, kmax, lags, normalization))
     else:  # band narrower than one DFT bin: start from its centre
         freqs = np.array([(lo + hi) / 2])
         Y = _dtft(y, 2 * np.pi * freqs / fs)
