@@ -149,11 +149,16 @@ def plain_python_pll(model: PLLModel, u, fs):
         k0 = int(math.floor(pos))
         fr = pos - k0
         ud = (1 - fr) * u[k0] + fr * u[min(k0 + 1, n - 1)]
-        # implicit trapezoid step p = base + beta cos(p): predictor, then one Newton step
+        # implicit trapezoid step p = base + beta cos(p): predictor, then Newton steps until
+        # the error left (~|beta| dn^2 / 2) is below 1e-12 rad, as pllsway's kernel
         base = ph + 0.5 * T * (om + w_q + c1 * xf)
         beta = 0.5 * T * c2 * ud
         p = base + beta * xp
-        p -= (p - base - beta * math.cos(p)) / (1 + beta * math.sin(p))
+        for _ in range(6):
+            dn = -(p - base - beta * math.cos(p)) / (1 + beta * math.sin(p))
+            p += dn
+            if abs(beta) * dn * dn <= 2e-12:
+                break
         xp = math.cos(p)
         xf = c1 * xf + c2 * ud * xp
         om = w_q + xf

@@ -10,7 +10,7 @@ signal written once; the filters do not feed back, so the processor overlaps the
 oscillator's recursion, which alone sets the time per sample.
 
 Cosines. The trapezoid step of the oscillator is implicit in the phase,
-``p = base + beta cos(p)``; it is solved by one Newton step from the explicit predictor
+``p = base + beta cos(p)``; it is solved by Newton steps from the explicit predictor
 ``p0 = base + beta cos(p_prev)``. Instead of evaluating cos and sin of the growing phase
 with libm on the critical path (three cosines a sample before), the kernel carries
 ``(cos p, sin p)`` and rotates it by the phase increment, whose cos and sin come from a
@@ -51,6 +51,8 @@ SIGNALS = ("u_delayed", "x_d", "x_f", "omega", "phase", "x_p", "x_F", "x_A", "a"
 PARAMS = ("shift", "w_q", "phi_q", "tau_f", "A_f", "A_q", "g1", "g2", "g3")
 
 _RESYNC = 255  # (k & _RESYNC) == 0: cos/sin of the phase recomputed with libm
+_NEWTON_TOL = 2e-12  # |beta| dn^2: twice the error (rad) left by the last Newton step
+_NEWTON_MAX = 6
 
 
 @numba.njit(cache=True, nogil=True)
@@ -94,21 +96,29 @@ def _phase_step(k, u, ph, c, s, xf, a, w_q, c1, c2, T):
     ``a`` is the explicit part of the trapezoid increment, T/2 (omega(k-1) + omega_q +
     c1 x_f(k-1)); the implicit part is T/2 c2 u x_p(k), so the phase solves
     ``p = ph + a + beta cos(p)`` with beta = T c2 u / 2. Predictor p0 = ph + a + beta cos(ph),
-    then one Newton step. The predictor is within |beta| omega T (~4e-5 rad) of the root
-    (|beta| = T^2 A_f |u| / (2 (tau_f + T)) ~ 1e-3), and the Newton step leaves about
-    |beta| e0^2 / 2 ~ 1e-12 rad.
+    then Newton steps. After a step dn the error left is about |beta| dn^2 / 2 (the Newton
+    constant f''/2f' of f(p) = p - base - beta cos p), and the steps stop once that is below
+    1e-12 rad. One usually suffices: the predictor is within |beta| omega T (~4e-5 rad) of
+    the root, |beta| = T^2 A_f |u| / (2 (tau_f + T)) ~ 1e-3; large loop gains take two or
+    three.
     """
     hT = 0.5 * T
     beta = hT * c2 * u
-    d0 = a + beta * c  # predictor: p0 - ph
-    c0, s0 = _rotate(c, s, d0)
-    dn = ((a - d0) + beta * c0) / (1.0 + beta * s0)  # Newton: p - p0
-    p = ph + (d0 + dn)
+    d = a + beta * c  # predictor: p0 - ph
+    c0, s0 = _rotate(c, s, d)
+    dn = ((a - d) + beta * c0) / (1.0 + beta * s0)
+    cp, sp = _nudge(c0, s0, dn)
+    d += dn
+    n_steps = 1
+    while abs(beta) * dn * dn > _NEWTON_TOL and n_steps < _NEWTON_MAX:  # large loop gains
+        dn = ((a - d) + beta * cp) / (1.0 + beta * sp)
+        cp, sp = _nudge(cp, sp, dn)
+        d += dn
+        n_steps += 1
+    p = ph + d
     if (k & _RESYNC) == 0:
         cp = math.cos(p)
         sp = math.sin(p)
-    else:
-        cp, sp = _nudge(c0, s0, dn)
     # x_f(k) = c1 x_f(k-1) + c2 u x_p(k); next a = T/2 (2 omega_q + (1 + c1) x_f(k)), split so
     # that only one product waits for x_p(k)
     xf_k = c1 * xf + (c2 * u) * cp
