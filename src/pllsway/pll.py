@@ -10,8 +10,8 @@ Signal flow, all at the sampling rate fs (T = 1/fs):
 * QS oscillator: unit amplitude, frequency omega = omega_q + x_f, phase integrated by the
   trapezoid rule, x_p = cos(phase). Backward Euler and the trapezoid rule are both implicit,
   so x_d(k) depends on x_p(k): the scalar equation for the phase is solved at each sample
-  by Newton steps from the explicit predictor, to an error below 1e-12 rad. The whole model runs in one loop compiled with numba
-  (`pllsway._pll_kernel`) on first use;
+  by Newton steps from the explicit predictor, to an error below 1e-12 rad. The whole
+  model runs in one loop compiled with numba (`pllsway._pll_kernel`) on first use;
 * smoothed frequency x_F: omega through a 4th-order Butterworth low-pass at 0.1 Hz (second
   order sections), started in its quiet-standing steady state x_F = omega_q;
 * envelope detector: x_A = H_L{(pi/2)|u_d|} with the same low-pass, started at 0 (eq. 20);
