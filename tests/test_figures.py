@@ -118,6 +118,23 @@ def test_capture_map_follows_eq16():
     assert claims == {"A": True, "B": True, "C": True, "D": True}
 
 
+def test_capture_map_shows_the_measured_trials():
+    from pllsway import plotting
+
+    m = PLLModel(tau_d_s=0.2, f_q_hz=0.6, A_q_mm=0.5, phi_q_rad=0.0, tau_f_s=0.5, A_f=4.0,
+                 g=(1.0, 0.0, 0.0))
+    cmap = capture_map(m, np.linspace(0.2, 1.0, 9), np.linspace(0.25, 2.0, 3), duration_s=20)
+    trials = pd.DataFrame({"f_platform_hz": [0.5, 0.7, 0.95], "A_platform_mm": [1.0, 1.2, 0.4],
+                           "locked": ["True", "True", "False"]})
+    ax = plotting.plot_capture_map(cmap, trials=trials).axes[0]
+    # two hold-in edges, then the locked trials (filled) and the one that did not lock (open)
+    assert len(ax.lines) == 4
+    locked, unlocked = ax.lines[2], ax.lines[3]
+    np.testing.assert_array_equal(locked.get_xdata(), [0.5, 0.7])
+    np.testing.assert_array_equal(unlocked.get_ydata(), [0.4])
+    assert unlocked.get_markerfacecolor() == "none"
+
+
 def test_capture_map_command_and_report(fitted, tmp_path):
     root, _ = fitted
     r = CliRunner().invoke(main, ["capture-map", "--model", str(root / "fit" / "S1" /
@@ -134,6 +151,7 @@ def test_capture_map_command_and_report(fitted, tmp_path):
     assert "a&lt;b&gt;&amp;c" in text and "<b>&c" not in text  # escaped
     imgs = re.findall(r'<img alt="([^"]*)" src="data:image/png;base64,', text)
     assert len(imgs) >= 5 + 2 * 9  # cohort figures and two per subject at least
+    assert sum("with the measured trials" in a for a in imgs) >= 1  # per-subject maps
     assert "http" not in text.replace("https://", "")  # nothing to fetch: works offline
     for name in ("fig07_phase_vs_lambda", "fig08_gain", "fig09_residual_phase",
                  "fig10_dual_frequency", "capture_map"):

@@ -63,6 +63,28 @@ def test_nls_recovers_noise_free_subjects(k):
     assert fit.evaluation.E_theta_deg < 2.0                    # E_theta below 2 deg
 
 
+def test_refinement_by_simulation_removes_the_ripple_bias():
+    # the paper's short tau_f (0.2 s): the 2 omega ripple and the start-up move the simulated
+    # phase away from eq. 15, so the formula's fit is off although the data are the model's
+    truth = PLLModel(**{**TRUTHS[0][0].to_dict(), "tau_f_s": 0.2})
+    data = subject(truth, TRUTHS[0][1])
+    fixed = {"tau_f_s": truth.tau_f_s}
+    plain = fit_subject(data, FitOptions(method="nls", nls=NLSOptions(fixed=fixed)))
+    refined = fit_subject(data, FitOptions(method="nls",
+                                           nls=NLSOptions(fixed=fixed, refine=True)))
+    p, r = plain.identification, refined.identification
+    rec = r.details["refine"]
+    assert rec["kept"] and rec["rms_simulated_after_deg"] < 0.25 * rec["rms_simulated_before_deg"]
+    # the formula misses tau_d by ~8 ms and F_q by ~0.01 Hz here (measured); simulating the
+    # model that made the data must do clearly better: a quarter of those errors, and the
+    # mean phase error of eq. 27 below half the formula's
+    assert abs(p.tau_d_s - truth.tau_d_s) > 0.004 and abs(p.f_q_hz - truth.f_q_hz) > 0.005
+    assert abs(r.tau_d_s - truth.tau_d_s) < 0.002
+    assert abs(r.f_q_hz - truth.f_q_hz) < 0.0025
+    assert abs(r.A_f / truth.A_f - 1) < 0.05
+    assert refined.evaluation.E_theta_deg < 0.5 * plain.evaluation.E_theta_deg
+
+
 def test_paper_chain_is_biased_on_the_same_subject():
     truth, trials = TRUTHS[0]
     fit = fit_subject(subject(truth, trials))
@@ -135,6 +157,26 @@ def test_lock_pvalues_are_uniform_under_the_null_and_small_for_a_response():
     t = np.arange(3000) / FS
     response = noise.synthesize(3000, rng) + 0.8 * np.cos(2 * np.pi * 0.55 * t)
     assert lock_pvalue(response, FS, 0.55, quiet_model, n_surrogates=199, rng=rng) <= 0.01
+
+
+def test_exact_lock_pvalue_is_the_limit_of_the_surrogates():
+    noise = ARNoise(coeffs=(-1.6, 0.65), sigma2=0.05)
+    rng = np.random.default_rng(3)
+    t = np.arange(3000) / FS
+    for amp in (0.0, 0.01, 0.02, 0.04):
+        y = noise.synthesize(3000, rng) + amp * np.cos(2 * np.pi * 0.55 * t)
+        exact = lock_pvalue(y, FS, 0.55, noise)
+        mc = lock_pvalue(y, FS, 0.55, noise, n_surrogates=1999, rng=rng)
+        # Monte-Carlo standard error of mc: sqrt(p (1 - p) / 2000) <= 0.011; 4 of them
+        assert abs(exact - mc) <= 4 * np.sqrt(max(exact * (1 - exact), 1e-4) / 2000) + 1e-3
+
+
+def test_exact_lock_pvalues_are_uniform_under_the_null():
+    noise = ARNoise(coeffs=(-1.9, 0.95), sigma2=0.02)  # a resonant sway spectrum near 0.5 Hz
+    rng = np.random.default_rng(4)
+    ps = [lock_pvalue(noise.synthesize(4000, rng), FS, 0.5, noise) for _ in range(300)]
+    # continuous p-values: a KS test at 1 % against U(0, 1)
+    assert stats.kstest(ps, "uniform").pvalue > 0.01
 
 
 def test_trials_csv_carries_lock_p():

@@ -74,3 +74,14 @@ def test_refit_of_synthesised_noise_gives_the_model_back():
 def test_bad_input(d, order, match):
     with pytest.raises(PllswayInputError, match=match):
         yule_walker(d, order)
+
+
+@pytest.mark.parametrize("coeffs", [(-0.9,), (-1.6, 0.65), (-0.995,), (-1.2, 0.3, 0.1, -0.05)])
+def test_autocovariance_agrees_with_statsmodels(coeffs):
+    from statsmodels.tsa.arima_process import arma_acovf
+
+    model = ARNoise(coeffs=coeffs, sigma2=0.3)
+    ref = arma_acovf(np.r_[1.0, coeffs], [1.0], nobs=2000, sigma2=0.3)
+    # both exact; the tolerance is rounding relative to the variance
+    np.testing.assert_allclose(model.autocovariance(2000), ref, rtol=0, atol=1e-9 * ref[0])
+    assert model.autocovariance(1)[0] == pytest.approx(model.variance(), rel=1e-9)

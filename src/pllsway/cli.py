@@ -117,18 +117,19 @@ def _key_values(items, flag, parse):
 
 def _fit_options(method, cop_band, rho_threshold, ar_order, *, fix=(), bound=(),
                  lock_test=None, lock_alpha=0.05, ci=False, replicates=200, level=0.95,
-                 seed=0) -> FitOptions:
+                 seed=0, refine=False, surrogates=0) -> FitOptions:
     order = "aic" if ar_order == "aic" else _int_option(ar_order, "--ar-order")
-    if (fix or bound) and method != "nls":
-        raise PllswayInputError("--fix and --bound apply to --method nls only")
+    if (fix or bound or refine) and method != "nls":
+        raise PllswayInputError("--fix, --bound and --refine apply to --method nls only")
     nls = NLSOptions(fixed=_key_values(fix, "--fix", float),
                      bounds=_key_values(bound, "--bound",
-                                        lambda v: tuple(float(x) for x in v.split(":"))))
+                                        lambda v: tuple(float(x) for x in v.split(":"))),
+                     refine=refine)
     return FitOptions(method=method, cop_band=tuple(cop_band),
                       lock=LockCriterion(rho_threshold=rho_threshold),
                       paper=PaperOptions(ar_order=order), nls=nls, lock_test=lock_test,
                       lock_alpha=lock_alpha, replicates=replicates if ci else 0, level=level,
-                      seed=seed)
+                      seed=seed, surrogates=surrogates)
 
 
 def _int_option(value, name):
@@ -205,11 +206,17 @@ def main():
               help="nls: hold a parameter (tau_d_s, f_q_hz, A_f, tau_f_s); repeatable.")
 @click.option("--bound", multiple=True, metavar="KEY=LO:HI",
               help="nls: bounds of a parameter (tau_d_s, f_q_hz, A_f); repeatable.")
+@click.option("--refine", is_flag=True,
+              help="nls: refit the phase parameters on simulations of the full model "
+                   "(ripple and transients included; docs/nls.md).")
 @click.option("--lock-test", type=click.Choice(["paper", "pvalue"]), default=None,
               help="Lock criterion: the paper's (default for paper) or the surrogate p-value "
                    "(default for nls).")
 @click.option("--lock-alpha", type=float, default=0.05, show_default=True,
               help="p-value below which a trial counts as locked (--lock-test pvalue).")
+@click.option("--lock-surrogates", type=int, default=0, show_default=True,
+              help="lock_p from K surrogate records per trial; 0: from the exact null "
+                   "distribution (the limit of infinitely many).")
 @click.option("--ci", is_flag=True, help="Confidence intervals by parametric bootstrap.")
 @click.option("--replicates", type=int, default=200, show_default=True,
               help="Bootstrap replicates (with --ci).")
@@ -227,13 +234,14 @@ def main():
 @jobs_option
 @scheduler_option
 @handle_errors
-def fit(cohort, out, method, fix, bound, lock_test, lock_alpha, ci, replicates, level, seed,
-        cop_band, rho_threshold, ar_order, force, resume, max_gap, drop_bad_trials, jobs,
-        scheduler):
+def fit(cohort, out, method, fix, bound, refine, lock_test, lock_alpha, lock_surrogates, ci,
+        replicates, level, seed, cop_band, rho_threshold, ar_order, force, resume, max_gap,
+        drop_bad_trials, jobs, scheduler):
     """Fit every subject of COHORT (folder format of CONTRACT.md) and print Table I."""
     options = _fit_options(method, cop_band, rho_threshold, ar_order, fix=fix, bound=bound,
                            lock_test=lock_test, lock_alpha=lock_alpha, ci=ci,
-                           replicates=replicates, level=level, seed=seed)
+                           replicates=replicates, level=level, seed=seed, refine=refine,
+                           surrogates=lock_surrogates)
     if max_gap < 0:
         raise PllswayInputError(f"--max-gap {max_gap:g} must be >= 0")
     if scheduler and jobs:

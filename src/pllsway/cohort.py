@@ -17,7 +17,7 @@ from ._version import __version__
 from .bootstrap import CI_KEYS, bootstrap_subject
 from .evaluate import DEFAULT_STEADY_STATE_FRACTION, Evaluation, evaluate_model
 from .identify import Identification, PaperOptions, identify_paper
-from .lock import DEFAULT_SURROGATES, lock_pvalue
+from .lock import lock_pvalue
 from .nls import NLSOptions, identify_nls
 from .noise import fit_ar
 from .sinusoids import DEFAULT_COP_BAND_HZ, DEFAULT_PLATFORM_BAND_HZ, Sinusoid
@@ -138,6 +138,19 @@ class FitOptions:
         Frequency precision of the searches, Hz.
     steady_state_fraction : float
         Final fraction of each trial used for the model's peak amplitude.
+    nls : NLSOptions
+        Options of method "nls".
+    lock_test : {"paper", "pvalue"} or None
+        Lock criterion (None: "paper" for method "paper", "pvalue" for "nls").
+    lock_alpha : float
+        p-value below which a trial counts as locked (lock_test "pvalue").
+    surrogates : int
+        0 (default): lock_p from the exact null distribution (`pllsway.lock`); K > 0: from
+        K surrogate records per trial instead.
+    seed : int
+        Seed of the surrogates and the bootstrap.
+    replicates, level
+        Bootstrap replicates (0: no intervals) and the intervals' coverage.
     """
 
     method: str = "paper"
@@ -150,7 +163,7 @@ class FitOptions:
     nls: NLSOptions = field(default_factory=NLSOptions)
     lock_test: str | None = None
     lock_alpha: float = 0.05
-    surrogates: int = DEFAULT_SURROGATES
+    surrogates: int = 0
     seed: int = 0
     replicates: int = 0
     level: float = 0.95
@@ -163,6 +176,8 @@ class FitOptions:
                                else "pvalue")
         if self.lock_test not in LOCK_TESTS:
             raise PllswayInputError(f"lock_test={self.lock_test!r} must be one of {LOCK_TESTS}")
+        if self.surrogates < 0:
+            raise PllswayInputError(f"--lock-surrogates {self.surrogates} must be >= 0")
         if not 0 < self.lock_alpha < 1:
             raise PllswayInputError(f"--lock-alpha {self.lock_alpha:g} must lie in (0, 1)")
         if self.replicates and (self.replicates < 2 or not 0 < self.level < 1):
@@ -192,6 +207,7 @@ class FitOptions:
             "precision_hz": float(self.precision),
             "steady_state_fraction": float(self.steady_state_fraction),
             "lock_test": self.lock_test, "lock_alpha": float(self.lock_alpha),
+            "lock_null": "exact" if not self.surrogates else "surrogates",
             "lock_surrogates": int(self.surrogates), "seed": int(self.seed),
             "nls": self.nls.to_dict(), "bootstrap_replicates": int(self.replicates),
             "ci_level": float(self.level),
@@ -352,7 +368,7 @@ def _lock_pvalues(measurements, data, options):
     out = []
     for i, (m, t) in enumerate(zip(measurements, data.trials)):
         p = lock_pvalue(t.cop, data.fs, m.f_platform_hz, noise,
-                        n_surrogates=options.surrogates, rng=np.random.default_rng(
+                        n_surrogates=options.surrogates or None, rng=np.random.default_rng(
                             [options.seed, 7919, i]))
         locked = m.locked
         if options.lock_test == "pvalue":
@@ -367,7 +383,8 @@ def _identify(measurements, data, options) -> Identification:
         nls = options.nls
         if nls.ar_order != options.paper.ar_order:
             nls = replace(nls, ar_order=options.paper.ar_order)
-        return identify_nls(measurements, data.quiet, data.fs, options=nls)
+        return identify_nls(measurements, data.quiet, data.fs, options=nls,
+                            platforms=[t.platform for t in data.trials])
     return identify_paper(measurements, data.quiet, data.fs, options=options.paper)
 
 

@@ -3,16 +3,25 @@ what the subject's own noise produces".
 
 The paper calls a trial locked when the CoP's frequency matches the platform's and
 rho_max > 0.2, a threshold with no error rate. Here the statistic is the least-squares
-amplitude of the CoP at the platform frequency, 2 |Y(f)| / N, and its null distribution
-comes from surrogates: records of the same length drawn from the AR model of the subject's
-quiet standing (eq. 4, fitted to the whole quiet record, oscillator included: the subject's
-own sway is the null). The p-value is (1 + #{surrogate >= observed}) / (1 + K), exact for
-K surrogates under the null.
+amplitude of the CoP at the platform frequency, 2 |Y(f)| / N (mean removed), and the null is
+the subject's own sway: the AR model of the whole quiet-standing record (eq. 4, oscillator
+included), driven by Gaussian white noise.
+
+Under that null the statistic's distribution is known exactly, so no surrogates are needed
+(default): Y(f) = sum_k c_k d(k) with c_k = e^{-iwk} minus its mean is linear in the
+Gaussian record d, so (Re Y, Im Y) is a 2-D Gaussian whose covariance is c^T R c with R the
+Toeplitz autocovariance of the AR model (`ARNoise.autocovariance`, products by FFT), and
+P(|Y| >= y) for a 2-D Gaussian with eigenvalues l1, l2 is
+(1 / (2 pi sqrt(l1 l2))) int_0^{2 pi} exp(-y^2 q / 2) / q dtheta, q = cos^2/l1 + sin^2/l2.
+This is the limit of infinitely many surrogates drawn from the same model (about 1 ms a
+trial instead of ~1 s for 999). Surrogates stay available (`n_surrogates`): records of the
+trial's length drawn from the model, p = (1 + #{surrogate >= observed}) / (1 + K).
 """
 
 from __future__ import annotations
 
 import numpy as np
+from scipy.linalg import matmul_toeplitz
 from scipy.signal import lfilter
 
 from ._validation import PllswayInputError, as_signal, check_fs, check_positive
@@ -20,8 +29,14 @@ from .noise import ARNoise
 
 __all__ = ["lock_pvalue", "amplitude_at", "DEFAULT_SURROGATES"]
 
-#: Surrogates per trial: p-values resolve down to 1/1000.
+#: Surrogates per trial when surrogates are asked for: p-values resolve down to 1/1000.
 DEFAULT_SURROGATES = 999
+
+_ANGLES = 2048  # trapezoid nodes of the angular integral (periodic: converges geometrically)
+
+#: Smallest exact p-value reported: below it the tail is far beyond what an AR model of
+#: sway can claim, and the value would underflow to 0 (which is not a p-value).
+P_FLOOR = 1e-16
 
 
 def amplitude_at(y: np.ndarray, fs: float, f_hz: float) -> np.ndarray:
@@ -33,9 +48,30 @@ def amplitude_at(y: np.ndarray, fs: float, f_hz: float) -> np.ndarray:
     return 2 * np.abs(y @ e) / n
 
 
-def lock_pvalue(cop, fs, f_hz, noise: ARNoise, *, n_surrogates: int = DEFAULT_SURROGATES,
+def _null_covariance(n: int, fs: float, f_hz: float, noise: ARNoise) -> np.ndarray:
+    """2 x 2 covariance of (Re Y, Im Y), Y = sum_k (d_k - mean d) e^{-iwk}, d ~ the AR model."""
+    w = 2 * np.pi * f_hz / fs
+    c = np.exp(-1j * w * np.arange(n))
+    c -= c.mean()
+    basis = np.stack([c.real, c.imag], axis=1)  # (n, 2)
+    r = noise.autocovariance(n)
+    return basis.T @ matmul_toeplitz(r, basis)
+
+
+def _gaussian_exceedance(radius: float, cov: np.ndarray) -> float:
+    """P(|Z| >= radius) for a zero-mean 2-D Gaussian Z with covariance `cov`."""
+    l1, l2 = np.linalg.eigvalsh(cov)
+    if not l1 > 0:
+        raise PllswayInputError("the noise model has no power at this frequency")
+    th = np.linspace(0.0, 2 * np.pi, _ANGLES, endpoint=False)
+    q = np.cos(th) ** 2 / l2 + np.sin(th) ** 2 / l1
+    p = np.mean(np.exp(-0.5 * radius * radius * q) / q) / np.sqrt(l1 * l2)
+    return float(min(1.0, max(p, P_FLOOR)))
+
+
+def lock_pvalue(cop, fs, f_hz, noise: ARNoise, *, n_surrogates: int | None = None,
                 rng=None, block: int = 200) -> float:
-    """p-value of the CoP's component at the platform frequency against AR surrogates.
+    """p-value of the CoP's component at the platform frequency under the subject's noise.
 
     Parameters
     ----------
@@ -48,7 +84,8 @@ def lock_pvalue(cop, fs, f_hz, noise: ARNoise, *, n_surrogates: int = DEFAULT_SU
     noise : ARNoise
         The subject's noise model (AR fit of quiet standing).
     n_surrogates : int, optional
-        Number of surrogate records (default 999).
+        None (default): the exact null distribution. A number K: K surrogate records
+        instead (p resolves down to 1 / (K + 1)).
     rng : numpy.random.Generator or int, optional
         Seed of the surrogates.
     block : int, optional
@@ -57,16 +94,18 @@ def lock_pvalue(cop, fs, f_hz, noise: ARNoise, *, n_surrogates: int = DEFAULT_SU
     Returns
     -------
     float
-        p in (0, 1].
+        p in (0, 1]; exact values below `P_FLOOR` (1e-16) are reported as `P_FLOOR`.
     """
     fs = check_fs(fs)
     cop = as_signal(cop, "cop", min_length=8)
     check_positive(f_hz, "f_hz")
+    observed = float(amplitude_at(cop, fs, f_hz)[0])
+    n = cop.size
+    if n_surrogates is None:
+        return _gaussian_exceedance(observed * n / 2, _null_covariance(n, fs, f_hz, noise))
     if n_surrogates < 1:
         raise PllswayInputError(f"{n_surrogates=} must be >= 1")
     rng = rng if isinstance(rng, np.random.Generator) else np.random.default_rng(rng)
-    observed = float(amplitude_at(cop, fs, f_hz)[0])
-    n = cop.size
     burn = max(2000, 20 * noise.order)
     den = np.r_[1.0, noise.coeffs]
     exceed, done = 0, 0

@@ -32,6 +32,7 @@ from ._angles import wrap
 from ._validation import PllswayInputError
 from .identify import Identification, _gain_coefficients, _quiet_oscillator
 from .noise import DEFAULT_MAX_AR_ORDER, fit_ar
+from .refine import refine_by_simulation
 from .sinusoids import extract_sinusoid
 
 __all__ = ["NLSOptions", "identify_nls", "PHASE_PARAMETERS", "DEFAULT_BOUNDS"]
@@ -60,6 +61,11 @@ class NLSOptions:
         Starting values of F_q spread over the trials' frequency range (+-0.2 Hz).
     ar_order, max_ar_order
         Noise model order (AIC by default).
+    refine : bool
+        After the steady-state fit, refit the phase parameters on simulations of the full
+        model (ripple and transients included, `pllsway.refine`); kept only when it lowers
+        the RMS phase residual measurably. Off by default: it costs ~100 simulations of each
+        locked trial (about 0.3 s a subject, times the bootstrap's replicates).
     """
 
     fixed: dict = field(default_factory=dict)
@@ -67,6 +73,7 @@ class NLSOptions:
     f_q_starts: int = 9
     ar_order: int | str = "aic"
     max_ar_order: int = DEFAULT_MAX_AR_ORDER
+    refine: bool = False
 
     def __post_init__(self):
         for key in list(self.fixed) + list(self.bounds):
@@ -89,7 +96,7 @@ class NLSOptions:
         """Plain dictionary for model.json."""
         return {"fixed": {k: float(v) for k, v in sorted(self.fixed.items())},
                 "bounds": {k: list(self.bound(k)) for k in PHASE_PARAMETERS},
-                "f_q_starts": int(self.f_q_starts)}
+                "f_q_starts": int(self.f_q_starts), "refine": bool(self.refine)}
 
 
 def _predict(tau_d, f_q, A_f, w, A):
@@ -238,8 +245,8 @@ def _amplitudes(locked, quiet, fs, f_q, options, warnings, details):
     return out
 
 
-def identify_nls(trials, quiet=None, fs=None, *, options: NLSOptions | None = None
-                 ) -> Identification:
+def identify_nls(trials, quiet=None, fs=None, *, options: NLSOptions | None = None,
+                 platforms=None) -> Identification:
     """Fit tau_d, F_q, A_f (eq. 15) and the amplitude model by least squares.
 
     Parameters
@@ -251,6 +258,9 @@ def identify_nls(trials, quiet=None, fs=None, *, options: NLSOptions | None = No
     fs : float, optional
         Sampling rate of `quiet`, Hz.
     options : NLSOptions, optional
+    platforms : list of ndarray, optional
+        The trials' platform signals (same order as `trials`), needed by
+        ``options.refine``.
 
     Returns
     -------
@@ -279,16 +289,26 @@ def identify_nls(trials, quiet=None, fs=None, *, options: NLSOptions | None = No
     p = problem.params(sol.x) if n_free else dict(problem.fixed)
     traded = _identifiability(problem, sol, len(locked), warnings, details) if n_free else []
     traded += _at_bounds(problem, sol, warnings) if n_free else []
+    if "tau_f_s" in options.fixed:
+        tau_f = float(options.fixed["tau_f_s"])
+        details["tau_f_source"] = "fixed by the user"
+    else:
+        tau_f = float(np.max(1 / (2 * w)))  # eq. 17: not identifiable from phases
+        details["tau_f_source"] = "eq. 17 (the steady-state phase does not depend on tau_f)"
+    if options.refine and n_free and not traded:
+        if platforms is None or fs is None:
+            raise PllswayInputError("refine=True needs the trials' platform signals and fs")
+        plats = [np.asarray(u, float) for u, t in zip(platforms, trials, strict=True)
+                 if t.locked]
+        x, details["refine"] = refine_by_simulation(
+            problem, sol.x, tau_f=tau_f, phi_q=0.0, platforms=plats,
+            freqs=[t.f_platform_hz for t in locked], fs=fs)
+        p = problem.params(x)
     _, lam = _predict(p["tau_d_s"], p["f_q_hz"], p["A_f"], w, A)
     details["lambda_range"] = [float(lam.min()), float(lam.max())]
     out = dict(empty)
     out.update({k: (None if k in traded else float(p[k])) for k in PHASE_PARAMETERS})
-    if "tau_f_s" in options.fixed:
-        out["tau_f_s"] = float(options.fixed["tau_f_s"])
-        details["tau_f_source"] = "fixed by the user"
-    else:
-        out["tau_f_s"] = float(np.max(1 / (2 * w)))  # eq. 17: not identifiable from phases
-        details["tau_f_source"] = "eq. 17 (the steady-state phase does not depend on tau_f)"
+    out["tau_f_s"] = tau_f
     if out["f_q_hz"] is not None:
         out.update(_amplitudes(locked, quiet, fs, out["f_q_hz"], options, warnings, details))
     return Identification("nls", n_trials=len(trials), n_locked=len(locked),

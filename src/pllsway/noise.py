@@ -20,7 +20,7 @@ from dataclasses import dataclass
 
 import numpy as np
 from scipy.linalg import solve_toeplitz
-from scipy.signal import lfilter
+from scipy.signal import lfilter, lfiltic
 
 from ._validation import PllswayInputError, as_signal, check_positive
 
@@ -59,6 +59,29 @@ class ARNoise:
         """Stationary variance of d, unit^2, from the impulse response of the filter."""
         h = lfilter([1.0], np.r_[1.0, self.coeffs], np.r_[1.0, np.zeros(20000)])
         return float(self.sigma2 * np.sum(h * h))
+
+    def autocovariance(self, nlags: int) -> np.ndarray:
+        """Exact autocovariance r(0..nlags-1) of the stationary process, unit^2.
+
+        r(0..n) solve the Yule-Walker equations read backwards, r(tau) + sum_i a_i
+        r(|tau - i|) = sigma2 [tau = 0] for tau = 0..n; beyond, r(tau) = -sum_i a_i
+        r(tau - i), run as the all-pole filter's free response.
+        """
+        p, a = self.order, np.asarray(self.coeffs, float)
+        nlags = int(nlags)
+        if p == 0:
+            return np.r_[self.sigma2, np.zeros(max(0, nlags - 1))][:nlags]
+        M = np.eye(p + 1)
+        for tau in range(p + 1):
+            for i in range(1, p + 1):
+                M[tau, abs(tau - i)] += a[i - 1]
+        r0 = np.linalg.solve(M, np.r_[self.sigma2, np.zeros(p)])
+        if nlags <= p + 1:
+            return r0[:nlags]
+        den = np.r_[1.0, a]
+        zi = lfiltic([1.0], den, r0[:0:-1])  # past outputs, most recent first: r(p)..r(1)
+        tail, _ = lfilter([1.0], den, np.zeros(nlags - p - 1), zi=zi)
+        return np.r_[r0, tail]
 
     def synthesize(self, n: int, rng: np.random.Generator) -> np.ndarray:
         """Draw n samples of stationary AR noise from the seeded generator `rng`.

@@ -172,8 +172,19 @@ def plot_dual_frequency(model, fs=100.0, f1=0.5, f2=0.9, amplitude=2.0, duration
     return fig
 
 
-def plot_capture_map(cmap, ax=None):
-    """Capture-range map: steady phase where the model locks, eq. 16's hold-in edges."""
+def plot_capture_map(cmap, ax=None, trials=None):
+    """Capture-range map: steady phase where the model locks, eq. 16's hold-in edges.
+
+    Parameters
+    ----------
+    cmap : CaptureMap
+        From `pllsway.capture.capture_map`.
+    ax : matplotlib Axes, optional
+    trials : DataFrame, optional
+        A subject's trials.csv: each trial is drawn at its platform frequency and amplitude,
+        filled where the data locked, open where they did not, so the model's predicted
+        lock region can be compared with what was measured.
+    """
     fig, ax = _axes(ax)
     F, A = cmap.freqs_hz, cmap.amplitudes
     th = np.ma.masked_invalid(cmap.theta_deg)
@@ -185,6 +196,14 @@ def plot_capture_map(cmap, ax=None):
     ax.plot(cmap.f_q_hz + half, a, "k--", lw=1)
     ax.set(xlim=(F.min(), F.max()), xlabel="platform frequency (Hz)",
            ylabel="platform amplitude", title="Where the model locks (grey: no lock)")
+    if trials is not None and len(trials):
+        amp_col = next(c for c in trials.columns if c.startswith("A_platform_"))
+        locked = trials["locked"].astype(str).str.lower() == "true"
+        for mask, face, label in ((locked, "k", "trial, locked"),
+                                  (~locked, "none", "trial, not locked")):
+            if mask.any():
+                ax.plot(trials.loc[mask, "f_platform_hz"], trials.loc[mask, amp_col], "o",
+                        mfc=face, mec="k", ms=6, ls="none", label=label)
     ax.set_facecolor("0.85")
     ax.legend(fontsize=7, loc="upper right")
     return fig

@@ -146,11 +146,35 @@ def _subject_section(sub_dir: Path, cohort: Path | None, figdir: Path,
             figs.append(_figure(_png(plotting.plot_smoothed_frequency(sims),
                                      Path(f"{stem}_fig03_frequency")),
                                 "Fig. 3: smoothed PLL frequency"))
+            figs.append(_subject_capture_map(model, trials, Path(f"{stem}_capture_map")))
         except PllswayInputError:
             pass
     parts.append("".join(figs) + "</section>")
     trials["subject"] = sid
     return "".join(parts), [trials, model_d]
+
+
+def _capture_grid(model: PLLModel, trials=None):
+    """Frequency and amplitude axes of a subject's capture map: F_q +- 0.6 Hz and up to
+    2 (mm or deg), widened to hold every trial."""
+    f_lo, f_hi = max(0.05, model.f_q_hz - 0.6), model.f_q_hz + 0.6
+    a_hi = 2.0
+    if trials is not None and len(trials):
+        amp_col = next(c for c in trials.columns if c.startswith("A_platform_"))
+        f_lo = max(0.05, min(f_lo, float(trials["f_platform_hz"].min()) - 0.05))
+        f_hi = max(f_hi, float(trials["f_platform_hz"].max()) + 0.05)
+        a_hi = max(a_hi, 1.1 * float(trials[amp_col].max()))
+    return np.linspace(f_lo, f_hi, 41), np.linspace(0.1, a_hi, 10)
+
+
+def _subject_capture_map(model: PLLModel, trials, path: Path) -> str:
+    """The model's capture map with the subject's trials on it (locked: filled)."""
+    from . import plotting
+
+    F, A = _capture_grid(model, trials)
+    cmap = capture_map(model, F, A, duration_s=40.0)
+    return _figure(_png(plotting.plot_capture_map(cmap, trials=trials), path),
+                   "Capture map of the model, with the measured trials")
 
 
 def _common_frequency_figure(common: dict, figdir: Path) -> str:
@@ -192,8 +216,7 @@ def _cohort_figures(all_trials: pd.DataFrame, models: list, figdir: Path,
         out.append(_figure(_png(plotting.plot_dual_frequency(model),
                                 figdir / "fig10_dual_frequency"),
                            f"Fig. 10: subject {usable[0]['subject']}"))
-        F = np.linspace(max(0.05, model.f_q_hz - 0.6), model.f_q_hz + 0.6, 41)
-        A = np.linspace(0.1, 2.0, 10)
+        F, A = _capture_grid(model)
         cmap = capture_map(model, F, A, duration_s=40.0)
         out.append(_figure(_png(plotting.plot_capture_map(cmap), figdir / "capture_map"),
                            f"Capture map: subject {usable[0]['subject']}"))

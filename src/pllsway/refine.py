@@ -1,0 +1,97 @@
+"""Refinement of the "nls" phase parameters by simulating the full model (beyond eq. 15).
+
+Method "nls" fits tau_d, F_q and A_f to the locked trials' phase shifts with the
+steady-state formula of eq. 15, which assumes the loop filter removes the 2 omega ripple
+of the multiplier. With a short tau_f (the paper's eq. 17 gives 0.15-0.3 s) the ripple is
+not removed: it distorts x_p, and the least-squares phase of the simulated response differs
+from eq. 15 by up to several degrees at the lowest frequencies (FINDINGS.md), and the start-up
+transient adds its own share. The formula's best parameters then leave E_theta of 1-3 deg
+on data the model itself generated.
+
+The refinement starts from the "nls" solution and minimises the same wrapped phase
+residuals, with the model phase now measured on a simulation of the whole model driven by
+each trial's own platform signal (ripple and transients included), exactly as the data's
+phase is measured: the least-squares phase of the oscillator output x_p at the platform
+frequency over the whole trial, minus the platform's. tau_f is held at the value the fit
+chose (it shapes the ripple but is not determined by phases alone). The refined values are
+kept only when they lower the RMS phase residual by at least `MIN_GAIN_DEG`, so the result
+is never worse than the steady-state fit.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+from scipy.optimize import least_squares
+
+from ._angles import wrap
+from .pll import PLLModel
+from .trials import ls_phase, phase_shift
+
+__all__ = ["refine_by_simulation", "MIN_GAIN_DEG"]
+
+#: Smallest drop of the RMS phase residual, deg, for which the refinement is kept: below
+#: it the simulated fit is not measurably better than the formula's.
+MIN_GAIN_DEG = 0.05
+
+_MAX_NFEV = 60  # residual evaluations: each simulates every locked trial once
+
+
+def _model_phases(p, tau_f, phi_q, platforms, freqs, fs):
+    model = PLLModel(tau_d_s=p["tau_d_s"], f_q_hz=p["f_q_hz"], A_q_mm=0.0, phi_q_rad=phi_q,
+                     tau_f_s=tau_f, A_f=p["A_f"], g=(0.0, 0.0, 0.0))
+    out = []
+    for u, f in zip(platforms, freqs):
+        x_p = model.simulate(u - np.mean(u), fs).x_p
+        out.append(phase_shift(ls_phase(x_p, fs, f), ls_phase(u, fs, f)))
+    return np.array(out)
+
+
+def refine_by_simulation(problem, x0, *, tau_f, phi_q, platforms, freqs, fs):
+    """Refit the free phase parameters of an "nls" problem on full simulations.
+
+    Parameters
+    ----------
+    problem : nls._Problem
+        The steady-state problem: measured phases (rad), free parameters and bounds.
+    x0 : ndarray
+        Its solution (the starting point), in the problem's parametrisation.
+    tau_f : float
+        Loop-filter time constant held during the refinement, s.
+    phi_q : float
+        QS oscillator phase at the start of each simulated trial, rad (the subject's phase
+        at the start of a trial is not known; it only shapes the start-up transient).
+    platforms : list of ndarray
+        The locked trials' platform signals, in the order of the problem's phases.
+    freqs : array_like
+        Their platform frequencies, Hz.
+    fs : float
+        Sampling rate, Hz.
+
+    Returns
+    -------
+    (ndarray, dict)
+        The parameters to use (the refined ones, or `x0` when the refinement did not lower
+        the RMS residual by `MIN_GAIN_DEG`) and a record for model.json: RMS residuals of the
+        formula and of the simulation at both points (deg), whether it was kept, and the
+        number of simulations of each trial.
+    """
+    def residuals(x):
+        pred = _model_phases(problem.params(x), tau_f, phi_q, platforms, freqs, fs)
+        return wrap(problem.theta - pred)
+
+    def rms_deg(r):
+        return float(np.degrees(np.sqrt(np.mean(r * r))))
+
+    r0 = residuals(x0)
+    sol = least_squares(residuals, x0, bounds=(problem.lo, problem.hi), method="trf",
+                        x_scale="jac", diff_step=1e-4, max_nfev=_MAX_NFEV)
+    before, after = rms_deg(r0), rms_deg(sol.fun)
+    kept = after <= before - MIN_GAIN_DEG
+    record = {
+        "rms_formula_deg": rms_deg(problem.residuals(x0)[: problem.theta.size]),
+        "rms_simulated_before_deg": before,
+        "rms_simulated_after_deg": after,
+        "kept": bool(kept),
+        "simulations_per_trial": int(sol.nfev + (sol.njev or 0) * sol.x.size),
+    }
+    return (sol.x if kept else np.asarray(x0, float)), record
