@@ -85,6 +85,15 @@ def test_refinement_by_simulation_removes_the_ripple_bias():
     assert refined.evaluation.E_theta_deg < 0.5 * plain.evaluation.E_theta_deg
 
 
+def test_refinement_is_skipped_without_two_spare_trials():
+    truth, trials = TRUTHS[1]  # four trials for three phase parameters: one spare
+    fit = fit_subject(subject(truth, trials),
+                      FitOptions(method="nls", nls=NLSOptions(refine=True)))
+    idn = fit.identification
+    assert "refine" not in idn.details
+    assert any("refinement by simulation skipped" in w for w in idn.warnings)
+
+
 def test_paper_chain_is_biased_on_the_same_subject():
     truth, trials = TRUTHS[0]
     fit = fit_subject(subject(truth, trials))

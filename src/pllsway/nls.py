@@ -43,6 +43,7 @@ PHASE_PARAMETERS = ("tau_d_s", "f_q_hz", "A_f")
 DEFAULT_BOUNDS = {"tau_d_s": (0.0, 1.0), "f_q_hz": (0.05, 3.0), "A_f": (0.01, 1000.0)}
 
 _PENALTY = 10.0  # rad of residual per unit of |lambda| beyond 1
+_REFINE_MIN_DOF = 2  # locked trials beyond the free parameters needed to refine (demo: 1 overfits)
 _COND_LIMIT = 1e6  # Jacobian condition number above which parameters are called traded off
 
 
@@ -295,7 +296,14 @@ def identify_nls(trials, quiet=None, fs=None, *, options: NLSOptions | None = No
     else:
         tau_f = float(np.max(1 / (2 * w)))  # eq. 17: not identifiable from phases
         details["tau_f_source"] = "eq. 17 (the steady-state phase does not depend on tau_f)"
-    if options.refine and n_free and not traded:
+    dof = len(locked) - n_free
+    if options.refine and n_free and (traded or dof < _REFINE_MIN_DOF):
+        why = (f"{', '.join(traded)} not determined" if traded else
+               f"{len(locked)} locked trials for {n_free} free parameters leave {dof} "
+               f"degree(s) of freedom")
+        warnings.append(f"refinement by simulation skipped: {why}; with fewer than "
+                        f"{_REFINE_MIN_DOF} it fits the noise (tau_d trades against F_q)")
+    elif options.refine and n_free:
         if platforms is None or fs is None:
             raise PllswayInputError("refine=True needs the trials' platform signals and fs")
         plats = [np.asarray(u, float) for u, t in zip(platforms, trials, strict=True)
