@@ -210,7 +210,7 @@ def main():
               help="nls: refit the phase parameters on simulations of the full model "
                    "(ripple and transients included; docs/nls.md).")
 @click.option("--lock-test", type=click.Choice(["paper", "pvalue"]), default=None,
-              help="Lock criterion: the paper's (default for paper) or the surrogate p-value "
+              help="Lock criterion: the paper's (default for paper) or the noise p-value (lock_p) "
                    "(default for nls).")
 @click.option("--lock-alpha", type=float, default=0.05, show_default=True,
               help="p-value below which a trial counts as locked (--lock-test pvalue).")
