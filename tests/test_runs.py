@@ -145,3 +145,29 @@ def test_parallel_and_dask_runs_equal_the_serial_run(cohort, tmp_path):
                                       "--scheduler", cluster.scheduler_address])
     assert r.exit_code == 0, r.output
     assert outputs(pool) == outputs(serial) == outputs(dask_out) == outputs(cohort / "ref")
+
+
+def test_a_serial_run_shows_the_bootstrap_progress(cohort, tmp_path, monkeypatch):
+    from pllsway.cohort import FitOptions
+    from pllsway.io import cohort_run
+
+    one = tmp_path / "one"
+    one.mkdir()
+    src = sorted(p for p in (cohort / "cohort").iterdir() if p.is_dir())[0]
+    (one / src.name).mkdir()
+    for f in src.iterdir():
+        (one / src.name / f.name).write_bytes(f.read_bytes())
+    seen = []
+
+    def recorder(subject):
+        def wrap(items):
+            for r in items:
+                seen.append((subject, r))
+                yield r
+        return wrap
+
+    monkeypatch.setattr(cohort_run, "_replicate_bar", recorder)
+    cohort_run.fit_cohort(one, tmp_path / "fit", FitOptions(replicates=3), jobs=1,
+                          progress=lambda items: items)
+    # the replicate loop of the one subject went through the bar, every replicate
+    assert [s for s, _ in seen] == [src.name] * 3

@@ -17,7 +17,7 @@ import hashlib
 import json
 import os
 import shutil
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 from datetime import datetime, timezone
 from pathlib import Path
 
@@ -102,6 +102,15 @@ class _Task:
     resume: bool
     max_gap_s: float
     drop_bad_trials: bool
+    replicate_bar: bool = False  # a progress bar over the bootstrap replicates (serial runs)
+
+
+def _replicate_bar(subject: str):
+    """Wraps a replicate range in a terminal progress bar (shown only on a terminal)."""
+    from tqdm import tqdm
+
+    return lambda items: tqdm(items, desc=f"{subject}: bootstrap", unit="replicate",
+                              disable=None, leave=False)
 
 
 def _fit_one(task: _Task) -> dict:
@@ -126,7 +135,8 @@ def _fit_one_here(task: _Task) -> dict:
         data = read_subject(folder, max_gap_s=task.max_gap_s,
                             lowest_hz=task.options.cop_band[0],
                             drop_bad_trials=task.drop_bad_trials)
-        fit = fit_subject(data, task.options)
+        bar = _replicate_bar(folder.name) if task.replicate_bar else None
+        fit = fit_subject(data, task.options, progress=bar)
         _write_subject(out, fit, hashes)
         return {"subject": folder.name, "row": fit.table_row()}
     except PllswayInputError as exc:
@@ -158,7 +168,8 @@ def _run_tasks(tasks, jobs, scheduler, progress):
                 pass
             return client.gather(futures)
     if jobs <= 1 or len(tasks) <= 1:
-        return [_fit_one(t) for t in wrap(tasks)]
+        # in this process the bootstrap can show its own bar (workers' bars would interleave)
+        return [_fit_one(replace(t, replicate_bar=progress is not None)) for t in wrap(tasks)]
     import multiprocessing
     from concurrent.futures import ProcessPoolExecutor
 
