@@ -171,3 +171,18 @@ def test_a_serial_run_shows_the_bootstrap_progress(cohort, tmp_path, monkeypatch
                           progress=lambda items: items)
     # the replicate loop of the one subject went through the bar, every replicate
     assert [s for s, _ in seen] == [src.name] * 3
+
+
+def test_bootstrap_runs_are_byte_identical(cohort, tmp_path):
+    args = ["fit", str(cohort / "cohort"), "--method", "nls", "--ci", "--replicates", "4",
+            "--seed", "3"]
+    for name in ("a", "b"):
+        r = CliRunner().invoke(main, [*args, "--out", str(tmp_path / name)])
+        assert r.exit_code == 0, r.output
+    # the wall time of the bootstrap goes to the provenance file only
+    assert outputs(tmp_path / "a") == outputs(tmp_path / "b")
+    run = json.loads((tmp_path / "a" / "pllsway-run.json").read_text())
+    assert set(run["bootstrap_seconds"]) <= set(run["subjects"]) and run["bootstrap_seconds"]
+    for subject in run["bootstrap_seconds"]:
+        model = json.loads((tmp_path / "a" / subject / "model.json").read_text())
+        assert "seconds" not in model["ci"]

@@ -41,7 +41,8 @@ class BootstrapResult:
     failures : dict
         ``{key: count}`` of replicates in which the quantity was undetermined.
     seconds : float
-        Wall time.
+        Wall time, s (not written to model.json, which must not change between reruns; the
+        cohort run records it in its provenance file, pllsway-run.json).
     """
 
     level: float
@@ -52,8 +53,7 @@ class BootstrapResult:
 
     def to_dict(self) -> dict:
         """model.json's ``ci`` entry."""
-        out = {"level": self.level, "replicates": self.replicates,
-               "seconds": round(self.seconds, 1)}
+        out = {"level": self.level, "replicates": self.replicates}
         for k, v in self.intervals.items():
             out[k] = None if v is None else {"lower": v[0], "upper": v[1]}
         out["undetermined_replicates"] = dict(self.failures)

@@ -251,6 +251,10 @@ def fit(cohort, out, method, fix, bound, refine, lock_test, lock_alpha, lock_sur
                   max_gap=max_gap, drop_bad_trials=drop_bad_trials, jobs=jobs,
                   scheduler=scheduler)
     click.echo(format_table(run.rows))
+    if run.bootstrap_seconds:
+        click.echo(f"bootstrap: {options.replicates} replicates per subject, "
+                   f"{sum(run.bootstrap_seconds.values()):.0f} s of fitting in all "
+                   f"(per subject: {out / RUN_MARKER})", err=True)
     if run.resumed:
         click.echo(f"resumed {len(run.resumed)} subject(s) from the previous run", err=True)
     _report_failures(run)

@@ -50,11 +50,14 @@ class CohortRun:
         ``{"subject", "kind", "error"}``; kind is "input" or "internal".
     resumed : list of str
         Subjects taken from a previous run.
+    bootstrap_seconds : dict
+        Wall time of each subject's bootstrap, s (provenance: pllsway-run.json only).
     """
 
     rows: list = field(default_factory=list)
     failures: list = field(default_factory=list)
     resumed: list = field(default_factory=list)
+    bootstrap_seconds: dict = field(default_factory=dict)
 
 
 def input_hashes(folder: Path) -> dict:
@@ -138,7 +141,10 @@ def _fit_one_here(task: _Task) -> dict:
         bar = _replicate_bar(folder.name) if task.replicate_bar else None
         fit = fit_subject(data, task.options, progress=bar)
         _write_subject(out, fit, hashes)
-        return {"subject": folder.name, "row": fit.table_row()}
+        res = {"subject": folder.name, "row": fit.table_row()}
+        if fit.ci is not None:
+            res["bootstrap_seconds"] = round(fit.ci.seconds, 1)
+        return res
     except PllswayInputError as exc:
         failure = {"subject": folder.name, "kind": "input", "error": str(exc)}
     except Exception as exc:  # noqa: BLE001 - one subject's bug must not stop the others
@@ -222,6 +228,8 @@ def fit_cohort(cohort, out, options: FitOptions, *, force=False, resume=False,
             run.failures.append(res["failure"])
         else:
             rows.append(res["row"])
+            if "bootstrap_seconds" in res:
+                run.bootstrap_seconds[res["subject"]] = res["bootstrap_seconds"]
             if res.get("resumed"):
                 run.resumed.append(res["subject"])
     if not rows:
@@ -243,5 +251,6 @@ def fit_cohort(cohort, out, options: FitOptions, *, force=False, resume=False,
         "finished_utc": datetime.now(timezone.utc).isoformat(timespec="seconds"),
         "status": "finished", "jobs": jobs, "scheduler": scheduler,
         "subjects": [r["subject"] for r in rows], "resumed": run.resumed,
-        "failed": [f["subject"] for f in run.failures]})
+        "failed": [f["subject"] for f in run.failures],
+        "bootstrap_seconds": run.bootstrap_seconds})
     return run
