@@ -157,3 +157,17 @@ def test_capture_map_command_and_report(fitted, tmp_path):
                  "fig10_dual_frequency", "capture_map"):
         assert (root / "fit" / "figures" / f"{name}.png").is_file()
     assert html.escape("Table I") in text
+
+
+def test_figure_files_are_reproducible():
+    from pllsway import plotting
+
+    m = PLLModel(tau_d_s=0.2, f_q_hz=0.6, A_q_mm=0.5, phi_q_rad=0.0, tau_f_s=0.5, A_f=4.0,
+                 g=(1.0, 0.0, 0.0))
+    svgs = [plotting.figure_bytes(plotting.plot_dual_frequency(m, duration_s=60), "svg")
+            for _ in range(2)]
+    pngs = [plotting.figure_bytes(plotting.plot_dual_frequency(m, duration_s=60), "png")
+            for _ in range(2)]
+    # matplotlib would stamp the date and draw random element ids: reruns would differ
+    assert svgs[0] == svgs[1] and b"<dc:date>" not in svgs[0]
+    assert pngs[0] == pngs[1] and pngs[0][:8] == b"\x89PNG\r\n\x1a\n"

@@ -8,7 +8,7 @@ from pathlib import Path
 import click
 
 from ._validation import PllswayInputError
-from .io.atomic import atomic_write_text
+from .io.atomic import atomic_write_bytes, atomic_write_text
 from .io.c3d import C3DOptions
 from .io.cohort_folder import read_model_json
 from .io.delimited import DelimitedOptions
@@ -230,8 +230,8 @@ def register(main, handle_errors):  # noqa: C901 - one flat list of command defi
                   ("f_platform_hz", "A_platform", "locked", "theta_deg", "mean_freq_hz",
                    "hold_in"))
         fig = plotting.plot_capture_map(cmap)
-        fig.savefig(out / "capture_map.png", dpi=120)
-        fig.savefig(out / "capture_map.svg")
+        atomic_write_bytes(out / "capture_map.png", plotting.figure_bytes(fig, "png", dpi=120))
+        atomic_write_bytes(out / "capture_map.svg", plotting.figure_bytes(fig, "svg"))
         for c in check_claims(cmap):
             click.echo(f"claim {c['claim']}: {'pass' if c['passed'] else 'fail'} ({c['detail']})")
         click.echo(f"wrote {out}/capture_map.png, .svg, .csv")

@@ -172,6 +172,23 @@ def plot_dual_frequency(model, fs=100.0, f1=0.5, f2=0.9, amplitude=2.0, duration
     return fig
 
 
+def figure_bytes(fig, fmt: str, dpi: int = 110) -> bytes:
+    """The figure as PNG or SVG bytes, the same for the same figure on every run.
+
+    Matplotlib stamps SVGs with the date and random element ids and PNGs with its version;
+    those are left out (or fixed), so figure files are reproducible like the data files.
+    """
+    import io
+
+    import matplotlib as mpl
+
+    buf = io.BytesIO()
+    meta = {"Date": None} if fmt == "svg" else {"Software": None}
+    with mpl.rc_context({"svg.hashsalt": "pllsway"}):
+        fig.savefig(buf, format=fmt, dpi=dpi, metadata=meta)
+    return buf.getvalue()
+
+
 def plot_capture_map(cmap, ax=None, trials=None):
     """Capture-range map: steady phase where the model locks, eq. 16's hold-in edges.
 

@@ -9,7 +9,6 @@ from __future__ import annotations
 
 import base64
 import html
-import io
 import json
 from pathlib import Path
 from types import SimpleNamespace
@@ -21,7 +20,7 @@ from ._validation import PllswayInputError
 from ._version import __version__
 from .capture import capture_map, check_claims
 from .cohort import TABLE_COLUMNS
-from .io.atomic import atomic_write_text
+from .io.atomic import atomic_write_bytes, atomic_write_text
 from .io.cohort_folder import read_subject
 from .io.outputs import RUN_MARKER
 from .pll import PLLModel
@@ -59,15 +58,17 @@ _SELF_CHECK = ("<script>window.addEventListener('load',function(){var im=documen
 
 
 def _png(fig, stem: Path | None = None) -> str:
+    """The figure as base64 PNG; with `stem`, also written as stem.png and stem.svg."""
     import matplotlib.pyplot as plt
 
-    buf = io.BytesIO()
-    fig.savefig(buf, format="png", dpi=110)
+    from .plotting import figure_bytes
+
+    png = figure_bytes(fig, "png")
     if stem is not None:
-        fig.savefig(stem.with_suffix(".png"), dpi=110)
-        fig.savefig(stem.with_suffix(".svg"))
+        atomic_write_bytes(stem.with_suffix(".png"), png)
+        atomic_write_bytes(stem.with_suffix(".svg"), figure_bytes(fig, "svg"))
     plt.close(fig)
-    return base64.b64encode(buf.getvalue()).decode("ascii")
+    return base64.b64encode(png).decode("ascii")
 
 
 def _figure(b64: str, caption: str) -> str:
