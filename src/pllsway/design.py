@@ -8,7 +8,6 @@ stimulus band 0.3-1.1 Hz.
 from __future__ import annotations
 
 import numpy as np
-from scipy.signal import find_peaks, welch
 
 from ._validation import PllswayInputError, as_signal, check_band, check_fs
 
@@ -47,6 +46,8 @@ def psd_peaks(y, fs, *, band=STIMULUS_BAND_HZ, n_peaks: int = 2, segment_s: floa
     y = as_signal(y, "y", min_length=16)
     lo, hi = check_band(band, fs)
     nper = int(min(y.size, round(segment_s * fs)))
+    from scipy.signal import find_peaks, welch  # slow to import: only when used
+
     f, p = welch(y - y.mean(), fs=fs, window="hamming", nperseg=nper,
                  nfft=8 * int(2 ** np.ceil(np.log2(nper))))
     inside = (f >= lo) & (f <= hi)

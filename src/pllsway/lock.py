@@ -22,7 +22,6 @@ from __future__ import annotations
 
 import numpy as np
 from scipy.linalg import matmul_toeplitz
-from scipy.signal import lfilter
 
 from ._validation import PllswayInputError, as_signal, check_fs, check_positive
 from .noise import ARNoise
@@ -105,6 +104,8 @@ def lock_pvalue(cop, fs, f_hz, noise: ARNoise, *, n_surrogates: int | None = Non
         return _gaussian_exceedance(observed * n / 2, _null_covariance(n, fs, f_hz, noise))
     if n_surrogates < 1:
         raise PllswayInputError(f"{n_surrogates=} must be >= 1")
+    from scipy.signal import lfilter  # scipy.signal is slow to import: only when used
+
     rng = rng if isinstance(rng, np.random.Generator) else np.random.default_rng(rng)
     burn = max(2000, 20 * noise.order)
     den = np.r_[1.0, noise.coeffs]

@@ -20,11 +20,24 @@ from dataclasses import dataclass
 
 import numpy as np
 from scipy.linalg import solve_toeplitz
-from scipy.signal import lfilter, lfiltic
 
 from ._validation import PllswayInputError, as_signal, check_positive
 
 __all__ = ["ARNoise", "fit_ar", "yule_walker", "DEFAULT_MAX_AR_ORDER"]
+
+def _lfilter(*args, **kwargs):
+    """scipy.signal.lfilter, imported on first use (scipy.signal is slow to import)."""
+    from scipy.signal import lfilter
+
+    return lfilter(*args, **kwargs)
+
+
+def _lfiltic(*args, **kwargs):
+    """scipy.signal.lfiltic, imported on first use."""
+    from scipy.signal import lfiltic
+
+    return lfiltic(*args, **kwargs)
+
 
 #: Largest order tried by AIC selection. Sway sampled at 100 Hz has its power below a few
 #: Hz; low orders capture that spectrum, and a bound keeps a long record from buying
@@ -57,7 +70,7 @@ class ARNoise:
 
     def variance(self) -> float:
         """Stationary variance of d, unit^2, from the impulse response of the filter."""
-        h = lfilter([1.0], np.r_[1.0, self.coeffs], np.r_[1.0, np.zeros(20000)])
+        h = _lfilter([1.0], np.r_[1.0, self.coeffs], np.r_[1.0, np.zeros(20000)])
         return float(self.sigma2 * np.sum(h * h))
 
     def autocovariance(self, nlags: int) -> np.ndarray:
@@ -79,8 +92,8 @@ class ARNoise:
         if nlags <= p + 1:
             return r0[:nlags]
         den = np.r_[1.0, a]
-        zi = lfiltic([1.0], den, r0[:0:-1])  # past outputs, most recent first: r(p)..r(1)
-        tail, _ = lfilter([1.0], den, np.zeros(nlags - p - 1), zi=zi)
+        zi = _lfiltic([1.0], den, r0[:0:-1])  # past outputs, most recent first: r(p)..r(1)
+        tail, _ = _lfilter([1.0], den, np.zeros(nlags - p - 1), zi=zi)
         return np.r_[r0, tail]
 
     def synthesize(self, n: int, rng: np.random.Generator) -> np.ndarray:
@@ -97,7 +110,7 @@ class ARNoise:
             raise PllswayInputError(f"rng={rng!r} must be a numpy.random.Generator")
         burn = max(_BURN_IN, 20 * self.order)
         v = rng.normal(0.0, np.sqrt(self.sigma2), size=int(n) + burn)
-        return lfilter([1.0], np.r_[1.0, self.coeffs], v)[burn:]
+        return _lfilter([1.0], np.r_[1.0, self.coeffs], v)[burn:]
 
     def to_dict(self) -> dict:
         """``{"ar_coeffs": [...], "ar_sigma2": ...}`` as plain floats."""

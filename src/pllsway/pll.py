@@ -27,7 +27,6 @@ import functools
 from dataclasses import asdict, dataclass, field, fields
 
 import numpy as np
-from scipy.signal import butter, sosfilt_zi
 
 from ._validation import PllswayInputError, as_signal, check_fs
 from .noise import ARNoise
@@ -45,6 +44,8 @@ _MODEL_KEYS = ("tau_d_s", "f_q_hz", "A_q_mm", "phi_q_rad", "tau_f_s", "A_f", "g"
 
 @functools.lru_cache(maxsize=16)
 def _smoothing_sos(fs: float, cutoff_hz: float, order: int) -> np.ndarray:
+    from scipy.signal import butter  # scipy.signal is slow to import: only when used
+
     return butter(order, cutoff_hz, btype="low", fs=fs, output="sos")
 
 
@@ -121,6 +122,8 @@ class SimulationResult:
 
 @functools.lru_cache(maxsize=16)
 def _smoothing_zi(fs: float) -> np.ndarray:
+    from scipy.signal import sosfilt_zi
+
     return sosfilt_zi(_smoothing_sos(fs, SMOOTHING_CUTOFF_HZ, SMOOTHING_ORDER))
 
 
