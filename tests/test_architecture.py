@@ -30,3 +30,13 @@ def test_every_command_has_help():
     for name, cmd in main.commands.items():
         r = CliRunner().invoke(main, [name, "--help"])
         assert r.exit_code == 0 and cmd.help and len(cmd.help) > 20, name
+
+
+def test_import_loads_no_heavy_module():
+    # issue 5: import stays light; scipy.signal alone costs ~0.4 s and numba ~0.3 s, and
+    # both load on first use (the PLL kernel, filters, Welch)
+    heavy = ["numba", "scipy.signal", "matplotlib", "pandas"]
+    code = (f"import sys, pllsway; print(','.join(m for m in {heavy!r} if m in sys.modules))")
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True,
+                         check=True).stdout.strip()
+    assert out == "", f"import pllsway loads {out}"
