@@ -204,3 +204,33 @@ def test_nls_api_without_quiet_trial():
     assert abs(idn.tau_d_s - truth.tau_d_s) < 0.01 and idn.g is not None  # g from B_i
     ev = evaluate_model(idn.model, plats, meas)
     assert ev.E_theta_deg < 2.0
+
+
+def test_bias_corrected_interval_undoes_a_shifted_bootstrap():
+    from pllsway.bootstrap import _levels
+
+    rng = np.random.default_rng(8)
+    est, b, sd = 8.0, 0.25, 0.5  # z0 = -0.5: both corrected levels well inside (0, 1)
+    reps = rng.normal(est + b, sd, 200_000)  # replicates biased by +b around the estimate
+    lo, hi = _levels(reps, est, 0.025, "bc")
+    # for a normal bootstrap distribution shifted by b, z0 = -b / sd and the bias-corrected
+    # interval is est - b +- 1.96 sd (Efron 1981). The lower level is Phi(-2.96) = 0.0015,
+    # where the sample quantile's standard error is ~0.009: 0.04 is four of them
+    np.testing.assert_allclose(np.quantile(reps, [lo, hi]),
+                               [est - b - 1.96 * sd, est - b + 1.96 * sd], atol=0.04)
+    # centred replicates (z0 = 0): the percentile interval
+    assert _levels(reps, float(np.median(reps)), 0.025, "bc") == pytest.approx((0.025, 0.975),
+                                                                                abs=1e-3)
+    assert _levels(reps, est, 0.025, "percentile") == (0.025, 0.975)
+
+
+def test_ci_method_is_recorded_and_checked():
+    truth, trials = TRUTHS[0]
+    data = subject(truth, trials, noise_sd=1.0, seed=3)
+    opts = FitOptions(method="nls", nls=NLSOptions(fixed={"tau_f_s": 1.0}), replicates=12,
+                      seed=5, ci_method="bc")
+    fit = fit_subject(data, opts)
+    assert fit.model_dict()["ci"]["method"] == "bc"
+    assert fit.model_dict()["options"]["ci_method"] == "bc"
+    with pytest.raises(Exception, match="ci-method"):
+        FitOptions(ci_method="bca")

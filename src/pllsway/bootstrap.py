@@ -6,20 +6,34 @@ noise model; the quiet trial is re-simulated the same way. The replicate is meas
 identified and evaluated exactly as the data were, and the percentile interval of each
 quantity over the replicates is reported (default 95 %, R = 200, seeded: replicate r uses
 the random stream (seed, r)). Replicates keep the data's lock decisions (the intervals are
-conditional on which trials locked). A replicate in which a quantity is undetermined counts as a
-failure for that quantity; the number of failures is reported with the interval.
+conditional on which trials locked).
+
+``method="bc"`` gives bias-corrected percentile intervals instead (Efron 1981): with
+z0 = Phi^-1(share of replicates below the estimate), the interval runs between the
+quantiles Phi(2 z0 -+ z_(1+level)/2). When the replicates centre on the estimate (z0 = 0)
+it is the percentile interval; when they sit to one side, as the loop gain A_f's do (its
+estimator is biased upward and the bootstrap inherits the bias), it moves back. Measured
+coverage of the 95 % intervals on 50 noisy subjects (docs/nls.md): percentile tau_d 94 %,
+F_q 98 %, A_f 74 %; bias-corrected 96 %, 100 %, 98 %.
+
+A replicate in which a quantity is undetermined counts as a failure for that quantity; the
+number of failures is reported with the interval.
 """
 
 from __future__ import annotations
 
 import time
 from dataclasses import dataclass, field
+from statistics import NormalDist
 
 import numpy as np
 
 from ._validation import PllswayInputError
 
-__all__ = ["BootstrapResult", "bootstrap_subject", "CI_KEYS"]
+__all__ = ["BootstrapResult", "bootstrap_subject", "CI_KEYS", "CI_METHODS"]
+
+#: Interval methods: the percentile interval (the default) and the bias-corrected one.
+CI_METHODS = ("percentile", "bc")
 
 #: Quantities that get an interval.
 CI_KEYS = ("tau_d_s", "f_q_hz", "A_q_mm", "tau_f_s", "A_f", "E_theta_deg", "E_a_mm")
@@ -50,10 +64,11 @@ class BootstrapResult:
     intervals: dict = field(default_factory=dict)
     failures: dict = field(default_factory=dict)
     seconds: float = 0.0
+    method: str = "percentile"
 
     def to_dict(self) -> dict:
         """model.json's ``ci`` entry."""
-        out = {"level": self.level, "replicates": self.replicates}
+        out = {"level": self.level, "replicates": self.replicates, "method": self.method}
         for k, v in self.intervals.items():
             out[k] = None if v is None else {"lower": v[0], "upper": v[1]}
         out["undetermined_replicates"] = dict(self.failures)
@@ -88,8 +103,21 @@ def _summary(rep) -> dict:
     return out
 
 
+def _levels(ok, est, alpha, method):
+    """Quantile levels of the interval: (alpha, 1 - alpha), or bias-corrected ones."""
+    if method == "percentile" or est is None or not np.isfinite(est):
+        return alpha, 1 - alpha
+    n = ok.size
+    share = (np.sum(ok < est) + 0.5 * np.sum(ok == est)) / n
+    nd = NormalDist()
+    z0 = nd.inv_cdf(float(np.clip(share, 0.5 / n, 1 - 0.5 / n)))
+    z = nd.inv_cdf(1 - alpha)
+    return nd.cdf(2 * z0 - z), nd.cdf(2 * z0 + z)
+
+
 def bootstrap_subject(data, fit, options, *, replicates: int = 200, level: float = 0.95,
-                      seed: int = 0, fit_fn=None, progress=None) -> BootstrapResult:
+                      seed: int = 0, fit_fn=None, progress=None,
+                      method: str = "percentile") -> BootstrapResult:
     """Parametric-bootstrap intervals for one fitted subject.
 
     Parameters
@@ -111,11 +139,15 @@ def bootstrap_subject(data, fit, options, *, replicates: int = 200, level: float
         `fit_subject`, passed in to keep this module free of import cycles).
     progress : callable, optional
         Wraps the replicate range (a progress bar).
+    method : {"percentile", "bc"}, optional
+        Percentile intervals (default) or bias-corrected percentile intervals.
     """
     model = fit.identification.model
     if model is None or model.g is None or model.noise is None:
         raise PllswayInputError("the bootstrap needs a fitted model with amplitude and noise "
                                 "(g, A_q and the AR model determined)")
+    if method not in CI_METHODS:
+        raise PllswayInputError(f"method={method!r} must be one of {CI_METHODS}")
     if not 0 < level < 1 or replicates < 2:
         raise PllswayInputError(f"{level=} must lie in (0, 1) and {replicates=} be >= 2")
     t0 = time.perf_counter()
@@ -128,17 +160,23 @@ def bootstrap_subject(data, fit, options, *, replicates: int = 200, level: float
             rows.append({})
     keys = list(CI_KEYS) + [k for k in rows[0] if k.startswith("theta_model")] if rows else []
     alpha = (1 - level) / 2
+    estimate = _summary(fit)
     intervals, failures = {}, {}
     for k in keys:
         vals = np.array([row.get(k) if row.get(k) is not None else np.nan for row in rows],
                         float)
         ok = vals[np.isfinite(vals)]
         failures[k] = int(replicates - ok.size)
+        est = estimate.get(k)
         if k.startswith("theta_model") and ok.size:
             # circular: centre on the circular mean before taking percentiles
             c = np.degrees(np.angle(np.mean(np.exp(1j * np.radians(ok)))))
             ok = c + (ok - c + 180) % 360 - 180
-        intervals[k] = (None if ok.size < max(10, replicates // 2) else
-                        (float(np.quantile(ok, alpha)), float(np.quantile(ok, 1 - alpha))))
+            est = None if est is None else c + (est - c + 180) % 360 - 180
+        if ok.size < max(10, replicates // 2):
+            intervals[k] = None
+            continue
+        lo, hi = _levels(ok, est, alpha, method)
+        intervals[k] = (float(np.quantile(ok, lo)), float(np.quantile(ok, hi)))
     return BootstrapResult(level=level, replicates=replicates, intervals=intervals,
-                           failures=failures, seconds=time.perf_counter() - t0)
+                           failures=failures, seconds=time.perf_counter() - t0, method=method)

@@ -117,7 +117,7 @@ def _key_values(items, flag, parse):
 
 def _fit_options(method, cop_band, rho_threshold, ar_order, *, fix=(), bound=(),
                  lock_test=None, lock_alpha=0.05, ci=False, replicates=200, level=0.95,
-                 seed=0, refine=False, surrogates=0) -> FitOptions:
+                 seed=0, refine=False, surrogates=0, ci_method="percentile") -> FitOptions:
     order = "aic" if ar_order == "aic" else _int_option(ar_order, "--ar-order")
     if (fix or bound or refine) and method != "nls":
         raise PllswayInputError("--fix, --bound and --refine apply to --method nls only")
@@ -129,7 +129,7 @@ def _fit_options(method, cop_band, rho_threshold, ar_order, *, fix=(), bound=(),
                       lock=LockCriterion(rho_threshold=rho_threshold),
                       paper=PaperOptions(ar_order=order), nls=nls, lock_test=lock_test,
                       lock_alpha=lock_alpha, replicates=replicates if ci else 0, level=level,
-                      seed=seed, surrogates=surrogates)
+                      seed=seed, surrogates=surrogates, ci_method=ci_method)
 
 
 def _int_option(value, name):
@@ -222,6 +222,10 @@ def main():
               help="Bootstrap replicates (with --ci).")
 @click.option("--level", type=float, default=0.95, show_default=True,
               help="Coverage of the intervals (with --ci).")
+@click.option("--ci-method", type=click.Choice(["percentile", "bc"]), default="percentile",
+              show_default=True,
+              help="Percentile or bias-corrected percentile intervals (bc holds A_f far "
+                   "better: docs/nls.md).")
 @click.option("--seed", type=int, default=0, show_default=True,
               help="Seed of the lock surrogates and the bootstrap.")
 @band_option
@@ -235,13 +239,13 @@ def main():
 @scheduler_option
 @handle_errors
 def fit(cohort, out, method, fix, bound, refine, lock_test, lock_alpha, lock_surrogates, ci,
-        replicates, level, seed, cop_band, rho_threshold, ar_order, force, resume, max_gap,
-        drop_bad_trials, jobs, scheduler):
+        replicates, level, ci_method, seed, cop_band, rho_threshold, ar_order, force, resume,
+        max_gap, drop_bad_trials, jobs, scheduler):
     """Fit every subject of COHORT (folder format of CONTRACT.md) and print Table I."""
     options = _fit_options(method, cop_band, rho_threshold, ar_order, fix=fix, bound=bound,
                            lock_test=lock_test, lock_alpha=lock_alpha, ci=ci,
                            replicates=replicates, level=level, seed=seed, refine=refine,
-                           surrogates=lock_surrogates)
+                           surrogates=lock_surrogates, ci_method=ci_method)
     if max_gap < 0:
         raise PllswayInputError(f"--max-gap {max_gap:g} must be >= 0")
     if scheduler and jobs:

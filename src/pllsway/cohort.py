@@ -14,7 +14,7 @@ import numpy as np
 
 from ._validation import PllswayInputError
 from ._version import __version__
-from .bootstrap import CI_KEYS, bootstrap_subject
+from .bootstrap import CI_KEYS, CI_METHODS, bootstrap_subject
 from .evaluate import DEFAULT_STEADY_STATE_FRACTION, Evaluation, evaluate_model
 from .identify import Identification, PaperOptions, identify_paper
 from .lock import lock_pvalue
@@ -151,6 +151,8 @@ class FitOptions:
         Seed of the surrogates and the bootstrap.
     replicates, level
         Bootstrap replicates (0: no intervals) and the intervals' coverage.
+    ci_method : {"percentile", "bc"}
+        Percentile intervals (default) or bias-corrected ones (`pllsway.bootstrap`).
     """
 
     method: str = "paper"
@@ -167,6 +169,7 @@ class FitOptions:
     seed: int = 0
     replicates: int = 0
     level: float = 0.95
+    ci_method: str = "percentile"
 
     def __post_init__(self):
         if self.method not in METHODS:
@@ -176,6 +179,9 @@ class FitOptions:
                                else "pvalue")
         if self.lock_test not in LOCK_TESTS:
             raise PllswayInputError(f"lock_test={self.lock_test!r} must be one of {LOCK_TESTS}")
+        if self.ci_method not in CI_METHODS:
+            raise PllswayInputError(f"--ci-method {self.ci_method!r} must be one of "
+                                    f"{', '.join(CI_METHODS)}")
         if self.surrogates < 0:
             raise PllswayInputError(f"--lock-surrogates {self.surrogates} must be >= 0")
         if not 0 < self.lock_alpha < 1:
@@ -210,7 +216,7 @@ class FitOptions:
             "lock_null": "exact" if not self.surrogates else "surrogates",
             "lock_surrogates": int(self.surrogates), "seed": int(self.seed),
             "nls": self.nls.to_dict(), "bootstrap_replicates": int(self.replicates),
-            "ci_level": float(self.level),
+            "ci_level": float(self.level), "ci_method": self.ci_method,
         }
 
 
@@ -453,7 +459,7 @@ def _with_bootstrap(data, fit, options, progress):
             "model, which this fit did not determine"])
     ci = bootstrap_subject(data, fit, options, replicates=options.replicates,
                            level=options.level, seed=options.seed, fit_fn=fit_subject,
-                           progress=progress)
+                           progress=progress, method=options.ci_method)
     notes = list(fit.notes)
     bad = max((v for k, v in ci.failures.items() if k in CI_KEYS), default=0)
     if bad > 0.1 * options.replicates:
