@@ -27,21 +27,21 @@ def literal_rho(y, f, fs, lags="period", normalization="overlap"):
     return float(rho[J]), J
 
 
-def literal_extract(y, fs, band, precision=1e-4, points=11):
+def literal_extract(y, fs, band, precision=1e-4, points=11, normalization="overlap"):
     """The documented search (DFT grid, then refinement by 11 points) with literal eq. 6."""
     n = len(y)
     df = fs / n
     lo = max(band[0], 2 * fs / n)
     hi = band[1]
     grid = np.arange(int(np.ceil(lo / df)), int(np.floor(hi / df)) + 1) * df
-    vals = [literal_rho(y, f, fs) for f in grid]
+    vals = [literal_rho(y, f, fs, normalization=normalization) for f in grid]
     i = int(np.argmax([v[0] for v in vals]))
     best_f, (best_rho, best_J) = grid[i], vals[i]
     half = df
     while True:
         step = 2 * half / (points - 1)
         cand = np.unique(np.clip(best_f + np.linspace(-half, half, points), lo, hi))
-        vals = [literal_rho(y, f, fs) for f in cand]
+        vals = [literal_rho(y, f, fs, normalization=normalization) for f in cand]
         i = int(np.argmax([v[0] for v in vals]))
         if vals[i][0] >= best_rho:
             best_f, (best_rho, best_J) = cand[i], vals[i]

@@ -110,6 +110,19 @@ def test_fast_search_equals_literal_algorithm(case):
     assert fast.lag == lag_lit
 
 
+def test_full_normalisation_search_matches_literal(rng):
+    # the textbook normalisation over the whole record (normalization="full"), on the grid
+    # and in the refinement alike
+    n = 3000
+    t = np.arange(n) / FS
+    y = 1.2 * np.cos(2 * np.pi * 0.6 * t + 0.7) + rng.normal(0, 1, n) + 0.02 * t  # on a bin
+    fast = extract_sinusoid(y, FS, normalization="full")
+    f_lit, rho_lit, lag_lit = literal_extract(y, FS, (0.25, 1.2), normalization="full")
+    assert fast.freq == pytest.approx(f_lit, abs=1e-4)
+    assert fast.rho == pytest.approx(rho_lit, abs=1e-9)
+    assert fast.lag == lag_lit
+
+
 @pytest.mark.parametrize("f", [0.3, 0.5123, 0.97])
 def test_correlation_at_one_frequency_matches_np_correlate(f, rng):
     y = rng.normal(size=4000) + np.cos(2 * np.pi * f * np.arange(4000) / FS + 0.3)

@@ -166,6 +166,36 @@ def _dtft_spaced(y: np.ndarray, w0: float, dw: float, count: int) -> np.ndarray:
     return out
 
 
+def _cos2_sums(w, rot, n: int, normalization: str) -> np.ndarray:
+    """The x-energy of each (frequency, lag): sum_{k<N-j} cos^2(w k) ("overlap") or
+    sum_{k<N} cos^2(w k) ("full"), shape of `rot`."""
+    if normalization == "overlap":
+        return _overlap_cos2(w, rot, n)
+    return _cos2_sum(w, np.full(w.shape, n))[:, None] * np.ones((1, rot.shape[1]))
+
+
+def _peak(y, Y, rot, ex, beyond, ey_tail, normalization):
+    """Peak of rho(j) over the lags of each row: (rho_max, J).
+
+    ``rot = exp(-i w j)`` (rows x lags), ``Y`` the DTFT of y at each row's w, ``ex`` from
+    `_cos2_sums`, ``beyond`` the lags past each row's range, ``ey_tail[j]`` =
+    sum_{k>=j} y(k)^2 (only ey_tail[0], the whole record, for "full").
+    """
+    L = rot.shape[1]
+    prefix = np.zeros(rot.shape, dtype=complex)
+    if L > 1:
+        np.cumsum(y[: L - 1] * rot[:, : L - 1], axis=1, out=prefix[:, 1:])
+    c = np.real(np.conj(rot) * (Y[:, None] - prefix))
+    ey = ey_tail[None, :L] if normalization == "overlap" else ey_tail[0]
+    den = np.sqrt(ey * ex)
+    with np.errstate(divide="ignore", invalid="ignore"):
+        rho = np.where(den > 0, c / den, 0.0)
+    rho = np.clip(rho, -1.0, 1.0)
+    rho[beyond] = -np.inf
+    J = np.argmax(rho, axis=1)
+    return rho[np.arange(rho.shape[0]), J], J
+
+
 @functools.lru_cache(maxsize=4)
 def _grid_tables(n: int, fs: float, kmin: int, kmax: int, lags: str,
                  normalization: str) -> tuple:
@@ -185,39 +215,21 @@ def _grid_tables(n: int, fs: float, kmin: int, kmax: int, lags: str,
     out = []
     for i in range(0, bins.size, block):
         m, L_m = bins[i:i + block], n_lags[i:i + block]
-        L = int(L_m.max())
-        j = np.arange(L)
         w = 2 * np.pi * m / n
-        rot = _phasors(w, L)
-        if normalization == "overlap":
-            ex = _overlap_cos2(w, rot, n)
-        else:
-            ex = _cos2_sum(w, np.full(w.shape, n))[:, None] * np.ones((1, L))
-        beyond = j[None, :] >= L_m[:, None]
+        rot = _phasors(w, int(L_m.max()))
+        ex = _cos2_sums(w, rot, n, normalization)
+        beyond = np.arange(rot.shape[1])[None, :] >= L_m[:, None]
         for arr in (rot, ex, beyond):
             arr.setflags(write=False)
-        out.append((i, L, rot, ex, beyond))
+        out.append((i, rot, ex, beyond))
     return tuple(out)
 
 
-def _grid_correlation(y, ey_tail, Y, table):
+def _grid_correlation(y, ey_tail, Y, table, normalization):
     """Peak correlation (rho_max, J) of every DFT bin of the band, from `_grid_tables`."""
-    rho_all, J_all = [], []
-    for i, L, rot, ex, beyond in table:
-        Yb = Y[i:i + rot.shape[0], None]
-        prefix = np.zeros(rot.shape, dtype=complex)
-        if L > 1:
-            np.cumsum(y[: L - 1] * rot[:, : L - 1], axis=1, out=prefix[:, 1:])
-        c = np.real(np.conj(rot) * (Yb - prefix))
-        den = np.sqrt(ey_tail[None, :L] * ex) if rot.shape[0] else ex
-        with np.errstate(divide="ignore", invalid="ignore"):
-            rho = np.where(den > 0, c / den, 0.0)
-        rho = np.clip(rho, -1.0, 1.0)
-        rho[beyond] = -np.inf
-        J = np.argmax(rho, axis=1)
-        rho_all.append(rho[np.arange(rho.shape[0]), J])
-        J_all.append(J)
-    return np.concatenate(rho_all), np.concatenate(J_all)
+    parts = [_peak(y, Y[i:i + rot.shape[0]], rot, ex, beyond, ey_tail, normalization)
+             for i, rot, ex, beyond in table]
+    return np.concatenate([p[0] for p in parts]), np.concatenate([p[1] for p in parts])
 
 
 def _peak_correlation(y, w, Y, n_lags, ey_tail, normalization):
@@ -226,25 +238,10 @@ def _peak_correlation(y, w, Y, n_lags, ey_tail, normalization):
     Returns (rho_max, J) arrays. ``Y`` is the DTFT of y at w; ``ey_tail[j]`` is
     sum_{k>=j} y(k)^2.
     """
-    n = y.size
-    L = int(n_lags.max())
-    j = np.arange(L)
-    prefix = np.zeros((w.size, L), dtype=complex)
-    rot = _phasors(w, L)  # exp(-i w j)
-    if L > 1:
-        prefix[:, 1:] = np.cumsum(y[: L - 1] * rot[:, : L - 1], axis=1)
-    c = np.real(np.conj(rot) * (Y[:, None] - prefix))
-    if normalization == "overlap":
-        den = np.sqrt(ey_tail[None, :L] * _overlap_cos2(w, rot, n))
-    else:
-        ex = _cos2_sum(w, np.full(w.shape, n))
-        den = np.sqrt(ey_tail[0] * ex)[:, None] * np.ones((1, L))
-    with np.errstate(divide="ignore", invalid="ignore"):
-        rho = np.where(den > 0, c / den, 0.0)
-    rho = np.clip(rho, -1.0, 1.0)
-    rho[j[None, :] >= n_lags[:, None]] = -np.inf  # lags beyond this frequency's range
-    J = np.argmax(rho, axis=1)
-    return rho[np.arange(w.size), J], J
+    rot = _phasors(w, int(n_lags.max()))  # exp(-i w j)
+    beyond = np.arange(rot.shape[1])[None, :] >= n_lags[:, None]  # past this frequency's lags
+    return _peak(y, Y, rot, _cos2_sums(w, rot, y.size, normalization), beyond, ey_tail,
+                 normalization)
 
 
 def _lag_count(freqs, fs, n, lags):
@@ -296,7 +293,8 @@ def _search_frequency(y, fs, lo, hi, precision, lags, normalization, ey_tail):
         freqs = bins * df
         Y = np.fft.rfft(y)[kmin : kmax + 1]
         rho, J = _grid_correlation(y, ey_tail, Y,
-                                   _grid_tables(n, fs, kmin, kmax, lags, normalization))
+                                   _grid_tables(n, fs, kmin, kmax, lags, normalization),
+                                   normalization)
     else:  # band narrower than one DFT bin: start from its centre
         freqs = np.array([(lo + hi) / 2])
         Y = _dtft(y, 2 * np.pi * freqs / fs)
