@@ -148,15 +148,14 @@ def test_parallel_and_dask_runs_equal_the_serial_run(cohort, tmp_path):
 
 
 def test_a_serial_run_shows_the_bootstrap_progress(cohort, tmp_path, monkeypatch):
+    import shutil
+
     from pllsway.cohort import FitOptions
     from pllsway.io import cohort_run
 
     one = tmp_path / "one"
-    one.mkdir()
     src = sorted(p for p in (cohort / "cohort").iterdir() if p.is_dir())[0]
-    (one / src.name).mkdir()
-    for f in src.iterdir():
-        (one / src.name / f.name).write_bytes(f.read_bytes())
+    shutil.copytree(src, one / src.name)
     seen = []
 
     def recorder(subject):

@@ -65,8 +65,9 @@ class NLSOptions:
     refine : bool
         After the steady-state fit, refit the phase parameters on simulations of the full
         model (ripple and transients included, `pllsway.refine`); kept only when it lowers
-        the RMS phase residual measurably. Off by default: it costs ~100 simulations of each
-        locked trial (about 0.3 s a subject, times the bootstrap's replicates).
+        the RMS phase residual measurably. Off by default: it costs ~25 simulations of each
+        locked trial (~0.15 s a subject with five 120 s trials, times the bootstrap's
+        replicates).
     """
 
     fixed: dict = field(default_factory=dict)

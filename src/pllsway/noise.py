@@ -25,6 +25,7 @@ from ._validation import PllswayInputError, as_signal, check_positive
 
 __all__ = ["ARNoise", "fit_ar", "yule_walker", "DEFAULT_MAX_AR_ORDER"]
 
+
 def _lfilter(*args, **kwargs):
     """scipy.signal.lfilter, imported on first use (scipy.signal is slow to import)."""
     from scipy.signal import lfilter

@@ -33,11 +33,21 @@ def _frame(trials) -> pd.DataFrame:
     return trials if isinstance(trials, pd.DataFrame) else pd.DataFrame(list(trials))
 
 
-def _locked(df):
+def _locked_mask(df) -> np.ndarray:
+    """The trials that locked (trials.csv writes the flag as text)."""
     col = df["locked"]
     if col.dtype != bool:
         col = col.astype(str).str.lower() == "true"
-    return df[col.to_numpy()]
+    return col.to_numpy()
+
+
+def _locked(df):
+    return df[_locked_mask(df)]
+
+
+def amplitude_column(trials) -> str:
+    """The platform-amplitude column of trials.csv: ``A_platform_mm`` or ``A_platform_deg``."""
+    return next(c for c in trials.columns if c.startswith("A_platform_"))
 
 
 def plot_extraction(time_s, platform, cop, platform_sinusoid, cop_sinusoid, ax=None):
@@ -120,7 +130,7 @@ def plot_gain(trials, ax=None):
     """Fig. 8: amplitude gain B/A of data and model against platform frequency."""
     fig, ax = _axes(ax)
     df = _locked(_frame(trials))
-    A = df[[c for c in df.columns if c.startswith("A_platform_")][0]].to_numpy(float)
+    A = df[amplitude_column(df)].to_numpy(float)
     f = df["f_platform_hz"].to_numpy(float)
     fig.stats = _scatter_with_lines(ax, f, [df["B_mm"].to_numpy(float) / A,
                                             df["B_model_mm"].to_numpy(float) / A],
@@ -135,7 +145,7 @@ def plot_residual_phase(trials, tau_d_by_subject: dict, freqs_hz=(0.5, 0.75), ax
     """Fig. 9: residual phase theta + omega tau_d against platform amplitude, per frequency."""
     fig, ax = _axes(ax)
     df = _locked(_frame(trials))
-    A_col = [c for c in df.columns if c.startswith("A_platform_")][0]
+    A_col = amplitude_column(df)
     fig.stats = {}
     for k, f0 in enumerate(freqs_hz):
         sel = df[np.abs(df["f_platform_hz"].astype(float) - f0) < tol_hz]
@@ -214,8 +224,8 @@ def plot_capture_map(cmap, ax=None, trials=None):
     ax.set(xlim=(F.min(), F.max()), xlabel="platform frequency (Hz)",
            ylabel="platform amplitude", title="Where the model locks (grey: no lock)")
     if trials is not None and len(trials):
-        amp_col = next(c for c in trials.columns if c.startswith("A_platform_"))
-        locked = trials["locked"].astype(str).str.lower() == "true"
+        amp_col = amplitude_column(trials)
+        locked = _locked_mask(trials)
         for mask, face, label in ((locked, "k", "trial, locked"),
                                   (~locked, "none", "trial, not locked")):
             if mask.any():

@@ -24,7 +24,7 @@ import numpy as np
 from scipy.optimize import least_squares
 
 from ._angles import wrap
-from .pll import PLLModel
+from .pll import PLLModel, simulate_batch
 from .trials import ls_phase, phase_shift
 
 __all__ = ["refine_by_simulation", "MIN_GAIN_DEG"]
@@ -40,8 +40,8 @@ def _model_phases(p, tau_f, phi_q, platforms, freqs, fs):
     model = PLLModel(tau_d_s=p["tau_d_s"], f_q_hz=p["f_q_hz"], A_q_mm=0.0, phi_q_rad=phi_q,
                      tau_f_s=tau_f, A_f=p["A_f"], g=(0.0, 0.0, 0.0))
     out = []
-    for u, f in zip(platforms, freqs):
-        x_p = model.simulate(u - np.mean(u), fs).x_p
+    for u, f in zip(platforms, freqs):  # trials may differ in length: one at a time
+        x_p = simulate_batch(model, (u - np.mean(u))[None, :], fs, signals=("x_p",)).x_p[0]
         out.append(phase_shift(ls_phase(x_p, fs, f), ls_phase(u, fs, f)))
     return np.array(out)
 

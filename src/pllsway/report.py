@@ -158,10 +158,12 @@ def _subject_section(sub_dir: Path, cohort: Path | None, figdir: Path,
 def _capture_grid(model: PLLModel, trials=None):
     """Frequency and amplitude axes of a subject's capture map: F_q +- 0.6 Hz and up to
     2 (mm or deg), widened to hold every trial."""
+    from .plotting import amplitude_column
+
     f_lo, f_hi = max(0.05, model.f_q_hz - 0.6), model.f_q_hz + 0.6
     a_hi = 2.0
     if trials is not None and len(trials):
-        amp_col = next(c for c in trials.columns if c.startswith("A_platform_"))
+        amp_col = amplitude_column(trials)
         f_lo = max(0.05, min(f_lo, float(trials["f_platform_hz"].min()) - 0.05))
         f_hi = max(f_hi, float(trials["f_platform_hz"].max()) + 0.05)
         a_hi = max(a_hi, 1.1 * float(trials[amp_col].max()))
