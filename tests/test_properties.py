@@ -1,7 +1,8 @@
 """Property-based tests (hypothesis) on extraction and the AR fit."""
 
 import numpy as np
-from hypothesis import HealthCheck, given, settings
+import pytest
+from hypothesis import HealthCheck, example, given, settings
 from hypothesis import strategies as st
 from hypothesis.extra.numpy import arrays
 
@@ -10,7 +11,9 @@ from pllsway import PllswayInputError, extract_sinusoid, fit_ar, yule_walker
 FS = 100.0
 finite = st.floats(min_value=-1e6, max_value=1e6, allow_nan=False, allow_infinity=False)
 signals = arrays(np.float64, st.integers(min_value=4, max_value=1500), elements=finite)
-SETTINGS = settings(max_examples=60, deadline=None,
+# derandomized: CI explores the same 60 examples every run (a new random example could fail
+# a landing nobody can reproduce); cases found by exploring are pinned with @example
+SETTINGS = settings(max_examples=60, deadline=None, derandomize=True,
                     suppress_health_check=[HealthCheck.too_slow])
 
 
@@ -29,6 +32,7 @@ def test_extraction_raises_only_the_documented_error(y):
 
 @SETTINGS
 @given(y=signals, a=st.floats(min_value=1e-3, max_value=1e3))
+@example(y=np.r_[1.0, 1.0, np.zeros(463)], a=1e-3)  # flat correlation: ties in refinement
 def test_extraction_is_scale_equivariant(y, a):
     try:
         s = extract_sinusoid(y, FS, band=(0.05, 5.0))
@@ -36,8 +40,10 @@ def test_extraction_is_scale_equivariant(y, a):
         return
     sa = extract_sinusoid(a * y, FS, band=(0.05, 5.0))
     # the correlation is normalised, so the same frequency and lag win; the LS amplitude
-    # scales exactly (relative round-off only)
-    assert sa.freq == s.freq and sa.lag == s.lag
+    # scales exactly (relative round-off only). The frequency to round-off: where the
+    # correlation is flat (y = [1, 1, 0, ...] found this) refinement grids that overlap reach
+    # the same frequency by different additions, 1 ulp apart, and rounding picks either
+    assert sa.freq == pytest.approx(s.freq, rel=1e-12) and sa.lag == s.lag
     assert np.isclose(sa.amplitude, a * s.amplitude, rtol=1e-9, atol=1e-12 * a)
 
 
