@@ -24,7 +24,7 @@ from pathlib import Path
 import numpy as np
 
 from pllsway import PLLModel, extract_sinusoid
-from pllsway.pll import simulate_batch, smoothing_filter
+from pllsway.model.pll import simulate_batch, smoothing_filter
 
 FS = 100.0
 FAILURES: list[str] = []
@@ -100,7 +100,7 @@ def bench_extraction(repeat):
     t0 = time.perf_counter()
     f_lit, rho_lit, lag_lit = literal_extract(y, FS, band)
     base = time.perf_counter() - t0
-    from pllsway.sinusoids import _grid_tables
+    from pllsway.signal.sinusoids import _grid_tables
 
     _grid_tables.cache_clear()  # the first call of a record length builds the grid tables
     first, _ = timed(lambda: extract_sinusoid(y, FS, band=band), 1)
@@ -224,7 +224,7 @@ def make_cohort(folder: Path, subjects: int):
     """A synthetic cohort of `subjects` subjects, 4 trials each, reused between runs."""
     from pllsway.io.cohort_folder import write_subject
     from pllsway.io.spec_table import demo_spec_path, read_spec_table
-    from pllsway.synth import synthesize_subject
+    from pllsway.study.synth import synthesize_subject
 
     stamp = folder / f".complete-{subjects}"
     if stamp.exists():
@@ -239,8 +239,8 @@ def make_cohort(folder: Path, subjects: int):
 
 
 def bench_cohort(subjects):
-    from pllsway.cohort import FitOptions
-    from pllsway.io.cohort_run import fit_cohort
+    from pllsway.fit.subject import FitOptions
+    from pllsway.app.run import fit_cohort
 
     cache = Path(os.environ.get("PLLSWAY_BENCH_CACHE",
                                 Path(tempfile.gettempdir()) / "pllsway-bench"))

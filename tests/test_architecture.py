@@ -5,10 +5,10 @@ import sys
 
 import pytest
 
-CORE = ["pllsway", "pllsway.sinusoids", "pllsway.noise", "pllsway.pll", "pllsway.identify",
-        "pllsway.cohort", "pllsway.trials", "pllsway.evaluate", "pllsway.analytic",
-        "pllsway.synth", "pllsway.design", "pllsway.segment", "pllsway.quiet", "pllsway.nls",
-        "pllsway.lock", "pllsway.bootstrap", "pllsway.capture", "pllsway.stats"]
+CORE = ["pllsway", "pllsway.signal.sinusoids", "pllsway.signal.noise", "pllsway.model.pll", "pllsway.fit.paper",
+        "pllsway.fit.subject", "pllsway.fit.measure", "pllsway.fit.evaluate", "pllsway.model.analytic",
+        "pllsway.study.synth", "pllsway.study.design", "pllsway.signal.segment", "pllsway.fit.quiet", "pllsway.fit.nls",
+        "pllsway.fit.lock", "pllsway.fit.bootstrap", "pllsway.model.capture", "pllsway.study.stats"]
 FORBIDDEN = ["matplotlib", "click", "pandas", "tqdm", "ezc3d", "h5py", "pllsway.io",
              "pllsway.cli"]
 

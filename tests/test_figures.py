@@ -11,9 +11,9 @@ from click.testing import CliRunner
 from scipy import stats
 
 from pllsway import PLLModel, extract_sinusoid
-from pllsway.capture import capture_map, check_claims
+from pllsway.model.capture import capture_map, check_claims
 from pllsway.cli import main
-from pllsway.stats import circular_mean_deg, circular_std_deg, linear_fit
+from pllsway.study.stats import circular_mean_deg, circular_std_deg, linear_fit
 
 FS = 100.0
 
@@ -57,7 +57,7 @@ def test_circular_statistics():
 
 
 def test_cohort_figures_have_their_series_and_r2(fitted):
-    from pllsway import plotting
+    from pllsway.app import plotting
 
     _, trials = fitted
     locked = trials[trials["locked"]]
@@ -80,7 +80,7 @@ def test_cohort_figures_have_their_series_and_r2(fitted):
 
 
 def test_subject_figures(fitted):
-    from pllsway import plotting
+    from pllsway.app import plotting
 
     _, trials = fitted
     one = trials[trials["subject"] == "S1"]
@@ -119,7 +119,7 @@ def test_capture_map_follows_eq16():
 
 
 def test_capture_map_shows_the_measured_trials():
-    from pllsway import plotting
+    from pllsway.app import plotting
 
     m = PLLModel(tau_d_s=0.2, f_q_hz=0.6, A_q_mm=0.5, phi_q_rad=0.0, tau_f_s=0.5, A_f=4.0,
                  g=(1.0, 0.0, 0.0))
@@ -160,7 +160,7 @@ def test_capture_map_command_and_report(fitted, tmp_path):
 
 
 def test_figure_files_are_reproducible():
-    from pllsway import plotting
+    from pllsway.app import plotting
 
     m = PLLModel(tau_d_s=0.2, f_q_hz=0.6, A_q_mm=0.5, phi_q_rad=0.0, tau_f_s=0.5, A_f=4.0,
                  g=(1.0, 0.0, 0.0))

@@ -4,7 +4,7 @@ import numpy as np
 import pytest
 
 from pllsway import PLLModel, evaluate_model, fit_ar, identify_paper, measure_trial
-from pllsway.trials import TrialMeasurement
+from pllsway.fit.measure import TrialMeasurement
 
 from reference import literal_rho
 

@@ -12,8 +12,8 @@ import pytest
 from click.testing import CliRunner
 
 from pllsway.cli import main
-from pllsway.quiet import analyse_quiet
-from pllsway.segment import segment_recording
+from pllsway.fit.quiet import analyse_quiet
+from pllsway.signal.segment import segment_recording
 
 from lab_files import FS, standing_signals, write_c3d, write_mat_v5
 

@@ -7,10 +7,10 @@ import pytest
 from scipy import stats
 
 from pllsway import PLLModel, evaluate_model, measure_trial
-from pllsway.cohort import FitOptions, SubjectData, TrialData, fit_subject
-from pllsway.lock import lock_pvalue
-from pllsway.nls import NLSOptions, identify_nls
-from pllsway.noise import ARNoise
+from pllsway.fit.subject import FitOptions, SubjectData, TrialData, fit_subject
+from pllsway.fit.lock import lock_pvalue
+from pllsway.fit.nls import NLSOptions, identify_nls
+from pllsway.signal.noise import ARNoise
 
 FS = 100.0
 # three subjects: different delays, centre frequencies and loop gains; trials spread over
@@ -207,7 +207,7 @@ def test_nls_api_without_quiet_trial():
 
 
 def test_bias_corrected_interval_undoes_a_shifted_bootstrap():
-    from pllsway.bootstrap import _levels
+    from pllsway.fit.bootstrap import _levels
 
     rng = np.random.default_rng(8)
     est, b, sd = 8.0, 0.25, 0.5  # z0 = -0.5: both corrected levels well inside (0, 1)

@@ -217,7 +217,7 @@ def test_oscillator_output_is_the_cosine_of_its_phase():
 
 
 def test_batch_equals_single_runs_sample_for_sample():
-    from pllsway.pll import simulate_batch
+    from pllsway.model.pll import simulate_batch
 
     rng = np.random.default_rng(5)
     cases = 300  # more than one block per thread
@@ -237,7 +237,7 @@ def test_batch_equals_single_runs_sample_for_sample():
 
 
 def test_batch_keeps_only_the_signals_asked_for():
-    from pllsway.pll import simulate_batch
+    from pllsway.model.pll import simulate_batch
 
     U = sine(0.5, 1.0, 800)[None, :].repeat(3, axis=0)
     full = simulate_batch(MODEL, U, FS)

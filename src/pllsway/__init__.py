@@ -5,18 +5,18 @@ of the Postural Control System to Periodic Platform Motion", IEEE TNSRE 18(3), 2
 Conventions (units, phase, signs) are in docs/conventions.md.
 """
 
-from ._validation import PllswayInputError
+from .errors import PllswayInputError
 from ._version import __version__
-from .analytic import hold_in_halfwidth_hz, lock_phase, normalized_frequency, residual_phase
-from .cohort import FitOptions, SubjectData, SubjectFit, TrialData, cohort_table, fit_subject
-from .evaluate import Evaluation, evaluate_model
-from .identify import Identification, PaperOptions, identify_paper
-from .noise import ARNoise, fit_ar, yule_walker
-from .pll import PLLModel, SimulationResult
-from .quiet import QuietAnalysis, analyse_quiet
-from .segment import Segmentation, segment_recording
-from .sinusoids import Sinusoid, extract_sinusoid
-from .trials import LockCriterion, TrialMeasurement, measure_trial
+from .model.analytic import hold_in_halfwidth_hz, lock_phase, normalized_frequency, residual_phase
+from .fit.subject import FitOptions, SubjectData, SubjectFit, TrialData, cohort_table, fit_subject
+from .fit.evaluate import Evaluation, evaluate_model
+from .fit.paper import Identification, PaperOptions, identify_paper
+from .signal.noise import ARNoise, fit_ar, yule_walker
+from .model.pll import PLLModel, SimulationResult
+from .fit.quiet import QuietAnalysis, analyse_quiet
+from .signal.segment import Segmentation, segment_recording
+from .signal.sinusoids import Sinusoid, extract_sinusoid
+from .fit.measure import LockCriterion, TrialMeasurement, measure_trial
 
 __all__ = [
     "PllswayInputError", "extract_sinusoid", "Sinusoid", "ARNoise", "fit_ar", "yule_walker",

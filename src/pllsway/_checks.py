@@ -9,33 +9,9 @@ from __future__ import annotations
 
 import numpy as np
 
-__all__ = ["PllswayInputError", "as_signal", "check_fs", "check_positive", "check_band"]
+from .errors import PllswayInputError
 
-
-class PllswayInputError(ValueError):
-    """Bad input from a user: the message is one line naming what is wrong.
-
-    Parameters
-    ----------
-    message : str
-        What is wrong and what would be accepted.
-    source : str, optional
-        The file (or other origin) the bad value came from, prefixed to the message.
-    field : str, optional
-        The column, key or argument that holds the bad value.
-    """
-
-    def __init__(self, message: str, *, source: str | None = None, field: str | None = None):
-        self.source = source
-        self.field = field
-        self.problem = message
-        parts = []
-        if source:
-            parts.append(str(source))
-        if field:
-            parts.append(f"field '{field}'")
-        prefix = ": ".join(parts)
-        super().__init__(f"{prefix}: {message}" if prefix else message)
+__all__ = ["as_signal", "check_fs", "check_positive", "check_band"]
 
 
 def as_signal(x, name: str, *, min_length: int = 2) -> np.ndarray:

@@ -21,16 +21,16 @@ import shutil
 from dataclasses import dataclass, field
 from pathlib import Path
 
-from .._validation import PllswayInputError
+from ..errors import PllswayInputError
 from .._version import __version__
-from ..cohort import SubjectData, TrialData
-from ..segment import DEFAULT_MIN_QUIET_S, segment_recording
-from .c3d import C3DOptions, read_c3d
-from .cohort_folder import write_subject
-from .delimited import DelimitedOptions, read_delimited
-from .matlab import MatOptions, read_mat
-from .outputs import check_subject_id
-from .recording import Recording, interpolate_gaps
+from ..fit.subject import SubjectData, TrialData
+from ..signal.segment import DEFAULT_MIN_QUIET_S, segment_recording
+from ..io.c3d import C3DOptions, read_c3d
+from ..io.cohort_folder import write_subject
+from ..io.delimited import DelimitedOptions, read_delimited
+from ..io.matlab import MatOptions, read_mat
+from ..io.outputs import check_subject_id
+from ..io.recording import Recording, interpolate_gaps
 
 __all__ = ["ImportOptions", "ImportReport", "import_subject", "detect_format",
            "DEFAULT_NAME_HZ"]

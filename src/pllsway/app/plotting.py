@@ -16,7 +16,7 @@ import numpy as np  # noqa: E402
 import pandas as pd  # noqa: E402
 from scipy.signal import welch  # noqa: E402
 
-from .stats import linear_fit  # noqa: E402
+from ..study.stats import linear_fit  # noqa: E402
 
 __all__ = ["plot_extraction", "plot_smoothed_frequency", "plot_phase_vs_frequency",
            "plot_amplitude_vs_frequency", "plot_phase_vs_lambda", "plot_gain",

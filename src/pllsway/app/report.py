@@ -16,16 +16,16 @@ from types import SimpleNamespace
 import numpy as np
 import pandas as pd
 
-from ._validation import PllswayInputError
-from ._version import __version__
-from .capture import capture_map, check_claims
-from .cohort import TABLE_COLUMNS
-from .io.atomic import atomic_write_bytes, atomic_write_text
-from .io.cohort_folder import read_subject
-from .io.outputs import RUN_MARKER
-from .pll import PLLModel
-from .sinusoids import DEFAULT_PLATFORM_BAND_HZ, extract_sinusoid
-from .stats import circular_mean_deg, circular_std_deg
+from ..errors import PllswayInputError
+from .._version import __version__
+from ..model.capture import capture_map, check_claims
+from ..fit.subject import TABLE_COLUMNS
+from ..io.atomic import atomic_write_bytes, atomic_write_text
+from ..io.cohort_folder import read_subject
+from ..io.outputs import RUN_MARKER
+from ..model.pll import PLLModel
+from ..signal.sinusoids import DEFAULT_PLATFORM_BAND_HZ, extract_sinusoid
+from ..study.stats import circular_mean_deg, circular_std_deg
 
 __all__ = ["build_report", "FIGURE_FILES"]
 

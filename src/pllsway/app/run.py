@@ -21,17 +21,17 @@ from dataclasses import dataclass, field, replace
 from datetime import datetime, timezone
 from pathlib import Path
 
-from .._validation import PllswayInputError
+from ..errors import PllswayInputError
 from .._version import __version__
-from ..cohort import (
+from ..fit.subject import (
     FitOptions,
     fit_subject,
     table_columns,
     table_row_from_model,
     table_with_summary,
 )
-from .cohort_folder import read_cohort, read_subject
-from .outputs import RUN_MARKER, prepare_output_dir, write_csv, write_json
+from ..io.cohort_folder import read_cohort, read_subject
+from ..io.outputs import RUN_MARKER, prepare_output_dir, write_csv, write_json
 
 __all__ = ["CohortRun", "fit_cohort", "input_hashes", "default_jobs", "ERRORS_FILE"]
 

@@ -7,16 +7,16 @@ from pathlib import Path
 
 import click
 
-from ._validation import PllswayInputError
-from .io.atomic import atomic_write_bytes, atomic_write_text
-from .io.c3d import C3DOptions
-from .io.cohort_folder import read_model_json
-from .io.delimited import DelimitedOptions
-from .io.importer import DEFAULT_NAME_HZ, ImportOptions, _read, import_subject
-from .io.matlab import MatOptions
-from .io.outputs import json_text
-from .quiet import DEFAULT_QUIET_BAND_HZ, analyse_quiet
-from .segment import parse_segment, segment_recording
+from ..errors import PllswayInputError
+from ..io.atomic import atomic_write_bytes, atomic_write_text
+from ..io.c3d import C3DOptions
+from ..io.cohort_folder import read_model_json
+from ..io.delimited import DelimitedOptions
+from ..app.importer import DEFAULT_NAME_HZ, ImportOptions, _read, import_subject
+from ..io.matlab import MatOptions
+from ..io.outputs import json_text
+from ..fit.quiet import DEFAULT_QUIET_BAND_HZ, analyse_quiet
+from ..signal.segment import parse_segment, segment_recording
 
 
 def reader_options(func):
@@ -174,7 +174,7 @@ def register(main, handle_errors):  # noqa: C901 - one flat list of command defi
     def design_cmd(quiet, model_path, amplitudes, **kw):
         """Stimulus design: the paper's two PSD peaks, and a well-conditioned set of trials."""
 
-        from .design import psd_peaks, suggest_stimuli
+        from ..study.design import psd_peaks, suggest_stimuli
 
         if kw["cop_col"] is None and kw["time_col"] is None:
             kw.update(time_col="time_s", cop_col="cop_mm")  # a cohort quiet.csv
@@ -211,9 +211,9 @@ def register(main, handle_errors):  # noqa: C901 - one flat list of command defi
 
         import numpy as np
 
-        from . import plotting
-        from .capture import capture_map, check_claims
-        from .io.outputs import prepare_output_dir, write_csv
+        from ..app import plotting
+        from ..model.capture import capture_map, check_claims
+        from ..io.outputs import prepare_output_dir, write_csv
 
         _, model = read_model_json(model_path)
         f_lo, f_hi, f_n = freqs or (max(0.05, model.f_q_hz - 0.6), model.f_q_hz + 0.6, 41)
@@ -243,7 +243,7 @@ def register(main, handle_errors):  # noqa: C901 - one flat list of command defi
     @handle_errors
     def report_cmd(fit_dir, cohort):
         """Write FIT_DIR/report.html: Table I, the paper's figures, every subject."""
-        from .report import build_report
+        from ..app.report import build_report
 
         path = build_report(fit_dir, cohort=cohort)
         click.echo(f"wrote {path}")

@@ -18,20 +18,20 @@ from pathlib import Path
 import click
 import numpy as np
 
-from ._validation import PllswayInputError
-from ._version import __version__
-from .cli_import import register as register_import_commands
-from .cohort import TABLE_COLUMNS, FitOptions
-from .identify import PaperOptions
-from .io.atomic import atomic_write_text
-from .io.cohort_folder import read_model_json, read_platform_csv, write_subject
-from .io.cohort_run import fit_cohort
-from .io.outputs import RUN_MARKER, csv_text, prepare_output_dir, write_json
-from .io.spec_table import demo_spec_path, read_spec_table
-from .nls import NLSOptions
-from .sinusoids import DEFAULT_COP_BAND_HZ
-from .synth import synthesize_subject
-from .trials import LockCriterion
+from ..errors import PllswayInputError
+from .._version import __version__
+from .lab import register as register_import_commands
+from ..fit.subject import TABLE_COLUMNS, FitOptions
+from ..fit.paper import PaperOptions
+from ..io.atomic import atomic_write_text
+from ..io.cohort_folder import read_model_json, read_platform_csv, write_subject
+from ..app.run import fit_cohort
+from ..io.outputs import RUN_MARKER, csv_text, prepare_output_dir, write_json
+from ..io.spec_table import demo_spec_path, read_spec_table
+from ..fit.nls import NLSOptions
+from ..signal.sinusoids import DEFAULT_COP_BAND_HZ
+from ..study.synth import synthesize_subject
+from ..fit.measure import LockCriterion
 
 EXIT_BAD_INPUT = 2
 EXIT_SOME_FAILED = 3
@@ -313,7 +313,7 @@ def demo(out, seed, report, force):
     click.echo("Table I of the demo cohort (method 'paper'):")
     click.echo(format_table(run.rows))
     if report:
-        from .report import build_report
+        from ..app.report import build_report
 
         click.echo(f"report: {build_report(out / 'fit', cohort=out / 'cohort')}")
     click.echo(f"outputs in {out / 'fit'}; {time.perf_counter() - t0:.1f} s")
@@ -351,5 +351,3 @@ def simulate(model_path, platform_path, out, noise, seed):
 
 register_import_commands(main, handle_errors)
 
-if __name__ == "__main__":  # pragma: no cover
-    main()

@@ -28,7 +28,7 @@ from statistics import NormalDist
 
 import numpy as np
 
-from ._validation import PllswayInputError
+from ..errors import PllswayInputError
 
 __all__ = ["BootstrapResult", "bootstrap_subject", "CI_KEYS", "CI_METHODS"]
 

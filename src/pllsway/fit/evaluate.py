@@ -18,10 +18,10 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from ._angles import wrap
-from .pll import PLLModel
-from .sinusoids import DEFAULT_COP_BAND_HZ, extract_sinusoid
-from .trials import LockCriterion, TrialMeasurement, phase_shift
+from .._phase import wrap
+from ..model.pll import PLLModel
+from ..signal.sinusoids import DEFAULT_COP_BAND_HZ, extract_sinusoid
+from .measure import LockCriterion, TrialMeasurement, phase_shift
 
 __all__ = ["ModelTrial", "Evaluation", "evaluate_model", "DEFAULT_STEADY_STATE_FRACTION"]
 

@@ -23,8 +23,9 @@ from __future__ import annotations
 import numpy as np
 from scipy.linalg import matmul_toeplitz
 
-from ._validation import PllswayInputError, as_signal, check_fs, check_positive
-from .noise import ARNoise
+from .._checks import as_signal, check_fs, check_positive
+from ..errors import PllswayInputError
+from ..signal.noise import ARNoise
 
 __all__ = ["lock_pvalue", "amplitude_at", "DEFAULT_SURROGATES"]
 

@@ -19,9 +19,10 @@ from dataclasses import asdict, dataclass
 
 import numpy as np
 
-from ._angles import wrap
-from ._validation import PllswayInputError, as_signal, check_fs
-from .sinusoids import DEFAULT_COP_BAND_HZ, DEFAULT_PLATFORM_BAND_HZ, Sinusoid, extract_sinusoid
+from .._phase import wrap
+from .._checks import as_signal, check_fs
+from ..errors import PllswayInputError
+from ..signal.sinusoids import DEFAULT_COP_BAND_HZ, DEFAULT_PLATFORM_BAND_HZ, Sinusoid, extract_sinusoid
 
 __all__ = ["LockCriterion", "TrialMeasurement", "measure_trial", "phase_shift",
            "DEFAULT_RHO_THRESHOLD"]

@@ -28,12 +28,12 @@ from dataclasses import dataclass, field
 import numpy as np
 from scipy.optimize import least_squares
 
-from ._angles import wrap
-from ._validation import PllswayInputError
-from .identify import Identification, _gain_coefficients, _quiet_oscillator
-from .noise import DEFAULT_MAX_AR_ORDER, fit_ar
+from .._phase import wrap
+from ..errors import PllswayInputError
+from .paper import Identification, _gain_coefficients, _quiet_oscillator
+from ..signal.noise import DEFAULT_MAX_AR_ORDER, fit_ar
 from .refine import refine_by_simulation
-from .sinusoids import extract_sinusoid
+from ..signal.sinusoids import extract_sinusoid
 
 __all__ = ["NLSOptions", "identify_nls", "PHASE_PARAMETERS", "DEFAULT_BOUNDS"]
 

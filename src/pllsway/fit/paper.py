@@ -25,11 +25,11 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from ._validation import PllswayInputError
-from .noise import DEFAULT_MAX_AR_ORDER, ARNoise, fit_ar
-from .pll import PLLModel
-from .sinusoids import extract_sinusoid
-from .trials import TrialMeasurement
+from ..errors import PllswayInputError
+from ..signal.noise import DEFAULT_MAX_AR_ORDER, ARNoise, fit_ar
+from ..model.pll import PLLModel
+from ..signal.sinusoids import extract_sinusoid
+from .measure import TrialMeasurement
 
 __all__ = ["Identification", "identify_paper", "PaperOptions"]
 

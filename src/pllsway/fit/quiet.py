@@ -14,10 +14,10 @@ from dataclasses import asdict, dataclass
 
 import numpy as np
 
-from ._validation import as_signal, check_band, check_fs
-from .design import STIMULUS_BAND_HZ, psd_peaks
-from .noise import DEFAULT_MAX_AR_ORDER, fit_ar
-from .sinusoids import extract_sinusoid
+from .._checks import as_signal, check_band, check_fs
+from ..study.design import STIMULUS_BAND_HZ, psd_peaks
+from ..signal.noise import DEFAULT_MAX_AR_ORDER, fit_ar
+from ..signal.sinusoids import extract_sinusoid
 
 __all__ = ["QuietAnalysis", "analyse_quiet", "DEFAULT_QUIET_BAND_HZ"]
 

@@ -23,9 +23,9 @@ from __future__ import annotations
 import numpy as np
 from scipy.optimize import least_squares
 
-from ._angles import wrap
-from .pll import PLLModel, simulate_batch
-from .trials import ls_phase, phase_shift
+from .._phase import wrap
+from ..model.pll import PLLModel, simulate_batch
+from .measure import ls_phase, phase_shift
 
 __all__ = ["refine_by_simulation", "MIN_GAIN_DEG"]
 

@@ -12,16 +12,16 @@ from dataclasses import dataclass, field, replace
 
 import numpy as np
 
-from ._validation import PllswayInputError
-from ._version import __version__
+from ..errors import PllswayInputError
+from .._version import __version__
 from .bootstrap import CI_KEYS, CI_METHODS, bootstrap_subject
 from .evaluate import DEFAULT_STEADY_STATE_FRACTION, Evaluation, evaluate_model
-from .identify import Identification, PaperOptions, identify_paper
+from .paper import Identification, PaperOptions, identify_paper
 from .lock import lock_pvalue
 from .nls import NLSOptions, identify_nls
-from .noise import fit_ar
-from .sinusoids import DEFAULT_COP_BAND_HZ, DEFAULT_PLATFORM_BAND_HZ, Sinusoid
-from .trials import LockCriterion, TrialMeasurement, measure_trial
+from ..signal.noise import fit_ar
+from ..signal.sinusoids import DEFAULT_COP_BAND_HZ, DEFAULT_PLATFORM_BAND_HZ, Sinusoid
+from .measure import LockCriterion, TrialMeasurement, measure_trial
 
 __all__ = ["TrialData", "SubjectData", "FitOptions", "SubjectFit", "fit_subject",
            "cohort_table", "table_with_summary", "table_row_from_model", "TABLE_COLUMNS",

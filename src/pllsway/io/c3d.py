@@ -26,7 +26,7 @@ from pathlib import Path
 
 import numpy as np
 
-from .._validation import PllswayInputError
+from ..errors import PllswayInputError
 from .recording import LENGTH_TO_MM, Recording
 
 __all__ = ["C3DOptions", "read_c3d", "plate_cop"]

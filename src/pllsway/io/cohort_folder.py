@@ -19,9 +19,9 @@ from pathlib import Path
 import numpy as np
 import pandas as pd
 
-from .._validation import PllswayInputError
-from ..cohort import SubjectData, TrialData
-from ..pll import PLLModel
+from ..errors import PllswayInputError
+from ..fit.subject import SubjectData, TrialData
+from ..model.pll import PLLModel
 from .atomic import atomic_write_text
 from .recording import UNIFORM_TOLERANCE, fs_from_time, interpolate_gaps
 

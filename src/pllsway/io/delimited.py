@@ -13,7 +13,7 @@ from pathlib import Path
 import numpy as np
 import pandas as pd
 
-from .._validation import PllswayInputError
+from ..errors import PllswayInputError
 from .recording import LENGTH_TO_MM, TIME_TO_S, Recording, fs_from_time, resolve_unit, to_mm
 
 __all__ = ["DelimitedOptions", "read_delimited"]

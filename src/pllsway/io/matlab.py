@@ -13,7 +13,7 @@ from pathlib import Path
 
 import numpy as np
 
-from .._validation import PllswayInputError
+from ..errors import PllswayInputError
 from .recording import LENGTH_TO_MM, Recording, to_mm
 
 __all__ = ["MatOptions", "read_mat"]

@@ -16,7 +16,7 @@ import math
 import re
 from pathlib import Path
 
-from .._validation import PllswayInputError
+from ..errors import PllswayInputError
 from .atomic import atomic_write_text
 
 __all__ = ["write_json", "write_csv", "prepare_output_dir", "json_text", "check_subject_id",

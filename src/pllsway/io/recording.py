@@ -12,7 +12,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from .._validation import PllswayInputError
+from ..errors import PllswayInputError
 
 __all__ = ["Recording", "LENGTH_TO_MM", "to_mm", "unit_from_header", "interpolate_gaps",
            "fs_from_time", "UNIFORM_TOLERANCE"]

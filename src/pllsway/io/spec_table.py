@@ -19,9 +19,9 @@ from pathlib import Path
 
 import pandas as pd
 
-from .._validation import PllswayInputError
-from ..pll import PLLModel
-from ..synth import SubjectSpec, TrialSpec
+from ..errors import PllswayInputError
+from ..model.pll import PLLModel
+from ..study.synth import SubjectSpec, TrialSpec
 from .outputs import check_subject_id
 
 __all__ = ["read_spec_table", "demo_spec_path", "SPEC_COLUMNS"]

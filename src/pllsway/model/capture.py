@@ -16,8 +16,9 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from ._angles import wrap
-from ._validation import PllswayInputError, check_fs
+from .._phase import wrap
+from .._checks import check_fs
+from ..errors import PllswayInputError
 from .analytic import hold_in_halfwidth_hz, residual_phase
 from .pll import PLLModel, simulate_batch
 

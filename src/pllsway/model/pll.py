@@ -28,8 +28,9 @@ from dataclasses import asdict, dataclass, field, fields
 
 import numpy as np
 
-from ._validation import PllswayInputError, as_signal, check_fs
-from .noise import ARNoise
+from .._checks import as_signal, check_fs
+from ..errors import PllswayInputError
+from ..signal.noise import ARNoise
 
 __all__ = ["PLLModel", "SimulationResult", "BatchResult", "simulate_batch", "smoothing_filter",
            "SMOOTHING_CUTOFF_HZ"]
@@ -129,7 +130,7 @@ def _smoothing_zi(fs: float) -> np.ndarray:
 
 def _run(U: np.ndarray, fs: float, par: np.ndarray, signals) -> dict:
     """The whole model sample by sample (compiled kernel): the signals asked for, (B, N)."""
-    from ._pll_kernel import run_batch  # numba: imported on first simulation only
+    from ._kernel import run_batch  # numba: imported on first simulation only
 
     sos = _smoothing_sos(float(fs), SMOOTHING_CUTOFF_HZ, SMOOTHING_ORDER)
     return run_batch(U, fs, par, sos, _smoothing_zi(float(fs)), signals)
@@ -196,7 +197,7 @@ def simulate_batch(models, U, fs, *, signals=None) -> BatchResult:
     models = [models] * B if isinstance(models, PLLModel) else list(models)
     if len(models) != B:
         raise PllswayInputError(f"{len(models)} models for {B} platform signals")
-    from ._pll_kernel import SIGNALS
+    from ._kernel import SIGNALS
 
     signals = SIGNALS if signals is None else tuple(signals)
     unknown = sorted(set(signals) - set(SIGNALS))

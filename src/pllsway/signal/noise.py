@@ -21,7 +21,8 @@ from dataclasses import dataclass
 import numpy as np
 from scipy.linalg import solve_toeplitz
 
-from ._validation import PllswayInputError, as_signal, check_positive
+from .._checks import as_signal, check_positive
+from ..errors import PllswayInputError
 
 __all__ = ["ARNoise", "fit_ar", "yule_walker", "DEFAULT_MAX_AR_ORDER"]
 

@@ -25,7 +25,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from ._validation import PllswayInputError, as_signal, check_fs
+from .._checks import as_signal, check_fs
+from ..errors import PllswayInputError
 from .sinusoids import DEFAULT_PLATFORM_BAND_HZ, extract_sinusoid
 
 __all__ = ["Segmentation", "segment_recording", "DEFAULT_STILL_AMPLITUDE", "parse_segment"]

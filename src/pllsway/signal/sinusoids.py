@@ -37,8 +37,9 @@ from dataclasses import asdict, dataclass
 
 import numpy as np
 
-from ._angles import wrap
-from ._validation import PllswayInputError, as_signal, check_band, check_fs, check_positive
+from .._phase import wrap
+from .._checks import as_signal, check_band, check_fs, check_positive
+from ..errors import PllswayInputError
 
 __all__ = ["Sinusoid", "extract_sinusoid", "DEFAULT_COP_BAND_HZ", "DEFAULT_PLATFORM_BAND_HZ"]
 

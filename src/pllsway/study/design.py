@@ -9,7 +9,8 @@ from __future__ import annotations
 
 import numpy as np
 
-from ._validation import PllswayInputError, as_signal, check_band, check_fs
+from .._checks import as_signal, check_band, check_fs
+from ..errors import PllswayInputError
 
 __all__ = ["psd_peaks", "suggest_stimuli", "STIMULUS_BAND_HZ"]
 

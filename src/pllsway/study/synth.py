@@ -19,11 +19,12 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from ._validation import PllswayInputError, check_fs, check_positive
-from .cohort import SubjectData, TrialData
+from .._checks import check_fs, check_positive
+from ..errors import PllswayInputError
+from ..fit.subject import SubjectData, TrialData
 from .design import psd_peaks
-from .noise import ARNoise
-from .pll import PLLModel
+from ..signal.noise import ARNoise
+from ..model.pll import PLLModel
 
 __all__ = ["SubjectSpec", "TrialSpec", "design_noise", "synthesize_subject", "platform_signal"]
 

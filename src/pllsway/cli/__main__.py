@@ -1,0 +1,5 @@
+"""`python -m pllsway.cli`: the same as the `pllsway` command."""
+
+from .main import main
+
+main()

@@ -1,0 +1,2 @@
+"""Fitting one subject: trial measurement, lock, identification (eq. 17-26, nls), evaluation
+(eq. 27-28), bootstrap intervals."""

@@ -1,0 +1,1 @@
+"""Cohort studies: Table I, synthetic cohorts, stimulus design, cohort statistics."""
