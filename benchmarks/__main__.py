@@ -239,8 +239,8 @@ def make_cohort(folder: Path, subjects: int):
 
 
 def bench_cohort(subjects):
-    from pllsway.fit.subject import FitOptions
     from pllsway.app.run import fit_cohort
+    from pllsway.fit.subject import FitOptions
 
     cache = Path(os.environ.get("PLLSWAY_BENCH_CACHE",
                                 Path(tempfile.gettempdir()) / "pllsway-bench"))

@@ -1,25 +1,113 @@
-"""Layering: the numerical core imports numpy and scipy only, never the edges."""
+"""The package's layers (docs/architecture.md), checked from one table.
 
+Each layer may import the layers below it and the shared bottom modules, never one above;
+no module imports another module's private name; the numerical core imports no edge library.
+Static checks read the source with `ast` (no imports, so they take well under a second); one
+subprocess checks what ``import pllsway`` loads.
+"""
+
+import ast
 import subprocess
 import sys
+from pathlib import Path
 
 import pytest
 
-CORE = ["pllsway", "pllsway.signal.sinusoids", "pllsway.signal.noise", "pllsway.model.pll", "pllsway.fit.paper",
-        "pllsway.fit.subject", "pllsway.fit.measure", "pllsway.fit.evaluate", "pllsway.model.analytic",
-        "pllsway.study.synth", "pllsway.study.design", "pllsway.signal.segment", "pllsway.fit.quiet", "pllsway.fit.nls",
-        "pllsway.fit.lock", "pllsway.fit.bootstrap", "pllsway.model.capture", "pllsway.study.stats"]
-FORBIDDEN = ["matplotlib", "click", "pandas", "tqdm", "ezc3d", "h5py", "pllsway.io",
-             "pllsway.cli"]
+SRC = Path(__file__).resolve().parents[1] / "src" / "pllsway"
+
+#: The layers, lowest first: each may import those before it. The bottom modules
+#: (errors, checks, phase arithmetic, the parameter list, the version) are below them all.
+LAYERS = ("signal", "model", "fit", "study", "io", "app", "cli")
+BOTTOM = ("errors", "_checks", "_phase", "parameters", "_version")
+#: Libraries the numerical core (signal, model, fit, study) must not import.
+CORE = LAYERS[:4]
+EDGE_LIBRARIES = ("matplotlib", "click", "pandas", "tqdm", "ezc3d", "h5py", "distributed",
+                  "threadpoolctl")
 
 
-@pytest.mark.parametrize("module", CORE)
-def test_core_does_not_import_edges(module):
-    code = (f"import sys, {module}; "
-            f"bad = [m for m in {FORBIDDEN!r} if m in sys.modules]; print(','.join(bad))")
-    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True,
-                         check=True).stdout.strip()
-    assert out == "", f"{module} pulls in {out}"
+def _modules():
+    for path in sorted(SRC.rglob("*.py")):
+        rel = path.relative_to(SRC).with_suffix("")
+        parts = list(rel.parts)
+        package = parts[:-1] if parts[-1] != "__init__" else parts[:-1]
+        yield path, ".".join(parts), package
+
+
+def _imports(path: Path, package: list):
+    """(absolute module name, imported names) for every pllsway import in `path`."""
+    tree = ast.parse(path.read_text(encoding="utf-8"))
+    for node in ast.walk(tree):
+        if isinstance(node, ast.ImportFrom):
+            names = [a.name for a in node.names]
+            if node.level:
+                base = package[: len(package) - node.level + 1]
+                mod = ".".join(base + ([node.module] if node.module else []))
+                if node.module is None:  # from . import x: x is a module
+                    for n in names:
+                        yield f"{mod}.{n}" if mod else n, []
+                    continue
+                yield mod, names
+            elif node.module and node.module.split(".")[0] == "pllsway":
+                yield node.module[len("pllsway."):] if "." in node.module else "", names
+            else:
+                yield "!" + (node.module or ""), names
+        elif isinstance(node, ast.Import):
+            for a in node.names:
+                yield "!" + a.name, []
+
+
+def _layer(module: str):
+    top = module.split(".")[0]
+    if top in LAYERS:
+        return LAYERS.index(top)
+    return -1 if top in BOTTOM else None
+
+
+MODULES = list(_modules())
+
+
+def test_the_table_covers_every_module():
+    unknown = [name for _, name, _ in MODULES if name not in ("__init__", "__main__")
+               and _layer(name) is None]
+    assert unknown == []
+
+
+@pytest.mark.parametrize("path,name,package", MODULES, ids=[m[1] for m in MODULES])
+def test_layers_import_only_downwards(path, name, package):
+    if name in ("__init__",):  # the package's front door re-exports the public API
+        return
+    own = _layer(name)
+    for mod, _ in _imports(path, package):
+        if mod.startswith("!"):
+            lib = mod[1:].split(".")[0]
+            if own is not None and 0 <= own < len(CORE):
+                assert lib not in EDGE_LIBRARIES, f"{name} imports {lib}"
+            continue
+        theirs = _layer(mod)
+        assert theirs is not None, f"{name} imports {mod}, which no layer holds"
+        assert theirs <= own, f"{name} (layer {LAYERS[own]}) imports {mod}, a layer above"
+
+
+@pytest.mark.parametrize("path,name,package", MODULES, ids=[m[1] for m in MODULES])
+def test_no_private_name_crosses_a_module(path, name, package):
+    for mod, names in _imports(path, package):
+        private = [n for n in names if n.startswith("_") and not n.startswith("__")]
+        if mod.startswith("!") or not private:
+            continue
+        same_package = mod.rsplit(".", 1)[0] == ".".join(package) and name.startswith(
+            ".".join(package))
+        # a package's private helper module (model._kernel) may be used inside the package
+        assert same_package and mod.split(".")[-1].startswith("_"), \
+            f"{name} imports private {private} from {mod}"
+
+
+def test_nothing_calls_matplotlib_use_at_import():
+    for path, name, _ in MODULES:
+        tree = ast.parse(path.read_text(encoding="utf-8"))
+        for node in tree.body:  # what runs at import: module-level code, not function bodies
+            if isinstance(node, (ast.FunctionDef, ast.AsyncFunctionDef, ast.ClassDef)):
+                continue
+            assert "matplotlib.use(" not in ast.unparse(node), name
 
 
 def test_every_command_has_help():
@@ -33,9 +121,9 @@ def test_every_command_has_help():
 
 
 def test_import_loads_no_heavy_module():
-    # issue 5: import stays light; scipy.signal alone costs ~0.4 s and numba ~0.3 s, and
-    # both load on first use (the PLL kernel, filters, Welch)
-    heavy = ["numba", "scipy.signal", "matplotlib", "pandas"]
+    # import stays light: scipy.signal alone costs ~0.4 s and numba ~0.3 s, and both load on
+    # first use (the PLL kernel, filters, Welch); the edge libraries never load with the core
+    heavy = ["numba", "scipy.signal", *EDGE_LIBRARIES]
     code = (f"import sys, pllsway; print(','.join(m for m in {heavy!r} if m in sys.modules))")
     out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True,
                          check=True).stdout.strip()

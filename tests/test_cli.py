@@ -11,7 +11,8 @@ from click.testing import CliRunner
 
 from pllsway import PLLModel
 from pllsway.cli import main
-from pllsway.fit.subject import TABLE_COLUMNS, TRIAL_COLUMNS
+from pllsway.fit.subject import TRIAL_COLUMNS
+from pllsway.study.table import TABLE_COLUMNS
 
 MODEL_KEYS = ["subject", "fs_hz", "method", "tau_d_s", "f_q_hz", "A_q_mm", "phi_q_rad",
               "tau_f_s", "A_f", "g", "ar_coeffs", "ar_sigma2_mm2", "n_trials", "n_locked",

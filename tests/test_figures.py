@@ -11,9 +11,11 @@ from click.testing import CliRunner
 from scipy import stats
 
 from pllsway import PLLModel, extract_sinusoid
-from pllsway.model.capture import capture_map, check_claims
 from pllsway.cli import main
-from pllsway.study.stats import circular_mean_deg, circular_std_deg, linear_fit
+from pllsway.model.capture import capture_map, check_claims
+from pllsway.model.dual import dual_frequency_response
+from pllsway._phase import circular_mean_deg, circular_std_deg
+from pllsway.study.stats import linear_fit
 
 FS = 100.0
 
@@ -97,7 +99,7 @@ def test_subject_figures(fitted):
                  g=(0, 0, 0))
     f3 = plotting.plot_smoothed_frequency([("a", m.simulate(u, FS)), ("b", m.simulate(u, FS))])
     assert len(f3.axes[0].lines) == 2
-    assert len(plotting.plot_dual_frequency(m, duration_s=100).axes[0].lines) == 3
+    assert len(plotting.plot_dual_frequency(dual_frequency_response(m, duration_s=100)).axes[0].lines) == 3
 
 
 def test_capture_map_follows_eq16():
@@ -164,9 +166,9 @@ def test_figure_files_are_reproducible():
 
     m = PLLModel(tau_d_s=0.2, f_q_hz=0.6, A_q_mm=0.5, phi_q_rad=0.0, tau_f_s=0.5, A_f=4.0,
                  g=(1.0, 0.0, 0.0))
-    svgs = [plotting.figure_bytes(plotting.plot_dual_frequency(m, duration_s=60), "svg")
+    svgs = [plotting.figure_bytes(plotting.plot_dual_frequency(dual_frequency_response(m, duration_s=60)), "svg")
             for _ in range(2)]
-    pngs = [plotting.figure_bytes(plotting.plot_dual_frequency(m, duration_s=60), "png")
+    pngs = [plotting.figure_bytes(plotting.plot_dual_frequency(dual_frequency_response(m, duration_s=60)), "png")
             for _ in range(2)]
     # matplotlib would stamp the date and draw random element ids: reruns would differ
     assert svgs[0] == svgs[1] and b"<dc:date>" not in svgs[0]

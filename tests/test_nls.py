@@ -6,10 +6,12 @@ import numpy as np
 import pytest
 from scipy import stats
 
-from pllsway import PLLModel, evaluate_model, measure_trial
-from pllsway.fit.subject import FitOptions, SubjectData, TrialData, fit_subject
+from pllsway import PLLModel, PllswayInputError, evaluate_model, measure_trial
+from pllsway.fit.bootstrap import bootstrap_fit
 from pllsway.fit.lock import lock_pvalue
 from pllsway.fit.nls import NLSOptions, identify_nls
+from pllsway.fit.data import SubjectData, TrialData
+from pllsway.fit.subject import FitOptions, fit_subject
 from pllsway.signal.noise import ARNoise
 
 FS = 100.0
@@ -122,13 +124,13 @@ def test_bootstrap_intervals_are_seeded_and_bracket_the_estimate():
     data = subject(truth, trials, noise_sd=1.0, seed=3)
     opts = FitOptions(method="nls", nls=NLSOptions(fixed={"tau_f_s": 1.0}), replicates=24,
                       seed=5)
-    a, b = fit_subject(data, opts), fit_subject(data, opts)
+    a, b = (bootstrap_fit(data, fit_subject(data, opts)) for _ in range(2))
     assert a.ci.intervals == b.ci.intervals
     for key in ("tau_d_s", "f_q_hz", "A_f"):
         lo, hi = a.ci.intervals[key]
         est = getattr(a.identification, key)
         assert lo <= hi and lo <= est * 1.05 + 1e-9 and est * 0.95 - 1e-9 <= hi, key
-    d = a.model_dict()["ci"]
+    d = a.to_dict()["ci"]
     assert d["replicates"] == 24 and set(d["tau_d_s"]) == {"lower", "upper"}
 
 
@@ -143,7 +145,8 @@ def test_bootstrap_coverage():
                       replicates=replicates, seed=11)
     done = 0
     for s in range(n_subjects):
-        fit = fit_subject(subject(truth, trials, noise_sd=1.0, seed=100 + s), opts)
+        data = subject(truth, trials, noise_sd=1.0, seed=100 + s)
+        fit = bootstrap_fit(data, fit_subject(data, opts))
         if fit.ci is None:
             continue
         done += 1
@@ -229,8 +232,8 @@ def test_ci_method_is_recorded_and_checked():
     data = subject(truth, trials, noise_sd=1.0, seed=3)
     opts = FitOptions(method="nls", nls=NLSOptions(fixed={"tau_f_s": 1.0}), replicates=12,
                       seed=5, ci_method="bc")
-    fit = fit_subject(data, opts)
-    assert fit.model_dict()["ci"]["method"] == "bc"
-    assert fit.model_dict()["options"]["ci_method"] == "bc"
-    with pytest.raises(Exception, match="ci-method"):
+    fit = bootstrap_fit(data, fit_subject(data, opts))
+    assert fit.to_dict()["ci"]["method"] == "bc"
+    assert fit.to_dict()["options"]["ci_method"] == "bc"
+    with pytest.raises(PllswayInputError, match="ci_method=.bca. must be one of percentile, bc"):
         FitOptions(ci_method="bca")

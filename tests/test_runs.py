@@ -150,8 +150,8 @@ def test_parallel_and_dask_runs_equal_the_serial_run(cohort, tmp_path):
 def test_a_serial_run_shows_the_bootstrap_progress(cohort, tmp_path, monkeypatch):
     import shutil
 
-    from pllsway.fit.subject import FitOptions
     from pllsway.app import run as cohort_run
+    from pllsway.fit.subject import FitOptions
 
     one = tmp_path / "one"
     src = sorted(p for p in (cohort / "cohort").iterdir() if p.is_dir())[0]

@@ -1,11 +1,110 @@
-"""Angle helpers shared by the core."""
+"""Phase arithmetic shared by every layer: wrapping, the trial phase shift, the phasor.
+
+One home for three formulas the paper uses throughout:
+
+* `wrap`: an angle in rad to (-pi, pi]; `wrap_deg` the same in deg, (-180, 180];
+* `phase_shift`: theta = psi_cop - phi_platform - pi/2, wrapped (the PLL's convention: a
+  multiplier phase detector locks in quadrature, so with no delay the response to
+  A sin(omega t) is cos(omega t) and theta = 0; docs/conventions.md);
+* `phasor`: the least-squares sinusoid of a record at a known frequency,
+  Y(f) = sum_k (y_k - mean y) exp(-i 2 pi f k / fs), whose angle is the phase and
+  2 |Y| / N the amplitude;
+
+and the circular mean and standard deviation of phases in deg.
+"""
 
 import numpy as np
 
-__all__ = ["wrap"]
+__all__ = ["wrap", "wrap_deg", "phase_shift", "phasor", "phasor_phase", "circular_mean_deg",
+           "circular_std_deg"]
 
 
 def wrap(angle):
-    """Wrap an angle in rad to (-pi, pi] (scalar in, float out; array in, array out)."""
+    """Wrap an angle in rad to (-pi, pi] (scalar in, float out; array in, array out).
+
+    Examples
+    --------
+    >>> wrap(3 * np.pi / 2) == -np.pi / 2
+    True
+    """
     out = np.pi - np.mod(np.pi - np.asarray(angle, dtype=float), 2 * np.pi)
     return float(out) if np.ndim(out) == 0 else out
+
+
+def wrap_deg(angle_deg, centre=0.0):
+    """Wrap an angle in deg to [centre - 180, centre + 180) (array in, array out).
+
+    Examples
+    --------
+    >>> float(wrap_deg(270.0))
+    -90.0
+    """
+    return centre + (np.asarray(angle_deg, dtype=float) - centre + 180) % 360 - 180
+
+
+def phase_shift(psi_cop, phi_platform):
+    """theta = psi - phi - pi/2, wrapped to (-pi, pi], rad (the PLL's phase convention).
+
+    Examples
+    --------
+    >>> phase_shift(np.pi / 2, 0.0)
+    0.0
+    """
+    return wrap(psi_cop - phi_platform - np.pi / 2)
+
+
+def phasor(y, fs: float, f_hz: float, *, demean: bool = True):
+    """Least-squares phasor of `y` at `f_hz`: sum_k (y_k - mean y) exp(-i 2 pi f k / fs).
+
+    Parameters
+    ----------
+    y : array_like, shape (..., N)
+        Samples, along the last axis.
+    fs : float
+        Sampling rate, Hz.
+    f_hz : float or array_like, shape (...)
+        Frequency, Hz (one per row of `y` when an array).
+    demean : bool, optional
+        Remove the mean of each row first (default). Over whole cycles the mean drops out
+        anyway; off, a record that is not whole cycles keeps its offset's leak.
+
+    Returns
+    -------
+    complex or ndarray of complex
+        Its angle is the phase of the cosine (rad); 2 |Y| / N its amplitude.
+
+    Examples
+    --------
+    >>> fs, n = 100.0, 1000
+    >>> y = 2 * np.cos(2 * np.pi * 0.5 * np.arange(n) / fs + 0.3)
+    >>> z = phasor(y, fs, 0.5)
+    >>> round(float(np.angle(z)), 12), round(float(2 * abs(z) / n), 12)
+    (0.3, 2.0)
+    """
+    y = np.asarray(y, dtype=float)
+    if demean:
+        y = y - y.mean(axis=-1, keepdims=True)
+    f = np.asarray(f_hz, dtype=float)[..., None]
+    return np.sum(y * np.exp(-2j * np.pi * f * np.arange(y.shape[-1]) / fs), axis=-1)
+
+
+def phasor_phase(y, fs: float, f_hz: float) -> float:
+    """Phase (rad) of the least-squares sinusoid at `f_hz` in `y`, continuous in the data."""
+    return float(np.angle(phasor(y, fs, f_hz)))
+
+
+def circular_mean_deg(angles_deg) -> float:
+    """Mean direction of angles, deg, in (-180, 180]."""
+    a = np.radians(np.asarray(angles_deg, float))
+    a = a[np.isfinite(a)]
+    return float(np.degrees(np.angle(np.mean(np.exp(1j * a))))) if a.size else float("nan")
+
+
+def circular_std_deg(angles_deg) -> float:
+    """Circular standard deviation sqrt(-2 ln R), deg (R the mean resultant length)."""
+    a = np.radians(np.asarray(angles_deg, float))
+    a = a[np.isfinite(a)]
+    if not a.size:
+        return float("nan")
+    R = min(1.0, float(np.abs(np.mean(np.exp(1j * a)))))
+    return float(np.degrees(np.sqrt(max(0.0, -2 * np.log(R))))) if R > 0 else float("inf")

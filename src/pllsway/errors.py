@@ -15,12 +15,18 @@ class PllswayInputError(ValueError):
     source : str, optional
         The file (or other origin) the bad value came from, prefixed to the message.
     field : str, optional
-        The column, key or argument that holds the bad value.
+        The column or key of `source` that holds the bad value.
+    parameter : str, optional
+        The argument or option the message is about (``cop_band``), named in the message
+        itself as ``cop_band=...``; a front end may say it in its own words (the command
+        line maps it to ``--cop-band``).
     """
 
-    def __init__(self, message: str, *, source: str | None = None, field: str | None = None):
+    def __init__(self, message: str, *, source: str | None = None, field: str | None = None,
+                 parameter: str | None = None):
         self.source = source
         self.field = field
+        self.parameter = parameter
         self.problem = message
         parts = []
         if source:

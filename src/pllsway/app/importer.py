@@ -21,19 +21,19 @@ import shutil
 from dataclasses import dataclass, field
 from pathlib import Path
 
-from ..errors import PllswayInputError
 from .._version import __version__
-from ..fit.subject import SubjectData, TrialData
-from ..signal.segment import DEFAULT_MIN_QUIET_S, segment_recording
+from ..errors import PllswayInputError
+from ..fit.data import SubjectData, TrialData
 from ..io.c3d import C3DOptions, read_c3d
 from ..io.cohort_folder import write_subject
 from ..io.delimited import DelimitedOptions, read_delimited
 from ..io.matlab import MatOptions, read_mat
 from ..io.outputs import check_subject_id
 from ..io.recording import Recording, interpolate_gaps
+from ..signal.segment import DEFAULT_MIN_QUIET_S, segment_recording
 
 __all__ = ["ImportOptions", "ImportReport", "import_subject", "detect_format",
-           "DEFAULT_NAME_HZ"]
+           "DEFAULT_NAME_HZ", "read_recordings"]
 
 #: Default pattern for a frequency in a file name: "0.5Hz", "0p75hz", "1hz".
 DEFAULT_NAME_HZ = r"(\d+(?:[.p]\d+)?)\s*hz"
@@ -84,7 +84,8 @@ def detect_format(path: Path) -> str:
     return "csv"
 
 
-def _read(path: Path, opt: ImportOptions) -> list[Recording]:
+def read_recordings(path: Path, opt: ImportOptions) -> list[Recording]:
+    """The recordings in one lab file, by its format (`opt.fmt`, or detected)."""
     fmt = detect_format(path) if opt.fmt == "auto" else opt.fmt
     if fmt == "c3d":
         return [read_c3d(path, opt.c3d)]
@@ -92,7 +93,7 @@ def _read(path: Path, opt: ImportOptions) -> list[Recording]:
         return read_mat(path, opt.mat)
     if fmt == "csv":
         return [read_delimited(path, opt.delimited)]
-    raise PllswayInputError(f"--format {fmt!r} must be auto, c3d, mat or csv")
+    raise PllswayInputError(f"fmt={fmt!r} must be auto, c3d, mat or csv", parameter="fmt")
 
 
 def _name_frequency(name: str, pattern: str | None, scale: float = 1.0):
@@ -225,7 +226,7 @@ def import_subject(files, subject: str, cohort, options: ImportOptions | None = 
     got = _Collected()
     for f in files:
         path = Path(f)
-        recs = _read(path, options)
+        recs = read_recordings(path, options)
         for i, rec in enumerate(recs):
             label = path.stem if len(recs) == 1 else f"{path.stem}_{i + 1}"
             _collect(rec, path, label, options, report, got)

@@ -2,25 +2,24 @@
 
 Every function takes results (and ``ax=None``) and returns the matplotlib Figure. Trial
 tables are the rows of trials.csv (dicts or a pandas DataFrame with those columns) and
-may hold a ``subject`` column for the cohort figures. matplotlib is imported here only.
+may hold a ``subject`` column for the cohort figures. Plot functions never simulate: the
+results they draw come from the model and fit layers. matplotlib is imported here only, and
+the backend is left to the caller (the command line picks Agg; a notebook its own).
 """
 
 from __future__ import annotations
 
-import matplotlib
+import matplotlib.pyplot as plt
+import numpy as np
+import pandas as pd
 
-matplotlib.use("Agg")  # no display needed; figures go to files and the report
-
-import matplotlib.pyplot as plt  # noqa: E402
-import numpy as np  # noqa: E402
-import pandas as pd  # noqa: E402
-from scipy.signal import welch  # noqa: E402
-
-from ..study.stats import linear_fit  # noqa: E402
+from ..model.analytic import delay_corrected_phase_deg, hold_in_halfwidth_hz
+from ..study.stats import linear_fit
 
 __all__ = ["plot_extraction", "plot_smoothed_frequency", "plot_phase_vs_frequency",
            "plot_amplitude_vs_frequency", "plot_phase_vs_lambda", "plot_gain",
-           "plot_residual_phase", "plot_dual_frequency", "plot_capture_map"]
+           "plot_residual_phase", "plot_dual_frequency", "plot_capture_map", "locked_mask",
+           "amplitude_column", "figure_bytes"]
 
 
 def _axes(ax, size=(6.4, 4.0)):
@@ -33,8 +32,8 @@ def _frame(trials) -> pd.DataFrame:
     return trials if isinstance(trials, pd.DataFrame) else pd.DataFrame(list(trials))
 
 
-def _locked_mask(df) -> np.ndarray:
-    """The trials that locked (trials.csv writes the flag as text)."""
+def locked_mask(df) -> np.ndarray:
+    """The trials that locked, as a bool array (trials.csv writes the flag as text)."""
     col = df["locked"]
     if col.dtype != bool:
         col = col.astype(str).str.lower() == "true"
@@ -42,7 +41,7 @@ def _locked_mask(df) -> np.ndarray:
 
 
 def _locked(df):
-    return df[_locked_mask(df)]
+    return df[locked_mask(df)]
 
 
 def amplitude_column(trials) -> str:
@@ -150,8 +149,8 @@ def plot_residual_phase(trials, tau_d_by_subject: dict, freqs_hz=(0.5, 0.75), ax
     for k, f0 in enumerate(freqs_hz):
         sel = df[np.abs(df["f_platform_hz"].astype(float) - f0) < tol_hz]
         tau = sel["subject"].map(tau_d_by_subject).astype(float).to_numpy()
-        res = sel["theta_deg"].to_numpy(float) + 360 * sel["f_platform_hz"].to_numpy(float) * tau
-        res = (res + 180) % 360 - 180
+        res = delay_corrected_phase_deg(sel["theta_deg"].to_numpy(float),
+                                        sel["f_platform_hz"].to_numpy(float), tau)
         A = sel[A_col].to_numpy(float)
         slope, icpt, r2 = linear_fit(A, res)
         fig.stats[f0] = (slope, icpt, r2)
@@ -166,16 +165,18 @@ def plot_residual_phase(trials, tau_d_by_subject: dict, freqs_hz=(0.5, 0.75), ax
     return fig
 
 
-def plot_dual_frequency(model, fs=100.0, f1=0.5, f2=0.9, amplitude=2.0, duration_s=327.68,
-                        ax=None):
-    """Fig. 10: Welch PSD (Hamming) of the model's response to single and dual inputs."""
+def plot_dual_frequency(response, ax=None):
+    """Fig. 10: Welch PSD of a model's response to single and dual inputs.
+
+    Parameters
+    ----------
+    response : DualFrequencyResponse
+        From `pllsway.model.dual.dual_frequency_response`.
+    ax : matplotlib Axes, optional
+    """
     fig, ax = _axes(ax)
-    t = np.arange(int(round(duration_s * fs))) / fs
-    u1 = amplitude * np.cos(2 * np.pi * f1 * t)
-    u2 = amplitude * np.cos(2 * np.pi * f2 * t)
-    for u, label in ((u1, f"{f1:g} Hz"), (u2, f"{f2:g} Hz"), (u1 + u2, "dual")):
-        f, p = welch(model.simulate(u, fs).cop, fs, window="hamming", nperseg=4096)
-        ax.semilogy(f, p, label=label)
+    for label, p in response.psd.items():
+        ax.semilogy(response.freqs_hz, p, label=label)
     ax.set(xlim=(0, 2), xlabel="frequency (Hz)", ylabel="PSD (mm$^2$/Hz)",
            title="Single- and dual-frequency responses (no superposition)")
     ax.legend(fontsize=8)
@@ -205,7 +206,7 @@ def plot_capture_map(cmap, ax=None, trials=None):
     Parameters
     ----------
     cmap : CaptureMap
-        From `pllsway.capture.capture_map`.
+        From `pllsway.model.capture.capture_map`.
     ax : matplotlib Axes, optional
     trials : DataFrame, optional
         A subject's trials.csv: each trial is drawn at its platform frequency and amplitude,
@@ -218,14 +219,14 @@ def plot_capture_map(cmap, ax=None, trials=None):
     mesh = ax.pcolormesh(F, A, th, shading="nearest", cmap="twilight", vmin=-180, vmax=180)
     fig.colorbar(mesh, ax=ax, label="steady-state phase (deg)")
     a = np.linspace(A.min(), A.max(), 100)
-    half = a * cmap.A_f / (4 * np.pi)
+    half = hold_in_halfwidth_hz(a, cmap.A_f)
     ax.plot(cmap.f_q_hz - half, a, "k--", lw=1, label="hold-in edge (eq. 16)")
     ax.plot(cmap.f_q_hz + half, a, "k--", lw=1)
     ax.set(xlim=(F.min(), F.max()), xlabel="platform frequency (Hz)",
            ylabel="platform amplitude", title="Where the model locks (grey: no lock)")
     if trials is not None and len(trials):
         amp_col = amplitude_column(trials)
-        locked = _locked_mask(trials)
+        locked = locked_mask(trials)
         for mask, face, label in ((locked, "k", "trial, locked"),
                                   (~locked, "none", "trial, not locked")):
             if mask.any():

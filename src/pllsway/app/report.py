@@ -16,16 +16,18 @@ from types import SimpleNamespace
 import numpy as np
 import pandas as pd
 
-from ..errors import PllswayInputError
+from .._phase import circular_mean_deg, circular_std_deg
 from .._version import __version__
-from ..model.capture import capture_map, check_claims
-from ..fit.subject import TABLE_COLUMNS
+from ..errors import PllswayInputError
 from ..io.atomic import atomic_write_bytes, atomic_write_text
 from ..io.cohort_folder import read_subject
 from ..io.outputs import RUN_MARKER
+from ..model.capture import capture_grid, capture_map, check_claims
+from ..model.dual import dual_frequency_response
 from ..model.pll import PLLModel
+from ..parameters import PARAMETERS
 from ..signal.sinusoids import DEFAULT_PLATFORM_BAND_HZ, extract_sinusoid
-from ..study.stats import circular_mean_deg, circular_std_deg
+from ..study.table import TABLE_COLUMNS
 
 __all__ = ["build_report", "FIGURE_FILES"]
 
@@ -90,6 +92,11 @@ def _table(rows: list, columns) -> str:
     return f"<table><tr>{head}</tr>{''.join(body)}</table>"
 
 
+#: A subject's summary row: Table I's model parameters, the trial counts, Table I's measures.
+_SUBJECT_KEYS = (tuple(p.key for p in PARAMETERS if p.in_table and p.kind == "model")
+                 + ("n_trials", "n_locked")
+                 + tuple(p.key for p in PARAMETERS if p.in_table and p.kind != "model"))
+
 #: Platform frequencies of the paper's cohort Fig. 3, Hz, and the match tolerance.
 _COMMON_HZ = (0.5, 0.75)
 _COMMON_TOL_HZ = 0.01
@@ -104,8 +111,7 @@ def _subject_section(sub_dir: Path, cohort: Path | None, figdir: Path,
     trials = pd.read_csv(sub_dir / "trials.csv")
     sid = model_d["subject"]
     parts = [f"<section><h3>Subject {html.escape(str(sid))}</h3>"]
-    keys = ("tau_d_s", "f_q_hz", "A_q_mm", "tau_f_s", "A_f", "n_trials", "n_locked",
-            "lock_pct", "E_theta_deg", "E_a_mm")
+    keys = _SUBJECT_KEYS
     parts.append(_table([{k: model_d.get(k) for k in keys}], keys))
     if model_d.get("ci"):
         ci = model_d["ci"]
@@ -156,18 +162,13 @@ def _subject_section(sub_dir: Path, cohort: Path | None, figdir: Path,
 
 
 def _capture_grid(model: PLLModel, trials=None):
-    """Frequency and amplitude axes of a subject's capture map: F_q +- 0.6 Hz and up to
-    2 (mm or deg), widened to hold every trial."""
+    """Axes of a capture map (`pllsway.model.capture.capture_grid`) holding every trial."""
     from .plotting import amplitude_column
 
-    f_lo, f_hi = max(0.05, model.f_q_hz - 0.6), model.f_q_hz + 0.6
-    a_hi = 2.0
-    if trials is not None and len(trials):
-        amp_col = amplitude_column(trials)
-        f_lo = max(0.05, min(f_lo, float(trials["f_platform_hz"].min()) - 0.05))
-        f_hi = max(f_hi, float(trials["f_platform_hz"].max()) + 0.05)
-        a_hi = max(a_hi, 1.1 * float(trials[amp_col].max()))
-    return np.linspace(f_lo, f_hi, 41), np.linspace(0.1, a_hi, 10)
+    if trials is None or not len(trials):
+        return capture_grid(model.f_q_hz)
+    return capture_grid(model.f_q_hz, trial_freqs=trials["f_platform_hz"],
+                        trial_amplitudes=trials[amplitude_column(trials)])
 
 
 def _subject_capture_map(model: PLLModel, trials, path: Path) -> str:
@@ -216,7 +217,7 @@ def _cohort_figures(all_trials: pd.DataFrame, models: list, figdir: Path,
     usable = [m for m in models if m.get("g") and m.get("A_f")]
     if usable:
         model = PLLModel.from_dict(usable[0])
-        out.append(_figure(_png(plotting.plot_dual_frequency(model),
+        out.append(_figure(_png(plotting.plot_dual_frequency(dual_frequency_response(model)),
                                 figdir / "fig10_dual_frequency"),
                            f"Fig. 10: subject {usable[0]['subject']}"))
         F, A = _capture_grid(model)
@@ -232,8 +233,10 @@ def _cohort_figures(all_trials: pd.DataFrame, models: list, figdir: Path,
 
 
 def _phase_stats(all_trials: pd.DataFrame) -> str:
+    from .plotting import locked_mask
+
     rows = []
-    locked = all_trials[all_trials["locked"].astype(str).str.lower() == "true"]
+    locked = all_trials[locked_mask(all_trials)] if len(all_trials) else all_trials
     for f0, grp in locked.groupby(locked["f_platform_hz"].round(2)):
         rows.append({"f_platform_hz": float(f0), "n": len(grp),
                      "circular_mean_deg": circular_mean_deg(grp["theta_deg"]),

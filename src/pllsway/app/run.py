@@ -21,17 +21,14 @@ from dataclasses import dataclass, field, replace
 from datetime import datetime, timezone
 from pathlib import Path
 
-from ..errors import PllswayInputError
 from .._version import __version__
-from ..fit.subject import (
-    FitOptions,
-    fit_subject,
-    table_columns,
-    table_row_from_model,
-    table_with_summary,
-)
+from ..errors import PllswayInputError
+from ..fit.bootstrap import bootstrap_fit
+from ..fit.subject import FitOptions, fit_subject
 from ..io.cohort_folder import read_cohort, read_subject
-from ..io.outputs import RUN_MARKER, prepare_output_dir, write_csv, write_json
+from ..io.fit_files import write_subject_fit, write_table
+from ..io.outputs import prepare_output_dir, write_csv, write_run_marker
+from ..study.table import table_row, table_with_summary
 
 __all__ = ["CohortRun", "fit_cohort", "input_hashes", "default_jobs", "ERRORS_FILE"]
 
@@ -78,21 +75,13 @@ def _resumable_row(model_path: Path, hashes: dict, options: FitOptions):
         json.dumps(options.to_dict())) and d.get("pllsway_version") == __version__)
     if not same or not (model_path.parent / "trials.csv").is_file():
         return None
-    return table_row_from_model(d)
+    return table_row(d)
 
 
 def _clean_stale(out: Path) -> None:
     """Remove temporary files an interrupted run left behind."""
     for p in out.rglob(".*.tmp"):
         p.unlink(missing_ok=True)
-
-
-def _write_subject(out: Path, fit, hashes: dict) -> None:
-    sub = out / fit.subject
-    model = fit.model_dict()
-    model["inputs"] = hashes
-    write_json(sub / "model.json", model)
-    write_csv(sub / "trials.csv", fit.trial_rows(), fit.trial_columns)
 
 
 @dataclass(frozen=True)
@@ -139,9 +128,9 @@ def _fit_one_here(task: _Task) -> dict:
                             lowest_hz=task.options.cop_band[0],
                             drop_bad_trials=task.drop_bad_trials)
         bar = _replicate_bar(folder.name) if task.replicate_bar else None
-        fit = fit_subject(data, task.options, progress=bar)
-        _write_subject(out, fit, hashes)
-        res = {"subject": folder.name, "row": fit.table_row()}
+        fit = bootstrap_fit(data, fit_subject(data, task.options), progress=bar)
+        write_subject_fit(out, fit, hashes)
+        res = {"subject": folder.name, "row": table_row(fit.to_dict())}
         if fit.ci is not None:
             res["bootstrap_seconds"] = round(fit.ci.seconds, 1)
         return res
@@ -161,13 +150,13 @@ def _run_tasks(tasks, jobs, scheduler, progress):
         try:
             from distributed import Client, as_completed
         except ImportError:
-            raise PllswayInputError("--scheduler needs the 'distributed' package "
-                                    "(pip install distributed)") from None
+            raise PllswayInputError("scheduler= needs the 'distributed' package "
+                                    "(pip install distributed)", parameter="scheduler") from None
         try:
             client = Client(scheduler, timeout=30)
         except (OSError, TimeoutError, ValueError) as exc:
             raise PllswayInputError(f"cannot reach the Dask scheduler {scheduler!r} "
-                                    f"({exc})") from None
+                                    f"({exc})", parameter="scheduler") from None
         with client:
             futures = client.map(_fit_one, tasks, pure=False)
             for _ in wrap(as_completed(futures)):
@@ -213,12 +202,10 @@ def fit_cohort(cohort, out, options: FitOptions, *, force=False, resume=False,
     _clean_stale(out)
     started = datetime.now(timezone.utc).isoformat(timespec="seconds")
     # the marker first: an interrupted run leaves a folder that pllsway may write again
-    write_json(out / RUN_MARKER, {"pllsway_version": __version__, "command": command,
-                                  "cohort": str(cohort), "started_utc": started,
-                                  "status": "running"})
+    write_run_marker(out, command, cohort=str(cohort), started_utc=started, status="running")
     jobs = default_jobs() if jobs is None else int(jobs)
     if jobs < 1:
-        raise PllswayInputError(f"--jobs {jobs} must be >= 1")
+        raise PllswayInputError(f"jobs={jobs} must be >= 1", parameter="jobs")
     tasks = [_Task(str(f), str(out), options, resume, float(max_gap_s), bool(drop_bad_trials))
              for f in subjects]
     run = CohortRun()
@@ -239,18 +226,17 @@ def fit_cohort(cohort, out, options: FitOptions, *, force=False, resume=False,
         raise PllswayInputError(f"no subject could be fitted; first failure: {first}",
                                 source=cohort)
     run.rows = table_with_summary(rows)
-    write_csv(out / "table.csv", run.rows, table_columns(run.rows))
+    write_table(out, run.rows)
     errors = out / ERRORS_FILE
     if run.failures:
         write_csv(errors, run.failures, ("subject", "kind", "error"))
     elif errors.exists():
         errors.unlink()
-    write_json(out / RUN_MARKER, {
-        "pllsway_version": __version__, "command": command, "cohort": str(cohort),
-        "options": options.to_dict(), "started_utc": started,
-        "finished_utc": datetime.now(timezone.utc).isoformat(timespec="seconds"),
-        "status": "finished", "jobs": jobs, "scheduler": scheduler,
-        "subjects": [r["subject"] for r in rows], "resumed": run.resumed,
-        "failed": [f["subject"] for f in run.failures],
-        "bootstrap_seconds": run.bootstrap_seconds})
+    write_run_marker(
+        out, command, cohort=str(cohort), options=options.to_dict(), started_utc=started,
+        finished_utc=datetime.now(timezone.utc).isoformat(timespec="seconds"),
+        status="finished", jobs=jobs, scheduler=scheduler,
+        subjects=[r["subject"] for r in rows], resumed=run.resumed,
+        failed=[f["subject"] for f in run.failures],
+        bootstrap_seconds=run.bootstrap_seconds)
     return run

@@ -1,90 +1,64 @@
-"""Command line of pllsway: demo, fit, simulate, synth.
+"""Command line of pllsway: the group, and the commands demo, fit, simulate, synth.
 
-Exit status (CONTRACT.md): 0 success; 2 bad input (one line on stderr naming the file and
+The lab-file commands (import, quiet, design) are in `pllsway.cli.lab`, the map and report
+commands in `pllsway.cli.maps`; what they share in `pllsway.cli.options`.
+
+Exit status (docs/conventions.md): 0 success; 2 bad input (one line on stderr naming the file and
 the problem, nothing half-written); 3 a cohort fit where some subjects failed (the others
 are written, the failures listed in DIR/errors.csv); 1 an internal error.
 """
 
 from __future__ import annotations
 
-import functools
-import json
-import os
 import sys
 import time
-import traceback
 from pathlib import Path
 
 import click
 import numpy as np
 
-from ..errors import PllswayInputError
 from .._version import __version__
-from .lab import register as register_import_commands
-from ..fit.subject import TABLE_COLUMNS, FitOptions
-from ..fit.paper import PaperOptions
-from ..io.atomic import atomic_write_text
-from ..io.cohort_folder import read_model_json, read_platform_csv, write_subject
 from ..app.run import fit_cohort
-from ..io.outputs import RUN_MARKER, csv_text, prepare_output_dir, write_json
-from ..io.spec_table import demo_spec_path, read_spec_table
+from ..errors import PllswayInputError
+from ..fit.lock import LockCriterion
 from ..fit.nls import NLSOptions
-from ..signal.sinusoids import DEFAULT_COP_BAND_HZ
+from ..fit.subject import CI_METHODS, METHODS, FitOptions
+from ..io.atomic import atomic_write_text
+from ..io.cohort_folder import read_platform_csv, write_subject
+from ..io.fit_files import read_model_json
+from ..io.outputs import RUN_MARKER, csv_text, prepare_output_dir, write_json, write_run_marker
+from ..io.spec_table import demo_spec_path, read_spec_table
+from ..parameters import parameter
 from ..study.synth import synthesize_subject
-from ..fit.measure import LockCriterion
-
-EXIT_BAD_INPUT = 2
-EXIT_SOME_FAILED = 3
-EXIT_INTERNAL = 1
-
-
-def _fail(message: str, code: int):
-    click.echo(f"pllsway: error: {message}", err=True)
-    sys.exit(code)
-
-
-def handle_errors(func):
-    """Turn library errors into one clean line and the documented exit code."""
-
-    @functools.wraps(func)
-    def wrapper(*args, **kwargs):
-        try:
-            return func(*args, **kwargs)
-        except PllswayInputError as exc:
-            _fail(str(exc), EXIT_BAD_INPUT)
-        except KeyboardInterrupt:
-            _fail("interrupted", 130)
-        except (click.exceptions.Exit, click.ClickException, SystemExit):
-            raise
-        except Exception as exc:  # noqa: BLE001 - the last line of defence
-            if os.environ.get("PLLSWAY_DEBUG"):
-                traceback.print_exc()
-            _fail(f"internal error: {type(exc).__name__}: {exc} "
-                  f"(set PLLSWAY_DEBUG=1 for the traceback)", EXIT_INTERNAL)
-
-    return wrapper
-
-
-def _progress(items, desc):
-    try:
-        from tqdm import tqdm
-    except ImportError:  # pragma: no cover - tqdm is a dependency
-        return items
-    total = len(items) if hasattr(items, "__len__") else None
-    return tqdm(items, desc=desc, unit="subject", file=sys.stderr, disable=None, leave=False,
-                total=total)
+from ..study.table import TABLE_COLUMNS
+from . import lab, maps
+from .options import (
+    EXIT_INTERNAL,
+    EXIT_SOME_FAILED,
+    ar_option,
+    band_option,
+    drop_option,
+    force_option,
+    gap_option,
+    handle_errors,
+    jobs_option,
+    key_values,
+    progress,
+    resume_option,
+    rho_option,
+    scheduler_option,
+    use_file_backend,
+)
 
 
 def format_table(rows) -> str:
-    """Table I as aligned text (the paper's columns and precision)."""
-    head = ["subject", "tau_d s", "F_q Hz", "A_q mm", "T_f s", "A_f", "Lock %", "E_theta deg",
-            "E_a mm"]
-    fmts = [None, "{:.2f}", "{:.2f}", "{:.1f}", "{:.2f}", "{:.1f}", "{:.0f}", "{:.1f}",
-            "{:.1f}"]
+    """Table I as aligned text (the paper's columns and precision, `pllsway.parameters`)."""
+    params = [parameter(col) for col in TABLE_COLUMNS[1:]]
+    head = ["subject"] + [p.header for p in params]
     body = []
     for r in rows:
         cells = [str(r["subject"])]
-        for col, f in zip(TABLE_COLUMNS[1:], fmts[1:]):
+        for col, f in zip(TABLE_COLUMNS[1:], [p.fmt for p in params]):
             v = r[col]
             cell = "-" if v is None or not np.isfinite(v) else f.format(v)
             lo, hi = r.get(f"{col}_lo"), r.get(f"{col}_hi")
@@ -102,53 +76,37 @@ def format_table(rows) -> str:
     return "\n".join(out)
 
 
-def _key_values(items, flag, parse):
-    out = {}
-    for item in items:
-        key, sep, value = item.partition("=")
-        if not sep:
-            raise PllswayInputError(f"{flag} {item!r} must be KEY=VALUE")
-        try:
-            out[key.strip()] = parse(value)
-        except ValueError:
-            raise PllswayInputError(f"{flag} {item!r}: {value!r} is not valid") from None
-    return out
-
-
 def _fit_options(method, cop_band, rho_threshold, ar_order, *, fix=(), bound=(),
                  lock_test=None, lock_alpha=0.05, ci=False, replicates=200, level=0.95,
                  seed=0, refine=False, surrogates=0, ci_method="percentile") -> FitOptions:
-    order = "aic" if ar_order == "aic" else _int_option(ar_order, "--ar-order")
     if (fix or bound or refine) and method != "nls":
         raise PllswayInputError("--fix, --bound and --refine apply to --method nls only")
-    nls = NLSOptions(fixed=_key_values(fix, "--fix", float),
-                     bounds=_key_values(bound, "--bound",
-                                        lambda v: tuple(float(x) for x in v.split(":"))),
+    nls = NLSOptions(fixed=key_values(fix, "--fix", float),
+                     bounds=key_values(bound, "--bound",
+                                       lambda v: tuple(float(x) for x in v.split(":"))),
                      refine=refine)
     return FitOptions(method=method, cop_band=tuple(cop_band),
                       lock=LockCriterion(rho_threshold=rho_threshold),
-                      paper=PaperOptions(ar_order=order), nls=nls, lock_test=lock_test,
+                      ar_order=_ar_order(ar_order), nls=nls, lock_test=lock_test,
                       lock_alpha=lock_alpha, replicates=replicates if ci else 0, level=level,
                       seed=seed, surrogates=surrogates, ci_method=ci_method)
 
 
-def _int_option(value, name):
+def _ar_order(text: str):
+    """--ar-order as the library takes it: "aic" or an integer (checked by FitOptions)."""
     try:
-        v = int(value)
+        return int(text)
     except ValueError:
-        raise PllswayInputError(f"{name}={value!r} must be 'aic' or a positive integer") from None
-    if v < 1:
-        raise PllswayInputError(f"{name}={value!r} must be 'aic' or a positive integer")
-    return v
+        return text
 
 
 def run_fit(cohort: Path, out: Path, options: FitOptions, *, force: bool, command: str,
             resume: bool = False, max_gap: float = 0.0, drop_bad_trials: bool = False,
             jobs: int | None = None, scheduler: str | None = None):
-    """Fit every subject of `cohort` into `out` (see `pllsway.io.cohort_run`)."""
+    """Fit every subject of `cohort` into `out` (see `pllsway.app.run`)."""
     return fit_cohort(cohort, out, options, force=force, resume=resume, max_gap_s=max_gap,
                       drop_bad_trials=drop_bad_trials, jobs=jobs, scheduler=scheduler,
-                      progress=lambda items: _progress(items, "fitting"), command=command)
+                      progress=lambda items: progress(items, "fitting"), command=command)
 
 
 def _report_failures(run):
@@ -162,32 +120,6 @@ def _report_failures(run):
     sys.exit(EXIT_INTERNAL if internal else EXIT_SOME_FAILED)
 
 
-band_option = click.option(
-    "--cop-band", nargs=2, type=float, default=DEFAULT_COP_BAND_HZ, show_default=True,
-    metavar="LO HI", help="CoP frequency search band, Hz (drift dominates below 0.3 Hz).")
-rho_option = click.option(
-    "--rho-threshold", type=float, default=0.2, show_default=True,
-    help="Phase lock needs the CoP's rho_max above this (paper: 0.2).")
-ar_option = click.option(
-    "--ar-order", default="aic", show_default=True,
-    help="AR noise order, or 'aic' to choose it by Akaike's criterion (up to 12).")
-force_option = click.option("--force", is_flag=True,
-                            help="Write into an output folder that holds other files.")
-resume_option = click.option("--resume", is_flag=True,
-                             help="Fit only subjects whose outputs are missing, failed or "
-                                  "out of date (inputs, options or version changed).")
-gap_option = click.option("--max-gap", type=float, default=0.0, show_default=True,
-                          help="Interpolate runs of empty/NaN samples up to this many "
-                               "seconds (default: refuse them).")
-jobs_option = click.option("--jobs", type=int, default=None,
-                           help="Worker processes (default: every core; 1: in this process).")
-scheduler_option = click.option("--scheduler", default=None, metavar="ADDRESS",
-                                help="Run the subjects on a Dask cluster (tcp://host:port).")
-drop_option = click.option("--drop-bad-trials", is_flag=True,
-                           help="Leave out trial files that fail validation (recorded as a "
-                                "warning in model.json) instead of failing the subject.")
-
-
 @click.group(context_settings={"help_option_names": ["-h", "--help"]})
 @click.version_option(__version__, prog_name="pllsway")
 def main():
@@ -198,7 +130,7 @@ def main():
 @click.argument("cohort", type=click.Path(path_type=Path))
 @click.option("--out", "out", required=True, type=click.Path(path_type=Path),
               help="Output folder (model.json and trials.csv per subject, table.csv).")
-@click.option("--method", type=click.Choice(["paper", "nls"]), default="paper",
+@click.option("--method", type=click.Choice(METHODS), default="paper",
               show_default=True,
               help="'paper': eq. 17-26 as published; 'nls': tau_d, F_q, A_f fitted jointly to "
                    "eq. 15 (docs/nls.md).")
@@ -222,7 +154,7 @@ def main():
               help="Bootstrap replicates (with --ci).")
 @click.option("--level", type=float, default=0.95, show_default=True,
               help="Coverage of the intervals (with --ci).")
-@click.option("--ci-method", type=click.Choice(["percentile", "bc"]), default="percentile",
+@click.option("--ci-method", type=click.Choice(CI_METHODS), default="percentile",
               show_default=True,
               help="Percentile or bias-corrected percentile intervals (bc holds A_f far "
                    "better: docs/nls.md).")
@@ -241,7 +173,7 @@ def main():
 def fit(cohort, out, method, fix, bound, refine, lock_test, lock_alpha, lock_surrogates, ci,
         replicates, level, ci_method, seed, cop_band, rho_threshold, ar_order, force, resume,
         max_gap, drop_bad_trials, jobs, scheduler):
-    """Fit every subject of COHORT (folder format of CONTRACT.md) and print Table I."""
+    """Fit every subject of COHORT (a cohort folder: docs/conventions.md) and print Table I."""
     options = _fit_options(method, cop_band, rho_threshold, ar_order, fix=fix, bound=bound,
                            lock_test=lock_test, lock_alpha=lock_alpha, ci=ci,
                            replicates=replicates, level=level, seed=seed, refine=refine,
@@ -267,15 +199,13 @@ def fit(cohort, out, method, fix, bound, refine, lock_test, lock_alpha, lock_sur
 def run_synth(specs, out: Path, *, seed: int, fs: float, force: bool):
     """Write a synthetic cohort folder from subject specifications."""
     prepare_output_dir(out, force=force)
-    for i, spec in enumerate(_progress(specs, "synthesising")):
+    for i, spec in enumerate(progress(specs, "synthesising")):
         data, truth = synthesize_subject(spec, fs, seed=[seed, i])
         write_subject(out / spec.subject, data,
                       metadata={"generator": f"pllsway {__version__} synth", "seed": seed,
                                 "truth": {k: v for k, v in truth.items() if k != "trials"}})
         write_json(out / spec.subject / "truth.json", truth)
-    write_json(out / RUN_MARKER, {"pllsway_version": __version__, "command": "synth",
-                                  "seed": seed, "fs_hz": fs,
-                                  "subjects": [s.subject for s in specs]})
+    write_run_marker(out, "synth", seed=seed, fs_hz=fs, subjects=[s.subject for s in specs])
 
 
 @main.command()
@@ -305,15 +235,15 @@ def demo(out, seed, report, force):
     """Generate the bundled nine-subject cohort, fit it, print Table I."""
     t0 = time.perf_counter()
     prepare_output_dir(out, force=force)
-    atomic_write_text(out / RUN_MARKER, json.dumps({"pllsway_version": __version__,
-                                                    "command": "demo"}) + "\n")
+    write_run_marker(out, "demo")
     run_synth(read_spec_table(demo_spec_path()), out / "cohort", seed=seed, fs=100.0,
               force=True)
     run = run_fit(out / "cohort", out / "fit", FitOptions(), force=True, command="demo")
     click.echo("Table I of the demo cohort (method 'paper'):")
     click.echo(format_table(run.rows))
     if report:
-        from ..app.report import build_report
+        use_file_backend()
+        from ..app.report import build_report  # matplotlib: only when a report is asked for
 
         click.echo(f"report: {build_report(out / 'fit', cohort=out / 'cohort')}")
     click.echo(f"outputs in {out / 'fit'}; {time.perf_counter() - t0:.1f} s")
@@ -349,5 +279,7 @@ def simulate(model_path, platform_path, out, noise, seed):
     click.echo(f"wrote {out} ({u.size} samples at {fs:g} Hz)")
 
 
-register_import_commands(main, handle_errors)
+for _command in (lab.import_cmd, lab.quiet_cmd, lab.design_cmd, maps.capture_cmd,
+                 maps.report_cmd):
+    main.add_command(_command)
 

@@ -23,20 +23,18 @@ number of failures is reported with the interval.
 from __future__ import annotations
 
 import time
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 from statistics import NormalDist
 
 import numpy as np
 
+from .._phase import circular_mean_deg, wrap_deg
 from ..errors import PllswayInputError
+from ..parameters import PARAMETERS, interval_keys
+from .data import SubjectData, TrialData
+from .subject import CI_METHODS, SubjectFit, fit_subject
 
-__all__ = ["BootstrapResult", "bootstrap_subject", "CI_KEYS", "CI_METHODS"]
-
-#: Interval methods: the percentile interval (the default) and the bias-corrected one.
-CI_METHODS = ("percentile", "bc")
-
-#: Quantities that get an interval.
-CI_KEYS = ("tau_d_s", "f_q_hz", "A_q_mm", "tau_f_s", "A_f", "E_theta_deg", "E_a_mm")
+__all__ = ["BootstrapResult", "bootstrap_subject", "bootstrap_fit"]
 
 
 @dataclass(frozen=True)
@@ -50,8 +48,9 @@ class BootstrapResult:
     replicates : int
         Replicates run.
     intervals : dict
-        ``{key: (lower, upper)}`` for the keys of `CI_KEYS` (None where too few replicates
-        gave the value) and ``theta_model_deg[i]`` per trial.
+        ``{key: (lower, upper)}`` for the quantities of `pllsway.parameters` marked
+        `interval` (None where too few replicates gave the value) and
+        ``theta_model_deg[i]`` per trial.
     failures : dict
         ``{key: count}`` of replicates in which the quantity was undetermined.
     seconds : float
@@ -75,28 +74,30 @@ class BootstrapResult:
         return out
 
 
-def _replicate(data, fit, options, seed, r, fit_fn):
+def _replicate(data, fit, options, seed, r):
     rng = np.random.default_rng([int(seed), int(r)])
     model = fit.identification.model
     fs = data.fs
     trials = []
     for t in data.trials:
         sim = model.simulate(t.platform - np.mean(t.platform), fs, noise=True, seed=rng)
-        trials.append(type(t)(name=t.name, platform=t.platform, cop=sim.cop,
-                              platform_unit=t.platform_unit))
+        trials.append(TrialData(name=t.name, platform=t.platform, cop=sim.cop,
+                                platform_unit=t.platform_unit))
     quiet = None
     if data.quiet is not None:
         quiet = model.simulate(np.zeros(data.quiet.size), fs, noise=True, seed=rng).cop
-    replica = type(data)(subject=data.subject, fs=fs, quiet=quiet, trials=tuple(trials),
-                         metadata={}, notes=())
-    return fit_fn(replica, options, platforms=[m for m in fit.measurements])
+    replica = SubjectData(subject=data.subject, fs=fs, quiet=quiet, trials=tuple(trials),
+                          metadata={}, notes=())
+    return fit_subject(replica, options, platforms=[m for m in fit.measurements])
 
 
 def _summary(rep) -> dict:
     idn, ev = rep.identification, rep.evaluation
-    out = {k: getattr(idn, k) for k in CI_KEYS[:5]}
-    out["E_theta_deg"] = ev.E_theta_deg if ev else None
-    out["E_a_mm"] = ev.E_a_mm if ev else None
+    out = {}
+    for p in PARAMETERS:
+        if p.interval:
+            source = idn if p.kind == "model" else ev
+            out[p.key] = getattr(source, p.key) if source else None
     if ev:
         for i, t in enumerate(ev.trials):
             out[f"theta_model_deg[{i}]"] = t.theta_model_deg
@@ -116,7 +117,7 @@ def _levels(ok, est, alpha, method):
 
 
 def bootstrap_subject(data, fit, options, *, replicates: int = 200, level: float = 0.95,
-                      seed: int = 0, fit_fn=None, progress=None,
+                      seed: int = 0, progress=None,
                       method: str = "percentile") -> BootstrapResult:
     """Parametric-bootstrap intervals for one fitted subject.
 
@@ -134,9 +135,6 @@ def bootstrap_subject(data, fit, options, *, replicates: int = 200, level: float
         Coverage (default 0.95).
     seed : int, optional
         Seed of the replicate streams.
-    fit_fn : callable
-        ``fit_fn(data, options, platforms=...)`` fitting one replicate (the cohort's
-        `fit_subject`, passed in to keep this module free of import cycles).
     progress : callable, optional
         Wraps the replicate range (a progress bar).
     method : {"percentile", "bc"}, optional
@@ -147,18 +145,22 @@ def bootstrap_subject(data, fit, options, *, replicates: int = 200, level: float
         raise PllswayInputError("the bootstrap needs a fitted model with amplitude and noise "
                                 "(g, A_q and the AR model determined)")
     if method not in CI_METHODS:
-        raise PllswayInputError(f"method={method!r} must be one of {CI_METHODS}")
-    if not 0 < level < 1 or replicates < 2:
-        raise PllswayInputError(f"{level=} must lie in (0, 1) and {replicates=} be >= 2")
+        raise PllswayInputError(f"method={method!r} must be one of {CI_METHODS}",
+                                parameter="method")
+    if not 0 < level < 1:
+        raise PllswayInputError(f"{level=} must lie in (0, 1)", parameter="level")
+    if replicates < 2:
+        raise PllswayInputError(f"{replicates=} must be >= 2", parameter="replicates")
     t0 = time.perf_counter()
     rows = []
     rng_range = range(replicates)
     for r in (progress(rng_range) if progress else rng_range):
         try:
-            rows.append(_summary(_replicate(data, fit, options, seed, r, fit_fn)))
+            rows.append(_summary(_replicate(data, fit, options, seed, r)))
         except PllswayInputError:
             rows.append({})
-    keys = list(CI_KEYS) + [k for k in rows[0] if k.startswith("theta_model")] if rows else []
+    keys = (list(interval_keys()) + [k for k in rows[0] if k.startswith("theta_model")]
+            if rows else [])
     alpha = (1 - level) / 2
     estimate = _summary(fit)
     intervals, failures = {}, {}
@@ -170,9 +172,9 @@ def bootstrap_subject(data, fit, options, *, replicates: int = 200, level: float
         est = estimate.get(k)
         if k.startswith("theta_model") and ok.size:
             # circular: centre on the circular mean before taking percentiles
-            c = np.degrees(np.angle(np.mean(np.exp(1j * np.radians(ok)))))
-            ok = c + (ok - c + 180) % 360 - 180
-            est = None if est is None else c + (est - c + 180) % 360 - 180
+            c = circular_mean_deg(ok)
+            ok = wrap_deg(ok, c)
+            est = None if est is None else float(wrap_deg(est, c))
         if ok.size < max(10, replicates // 2):
             intervals[k] = None
             continue
@@ -180,3 +182,41 @@ def bootstrap_subject(data, fit, options, *, replicates: int = 200, level: float
         intervals[k] = (float(np.quantile(ok, lo)), float(np.quantile(ok, hi)))
     return BootstrapResult(level=level, replicates=replicates, intervals=intervals,
                            failures=failures, seconds=time.perf_counter() - t0, method=method)
+
+
+def bootstrap_fit(data: SubjectData, fit: SubjectFit, *, progress=None) -> SubjectFit:
+    """`fit` with the intervals its options ask for (``fit.options.replicates``, ``level``,
+    ``seed``, ``ci_method``), or with a note saying why there are none.
+
+    Parameters
+    ----------
+    data : SubjectData
+        The records `fit` was fitted to.
+    fit : SubjectFit
+        The point estimate (`pllsway.fit.subject.fit_subject`).
+    progress : callable, optional
+        Wraps the replicate range (a progress bar).
+
+    Returns
+    -------
+    SubjectFit
+        With ``ci`` set, and a note when more than 10 % of the replicates left an interval
+        quantity undetermined.
+    """
+    options = fit.options
+    if not options.replicates:
+        return fit
+    model = fit.identification.model
+    if model is None or model.g is None or model.noise is None:
+        return replace(fit, notes=fit.notes + [
+            "no confidence intervals: the bootstrap needs a model with g, A_q and a noise "
+            "model, which this fit did not determine"])
+    ci = bootstrap_subject(data, fit, options, replicates=options.replicates,
+                           level=options.level, seed=options.seed, progress=progress,
+                           method=options.ci_method)
+    notes = list(fit.notes)
+    bad = max((v for k, v in ci.failures.items() if k in interval_keys()), default=0)
+    if bad > 0.1 * options.replicates:
+        notes.append(f"{bad} of {options.replicates} bootstrap replicates left a parameter "
+                     f"undetermined: its interval is wide or missing")
+    return replace(fit, ci=ci, notes=notes)

@@ -18,10 +18,11 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from .._phase import wrap
+from .._phase import phase_shift, wrap
 from ..model.pll import PLLModel
 from ..signal.sinusoids import DEFAULT_COP_BAND_HZ, extract_sinusoid
-from .measure import LockCriterion, TrialMeasurement, phase_shift
+from .lock import LockCriterion
+from .measure import TrialMeasurement
 
 __all__ = ["ModelTrial", "Evaluation", "evaluate_model", "DEFAULT_STEADY_STATE_FRACTION"]
 

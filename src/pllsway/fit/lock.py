@@ -1,8 +1,13 @@
-"""Lock significance: a p-value for "the CoP has a component at the platform frequency beyond
-what the subject's own noise produces".
+"""Phase lock: the paper's criterion, and a p-value against the subject's own noise.
 
-The paper calls a trial locked when the CoP's frequency matches the platform's and
-rho_max > 0.2, a threshold with no error rate. Here the statistic is the least-squares
+The paper's criterion (Results A, `LockCriterion`): a trial is locked when the CoP's own
+frequency matches the platform's, |f_platform - f_cop| < fs / (2 P), and rho_max > 0.2.
+
+The p-value (`lock_pvalue`) asks instead whether "the CoP has a component at the platform
+frequency beyond what the subject's own noise produces". `lock_decisions` applies either
+test to a subject's measured trials.
+
+The paper's rho_max > 0.2 is a threshold with no error rate. Here the statistic is the least-squares
 amplitude of the CoP at the platform frequency, 2 |Y(f)| / N (mean removed), and the null is
 the subject's own sway: the AR model of the whole quiet-standing record (eq. 4, oscillator
 included), driven by Gaussian white noise.
@@ -20,14 +25,52 @@ trial's length drawn from the model, p = (1 + #{surrogate >= observed}) / (1 + K
 
 from __future__ import annotations
 
+from dataclasses import dataclass, replace
+
 import numpy as np
 from scipy.linalg import matmul_toeplitz
 
 from .._checks import as_signal, check_fs, check_positive
+from .._phase import phasor
 from ..errors import PllswayInputError
 from ..signal.noise import ARNoise
 
-__all__ = ["lock_pvalue", "amplitude_at", "DEFAULT_SURROGATES"]
+__all__ = ["LockCriterion", "lock_pvalue", "lock_decisions", "amplitude_at",
+           "DEFAULT_RHO_THRESHOLD", "DEFAULT_SURROGATES", "LOCK_TESTS"]
+
+#: Lock tests: the paper's criterion, or the p-value against the subject's noise.
+LOCK_TESTS = ("paper", "pvalue")
+
+#: Paper's threshold on the CoP's rho_max for phase lock (Results A).
+DEFAULT_RHO_THRESHOLD = 0.2
+
+
+@dataclass(frozen=True)
+class LockCriterion:
+    """Phase-lock criterion of the paper (Results A).
+
+    Attributes
+    ----------
+    rho_threshold : float
+        Lock needs the CoP's rho_max above this value (paper: 0.2).
+    freq_tolerance_factor : float
+        Lock needs |f_platform - f_cop| < factor * fs / P, Hz, P the trial's samples
+        (paper: 0.5, i.e. fs / (2 P), half the DFT bin).
+    """
+
+    rho_threshold: float = DEFAULT_RHO_THRESHOLD
+    freq_tolerance_factor: float = 0.5
+
+    def tolerance_hz(self, fs: float, n: int) -> float:
+        """Frequency tolerance for a trial of n samples at fs, Hz."""
+        return self.freq_tolerance_factor * fs / n
+
+    def is_locked(self, f_platform: float, f_cop: float, rho: float, fs: float, n: int) -> bool:
+        """Whether the CoP is phase locked to the platform."""
+        return bool(abs(f_platform - f_cop) < self.tolerance_hz(fs, n)
+                    and rho > self.rho_threshold)
+
+
 
 #: Surrogates per trial when surrogates are asked for: p-values resolve down to 1/1000.
 DEFAULT_SURROGATES = 999
@@ -40,12 +83,9 @@ P_FLOOR = 1e-16
 
 
 def amplitude_at(y: np.ndarray, fs: float, f_hz: float) -> np.ndarray:
-    """Least-squares amplitude 2 |sum y e^{-i w k}| / N at f_hz of each row of y (mean removed)."""
+    """Least-squares amplitude 2 |Y(f)| / N at f_hz of each row of y (`pllsway._phase.phasor`)."""
     y = np.atleast_2d(np.asarray(y, float))
-    y = y - y.mean(axis=-1, keepdims=True)
-    n = y.shape[-1]
-    e = np.exp(-2j * np.pi * f_hz * np.arange(n) / fs)
-    return 2 * np.abs(y @ e) / n
+    return 2 * np.abs(phasor(y, fs, f_hz)) / y.shape[-1]
 
 
 def _null_covariance(n: int, fs: float, f_hz: float, noise: ARNoise) -> np.ndarray:
@@ -118,3 +158,61 @@ def lock_pvalue(cop, fs, f_hz, noise: ARNoise, *, n_surrogates: int | None = Non
         exceed += int(np.sum(amplitude_at(d, fs, f_hz) >= observed))
         done += m
     return (1 + exceed) / (1 + n_surrogates)
+
+
+def lock_decisions(measurements, cops, fs, noise: ARNoise | None, *, test: str = "paper",
+                   criterion: LockCriterion | None = None, alpha: float = 0.05,
+                   band=(0.0, np.inf), n_surrogates: int | None = None, seed: int = 0):
+    """Each trial's lock p-value, and with ``test="pvalue"`` its lock decision from it.
+
+    With the p-value test, locked means: the CoP's own frequency matches the platform's (the
+    paper's frequency criterion: the oscillator follows the platform), lock_p < `alpha`
+    (the component is beyond the subject's noise) and the platform frequency lies inside
+    the CoP search `band`, in place of the paper's rho_max > 0.2.
+
+    Parameters
+    ----------
+    measurements : list of TrialMeasurement
+        The trials as measured, with the paper's lock decision.
+    cops : list of ndarray
+        Each trial's CoP, mm, in the same order.
+    fs : float
+        Sampling rate, Hz.
+    noise : ARNoise or None
+        The subject's noise model (the AR model of the whole quiet record); None (no quiet
+        trial) leaves the measurements as they are.
+    test : {"paper", "pvalue"}, optional
+        Which decision `locked` holds.
+    criterion : LockCriterion, optional
+        The frequency tolerance (default: the paper's).
+    alpha : float, optional
+        p-value below which a trial counts as locked.
+    band : (float, float), optional
+        CoP search band, Hz.
+    n_surrogates : int, optional
+        None: exact p-values; K: from K surrogate records per trial.
+    seed : int, optional
+        Seed of the surrogates (trial i uses the stream (seed, 7919, i)).
+
+    Returns
+    -------
+    list of TrialMeasurement
+        With `lock_p` set, and `locked` from the p-value test when asked.
+    """
+    if test not in LOCK_TESTS:
+        raise PllswayInputError(f"lock_test={test!r} must be one of {LOCK_TESTS}",
+                                parameter="lock_test")
+    if noise is None:
+        return list(measurements)
+    criterion = criterion or LockCriterion()
+    lo, hi = band
+    out = []
+    for i, (m, cop) in enumerate(zip(measurements, cops, strict=True)):
+        p = lock_pvalue(cop, fs, m.f_platform_hz, noise, n_surrogates=n_surrogates,
+                        rng=np.random.default_rng([seed, 7919, i]))
+        locked = m.locked
+        if test == "pvalue":
+            same_f = abs(m.f_platform_hz - m.f_cop_hz) < criterion.tolerance_hz(fs, m.n)
+            locked = bool(p < alpha and same_f and lo <= m.f_platform_hz <= hi)
+        out.append(replace(m, lock_p=p, locked=locked))
+    return out

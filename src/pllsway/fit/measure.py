@@ -9,8 +9,8 @@ For each sinusoidal trial (paper, Results A):
    both thresholds are options;
 4. the CoP's phase psi_i and amplitude B_i measured at the platform frequency (eq. 8-9 with
    omega = omega_i), and the phase shift theta_i = psi_i - phi_i - 90 deg wrapped to
-   (-180, 180] deg (CONTRACT.md: with no delay the PLL's response to A sin(omega_q t) is
-   cos(omega_q t), theta = 0).
+   (-180, 180] deg (docs/conventions.md: with no delay the PLL's response to
+   A sin(omega_q t) is cos(omega_q t), theta = 0).
 """
 
 from __future__ import annotations
@@ -19,47 +19,18 @@ from dataclasses import asdict, dataclass
 
 import numpy as np
 
-from .._phase import wrap
 from .._checks import as_signal, check_fs
+from .._phase import phase_shift, phasor_phase
 from ..errors import PllswayInputError
-from ..signal.sinusoids import DEFAULT_COP_BAND_HZ, DEFAULT_PLATFORM_BAND_HZ, Sinusoid, extract_sinusoid
+from ..signal.sinusoids import (
+    DEFAULT_COP_BAND_HZ,
+    DEFAULT_PLATFORM_BAND_HZ,
+    Sinusoid,
+    extract_sinusoid,
+)
+from .lock import LockCriterion
 
-__all__ = ["LockCriterion", "TrialMeasurement", "measure_trial", "phase_shift",
-           "DEFAULT_RHO_THRESHOLD"]
-
-#: Paper's threshold on the CoP's rho_max for phase lock (Results A).
-DEFAULT_RHO_THRESHOLD = 0.2
-
-
-@dataclass(frozen=True)
-class LockCriterion:
-    """Phase-lock criterion of the paper (Results A).
-
-    Attributes
-    ----------
-    rho_threshold : float
-        Lock needs the CoP's rho_max above this value (paper: 0.2).
-    freq_tolerance_factor : float
-        Lock needs |f_platform - f_cop| < factor * fs / P, Hz, P the trial's samples
-        (paper: 0.5, i.e. fs / (2 P), half the DFT bin).
-    """
-
-    rho_threshold: float = DEFAULT_RHO_THRESHOLD
-    freq_tolerance_factor: float = 0.5
-
-    def tolerance_hz(self, fs: float, n: int) -> float:
-        """Frequency tolerance for a trial of n samples at fs, Hz."""
-        return self.freq_tolerance_factor * fs / n
-
-    def is_locked(self, f_platform: float, f_cop: float, rho: float, fs: float, n: int) -> bool:
-        """Whether the CoP is phase locked to the platform."""
-        return bool(abs(f_platform - f_cop) < self.tolerance_hz(fs, n)
-                    and rho > self.rho_threshold)
-
-
-def phase_shift(psi_cop: float, phi_platform: float) -> float:
-    """theta = psi - phi - pi/2, wrapped to (-pi, pi], rad (CONTRACT.md convention)."""
-    return wrap(psi_cop - phi_platform - np.pi / 2)
+__all__ = ["TrialMeasurement", "measure_trial"]
 
 
 @dataclass(frozen=True)
@@ -89,10 +60,10 @@ class TrialMeasurement:
     theta_rad : float
         Phase shift theta, rad (from the lags of eq. 8: quantised to 2 pi f / fs).
     theta_ls_rad : float
-        The same phase shift from least squares at the platform frequency (continuous,
-        FINDINGS.md: for optimisers, which would see a step function in theta_rad).
+        The same phase shift from least squares at the platform frequency (continuous in
+        the data: an optimiser would see a step function in theta_rad).
     lock_p : float
-        Lock p-value (`pllsway.lock`), NaN until computed.
+        Lock p-value (`pllsway.fit.lock`), NaN until computed.
     """
 
     name: str
@@ -126,12 +97,6 @@ class TrialMeasurement:
         d = asdict(self)
         d["theta_deg"] = self.theta_deg
         return d
-
-
-def ls_phase(y: np.ndarray, fs: float, f_hz: float) -> float:
-    """Phase (rad) of the least-squares sinusoid at f_hz in y, continuous in the data."""
-    k = np.arange(y.size)
-    return float(np.angle(np.sum((y - y.mean()) * np.exp(-2j * np.pi * f_hz * k / fs))))
 
 
 def measure_trial(platform, cop, fs, *, name: str = "", cop_band=DEFAULT_COP_BAND_HZ,
@@ -180,5 +145,6 @@ def measure_trial(platform, cop, fs, *, name: str = "", cop_band=DEFAULT_COP_BAN
         A_platform_mm=plat.amplitude, phi_platform_rad=plat.phase, rho_platform=plat.rho,
         f_cop_hz=search.freq, rho_max=search.rho, locked=locked, psi_cop_rad=at.phase,
         B_mm=at.amplitude, theta_rad=phase_shift(at.phase, plat.phase),
-        theta_ls_rad=phase_shift(ls_phase(cop, fs, plat.freq), ls_phase(platform, fs, plat.freq)),
+        theta_ls_rad=phase_shift(phasor_phase(cop, fs, plat.freq),
+                                 phasor_phase(platform, fs, plat.freq)),
     )

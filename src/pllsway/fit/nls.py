@@ -30,10 +30,11 @@ from scipy.optimize import least_squares
 
 from .._phase import wrap
 from ..errors import PllswayInputError
-from .paper import Identification, _gain_coefficients, _quiet_oscillator
-from ..signal.noise import DEFAULT_MAX_AR_ORDER, fit_ar
+from ..model.analytic import normalized_frequency
+from ..signal.noise import DEFAULT_MAX_AR_ORDER
+from .paper import Identification, gain_coefficients
+from .quiet import oscillator_near, qs_oscillator, residual_noise
 from .refine import refine_by_simulation
-from ..signal.sinusoids import extract_sinusoid
 
 __all__ = ["NLSOptions", "identify_nls", "PHASE_PARAMETERS", "DEFAULT_BOUNDS"]
 
@@ -60,8 +61,6 @@ class NLSOptions:
         ``{key: (lo, hi)}`` replacing `DEFAULT_BOUNDS` entries.
     f_q_starts : int
         Starting values of F_q spread over the trials' frequency range (+-0.2 Hz).
-    ar_order, max_ar_order
-        Noise model order (AIC by default).
     refine : bool
         After the steady-state fit, refit the phase parameters on simulations of the full
         model (ripple and transients included, `pllsway.refine`); kept only when it lowers
@@ -73,22 +72,23 @@ class NLSOptions:
     fixed: dict = field(default_factory=dict)
     bounds: dict = field(default_factory=dict)
     f_q_starts: int = 9
-    ar_order: int | str = "aic"
-    max_ar_order: int = DEFAULT_MAX_AR_ORDER
     refine: bool = False
 
     def __post_init__(self):
         for key in list(self.fixed) + list(self.bounds):
             if key == "tau_f_s" and key in self.fixed and key not in self.bounds:
                 if not float(self.fixed[key]) > 0:
-                    raise PllswayInputError(f"tau_f_s={self.fixed[key]!r} must be > 0")
+                    raise PllswayInputError(f"fixed tau_f_s={self.fixed[key]!r} must be > 0",
+                                            parameter="fixed")
                 continue
             if key not in PHASE_PARAMETERS:
                 raise PllswayInputError(f"{key!r} cannot be fixed or bounded; the phase "
-                                        f"parameters are {', '.join(PHASE_PARAMETERS)}")
+                                        f"parameters are {', '.join(PHASE_PARAMETERS)}",
+                                        parameter="fixed" if key in self.fixed else "bounds")
         for key, (lo, hi) in self.bounds.items():
             if not lo < hi:
-                raise PllswayInputError(f"bound {key}={lo:g}:{hi:g}: need lo < hi")
+                raise PllswayInputError(f"bounds {key}=({lo:g}, {hi:g}) need lo < hi",
+                                        parameter="bounds")
 
     def bound(self, key):
         """(lo, hi) of a parameter."""
@@ -101,17 +101,23 @@ class NLSOptions:
                 "f_q_starts": int(self.f_q_starts), "refine": bool(self.refine)}
 
 
-def _predict(tau_d, f_q, A_f, w, A):
-    """Model phase (rad) and lambda of each trial (eq. 15 plus the delay, eq. 29)."""
-    lam = 2 * (w - 2 * np.pi * f_q) / (A * A_f)
-    return -np.arcsin(np.clip(lam, -1.0, 1.0)) - tau_d * w, lam
+def _predict(tau_d, f_q, A_f, f, A):
+    """Model phase (rad) and lambda of each trial (eq. 15 plus the delay, eq. 29).
+
+    Unlike `pllsway.model.analytic.lock_phase` (NaN outside the hold-in range), lambda is
+    clipped to [-1, 1]: the optimiser needs finite residuals, and the penalty on |lambda| > 1
+    pulls it back inside.
+    """
+    lam = normalized_frequency(f, A, f_q, A_f)
+    return -np.arcsin(np.clip(lam, -1.0, 1.0)) - tau_d * (2 * np.pi * f), lam
 
 
 class _Problem:
     """Residuals in the free parameters (tau_d, F_q, log A_f minus the fixed ones)."""
 
-    def __init__(self, theta, w, A, options: NLSOptions):
-        self.theta, self.w, self.A = theta, w, A
+    def __init__(self, theta, f, A, options: NLSOptions):
+        self.theta, self.f, self.A = theta, f, A
+        self.w = 2 * np.pi * f
         self.fixed = {k: float(v) for k, v in options.fixed.items() if k in PHASE_PARAMETERS}
         self.free = [k for k in PHASE_PARAMETERS if k not in self.fixed]
         lo, hi = [], []
@@ -131,7 +137,7 @@ class _Problem:
 
     def residuals(self, x):
         p = self.params(x)
-        pred, lam = _predict(p["tau_d_s"], p["f_q_hz"], p["A_f"], self.w, self.A)
+        pred, lam = _predict(p["tau_d_s"], p["f_q_hz"], p["A_f"], self.f, self.A)
         over = np.maximum(np.abs(lam) - 1.0, 0.0)
         return np.r_[wrap(self.theta - pred), _PENALTY * over]
 
@@ -205,31 +211,18 @@ def _at_bounds(problem, sol, warnings):
     return out
 
 
-def _quiet_noise(quiet, fs, f_q, options):
-    """AR model of the quiet trial without its own oscillator.
-
-    The oscillator is removed at the quiet record's best frequency within two DFT bins of
-    F_q, not at F_q itself: a residual that keeps the part of the oscillator an error in F_q
-    misses is noisier than the noise, and the bootstrap's intervals then over-cover.
-    """
-    bin_hz = fs / quiet.size
-    lo = max(f_q - 2 * bin_hz, 2 * fs / quiet.size)
-    hi = min(f_q + 2 * bin_hz, fs / 2)
-    s = extract_sinusoid(quiet, fs, band=(lo, hi)) if hi > lo else extract_sinusoid(
-        quiet, fs, at=f_q)
-    return fit_ar(quiet - quiet.mean() - s.waveform(), options.ar_order,
-                  max_order=options.max_ar_order)
-
-
-def _amplitudes(locked, quiet, fs, f_q, options, warnings, details):
+def _amplitudes(locked, quiet, fs, f_q, noise_order, warnings, details):
     """A_q, phi_q, g and the noise model (see module docstring)."""
     out = {"A_q_mm": None, "phi_q_rad": None, "g": None, "noise": None}
     w_q = 2 * np.pi * f_q
     if quiet is not None:
         q = np.asarray(quiet, float)
-        out["A_q_mm"], out["phi_q_rad"], _ = _quiet_oscillator(q, fs, f_q, options, warnings,
-                                                                details)
-        out["noise"] = _quiet_noise(q, fs, f_q, options)
+        s = qs_oscillator(q, fs, f_q, warnings, details)
+        if s is not None:
+            out["A_q_mm"], out["phi_q_rad"] = s.amplitude, s.phase
+        # the noise without the record's own best oscillator near F_q, not the one at F_q:
+        # a residual that keeps what an error in F_q misses makes the bootstrap over-cover
+        out["noise"] = residual_noise(q, oscillator_near(q, fs, f_q), **noise_order)
     if len(locked) >= 4:
         A = np.array([t.A_platform_mm for t in locked])
         dw = np.array([t.omega for t in locked]) - w_q
@@ -243,12 +236,13 @@ def _amplitudes(locked, quiet, fs, f_q, options, warnings, details):
                         "intercept); A_q is taken from the quiet trial")
     if out["A_q_mm"] is not None:
         details["A_q_source"] = "quiet trial at F_q (eq. 8-9)"
-        out["g"] = _gain_coefficients(locked, out["A_q_mm"], w_q, warnings)
+        out["g"] = gain_coefficients(locked, out["A_q_mm"], w_q, warnings)
     return out
 
 
 def identify_nls(trials, quiet=None, fs=None, *, options: NLSOptions | None = None,
-                 platforms=None) -> Identification:
+                 platforms=None, ar_order="aic",
+                 max_ar_order: int = DEFAULT_MAX_AR_ORDER) -> Identification:
     """Fit tau_d, F_q, A_f (eq. 15) and the amplitude model by least squares.
 
     Parameters
@@ -263,6 +257,10 @@ def identify_nls(trials, quiet=None, fs=None, *, options: NLSOptions | None = No
     platforms : list of ndarray, optional
         The trials' platform signals (same order as `trials`), needed by
         ``options.refine``.
+    ar_order : int or "aic", optional
+        AR order of the noise model, or AIC selection up to `max_ar_order`.
+    max_ar_order : int, optional
+        Bound of the AIC search.
 
     Returns
     -------
@@ -275,11 +273,12 @@ def identify_nls(trials, quiet=None, fs=None, *, options: NLSOptions | None = No
     locked = [t for t in trials if t.locked]
     empty = dict(tau_d_s=None, f_q_hz=None, A_q_mm=None, phi_q_rad=None, tau_f_s=None,
                  A_f=None, g=None, noise=None)
-    w = np.array([t.omega for t in locked])
+    f = np.array([t.f_platform_hz for t in locked])
+    w = 2 * np.pi * f
     theta = np.array([t.theta_ls_rad if np.isfinite(t.theta_ls_rad) else t.theta_rad
                       for t in locked])
     A = np.array([t.A_platform_mm for t in locked])
-    problem = _Problem(theta, w, A, options)
+    problem = _Problem(theta, f, A, options)
     n_free = len(problem.free)
     if len(locked) < max(n_free, 1):
         warnings.append(
@@ -313,12 +312,14 @@ def identify_nls(trials, quiet=None, fs=None, *, options: NLSOptions | None = No
             problem, sol.x, tau_f=tau_f, phi_q=0.0, platforms=plats,
             freqs=[t.f_platform_hz for t in locked], fs=fs)
         p = problem.params(x)
-    _, lam = _predict(p["tau_d_s"], p["f_q_hz"], p["A_f"], w, A)
+    _, lam = _predict(p["tau_d_s"], p["f_q_hz"], p["A_f"], f, A)
     details["lambda_range"] = [float(lam.min()), float(lam.max())]
     out = dict(empty)
     out.update({k: (None if k in traded else float(p[k])) for k in PHASE_PARAMETERS})
     out["tau_f_s"] = tau_f
     if out["f_q_hz"] is not None:
-        out.update(_amplitudes(locked, quiet, fs, out["f_q_hz"], options, warnings, details))
+        noise_order = {"ar_order": ar_order, "max_ar_order": max_ar_order}
+        out.update(_amplitudes(locked, quiet, fs, out["f_q_hz"], noise_order, warnings,
+                               details))
     return Identification("nls", n_trials=len(trials), n_locked=len(locked),
                           warnings=warnings, details=details, **out)

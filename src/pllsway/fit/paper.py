@@ -5,7 +5,7 @@ meaning when the frequencies match", Results A):
 
 * tau_f = max 1 / (2 omega_i)                                               (eq. 17)
 * tau_d = -(theta . w) / (w . w), w the platform frequencies in rad/s       (eq. 21; the
-  minus sign is missing in print, CONTRACT.md: a lagging response gives tau_d > 0)
+  minus sign is missing in print, docs/conventions.md: a lagging response gives tau_d > 0)
 * residual phases Delta theta_i = theta_i + omega_i tau_d, the line p1 omega + p2 through
   them, omega_q = -p2 / p1                                                  (eq. 22)
 * alpha_M = max |omega_i - omega_q| / max(A_i, 0.2 mm), A_f = 2 alpha_M / sin(theta_M),
@@ -26,12 +26,12 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from ..errors import PllswayInputError
-from ..signal.noise import DEFAULT_MAX_AR_ORDER, ARNoise, fit_ar
-from ..model.pll import PLLModel
-from ..signal.sinusoids import extract_sinusoid
+from ..model.pll import PLLModel, amplitude_gain
+from ..signal.noise import DEFAULT_MAX_AR_ORDER, ARNoise
 from .measure import TrialMeasurement
+from .quiet import qs_oscillator, residual_noise
 
-__all__ = ["Identification", "identify_paper", "PaperOptions"]
+__all__ = ["Identification", "identify_paper", "PaperOptions", "gain_coefficients"]
 
 
 @dataclass(frozen=True)
@@ -44,16 +44,10 @@ class PaperOptions:
         Design phase theta_M of eq. 19, rad (paper: pi/4, trials well inside hold-in).
     min_amplitude_mm : float
         Floor on A_i in eq. 18, mm (paper: 0.2 mm, limits the loop gain).
-    ar_order : int or "aic"
-        AR noise order, or AIC selection (default) up to `max_ar_order`.
-    max_ar_order : int
-        Bound of the AIC search.
     """
 
     theta_m_rad: float = np.pi / 4
     min_amplitude_mm: float = 0.2
-    ar_order: int | str = "aic"
-    max_ar_order: int = DEFAULT_MAX_AR_ORDER
 
 
 @dataclass(frozen=True)
@@ -117,7 +111,7 @@ class Identification:
 
 
 def _delay(theta, w):
-    """Least-squares delay of eq. 21 with CONTRACT.md's sign: -(theta . w) / (w . w)."""
+    """Least-squares delay of eq. 21, -(theta . w) / (w . w) (sign: docs/conventions.md)."""
     return float(-(theta @ w) / (w @ w))
 
 
@@ -145,8 +139,24 @@ def _residual_line(theta, w, tau_d, warnings, details):
     return float(w_q)
 
 
-def _gain_coefficients(locked, A_q, w_q, warnings):
-    """g of eq. 24-26 by least squares, or None when under-determined."""
+def gain_coefficients(locked, A_q, w_q, warnings):
+    """g of eq. 24-26 by least squares, or None when under-determined.
+
+    Parameters
+    ----------
+    locked : list of TrialMeasurement
+        The locked trials.
+    A_q : float
+        QS oscillator amplitude, mm.
+    w_q : float
+        QS oscillator angular frequency, rad/s.
+    warnings : list of str
+        Gets a warning when D (eq. 24) has rank below 3.
+
+    Returns
+    -------
+    tuple of 3 float or None
+    """
     A = np.array([t.A_platform_mm for t in locked])
     dw = np.array([t.omega for t in locked]) - w_q
     D = np.column_stack([A, dw, A * dw])
@@ -166,8 +176,7 @@ def _check_gain_domain(g, A_q, w_q, trials, warnings):
     A = np.array([t.A_platform_mm for t in trials])
     w = np.array([t.omega for t in trials])
     corners = [(a, x) for a in (A.min(), A.max()) for x in (w.min(), w.max())]
-    g1, g2, g3 = g
-    vals = [A_q + g1 * a + g2 * (x - w_q) + g3 * a * (x - w_q) for a, x in corners]
+    vals = [float(amplitude_gain(A_q, g, a, x - w_q)) for a, x in corners]
     worst = int(np.argmin(vals))
     if vals[worst] < 0:
         a, x = corners[worst]
@@ -191,23 +200,17 @@ def _ripple_check(locked, tau_f, A_f, warnings, details):
             f"may not lock on its own trials")
 
 
-def _quiet_oscillator(quiet, fs, f_q, options, warnings, details):
+def _quiet_oscillator(quiet, fs, f_q, noise_order, warnings, details):
     """A_q, phi_q at f_q (eq. 8-9) and the AR model of the residual (eq. 3-4)."""
-    f_min = 2 * fs / quiet.size
-    if not f_min <= f_q <= fs / 2:
-        warnings.append(f"F_q = {f_q:.4g} Hz is outside what the quiet trial can resolve "
-                        f"([{f_min:.3g}, {fs / 2:g}] Hz): A_q, phi_q, g and the noise model are "
-                        f"undetermined")
+    s = qs_oscillator(quiet, fs, f_q, warnings, details)
+    if s is None:
         return None, None, None
-    s = extract_sinusoid(quiet, fs, at=f_q)
-    details.update(quiet_rho=s.rho, quiet_snr_db=s.snr_db)
-    residual = quiet - quiet.mean() - s.waveform()
-    noise = fit_ar(residual, options.ar_order, max_order=options.max_ar_order)
-    return s.amplitude, s.phase, noise
+    return s.amplitude, s.phase, residual_noise(quiet, s, **noise_order)
 
 
 def identify_paper(trials: list[TrialMeasurement], quiet=None, fs=None, *,
-                   options: PaperOptions | None = None) -> Identification:
+                   options: PaperOptions | None = None, ar_order="aic",
+                   max_ar_order: int = DEFAULT_MAX_AR_ORDER) -> Identification:
     """Identify a PLL model by the paper's chain (eq. 17-26).
 
     Parameters
@@ -219,6 +222,10 @@ def identify_paper(trials: list[TrialMeasurement], quiet=None, fs=None, *,
     fs : float, optional
         Sampling rate of `quiet`, Hz (required with `quiet`).
     options : PaperOptions, optional
+    ar_order : int or "aic", optional
+        AR order of the noise model, or AIC selection up to `max_ar_order`.
+    max_ar_order : int, optional
+        Bound of the AIC search.
 
     Returns
     -------
@@ -259,9 +266,10 @@ def identify_paper(trials: list[TrialMeasurement], quiet=None, fs=None, *,
                             "undetermined")
         else:
             out["A_q_mm"], out["phi_q_rad"], out["noise"] = _quiet_oscillator(
-                np.asarray(quiet, float), fs, out["f_q_hz"], options, warnings, details)
+                np.asarray(quiet, float), fs, out["f_q_hz"],
+                {"ar_order": ar_order, "max_ar_order": max_ar_order}, warnings, details)
         if out["A_q_mm"] is not None:
-            out["g"] = _gain_coefficients(locked, out["A_q_mm"], w_q, warnings)
+            out["g"] = gain_coefficients(locked, out["A_q_mm"], w_q, warnings)
             if out["g"] is not None:
                 _check_gain_domain(out["g"], out["A_q_mm"], w_q, trials, warnings)
     return Identification("paper", n_trials=len(trials), n_locked=len(locked),

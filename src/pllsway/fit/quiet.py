@@ -5,7 +5,11 @@ The paper infers F_q from phase shifts (eq. 22) because the oscillator is "burie
 within the noise"; its alternative is to cross-correlate the quiet trial itself (eq. 7),
 which gave a mean F_q of 0.54 Hz against 0.69 Hz. This module gives that alternative, and
 says how distinct the peak is: on real quiet standing the peak often hugs the lower edge of
-the band, with no distinct oscillator (FINDINGS.md).
+the band, with no distinct oscillator.
+
+It is also the one home of what every fit takes from the quiet trial: the QS oscillator at
+a frequency (`qs_oscillator`, eq. 8-9) and the AR noise of what is left (`residual_noise`,
+eq. 3-4).
 """
 
 from __future__ import annotations
@@ -15,14 +19,15 @@ from dataclasses import asdict, dataclass
 import numpy as np
 
 from .._checks import as_signal, check_band, check_fs
-from ..study.design import STIMULUS_BAND_HZ, psd_peaks
-from ..signal.noise import DEFAULT_MAX_AR_ORDER, fit_ar
-from ..signal.sinusoids import extract_sinusoid
+from ..signal.noise import DEFAULT_MAX_AR_ORDER, ARNoise, fit_ar
+from ..signal.sinusoids import Sinusoid, extract_sinusoid, lowest_resolvable_hz
+from ..signal.spectrum import STIMULUS_BAND_HZ, psd_peaks
 
-__all__ = ["QuietAnalysis", "analyse_quiet", "DEFAULT_QUIET_BAND_HZ"]
+__all__ = ["QuietAnalysis", "analyse_quiet", "qs_oscillator", "oscillator_near",
+           "residual_noise", "DEFAULT_QUIET_BAND_HZ"]
 
-#: Search band of the QS oscillator, Hz: wider than the CoP default, as in FINDINGS.md's
-#: look at real quiet standing (0.2-2 Hz).
+#: Search band of the QS oscillator, Hz: wider than the CoP default, because on real quiet
+#: standing the peak correlation often lies near 0.2-0.3 Hz or above 1.2 Hz (0.2-2 Hz).
 DEFAULT_QUIET_BAND_HZ = (0.2, 2.0)
 
 
@@ -75,10 +80,79 @@ class QuietAnalysis:
         return asdict(self)
 
 
+def qs_oscillator(quiet, fs, f_q_hz, warnings, details) -> Sinusoid | None:
+    """The QS oscillator of the quiet trial at F_q: A_q and phi_q by eq. 8-9.
+
+    Parameters
+    ----------
+    quiet : ndarray
+        Quiet-standing CoP, mm.
+    fs : float
+        Sampling rate, Hz.
+    f_q_hz : float
+        Oscillator frequency, Hz.
+    warnings : list of str
+        Gets a warning when the record cannot resolve `f_q_hz` (two cycles at least).
+    details : dict
+        Gets ``quiet_rho`` and ``quiet_snr_db``.
+
+    Returns
+    -------
+    Sinusoid or None
+        None when `f_q_hz` lies outside [2 fs / N, fs / 2].
+    """
+    f_min = lowest_resolvable_hz(quiet.size, fs)
+    if not f_min <= f_q_hz <= fs / 2:
+        warnings.append(f"F_q = {f_q_hz:.4g} Hz is outside what the quiet trial can resolve "
+                        f"([{f_min:.3g}, {fs / 2:g}] Hz): A_q, phi_q, g and the noise model are "
+                        f"undetermined")
+        return None
+    s = extract_sinusoid(quiet, fs, at=f_q_hz)
+    details.update(quiet_rho=s.rho, quiet_snr_db=s.snr_db)
+    return s
+
+
+def oscillator_near(quiet, fs, f_q_hz) -> Sinusoid:
+    """The quiet record's best sinusoid within two DFT bins of F_q (F_q itself if none fits).
+
+    A residual that keeps the part of the oscillator an error in F_q misses is noisier than
+    the noise; removing the record's own best oscillator near F_q avoids that.
+    """
+    bin_hz = fs / quiet.size
+    lo = max(f_q_hz - 2 * bin_hz, lowest_resolvable_hz(quiet.size, fs))
+    hi = min(f_q_hz + 2 * bin_hz, fs / 2)
+    if hi > lo:
+        return extract_sinusoid(quiet, fs, band=(lo, hi))
+    return extract_sinusoid(quiet, fs, at=f_q_hz)
+
+
+def residual_noise(quiet, oscillator: Sinusoid | None, *, ar_order="aic",
+                   max_ar_order: int = DEFAULT_MAX_AR_ORDER) -> ARNoise:
+    """AR noise model (eq. 3-4) of the quiet record minus its mean and `oscillator`.
+
+    Parameters
+    ----------
+    quiet : ndarray
+        Quiet-standing CoP, mm.
+    oscillator : Sinusoid or None
+        The QS oscillator to remove; None keeps it (the lock test's null: the subject's
+        whole sway).
+    ar_order : int or "aic", optional
+        AR order, or AIC selection up to `max_ar_order`.
+    max_ar_order : int, optional
+        Bound of the AIC search.
+    """
+    residual = quiet - quiet.mean()
+    if oscillator is not None:
+        residual = residual - oscillator.waveform()
+    return fit_ar(residual, ar_order, max_order=max_ar_order)
+
+
 def _distinctness(y, fs, band, rho_peak):
     n = y.size
     df = fs / n
-    grid = np.arange(max(band[0], 2 * fs / n), band[1], max(df, (band[1] - band[0]) / 60))
+    grid = np.arange(max(band[0], lowest_resolvable_hz(n, fs)), band[1],
+                     max(df, (band[1] - band[0]) / 60))
     rhos = [extract_sinusoid(y, fs, at=f).rho for f in grid]
     med = float(np.median(rhos)) if rhos else np.nan
     return float(rho_peak / med) if med > 0 else float("inf")
@@ -110,9 +184,8 @@ def analyse_quiet(y, fs, *, band=DEFAULT_QUIET_BAND_HZ, ar_order="aic",
     lo, hi = check_band(band, fs)
     s = extract_sinusoid(y, fs, band=(lo, hi))
     df = fs / y.size
-    edge = bool(s.freq - max(lo, 2 * fs / y.size) <= df or hi - s.freq <= df)
-    residual = y - y.mean() - s.waveform()
-    noise = fit_ar(residual, ar_order, max_order=max_ar_order)
+    edge = bool(s.freq - max(lo, lowest_resolvable_hz(y.size, fs)) <= df or hi - s.freq <= df)
+    noise = residual_noise(y, s, ar_order=ar_order, max_ar_order=max_ar_order)
     try:
         peaks, _ = psd_peaks(y, fs, band=STIMULUS_BAND_HZ)
     except ValueError:

@@ -4,7 +4,7 @@ Method "nls" fits tau_d, F_q and A_f to the locked trials' phase shifts with the
 steady-state formula of eq. 15, which assumes the loop filter removes the 2 omega ripple
 of the multiplier. With a short tau_f (the paper's eq. 17 gives 0.15-0.3 s) the ripple is
 not removed: it distorts x_p, and the least-squares phase of the simulated response differs
-from eq. 15 by up to several degrees at the lowest frequencies (FINDINGS.md), and the start-up
+from eq. 15 by up to several degrees at the lowest frequencies (docs/nls.md), and the start-up
 transient adds its own share. The formula's best parameters then leave E_theta of 1-3 deg
 on data the model itself generated.
 
@@ -23,9 +23,8 @@ from __future__ import annotations
 import numpy as np
 from scipy.optimize import least_squares
 
-from .._phase import wrap
+from .._phase import phase_shift, phasor_phase, wrap
 from ..model.pll import PLLModel, simulate_batch
-from .measure import ls_phase, phase_shift
 
 __all__ = ["refine_by_simulation", "MIN_GAIN_DEG"]
 
@@ -42,7 +41,7 @@ def _model_phases(p, tau_f, phi_q, platforms, freqs, fs):
     out = []
     for u, f in zip(platforms, freqs):  # trials may differ in length: one at a time
         x_p = simulate_batch(model, (u - np.mean(u))[None, :], fs, signals=("x_p",)).x_p[0]
-        out.append(phase_shift(ls_phase(x_p, fs, f), ls_phase(u, fs, f)))
+        out.append(phase_shift(phasor_phase(x_p, fs, f), phasor_phase(u, fs, f)))
     return np.array(out)
 
 

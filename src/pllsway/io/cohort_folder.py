@@ -1,4 +1,4 @@
-"""Read and write the cohort folder format of CONTRACT.md.
+"""Read and write the cohort folder format (docs/conventions.md).
 
 ```
 <cohort>/<subject_id>/subject.toml      optional metadata
@@ -12,7 +12,6 @@ is reported as a `PllswayInputError` naming the file and the field.
 from __future__ import annotations
 
 import difflib
-import json
 import tomllib
 from pathlib import Path
 
@@ -20,13 +19,13 @@ import numpy as np
 import pandas as pd
 
 from ..errors import PllswayInputError
-from ..fit.subject import SubjectData, TrialData
-from ..model.pll import PLLModel
+from ..fit.data import SubjectData, TrialData
+from ..signal.sinusoids import MIN_CYCLES, lowest_resolvable_hz
 from .atomic import atomic_write_text
+from .outputs import SIGNAL_FLOAT_FORMAT, array_csv_text
 from .recording import UNIFORM_TOLERANCE, fs_from_time, interpolate_gaps
 
 __all__ = ["read_cohort", "read_subject", "read_signal_csv", "read_platform_csv",
-           "read_model_json",
            "write_subject", "UNIFORM_TOLERANCE"]
 
 def _check_header(header, columns, path):
@@ -190,18 +189,6 @@ def read_platform_csv(path) -> tuple[np.ndarray, float, str]:
     return cols[f"platform_{unit}"], fs, unit
 
 
-def read_model_json(path) -> tuple[dict, PLLModel]:
-    """Read a model.json: (its dictionary, the PLLModel), or one clear PllswayInputError."""
-    path = Path(path)
-    if not path.is_file():
-        raise PllswayInputError("file not found", source=path)
-    try:
-        d = json.loads(path.read_text(encoding="utf-8"))
-    except (json.JSONDecodeError, UnicodeDecodeError) as exc:
-        raise PllswayInputError(f"invalid JSON ({exc})", source=path) from None
-    return d, PLLModel.from_dict(d, source=str(path))
-
-
 def _read_toml(path: Path) -> dict:
     try:
         with open(path, "rb") as fh:
@@ -219,20 +206,15 @@ def _same_fs(fs_values: dict, folder: Path) -> float:
     return float(next(iter(fs_values.values())))
 
 
-#: Fewest periods of the lowest CoP search frequency a trial must hold (the extraction's
-#: lags span one period, and a candidate frequency needs two cycles in the record).
-MIN_PERIODS = 2
-
-
 def _read_trial(p: Path, max_gap_s: float, lowest_hz):
     unit = _platform_unit(p)
     cols, fs = read_signal_csv(p, ("time_s", f"platform_{unit}", "cop_mm"), max_gap_s=max_gap_s)
     check_magnitudes(cols, p)
     n = cols["cop_mm"].size
-    if lowest_hz and n / fs < MIN_PERIODS / lowest_hz:
+    if lowest_hz and lowest_hz < lowest_resolvable_hz(n, fs):
         raise PllswayInputError(
-            f"the trial lasts {n / fs:.3g} s: fewer than {MIN_PERIODS} periods of the lowest "
-            f"CoP search frequency {lowest_hz:g} Hz ({MIN_PERIODS / lowest_hz:g} s needed)",
+            f"the trial lasts {n / fs:.3g} s: fewer than {MIN_CYCLES} periods of the lowest "
+            f"CoP search frequency {lowest_hz:g} Hz ({MIN_CYCLES / lowest_hz:g} s needed)",
             source=p, field="time_s")
     trial = TrialData(name=p.stem[len("trial_"):], platform=cols[f"platform_{unit}"],
                       cop=cols["cop_mm"], platform_unit=unit)
@@ -249,7 +231,8 @@ def read_subject(folder, *, max_gap_s: float = 0.0, lowest_hz: float | None = No
     max_gap_s : float, optional
         Interpolate runs of undefined samples up to this length, s (default: refuse).
     lowest_hz : float, optional
-        Lowest CoP search frequency, Hz: a trial must hold `MIN_PERIODS` of its periods.
+        Lowest CoP search frequency, Hz: a trial must hold
+        `pllsway.signal.sinusoids.MIN_CYCLES` of its periods (the extraction's rule).
     drop_bad_trials : bool, optional
         Leave out a trial file that fails validation, with a note, instead of failing the
         subject (a bad trial changes the science, so this is off by default).
@@ -294,12 +277,9 @@ def read_cohort(folder) -> list[Path]:
     return subjects
 
 
-def _csv_text(columns: dict, fmt: str = "%.9g") -> str:
-    names = list(columns)
-    arr = np.column_stack([np.asarray(columns[c], float) for c in names])
-    lines = [",".join(names)]
-    lines += [",".join(fmt % v for v in row) for row in arr]
-    return "\n".join(lines) + "\n"
+def _signals_text(columns: dict) -> str:
+    """CSV text of equal-length signals, 9 significant digits (below any sensor's noise)."""
+    return array_csv_text(columns, float_format=SIGNAL_FLOAT_FORMAT)
 
 
 def _toml_value(v) -> str:
@@ -339,9 +319,9 @@ def write_subject(folder, data: SubjectData, metadata: dict | None = None) -> No
     t = lambda n: np.arange(n) / data.fs  # noqa: E731
     if data.quiet is not None:
         atomic_write_text(folder / "quiet.csv",
-                          _csv_text({"time_s": t(data.quiet.size), "cop_mm": data.quiet}))
+                          _signals_text({"time_s": t(data.quiet.size), "cop_mm": data.quiet}))
     for tr in data.trials:
-        atomic_write_text(folder / f"trial_{tr.name}.csv", _csv_text(
+        atomic_write_text(folder / f"trial_{tr.name}.csv", _signals_text(
             {"time_s": t(tr.cop.size), f"platform_{tr.platform_unit}": tr.platform,
              "cop_mm": tr.cop}))
     meta = dict(data.metadata)

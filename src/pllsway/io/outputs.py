@@ -1,7 +1,7 @@
-"""Write the outputs of a fit: model.json, trials.csv, table.csv (CONTRACT.md).
+"""Deterministic JSON and CSV text, the output folder and its run marker.
 
-Files are written atomically (temporary name, then rename). JSON has a fixed key order,
-two-space indentation and no NaN (undetermined values are ``null``); CSV cells use a fixed
+Every file pllsway writes goes through here, atomically (temporary name, then rename).
+JSON has a fixed key order, two-space indentation and no NaN (undetermined values are ``null``); CSV cells use a fixed
 float format, ``true``/``false`` for booleans and an empty cell for an undetermined value,
 so the same inputs give byte-identical files. Text cells that a spreadsheet would run as a
 formula (starting with = + - @) are prefixed with a single quote.
@@ -16,15 +16,22 @@ import math
 import re
 from pathlib import Path
 
+import numpy as np
+
+from .._version import __version__
 from ..errors import PllswayInputError
 from .atomic import atomic_write_text
 
 __all__ = ["write_json", "write_csv", "prepare_output_dir", "json_text", "check_subject_id",
-           "csv_text", "RUN_MARKER"]
+           "csv_text", "array_csv_text", "write_run_marker", "RUN_MARKER",
+           "SIGNAL_FLOAT_FORMAT"]
 
 #: File that marks a folder as written by pllsway (it may then be overwritten).
 RUN_MARKER = "pllsway-run.json"
-_FLOAT_FORMAT = "{:.10g}"
+#: Float format of result tables (trials.csv, table.csv): 10 significant digits.
+TABLE_FLOAT_FORMAT = "{:.10g}"
+#: Float format of signals (cohort CSV files): 9 significant digits.
+SIGNAL_FLOAT_FORMAT = "{:.9g}"
 
 
 def _clean(obj):
@@ -50,7 +57,7 @@ def write_json(path, obj) -> None:
     atomic_write_text(path, json_text(obj))
 
 
-def _cell(v) -> str:
+def _cell(v, float_format: str) -> str:
     if v is None:
         return ""
     if isinstance(v, bool):
@@ -59,24 +66,38 @@ def _cell(v) -> str:
         return str(v)
     if isinstance(v, float) or hasattr(v, "dtype"):
         v = float(v)
-        return "" if not math.isfinite(v) else _FLOAT_FORMAT.format(v)
+        return "" if not math.isfinite(v) else float_format.format(v)
     s = str(v)
     return "'" + s if s[:1] in ("=", "+", "-", "@") else s
 
 
-def csv_text(rows, columns) -> str:
-    """CSV text of dict rows in the given column order."""
+def csv_text(rows, columns, *, float_format: str = TABLE_FLOAT_FORMAT) -> str:
+    """CSV text of rows (dicts, or sequences in column order) in the given column order."""
     buf = io.StringIO()
     writer = csv.writer(buf, lineterminator="\n")
     writer.writerow(columns)
     for r in rows:
-        writer.writerow([_cell(r.get(c)) for c in columns])
+        cells = (r.get(c) for c in columns) if isinstance(r, dict) else r
+        writer.writerow([_cell(v, float_format) for v in cells])
     return buf.getvalue()
+
+
+def array_csv_text(columns: dict, *, float_format: str = TABLE_FLOAT_FORMAT) -> str:
+    """CSV text of equal-length numeric arrays, one column each (`csv_text` of their rows)."""
+    names = list(columns)
+    arr = np.column_stack([np.asarray(columns[c], float) for c in names])
+    return csv_text(arr.tolist(), names, float_format=float_format)
 
 
 def write_csv(path, rows, columns) -> None:
     """Write dict rows as CSV, atomically."""
     atomic_write_text(path, csv_text(rows, columns))
+
+
+def write_run_marker(folder, command: str, **fields) -> None:
+    """Write the run marker: pllsway's version, the command, then `fields` (provenance)."""
+    write_json(Path(folder) / RUN_MARKER, {"pllsway_version": __version__, "command": command,
+                                           **fields})
 
 
 _SUBJECT_ID = re.compile(r"^[A-Za-z0-9_=+@-][A-Za-z0-9_.=+@-]*$")

@@ -14,7 +14,10 @@ from __future__ import annotations
 
 import numpy as np
 
-__all__ = ["normalized_frequency", "hold_in_halfwidth_hz", "lock_phase", "residual_phase"]
+from .._phase import wrap_deg
+
+__all__ = ["normalized_frequency", "hold_in_halfwidth_hz", "lock_phase", "residual_phase",
+           "delay_corrected_phase_deg"]
 
 
 def normalized_frequency(f_hz, A, f_q_hz, A_f):
@@ -36,7 +39,7 @@ def normalized_frequency(f_hz, A, f_q_hz, A_f):
     >>> round(float(normalized_frequency(0.7, 1.0, 0.6, 2 * 3.141592653589793 * 0.2)), 6)
     1.0
     """
-    dw = 2 * np.pi * (np.asarray(f_hz, dtype=float) - f_q_hz)
+    dw = 2 * np.pi * np.asarray(f_hz, dtype=float) - 2 * np.pi * f_q_hz  # omega - omega_q
     return 2 * dw / (np.asarray(A, dtype=float) * A_f)
 
 
@@ -61,3 +64,18 @@ def lock_phase(f_hz, A, f_q_hz, A_f, tau_d_s=0.0):
     -0.0
     """
     return residual_phase(f_hz, A, f_q_hz, A_f) - tau_d_s * 2 * np.pi * np.asarray(f_hz)
+
+
+def delay_corrected_phase_deg(theta_deg, f_hz, tau_d_s):
+    """A measured phase shift with the delay taken out, theta + omega tau_d, deg.
+
+    This is what eq. 15 calls the PLL's own phase, -asin(lambda): positive below F_q,
+    negative above (observations C and D). Wrapped to [-180, 180).
+
+    Examples
+    --------
+    >>> float(delay_corrected_phase_deg(-90.0, 0.5, 0.5))
+    0.0
+    """
+    f = np.asarray(f_hz, dtype=float)
+    return wrap_deg(np.asarray(theta_deg, dtype=float) + 360 * f * tau_d_s)

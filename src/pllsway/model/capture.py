@@ -16,13 +16,44 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from .._phase import wrap
 from .._checks import check_fs
+from .._phase import phase_shift, phasor
 from ..errors import PllswayInputError
-from .analytic import hold_in_halfwidth_hz, residual_phase
+from .analytic import delay_corrected_phase_deg, hold_in_halfwidth_hz, residual_phase
 from .pll import PLLModel, simulate_batch
 
-__all__ = ["CaptureMap", "capture_map", "check_claims"]
+__all__ = ["CaptureMap", "capture_map", "check_claims", "capture_grid", "default_freq_range"]
+
+#: Half-width of the default frequency axis around F_q, Hz (the paper's trials lie within).
+DEFAULT_SPAN_HZ = 0.6
+#: Lowest frequency of the default axis, Hz.
+LOWEST_HZ = 0.05
+
+
+def default_freq_range(f_q_hz: float, trial_freqs=()) -> tuple:
+    """Frequency axis limits of a capture map, Hz: F_q +- 0.6 Hz (not below 0.05 Hz),
+    widened to hold every trial frequency with 0.05 Hz to spare."""
+    lo, hi = max(LOWEST_HZ, f_q_hz - DEFAULT_SPAN_HZ), f_q_hz + DEFAULT_SPAN_HZ
+    f = np.asarray(trial_freqs, float)
+    if f.size:
+        lo = max(LOWEST_HZ, min(lo, float(f.min()) - 0.05))
+        hi = max(hi, float(f.max()) + 0.05)
+    return lo, hi
+
+
+def capture_grid(f_q_hz: float, *, trial_freqs=(), trial_amplitudes=(), n_freqs: int = 41,
+                 n_amplitudes: int = 10, max_amplitude: float = 2.0):
+    """Axes of a capture map: `default_freq_range` and 0.1 to `max_amplitude` (mm or deg),
+    widened to 1.1 times the largest trial amplitude.
+
+    Returns
+    -------
+    freqs_hz, amplitudes : ndarray
+    """
+    a = np.asarray(trial_amplitudes, float)
+    a_hi = max(max_amplitude, 1.1 * float(a.max())) if a.size else max_amplitude
+    return (np.linspace(*default_freq_range(f_q_hz, trial_freqs), n_freqs),
+            np.linspace(0.1, a_hi, n_amplitudes))
 
 
 @dataclass(frozen=True)
@@ -116,14 +147,14 @@ def capture_map(model: PLLModel, freqs_hz, amplitudes, *, fs: float = 100.0,
         tc = th - th.mean()
         slope = (err - err.mean(axis=1, keepdims=True)) @ tc / (tc @ tc)
         mf = np.array([F[j] for _, j in chunk]) + slope / (2 * np.pi)
-        e = np.exp(-2j * np.pi * np.outer([F[j] for _, j in chunk], t[half]))
-        ph_x = np.angle(np.sum(r.x_p[:, half] * e, axis=1))
-        ph_u = np.angle(np.sum(U[:, half] * e, axis=1))
+        f_rows = np.array([F[j] for _, j in chunk])
+        ph_x = np.angle(phasor(r.x_p[:, half], fs, f_rows, demean=False))
+        ph_u = np.angle(phasor(U[:, half], fs, f_rows, demean=False))
         for k, (i, j) in enumerate(chunk):
             mean_f[i, j] = mf[k]
             if abs(mf[k] - F[j]) < tolerance_hz:
                 locked[i, j] = True
-                theta[i, j] = np.degrees(wrap(ph_x[k] - ph_u[k] - np.pi / 2))
+                theta[i, j] = np.degrees(phase_shift(ph_x[k], ph_u[k]))
     return CaptureMap(freqs_hz=F, amplitudes=A, locked=locked, theta_deg=theta,
                       mean_freq_hz=mean_f, f_q_hz=model.f_q_hz, A_f=model.A_f,
                       tau_d_s=model.tau_d_s)
@@ -144,8 +175,7 @@ def check_claims(cmap: CaptureMap) -> list:
     finite = bool(row0.any() and (~row0 & (F < cmap.f_q_hz)).any()
                   and (~row0 & (F > cmap.f_q_hz)).any())
     bounded = bool(outside.sum(axis=1).max() <= 2)  # a cell either side of eq. 16's edges
-    resid = cmap.theta_deg + 360 * F[None, :] * cmap.tau_d_s
-    resid = (resid + 180) % 360 - 180
+    resid = delay_corrected_phase_deg(cmap.theta_deg, F[None, :], cmap.tau_d_s)
     out = [{"claim": "A", "passed": finite and bounded,
             "detail": f"at A = {A[0]:.3g} the model locks over {width[0]:.3g} Hz and not on "
                       f"either side: {finite}; locked points outside eq. 16's hold-in range: "

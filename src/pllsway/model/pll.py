@@ -11,7 +11,7 @@ Signal flow, all at the sampling rate fs (T = 1/fs):
   trapezoid rule, x_p = cos(phase). Backward Euler and the trapezoid rule are both implicit,
   so x_d(k) depends on x_p(k): the scalar equation for the phase is solved at each sample
   by Newton steps from the explicit predictor, to an error below 1e-12 rad. The whole
-  model runs in one loop compiled with numba (`pllsway._pll_kernel`) on first use;
+  model runs in one loop compiled with numba (`pllsway.model._kernel`) on first use;
 * smoothed frequency x_F: omega through a 4th-order Butterworth low-pass at 0.1 Hz (second
   order sections), started in its quiet-standing steady state x_F = omega_q;
 * envelope detector: x_A = H_L{(pi/2)|u_d|} with the same low-pass, started at 0 (eq. 20);
@@ -30,17 +30,41 @@ import numpy as np
 
 from .._checks import as_signal, check_fs
 from ..errors import PllswayInputError
+from ..parameters import model_keys
 from ..signal.noise import ARNoise
 
 __all__ = ["PLLModel", "SimulationResult", "BatchResult", "simulate_batch", "smoothing_filter",
-           "SMOOTHING_CUTOFF_HZ"]
+           "amplitude_gain", "SMOOTHING_CUTOFF_HZ"]
 
 #: Cut-off of the low-pass H_L used for x_F and x_A, Hz (paper: "for example ... 0.1 Hz").
 SMOOTHING_CUTOFF_HZ = 0.1
 #: Order of the Butterworth low-pass H_L (paper: fourth order).
 SMOOTHING_ORDER = 4
 
-_MODEL_KEYS = ("tau_d_s", "f_q_hz", "A_q_mm", "phi_q_rad", "tau_f_s", "A_f", "g")
+
+
+def amplitude_gain(A_q_mm, g, x_A, dw):
+    """Amplitude gain G = A_q + g1 x_A + g2 dw + g3 x_A dw of eq. 23, mm.
+
+    Parameters
+    ----------
+    A_q_mm : float
+        QS oscillator amplitude, mm.
+    g : (float, float, float)
+        g1 (mm/mm), g2 (mm per rad/s), g3 (per rad/s).
+    x_A : float or array_like
+        Platform amplitude (the envelope detector's output), mm.
+    dw : float or array_like
+        Frequency offset omega - omega_q, rad/s.
+
+    Examples
+    --------
+    >>> round(float(amplitude_gain(0.5, (1.0, 2.0, 0.5), 2.0, 0.1)), 12)  # 0.5 + 2 + 0.2 + 0.1
+    2.8
+    """
+    g1, g2, g3 = g
+    x_A = np.asarray(x_A)
+    return A_q_mm + g1 * x_A + g2 * dw + g3 * x_A * dw
 
 
 @functools.lru_cache(maxsize=16)
@@ -160,7 +184,7 @@ class BatchResult:
 
 
 def _parameters(models, fs: float) -> np.ndarray:
-    """Per-case parameter rows in the kernel's order (`_pll_kernel.PARAMS`)."""
+    """Per-case parameter rows in the kernel's order (`pllsway.model._kernel.PARAMS`)."""
     rows = []
     for m in models:
         g = m.g if m.g is not None else (np.nan,) * 3  # undetermined g: NaN amplitude
@@ -280,9 +304,7 @@ class PLLModel:
         """Amplitude gain a = G(x_A, x_F) of eq. 23, mm (x_A mm, x_F rad/s)."""
         if self.g is None:
             return np.full(np.broadcast(x_A, x_F).shape, np.nan)
-        g1, g2, g3 = self.g
-        dw = np.asarray(x_F) - self.omega_q
-        return self.A_q_mm + g1 * np.asarray(x_A) + g2 * dw + g3 * np.asarray(x_A) * dw
+        return amplitude_gain(self.A_q_mm, self.g, x_A, np.asarray(x_F) - self.omega_q)
 
     def simulate(self, u, fs, *, noise: bool = False, seed=None) -> SimulationResult:
         """Drive the model with platform samples.
@@ -352,7 +374,7 @@ class PLLModel:
         if not isinstance(d, dict):
             raise PllswayInputError("model must be a JSON object", source=source)
         kwargs = {}
-        for key in _MODEL_KEYS:
+        for key in model_keys():
             if key not in d:
                 raise PllswayInputError("missing key", source=source, field=key)
             kwargs[key] = d[key]

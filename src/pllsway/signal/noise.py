@@ -24,7 +24,7 @@ from scipy.linalg import solve_toeplitz
 from .._checks import as_signal, check_positive
 from ..errors import PllswayInputError
 
-__all__ = ["ARNoise", "fit_ar", "yule_walker", "DEFAULT_MAX_AR_ORDER"]
+__all__ = ["ARNoise", "fit_ar", "yule_walker", "check_ar_order", "DEFAULT_MAX_AR_ORDER"]
 
 
 def _lfilter(*args, **kwargs):
@@ -164,6 +164,23 @@ def yule_walker(d, order: int) -> ARNoise:
     phi = solve_toeplitz(r[:-1], r[1:])  # d(k) = sum phi_i d(k-i) + v(k)
     sigma2 = float(r[0] - phi @ r[1:])
     return ARNoise(coeffs=tuple(float(-p) for p in phi), sigma2=max(sigma2, 0.0))
+
+
+def check_ar_order(order, name: str = "ar_order"):
+    """Return `order` if it is "aic" or a positive integer, else raise naming `name`.
+
+    Examples
+    --------
+    >>> check_ar_order("aic"), check_ar_order(4)
+    ('aic', 4)
+    """
+    if order == "aic":
+        return order
+    ok = isinstance(order, (int, np.integer)) and not isinstance(order, bool) and order >= 1
+    if not ok:
+        raise PllswayInputError(f"{name}={order!r} must be 'aic' or a positive integer",
+                                parameter=name)
+    return int(order)
 
 
 def fit_ar(d, order="aic", *, max_order: int = DEFAULT_MAX_AR_ORDER) -> ARNoise:

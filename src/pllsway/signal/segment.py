@@ -29,7 +29,7 @@ from .._checks import as_signal, check_fs
 from ..errors import PllswayInputError
 from .sinusoids import DEFAULT_PLATFORM_BAND_HZ, extract_sinusoid
 
-__all__ = ["Segmentation", "segment_recording", "DEFAULT_STILL_AMPLITUDE", "parse_segment"]
+__all__ = ["Segmentation", "segment_recording", "DEFAULT_STILL_AMPLITUDE"]
 
 #: Platform amplitude below which a platform counts as still (mm or deg).
 DEFAULT_STILL_AMPLITUDE = 0.05
@@ -132,16 +132,3 @@ def segment_recording(platform, fs, *, band=DEFAULT_PLATFORM_BAND_HZ,
     quiet_end = onset - 2 * half - int(round(fs))
     quiet = (0, quiet_end) if quiet_end >= min_quiet_s * fs else None
     return Segmentation(quiet, (start, stop), s.freq, plateau, onset / fs, offset / fs, "auto")
-
-
-def parse_segment(text: str):
-    """Parse the --segment option: "auto", "none" or "START:END" in seconds."""
-    if text in ("auto", "none"):
-        return text
-    try:
-        a, b = (float(x) for x in text.split(":"))
-    except ValueError:
-        raise PllswayInputError(f"--segment {text!r} must be auto, none or START:END (s)") from None
-    if not 0 <= a < b:
-        raise PllswayInputError(f"--segment {text!r}: need 0 <= START < END")
-    return (a, b)

@@ -37,11 +37,12 @@ from dataclasses import asdict, dataclass
 
 import numpy as np
 
-from .._phase import wrap
 from .._checks import as_signal, check_band, check_fs, check_positive
+from .._phase import wrap
 from ..errors import PllswayInputError
 
-__all__ = ["Sinusoid", "extract_sinusoid", "DEFAULT_COP_BAND_HZ", "DEFAULT_PLATFORM_BAND_HZ"]
+__all__ = ["Sinusoid", "extract_sinusoid", "DEFAULT_COP_BAND_HZ", "DEFAULT_PLATFORM_BAND_HZ",
+           "MIN_CYCLES", "lowest_resolvable_hz"]
 
 #: Default search band for CoP sway, Hz. CoP power is dominated by drift below 0.3 Hz
 #: (a whole-band search finds the drift, CONTRACT.md); the paper's stimuli lie in
@@ -53,6 +54,22 @@ DEFAULT_COP_BAND_HZ = (0.25, 1.2)
 #: Default search band for a platform channel, Hz: the platform signal is clean, so a wide
 #: band is safe (tilt protocols go down to 0.1 Hz).
 DEFAULT_PLATFORM_BAND_HZ = (0.05, 5.0)
+
+#: Fewest cycles of a frequency a record must hold for it to be searched or measured: the
+#: lags span one period, and a lag with little overlap would correlate perfectly by accident.
+MIN_CYCLES = 2
+
+
+def lowest_resolvable_hz(n: int, fs: float) -> float:
+    """Lowest frequency a record of `n` samples at `fs` (Hz) holds `MIN_CYCLES` cycles of, Hz.
+
+    Examples
+    --------
+    >>> lowest_resolvable_hz(12000, 100.0)
+    0.016666666666666666
+    """
+    return MIN_CYCLES * fs / n
+
 
 _REFINE_POINTS = 11  # candidate frequencies per refinement step (spacing shrinks 5x a step)
 
@@ -403,7 +420,7 @@ def extract_sinusoid(
         raise PllswayInputError("y is constant: there is no sinusoid to extract")
     y = y - y.mean()
     n = y.size
-    f_min = 2 * fs / n  # at least two cycles in the record
+    f_min = lowest_resolvable_hz(n, fs)
     ey_tail = np.concatenate([np.cumsum((y * y)[::-1])[::-1], [0.0]])
     if at is not None:
         f = check_positive(at, "at")

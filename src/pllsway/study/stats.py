@@ -1,10 +1,11 @@
-"""Cohort statistics: straight-line fits with r^2, and circular statistics of phases."""
+"""Cohort statistics: straight-line fits with r^2 (circular statistics of phases are in
+`pllsway._phase`)."""
 
 from __future__ import annotations
 
 import numpy as np
 
-__all__ = ["linear_fit", "circular_mean_deg", "circular_std_deg"]
+__all__ = ["linear_fit"]
 
 
 def linear_fit(x, y):
@@ -24,20 +25,3 @@ def linear_fit(x, y):
     ss_tot = float(np.sum((y - y.mean()) ** 2))
     r2 = 1 - float(np.sum(resid ** 2)) / ss_tot if ss_tot > 0 else float("nan")
     return float(slope), float(intercept), r2
-
-
-def circular_mean_deg(angles_deg) -> float:
-    """Mean direction of angles, deg, in (-180, 180]."""
-    a = np.radians(np.asarray(angles_deg, float))
-    a = a[np.isfinite(a)]
-    return float(np.degrees(np.angle(np.mean(np.exp(1j * a))))) if a.size else float("nan")
-
-
-def circular_std_deg(angles_deg) -> float:
-    """Circular standard deviation sqrt(-2 ln R), deg (R the mean resultant length)."""
-    a = np.radians(np.asarray(angles_deg, float))
-    a = a[np.isfinite(a)]
-    if not a.size:
-        return float("nan")
-    R = min(1.0, float(np.abs(np.mean(np.exp(1j * a)))))
-    return float(np.degrees(np.sqrt(max(0.0, -2 * np.log(R))))) if R > 0 else float("inf")

@@ -21,10 +21,10 @@ import numpy as np
 
 from .._checks import check_fs, check_positive
 from ..errors import PllswayInputError
-from ..fit.subject import SubjectData, TrialData
-from .design import psd_peaks
-from ..signal.noise import ARNoise
+from ..fit.data import SubjectData, TrialData
 from ..model.pll import PLLModel
+from ..signal.noise import ARNoise
+from ..signal.spectrum import psd_peaks
 
 __all__ = ["SubjectSpec", "TrialSpec", "design_noise", "synthesize_subject", "platform_signal"]
 

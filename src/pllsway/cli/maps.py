@@ -1,0 +1,65 @@
+"""Commands that draw: `pllsway capture-map` and `pllsway report`."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import click
+import numpy as np
+
+from ..errors import PllswayInputError
+from ..io.atomic import atomic_write_bytes
+from ..io.fit_files import read_model_json
+from ..io.outputs import prepare_output_dir, write_csv
+from ..model.capture import capture_map, check_claims, default_freq_range
+from .options import handle_errors, progress, use_file_backend
+
+__all__ = ["capture_cmd", "report_cmd"]
+
+
+@click.command("capture-map")
+@click.option("--model", "model_path", required=True, type=click.Path(path_type=Path),
+              help="model.json of a fitted subject.")
+@click.option("--out", "out", required=True, type=click.Path(path_type=Path),
+              help="Folder for capture_map.png, .svg and .csv.")
+@click.option("--freqs", nargs=3, type=float, default=None, metavar="LO HI N",
+              help="Frequency grid, Hz (default F_q +- 0.6 Hz, 41 points).")
+@click.option("--amplitudes", "amps", nargs=3, type=float, default=(0.1, 2.0, 12),
+              show_default=True, metavar="LO HI N", help="Amplitude grid.")
+@handle_errors
+def capture_cmd(model_path, out, freqs, amps):
+    """Map where a fitted model locks (frequency x amplitude) against eq. 16."""
+
+    use_file_backend()
+    from ..app import plotting
+
+    _, model = read_model_json(model_path)
+    f_lo, f_hi, f_n = freqs or (*default_freq_range(model.f_q_hz), 41)
+    if not (0 < f_lo < f_hi and f_n >= 2 and 0 < amps[0] < amps[1] and amps[2] >= 1):
+        raise PllswayInputError("--freqs and --amplitudes need 0 < LO < HI and N >= 2")
+    prepare_output_dir(out, force=True)
+    cmap = capture_map(model, np.linspace(f_lo, f_hi, int(f_n)),
+                       np.linspace(amps[0], amps[1], int(amps[2])),
+                       progress=lambda c: progress(c, "simulating", unit="block"))
+    write_csv(out / "capture_map.csv", cmap.rows(),
+              ("f_platform_hz", "A_platform", "locked", "theta_deg", "mean_freq_hz",
+               "hold_in"))
+    fig = plotting.plot_capture_map(cmap)
+    atomic_write_bytes(out / "capture_map.png", plotting.figure_bytes(fig, "png", dpi=120))
+    atomic_write_bytes(out / "capture_map.svg", plotting.figure_bytes(fig, "svg"))
+    for c in check_claims(cmap):
+        click.echo(f"claim {c['claim']}: {'pass' if c['passed'] else 'fail'} ({c['detail']})")
+    click.echo(f"wrote {out}/capture_map.png, .svg, .csv")
+
+@click.command("report")
+@click.argument("fit_dir", type=click.Path(path_type=Path))
+@click.option("--cohort", type=click.Path(path_type=Path), default=None,
+              help="The cohort folder (default: the one the fit recorded).")
+@handle_errors
+def report_cmd(fit_dir, cohort):
+    """Write FIT_DIR/report.html: Table I, the paper's figures, every subject."""
+    use_file_backend()
+    from ..app.report import build_report
+
+    path = build_report(fit_dir, cohort=cohort)
+    click.echo(f"wrote {path}")

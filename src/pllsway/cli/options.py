@@ -1,0 +1,219 @@
+"""What the commands share: exit codes, error handling, progress bars, option decorators.
+
+Library errors name the parameter they are about (``cop_band=...``); `cli_message` says it
+with the flag that sets it (``--cop-band ...``), from the one table `FLAGS`.
+"""
+
+from __future__ import annotations
+
+import functools
+import os
+import sys
+import traceback
+
+import click
+
+from ..app.importer import DEFAULT_NAME_HZ, ImportOptions
+from ..errors import PllswayInputError
+from ..fit.lock import DEFAULT_RHO_THRESHOLD
+from ..io.c3d import C3DOptions
+from ..io.delimited import DelimitedOptions
+from ..io.matlab import MatOptions
+from ..signal.noise import DEFAULT_MAX_AR_ORDER
+from ..signal.sinusoids import DEFAULT_COP_BAND_HZ
+
+#: Library parameters and the flags that set them.
+FLAGS = {
+    "cop_band": "--cop-band", "ar_order": "--ar-order", "lock_test": "--lock-test",
+    "lock_alpha": "--lock-alpha", "surrogates": "--lock-surrogates",
+    "replicates": "--replicates", "level": "--level", "ci_method": "--ci-method",
+    "method": "--method", "fixed": "--fix", "bounds": "--bound", "jobs": "--jobs",
+    "scheduler": "--scheduler", "fmt": "--format", "seed": "--seed",
+}
+
+
+def cli_message(exc: PllswayInputError) -> str:
+    """The error's message, with the parameter it names said as the flag that sets it."""
+    flag = FLAGS.get(exc.parameter) if exc.parameter else None
+    if flag is None or exc.source:
+        return str(exc)
+    prefix = f"{exc.parameter}="
+    if exc.problem.startswith(prefix):
+        return f"{flag} {exc.problem[len(prefix):]}"
+    return f"{flag}: {exc.problem}"
+
+
+EXIT_BAD_INPUT = 2
+EXIT_SOME_FAILED = 3
+EXIT_INTERNAL = 1
+
+
+def _fail(message: str, code: int):
+    click.echo(f"pllsway: error: {message}", err=True)
+    sys.exit(code)
+
+
+def handle_errors(func):
+    """Turn library errors into one clean line and the documented exit code."""
+
+    @functools.wraps(func)
+    def wrapper(*args, **kwargs):
+        try:
+            return func(*args, **kwargs)
+        except PllswayInputError as exc:
+            _fail(cli_message(exc), EXIT_BAD_INPUT)
+        except KeyboardInterrupt:
+            _fail("interrupted", 130)
+        except (click.exceptions.Exit, click.ClickException, SystemExit):
+            raise
+        except Exception as exc:  # noqa: BLE001 - the last line of defence
+            if os.environ.get("PLLSWAY_DEBUG"):
+                traceback.print_exc()
+            _fail(f"internal error: {type(exc).__name__}: {exc} "
+                  f"(set PLLSWAY_DEBUG=1 for the traceback)", EXIT_INTERNAL)
+
+    return wrapper
+
+
+def progress(items, desc, unit="subject"):
+    """A terminal progress bar over `items` (none when stderr is not a terminal)."""
+    try:
+        from tqdm import tqdm
+    except ImportError:  # pragma: no cover - tqdm is a dependency
+        return items
+    total = len(items) if hasattr(items, "__len__") else None
+    return tqdm(items, desc=desc, unit=unit, file=sys.stderr, disable=None, leave=False,
+                total=total)
+
+
+def use_file_backend() -> None:
+    """Draw with matplotlib's Agg backend: figures go to files, no display is needed."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+
+
+def key_values(items, flag, parse):
+    """``{KEY: parse(VALUE)}`` from repeated ``KEY=VALUE`` options of `flag`."""
+    out = {}
+    for item in items:
+        key, sep, value = item.partition("=")
+        if not sep:
+            raise PllswayInputError(f"{flag} {item!r} must be KEY=VALUE")
+        try:
+            out[key.strip()] = parse(value)
+        except ValueError:
+            raise PllswayInputError(f"{flag} {item!r}: {value!r} is not valid") from None
+    return out
+
+
+def parse_segment(text: str):
+    """Parse the --segment option: "auto", "none" or "START:END" in seconds."""
+    if text in ("auto", "none"):
+        return text
+    try:
+        a, b = (float(x) for x in text.split(":"))
+    except ValueError:
+        raise PllswayInputError(f"--segment {text!r} must be auto, none or START:END (s)") from None
+    if not 0 <= a < b:
+        raise PllswayInputError(f"--segment {text!r}: need 0 <= START < END")
+    return (a, b)
+
+
+band_option = click.option(
+    "--cop-band", nargs=2, type=float, default=DEFAULT_COP_BAND_HZ, show_default=True,
+    metavar="LO HI", help="CoP frequency search band, Hz (drift dominates below 0.3 Hz).")
+rho_option = click.option(
+    "--rho-threshold", type=float, default=DEFAULT_RHO_THRESHOLD, show_default=True,
+    help="Phase lock needs the CoP's rho_max above this (paper: 0.2).")
+ar_option = click.option(
+    "--ar-order", default="aic", show_default=True,
+    help=f"AR noise order, or 'aic' to choose it by Akaike's criterion (up to "
+         f"{DEFAULT_MAX_AR_ORDER}).")
+force_option = click.option("--force", is_flag=True,
+                            help="Write into an output folder that holds other files.")
+resume_option = click.option("--resume", is_flag=True,
+                             help="Fit only subjects whose outputs are missing, failed or "
+                                  "out of date (inputs, options or version changed).")
+gap_option = click.option("--max-gap", type=float, default=0.0, show_default=True,
+                          help="Interpolate runs of empty/NaN samples up to this many "
+                               "seconds (default: refuse them).")
+jobs_option = click.option("--jobs", type=int, default=None,
+                           help="Worker processes (default: every core; 1: in this process).")
+scheduler_option = click.option("--scheduler", default=None, metavar="ADDRESS",
+                                help="Run the subjects on a Dask cluster (tcp://host:port).")
+drop_option = click.option("--drop-bad-trials", is_flag=True,
+                           help="Leave out trial files that fail validation (recorded as a "
+                                "warning in model.json) instead of failing the subject.")
+
+
+def reader_options(func):
+    """Options shared by every command that reads lab files."""
+    opts = [
+        click.option("--format", "fmt", type=click.Choice(["auto", "c3d", "mat", "csv"]),
+                     default="auto", show_default=True, help="File format (auto: detect)."),
+        click.option("--sep", default=None, help="Delimited: separator (default: detect; "
+                     "'\\t' for tab, 'whitespace')."),
+        click.option("--skiprows", type=int, default=0, show_default=True,
+                     help="Delimited: lines before the header."),
+        click.option("--encoding", default="utf-8", show_default=True,
+                     help="Delimited: text encoding (latin-1 for many lab exports)."),
+        click.option("--time-col", default=None, help="Delimited: time column (name or "
+                     "0-based index)."),
+        click.option("--platform-col", default=None,
+                     help="Delimited: platform column; none for quiet standing."),
+        click.option("--cop-col", default=None, help="Delimited: AP CoP column."),
+        click.option("--time-unit", type=click.Choice(["s", "ms"]), default=None,
+                     help="Delimited: time unit (default: from the header)."),
+        click.option("--cop-unit", type=click.Choice(["mm", "cm", "m"]), default=None,
+                     help="CoP unit (default: from the header; MAT: mm)."),
+        click.option("--platform-unit", type=click.Choice(["mm", "cm", "m", "deg"]),
+                     default=None, help="Platform unit; deg for a tilting platform."),
+        click.option("--fs", type=float, default=None,
+                     help="Sampling rate, Hz, when the file has no time column or fs."),
+        click.option("--quiet-var", default="Q", show_default=True, help="MAT: quiet CoP."),
+        click.option("--platform-var", default="U", show_default=True,
+                     help="MAT: platform, samples x trials."),
+        click.option("--cop-var", default="Y", show_default=True,
+                     help="MAT: CoP, samples x trials."),
+        click.option("--fs-var", default="fs", show_default=True, help="MAT: sampling rate."),
+        click.option("--plate", type=int, default=None, help="C3D: force plate (1-based)."),
+        click.option("--ap-axis", type=click.Choice(["x", "-x", "y", "-y"]), default=None,
+                     help="C3D: the plate axis that points anterior."),
+        click.option("--min-force", type=float, default=20.0, show_default=True,
+                     help="C3D: vertical force (N) below which CoP is undefined."),
+        click.option("--fs-out", type=float, default=100.0, show_default=True,
+                     help="C3D: analysis rate, Hz (anti-aliased resampling)."),
+        click.option("--platform-channel", default=None, help="C3D: analog channel label."),
+        click.option("--platform-marker", default=None, help="C3D: LABEL:AXIS of a marker."),
+    ]
+    for opt in reversed(opts):
+        func = opt(func)
+    return func
+
+
+def build_import_options(kw, *, segment="auto", name_hz=DEFAULT_NAME_HZ, name_hz_scale=1.0,
+                         max_gap=0.0, condition=None) -> ImportOptions:
+    """ImportOptions from the shared reader options."""
+    sep = kw["sep"]
+    if sep == "\\t":
+        sep = "\t"
+    return ImportOptions(
+        fmt=kw["fmt"], segment=parse_segment(segment), name_hz=name_hz or None,
+        name_hz_scale=name_hz_scale,
+        max_gap_s=max_gap, condition=condition,
+        delimited=DelimitedOptions(
+            sep=sep, skiprows=kw["skiprows"], encoding=kw["encoding"], time_col=kw["time_col"],
+            platform_col=kw["platform_col"], cop_col=kw["cop_col"], time_unit=kw["time_unit"],
+            cop_unit=kw["cop_unit"], platform_unit=kw["platform_unit"], fs=kw["fs"]),
+        mat=MatOptions(quiet_var=kw["quiet_var"], platform_var=kw["platform_var"],
+                       cop_var=kw["cop_var"], fs_var=kw["fs_var"],
+                       cop_unit=kw["cop_unit"] or "mm",
+                       platform_unit=kw["platform_unit"] or "mm", fs=kw["fs"]),
+        c3d=C3DOptions(plate=kw["plate"], ap_axis=kw["ap_axis"], min_force_n=kw["min_force"],
+                       fs_out=kw["fs_out"], platform_channel=kw["platform_channel"],
+                       platform_marker=kw["platform_marker"],
+                       platform_unit=kw["platform_unit"]),
+    )
+
+

@@ -1,0 +1,114 @@
+"""The one list of the quantities a fit reports: the model's parameters and Table I's measures.
+
+Every place that names these quantities derives from `PARAMETERS`: the fields of model.json,
+the columns of table.csv and of the printed Table I, which get bootstrap intervals, and the
+report's labels. Adding a quantity is one entry here (its home in the model or the
+evaluation aside).
+
+Examples
+--------
+>>> [p.key for p in PARAMETERS if p.in_table]
+['tau_d_s', 'f_q_hz', 'A_q_mm', 'tau_f_s', 'A_f', 'lock_pct', 'E_theta_deg', 'E_a_mm']
+>>> parameter("A_f").unit
+'rad/s per mm'
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+__all__ = ["Parameter", "PARAMETERS", "parameter", "model_keys", "table_keys",
+           "interval_keys", "table_interval_keys"]
+
+
+@dataclass(frozen=True)
+class Parameter:
+    """One reported quantity.
+
+    Attributes
+    ----------
+    key : str
+        Name in the API, model.json key and table.csv column (its unit as a suffix).
+    symbol : str
+        The paper's symbol.
+    unit : str
+        Unit ("mm" reads "deg" for a tilting platform where `per_platform_unit`).
+    description : str
+        What it is, in a few words.
+    header : str
+        Column header of the printed Table I ("" when not in the table).
+    fmt : str
+        Format of its value in the printed Table I.
+    kind : {"model", "evaluation"}
+        A parameter of `PLLModel`, or a measure of the fit (Table I's lock %, eq. 27-28).
+    in_table : bool
+        A column of Table I (table.csv).
+    interval : bool
+        The bootstrap gives it an interval (model.json's ``ci``).
+    table_interval : bool
+        Its interval is a pair of table.csv columns ``KEY_lo``, ``KEY_hi``.
+    """
+
+    key: str
+    symbol: str
+    unit: str
+    description: str
+    header: str = ""
+    fmt: str = "{:.3g}"
+    kind: str = "model"
+    in_table: bool = True
+    interval: bool = True
+    table_interval: bool = True
+
+
+#: Model parameters (eq. 1-4, 17-26) in model.json's order, then Table I's measures.
+PARAMETERS = (
+    Parameter("tau_d_s", "tau_d", "s", "propagation delay", "tau_d s", "{:.2f}"),
+    Parameter("f_q_hz", "F_q", "Hz", "QS oscillator frequency", "F_q Hz", "{:.2f}"),
+    Parameter("A_q_mm", "A_q", "mm", "QS oscillator amplitude", "A_q mm", "{:.1f}"),
+    Parameter("phi_q_rad", "phi_q", "rad", "QS oscillator phase", in_table=False,
+              interval=False, table_interval=False),
+    # tau_f follows from the stimulus design (eq. 17): its interval has no width worth a column
+    Parameter("tau_f_s", "T_f", "s", "loop-filter time constant", "T_f s", "{:.2f}",
+              table_interval=False),
+    Parameter("A_f", "A_f", "rad/s per mm", "loop-filter gain", "A_f", "{:.1f}"),
+    Parameter("g", "g", "mm/mm, mm per rad/s, per rad/s", "amplitude gains of eq. 23",
+              in_table=False, interval=False, table_interval=False),
+    Parameter("lock_pct", "Lock", "%", "trials phase locked", "Lock %", "{:.0f}",
+              kind="evaluation", interval=False, table_interval=False),
+    Parameter("E_theta_deg", "E_theta", "deg", "mean phase error (eq. 27)", "E_theta deg",
+              "{:.1f}", kind="evaluation"),
+    Parameter("E_a_mm", "E_a", "mm", "mean amplitude error (eq. 28)", "E_a mm", "{:.1f}",
+              kind="evaluation"),
+)
+
+_BY_KEY = {p.key: p for p in PARAMETERS}
+
+
+def parameter(key: str) -> Parameter:
+    """The entry of `key` (KeyError naming the known keys when there is none)."""
+    try:
+        return _BY_KEY[key]
+    except KeyError:
+        raise KeyError(f"{key!r} is not a pllsway parameter; known: {', '.join(_BY_KEY)}") \
+            from None
+
+
+def model_keys() -> tuple:
+    """Keys of the `PLLModel` parameters, in model.json's order."""
+    return tuple(p.key for p in PARAMETERS if p.kind == "model")
+
+
+def table_keys() -> tuple:
+    """Table I's value columns (table.csv after ``subject``)."""
+    return tuple(p.key for p in PARAMETERS if p.in_table)
+
+
+def interval_keys() -> tuple:
+    """Quantities the bootstrap gives an interval, in model.json's ``ci`` order."""
+    return tuple(p.key for p in PARAMETERS if p.interval)
+
+
+def table_interval_keys() -> tuple:
+    """Quantities whose interval table.csv shows as ``KEY_lo``, ``KEY_hi``."""
+    return tuple(p.key for p in PARAMETERS if p.table_interval)
