@@ -1,26 +1,44 @@
-"""The package's layers (docs/architecture.md), checked from one table.
+"""The package's layers, checked from the one table of docs/architecture.md.
 
 Each layer may import the layers below it and the shared bottom modules, never one above;
-no module imports another module's private name; the numerical core imports no edge library.
-Static checks read the source with `ast` (no imports, so they take well under a second); one
-subprocess checks what ``import pllsway`` loads.
+no module imports another module's private name; the numerical core imports no edge library;
+the table lists exactly the modules there are. Static checks read the source with `ast` (no
+imports, so they take well under a second); one subprocess checks what ``import pllsway``
+loads.
 """
 
 import ast
+import re
 import subprocess
 import sys
 from pathlib import Path
 
 import pytest
 
-SRC = Path(__file__).resolve().parents[1] / "src" / "pllsway"
+ROOT = Path(__file__).resolve().parents[1]
+SRC = ROOT / "src" / "pllsway"
+DOC = ROOT / "docs" / "architecture.md"
 
-#: The layers, lowest first: each may import those before it. The bottom modules
-#: (errors, checks, phase arithmetic, the parameter list, the version) are below them all.
-LAYERS = ("signal", "model", "fit", "study", "io", "app", "cli")
-BOTTOM = ("errors", "_checks", "_phase", "parameters", "_version")
-#: Libraries the numerical core (signal, model, fit, study) must not import.
-CORE = LAYERS[:4]
+
+def _layer_table():
+    """{layer name: [modules]} in layer order, from the table under '## Layers'."""
+    text = DOC.read_text(encoding="utf-8").split("## Layers", 1)[1].split("\n## ", 1)[0]
+    layers = {}
+    for line in text.splitlines():
+        cells = [c.strip() for c in line.strip().strip("|").split("|")]
+        if len(cells) >= 3 and cells[0].isdigit():
+            assert int(cells[0]) == len(layers), f"layer numbers out of order: {line}"
+            layers[cells[1].strip("`")] = re.findall(r"`(\w+)`", cells[2])
+    return layers
+
+
+TABLE = _layer_table()
+#: The layers, lowest first (each may import those before it); the bottom row's modules
+#: lie directly in the package and are below every layer.
+LAYERS = tuple(name for name in TABLE if name != "bottom")
+BOTTOM = tuple(TABLE["bottom"])
+#: Libraries the numerical core (bottom to study) must not import.
+CORE = LAYERS[: LAYERS.index("study") + 1]
 EDGE_LIBRARIES = ("matplotlib", "click", "pandas", "tqdm", "ezc3d", "h5py", "distributed",
                   "threadpoolctl")
 
@@ -66,10 +84,13 @@ def _layer(module: str):
 MODULES = list(_modules())
 
 
-def test_the_table_covers_every_module():
-    unknown = [name for _, name, _ in MODULES if name not in ("__init__", "__main__")
-               and _layer(name) is None]
-    assert unknown == []
+def test_the_table_lists_exactly_the_modules():
+    listed = {f"{layer}.{m}" if layer != "bottom" else m
+              for layer, mods in TABLE.items() for m in mods}
+    there = {name for _, name, _ in MODULES
+             if name.split(".")[-1] not in ("__init__", "__main__")}
+    assert there - listed == set(), "modules the table of docs/architecture.md does not list"
+    assert listed - there == set(), "modules docs/architecture.md lists that do not exist"
 
 
 @pytest.mark.parametrize("path,name,package", MODULES, ids=[m[1] for m in MODULES])
@@ -80,7 +101,7 @@ def test_layers_import_only_downwards(path, name, package):
     for mod, _ in _imports(path, package):
         if mod.startswith("!"):
             lib = mod[1:].split(".")[0]
-            if own is not None and 0 <= own < len(CORE):
+            if own is not None and own < len(CORE):
                 assert lib not in EDGE_LIBRARIES, f"{name} imports {lib}"
             continue
         theirs = _layer(mod)

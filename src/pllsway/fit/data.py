@@ -14,7 +14,7 @@ from ..errors import PllswayInputError
 
 __all__ = ["TrialData", "SubjectData", "PLATFORM_UNITS"]
 
-#: Platform units: translation in mm, tilt in deg (CONTRACT.md).
+#: Platform units: translation in mm, tilt in deg (docs/conventions.md).
 PLATFORM_UNITS = ("mm", "deg")
 
 

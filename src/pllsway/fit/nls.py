@@ -257,10 +257,8 @@ def identify_nls(trials, quiet=None, fs=None, *, options: NLSOptions | None = No
     platforms : list of ndarray, optional
         The trials' platform signals (same order as `trials`), needed by
         ``options.refine``.
-    ar_order : int or "aic", optional
-        AR order of the noise model, or AIC selection up to `max_ar_order`.
-    max_ar_order : int, optional
-        Bound of the AIC search.
+    ar_order, max_ar_order : optional
+        Order of the AR noise model, as in `pllsway.fit.paper.identify_paper`.
 
     Returns
     -------

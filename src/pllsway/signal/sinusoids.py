@@ -7,8 +7,8 @@ first on the DFT grid df = fs/N inside a search band, then by step-wise refineme
 the best grid point until the grid spacing is below ``precision``. The phase comes from the
 lag J of the peak, phi = -w J (eq. 8), the amplitude from least squares (eq. 9).
 
-Conventions (CONTRACT.md)
--------------------------
+Conventions (docs/conventions.md)
+---------------------------------
 * The mean is removed first; the component is ``A cos(2 pi f k / fs + phi)`` with k = 0 at
   the first sample and ``A >= 0``.
 * Lags: by default only ``0 <= j < ceil(fs / f)`` (one period). The correlation with a
@@ -45,10 +45,11 @@ __all__ = ["Sinusoid", "extract_sinusoid", "DEFAULT_COP_BAND_HZ", "DEFAULT_PLATF
            "MIN_CYCLES", "lowest_resolvable_hz"]
 
 #: Default search band for CoP sway, Hz. CoP power is dominated by drift below 0.3 Hz
-#: (a whole-band search finds the drift, CONTRACT.md); the paper's stimuli lie in
-#: 0.3-1.1 Hz. The band leaves a small margin on both sides of that range, and stops at
-#: 1.2 Hz so that the third harmonic of a distorted response at 0.4 Hz or above (large
-#: loop gain, FINDINGS.md) is not taken for the entrained component.
+#: (a whole-band search finds the drift instead of the entrained component); the paper's
+#: stimuli lie in 0.3-1.1 Hz. The band leaves a small margin on both sides of that range,
+#: and stops at 1.2 Hz so that the third harmonic of a distorted response at 0.4 Hz or above (large
+#: loop gain: the 2 omega ripple of the multiplier distorts the model's CoP) is not taken for
+#: the entrained component.
 DEFAULT_COP_BAND_HZ = (0.25, 1.2)
 
 #: Default search band for a platform channel, Hz: the platform signal is clean, so a wide
