@@ -196,6 +196,9 @@ def fit_cohort(cohort, out, options: FitOptions, *, force=False, resume=False,
         the same files, byte for byte, however the work is spread.
     """
     cohort, out = Path(cohort), Path(out)
+    jobs = default_jobs() if jobs is None else int(jobs)
+    if jobs < 1:
+        raise PllswayInputError(f"jobs={jobs} must be >= 1", parameter="jobs")
     subjects = read_cohort(cohort)
     created = not out.exists()
     prepare_output_dir(out, force=force or resume)
@@ -203,9 +206,6 @@ def fit_cohort(cohort, out, options: FitOptions, *, force=False, resume=False,
     started = datetime.now(timezone.utc).isoformat(timespec="seconds")
     # the marker first: an interrupted run leaves a folder that pllsway may write again
     write_run_marker(out, command, cohort=str(cohort), started_utc=started, status="running")
-    jobs = default_jobs() if jobs is None else int(jobs)
-    if jobs < 1:
-        raise PllswayInputError(f"jobs={jobs} must be >= 1", parameter="jobs")
     tasks = [_Task(str(f), str(out), options, resume, float(max_gap_s), bool(drop_bad_trials))
              for f in subjects]
     run = CohortRun()

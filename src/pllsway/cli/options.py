@@ -37,9 +37,9 @@ def cli_message(exc: PllswayInputError) -> str:
     flag = FLAGS.get(exc.parameter) if exc.parameter else None
     if flag is None or exc.source:
         return str(exc)
-    prefix = f"{exc.parameter}="
-    if exc.problem.startswith(prefix):
-        return f"{flag} {exc.problem[len(prefix):]}"
+    for prefix in (f"{exc.parameter}=", f"{exc.parameter} "):
+        if exc.problem.startswith(prefix):
+            return f"{flag} {exc.problem[len(prefix):]}"
     return f"{flag}: {exc.problem}"
 
 

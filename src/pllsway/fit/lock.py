@@ -145,16 +145,11 @@ def lock_pvalue(cop, fs, f_hz, noise: ARNoise, *, n_surrogates: int | None = Non
         return _gaussian_exceedance(observed * n / 2, _null_covariance(n, fs, f_hz, noise))
     if n_surrogates < 1:
         raise PllswayInputError(f"{n_surrogates=} must be >= 1")
-    from scipy.signal import lfilter  # scipy.signal is slow to import: only when used
-
     rng = rng if isinstance(rng, np.random.Generator) else np.random.default_rng(rng)
-    burn = max(2000, 20 * noise.order)
-    den = np.r_[1.0, noise.coeffs]
     exceed, done = 0, 0
     while done < n_surrogates:
         m = min(block, n_surrogates - done)
-        v = rng.normal(0.0, np.sqrt(noise.sigma2), size=(m, n + burn))
-        d = lfilter([1.0], den, v, axis=-1)[:, burn:]
+        d = noise.synthesize(n, rng, count=m)
         exceed += int(np.sum(amplitude_at(d, fs, f_hz) >= observed))
         done += m
     return (1 + exceed) / (1 + n_surrogates)

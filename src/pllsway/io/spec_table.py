@@ -21,15 +21,18 @@ import pandas as pd
 
 from ..errors import PllswayInputError
 from ..model.pll import PLLModel
+from ..parameters import model_keys
 from ..study.synth import SubjectSpec, TrialSpec
 from .outputs import check_subject_id
 
 __all__ = ["read_spec_table", "demo_spec_path", "SPEC_COLUMNS"]
 
-SPEC_COLUMNS = ("subject", "label", "tau_d_s", "f_q_hz", "A_q_mm", "phi_q_rad", "tau_f_s",
-                "A_f", "g1", "g2", "g3", "noise_sd_mm", "noise_peaks_hz",
-                "noise_peak_radius", "trials")
-_NUMERIC = SPEC_COLUMNS[2:12] + ("noise_drift_pole",)
+#: The model's parameters as table columns (`pllsway.parameters`), g as g1, g2, g3.
+_MODEL_COLUMNS = tuple(c for k in model_keys() for c in (("g1", "g2", "g3") if k == "g"
+                                                           else (k,)))
+SPEC_COLUMNS = (("subject", "label") + _MODEL_COLUMNS
+                + ("noise_sd_mm", "noise_peaks_hz", "noise_peak_radius", "trials"))
+_NUMERIC = _MODEL_COLUMNS + ("noise_sd_mm", "noise_drift_pole")
 
 
 def demo_spec_path() -> Path:
@@ -75,9 +78,7 @@ def read_spec_table(path) -> list[SubjectSpec]:
             raise PllswayInputError(f"row {i}: non-numeric value {r[bad]!r}", source=path,
                                     field=bad) from None
         try:
-            model = PLLModel(tau_d_s=num["tau_d_s"], f_q_hz=num["f_q_hz"],
-                             A_q_mm=num["A_q_mm"], phi_q_rad=num["phi_q_rad"],
-                             tau_f_s=num["tau_f_s"], A_f=num["A_f"],
+            model = PLLModel(**{k: num[k] for k in model_keys() if k != "g"},
                              g=(num["g1"], num["g2"], num["g3"]))
         except PllswayInputError as exc:
             raise PllswayInputError(f"row {i}: {exc.problem}", source=path,

@@ -98,7 +98,8 @@ class ARNoise:
         tail, _ = _lfilter([1.0], den, np.zeros(nlags - p - 1), zi=zi)
         return np.r_[r0, tail]
 
-    def synthesize(self, n: int, rng: np.random.Generator) -> np.ndarray:
+    def synthesize(self, n: int, rng: np.random.Generator, *, count: int | None = None
+                   ) -> np.ndarray:
         """Draw n samples of stationary AR noise from the seeded generator `rng`.
 
         Parameters
@@ -107,12 +108,16 @@ class ARNoise:
             Number of samples.
         rng : numpy.random.Generator
             Source of the white noise (seed it for reproducible output).
+        count : int, optional
+            Draw `count` independent records at once, shape (count, n) (default: one
+            record, shape (n,)).
         """
         if not isinstance(rng, np.random.Generator):
             raise PllswayInputError(f"rng={rng!r} must be a numpy.random.Generator")
         burn = max(_BURN_IN, 20 * self.order)
-        v = rng.normal(0.0, np.sqrt(self.sigma2), size=int(n) + burn)
-        return _lfilter([1.0], np.r_[1.0, self.coeffs], v)[burn:]
+        size = int(n) + burn if count is None else (int(count), int(n) + burn)
+        v = rng.normal(0.0, np.sqrt(self.sigma2), size=size)
+        return _lfilter([1.0], np.r_[1.0, self.coeffs], v, axis=-1)[..., burn:]
 
     def to_dict(self) -> dict:
         """``{"ar_coeffs": [...], "ar_sigma2": ...}`` as plain floats."""
