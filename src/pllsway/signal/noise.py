@@ -120,8 +120,9 @@ class ARNoise:
         return _lfilter([1.0], np.r_[1.0, self.coeffs], v, axis=-1)[..., burn:]
 
     def to_dict(self) -> dict:
-        """``{"ar_coeffs": [...], "ar_sigma2": ...}`` as plain floats."""
-        return {"ar_coeffs": [float(a) for a in self.coeffs], "ar_sigma2": float(self.sigma2)}
+        """model.json's noise keys, ``{"ar_coeffs": [...], "ar_sigma2_mm2": ...}``, plain floats."""
+        return {"ar_coeffs": [float(a) for a in self.coeffs],
+                "ar_sigma2_mm2": float(self.sigma2)}
 
 
 def _autocorrelation(d: np.ndarray, maxlag: int) -> np.ndarray:
