@@ -3,8 +3,9 @@
 Every file pllsway writes goes through here, atomically (temporary name, then rename).
 JSON has a fixed key order, two-space indentation and no NaN (undetermined values are
 ``null``); CSV cells use a fixed float format, ``true``/``false`` for booleans and an empty
-cell for an undetermined value, so the same inputs give byte-identical files. Text cells that a spreadsheet would run as a
-formula (starting with = + - @) are prefixed with a single quote.
+cell for an undetermined value, so the same inputs give byte-identical files. Text cells
+that a spreadsheet would run as a formula (starting with = + - @) are prefixed with a
+single quote.
 """
 
 from __future__ import annotations
