@@ -32,7 +32,7 @@ from .._phase import wrap
 from ..errors import PllswayInputError
 from ..model.analytic import normalized_frequency
 from ..signal.noise import DEFAULT_MAX_AR_ORDER
-from .paper import Identification, gain_coefficients
+from .paper import Identification, gain_coefficients, undetermined
 from .quiet import oscillator_near, qs_oscillator, residual_noise
 from .refine import refine_by_simulation
 
@@ -269,8 +269,7 @@ def identify_nls(trials, quiet=None, fs=None, *, options: NLSOptions | None = No
     warnings: list[str] = []
     details: dict = {"nls": options.to_dict()}
     locked = [t for t in trials if t.locked]
-    empty = dict(tau_d_s=None, f_q_hz=None, A_q_mm=None, phi_q_rad=None, tau_f_s=None,
-                 A_f=None, g=None, noise=None)
+    empty = undetermined()
     f = np.array([t.f_platform_hz for t in locked])
     w = 2 * np.pi * f
     theta = np.array([t.theta_ls_rad if np.isfinite(t.theta_ls_rad) else t.theta_rad

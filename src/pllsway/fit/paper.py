@@ -27,11 +27,13 @@ import numpy as np
 
 from ..errors import PllswayInputError
 from ..model.pll import PLLModel, amplitude_gain
+from ..parameters import model_keys
 from ..signal.noise import DEFAULT_MAX_AR_ORDER, ARNoise
 from .measure import TrialMeasurement
 from .quiet import qs_oscillator, residual_noise
 
-__all__ = ["Identification", "identify_paper", "PaperOptions", "gain_coefficients"]
+__all__ = ["Identification", "identify_paper", "PaperOptions", "gain_coefficients",
+           "undetermined"]
 
 
 @dataclass(frozen=True)
@@ -108,6 +110,11 @@ class Identification:
             ar_coeffs=noise.coeffs if noise else (),
             ar_sigma2_mm2=noise.sigma2 if noise else 0.0,
         )
+
+
+def undetermined() -> dict:
+    """Every parameter of an `Identification` (`pllsway.parameters`) and the noise, as None."""
+    return {**dict.fromkeys(model_keys()), "noise": None}
 
 
 def _delay(theta, w):
@@ -236,8 +243,7 @@ def identify_paper(trials: list[TrialMeasurement], quiet=None, fs=None, *,
     details: dict = {"theta_m_rad": float(options.theta_m_rad),
                      "min_amplitude_mm": float(options.min_amplitude_mm)}
     locked = [t for t in trials if t.locked]
-    out = dict(tau_d_s=None, f_q_hz=None, A_q_mm=None, phi_q_rad=None, tau_f_s=None,
-               A_f=None, g=None, noise=None)
+    out = undetermined()
     if quiet is not None and fs is None:
         raise PllswayInputError("fs is required with a quiet-standing record")
     if not locked:
