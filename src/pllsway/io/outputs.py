@@ -59,6 +59,8 @@ def write_json(path, obj) -> None:
 
 
 def _cell(v, float_format: str) -> str:
+    if type(v) is float:  # the common case first: signals and tables are mostly floats
+        return float_format.format(v) if math.isfinite(v) else ""
     if v is None:
         return ""
     if isinstance(v, bool):
@@ -84,10 +86,16 @@ def csv_text(rows, columns, *, float_format: str = TABLE_FLOAT_FORMAT) -> str:
 
 
 def array_csv_text(columns: dict, *, float_format: str = TABLE_FLOAT_FORMAT) -> str:
-    """CSV text of equal-length numeric arrays, one column each (`csv_text` of their rows)."""
+    """CSV text of equal-length numeric arrays, one column each, cells as in `csv_text`.
+
+    Numbers never need CSV quoting, so the lines are joined directly (a cohort's signals are
+    millions of cells).
+    """
     names = list(columns)
     arr = np.column_stack([np.asarray(columns[c], float) for c in names])
-    return csv_text(arr.tolist(), names, float_format=float_format)
+    lines = [csv_text([], names).rstrip("\n")]
+    lines += [",".join([_cell(v, float_format) for v in row]) for row in arr.tolist()]
+    return "\n".join(lines) + "\n"
 
 
 def write_csv(path, rows, columns) -> None:
