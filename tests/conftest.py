@@ -1,10 +1,17 @@
-"""Shared fixtures."""
+"""Shared fixtures and helpers."""
+
+from pathlib import Path
 
 import numpy as np
 import pytest
 from click.testing import CliRunner
 
 from pllsway.cli import main
+
+#: Public lab recordings (C3D force plates, Santos & Duarte quiet standing, tilt recordings),
+#: kept outside the repository in ../shared/data; the tests that read them skip without it.
+DATA = Path(__file__).resolve().parents[1].parent / "shared" / "data"
+needs_data = pytest.mark.skipif(not DATA.is_dir(), reason="../shared/data is not present")
 
 
 @pytest.fixture

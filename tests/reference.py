@@ -1,4 +1,4 @@
-"""Reference implementations written plainly from the paper and CONTRACT.md, for the tests."""
+"""Reference implementations written plainly from the paper and docs/conventions.md."""
 
 from __future__ import annotations
 
@@ -10,7 +10,7 @@ FS = 100.0
 def literal_rho(y, f, fs, lags="period", normalization="overlap"):
     """Literal eq. 6 for one candidate frequency: np.correlate over the lags.
 
-    Returns (rho_max, J). Written plainly from CONTRACT.md, independent of the package.
+    Returns (rho_max, J). Written plainly from docs/conventions.md, independent of the package.
     """
     y = np.asarray(y, float) - np.mean(y)
     n = y.size

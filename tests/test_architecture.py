@@ -47,8 +47,7 @@ def _modules():
     for path in sorted(SRC.rglob("*.py")):
         rel = path.relative_to(SRC).with_suffix("")
         parts = list(rel.parts)
-        package = parts[:-1] if parts[-1] != "__init__" else parts[:-1]
-        yield path, ".".join(parts), package
+        yield path, ".".join(parts), parts[:-1]  # the package a relative import starts from
 
 
 def _imports(path: Path, package: list):

@@ -45,8 +45,9 @@ class TrialMeasurement:
         Sampling rate, Hz.
     n : int
         Samples in the trial.
-    f_platform_hz, A_platform_mm, phi_platform_rad : float
-        Platform sinusoid: frequency (Hz), amplitude (mm), phase (rad).
+    f_platform_hz, A_platform, phi_platform_rad : float
+        Platform sinusoid: frequency (Hz), amplitude (mm, or deg for a tilting platform:
+        trials.csv calls it ``A_platform_mm`` or ``A_platform_deg``), phase (rad).
     rho_platform : float
         Platform's rho_max (about 0.99 with a start-up transient).
     f_cop_hz, rho_max : float
@@ -70,7 +71,7 @@ class TrialMeasurement:
     fs: float
     n: int
     f_platform_hz: float
-    A_platform_mm: float
+    A_platform: float
     phi_platform_rad: float
     rho_platform: float
     f_cop_hz: float
@@ -142,7 +143,7 @@ def measure_trial(platform, cop, fs, *, name: str = "", cop_band=DEFAULT_COP_BAN
     locked = lock.is_locked(plat.freq, search.freq, search.rho, fs, cop.size)
     return TrialMeasurement(
         name=name, fs=fs, n=int(cop.size), f_platform_hz=plat.freq,
-        A_platform_mm=plat.amplitude, phi_platform_rad=plat.phase, rho_platform=plat.rho,
+        A_platform=plat.amplitude, phi_platform_rad=plat.phase, rho_platform=plat.rho,
         f_cop_hz=search.freq, rho_max=search.rho, locked=locked, psi_cop_rad=at.phase,
         B_mm=at.amplitude, theta_rad=phase_shift(at.phase, plat.phase),
         theta_ls_rad=phase_shift(phasor_phase(cop, fs, plat.freq),

@@ -224,7 +224,7 @@ def _amplitudes(locked, quiet, fs, f_q, noise_order, warnings, details):
         # a residual that keeps what an error in F_q misses makes the bootstrap over-cover
         out["noise"] = residual_noise(q, oscillator_near(q, fs, f_q), **noise_order)
     if len(locked) >= 4:
-        A = np.array([t.A_platform_mm for t in locked])
+        A = np.array([t.A_platform for t in locked])
         dw = np.array([t.omega for t in locked]) - w_q
         D = np.column_stack([np.ones_like(A), A, dw, A * dw])
         coef, *_ = np.linalg.lstsq(D, np.array([t.B_mm for t in locked]), rcond=None)
@@ -274,7 +274,7 @@ def identify_nls(trials, quiet=None, fs=None, *, options: NLSOptions | None = No
     w = 2 * np.pi * f
     theta = np.array([t.theta_ls_rad if np.isfinite(t.theta_ls_rad) else t.theta_rad
                       for t in locked])
-    A = np.array([t.A_platform_mm for t in locked])
+    A = np.array([t.A_platform for t in locked])
     problem = _Problem(theta, f, A, options)
     n_free = len(problem.free)
     if len(locked) < max(n_free, 1):

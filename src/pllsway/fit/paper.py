@@ -164,7 +164,7 @@ def gain_coefficients(locked, A_q, w_q, warnings):
     -------
     tuple of 3 float or None
     """
-    A = np.array([t.A_platform_mm for t in locked])
+    A = np.array([t.A_platform for t in locked])
     dw = np.array([t.omega for t in locked]) - w_q
     D = np.column_stack([A, dw, A * dw])
     b = np.array([t.B_mm for t in locked]) - A_q
@@ -180,7 +180,7 @@ def gain_coefficients(locked, A_q, w_q, warnings):
 
 def _check_gain_domain(g, A_q, w_q, trials, warnings):
     """Warn when G (eq. 23) is negative at a corner of the trials' (A, omega) box."""
-    A = np.array([t.A_platform_mm for t in trials])
+    A = np.array([t.A_platform for t in trials])
     w = np.array([t.omega for t in trials])
     corners = [(a, x) for a in (A.min(), A.max()) for x in (w.min(), w.max())]
     vals = [float(amplitude_gain(A_q, g, a, x - w_q)) for a, x in corners]
@@ -198,7 +198,7 @@ def _ripple_check(locked, tau_f, A_f, warnings, details):
     worst = 0.0
     for t in locked:
         two_w = 2 * t.omega
-        worst = max(worst, (t.A_platform_mm * A_f / 2) / abs(1 + 1j * two_w * tau_f) / two_w)
+        worst = max(worst, (t.A_platform * A_f / 2) / abs(1 + 1j * two_w * tau_f) / two_w)
     details["max_ripple_phase_rad"] = float(worst)
     if worst > 1.0:
         warnings.append(
@@ -261,7 +261,7 @@ def identify_paper(trials: list[TrialMeasurement], quiet=None, fs=None, *,
     w_q = _residual_line(theta, w, out["tau_d_s"], warnings, details)
     if w_q is not None:
         out["f_q_hz"] = w_q / (2 * np.pi)
-        A = np.maximum([t.A_platform_mm for t in locked], options.min_amplitude_mm)
+        A = np.maximum([t.A_platform for t in locked], options.min_amplitude_mm)
         alpha_m = float(np.max(np.abs(w - w_q) / A))
         details["alpha_M"] = alpha_m
         if alpha_m > 0:

@@ -266,11 +266,11 @@ class SubjectFit:
         for i, (m, r) in enumerate(zip(self.measurements, model_rows)):
             lam = nan
             if idn.f_q_hz is not None and idn.A_f is not None:
-                lam = float(normalized_frequency(m.f_platform_hz, m.A_platform_mm, idn.f_q_hz,
+                lam = float(normalized_frequency(m.f_platform_hz, m.A_platform, idn.f_q_hz,
                                                  idn.A_f))
             rows.append({
                 "trial": m.name, "f_platform_hz": m.f_platform_hz,
-                f"A_platform_{self.platform_unit}": m.A_platform_mm,
+                f"A_platform_{self.platform_unit}": m.A_platform,
                 "phi_platform_rad": m.phi_platform_rad,
                 "f_cop_hz": m.f_cop_hz, "rho_max": m.rho_max, "locked": m.locked,
                 "theta_deg": m.theta_deg,
@@ -310,7 +310,7 @@ def _identify(measurements, data, options) -> Identification:
 
 
 def _known_platform(m: TrialMeasurement) -> Sinusoid:
-    return Sinusoid(freq=m.f_platform_hz, amplitude=m.A_platform_mm, phase=m.phi_platform_rad,
+    return Sinusoid(freq=m.f_platform_hz, amplitude=m.A_platform, phase=m.phi_platform_rad,
                     rho=m.rho_platform, lag=0, snr_db=float("nan"), fs=m.fs, n=m.n)
 
 

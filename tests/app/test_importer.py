@@ -1,24 +1,19 @@
-"""Segmentation, `pllsway import`, `pllsway quiet`, and the tilt recordings end to end."""
+"""`pllsway import`: lab files to a cohort folder that fits, and the tilt recordings end to
+end."""
 
 import csv
 import json
-import subprocess
-import sys
 import tomllib
-from pathlib import Path
 
 import numpy as np
 import pytest
 from click.testing import CliRunner
 
 from pllsway.cli import main
-from pllsway.fit.quiet import analyse_quiet
-from pllsway.signal.segment import segment_recording
 
+from conftest import DATA, needs_data
 from lab_files import FS, standing_signals, write_c3d, write_mat_v5
 
-DATA = Path(__file__).resolve().parents[1].parent / "shared" / "data"
-needs_data = pytest.mark.skipif(not DATA.is_dir(), reason="../shared/data is not present")
 TILT = DATA / "mosickosci-tilt"
 TILT_OPTIONS = ["--sep", "\\t", "--skiprows", "1", "--encoding", "latin-1", "--time-col", "0",
                 "--platform-col", "1", "--cop-col", "7", "--name-hz", r"-f(\d)\.",
@@ -27,26 +22,6 @@ TILT_OPTIONS = ["--sep", "\\t", "--skiprows", "1", "--encoding", "latin-1", "--t
 
 def run(*args):
     return CliRunner().invoke(main, [str(a) for a in args], catch_exceptions=False)
-
-
-def test_segmentation_finds_still_and_moving_parts():
-    n = int(110 * FS)  # 30 s still, 60 s moving (2 s ramp), 20 s still
-    _, platform, _ = standing_signals(n, f_platform=0.5, A=1.5)
-    platform[int(90 * FS):] += 0.8  # the platform stops off its rest position
-    seg = segment_recording(platform, FS)
-    assert seg.freq_hz == pytest.approx(0.5, abs=1e-3)
-    assert seg.amplitude == pytest.approx(1.5, rel=0.02)
-    # onset and offset within one period (2 s) of the truth
-    assert abs(seg.onset_s - 30.0) < 2.0 and abs(seg.offset_s - 90.0) < 2.0
-    # the trial leaves out the ramp (30-32 s); quiet standing ends before the onset
-    assert seg.trial[0] / FS >= 32.0 and seg.trial[1] / FS <= 90.0
-    assert seg.trial[1] - seg.trial[0] > 50 * FS
-    assert seg.quiet[0] == 0 and seg.quiet[1] / FS <= 30.0 - 2.0
-
-
-def test_still_platform_is_quiet_standing():
-    seg = segment_recording(0.001 * np.random.default_rng(0).normal(size=3000), FS)
-    assert seg.trial is None and seg.quiet == (0, 3000)
 
 
 def _write_csv(path, t, platform, cop):
@@ -100,61 +75,6 @@ def test_import_mat_and_c3d(tmp_path):
             "--ap-axis", "x", "--platform-marker", "plat:x", "--segment", "none")
     assert r.exit_code == 0, r.output
     assert (tmp_path / "c" / "C1" / "trial_p.csv").is_file()
-
-
-@pytest.mark.parametrize("content, args, match", [
-    ("time_s,cop\n0,1\n0.01,2\n", ["--time-col", "time_s", "--cop-col", "cop",
-                                   "--platform-col", "cop", "--time-unit", "s"],
-     "field 'cop': unit unknown"),
-    ("time_s;cop_mm\n0;1\n0.01;2\n", ["--sep", ",", "--time-col", "time_s", "--cop-col",
-                                      "cop_mm"], "no column 'time_s'"),
-    ("time_s,cop_mm\n0,1\n0.01,2\n0.05,3\n", ["--time-col", "time_s", "--cop-col", "cop_mm",
-                                              "--time-unit", "s", "--cop-unit", "mm"],
-     "sampling is not uniform"),
-])
-def test_bad_files_give_one_line_and_exit_2(tmp_path, content, args, match):
-    f = tmp_path / "bad.csv"
-    f.write_text(content)
-    proc = subprocess.run([sys.executable, "-m", "pllsway.cli", "import", str(f), "--subject",
-                           "X", "--out", str(tmp_path / "c"), *args], capture_output=True,
-                          text=True)
-    lines = proc.stderr.strip().splitlines()
-    assert proc.returncode == 2 and len(lines) == 1, proc.stderr
-    assert "bad.csv" in lines[0] and match in lines[0]
-    assert not (tmp_path / "c" / "X").exists()
-
-
-def test_truncated_c3d_gives_exit_2(tmp_path):
-    write_c3d(tmp_path / "p.c3d")
-    (tmp_path / "cut.c3d").write_bytes((tmp_path / "p.c3d").read_bytes()[:1500])
-    proc = subprocess.run([sys.executable, "-m", "pllsway.cli", "import",
-                           str(tmp_path / "cut.c3d"), "--subject", "X", "--out",
-                           str(tmp_path / "c"), "--ap-axis", "x"], capture_output=True, text=True)
-    assert proc.returncode == 2 and "cut.c3d: cannot read as C3D" in proc.stderr
-    assert len(proc.stderr.strip().splitlines()) == 1
-
-
-def test_quiet_analysis_finds_a_buried_oscillator():
-    rng = np.random.default_rng(3)
-    t = np.arange(6000) / FS
-    y = 0.8 * np.cos(2 * np.pi * 0.62 * t) + rng.normal(0, 2.0, t.size)  # SNR -21 dB
-    a = analyse_quiet(y, FS)
-    assert a.f_q_hz == pytest.approx(0.62, abs=1 / 60)  # within a DFT bin of 60 s
-    assert not a.at_band_edge and a.distinctness > 2
-    # SNR = 10 log10((A^2 / 2) / var(noise)): -21 dB, measured within 2 dB
-    assert a.snr_db == pytest.approx(10 * np.log10(0.32 / 4.0), abs=2.0)
-
-
-@needs_data
-def test_quiet_command_on_santos_duarte(tmp_path):
-    files = [DATA / "santos-duarte-2016-bds" / f"BDS{k:05d}.txt" for k in (1, 4)]
-    r = run("quiet", *files, "--sep", "\\t", "--time-col", "Time[s]", "--cop-col", "COPx[cm]",
-            "--json", tmp_path / "q.json")
-    assert r.exit_code == 0, r.output
-    res = json.loads((tmp_path / "q.json").read_text())
-    for v in res.values():
-        # FINDINGS.md: on this subject the peak sits at 0.2-0.4 Hz with SNR -7 to -16 dB
-        assert 0.2 <= v["f_q_hz"] <= 0.4 and -16.5 <= v["snr_db"] <= -6.5
 
 
 @needs_data

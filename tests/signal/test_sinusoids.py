@@ -69,8 +69,9 @@ def test_amplitude_is_nonnegative_and_scales(rng):
 
 
 def test_phase_near_zero_is_not_snapped_by_the_overlap_normalisation():
-    # CONTRACT.md: with the full-length (1/N) normalisation, lag 0 wins over the true lag
-    # whenever the phase lies within arccos(1 - P/N) above zero; the overlap form does not.
+    # with the full-length (1/N) normalisation, lag 0 wins over the true lag whenever the
+    # phase lies within arccos(1 - P/N) above zero; the overlap form does not (the documented
+    # normalisation of the extraction, docs/conventions.md).
     f, n = 0.45, 12000
     # a leading phase of 6 deg: its lag lies near a whole period P, where the 1/N form loses
     # the overlap P/N; 6 deg is inside arccos(1 - P/N) = 11 deg (P = 222, N = 12000)
@@ -84,7 +85,8 @@ def test_phase_near_zero_is_not_snapped_by_the_overlap_normalisation():
 
 
 def test_short_tilt_record_frequency_is_unbiased():
-    # CONTRACT.md: 0.1 Hz, 60 s: overlap form gives 0.1000, the 1/N form 0.0988.
+    # the 1/N form biases the frequency of short records (docs/conventions.md): at 0.1 Hz
+    # over 60 s the overlap form gives 0.1000, the 1/N form 0.0988.
     y = tone(0.1, 4.0, 0.0, n=6000)
     s = extract_sinusoid(y, FS, band=(0.05, 5.0))
     assert s.freq == pytest.approx(0.1, abs=2e-4)

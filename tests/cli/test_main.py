@@ -1,9 +1,7 @@
-"""The command line end to end: synth, fit, simulate, demo; contracted files and fields."""
+"""The commands end to end: synth, fit, simulate, demo; the documented files and fields."""
 
 import csv
 import json
-import subprocess
-import sys
 
 import numpy as np
 import pytest
@@ -14,14 +12,16 @@ from pllsway.cli import main
 from pllsway.fit.subject import TRIAL_COLUMNS
 from pllsway.study.table import TABLE_COLUMNS
 
+# the documented key order of model.json and column orders of trials.csv and table.csv
+# (docs/conventions.md)
 MODEL_KEYS = ["subject", "fs_hz", "method", "tau_d_s", "f_q_hz", "A_q_mm", "phi_q_rad",
               "tau_f_s", "A_f", "g", "ar_coeffs", "ar_sigma2_mm2", "n_trials", "n_locked",
               "warnings"]
-CONTRACT_TRIAL_COLUMNS = ["trial", "f_platform_hz", "A_platform_mm", "phi_platform_rad",
-                          "f_cop_hz", "rho_max", "locked", "theta_deg", "B_mm",
-                          "theta_model_deg", "B_model_mm", "lambda"]
-CONTRACT_TABLE_COLUMNS = ["subject", "tau_d_s", "f_q_hz", "A_q_mm", "tau_f_s", "A_f",
-                          "lock_pct", "E_theta_deg", "E_a_mm"]
+DOCUMENTED_TRIAL_COLUMNS = ["trial", "f_platform_hz", "A_platform_mm", "phi_platform_rad",
+                            "f_cop_hz", "rho_max", "locked", "theta_deg", "B_mm",
+                            "theta_model_deg", "B_model_mm", "lambda"]
+DOCUMENTED_TABLE_COLUMNS = ["subject", "tau_d_s", "f_q_hz", "A_q_mm", "tau_f_s", "A_f",
+                            "lock_pct", "E_theta_deg", "E_a_mm"]
 
 SPEC = """subject,label,tau_d_s,f_q_hz,A_q_mm,phi_q_rad,tau_f_s,A_f,g1,g2,g3,noise_sd_mm,\
 noise_peaks_hz,noise_peak_radius,noise_drift_pole,trials
@@ -35,7 +35,8 @@ def run(*args):
 
 
 @pytest.fixture(scope="module")
-def fitted(tmp_path_factory):
+def spec_fit(tmp_path_factory):
+    """A two-subject cohort of SPEC (seed 3) and its fit, with both commands' results."""
     root = tmp_path_factory.mktemp("e2e")
     spec = root / "spec.csv"
     spec.write_text(SPEC)
@@ -49,8 +50,8 @@ def read_csv(path):
         return list(csv.DictReader(fh))
 
 
-def test_fit_writes_every_contracted_file_and_field(fitted):
-    root, _, r1, r2 = fitted
+def test_fit_writes_every_documented_file_and_field(spec_fit):
+    root, _, r1, r2 = spec_fit
     assert r1.exit_code == 0 and r2.exit_code == 0, r2.output
     for sub in ("A1", "B2"):
         model = json.loads((root / "out" / sub / "model.json").read_text())
@@ -59,11 +60,11 @@ def test_fit_writes_every_contracted_file_and_field(fitted):
         assert model["fs_hz"] == pytest.approx(100.0)
         assert len(model["g"]) == 3 and model["n_trials"] == 4
         rows = read_csv(root / "out" / sub / "trials.csv")
-        assert list(rows[0])[: len(CONTRACT_TRIAL_COLUMNS)] == CONTRACT_TRIAL_COLUMNS
+        assert list(rows[0])[: len(DOCUMENTED_TRIAL_COLUMNS)] == DOCUMENTED_TRIAL_COLUMNS
         assert list(rows[0]) == list(TRIAL_COLUMNS)
         assert len(rows) == 4
     table = read_csv(root / "out" / "table.csv")
-    assert list(table[0]) == CONTRACT_TABLE_COLUMNS == list(TABLE_COLUMNS)
+    assert list(table[0]) == DOCUMENTED_TABLE_COLUMNS == list(TABLE_COLUMNS)
     assert [r["subject"] for r in table] == ["A1", "B2", "mean", "std"]
     vals = np.array([float(r["tau_d_s"]) for r in table[:2]])
     assert float(table[2]["tau_d_s"]) == pytest.approx(vals.mean(), rel=1e-9)
@@ -71,8 +72,8 @@ def test_fit_writes_every_contracted_file_and_field(fitted):
     assert "E_theta deg" in r2.output and "mean" in r2.output
 
 
-def test_same_seed_gives_identical_files(fitted, tmp_path):
-    root, spec, _, _ = fitted
+def test_same_seed_gives_identical_files(spec_fit, tmp_path):
+    root, spec, _, _ = spec_fit
     assert run("synth", spec, "--out", tmp_path / "cohort", "--seed", 3).exit_code == 0
     assert run("fit", tmp_path / "cohort", "--out", tmp_path / "out").exit_code == 0
     names = ["table.csv", "A1/model.json", "A1/trials.csv", "B2/model.json", "B2/trials.csv"]
@@ -85,49 +86,21 @@ def test_same_seed_gives_identical_files(fitted, tmp_path):
         (root / "cohort" / "A1" / "quiet.csv").read_bytes()
 
 
-def test_simulate_drives_a_fitted_model(fitted, tmp_path):
-    root, _, _, _ = fitted
+def test_simulate_drives_a_fitted_model(demo_fit, tmp_path):
     t = np.arange(3000) / 100.0
     u = 1.2 * np.sin(2 * np.pi * 0.55 * t)
     plat = tmp_path / "plat.csv"
     plat.write_text("time_s,platform_mm\n" + "".join(f"{a:.2f},{b:.9g}\n" for a, b in zip(t, u)))
     out = tmp_path / "sim.csv"
-    r = run("simulate", "--model", root / "out" / "A1" / "model.json", "--platform", plat,
+    r = run("simulate", "--model", demo_fit / "fit" / "S1" / "model.json", "--platform", plat,
             "--out", out)
     assert r.exit_code == 0, r.output
     rows = read_csv(out)
     assert list(rows[0]) == ["time_s", "platform_mm", "cop_mm"] and len(rows) == 3000
-    model = PLLModel.from_dict(json.loads((root / "out" / "A1" / "model.json").read_text()))
+    model = PLLModel.from_dict(json.loads((demo_fit / "fit" / "S1" / "model.json").read_text()))
     expected = model.simulate(np.array([float(x["platform_mm"]) for x in rows]), 100.0).cop
     got = np.array([float(x["cop_mm"]) for x in rows])
     np.testing.assert_allclose(got, expected, rtol=1e-8, atol=1e-9)  # 10 significant digits
-
-
-@pytest.mark.parametrize("make, args, match", [
-    (None, ["fit", "{tmp}/nowhere", "--out", "{tmp}/o"], "nowhere: cohort folder not found"),
-    ("missing_column", ["fit", "{tmp}/c", "--out", "{tmp}/o"],
-     "trial_1.csv: field 'cop_mm': missing column"),
-    ("occupied", ["fit", "{cohort}", "--out", "{tmp}/busy"],
-     "output folder exists and holds other files"),
-    (None, ["simulate", "--model", "{tmp}/m.json", "--platform", "{tmp}/p.csv", "--out",
-            "{tmp}/s.csv"], "m.json: file not found"),
-])
-def test_bad_input_gives_one_line_and_exit_2(fitted, tmp_path, make, args, match):
-    root = fitted[0]
-    if make == "missing_column":
-        (tmp_path / "c" / "s1").mkdir(parents=True)
-        (tmp_path / "c" / "s1" / "trial_1.csv").write_text("time_s,platform_mm\n0,1\n0.01,2\n")
-    if make == "occupied":
-        (tmp_path / "busy").mkdir()
-        (tmp_path / "busy" / "notes.txt").write_text("mine")
-    argv = [a.format(tmp=tmp_path, cohort=root / "cohort") for a in args]
-    proc = subprocess.run([sys.executable, "-m", "pllsway.cli", *argv], capture_output=True,
-                          text=True)
-    assert proc.returncode == 2
-    lines = proc.stderr.strip().splitlines()
-    assert len(lines) == 1 and match in lines[0] and "Traceback" not in proc.stderr
-    if make == "occupied":
-        assert sorted(p.name for p in (tmp_path / "busy").iterdir()) == ["notes.txt"]
 
 
 def test_demo_prints_nine_subjects_with_mean_and_std(tmp_path):
@@ -135,7 +108,7 @@ def test_demo_prints_nine_subjects_with_mean_and_std(tmp_path):
     assert r.exit_code == 0, r.output
     table = read_csv(tmp_path / "demo" / "fit" / "table.csv")
     assert [row["subject"] for row in table] == [f"S{i}" for i in range(1, 10)] + ["mean", "std"]
-    # DEMO.md: eq. 17 must give back Table I's T_f column (the lowest locked frequency)
+    # docs/demo.md: eq. 17 must give back Table I's T_f column (the lowest locked frequency)
     paper_tf = [0.22, 0.20, 0.16, 0.16, 0.16, 0.26, 0.19, 0.24, 0.20]
     assert [round(float(row["tau_f_s"]), 2) for row in table[:9]] == paper_tf
     # and subjects 3 and 5 lock in 2 of 4 trials, the rest in all

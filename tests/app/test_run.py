@@ -1,4 +1,5 @@
-"""Cohort runs that are interrupted, resumed, or fed hostile names."""
+"""Cohort runs (`fit_cohort`): interrupted and resumed, one bad subject among good ones,
+serial, pool and Dask runs alike, the bootstrap's progress and reproducibility."""
 
 import csv
 import json
@@ -11,16 +12,6 @@ import pytest
 from click.testing import CliRunner
 
 from pllsway.cli import main
-
-
-@pytest.fixture(scope="module")
-def cohort(tmp_path_factory):
-    root = tmp_path_factory.mktemp("runs")
-    r = CliRunner().invoke(main, ["synth", "--out", str(root / "cohort"), "--seed", "5"])
-    assert r.exit_code == 0, r.output
-    ref = CliRunner().invoke(main, ["fit", str(root / "cohort"), "--out", str(root / "ref")])
-    assert ref.exit_code == 0, ref.output
-    return root
 
 
 def read_rows(path):
@@ -45,10 +36,10 @@ def assert_complete(folder):
 
 
 @pytest.mark.parametrize("sig", [signal.SIGINT, signal.SIGKILL])
-def test_interrupted_run_leaves_no_partial_file_and_resumes(cohort, tmp_path, sig):
+def test_interrupted_run_leaves_no_partial_file_and_resumes(demo_fit, tmp_path, sig):
     out = tmp_path / "out"
     # --jobs 1: a killed parent must not leave worker processes writing behind it
-    proc = subprocess.Popen([sys.executable, "-m", "pllsway.cli", "fit", str(cohort / "cohort"),
+    proc = subprocess.Popen([sys.executable, "-m", "pllsway.cli", "fit", str(demo_fit / "cohort"),
                              "--out", str(out), "--jobs", "1"], stdout=subprocess.DEVNULL,
                             stderr=subprocess.PIPE)
     deadline = time.time() + 60
@@ -61,16 +52,16 @@ def test_interrupted_run_leaves_no_partial_file_and_resumes(cohort, tmp_path, si
         assert proc.returncode == 130 and b"interrupted" in err
     assert not (out / "table.csv").exists()
     assert_complete(out)
-    r = CliRunner().invoke(main, ["fit", str(cohort / "cohort"), "--out", str(out), "--resume"])
+    r = CliRunner().invoke(main, ["fit", str(demo_fit / "cohort"), "--out", str(out), "--resume"])
     assert r.exit_code == 0, r.output
     assert "resumed" in r.stderr
-    assert outputs(out) == outputs(cohort / "ref")
+    assert outputs(out) == outputs(demo_fit / "fit")
 
 
-def test_resume_refits_changed_inputs(cohort, tmp_path):
+def test_resume_refits_changed_inputs(demo_fit, tmp_path):
     import shutil
 
-    shutil.copytree(cohort / "cohort", tmp_path / "cohort")
+    shutil.copytree(demo_fit / "cohort", tmp_path / "cohort")
     out = tmp_path / "out"
     assert CliRunner().invoke(main, ["fit", str(tmp_path / "cohort"), "--out",
                                      str(out)]).exit_code == 0
@@ -82,10 +73,10 @@ def test_resume_refits_changed_inputs(cohort, tmp_path):
     assert "S2" not in run["resumed"] and "S1" in run["resumed"]
 
 
-def test_one_bad_subject_does_not_stop_the_others(cohort, tmp_path):
+def test_one_bad_subject_does_not_stop_the_others(demo_fit, tmp_path):
     import shutil
 
-    shutil.copytree(cohort / "cohort", tmp_path / "cohort")
+    shutil.copytree(demo_fit / "cohort", tmp_path / "cohort")
     (tmp_path / "cohort" / "S3" / "trial_2.csv").write_text("time_s,platform_mm\n0,1\n")
     out = tmp_path / "out"
     r = CliRunner().invoke(main, ["fit", str(tmp_path / "cohort"), "--out", str(out)])
@@ -107,54 +98,30 @@ def test_one_bad_subject_does_not_stop_the_others(cohort, tmp_path):
     assert not (out / "errors.csv").exists()
 
 
-def test_hostile_subject_names_are_neutralised(tmp_path):
-    import shutil
-
-    spec = tmp_path / "spec.csv"
-    header = ("subject,label,tau_d_s,f_q_hz,A_q_mm,phi_q_rad,tau_f_s,A_f,g1,g2,g3,noise_sd_mm,"
-              "noise_peaks_hz,noise_peak_radius,noise_drift_pole,trials\n")
-    row = ",F,0.2,0.6,0.5,0,0.5,6,2,0,0.3,0.8,0.4 0.9,0.99,0.9,0.45@1 0.55@1.2 0.7@1 0.8@1.4\n"
-    spec.write_text(header + "../escape" + row)
-    r = CliRunner().invoke(main, ["synth", str(spec), "--out", str(tmp_path / "c")])
-    assert r.exit_code == 2 and "must be a plain name" in r.stderr
-    assert not (tmp_path / "escape").exists()
-    spec.write_text(header + '"=HYPERLINK(""x"")"' + row)
-    r = CliRunner().invoke(main, ["synth", str(spec), "--out", str(tmp_path / "c")])
-    assert r.exit_code == 2  # quotes and parentheses are not allowed in a folder name
-    spec.write_text(header + "=SUM" + row)
-    assert CliRunner().invoke(main, ["synth", str(spec), "--out",
-                                     str(tmp_path / "c")]).exit_code == 0
-    r = CliRunner().invoke(main, ["fit", str(tmp_path / "c"), "--out", str(tmp_path / "o")])
-    assert r.exit_code == 0, r.output
-    first = (tmp_path / "o" / "table.csv").read_text().splitlines()[1]
-    assert first.startswith("'=SUM,")  # a spreadsheet shows the text, does not run it
-    shutil.rmtree(tmp_path / "c")
-
-
-def test_parallel_and_dask_runs_equal_the_serial_run(cohort, tmp_path):
+def test_parallel_and_dask_runs_equal_the_serial_run(demo_fit, tmp_path):
     serial, pool, dask_out = tmp_path / "serial", tmp_path / "pool", tmp_path / "dask"
-    assert CliRunner().invoke(main, ["fit", str(cohort / "cohort"), "--out", str(serial),
+    assert CliRunner().invoke(main, ["fit", str(demo_fit / "cohort"), "--out", str(serial),
                                      "--jobs", "1"]).exit_code == 0
-    assert CliRunner().invoke(main, ["fit", str(cohort / "cohort"), "--out", str(pool),
+    assert CliRunner().invoke(main, ["fit", str(demo_fit / "cohort"), "--out", str(pool),
                                      "--jobs", "2"]).exit_code == 0
     from distributed import LocalCluster
 
     with LocalCluster(n_workers=2, threads_per_worker=1, processes=True,
                       dashboard_address=None) as cluster:
-        r = CliRunner().invoke(main, ["fit", str(cohort / "cohort"), "--out", str(dask_out),
+        r = CliRunner().invoke(main, ["fit", str(demo_fit / "cohort"), "--out", str(dask_out),
                                       "--scheduler", cluster.scheduler_address])
     assert r.exit_code == 0, r.output
-    assert outputs(pool) == outputs(serial) == outputs(dask_out) == outputs(cohort / "ref")
+    assert outputs(pool) == outputs(serial) == outputs(dask_out) == outputs(demo_fit / "fit")
 
 
-def test_a_serial_run_shows_the_bootstrap_progress(cohort, tmp_path, monkeypatch):
+def test_a_serial_run_shows_the_bootstrap_progress(demo_fit, tmp_path, monkeypatch):
     import shutil
 
     from pllsway.app import run as cohort_run
     from pllsway.fit.subject import FitOptions
 
     one = tmp_path / "one"
-    src = sorted(p for p in (cohort / "cohort").iterdir() if p.is_dir())[0]
+    src = sorted(p for p in (demo_fit / "cohort").iterdir() if p.is_dir())[0]
     shutil.copytree(src, one / src.name)
     seen = []
 
@@ -172,8 +139,8 @@ def test_a_serial_run_shows_the_bootstrap_progress(cohort, tmp_path, monkeypatch
     assert [s for s, _ in seen] == [src.name] * 3
 
 
-def test_bootstrap_runs_are_byte_identical(cohort, tmp_path):
-    args = ["fit", str(cohort / "cohort"), "--method", "nls", "--ci", "--replicates", "4",
+def test_bootstrap_runs_are_byte_identical(demo_fit, tmp_path):
+    args = ["fit", str(demo_fit / "cohort"), "--method", "nls", "--ci", "--replicates", "4",
             "--seed", "3"]
     for name in ("a", "b"):
         r = CliRunner().invoke(main, [*args, "--out", str(tmp_path / name)])

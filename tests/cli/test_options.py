@@ -1,5 +1,6 @@
-"""A corpus of malformed inputs: each gives exit code 2, one line naming the file, no
-traceback, and nothing written."""
+"""Bad input through the command line: exit code 2, one line on stderr that names the file
+(or the flag) and the problem, no traceback, and nothing written. A corpus of malformed
+inputs to fit, simulate and import, then cases of single commands."""
 
 import json
 import subprocess
@@ -247,3 +248,61 @@ CORPUS_MESSAGES: dict = {}
 
 def test_corpus_is_large_enough():
     assert len(CORPUS) >= 30
+
+
+@pytest.mark.parametrize("make, args, match", [
+    (None, ["fit", "{tmp}/nowhere", "--out", "{tmp}/o"], "nowhere: cohort folder not found"),
+    ("missing_column", ["fit", "{tmp}/c", "--out", "{tmp}/o"],
+     "trial_1.csv: field 'cop_mm': missing column"),
+    ("occupied", ["fit", "{cohort}", "--out", "{tmp}/busy"],
+     "output folder exists and holds other files"),
+    (None, ["simulate", "--model", "{tmp}/m.json", "--platform", "{tmp}/p.csv", "--out",
+            "{tmp}/s.csv"], "m.json: file not found"),
+])
+def test_bad_input_gives_one_line_and_exit_2(demo_fit, tmp_path, make, args, match):
+    if make == "missing_column":
+        (tmp_path / "c" / "s1").mkdir(parents=True)
+        (tmp_path / "c" / "s1" / "trial_1.csv").write_text("time_s,platform_mm\n0,1\n0.01,2\n")
+    if make == "occupied":
+        (tmp_path / "busy").mkdir()
+        (tmp_path / "busy" / "notes.txt").write_text("mine")
+    argv = [a.format(tmp=tmp_path, cohort=demo_fit / "cohort") for a in args]
+    proc = subprocess.run([sys.executable, "-m", "pllsway.cli", *argv], capture_output=True,
+                          text=True)
+    assert proc.returncode == 2
+    lines = proc.stderr.strip().splitlines()
+    assert len(lines) == 1 and match in lines[0] and "Traceback" not in proc.stderr
+    if make == "occupied":
+        assert sorted(p.name for p in (tmp_path / "busy").iterdir()) == ["notes.txt"]
+
+
+@pytest.mark.parametrize("content, args, match", [
+    ("time_s,cop\n0,1\n0.01,2\n", ["--time-col", "time_s", "--cop-col", "cop",
+                                   "--platform-col", "cop", "--time-unit", "s"],
+     "field 'cop': unit unknown"),
+    ("time_s;cop_mm\n0;1\n0.01;2\n", ["--sep", ",", "--time-col", "time_s", "--cop-col",
+                                      "cop_mm"], "no column 'time_s'"),
+    ("time_s,cop_mm\n0,1\n0.01,2\n0.05,3\n", ["--time-col", "time_s", "--cop-col", "cop_mm",
+                                              "--time-unit", "s", "--cop-unit", "mm"],
+     "sampling is not uniform"),
+])
+def test_bad_files_give_one_line_and_exit_2(tmp_path, content, args, match):
+    f = tmp_path / "bad.csv"
+    f.write_text(content)
+    proc = subprocess.run([sys.executable, "-m", "pllsway.cli", "import", str(f), "--subject",
+                           "X", "--out", str(tmp_path / "c"), *args], capture_output=True,
+                          text=True)
+    lines = proc.stderr.strip().splitlines()
+    assert proc.returncode == 2 and len(lines) == 1, proc.stderr
+    assert "bad.csv" in lines[0] and match in lines[0]
+    assert not (tmp_path / "c" / "X").exists()
+
+
+def test_truncated_c3d_gives_exit_2(tmp_path):
+    write_c3d(tmp_path / "p.c3d")
+    (tmp_path / "cut.c3d").write_bytes((tmp_path / "p.c3d").read_bytes()[:1500])
+    proc = subprocess.run([sys.executable, "-m", "pllsway.cli", "import",
+                           str(tmp_path / "cut.c3d"), "--subject", "X", "--out",
+                           str(tmp_path / "c"), "--ap-axis", "x"], capture_output=True, text=True)
+    assert proc.returncode == 2 and "cut.c3d: cannot read as C3D" in proc.stderr
+    assert len(proc.stderr.strip().splitlines()) == 1

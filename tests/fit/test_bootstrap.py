@@ -1,0 +1,82 @@
+"""The parametric bootstrap: seeded intervals, their coverage, the bias-corrected method."""
+
+import os
+
+import numpy as np
+import pytest
+
+from pllsway import PllswayInputError
+from pllsway.fit.bootstrap import bootstrap_fit
+from pllsway.fit.nls import NLSOptions
+from pllsway.fit.subject import FitOptions, fit_subject
+
+from known_subjects import TRUTHS, subject
+
+
+def test_bootstrap_intervals_are_seeded_and_bracket_the_estimate():
+    truth, trials = TRUTHS[0]
+    data = subject(truth, trials, noise_sd=1.0, seed=3)
+    opts = FitOptions(method="nls", nls=NLSOptions(fixed={"tau_f_s": 1.0}), replicates=24,
+                      seed=5)
+    a, b = (bootstrap_fit(data, fit_subject(data, opts)) for _ in range(2))
+    assert a.ci.intervals == b.ci.intervals
+    for key in ("tau_d_s", "f_q_hz", "A_f"):
+        lo, hi = a.ci.intervals[key]
+        est = getattr(a.identification, key)
+        assert lo <= hi and lo <= est * 1.05 + 1e-9 and est * 0.95 - 1e-9 <= hi, key
+    d = a.to_dict()["ci"]
+    assert d["replicates"] == 24 and set(d["tau_d_s"]) == {"lower", "upper"}
+
+
+@pytest.mark.slow
+def test_bootstrap_coverage():
+    """Over many noisy subjects the 95 % intervals hold tau_d and F_q 85-99 % of the time."""
+    n_subjects = int(os.environ.get("PLLSWAY_COVERAGE_SUBJECTS", "50"))
+    replicates = int(os.environ.get("PLLSWAY_COVERAGE_REPLICATES", "200"))
+    truth, trials = TRUTHS[0]
+    hits = {"tau_d_s": 0, "f_q_hz": 0}
+    opts = FitOptions(method="nls", nls=NLSOptions(fixed={"tau_f_s": 1.0}),
+                      replicates=replicates, seed=11)
+    done = 0
+    for s in range(n_subjects):
+        data = subject(truth, trials, noise_sd=1.0, seed=100 + s)
+        fit = bootstrap_fit(data, fit_subject(data, opts))
+        if fit.ci is None:
+            continue
+        done += 1
+        for key in hits:
+            iv = fit.ci.intervals[key]
+            hits[key] += bool(iv and iv[0] <= getattr(truth, key) <= iv[1])
+    assert done >= 0.9 * n_subjects
+    for key, h in hits.items():
+        assert 0.85 <= h / done <= 0.99, (key, h, done)
+
+
+def test_bias_corrected_interval_undoes_a_shifted_bootstrap():
+    from pllsway.fit.bootstrap import _levels
+
+    rng = np.random.default_rng(8)
+    est, b, sd = 8.0, 0.25, 0.5  # z0 = -0.5: both corrected levels well inside (0, 1)
+    reps = rng.normal(est + b, sd, 200_000)  # replicates biased by +b around the estimate
+    lo, hi = _levels(reps, est, 0.025, "bc")
+    # for a normal bootstrap distribution shifted by b, z0 = -b / sd and the bias-corrected
+    # interval is est - b +- 1.96 sd (Efron 1981). The lower level is Phi(-2.96) = 0.0015,
+    # where the sample quantile's standard error is ~0.009: 0.04 is four of them
+    np.testing.assert_allclose(np.quantile(reps, [lo, hi]),
+                               [est - b - 1.96 * sd, est - b + 1.96 * sd], atol=0.04)
+    # centred replicates (z0 = 0): the percentile interval
+    assert _levels(reps, float(np.median(reps)), 0.025, "bc") == pytest.approx((0.025, 0.975),
+                                                                                abs=1e-3)
+    assert _levels(reps, est, 0.025, "percentile") == (0.025, 0.975)
+
+
+def test_ci_method_is_recorded_and_checked():
+    truth, trials = TRUTHS[0]
+    data = subject(truth, trials, noise_sd=1.0, seed=3)
+    opts = FitOptions(method="nls", nls=NLSOptions(fixed={"tau_f_s": 1.0}), replicates=12,
+                      seed=5, ci_method="bc")
+    fit = bootstrap_fit(data, fit_subject(data, opts))
+    assert fit.to_dict()["ci"]["method"] == "bc"
+    assert fit.to_dict()["options"]["ci_method"] == "bc"
+    with pytest.raises(PllswayInputError, match="ci_method=.bca. must be one of percentile, bc"):
+        FitOptions(ci_method="bca")

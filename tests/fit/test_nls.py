@@ -1,0 +1,58 @@
+"""Method "nls": the joint fit of eq. 15, what it leaves undetermined, and its API."""
+
+import pytest
+
+from pllsway import evaluate_model, measure_trial
+from pllsway.fit.nls import NLSOptions, identify_nls
+from pllsway.fit.subject import FitOptions, fit_subject
+
+from known_subjects import FS, TRUTHS, platform, subject
+
+
+@pytest.mark.parametrize("k", range(len(TRUTHS)))
+def test_nls_recovers_noise_free_subjects(k):
+    truth, trials = TRUTHS[k]
+    data = subject(truth, trials)
+    # the steady-state phases do not depend on tau_f: it is given, as a user would fix it
+    opts = FitOptions(method="nls", nls=NLSOptions(fixed={"tau_f_s": truth.tau_f_s}))
+    fit = fit_subject(data, opts)
+    idn = fit.identification
+    assert fit.lock_pct == 100.0
+    assert abs(idn.tau_d_s - truth.tau_d_s) < 0.010           # within 10 ms
+    assert abs(idn.f_q_hz - truth.f_q_hz) < 0.02               # within 0.02 Hz
+    assert abs(idn.A_f / truth.A_f - 1) < 0.20                 # within 20 %
+    assert fit.evaluation.E_theta_deg < 2.0                    # E_theta below 2 deg
+
+
+def test_refinement_is_skipped_without_two_spare_trials():
+    truth, trials = TRUTHS[1]  # four trials for three phase parameters: one spare
+    fit = fit_subject(subject(truth, trials),
+                      FitOptions(method="nls", nls=NLSOptions(refine=True)))
+    idn = fit.identification
+    assert "refine" not in idn.details
+    assert any("refinement by simulation skipped" in w for w in idn.warnings)
+
+
+def test_two_locked_trials_say_what_is_undetermined():
+    truth, trials = TRUTHS[0]
+    data = subject(truth, trials[:2])
+    fit = fit_subject(data, FitOptions(method="nls"))
+    idn = fit.identification
+    assert idn.n_locked == 2
+    assert idn.tau_d_s is None and idn.f_q_hz is None and idn.A_f is None
+    assert any("2 locked trial(s) for 3 free phase parameters" in w for w in idn.warnings)
+    # fixing one parameter leaves two for two trials: determined, and said to be exact
+    fixed = fit_subject(data, FitOptions(method="nls", nls=NLSOptions(
+        fixed={"tau_d_s": 0.25, "tau_f_s": 1.0})))
+    assert fixed.identification.f_q_hz is not None
+    assert any("no residual" in w for w in fixed.identification.warnings)
+
+
+def test_nls_api_without_quiet_trial():
+    truth, trials = TRUTHS[2]
+    plats = [platform(f, A) for f, A in trials]
+    meas = [measure_trial(u, truth.simulate(u, FS).cop, FS) for u in plats]
+    idn = identify_nls(meas, None, None, options=NLSOptions(fixed={"tau_f_s": 1.2}))
+    assert abs(idn.tau_d_s - truth.tau_d_s) < 0.01 and idn.g is not None  # g from B_i
+    ev = evaluate_model(idn.model, plats, meas)
+    assert ev.E_theta_deg < 2.0

@@ -1,0 +1,59 @@
+"""C3D force plates: synthetic round trips, refusals, and the CoP of public C3D files against
+ezc3d's."""
+
+import numpy as np
+import pytest
+
+from pllsway import PllswayInputError
+from pllsway.io.c3d import C3DOptions, plate_cop, read_c3d
+
+from conftest import DATA, needs_data
+from lab_files import write_c3d
+
+
+@pytest.mark.parametrize("kind", [1, 2])
+def test_c3d_round_trip_and_antialiased_resampling(tmp_path, kind):
+    f = tmp_path / "plate.c3d"
+    t, x, y = write_c3d(f, kind=kind)
+    rec = read_c3d(f, C3DOptions(ap_axis="x", fs_out=100.0, platform_marker="plat:x"))
+    assert rec.fs == 100.0 and rec.cop_mm.size == 300
+    # 1000 -> 100 Hz: the 0.3 Hz CoP passes the anti-alias filter untouched; edges of a
+    # polyphase filter ring, so the first and last 0.2 s are left out; float32 storage
+    np.testing.assert_allclose(rec.cop_mm[20:-20], x[::10][20:-20], atol=2e-3)
+    rec_y = read_c3d(f, C3DOptions(ap_axis="-y"))
+    np.testing.assert_allclose(rec_y.cop_mm[20:-20], -y[::10][20:-20], atol=2e-3)
+    np.testing.assert_allclose(rec.platform, 2.0 * np.sin(2 * np.pi * 0.5 * np.arange(300) / 100),
+                               atol=1e-5)
+
+
+def test_c3d_needs_the_anterior_axis_and_rejects_truncation(tmp_path):
+    f = tmp_path / "plate.c3d"
+    write_c3d(f)
+    with pytest.raises(PllswayInputError, match="pass --ap-axis"):
+        read_c3d(f, C3DOptions())
+    cut = tmp_path / "cut.c3d"
+    cut.write_bytes(f.read_bytes()[:1500])
+    with pytest.raises(PllswayInputError, match="cannot read as C3D"):
+        read_c3d(cut, C3DOptions(ap_axis="x"))
+
+
+@needs_data
+@pytest.mark.parametrize("name", ["BMC_Gait.c3d", "ezc3d-testFiles_Qualisys.c3d",
+                                  "ezc3d-testFiles_Kistler.c3d", "ezc3d-testFiles_FP_Type1.c3d",
+                                  "ezc3d-testFiles_FP_Type3.c3d", "ezc3d-testFiles_BTS.c3d"])
+def test_c3d_cop_equals_ezc3d(name):
+    import ezc3d
+
+    path = DATA / "c3d-forceplate-samples" / name
+    c = ezc3d.c3d(str(path), extract_forceplat_data=True)
+    compared = 0
+    for i, plate in enumerate(c["data"]["platform"]):
+        cop, _, (R, centre) = plate_cop(c, i, path, min_force_n=1e-6)
+        with np.errstate(invalid="ignore"):  # unloaded samples are NaN
+            ours = R[:, :2] @ cop + centre[:, None]    # plate frame -> lab frame
+        ref = np.asarray(plate["center_of_pressure"])
+        ok = np.isfinite(ours[0]) & np.isfinite(ref[0])
+        # the same equations in double precision: agreement to round-off of the lab range
+        np.testing.assert_allclose(ours[:2, ok], ref[:2, ok], atol=1e-9, rtol=1e-9)
+        compared += ok.sum()
+    assert compared > 0

@@ -1,0 +1,30 @@
+"""What every output goes through: subject ids that are plain folder names, CSV text cells
+a spreadsheet shows as text."""
+
+from click.testing import CliRunner
+
+from pllsway.cli import main
+
+
+def test_hostile_subject_names_are_neutralised(tmp_path):
+    import shutil
+
+    spec = tmp_path / "spec.csv"
+    header = ("subject,label,tau_d_s,f_q_hz,A_q_mm,phi_q_rad,tau_f_s,A_f,g1,g2,g3,noise_sd_mm,"
+              "noise_peaks_hz,noise_peak_radius,noise_drift_pole,trials\n")
+    row = ",F,0.2,0.6,0.5,0,0.5,6,2,0,0.3,0.8,0.4 0.9,0.99,0.9,0.45@1 0.55@1.2 0.7@1 0.8@1.4\n"
+    spec.write_text(header + "../escape" + row)
+    r = CliRunner().invoke(main, ["synth", str(spec), "--out", str(tmp_path / "c")])
+    assert r.exit_code == 2 and "must be a plain name" in r.stderr
+    assert not (tmp_path / "escape").exists()
+    spec.write_text(header + '"=HYPERLINK(""x"")"' + row)
+    r = CliRunner().invoke(main, ["synth", str(spec), "--out", str(tmp_path / "c")])
+    assert r.exit_code == 2  # quotes and parentheses are not allowed in a folder name
+    spec.write_text(header + "=SUM" + row)
+    assert CliRunner().invoke(main, ["synth", str(spec), "--out",
+                                     str(tmp_path / "c")]).exit_code == 0
+    r = CliRunner().invoke(main, ["fit", str(tmp_path / "c"), "--out", str(tmp_path / "o")])
+    assert r.exit_code == 0, r.output
+    first = (tmp_path / "o" / "table.csv").read_text().splitlines()[1]
+    assert first.startswith("'=SUM,")  # a spreadsheet shows the text, does not run it
+    shutil.rmtree(tmp_path / "c")
