@@ -1,7 +1,7 @@
 """`pllsway import`: lab files of one subject -> one subject folder of a cohort.
 
 Each file is read by its reader (C3D, MATLAB, delimited text), cut into its parts
-(`pllsway.segment`), and written as quiet.csv and trial_<name>.csv, with subject.toml
+(`pllsway.signal.segment`), and written as quiet.csv and trial_<name>.csv, with subject.toml
 recording where each part came from. Rules, documented in docs/import.md:
 
 * a recording whose platform does not move (or that has no platform) is quiet standing;

@@ -63,7 +63,7 @@ class NLSOptions:
         Starting values of F_q spread over the trials' frequency range (+-0.2 Hz).
     refine : bool
         After the steady-state fit, refit the phase parameters on simulations of the full
-        model (ripple and transients included, `pllsway.refine`); kept only when it lowers
+        model (ripple and transients included, `pllsway.fit.refine`); kept only when it lowers
         the RMS phase residual measurably. Off by default: it costs ~25 simulations of each
         locked trial (~0.15 s a subject with five 120 s trials, times the bootstrap's
         replicates).
