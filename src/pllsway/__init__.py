@@ -13,8 +13,9 @@ from .fit.evaluate import Evaluation, evaluate_model
 from .fit.lock import LockCriterion, lock_pvalue
 from .fit.measure import TrialMeasurement, measure_trial
 from .fit.paper import Identification, PaperOptions, identify_paper
+from .fit.pipeline import fit_subject
 from .fit.quiet import QuietAnalysis, analyse_quiet
-from .fit.subject import FitOptions, SubjectFit, fit_subject
+from .fit.subject import FitOptions, SubjectFit, estimate_subject
 from .model.analytic import hold_in_halfwidth_hz, lock_phase, normalized_frequency, residual_phase
 from .model.pll import PLLModel, SimulationResult
 from .signal.noise import ARNoise, fit_ar, yule_walker
@@ -28,6 +29,7 @@ __all__ = [
     "normalized_frequency", "residual_phase", "LockCriterion", "TrialMeasurement",
     "measure_trial", "Identification", "PaperOptions", "identify_paper", "Evaluation",
     "evaluate_model", "FitOptions", "SubjectData", "SubjectFit", "TrialData", "fit_subject",
+    "estimate_subject",
     "cohort_table", "bootstrap_fit", "BootstrapResult", "lock_pvalue", "QuietAnalysis",
     "analyse_quiet", "Segmentation", "segment_recording",
     "__version__",

@@ -2,7 +2,7 @@
 
 One home for three formulas the paper uses throughout:
 
-* `wrap`: an angle in rad to (-pi, pi]; `wrap_deg` the same in deg, (-180, 180];
+* `wrap`: an angle in rad to (-pi, pi]; `wrap_deg` one in deg to [-180, 180) about a centre;
 * `phase_shift`: theta = psi_cop - phi_platform - pi/2, wrapped (the PLL's convention: a
   multiplier phase detector locks in quadrature, so with no delay the response to
   A sin(omega t) is cos(omega t) and theta = 0; docs/conventions.md);

@@ -306,3 +306,36 @@ def test_truncated_c3d_gives_exit_2(tmp_path):
                            str(tmp_path / "c"), "--ap-axis", "x"], capture_output=True, text=True)
     assert proc.returncode == 2 and "cut.c3d: cannot read as C3D" in proc.stderr
     assert len(proc.stderr.strip().splitlines()) == 1
+
+
+@pytest.mark.parametrize("args,message", [
+    (["--cop-band", "1.0", "0.5"], "--cop-band (1, 0.5) needs 0 < lo < hi (Hz)"),
+    (["--ar-order", "x"], "--ar-order 'x' must be 'aic' or a positive integer"),
+    (["--ci", "--replicates", "1"], "--replicates 1 must be >= 2"),
+    (["--lock-alpha", "2"], "--lock-alpha 2 must lie in (0, 1)"),
+    (["--jobs", "0"], "--jobs 0 must be >= 1"),
+    (["--method", "nls", "--bound", "A_f=5:1"], "--bound A_f=(5, 1) need lo < hi"),
+    (["--method", "nls", "--fix", "f_x=1"],
+     "--fix: 'f_x' cannot be fixed or bounded; the phase parameters are tau_d_s, f_q_hz, A_f"),
+])
+def test_library_messages_name_the_flag(tmp_path, args, message):
+    # the library names the parameter (cop_band=...); the command line says the flag
+    good_cohort(tmp_path)
+    proc = subprocess.run([sys.executable, "-m", "pllsway.cli", "fit", str(tmp_path / "cohort"),
+                           "--out", str(tmp_path / "out"), *args], capture_output=True,
+                          text=True)
+    assert proc.returncode == 2
+    assert proc.stderr.strip() == f"pllsway: error: {message}"
+    assert not (tmp_path / "out").exists()
+
+
+def test_cli_message_maps_only_parameters_it_knows():
+    from pllsway.cli.options import cli_message
+    from pllsway.errors import PllswayInputError
+
+    assert cli_message(PllswayInputError("cop_band=(1, 0.5) bad", parameter="cop_band")) == \
+        "--cop-band (1, 0.5) bad"
+    assert cli_message(PllswayInputError("x=1 bad", parameter="x")) == "x=1 bad"
+    # a message about a file keeps its file
+    err = PllswayInputError("bad", source="a.csv", field="cop_mm", parameter="cop_band")
+    assert cli_message(err) == "a.csv: field 'cop_mm': bad"

@@ -4,7 +4,8 @@ import pytest
 
 from pllsway import evaluate_model, measure_trial
 from pllsway.fit.nls import NLSOptions, identify_nls
-from pllsway.fit.subject import FitOptions, fit_subject
+from pllsway.fit.pipeline import fit_subject
+from pllsway.fit.subject import FitOptions
 
 from known_subjects import FS, TRUTHS, platform, subject
 

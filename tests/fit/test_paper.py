@@ -6,7 +6,7 @@ import pytest
 
 from pllsway import fit_ar, identify_paper
 from pllsway.fit.measure import TrialMeasurement
-from pllsway.fit.subject import fit_subject
+from pllsway.fit.pipeline import fit_subject
 
 from known_subjects import FS, TRUTHS, subject
 from reference import literal_rho

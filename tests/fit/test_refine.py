@@ -2,7 +2,8 @@
 
 from pllsway import PLLModel
 from pllsway.fit.nls import NLSOptions
-from pllsway.fit.subject import FitOptions, fit_subject
+from pllsway.fit.pipeline import fit_subject
+from pllsway.fit.subject import FitOptions
 
 from known_subjects import TRUTHS, subject
 

@@ -1,6 +1,6 @@
 """The fit of one subject: its rows of trials.csv."""
 
-from pllsway.fit.subject import fit_subject
+from pllsway.fit.pipeline import fit_subject
 
 from known_subjects import TRUTHS, subject
 

@@ -121,6 +121,8 @@ def test_amplitude_follows_eq23():
     r = m.simulate(sine(0.5, 1.2, 6000), FS)
     dw = r.x_F - m.omega_q
     np.testing.assert_allclose(r.a, 1.0 + 1.5 * r.x_A + 0.2 * dw + 0.3 * r.x_A * dw)
+    # the compiled loop and the Python formula (amplitude_gain) are the same G
+    np.testing.assert_allclose(m.amplitude(r.x_A, r.x_F), r.a, rtol=1e-12)
     # envelope detector: (pi/2)|u| low-passed gives the platform amplitude (eq. 20)
     assert r.x_A[-1000:].mean() == pytest.approx(1.2, rel=0.01)
 

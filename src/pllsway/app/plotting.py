@@ -3,8 +3,9 @@
 Every function takes results (and ``ax=None``) and returns the matplotlib Figure. Trial
 tables are the rows of trials.csv (dicts or a pandas DataFrame with those columns) and
 may hold a ``subject`` column for the cohort figures. Plot functions never simulate: the
-results they draw come from the model and fit layers. matplotlib is imported here only, and
-the backend is left to the caller (the command line picks Agg; a notebook its own).
+results they draw come from the model and fit layers. matplotlib is imported here and by
+the report; the backend is left to the caller (the command line picks Agg, a notebook keeps
+its own).
 """
 
 from __future__ import annotations

@@ -23,8 +23,8 @@ from pathlib import Path
 
 from .._version import __version__
 from ..errors import PllswayInputError
-from ..fit.bootstrap import bootstrap_fit
-from ..fit.subject import FitOptions, fit_subject
+from ..fit.pipeline import fit_subject
+from ..fit.subject import FitOptions
 from ..io.cohort_folder import read_cohort, read_subject
 from ..io.fit_files import write_subject_fit, write_table
 from ..io.outputs import prepare_output_dir, write_csv, write_run_marker
@@ -128,7 +128,7 @@ def _fit_one_here(task: _Task) -> dict:
                             lowest_hz=task.options.cop_band[0],
                             drop_bad_trials=task.drop_bad_trials)
         bar = _replicate_bar(folder.name) if task.replicate_bar else None
-        fit = bootstrap_fit(data, fit_subject(data, task.options), progress=bar)
+        fit = fit_subject(data, task.options, progress=bar)
         write_subject_fit(out, fit, hashes)
         res = {"subject": folder.name, "row": table_row(fit.to_dict())}
         if fit.ci is not None:
@@ -150,8 +150,9 @@ def _run_tasks(tasks, jobs, scheduler, progress):
         try:
             from distributed import Client, as_completed
         except ImportError:
-            raise PllswayInputError("scheduler= needs the 'distributed' package "
-                                    "(pip install distributed)", parameter="scheduler") from None
+            raise PllswayInputError(f"scheduler={scheduler!r} needs the 'distributed' "
+                                    f"package (pip install distributed)",
+                                    parameter="scheduler") from None
         try:
             client = Client(scheduler, timeout=30)
         except (OSError, TimeoutError, ValueError) as exc:

@@ -32,7 +32,7 @@ from .._phase import circular_mean_deg, wrap_deg
 from ..errors import PllswayInputError
 from ..parameters import PARAMETERS, interval_keys
 from .data import SubjectData, TrialData
-from .subject import CI_METHODS, SubjectFit, fit_subject
+from .subject import CI_METHODS, SubjectFit, estimate_subject
 
 __all__ = ["BootstrapResult", "bootstrap_subject", "bootstrap_fit"]
 
@@ -88,7 +88,7 @@ def _replicate(data, fit, options, seed, r):
         quiet = model.simulate(np.zeros(data.quiet.size), fs, noise=True, seed=rng).cop
     replica = SubjectData(subject=data.subject, fs=fs, quiet=quiet, trials=tuple(trials),
                           metadata={}, notes=())
-    return fit_subject(replica, options, platforms=[m for m in fit.measurements])
+    return estimate_subject(replica, options, platforms=[m for m in fit.measurements])
 
 
 def _summary(rep) -> dict:
@@ -146,7 +146,7 @@ def bootstrap_subject(data, fit, options, *, replicates: int = 200, level: float
                                 "(g, A_q and the AR model determined)")
     if method not in CI_METHODS:
         raise PllswayInputError(f"method={method!r} must be one of {CI_METHODS}",
-                                parameter="method")
+                                parameter="ci_method")
     if not 0 < level < 1:
         raise PllswayInputError(f"{level=} must lie in (0, 1)", parameter="level")
     if replicates < 2:
@@ -193,7 +193,7 @@ def bootstrap_fit(data: SubjectData, fit: SubjectFit, *, progress=None) -> Subje
     data : SubjectData
         The records `fit` was fitted to.
     fit : SubjectFit
-        The point estimate (`pllsway.fit.subject.fit_subject`).
+        The point estimate (`pllsway.fit.subject.estimate_subject`).
     progress : callable, optional
         Wraps the replicate range (a progress bar).
 

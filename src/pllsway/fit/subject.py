@@ -1,11 +1,12 @@
-"""One subject end to end: measure every trial, decide lock, identify, evaluate.
+"""One subject's point estimate: measure every trial, decide lock, identify, evaluate.
 
-`fit_subject` is the per-subject pipeline of the paper (Results A, eq. 17-28), with method
+`estimate_subject` is the per-subject chain of the paper (Results A, eq. 17-28), with method
 "paper" (eq. 17-26 as published) or "nls" (a joint fit of eq. 15); its result, `SubjectFit`,
 knows its model.json (`to_dict`) and its trials.csv rows (`trial_rows`); its Table I row is
-`pllsway.study.table.table_row` of its model.json. Bootstrap intervals are added by
-`pllsway.fit.bootstrap.bootstrap_fit`, which refits replicates with this pipeline. It works
-on arrays only; files are `pllsway.io`'s.
+`pllsway.study.table.table_row` of its model.json. `FitOptions` holds every option of a
+fit. The bootstrap (`pllsway.fit.bootstrap`) refits replicates with `estimate_subject`, and
+`pllsway.fit.pipeline.fit_subject` puts the two together. It works on arrays only; files
+are `pllsway.io`'s.
 """
 
 from __future__ import annotations
@@ -28,7 +29,7 @@ from .nls import NLSOptions, identify_nls
 from .paper import Identification, PaperOptions, identify_paper
 from .quiet import residual_noise
 
-__all__ = ["FitOptions", "SubjectFit", "fit_subject", "METHODS", "CI_METHODS",
+__all__ = ["FitOptions", "SubjectFit", "estimate_subject", "METHODS", "CI_METHODS",
            "TRIAL_COLUMNS", "trial_columns"]
 
 #: Identification methods: the paper's chain (eq. 17-26) and the joint fit of eq. 15.
@@ -188,7 +189,7 @@ class SubjectFit:
     notes : list of str
         Warnings about the data found before identification.
     ci : BootstrapResult or None
-        Bootstrap intervals, when asked for (`pllsway.fit.bootstrap.bootstrap_fit`).
+        Bootstrap intervals, when asked for (`pllsway.fit.pipeline.fit_subject`).
     """
 
     subject: str
@@ -314,16 +315,16 @@ def _known_platform(m: TrialMeasurement) -> Sinusoid:
                     rho=m.rho_platform, lag=0, snr_db=float("nan"), fs=m.fs, n=m.n)
 
 
-def fit_subject(data: SubjectData, options: FitOptions | None = None, *,
-                platforms=None) -> SubjectFit:
-    """Measure, identify and evaluate one subject (the point estimate).
+def estimate_subject(data: SubjectData, options: FitOptions | None = None, *,
+                     platforms=None) -> SubjectFit:
+    """Measure, identify and evaluate one subject: the point estimate, without intervals.
 
     Parameters
     ----------
     data : SubjectData
     options : FitOptions, optional
-        ``options.replicates`` is not used here: intervals come from
-        `pllsway.fit.bootstrap.bootstrap_fit`.
+        ``options.replicates`` is not used here: `pllsway.fit.pipeline.fit_subject` adds
+        the intervals it asks for.
     platforms : list of TrialMeasurement, optional
         Earlier measurements of the same platform signals, whose platform sinusoids and lock
         decisions are re-used (a bootstrap replicate is conditional on the data's locks).
