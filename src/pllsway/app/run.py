@@ -129,8 +129,7 @@ def _fit_one_here(task: _Task) -> dict:
                             drop_bad_trials=task.drop_bad_trials)
         bar = _replicate_bar(folder.name) if task.replicate_bar else None
         fit = fit_subject(data, task.options, progress=bar)
-        write_subject_fit(out, fit, hashes)
-        res = {"subject": folder.name, "row": table_row(fit.to_dict())}
+        res = {"subject": folder.name, "row": table_row(write_subject_fit(out, fit, hashes))}
         if fit.ci is not None:
             res["bootstrap_seconds"] = round(fit.ci.seconds, 1)
         return res

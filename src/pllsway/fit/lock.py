@@ -71,7 +71,6 @@ class LockCriterion:
                     and rho > self.rho_threshold)
 
 
-
 #: Surrogates per trial when surrogates are asked for: p-values resolve down to 1/1000.
 DEFAULT_SURROGATES = 999
 

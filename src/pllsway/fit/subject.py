@@ -18,7 +18,7 @@ import numpy as np
 from .._version import __version__
 from ..errors import PllswayInputError
 from ..model.analytic import normalized_frequency
-from ..parameters import PARAMETERS
+from ..parameters import PARAMETERS, parameter
 from ..signal.noise import DEFAULT_MAX_AR_ORDER, check_ar_order
 from ..signal.sinusoids import DEFAULT_COP_BAND_HZ, DEFAULT_PLATFORM_BAND_HZ, Sinusoid
 from .data import SubjectData
@@ -218,31 +218,29 @@ class SubjectFit:
         m = self.measurements
         return 100.0 * sum(t.locked for t in m) / max(1, len(m))
 
-    def _parameter_values(self) -> dict:
-        """model.json's parameter entries, in `pllsway.parameters` order."""
-        idn, ev = self.identification, self.evaluation
-        out = {}
-        for p in PARAMETERS:
-            if p.key == "g":
-                out["g"] = None if idn.g is None else [float(x) for x in idn.g]
-            elif p.kind == "model":
-                out[p.key] = _none_or_float(getattr(idn, p.key))
-        return out, {
-            "lock_pct": float(ev.lock_pct) if ev else self.lock_pct,
-            "E_theta_deg": _none_or_float(ev.E_theta_deg) if ev else None,
-            "E_a_mm": _none_or_float(ev.E_a_mm) if ev else None,
-        }
+    def _value(self, key: str):
+        """model.json's value of a `pllsway.parameters` quantity (None: undetermined)."""
+        if key == "g":
+            g = self.identification.g
+            return None if g is None else [float(x) for x in g]
+        if key == "lock_pct":  # the data's, with or without a model
+            return float(self.lock_pct)
+        if parameter(key).kind == "model":
+            return _none_or_float(getattr(self.identification, key))
+        return _none_or_float(getattr(self.evaluation, key)) if self.evaluation else None
 
     def to_dict(self) -> dict:
         """Contents of model.json (docs/conventions.md: the documented keys first)."""
         idn = self.identification
         noise = idn.noise
-        model, measures = self._parameter_values()
+        values = {p.kind: {} for p in PARAMETERS}
+        for p in PARAMETERS:
+            values[p.kind][p.key] = self._value(p.key)
         return {
             "subject": self.subject,
             "fs_hz": float(self.fs),
             "method": idn.method,
-            **model,
+            **values["model"],
             **(noise.to_dict() if noise is not None else {"ar_coeffs": [],
                                                            "ar_sigma2_mm2": None}),
             "n_trials": int(idn.n_trials),
@@ -250,7 +248,7 @@ class SubjectFit:
             "warnings": self.warnings,
             "platform_unit": self.platform_unit,
             "A_f_unit": f"rad/s per {self.platform_unit}",
-            **measures,
+            **values["evaluation"],
             "details": {k: _none_or_float(v) if isinstance(v, float) else v
                         for k, v in sorted(idn.details.items())},
             "options": self.options.to_dict(),

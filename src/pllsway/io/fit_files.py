@@ -21,7 +21,7 @@ __all__ = ["write_subject_fit", "write_table", "read_model_json", "TABLE_FILE"]
 TABLE_FILE = "table.csv"
 
 
-def write_subject_fit(out, fit, inputs: dict | None = None) -> None:
+def write_subject_fit(out, fit, inputs: dict | None = None) -> dict:
     """Write ``out/<subject>/model.json`` and ``trials.csv`` of one `SubjectFit`.
 
     Parameters
@@ -32,6 +32,11 @@ def write_subject_fit(out, fit, inputs: dict | None = None) -> None:
     inputs : dict, optional
         sha256 of the input files by name, recorded in model.json as ``inputs`` (what a
         resumed run compares).
+
+    Returns
+    -------
+    dict
+        The contents of the model.json written.
     """
     sub = Path(out) / fit.subject
     model = fit.to_dict()
@@ -39,6 +44,7 @@ def write_subject_fit(out, fit, inputs: dict | None = None) -> None:
         model["inputs"] = inputs
     write_json(sub / "model.json", model)
     write_csv(sub / "trials.csv", fit.trial_rows(), fit.trial_columns)
+    return model
 
 
 def write_table(out, rows) -> None:
