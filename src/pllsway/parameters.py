@@ -17,8 +17,8 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 
-__all__ = ["Parameter", "PARAMETERS", "parameter", "model_keys", "table_keys",
-           "interval_keys", "table_interval_keys"]
+__all__ = ["Parameter", "PARAMETERS", "PLAUSIBLE_SOURCES", "parameter", "model_keys",
+           "table_keys", "interval_keys", "table_interval_keys", "plausible_range"]
 
 
 @dataclass(frozen=True)
@@ -47,6 +47,10 @@ class Parameter:
         The bootstrap gives it an interval (model.json's ``ci``).
     table_interval : bool
         Its interval is a pair of table.csv columns ``KEY_lo``, ``KEY_hi``.
+    plausible : (float, float) or None
+        Physiologically plausible range, in `unit` (for a translating platform); None where
+        no range is known. A value outside it is flagged (`PLAUSIBLE_SOURCES` says where each
+        range comes from).
     """
 
     key: str
@@ -59,19 +63,24 @@ class Parameter:
     in_table: bool = True
     interval: bool = True
     table_interval: bool = True
+    plausible: tuple | None = None
 
 
 #: Model parameters (eq. 1-4, 17-26) in model.json's order, then Table I's measures.
 PARAMETERS = (
-    Parameter("tau_d_s", "tau_d", "s", "propagation delay", "tau_d s", "{:.2f}"),
-    Parameter("f_q_hz", "F_q", "Hz", "QS oscillator frequency", "F_q Hz", "{:.2f}"),
-    Parameter("A_q_mm", "A_q", "mm", "QS oscillator amplitude", "A_q mm", "{:.1f}"),
+    Parameter("tau_d_s", "tau_d", "s", "propagation delay", "tau_d s", "{:.2f}",
+              plausible=(0.05, 0.5)),
+    Parameter("f_q_hz", "F_q", "Hz", "QS oscillator frequency", "F_q Hz", "{:.2f}",
+              plausible=(0.1, 1.5)),
+    Parameter("A_q_mm", "A_q", "mm", "QS oscillator amplitude", "A_q mm", "{:.1f}",
+              plausible=(0.0, 10.0)),
     Parameter("phi_q_rad", "phi_q", "rad", "QS oscillator phase", in_table=False,
               interval=False, table_interval=False),
     # tau_f follows from the stimulus design (eq. 17): its interval has no width worth a column
     Parameter("tau_f_s", "T_f", "s", "loop-filter time constant", "T_f s", "{:.2f}",
-              table_interval=False),
-    Parameter("A_f", "A_f", "rad/s per mm", "loop-filter gain", "A_f", "{:.1f}"),
+              table_interval=False, plausible=(0.05, 2.0)),
+    Parameter("A_f", "A_f", "rad/s per mm", "loop-filter gain", "A_f", "{:.1f}",
+              plausible=(1.0, 70.0)),
     Parameter("g", "g", "mm/mm, mm per rad/s, per rad/s", "amplitude gains of eq. 23",
               in_table=False, interval=False, table_interval=False),
     Parameter("lock_pct", "Lock", "%", "trials phase locked", "Lock %", "{:.0f}",
@@ -81,6 +90,21 @@ PARAMETERS = (
     Parameter("E_a_mm", "E_a", "mm", "mean amplitude error (eq. 28)", "E_a mm", "{:.1f}",
               kind="evaluation"),
 )
+
+#: Where each plausible range comes from (docs/trust.md has the table with its reasoning).
+PLAUSIBLE_SOURCES = {
+    "tau_d_s": "sensorimotor delays of stance: 105-191 ms mean in Peterka (2002, J Neurophysiol "
+               "88:1097), 260 ms mean in Schilling & Robinson (2010); 50 ms is the shortest "
+               "reflex latency, 0.5 s twice the PLL's mean",
+    "f_q_hz": "Schilling & Robinson (2010): F_q 0.55-0.89 Hz in Table I, 0.54 Hz mean from the "
+              "quiet trials alone; quiet-standing sway has little power above 1.5 Hz",
+    "A_q_mm": "Schilling & Robinson (2010) Table I: 0.1-3.4 mm; the whole quiet-standing CoP "
+              "sways a few mm RMS (Prieto et al. 1996, IEEE Trans Biomed Eng 43:956), so a "
+              "sinusoidal part above 10 mm is not sway",
+    "tau_f_s": "eq. 17 over platform frequencies 0.04-1.6 Hz; Table I: 0.16-0.26 s",
+    "A_f": "Schilling & Robinson (2010) Table I: 2.9-35.3 rad/s per mm; beyond twice that the "
+           "2 omega ripple makes the model's CoP far from a sinusoid",
+}
 
 _BY_KEY = {p.key: p for p in PARAMETERS}
 
@@ -112,3 +136,18 @@ def interval_keys() -> tuple:
 def table_interval_keys() -> tuple:
     """Quantities whose interval table.csv shows as ``KEY_lo``, ``KEY_hi``."""
     return tuple(p.key for p in PARAMETERS if p.table_interval)
+
+
+def plausible_range(key: str, platform_unit: str = "mm"):
+    """The plausible (lo, hi) of `key`, or None: none is known, or the range is per mm of a
+    translating platform and the platform tilts (`platform_unit` "deg").
+
+    Examples
+    --------
+    >>> plausible_range("tau_d_s"), plausible_range("A_f", "deg")
+    ((0.05, 0.5), None)
+    """
+    p = parameter(key)
+    if p.plausible is None or (platform_unit != "mm" and "per mm" in p.unit):
+        return None
+    return p.plausible

@@ -29,6 +29,7 @@ from ..io.fit_files import read_model_json
 from ..io.outputs import RUN_MARKER, csv_text, prepare_output_dir, write_json, write_run_marker
 from ..io.spec_table import demo_spec_path, read_spec_table
 from ..parameters import parameter
+from ..signal.noise import AR_METHODS
 from ..study.synth import synthesize_subject
 from ..study.table import TABLE_COLUMNS
 from . import lab, maps
@@ -78,7 +79,8 @@ def format_table(rows) -> str:
 
 def _fit_options(method, cop_band, rho_threshold, ar_order, *, fix=(), bound=(),
                  lock_test=None, lock_alpha=0.05, ci=False, replicates=200, level=0.95,
-                 seed=0, refine=False, surrogates=0, ci_method="percentile") -> FitOptions:
+                 seed=0, refine=False, surrogates=0, ci_method="percentile",
+                 ar_method=None) -> FitOptions:
     if (fix or bound or refine) and method != "nls":
         raise PllswayInputError("--fix, --bound and --refine apply to --method nls only")
     nls = NLSOptions(fixed=key_values(fix, "--fix", float),
@@ -87,7 +89,8 @@ def _fit_options(method, cop_band, rho_threshold, ar_order, *, fix=(), bound=(),
                      refine=refine)
     return FitOptions(method=method, cop_band=tuple(cop_band),
                       lock=LockCriterion(rho_threshold=rho_threshold),
-                      ar_order=_ar_order(ar_order), nls=nls, lock_test=lock_test,
+                      ar_order=_ar_order(ar_order), ar_method=ar_method, nls=nls,
+                      lock_test=lock_test,
                       lock_alpha=lock_alpha, replicates=replicates if ci else 0, level=level,
                       seed=seed, surrogates=surrogates, ci_method=ci_method)
 
@@ -160,6 +163,9 @@ def main():
                    "better: docs/nls.md).")
 @click.option("--seed", type=int, default=0, show_default=True,
               help="Seed of the lock surrogates and the bootstrap.")
+@click.option("--ar-method", type=click.Choice(AR_METHODS), default=None,
+              help="Estimator of the noise model: the paper's yule-walker (default for "
+                   "paper) or burg (default for nls; right for drifting sway, docs/noise.md).")
 @band_option
 @rho_option
 @ar_option
@@ -171,13 +177,14 @@ def main():
 @scheduler_option
 @handle_errors
 def fit(cohort, out, method, fix, bound, refine, lock_test, lock_alpha, lock_surrogates, ci,
-        replicates, level, ci_method, seed, cop_band, rho_threshold, ar_order, force, resume,
-        max_gap, drop_bad_trials, jobs, scheduler):
+        replicates, level, ci_method, seed, ar_method, cop_band, rho_threshold, ar_order,
+        force, resume, max_gap, drop_bad_trials, jobs, scheduler):
     """Fit every subject of COHORT (a cohort folder: docs/conventions.md) and print Table I."""
     options = _fit_options(method, cop_band, rho_threshold, ar_order, fix=fix, bound=bound,
                            lock_test=lock_test, lock_alpha=lock_alpha, ci=ci,
                            replicates=replicates, level=level, seed=seed, refine=refine,
-                           surrogates=lock_surrogates, ci_method=ci_method)
+                           surrogates=lock_surrogates, ci_method=ci_method,
+                           ar_method=ar_method)
     if max_gap < 0:
         raise PllswayInputError(f"--max-gap {max_gap:g} must be >= 0")
     if scheduler and jobs:

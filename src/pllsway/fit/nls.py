@@ -241,8 +241,8 @@ def _amplitudes(locked, quiet, fs, f_q, noise_order, warnings, details):
 
 
 def identify_nls(trials, quiet=None, fs=None, *, options: NLSOptions | None = None,
-                 platforms=None, ar_order="aic",
-                 max_ar_order: int = DEFAULT_MAX_AR_ORDER) -> Identification:
+                 platforms=None, ar_order="aic", max_ar_order: int = DEFAULT_MAX_AR_ORDER,
+                 ar_method: str = "burg") -> Identification:
     """Fit tau_d, F_q, A_f (eq. 15) and the amplitude model by least squares.
 
     Parameters
@@ -259,6 +259,9 @@ def identify_nls(trials, quiet=None, fs=None, *, options: NLSOptions | None = No
         ``options.refine``.
     ar_order, max_ar_order : optional
         Order of the AR noise model, as in `pllsway.fit.paper.identify_paper`.
+    ar_method : {"burg", "yule-walker"}, optional
+        Its estimator (Burg by default: right for drifting quiet standing,
+        `pllsway.signal.noise`).
 
     Returns
     -------
@@ -315,7 +318,8 @@ def identify_nls(trials, quiet=None, fs=None, *, options: NLSOptions | None = No
     out.update({k: (None if k in traded else float(p[k])) for k in PHASE_PARAMETERS})
     out["tau_f_s"] = tau_f
     if out["f_q_hz"] is not None:
-        noise_order = {"ar_order": ar_order, "max_ar_order": max_ar_order}
+        noise_order = {"ar_order": ar_order, "max_ar_order": max_ar_order,
+                       "ar_method": ar_method}
         out.update(_amplitudes(locked, quiet, fs, out["f_q_hz"], noise_order, warnings,
                                details))
     return Identification("nls", n_trials=len(trials), n_locked=len(locked),

@@ -217,7 +217,8 @@ def _quiet_oscillator(quiet, fs, f_q, noise_order, warnings, details):
 
 def identify_paper(trials: list[TrialMeasurement], quiet=None, fs=None, *,
                    options: PaperOptions | None = None, ar_order="aic",
-                   max_ar_order: int = DEFAULT_MAX_AR_ORDER) -> Identification:
+                   max_ar_order: int = DEFAULT_MAX_AR_ORDER,
+                   ar_method: str = "yule-walker") -> Identification:
     """Identify a PLL model by the paper's chain (eq. 17-26).
 
     Parameters
@@ -232,7 +233,9 @@ def identify_paper(trials: list[TrialMeasurement], quiet=None, fs=None, *,
     ar_order : int or "aic", optional
         AR order of the noise model, or AIC selection up to `max_ar_order`.
     max_ar_order : int, optional
-        Bound of the AIC search.
+        Bound of the order search.
+    ar_method : {"yule-walker", "burg"}, optional
+        Estimator of the noise model (the paper's Yule-Walker by default).
 
     Returns
     -------
@@ -273,7 +276,8 @@ def identify_paper(trials: list[TrialMeasurement], quiet=None, fs=None, *,
         else:
             out["A_q_mm"], out["phi_q_rad"], out["noise"] = _quiet_oscillator(
                 np.asarray(quiet, float), fs, out["f_q_hz"],
-                {"ar_order": ar_order, "max_ar_order": max_ar_order}, warnings, details)
+                {"ar_order": ar_order, "max_ar_order": max_ar_order, "ar_method": ar_method},
+                warnings, details)
         if out["A_q_mm"] is not None:
             out["g"] = gain_coefficients(locked, out["A_q_mm"], w_q, warnings)
             if out["g"] is not None:

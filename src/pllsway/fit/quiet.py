@@ -127,7 +127,8 @@ def oscillator_near(quiet, fs, f_q_hz) -> Sinusoid:
 
 
 def residual_noise(quiet, oscillator: Sinusoid | None, *, ar_order="aic",
-                   max_ar_order: int = DEFAULT_MAX_AR_ORDER) -> ARNoise:
+                   max_ar_order: int = DEFAULT_MAX_AR_ORDER,
+                   ar_method: str = "yule-walker") -> ARNoise:
     """AR noise model (eq. 3-4) of the quiet record minus its mean and `oscillator`.
 
     Parameters
@@ -140,12 +141,14 @@ def residual_noise(quiet, oscillator: Sinusoid | None, *, ar_order="aic",
     ar_order : int or "aic", optional
         AR order, or AIC selection up to `max_ar_order`.
     max_ar_order : int, optional
-        Bound of the AIC search.
+        Bound of the order search.
+    ar_method : {"yule-walker", "burg"}, optional
+        The estimator (`pllsway.signal.noise.fit_ar`).
     """
     residual = quiet - quiet.mean()
     if oscillator is not None:
         residual = residual - oscillator.waveform()
-    return fit_ar(residual, ar_order, max_order=max_ar_order)
+    return fit_ar(residual, ar_order, max_order=max_ar_order, method=ar_method)
 
 
 def _distinctness(y, fs, band, rho_peak):

@@ -19,7 +19,7 @@ from .._version import __version__
 from ..errors import PllswayInputError
 from ..model.analytic import normalized_frequency
 from ..parameters import PARAMETERS, parameter
-from ..signal.noise import DEFAULT_MAX_AR_ORDER, check_ar_order
+from ..signal.noise import DEFAULT_MAX_AR_ORDER, check_ar_method, check_ar_order
 from ..signal.sinusoids import DEFAULT_COP_BAND_HZ, DEFAULT_PLATFORM_BAND_HZ, Sinusoid
 from .data import SubjectData
 from .evaluate import DEFAULT_STEADY_STATE_FRACTION, Evaluation, evaluate_model
@@ -75,7 +75,11 @@ class FitOptions:
         AR noise order of the quiet-standing noise model, or AIC selection (default) up to
         `max_ar_order` (both methods).
     max_ar_order : int
-        Bound of the AIC search.
+        Bound of the order search.
+    ar_method : {"yule-walker", "burg"} or None
+        Estimator of the subject's noise model (None: the paper's "yule-walker" for method
+        "paper", "burg" for "nls"; `pllsway.signal.noise`). The lock p-values always use
+        "burg", whose innovation variance is right on drifting sway.
     lock_test : {"paper", "pvalue"} or None
         Lock criterion (None: "paper" for method "paper", "pvalue" for "nls").
     lock_alpha : float
@@ -101,6 +105,7 @@ class FitOptions:
     nls: NLSOptions = field(default_factory=NLSOptions)
     ar_order: int | str = "aic"
     max_ar_order: int = DEFAULT_MAX_AR_ORDER
+    ar_method: str | None = None
     lock_test: str | None = None
     lock_alpha: float = 0.05
     surrogates: int = 0
@@ -116,6 +121,10 @@ class FitOptions:
         if self.lock_test is None:  # the paper's criterion for the paper's method
             object.__setattr__(self, "lock_test", "paper" if self.method == "paper"
                                else "pvalue")
+        if self.ar_method is None:
+            object.__setattr__(self, "ar_method", "yule-walker" if self.method == "paper"
+                               else "burg")
+        check_ar_method(self.ar_method)
         if self.lock_test not in LOCK_TESTS:
             raise PllswayInputError(f"lock_test={self.lock_test!r} must be one of {LOCK_TESTS}",
                                     parameter="lock_test")
@@ -155,7 +164,7 @@ class FitOptions:
             "theta_m_rad": float(self.paper.theta_m_rad),
             "min_amplitude_mm": float(self.paper.min_amplitude_mm),
             "ar_order": self.ar_order,
-            "max_ar_order": int(self.max_ar_order),
+            "max_ar_order": int(self.max_ar_order), "ar_method": self.ar_method,
             "precision_hz": float(self.precision),
             "steady_state_fraction": float(self.steady_state_fraction),
             "lock_test": self.lock_test, "lock_alpha": float(self.lock_alpha),
@@ -236,18 +245,21 @@ class SubjectFit:
         values = {p.kind: {} for p in PARAMETERS}
         for p in PARAMETERS:
             values[p.kind][p.key] = self._value(p.key)
+        noise_keys = (noise.to_dict() if noise is not None else
+                      {"ar_coeffs": [], "ar_sigma2_mm2": None, "ar_method": None})
+        ar_method = noise_keys.pop("ar_method")
         return {
             "subject": self.subject,
             "fs_hz": float(self.fs),
             "method": idn.method,
             **values["model"],
-            **(noise.to_dict() if noise is not None else {"ar_coeffs": [],
-                                                           "ar_sigma2_mm2": None}),
+            **noise_keys,
             "n_trials": int(idn.n_trials),
             "n_locked": int(idn.n_locked),
             "warnings": self.warnings,
             "platform_unit": self.platform_unit,
             "A_f_unit": f"rad/s per {self.platform_unit}",
+            "ar_method": ar_method,
             **values["evaluation"],
             "details": {k: _none_or_float(v) if isinstance(v, float) else v
                         for k, v in sorted(idn.details.items())},
@@ -293,7 +305,8 @@ class SubjectFit:
 
 def _lock_tested(measurements, data: SubjectData, options: FitOptions) -> list:
     """lock_p of every trial against the AR model of the whole quiet record."""
-    noise = None if data.quiet is None else residual_noise(data.quiet, None, ar_order="aic")
+    noise = None if data.quiet is None else residual_noise(data.quiet, None, ar_order="aic",
+                                                                  ar_method="burg")
     return lock_decisions(measurements, [t.cop for t in data.trials], data.fs, noise,
                           test=options.lock_test, criterion=options.lock,
                           alpha=options.lock_alpha, band=options.cop_band,
@@ -301,7 +314,8 @@ def _lock_tested(measurements, data: SubjectData, options: FitOptions) -> list:
 
 
 def _identify(measurements, data, options) -> Identification:
-    noise = {"ar_order": options.ar_order, "max_ar_order": options.max_ar_order}
+    noise = {"ar_order": options.ar_order, "max_ar_order": options.max_ar_order,
+             "ar_method": options.ar_method}
     if options.method == "nls":
         return identify_nls(measurements, data.quiet, data.fs, options=options.nls,
                             platforms=[t.platform for t in data.trials], **noise)
