@@ -31,7 +31,7 @@ from ..io.spec_table import demo_spec_path, read_spec_table
 from ..parameters import parameter
 from ..signal.noise import AR_METHODS
 from ..study.synth import synthesize_subject
-from ..study.table import TABLE_COLUMNS
+from ..study.table import format_table
 from . import lab, maps
 from .options import (
     EXIT_INTERNAL,
@@ -50,31 +50,6 @@ from .options import (
     scheduler_option,
     use_file_backend,
 )
-
-
-def format_table(rows) -> str:
-    """Table I as aligned text (the paper's columns and precision, `pllsway.parameters`)."""
-    params = [parameter(col) for col in TABLE_COLUMNS[1:]]
-    head = ["subject"] + [p.header for p in params]
-    body = []
-    for r in rows:
-        cells = [str(r["subject"])]
-        for col, f in zip(TABLE_COLUMNS[1:], [p.fmt for p in params]):
-            v = r[col]
-            cell = "-" if v is None or not np.isfinite(v) else f.format(v)
-            lo, hi = r.get(f"{col}_lo"), r.get(f"{col}_hi")
-            if cell != "-" and lo is not None and np.isfinite(lo) and np.isfinite(hi):
-                cell += f" [{f.format(lo)}, {f.format(hi)}]"
-            cells.append(cell)
-        body.append(cells)
-    widths = [max(len(x) for x in col) for col in zip(head, *body)]
-    line = lambda cells: "  ".join(c.rjust(w) for c, w in zip(cells, widths))  # noqa: E731
-    out = [line(head), line(["-" * w for w in widths])]
-    for i, cells in enumerate(body):
-        if len(body) > 2 and i == len(body) - 2:
-            out.append(line(["-" * w for w in widths]))
-        out.append(line(cells))
-    return "\n".join(out)
 
 
 def _fit_options(method, cop_band, rho_threshold, ar_order, *, fix=(), bound=(),

@@ -33,6 +33,7 @@ from ..errors import PllswayInputError
 from ..model.analytic import normalized_frequency
 from ..signal.noise import DEFAULT_MAX_AR_ORDER
 from .paper import Identification, gain_coefficients, undetermined
+from .provenance import nls_basis
 from .quiet import oscillator_near, qs_oscillator, residual_noise
 from .refine import refine_by_simulation
 
@@ -46,6 +47,9 @@ DEFAULT_BOUNDS = {"tau_d_s": (0.0, 1.0), "f_q_hz": (0.05, 3.0), "A_f": (0.01, 10
 _PENALTY = 10.0  # rad of residual per unit of |lambda| beyond 1
 _REFINE_MIN_DOF = 2  # locked trials beyond the free parameters needed to refine (demo: 1 overfits)
 _COND_LIMIT = 1e6  # Jacobian condition number above which parameters are called traded off
+# |correlation| of two estimates above which one is undetermined when the other is: 0.9
+# means 81 % of one's variance moves with the other
+_PARTNER_CORRELATION = 0.9
 
 
 @dataclass(frozen=True)
@@ -180,8 +184,9 @@ def _identifiability(problem, sol, n_locked, warnings, details):
     n_free = len(problem.free)
     rank = int(np.sum(s > s.max() * 1e-8)) if s.size else 0
     cond = float(s.max() / s.min()) if s.size and s.min() > 0 else float("inf")
+    rms = float(np.degrees(np.sqrt(np.mean(sol.fun[:n_locked] ** 2))))
     details.update(n_free=n_free, dof=n_locked - n_free, jacobian_rank=rank,
-                   jacobian_cond=cond, cost=float(sol.cost))
+                   jacobian_cond=cond, cost=float(sol.cost), rms_phase_residual_deg=rms)
     traded = []
     if rank < n_free or cond > _COND_LIMIT:
         _, _, vt = np.linalg.svd(J)
@@ -192,22 +197,61 @@ def _identifiability(problem, sol, n_locked, warnings, details):
             f"{n_free} (condition {cond:.3g}); the data do not pin them down separately. "
             f"Trials that spread lambda over -1..1 at two or more amplitudes would.")
     elif n_locked == n_free:
-        warnings.append(f"{n_locked} locked trials for {n_free} phase parameters: the fit "
-                        f"passes through every phase, with no residual to judge it by; use "
-                        f"the bootstrap (--ci) for its uncertainty")
+        warnings.append(
+            f"{n_locked} locked trials for {n_free} phase parameters: no degree of freedom is "
+            f"left to judge the fit by; its RMS phase residual is {rms:.3g} deg (a model that "
+            f"explains the phases passes through them, near 0 deg); the bootstrap intervals "
+            f"(ci) give its uncertainty")
     return traded
 
 
-def _at_bounds(problem, sol, warnings):
-    """Parameters the optimiser pushed onto a bound: the data do not determine them."""
-    out = []
+def _at_bounds(problem, sol, warnings) -> dict:
+    """Parameters the optimiser pushed onto a bound, {key: "lower" | "upper"}."""
+    out = {}
     for i, k in enumerate(problem.free):
         span = problem.hi[i] - problem.lo[i]
-        if min(sol.x[i] - problem.lo[i], problem.hi[i] - sol.x[i]) < 1e-6 * span:
+        lower = sol.x[i] - problem.lo[i] < 1e-6 * span
+        if lower or problem.hi[i] - sol.x[i] < 1e-6 * span:
             value = problem.params(sol.x)[k]
-            out.append(k)
-            warnings.append(f"{k} ends on its bound ({value:.4g}): undetermined by the data "
-                            f"(widen --bound {k}=LO:HI if the bound is wrong)")
+            out[k] = "lower" if lower else "upper"
+            warnings.append(f"{k} ends on its {out[k]} bound ({value:.4g}): undetermined by "
+                            f"the data (bounds {k}=LO:HI move it if the bound is wrong)")
+    return out
+
+
+def _correlations(problem, sol, n_locked):
+    """Correlation matrix of the free parameters from the Jacobian (None when singular)."""
+    J = sol.jac[:n_locked]
+    try:
+        cov = np.linalg.inv(J.T @ J)
+    except np.linalg.LinAlgError:
+        return None
+    sd = np.sqrt(np.abs(np.diag(cov)))
+    if not np.all(sd > 0) or not np.all(np.isfinite(sd)):
+        return None
+    return cov / np.outer(sd, sd)
+
+
+def _partners(problem, sol, n_locked, lost: dict) -> dict:
+    """Parameters undetermined because a partner in a trade-off is: {key: reason}.
+
+    A_f measures the frequency offset omega - omega_q per unit amplitude (eq. 15), so it is
+    undetermined with F_q; otherwise a parameter goes with an undetermined one when their
+    correlation at the optimum exceeds `_PARTNER_CORRELATION` in magnitude.
+    """
+    out = {}
+    corr = _correlations(problem, sol, n_locked)
+    for key, why in lost.items():
+        partners = []
+        if key == "f_q_hz" and "A_f" in problem.free:
+            partners.append("A_f")
+        if corr is not None and key in problem.free:
+            i = problem.free.index(key)
+            partners += [k for j, k in enumerate(problem.free)
+                         if j != i and abs(corr[i, j]) > _PARTNER_CORRELATION]
+        for k in partners:
+            if k not in lost and k not in out:
+                out[k] = f"undetermined: it trades off with {key}, which {why}"
     return out
 
 
@@ -284,12 +328,24 @@ def identify_nls(trials, quiet=None, fs=None, *, options: NLSOptions | None = No
         warnings.append(
             f"{len(locked)} locked trial(s) for {n_free} free phase parameters "
             f"({', '.join(problem.free)}): under-determined; fix some (--fix) or add trials")
+        basis, reasons = nls_basis(empty, details, options.fixed)
         return Identification("nls", n_trials=len(trials), n_locked=len(locked),
-                              warnings=warnings, details=details, **empty)
+                              warnings=warnings, details=details, basis=basis,
+                              basis_reason=reasons, **empty)
     sol = _fit_phases(problem, options.f_q_starts) if n_free else None
     p = problem.params(sol.x) if n_free else dict(problem.fixed)
     traded = _identifiability(problem, sol, len(locked), warnings, details) if n_free else []
-    traded += _at_bounds(problem, sol, warnings) if n_free else []
+    bounds = _at_bounds(problem, sol, warnings) if n_free else {}
+    lost = {k: "the data do not pin down separately" for k in traded}
+    lost.update({k: f"ended on its {side} bound" for k, side in bounds.items()})
+    partners = _partners(problem, sol, len(locked), lost) if n_free else {}
+    for k, why in partners.items():
+        warnings.append(f"{k} {why}")
+    details["at_bounds"] = bounds
+    details["undetermined_reasons"] = {
+        **{k: "undetermined: it trades off with the other phase parameters (Jacobian rank "
+              "or condition)" for k in traded}, **partners}
+    traded = traded + list(partners)
     if "tau_f_s" in options.fixed:
         tau_f = float(options.fixed["tau_f_s"])
         details["tau_f_source"] = "fixed by the user"
@@ -317,10 +373,16 @@ def identify_nls(trials, quiet=None, fs=None, *, options: NLSOptions | None = No
     out = dict(empty)
     out.update({k: (None if k in traded else float(p[k])) for k in PHASE_PARAMETERS})
     out["tau_f_s"] = tau_f
-    if out["f_q_hz"] is not None:
+    if out["f_q_hz"] is not None and "f_q_hz" in bounds:
+        details["undetermined_reasons"].update(dict.fromkeys(
+            ("A_q_mm", "g"), "undetermined: eq. 23 is written about F_q, which ended on a "
+                             "bound"))
+    elif out["f_q_hz"] is not None:
         noise_order = {"ar_order": ar_order, "max_ar_order": max_ar_order,
                        "ar_method": ar_method}
         out.update(_amplitudes(locked, quiet, fs, out["f_q_hz"], noise_order, warnings,
                                details))
+    basis, reasons = nls_basis(out, details, options.fixed)
     return Identification("nls", n_trials=len(trials), n_locked=len(locked),
-                          warnings=warnings, details=details, **out)
+                          warnings=warnings, details=details, basis=basis,
+                          basis_reason=reasons, **out)

@@ -30,6 +30,7 @@ from ..model.pll import PLLModel, amplitude_gain
 from ..parameters import model_keys
 from ..signal.noise import DEFAULT_MAX_AR_ORDER, ARNoise
 from .measure import TrialMeasurement
+from .provenance import paper_basis
 from .quiet import qs_oscillator, residual_noise
 
 __all__ = ["Identification", "identify_paper", "PaperOptions", "gain_coefficients",
@@ -72,6 +73,8 @@ class Identification:
         Plain-language reasons a quantity is missing or doubtful.
     details : dict
         Intermediate values (p1, p2, alpha_M, quiet-trial rho and SNR, ...).
+    basis, basis_reason : dict
+        What determined each parameter (`pllsway.fit.provenance.BASES`) and why, by key.
     """
 
     method: str
@@ -87,6 +90,8 @@ class Identification:
     n_locked: int
     warnings: list = field(default_factory=list)
     details: dict = field(default_factory=dict)
+    basis: dict = field(default_factory=dict)
+    basis_reason: dict = field(default_factory=dict)
 
     @property
     def model(self) -> PLLModel | None:
@@ -252,8 +257,9 @@ def identify_paper(trials: list[TrialMeasurement], quiet=None, fs=None, *,
     if not locked:
         warnings.append(f"no trial is phase locked (0 of {len(trials)}): no parameter of "
                         f"the loop can be identified")
+        basis, reasons = paper_basis(out, details, [])
         return Identification("paper", n_trials=len(trials), n_locked=0, warnings=warnings,
-                              details=details, **out)
+                              details=details, basis=basis, basis_reason=reasons, **out)
     w = np.array([t.omega for t in locked])
     theta = np.array([t.theta_rad for t in locked])
     out["tau_f_s"] = float(np.max(1 / (2 * w)))
@@ -282,5 +288,7 @@ def identify_paper(trials: list[TrialMeasurement], quiet=None, fs=None, *,
             out["g"] = gain_coefficients(locked, out["A_q_mm"], w_q, warnings)
             if out["g"] is not None:
                 _check_gain_domain(out["g"], out["A_q_mm"], w_q, trials, warnings)
+    basis, reasons = paper_basis(out, details, w / (2 * np.pi))
     return Identification("paper", n_trials=len(trials), n_locked=len(locked),
-                          warnings=warnings, details=details, **out)
+                          warnings=warnings, details=details, basis=basis,
+                          basis_reason=reasons, **out)

@@ -21,12 +21,14 @@ from ..model.analytic import normalized_frequency
 from ..parameters import PARAMETERS, parameter
 from ..signal.noise import DEFAULT_MAX_AR_ORDER, check_ar_method, check_ar_order
 from ..signal.sinusoids import DEFAULT_COP_BAND_HZ, DEFAULT_PLATFORM_BAND_HZ, Sinusoid
+from .adequacy import Adequacy, assess_adequacy
 from .data import SubjectData
 from .evaluate import DEFAULT_STEADY_STATE_FRACTION, Evaluation, evaluate_model
 from .lock import LOCK_TESTS, LockCriterion, lock_decisions
 from .measure import TrialMeasurement, measure_trial
 from .nls import NLSOptions, identify_nls
 from .paper import Identification, PaperOptions, identify_paper
+from .plausibility import flag_values, flag_warnings
 from .quiet import residual_noise
 
 __all__ = ["FitOptions", "SubjectFit", "estimate_subject", "METHODS", "CI_METHODS",
@@ -199,6 +201,9 @@ class SubjectFit:
         Warnings about the data found before identification.
     ci : BootstrapResult or None
         Bootstrap intervals, when asked for (`pllsway.fit.pipeline.fit_subject`).
+    adequacy : Adequacy or None
+        Whether the model explains the subject (`pllsway.fit.adequacy`); None in a
+        bootstrap replicate, which is not assessed.
     """
 
     subject: str
@@ -210,11 +215,26 @@ class SubjectFit:
     platform_unit: str = "mm"
     notes: list = field(default_factory=list)
     ci: object = None
+    adequacy: Adequacy | None = None
 
     @property
     def warnings(self) -> list:
-        """Data notes, then the identification's warnings."""
-        return list(self.notes) + list(self.identification.warnings)
+        """Data notes, the identification's warnings, then the adequacy's and the flags'."""
+        out = list(self.notes) + list(self.identification.warnings)
+        return out + flag_warnings(self.flags, self.adequacy)
+
+    @property
+    def basis(self) -> dict:
+        """What determined each parameter (`pllsway.fit.provenance`), by key."""
+        return dict(self.identification.basis)
+
+    @property
+    def flags(self) -> dict:
+        """Flagged Table I parameters (`pllsway.fit.plausibility.flag_values`)."""
+        values = {k: self._value(k) for k in self.identification.basis}
+        return flag_values(values, self.basis,
+                           self.adequacy.verdict if self.adequacy else None,
+                           self.platform_unit)
 
     @property
     def trial_columns(self) -> tuple:
@@ -260,6 +280,11 @@ class SubjectFit:
             "platform_unit": self.platform_unit,
             "A_f_unit": f"rad/s per {self.platform_unit}",
             "ar_method": ar_method,
+            "basis": self.basis,
+            "basis_reason": dict(idn.basis_reason),
+            "adequacy": (self.adequacy or Adequacy("undetermined", reason="not assessed"))
+            .to_dict(),
+            "flagged": self.flags,
             **values["evaluation"],
             "details": {k: _none_or_float(v) if isinstance(v, float) else v
                         for k, v in sorted(idn.details.items())},
@@ -303,14 +328,36 @@ class SubjectFit:
                 "theta_model_hi_deg": iv[1] if iv else float("nan")}
 
 
-def _lock_tested(measurements, data: SubjectData, options: FitOptions) -> list:
+def _sway_noise(data: SubjectData):
+    """The AR model (Burg) of the whole quiet record: the lock test's null, the phase noise."""
+    if data.quiet is None:
+        return None
+    return residual_noise(data.quiet, None, ar_order="aic", ar_method="burg")
+
+
+def _lock_tested(measurements, data: SubjectData, options: FitOptions, noise) -> list:
     """lock_p of every trial against the AR model of the whole quiet record."""
-    noise = None if data.quiet is None else residual_noise(data.quiet, None, ar_order="aic",
-                                                                  ar_method="burg")
     return lock_decisions(measurements, [t.cop for t in data.trials], data.fs, noise,
                           test=options.lock_test, criterion=options.lock,
                           alpha=options.lock_alpha, band=options.cop_band,
                           n_surrogates=options.surrogates or None, seed=options.seed)
+
+
+def _adequacy(idn, measurements, evaluation, options, noise) -> Adequacy:
+    locked = [m for m in measurements if m.locked]
+    theta_model = None
+    if evaluation is not None:
+        theta_model = [r.theta_model_rad for m, r in zip(measurements, evaluation.trials)
+                       if m.locked]
+    values = {k: getattr(idn, k) for k in ("tau_d_s", "f_q_hz", "A_f")}
+    if options.method == "paper":
+        k, bounds, fixed = 1, None, None
+    else:
+        fixed = {k: v for k, v in options.nls.fixed.items() if k in values}
+        bounds = {k: options.nls.bound(k) for k in values}
+        k = len(values) - len(fixed)
+    return assess_adequacy(options.method, values, locked, theta_model, n_phase_parameters=k,
+                           noise=noise, bounds=bounds, fixed=fixed, seed=options.seed)
 
 
 def _identify(measurements, data, options) -> Identification:
@@ -357,8 +404,10 @@ def estimate_subject(data: SubjectData, options: FitOptions | None = None, *,
                       precision=options.precision, platform_sinusoid=k)
         for t, k in zip(data.trials, known)
     ]
+    noise = None
     if platforms is None:
-        measurements = _lock_tested(measurements, data, options)
+        noise = _sway_noise(data)
+        measurements = _lock_tested(measurements, data, options, noise)
     else:  # a bootstrap replicate keeps the data's lock decisions (conditional bootstrap)
         measurements = [replace(m, locked=k.locked, lock_p=k.lock_p)
                         for m, k in zip(measurements, platforms)]
@@ -374,6 +423,8 @@ def estimate_subject(data: SubjectData, options: FitOptions | None = None, *,
         evaluation = evaluate_model(
             model, [t.platform for t in data.trials], measurements, cop_band=options.cop_band,
             lock=options.lock, steady_state_fraction=options.steady_state_fraction)
+    adequacy = (_adequacy(idn, measurements, evaluation, options, noise)
+                if platforms is None else None)
     return SubjectFit(subject=data.subject, fs=data.fs, identification=idn,
                       measurements=measurements, evaluation=evaluation, options=options,
-                      platform_unit=unit, notes=notes)
+                      platform_unit=unit, notes=notes, adequacy=adequacy)

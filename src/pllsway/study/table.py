@@ -1,20 +1,43 @@
-"""The paper's Table I: one row per subject, then the cohort's mean and standard deviation.
+"""The paper's Table I: one row per subject, then the cohort's mean, standard deviation and n.
 
 A subject's row is read off its model.json contents (`table_row`), so a row rebuilt from
 the file of an earlier run (``fit --resume``) is the row of the fit that wrote it. The
-columns derive from `pllsway.parameters`.
+columns derive from `pllsway.parameters`, then three marks per subject:
+
+* ``design_determined``: the keys whose basis is "design" (they follow from the stimulus
+  frequencies and amplitudes alone, `pllsway.fit.provenance`), separated by spaces;
+* ``adequate``: "yes", "no" or "" (undetermined), from the adequacy verdict
+  (`pllsway.fit.adequacy`);
+* ``flagged``: the keys whose value is outside its plausible range, on a bound, or of a
+  subject whose model is not adequate (`pllsway.fit.plausibility`).
+
+Flagged values are left out of the mean and std rows; the ``n`` row says how many subjects
+each column's mean averages.
 """
 
 from __future__ import annotations
 
 import numpy as np
 
-from ..parameters import table_interval_keys, table_keys
+from ..parameters import parameter, table_interval_keys, table_keys
 
-__all__ = ["TABLE_COLUMNS", "table_row", "table_with_summary", "table_columns", "cohort_table"]
+__all__ = ["TABLE_COLUMNS", "MARK_COLUMNS", "SUMMARY_ROWS", "table_row", "table_with_summary",
+           "table_columns", "cohort_table", "format_table", "DESIGN_MARK", "FLAG_MARK",
+           "table_footnotes"]
 
-#: Columns of table.csv (docs/conventions.md), the paper's Table I.
+#: Marks of a value that follows from the design, and of a flagged value.
+DESIGN_MARK, FLAG_MARK = "\u2020", "*"
+
+#: Value columns of table.csv (docs/conventions.md), the paper's Table I.
 TABLE_COLUMNS = ("subject",) + table_keys()
+
+#: The marks of each subject's row, after the values.
+MARK_COLUMNS = ("design_determined", "adequate", "flagged")
+
+#: Labels of the summary rows after the subjects.
+SUMMARY_ROWS = ("mean", "std", "n")
+
+_ADEQUATE = {"adequate": "yes", "inadequate": "no"}
 
 
 def table_row(d: dict) -> dict:
@@ -35,6 +58,10 @@ def table_row(d: dict) -> dict:
         return nan if v is None else float(v)
 
     row = {"subject": d["subject"], **{k: val(k) for k in table_keys()}}
+    basis = d.get("basis") or {}
+    row["design_determined"] = " ".join(k for k in table_keys() if basis.get(k) == "design")
+    row["adequate"] = _ADEQUATE.get((d.get("adequacy") or {}).get("verdict"), "")
+    row["flagged"] = " ".join(k for k in table_keys() if k in (d.get("flagged") or {}))
     ci = d.get("ci")
     if ci:
         for key in table_interval_keys():
@@ -48,27 +75,96 @@ def table_columns(rows) -> tuple:
     """table.csv columns: Table I's, then interval columns when any row has them."""
     extra = [f"{k}_{e}" for k in table_interval_keys() for e in ("lo", "hi")
              if any(f"{k}_{e}" in r for r in rows)]
-    return TABLE_COLUMNS + tuple(extra)
+    return TABLE_COLUMNS + MARK_COLUMNS + tuple(extra)
 
 
 def table_with_summary(rows: list[dict]) -> list[dict]:
-    """Table I: one row per subject, then a mean row and a standard-deviation row.
+    """Table I: one row per subject, then a mean, a standard-deviation and an ``n`` row.
 
     The mean and the (sample, ddof = 1, as the paper's sigma row) standard deviation of
-    each column are taken over the subjects for which the value is determined (NaN
-    entries are left out). Intervals are per subject: they get no mean or std.
+    each column are taken over the subjects for which the value is determined and not
+    flagged; ``n`` counts them. Intervals are per subject: they get no mean or std. The
+    summary rows' ``design_determined`` lists the columns that average design values.
+
+    Examples
+    --------
+    >>> rows = [{"subject": "a", "tau_d_s": 0.2}, {"subject": "b", "tau_d_s": 0.3},
+    ...         {"subject": "c", "tau_d_s": 2.0, "flagged": "tau_d_s"}]
+    >>> summary = table_with_summary(rows)[-3:]
+    >>> round(summary[0]["tau_d_s"], 3), summary[2]["tau_d_s"]
+    (0.25, 2)
     """
     rows = list(rows)
-    mean = {"subject": "mean"}
-    std = {"subject": "std"}
+    mean, std, count = ({"subject": label} for label in SUMMARY_ROWS)
     for col in table_keys():
-        vals = np.array([r[col] for r in rows], dtype=float)
+        vals = np.array([r.get(col, np.nan) if col not in r.get("flagged", "").split()
+                         else np.nan for r in rows], dtype=float)
         vals = vals[np.isfinite(vals)]
         mean[col] = float(vals.mean()) if vals.size else float("nan")
         std[col] = float(vals.std(ddof=1)) if vals.size > 1 else float("nan")
-    return rows + [mean, std]
+        count[col] = int(vals.size)
+    design = " ".join(k for k in table_keys()
+                      if any(k in r.get("design_determined", "").split() for r in rows))
+    for summary in (mean, std, count):
+        summary.update(design_determined=design, adequate="", flagged="")
+    return rows + [mean, std, count]
 
 
 def cohort_table(fits) -> list[dict]:
     """Table I from fitted subjects (`pllsway.fit.subject.SubjectFit`), with the summary rows."""
     return table_with_summary([table_row(f.to_dict()) for f in fits])
+
+
+def table_footnotes(rows) -> list:
+    """The footnotes that the marks used in `rows` need, one line each."""
+    notes = []
+    if any(r.get("design_determined") for r in rows):
+        notes.append(f"{DESIGN_MARK} follows from the stimulus design (the trials' frequencies "
+                     f"and amplitudes) alone, not from the subject (docs/trust.md)")
+    if any(r.get("flagged") for r in rows):
+        notes.append(f"{FLAG_MARK} flagged: outside its plausible range, on a bound of the fit, "
+                     f"or the model is not adequate for the subject; left out of mean and std "
+                     f"(model.json: flagged, warnings)")
+    return notes
+
+
+def _cell(r, col, fmt):
+    v = r.get(col)
+    if v is None or not np.isfinite(v):
+        return "-"
+    if r["subject"] == "n":
+        return f"{int(v)}"
+    cell = fmt.format(v)
+    lo, hi = r.get(f"{col}_lo"), r.get(f"{col}_hi")
+    if lo is not None and np.isfinite(lo) and np.isfinite(hi):
+        cell += f" [{fmt.format(lo)}, {fmt.format(hi)}]"
+    if col in r.get("design_determined", "").split():
+        cell += DESIGN_MARK
+    if col in r.get("flagged", "").split():
+        cell += FLAG_MARK
+    return cell
+
+
+def format_table(rows) -> str:
+    """Table I as aligned text: the paper's columns and precision (`pllsway.parameters`),
+    each subject's adequacy, the marks of design and flagged values, and their footnotes.
+
+    Parameters
+    ----------
+    rows : list of dict
+        `table_with_summary` rows.
+    """
+    params = [parameter(col) for col in TABLE_COLUMNS[1:]]
+    head = ["subject"] + [p.header for p in params] + ["adequate"]
+    body = [[str(r["subject"])] + [_cell(r, p.key, p.fmt) for p in params]
+            + [r.get("adequate") or "-" if r["subject"] not in SUMMARY_ROWS else ""]
+            for r in rows]
+    widths = [max(len(x) for x in col) for col in zip(head, *body)]
+    line = lambda cells: "  ".join(c.rjust(w) for c, w in zip(cells, widths))  # noqa: E731
+    out = [line(head), line(["-" * w for w in widths])]
+    n_subjects = sum(r["subject"] not in SUMMARY_ROWS for r in rows)
+    for i, cells in enumerate(body):
+        if i == n_subjects and n_subjects < len(body):
+            out.append(line(["-" * w for w in widths]))
+        out.append(line(cells))
+    return "\n".join(out + table_footnotes(rows))

@@ -1,0 +1,276 @@
+"""Does the fitted PLL explain the subject at all, and better than a linear system?
+
+Two questions about the locked trials' phase shifts theta_i (the quantity the PLL is fitted
+to, eq. 15 plus the delay):
+
+* Chance. Phases unrelated to the model are uniform on the circle. The statistic is the
+  mean absolute wrapped phase residual (E_theta's form) of the method's own fit of eq. 15:
+  for method "paper" its chain (tau_d by eq. 21; F_q and A_f follow from the design), for
+  "nls" the best point of a grid over the free parameters within their bounds. It is
+  computed for the data and for `CHANCE_DRAWS` sets of uniform phases at the same trials,
+  each refitted the same way; ``p_chance`` is the share of sets that fit at least as well
+  (counting the data's own, so it is never 0). A model that explains the phases has a small
+  p_chance; with as many phase parameters as locked trials every set of phases fits, and
+  the question has no answer.
+* Linear alternative. A linear time-invariant system has theta_i = c - omega_i tau (a delay
+  and a constant phase; its phase does not depend on the amplitude, the PLL's does). Both
+  are compared by AICc on the phase residuals, each trial weighted by its phase variance
+  2 S(omega_i) / (N_i B_i^2), S the noise spectrum of the quiet record at the trial's
+  frequency (the variance of a least-squares phase at a known frequency); without a noise
+  model the variance is estimated (one more parameter for each model). A difference of more
+  than 2 names the preferred model (`AICC_MARGIN`).
+
+The verdict: "adequate" when p_chance < `ADEQUACY_ALPHA` and the linear model is not
+preferred; "inadequate" when p_chance >= ADEQUACY_ALPHA or the linear model is preferred;
+"undetermined" when there is no model, fewer than 3 locked trials, or no degree of freedom.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+from scipy.optimize import least_squares
+
+from .._phase import wrap
+from ..model.analytic import normalized_frequency
+
+__all__ = ["Adequacy", "assess_adequacy", "phase_variances", "CHANCE_DRAWS",
+           "ADEQUACY_ALPHA", "AICC_MARGIN", "VERDICTS"]
+
+#: Sets of uniform phases in the chance test: p_chance resolves 1 / 200.
+CHANCE_DRAWS = 199
+
+#: p_chance below which the phases are explained better than chance (the usual 5 %).
+ADEQUACY_ALPHA = 0.05
+
+#: AICc difference above which one model is preferred (Burnham & Anderson 2002: below 2,
+#: "substantial support" for both).
+AICC_MARGIN = 2.0
+
+VERDICTS = ("adequate", "inadequate", "undetermined")
+
+_GRID = 31  # points per free parameter of the nls chance grid (about 1/30 of each range)
+_MIN_LOCKED = 3
+
+
+@dataclass(frozen=True)
+class Adequacy:
+    """Whether the fitted model explains the subject (model.json's ``adequacy``).
+
+    Attributes
+    ----------
+    verdict : {"adequate", "inadequate", "undetermined"}
+    p_chance : float or None
+        p-value of the phase fit under phases unrelated to the model.
+    aicc_pll, aicc_linear : float or None
+        AICc of the PLL's and the linear model's phase fits (None: too few trials).
+    preferred : {"pll", "linear"} or None
+        The model with the lower AICc by more than `AICC_MARGIN`, else None.
+    reason : str
+        One sentence.
+    statistic_deg : float or None
+        Mean absolute phase residual of the method's fit of eq. 15 to the data, deg.
+    linear_tau_s, linear_phase_deg : float or None
+        The linear model's delay (s) and constant phase (deg).
+    """
+
+    verdict: str
+    p_chance: float | None = None
+    aicc_pll: float | None = None
+    aicc_linear: float | None = None
+    preferred: str | None = None
+    reason: str = ""
+    statistic_deg: float | None = None
+    linear_tau_s: float | None = None
+    linear_phase_deg: float | None = None
+
+    def to_dict(self) -> dict:
+        """model.json's ``adequacy`` entry (plain floats)."""
+        f = lambda v: None if v is None else float(v)  # noqa: E731
+        return {"verdict": self.verdict, "p_chance": f(self.p_chance),
+                "aicc_pll": f(self.aicc_pll), "aicc_linear": f(self.aicc_linear),
+                "preferred": self.preferred, "reason": self.reason,
+                "statistic_deg": f(self.statistic_deg), "chance_draws": CHANCE_DRAWS,
+                "linear_tau_s": f(self.linear_tau_s),
+                "linear_phase_deg": f(self.linear_phase_deg)}
+
+
+def phase_variances(noise, measurements) -> np.ndarray | None:
+    """Variance of each trial's least-squares phase, rad^2: 2 S(omega) / (N B^2).
+
+    Parameters
+    ----------
+    noise : ARNoise or None
+        Noise model of the CoP (mm); S is its spectrum sigma^2 / |A(e^(i omega / fs))|^2.
+    measurements : list of TrialMeasurement
+
+    Returns
+    -------
+    ndarray or None
+        None without a noise model.
+    """
+    if noise is None:
+        return None
+    out = []
+    for m in measurements:
+        z = np.exp(-1j * 2 * np.pi * m.f_platform_hz / m.fs * np.arange(noise.order + 1))
+        spectrum = noise.sigma2 / abs(np.r_[1.0, noise.coeffs] @ z) ** 2
+        out.append(2.0 * spectrum / (m.n * max(m.B_mm, 1e-12) ** 2))
+    return np.array(out)
+
+
+def _aicc(chi2, k, n, known_variance):
+    """AICc of a least-squares fit: weighted chi^2 + 2k + 2k(k+1)/(n-k-1) (None: n too small).
+
+    With an estimated variance the likelihood term is n ln(RSS / n) and the variance counts
+    as a parameter.
+    """
+    if not known_variance:
+        k += 1
+        chi2 = n * np.log(max(chi2, 1e-300) / n)
+    if n - k - 1 <= 0:
+        return None
+    return float(chi2 + 2 * k + 2 * k * (k + 1) / (n - k - 1))
+
+
+def _linear_fit(theta, w, weights):
+    """theta = c - w tau by weighted least squares on wrapped residuals: (c, tau, chi^2)."""
+    taus = np.arange(-2.0, 3.0, 0.002)
+    z = np.exp(1j * (theta[None, :] + w[None, :] * taus[:, None]))
+    c = np.angle(z @ weights)
+    r = wrap(theta[None, :] - (c[:, None] - w[None, :] * taus[:, None]))
+    i = int(np.argmin((r * r) @ weights))
+    sw = np.sqrt(weights)
+    sol = least_squares(lambda x: sw * wrap(theta - (x[0] - w * x[1])), [c[i], taus[i]])
+    return float(wrap(sol.x[0])), float(sol.x[1]), float(2 * sol.cost)
+
+
+def _paper_statistic(phases, w, lam):
+    """The paper chain's mean |residual| for rows of phases (pi where eq. 22 gives no F_q)."""
+    tau = -(phases @ w) / (w @ w)
+    d = phases + w[None, :] * tau[:, None]
+    wc = w - w.mean()
+    p1 = (d @ wc) / (wc @ wc)
+    pred = -np.arcsin(np.clip(lam, -1, 1))[None, :] - w[None, :] * tau[:, None]
+    stat = np.mean(np.abs(wrap(phases - pred)), axis=1)
+    return np.where(p1 < 0, stat, np.pi)
+
+
+def _nls_grid(f, A, bounds: dict, fixed: dict):
+    """Model phases (rows) of eq. 15 over a grid of the free parameters, where all lock."""
+    axes = {}
+    for key in ("tau_d_s", "f_q_hz", "A_f"):
+        if key in fixed:
+            axes[key] = np.array([float(fixed[key])])
+            continue
+        lo, hi = bounds[key]
+        if key == "A_f":
+            axes[key] = np.geomspace(max(lo, 1e-3), hi, _GRID)
+        elif key == "f_q_hz":
+            axes[key] = np.linspace(max(lo, f.min() - 0.5), min(hi, f.max() + 0.5), _GRID)
+        else:
+            axes[key] = np.linspace(lo, hi, _GRID)
+    tau, fq, af = (g.ravel() for g in np.meshgrid(axes["tau_d_s"], axes["f_q_hz"],
+                                                  axes["A_f"], indexing="ij"))
+    lam = normalized_frequency(f[None, :], A[None, :], fq[:, None], af[:, None])
+    ok = np.all(np.abs(lam) <= 1, axis=1)
+    return -np.arcsin(lam[ok]) - tau[ok, None] * (2 * np.pi * f[None, :])
+
+
+def _grid_statistic(phases, grid):
+    """Smallest mean |wrapped residual| over the grid's rows, for each row of `phases`."""
+    if grid.shape[0] == 0:
+        return np.full(phases.shape[0], np.pi)
+    out = np.empty(phases.shape[0])
+    step = max(1, 2_000_000 // grid.size)  # rows at once: ~16 MB of residuals
+    for i in range(0, phases.shape[0], step):
+        r = np.abs(wrap(phases[i:i + step, None, :] - grid[None, :, :]))
+        out[i:i + step] = r.mean(axis=2).min(axis=1)
+    return out
+
+
+def _chance(theta, statistic, rng):
+    draws = rng.uniform(-np.pi, np.pi, size=(CHANCE_DRAWS, theta.size))
+    observed = float(statistic(theta[None, :])[0])
+    null = statistic(draws)
+    return observed, float((1 + np.sum(null <= observed + 1e-12)) / (CHANCE_DRAWS + 1))
+
+
+def assess_adequacy(method, idn_values, locked, theta_model_rad, *, n_phase_parameters,
+                    noise=None, bounds=None, fixed=None, seed=0) -> Adequacy:
+    """Test a subject's fitted model against chance and against a linear model.
+
+    Parameters
+    ----------
+    method : {"paper", "nls"}
+    idn_values : dict
+        ``tau_d_s``, ``f_q_hz``, ``A_f`` of the identification (None: undetermined).
+    locked : list of TrialMeasurement
+        The locked trials.
+    theta_model_rad : array_like or None
+        The model's phase shift of each locked trial (the evaluation's simulation), rad.
+    n_phase_parameters : int
+        Parameters the phases determined (method "paper": tau_d only; "nls": the free ones).
+    noise : ARNoise, optional
+        Noise model of the CoP, for the phase variances (`phase_variances`).
+    bounds, fixed : dict, optional
+        Method "nls": the bounds and the fixed values of tau_d_s, f_q_hz, A_f.
+    seed : int, optional
+        Seed of the uniform phases.
+
+    Returns
+    -------
+    Adequacy
+    """
+    n, k = len(locked), int(n_phase_parameters)
+    if theta_model_rad is None or any(idn_values.get(x) is None
+                                      for x in ("tau_d_s", "f_q_hz", "A_f")):
+        return Adequacy("undetermined", reason="no model: a phase parameter is undetermined")
+    if n < _MIN_LOCKED or n - k < 1:
+        return Adequacy("undetermined", reason=(
+            f"{n} locked trial(s) for {k} phase parameter(s): no degree of freedom to judge "
+            f"the model by (at least {max(_MIN_LOCKED, k + 1)} locked trials are needed)"))
+    f = np.array([m.f_platform_hz for m in locked])
+    A = np.array([m.A_platform for m in locked])
+    w = 2 * np.pi * f
+    rng = np.random.default_rng([int(seed), 11])
+    if method == "paper":
+        theta = np.array([m.theta_rad for m in locked])
+        lam = normalized_frequency(f, A, idn_values["f_q_hz"], idn_values["A_f"])
+        stat, p = _chance(theta, lambda ph: _paper_statistic(ph, w, lam), rng)
+    else:
+        theta = np.array([m.theta_ls_rad if np.isfinite(m.theta_ls_rad) else m.theta_rad
+                          for m in locked])
+        grid = _nls_grid(f, A, bounds or {}, fixed or {})
+        stat, p = _chance(theta, lambda ph: _grid_statistic(ph, grid), rng)
+    var = phase_variances(noise, locked)
+    weights = np.ones(n) if var is None else 1.0 / var
+    c, tau, chi2_lin = _linear_fit(theta, w, weights)
+    r_pll = wrap(theta - np.asarray(theta_model_rad, float))
+    aicc_pll = _aicc(float(r_pll ** 2 @ weights), k, n, var is not None)
+    aicc_lin = _aicc(chi2_lin, 2, n, var is not None)
+    preferred = None
+    if aicc_pll is not None and aicc_lin is not None:
+        if aicc_lin - aicc_pll > AICC_MARGIN:
+            preferred = "pll"
+        elif aicc_pll - aicc_lin > AICC_MARGIN:
+            preferred = "linear"
+    common = dict(p_chance=p, aicc_pll=aicc_pll, aicc_linear=aicc_lin, preferred=preferred,
+                  statistic_deg=float(np.degrees(stat)), linear_tau_s=tau,
+                  linear_phase_deg=float(np.degrees(c)))
+    if p >= ADEQUACY_ALPHA:
+        return Adequacy("inadequate", reason=(
+            f"the phases fit the model no better than random phases do (p_chance = {p:.3g}, "
+            f"mean residual {np.degrees(stat):.3g} deg)"), **common)
+    if preferred == "linear":
+        return Adequacy("inadequate", reason=(
+            f"a linear system (delay {tau:.3g} s, constant phase {np.degrees(c):.3g} deg) "
+            f"explains the phases better (AICc {aicc_lin:.4g} against {aicc_pll:.4g})"),
+            **common)
+    return Adequacy("adequate", reason=(
+        f"the phases fit the model better than chance (p_chance = {p:.3g}) and "
+        + ("better than a linear system" if preferred == "pll" else
+           "no worse than a linear system" if aicc_pll is not None and aicc_lin is not None
+           else "too few trials to compare it with a linear system")
+        + (f" (AICc {aicc_pll:.4g} against {aicc_lin:.4g})" if preferred else "")), **common)
