@@ -35,13 +35,19 @@ def assert_complete(folder):
             assert len(rows) == 4 and all(r["B_model_mm"] is not None for r in rows)
 
 
+def _default_sigint():
+    """The child reacts to SIGINT as from a terminal, even when this test runs in a
+    background job (whose children inherit SIGINT ignored)."""
+    signal.signal(signal.SIGINT, signal.SIG_DFL)
+
+
 @pytest.mark.parametrize("sig", [signal.SIGINT, signal.SIGKILL])
 def test_interrupted_run_leaves_no_partial_file_and_resumes(demo_fit, tmp_path, sig):
     out = tmp_path / "out"
     # --jobs 1: a killed parent must not leave worker processes writing behind it
     proc = subprocess.Popen([sys.executable, "-m", "pllsway.cli", "fit", str(demo_fit / "cohort"),
                              "--out", str(out), "--jobs", "1"], stdout=subprocess.DEVNULL,
-                            stderr=subprocess.PIPE)
+                            stderr=subprocess.PIPE, preexec_fn=_default_sigint)
     deadline = time.time() + 60
     while not (out / "S1" / "trials.csv").exists() and time.time() < deadline:
         time.sleep(0.005)
@@ -86,7 +92,7 @@ def test_one_bad_subject_does_not_stop_the_others(demo_fit, tmp_path):
     assert [e["subject"] for e in errors] == ["S3"] and errors[0]["kind"] == "input"
     table = read_rows(out / "table.csv")
     assert [t["subject"] for t in table] == ["S1", "S2", "S4", "S5", "S6", "S7", "S8", "S9",
-                                             "mean", "std"]
+                                             "mean", "std", "n"]
     assert not (out / "S3").exists()
     # an explicit option drops the bad trial instead, and says so in model.json
     r = CliRunner().invoke(main, ["fit", str(tmp_path / "cohort"), "--out", str(out),

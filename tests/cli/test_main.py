@@ -10,7 +10,7 @@ from click.testing import CliRunner
 from pllsway import PLLModel
 from pllsway.cli import main
 from pllsway.fit.subject import TRIAL_COLUMNS
-from pllsway.study.table import TABLE_COLUMNS
+from pllsway.study.table import MARK_COLUMNS, TABLE_COLUMNS
 
 # the documented key order of model.json and column orders of trials.csv and table.csv
 # (docs/conventions.md)
@@ -21,7 +21,9 @@ DOCUMENTED_TRIAL_COLUMNS = ["trial", "f_platform_hz", "A_platform_mm", "phi_plat
                             "f_cop_hz", "rho_max", "locked", "theta_deg", "B_mm",
                             "theta_model_deg", "B_model_mm", "lambda"]
 DOCUMENTED_TABLE_COLUMNS = ["subject", "tau_d_s", "f_q_hz", "A_q_mm", "tau_f_s", "A_f",
-                            "lock_pct", "E_theta_deg", "E_a_mm"]
+                            "lock_pct", "E_theta_deg", "E_a_mm", "design_determined",
+                            "adequate"]
+ADEQUACY_KEYS = ["verdict", "p_chance", "aicc_pll", "aicc_linear", "preferred", "reason"]
 
 SPEC = """subject,label,tau_d_s,f_q_hz,A_q_mm,phi_q_rad,tau_f_s,A_f,g1,g2,g3,noise_sd_mm,\
 noise_peaks_hz,noise_peak_radius,noise_drift_pole,trials
@@ -64,11 +66,22 @@ def test_fit_writes_every_documented_file_and_field(spec_fit):
         assert list(rows[0]) == list(TRIAL_COLUMNS)
         assert len(rows) == 4
     table = read_csv(root / "out" / "table.csv")
-    assert list(table[0]) == DOCUMENTED_TABLE_COLUMNS == list(TABLE_COLUMNS)
-    assert [r["subject"] for r in table] == ["A1", "B2", "mean", "std"]
-    vals = np.array([float(r["tau_d_s"]) for r in table[:2]])
-    assert float(table[2]["tau_d_s"]) == pytest.approx(vals.mean(), rel=1e-9)
-    assert float(table[3]["tau_d_s"]) == pytest.approx(vals.std(ddof=1), rel=1e-9)
+    assert list(table[0])[: len(DOCUMENTED_TABLE_COLUMNS)] == DOCUMENTED_TABLE_COLUMNS
+    assert list(table[0]) == list(TABLE_COLUMNS + MARK_COLUMNS)
+    assert [r["subject"] for r in table] == ["A1", "B2", "mean", "std", "n"]
+    # the mean and std average the subjects whose tau_d is not flagged, and n says how many
+    vals = np.array([float(r["tau_d_s"]) for r in table[:2]
+                     if "tau_d_s" not in r["flagged"].split()])
+    assert int(table[4]["tau_d_s"]) == vals.size
+    if vals.size:
+        assert float(table[2]["tau_d_s"]) == pytest.approx(vals.mean(), rel=1e-9)
+    if vals.size > 1:
+        assert float(table[3]["tau_d_s"]) == pytest.approx(vals.std(ddof=1), rel=1e-9)
+    for sub in ("A1", "B2"):
+        model = json.loads((root / "out" / sub / "model.json").read_text())
+        assert set(model["basis"]) == set(MODEL_KEYS[3:10])  # tau_d_s .. g
+        assert set(model["basis_reason"]) == set(model["basis"])
+        assert list(model["adequacy"])[: len(ADEQUACY_KEYS)] == ADEQUACY_KEYS
     assert "E_theta deg" in r2.output and "mean" in r2.output
 
 
@@ -107,7 +120,8 @@ def test_demo_prints_nine_subjects_with_mean_and_std(tmp_path):
     r = run("demo", "--out", tmp_path / "demo")
     assert r.exit_code == 0, r.output
     table = read_csv(tmp_path / "demo" / "fit" / "table.csv")
-    assert [row["subject"] for row in table] == [f"S{i}" for i in range(1, 10)] + ["mean", "std"]
+    assert [row["subject"] for row in table] == [f"S{i}" for i in range(1, 10)] + ["mean", "std",
+                                                                               "n"]
     # docs/demo.md: eq. 17 must give back Table I's T_f column (the lowest locked frequency)
     paper_tf = [0.22, 0.20, 0.16, 0.16, 0.16, 0.26, 0.19, 0.24, 0.20]
     assert [round(float(row["tau_f_s"]), 2) for row in table[:9]] == paper_tf

@@ -46,7 +46,8 @@ def test_two_locked_trials_say_what_is_undetermined():
     fixed = fit_subject(data, FitOptions(method="nls", nls=NLSOptions(
         fixed={"tau_d_s": 0.25, "tau_f_s": 1.0})))
     assert fixed.identification.f_q_hz is not None
-    assert any("no residual" in w for w in fixed.identification.warnings)
+    assert any("no degree of freedom is left" in w and "RMS phase residual" in w
+               for w in fixed.identification.warnings)
 
 
 def test_nls_api_without_quiet_trial():

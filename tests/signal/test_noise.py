@@ -1,4 +1,4 @@
-"""AR noise (paper eq. 3-4): Yule-Walker against a known process and statsmodels."""
+"""AR noise (paper eq. 3-4): Yule-Walker and Burg against known processes and statsmodels."""
 
 import numpy as np
 import pytest
@@ -6,6 +6,7 @@ from scipy.signal import lfilter
 from statsmodels.regression.linear_model import yule_walker as sm_yule_walker
 
 from pllsway import ARNoise, PllswayInputError, fit_ar, yule_walker
+from pllsway.signal.noise import burg, ljung_box
 
 # eq. 4 sign: d(k) = v(k) - a1 d(k-1) - a2 d(k-2); a = (-1.5, 0.7) is a stable
 # resonant AR(2) (poles of modulus sqrt(0.7))
@@ -85,3 +86,68 @@ def test_autocovariance_agrees_with_statsmodels(coeffs):
     # both exact; the tolerance is rounding relative to the variance
     np.testing.assert_allclose(model.autocovariance(2000), ref, rtol=0, atol=1e-9 * ref[0])
     assert model.autocovariance(1)[0] == pytest.approx(model.variance(), rel=1e-9)
+
+
+def _drift(seed, n=6000):
+    """Quiet-standing-like drift: an AR(2) resonating at 0.02-0.12 Hz, poles at radius
+    0.985-0.997 (fs 100 Hz), unit innovation variance."""
+    from scipy.signal import lfilter
+
+    rng = np.random.default_rng(seed)
+    r, f0 = rng.uniform(0.985, 0.997), rng.uniform(0.02, 0.12)
+    a = (-2 * r * np.cos(2 * np.pi * f0 / 100), r * r)
+    return a, lfilter([1], [1, *a], rng.normal(size=n + 2000))[2000:]
+
+
+def test_burg_agrees_with_statsmodels():
+    from statsmodels.regression.linear_model import burg as sm_burg
+
+    for seed in range(3):
+        _, d = _drift(seed)
+        rho, _ = sm_burg(d - d.mean(), 4, demean=False)
+        # same recursion: coefficients to rounding (statsmodels' rho has the other sign)
+        np.testing.assert_allclose(burg(d, 4).coeffs, -rho, rtol=1e-8, atol=1e-10)
+
+
+@pytest.mark.parametrize("seed", range(6))
+def test_burg_recovers_drift_noise_where_yule_walker_does_not(seed):
+    from scipy.signal import freqz
+
+    a, d = _drift(seed)
+    m = fit_ar(d, method="burg")
+    # 60 s of drift: the innovation variance within 5 % (its sampling sd is ~2 %)
+    assert m.sigma2 == pytest.approx(1.0, rel=0.05)
+    assert m.order <= 8  # whiteness comes at a low order, not at the bound (12)
+    # the spectrum above 1 Hz within 15 %: 60 s hold only a few cycles of the resonance,
+    # whose skirt below 1 Hz no estimator pins down from them
+    w = 2 * np.pi * np.linspace(1.0, 10.0, 50) / 100
+    _, h_true = freqz([1], [1, *a], worN=w)
+    _, h_fit = freqz([1], [1, *m.coeffs], worN=w)
+    np.testing.assert_allclose(m.sigma2 * abs(h_fit) ** 2, abs(h_true) ** 2, rtol=0.15)
+    # the paper's estimator on the same record: the variance is many times too large
+    assert fit_ar(d).sigma2 > 3.0
+
+
+@pytest.mark.parametrize("seed", range(3))
+def test_burg_spectrum_of_a_long_drift_record_is_within_a_few_per_cent(seed):
+    from scipy.signal import freqz
+
+    a, d = _drift(seed, n=60000)  # 600 s
+    m = fit_ar(d, method="burg")
+    assert m.sigma2 == pytest.approx(1.0, rel=0.02)  # sampling sd ~0.6 %
+    w = 2 * np.pi * np.linspace(0.5, 10.0, 100) / 100
+    _, h_true = freqz([1], [1, *a], worN=w)
+    _, h_fit = freqz([1], [1, *m.coeffs], worN=w)
+    # 600 s: within 8 % above 0.5 Hz (nearer the resonance, poles this close to the unit
+    # circle make the spectrum's skirt sensitive to the fourth decimal of the coefficients)
+    np.testing.assert_allclose(m.sigma2 * abs(h_fit) ** 2, abs(h_true) ** 2, rtol=0.08)
+
+
+def test_ljung_box_agrees_with_statsmodels():
+    from statsmodels.stats.diagnostic import acorr_ljungbox
+
+    _, d = _drift(0)
+    v = burg(d, 1).innovations(d)
+    ours = ljung_box(v, 20, fitted=1)
+    theirs = float(acorr_ljungbox(v, lags=[20], model_df=1)["lb_pvalue"].iloc[0])
+    assert ours == pytest.approx(theirs, rel=1e-6)
