@@ -15,7 +15,6 @@ import time
 from pathlib import Path
 
 import click
-import numpy as np
 
 from .._version import __version__
 from ..app.run import fit_cohort
@@ -28,7 +27,6 @@ from ..io.cohort_folder import read_platform_csv, write_subject
 from ..io.fit_files import read_model_json
 from ..io.outputs import RUN_MARKER, csv_text, prepare_output_dir, write_json, write_run_marker
 from ..io.spec_table import demo_spec_path, read_spec_table
-from ..parameters import parameter
 from ..signal.noise import AR_METHODS
 from ..study.synth import synthesize_subject
 from ..study.table import format_table

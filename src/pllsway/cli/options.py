@@ -24,7 +24,8 @@ from ..signal.sinusoids import DEFAULT_COP_BAND_HZ
 
 #: Library parameters and the flags that set them.
 FLAGS = {
-    "cop_band": "--cop-band", "ar_order": "--ar-order", "ar_method": "--ar-method", "lock_test": "--lock-test",
+    "cop_band": "--cop-band", "ar_order": "--ar-order", "ar_method": "--ar-method",
+    "lock_test": "--lock-test",
     "lock_alpha": "--lock-alpha", "surrogates": "--lock-surrogates",
     "replicates": "--replicates", "level": "--level", "ci_method": "--ci-method",
     "method": "--method", "fixed": "--fix", "bounds": "--bound", "jobs": "--jobs",

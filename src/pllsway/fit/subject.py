@@ -120,12 +120,7 @@ class FitOptions:
         if self.method not in METHODS:
             raise PllswayInputError(f"method={self.method!r} must be one of {METHODS}",
                                     parameter="method")
-        if self.lock_test is None:  # the paper's criterion for the paper's method
-            object.__setattr__(self, "lock_test", "paper" if self.method == "paper"
-                               else "pvalue")
-        if self.ar_method is None:
-            object.__setattr__(self, "ar_method", "yule-walker" if self.method == "paper"
-                               else "burg")
+        self._method_defaults()
         check_ar_method(self.ar_method)
         if self.lock_test not in LOCK_TESTS:
             raise PllswayInputError(f"lock_test={self.lock_test!r} must be one of {LOCK_TESTS}",
@@ -154,6 +149,15 @@ class FitOptions:
             raise PllswayInputError(
                 f"steady_state_fraction={self.steady_state_fraction!r} must lie in (0, 1]",
                 parameter="steady_state_fraction")
+
+    def _method_defaults(self):
+        """The paper's lock criterion and noise estimator for the paper's method; the noise
+        p-value and Burg's estimator for "nls"."""
+        paper = self.method == "paper"
+        if self.lock_test is None:
+            object.__setattr__(self, "lock_test", "paper" if paper else "pvalue")
+        if self.ar_method is None:
+            object.__setattr__(self, "ar_method", "yule-walker" if paper else "burg")
 
     def to_dict(self) -> dict:
         """Plain dictionary for model.json."""

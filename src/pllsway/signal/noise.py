@@ -146,7 +146,7 @@ class ARNoise:
         return _lfilter([1.0], np.r_[1.0, self.coeffs], v, axis=-1)[..., burn:]
 
     def to_dict(self) -> dict:
-        """model.json's noise keys: ``ar_coeffs``, ``ar_sigma2_mm2`` (plain floats), ``ar_method``."""
+        """model.json's noise keys ``ar_coeffs``, ``ar_sigma2_mm2`` (floats), ``ar_method``."""
         return {"ar_coeffs": [float(a) for a in self.coeffs],
                 "ar_sigma2_mm2": float(self.sigma2), "ar_method": self.method}
 
