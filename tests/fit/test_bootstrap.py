@@ -80,3 +80,12 @@ def test_ci_method_is_recorded_and_checked():
     assert fit.to_dict()["options"]["ci_method"] == "bc"
     with pytest.raises(PllswayInputError, match="ci_method=.bca. must be one of percentile, bc"):
         FitOptions(ci_method="bca")
+
+
+def test_degenerate_intervals_are_flagged_with_their_reason():
+    from pllsway.fit.bootstrap import interval_defect
+
+    assert "zero width" in interval_defect((0.3529, 0.3529), 0.3529, noisy=True)
+    assert interval_defect((0.3529, 0.3529), 0.3529, noisy=False) is None  # no noise: exact
+    assert "excludes the estimate 6.16" in interval_defect((6.489, 6.490), 6.16, noisy=True)
+    assert interval_defect((0.2, 0.3), 0.25, noisy=True) is None

@@ -18,6 +18,12 @@ F_q 98 %, A_f 74 %; bias-corrected 96 %, 100 %, 98 %.
 
 A replicate in which a quantity is undetermined counts as a failure for that quantity; the
 number of failures is reported with the interval.
+
+Two outcomes are defects of an interval, not results, and are flagged with their reason
+(``flags`` in model.json's ``ci``, and a warning): an interval of zero width from noisy data
+(every replicate gave the same value: a bound, a fixed grid point, or a quantity the noise
+does not reach), and an interval that excludes its own estimate (the replicates sit to one
+side: the estimator is biased there, and the bias-corrected method is the one to use).
 """
 
 from __future__ import annotations
@@ -34,7 +40,7 @@ from ..parameters import PARAMETERS, interval_keys
 from .data import SubjectData, TrialData
 from .subject import CI_METHODS, SubjectFit, estimate_subject
 
-__all__ = ["BootstrapResult", "bootstrap_subject", "bootstrap_fit"]
+__all__ = ["BootstrapResult", "bootstrap_subject", "bootstrap_fit", "interval_defect"]
 
 
 @dataclass(frozen=True)
@@ -45,6 +51,9 @@ class BootstrapResult:
     ----------
     level : float
         Coverage of the intervals (0.95).
+    flags : dict
+        ``{key: reason}`` of the intervals that are defects (zero width on noisy data, or
+        excluding the estimate; module docstring).
     replicates : int
         Replicates run.
     intervals : dict
@@ -64,6 +73,7 @@ class BootstrapResult:
     failures: dict = field(default_factory=dict)
     seconds: float = 0.0
     method: str = "percentile"
+    flags: dict = field(default_factory=dict)
 
     def to_dict(self) -> dict:
         """model.json's ``ci`` entry."""
@@ -71,6 +81,7 @@ class BootstrapResult:
         for k, v in self.intervals.items():
             out[k] = None if v is None else {"lower": v[0], "upper": v[1]}
         out["undetermined_replicates"] = dict(self.failures)
+        out["flags"] = dict(self.flags)
         return out
 
 
@@ -163,7 +174,7 @@ def bootstrap_subject(data, fit, options, *, replicates: int = 200, level: float
             if rows else [])
     alpha = (1 - level) / 2
     estimate = _summary(fit)
-    intervals, failures = {}, {}
+    intervals, failures, flags = {}, {}, {}
     for k in keys:
         vals = np.array([row.get(k) if row.get(k) is not None else np.nan for row in rows],
                         float)
@@ -180,8 +191,25 @@ def bootstrap_subject(data, fit, options, *, replicates: int = 200, level: float
             continue
         lo, hi = _levels(ok, est, alpha, method)
         intervals[k] = (float(np.quantile(ok, lo)), float(np.quantile(ok, hi)))
+        why = interval_defect(intervals[k], est, model.noise.sigma2 > 0)
+        if why and k in interval_keys():
+            flags[k] = why
     return BootstrapResult(level=level, replicates=replicates, intervals=intervals,
-                           failures=failures, seconds=time.perf_counter() - t0, method=method)
+                           failures=failures, seconds=time.perf_counter() - t0, method=method,
+                           flags=flags)
+
+
+def interval_defect(interval, est, noisy: bool) -> str | None:
+    """Why an interval is a defect (module docstring), or None."""
+    lo, hi = interval
+    scale = max(abs(lo), abs(hi), 1e-12)
+    if noisy and hi - lo <= 1e-9 * scale:
+        return (f"zero width ({lo:.4g}) on noisy data: every replicate gave the same value "
+                f"(a bound, or a value the noise does not move); not an uncertainty")
+    if est is not None and np.isfinite(est) and not lo <= est <= hi:
+        return (f"[{lo:.4g}, {hi:.4g}] excludes the estimate {est:.4g}: the replicates sit to "
+                f"one side (a biased estimator; ci_method 'bc' corrects for it)")
+    return None
 
 
 def bootstrap_fit(data: SubjectData, fit: SubjectFit, *, progress=None) -> SubjectFit:
@@ -214,7 +242,7 @@ def bootstrap_fit(data: SubjectData, fit: SubjectFit, *, progress=None) -> Subje
     ci = bootstrap_subject(data, fit, options, replicates=options.replicates,
                            level=options.level, seed=options.seed, progress=progress,
                            method=options.ci_method)
-    notes = list(fit.notes)
+    notes = list(fit.notes) + [f"interval of {k} flagged: {why}" for k, why in ci.flags.items()]
     bad = max((v for k, v in ci.failures.items() if k in interval_keys()), default=0)
     if bad > 0.1 * options.replicates:
         notes.append(f"{bad} of {options.replicates} bootstrap replicates left a parameter "

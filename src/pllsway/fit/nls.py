@@ -32,7 +32,8 @@ from .._phase import wrap
 from ..errors import PllswayInputError
 from ..model.analytic import normalized_frequency
 from ..signal.noise import DEFAULT_MAX_AR_ORDER
-from .paper import Identification, gain_coefficients, undetermined
+from .amplitude import check_gain_domain, fit_amplitude_model
+from .paper import Identification, undetermined
 from .provenance import nls_basis
 from .quiet import oscillator_near, qs_oscillator, residual_noise
 from .refine import refine_by_simulation
@@ -267,20 +268,26 @@ def _amplitudes(locked, quiet, fs, f_q, noise_order, warnings, details):
         # the noise without the record's own best oscillator near F_q, not the one at F_q:
         # a residual that keeps what an error in F_q misses makes the bootstrap over-cover
         out["noise"] = residual_noise(q, oscillator_near(q, fs, f_q), **noise_order)
+    A = np.array([t.A_platform for t in locked])
+    dw = np.array([t.omega for t in locked]) - w_q
+    B = np.array([t.B_mm for t in locked])
     if len(locked) >= 4:
-        A = np.array([t.A_platform for t in locked])
-        dw = np.array([t.omega for t in locked]) - w_q
-        D = np.column_stack([np.ones_like(A), A, dw, A * dw])
-        coef, *_ = np.linalg.lstsq(D, np.array([t.B_mm for t in locked]), rcond=None)
-        if np.linalg.matrix_rank(D) == 4 and coef[0] >= 0:
+        tried: list = []
+        a_q, g = fit_amplitude_model(A, dw, B, tried)
+        if g is not None:
             details["A_q_source"] = "trial amplitudes (eq. 23 intercept)"
-            out["A_q_mm"], out["g"] = float(coef[0]), tuple(float(c) for c in coef[1:])
+            warnings.extend(tried)
+            out["A_q_mm"], out["g"] = a_q, g
+            check_gain_domain(g, a_q, w_q, locked, warnings)
             return out
-        warnings.append("the trial amplitudes do not give a non-negative A_q (eq. 23 "
-                        "intercept); A_q is taken from the quiet trial")
+        warnings.extend(tried)
+        if out["A_q_mm"] is not None:
+            warnings.append("A_q is taken from the quiet trial instead")
     if out["A_q_mm"] is not None:
         details["A_q_source"] = "quiet trial at F_q (eq. 8-9)"
-        out["g"] = gain_coefficients(locked, out["A_q_mm"], w_q, warnings)
+        _, out["g"] = fit_amplitude_model(A, dw, B, warnings, A_q=out["A_q_mm"])
+        if out["g"] is not None:
+            check_gain_domain(out["g"], out["A_q_mm"], w_q, locked, warnings)
     return out
 
 

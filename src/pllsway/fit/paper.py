@@ -26,9 +26,10 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from ..errors import PllswayInputError
-from ..model.pll import PLLModel, amplitude_gain
+from ..model.pll import PLLModel
 from ..parameters import model_keys
 from ..signal.noise import DEFAULT_MAX_AR_ORDER, ARNoise
+from .amplitude import check_gain_domain
 from .measure import TrialMeasurement
 from .provenance import paper_basis
 from .quiet import qs_oscillator, residual_noise
@@ -183,21 +184,6 @@ def gain_coefficients(locked, A_q, w_q, warnings):
     return tuple(float(x) for x in g)
 
 
-def _check_gain_domain(g, A_q, w_q, trials, warnings):
-    """Warn when G (eq. 23) is negative at a corner of the trials' (A, omega) box."""
-    A = np.array([t.A_platform for t in trials])
-    w = np.array([t.omega for t in trials])
-    corners = [(a, x) for a in (A.min(), A.max()) for x in (w.min(), w.max())]
-    vals = [float(amplitude_gain(A_q, g, a, x - w_q)) for a, x in corners]
-    worst = int(np.argmin(vals))
-    if vals[worst] < 0:
-        a, x = corners[worst]
-        warnings.append(
-            f"amplitude gain G (eq. 23) is negative ({vals[worst]:.3g} mm) inside the trials' "
-            f"domain, at A = {a:.3g} mm, f = {x / (2 * np.pi):.3g} Hz: the model's phase "
-            f"flips by 180 deg there")
-
-
 def _ripple_check(locked, tau_f, A_f, warnings, details):
     """Warn when the 2 omega ripple modulates the oscillator phase by more than 1 rad."""
     worst = 0.0
@@ -287,7 +273,7 @@ def identify_paper(trials: list[TrialMeasurement], quiet=None, fs=None, *,
         if out["A_q_mm"] is not None:
             out["g"] = gain_coefficients(locked, out["A_q_mm"], w_q, warnings)
             if out["g"] is not None:
-                _check_gain_domain(out["g"], out["A_q_mm"], w_q, trials, warnings)
+                check_gain_domain(out["g"], out["A_q_mm"], w_q, trials, warnings)
     basis, reasons = paper_basis(out, details, w / (2 * np.pi))
     return Identification("paper", n_trials=len(trials), n_locked=len(locked),
                           warnings=warnings, details=details, basis=basis,
