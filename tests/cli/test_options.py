@@ -201,9 +201,9 @@ CORPUS = {
     "conflicting band": lambda root: (good_cohort(root) and
                                       ["fit", root / "cohort", "--out", root / "out",
                                        "--cop-band", "1.0", "0.5"], "--cop-band", root / "out"),
-    "--refine without nls": lambda root: (good_cohort(root) and
-                                          ["fit", root / "cohort", "--out", root / "out",
-                                           "--refine"], "--refine", root / "out"),
+    "--fix without nls": lambda root: (good_cohort(root) and
+                                       ["fit", root / "cohort", "--out", root / "out",
+                                        "--fix", "tau_d_s=0.2"], "--fix", root / "out"),
     "output folder holds other files": fit_case(_occupied, "out"),
     "model.json missing key": model_case(_remove("A_f")),
     "model.json wrong type": model_case(_set("tau_d_s", "0.2")),

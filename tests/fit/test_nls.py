@@ -25,13 +25,16 @@ def test_nls_recovers_noise_free_subjects(k):
     assert fit.evaluation.E_theta_deg < 2.0                    # E_theta below 2 deg
 
 
-def test_refinement_is_skipped_without_two_spare_trials():
+def test_refinement_runs_when_the_phases_determine_the_parameters_and_only_then():
     truth, trials = TRUTHS[1]  # four trials for three phase parameters: one spare
-    fit = fit_subject(subject(truth, trials),
-                      FitOptions(method="nls", nls=NLSOptions(refine=True)))
-    idn = fit.identification
+    fit = fit_subject(subject(truth, trials), FitOptions(method="nls"))
+    assert fit.identification.details["refine"]["signal"] == "cop"  # on by default
+    # F_q held below the truth ends on its bound: not determined, so not refined
+    bounded = fit_subject(subject(truth, trials), FitOptions(
+        method="nls", nls=NLSOptions(bounds={"f_q_hz": (0.3, 0.4)})))
+    idn = bounded.identification
     assert "refine" not in idn.details
-    assert any("refinement by simulation skipped" in w for w in idn.warnings)
+    assert any("refinement by simulation skipped: f_q_hz" in w for w in idn.warnings)
 
 
 def test_two_locked_trials_say_what_is_undetermined():

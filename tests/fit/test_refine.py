@@ -14,7 +14,8 @@ def test_refinement_by_simulation_removes_the_ripple_bias():
     truth = PLLModel(**{**TRUTHS[0][0].to_dict(), "tau_f_s": 0.2})
     data = subject(truth, TRUTHS[0][1])
     fixed = {"tau_f_s": truth.tau_f_s}
-    plain = fit_subject(data, FitOptions(method="nls", nls=NLSOptions(fixed=fixed)))
+    plain = fit_subject(data, FitOptions(method="nls", nls=NLSOptions(fixed=fixed,
+                                                                      refine=False)))
     refined = fit_subject(data, FitOptions(method="nls",
                                            nls=NLSOptions(fixed=fixed, refine=True)))
     p, r = plain.identification, refined.identification

@@ -52,10 +52,10 @@ from .options import (
 
 def _fit_options(method, cop_band, rho_threshold, ar_order, *, fix=(), bound=(),
                  lock_test=None, lock_alpha=0.05, ci=False, replicates=200, level=0.95,
-                 seed=0, refine=False, surrogates=0, ci_method="percentile",
+                 seed=0, refine=True, surrogates=0, ci_method="percentile",
                  ar_method=None) -> FitOptions:
-    if (fix or bound or refine) and method != "nls":
-        raise PllswayInputError("--fix, --bound and --refine apply to --method nls only")
+    if (fix or bound) and method != "nls":
+        raise PllswayInputError("--fix and --bound apply to --method nls only")
     nls = NLSOptions(fixed=key_values(fix, "--fix", float),
                      bounds=key_values(bound, "--bound",
                                        lambda v: tuple(float(x) for x in v.split(":"))),
@@ -114,9 +114,10 @@ def main():
               help="nls: hold a parameter (tau_d_s, f_q_hz, A_f, tau_f_s); repeatable.")
 @click.option("--bound", multiple=True, metavar="KEY=LO:HI",
               help="nls: bounds of a parameter (tau_d_s, f_q_hz, A_f); repeatable.")
-@click.option("--refine", is_flag=True,
+@click.option("--refine/--no-refine", default=True, show_default=True,
               help="nls: refit the phase parameters on simulations of the full model "
-                   "(ripple and transients included; docs/nls.md).")
+                   "(ripple, filters and transients included; docs/nls.md); --no-refine "
+                   "keeps the steady-state fit of eq. 15.")
 @click.option("--lock-test", type=click.Choice(["paper", "pvalue"]), default=None,
               help="Lock criterion: the paper's (default for paper) or the noise p-value (lock_p) "
                    "(default for nls).")

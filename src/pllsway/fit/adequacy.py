@@ -4,12 +4,14 @@ Two questions about the locked trials' phase shifts theta_i (the quantity the PL
 to, eq. 15 plus the delay):
 
 * Chance. Phases unrelated to the model are uniform on the circle. The statistic is the
-  mean absolute wrapped phase residual (E_theta's form) of the method's own fit of eq. 15:
-  for method "paper" its chain (tau_d by eq. 21; F_q and A_f follow from the design), for
-  "nls" the best point of a grid over the free parameters within their bounds. It is
-  computed for the data and for `CHANCE_DRAWS` sets of uniform phases at the same trials,
-  each refitted the same way; ``p_chance`` is the share of sets that fit at least as well
-  (counting the data's own, so it is never 0). A model that explains the phases has a small
+  circular residual of the method's own fit of eq. 15, arccos of the mean of
+  cos(theta_i - model_i) (0 deg for a perfect fit, 90 deg for residuals spread over the
+  circle): for method "paper" its chain (tau_d by eq. 21; F_q and A_f follow from the
+  design), for "nls" the best point of a grid over the free parameters within their bounds
+  (the mean of cosines over the grid is one matrix product, so the test costs milliseconds).
+  It is computed for the data and for `CHANCE_DRAWS` sets of uniform phases at the same
+  trials, each refitted the same way; ``p_chance`` is the share of sets that fit at least
+  as well (counting the data's own, so it is never 0). A model that explains the phases has a small
   p_chance; with as many phase parameters as locked trials every set of phases fits, and
   the question has no answer.
 * Linear alternative. A linear time-invariant system has theta_i = c - omega_i tau (a delay
@@ -70,7 +72,7 @@ class Adequacy:
     reason : str
         One sentence.
     statistic_deg : float or None
-        Mean absolute phase residual of the method's fit of eq. 15 to the data, deg.
+        Circular residual of the method's fit of eq. 15 to the data, arccos(mean cos), deg.
     linear_tau_s, linear_phase_deg : float or None
         The linear model's delay (s) and constant phase (deg).
     """
@@ -147,14 +149,14 @@ def _linear_fit(theta, w, weights):
 
 
 def _paper_statistic(phases, w, lam):
-    """The paper chain's mean |residual| for rows of phases (pi where eq. 22 gives no F_q)."""
+    """The paper chain's mean cos(residual) for rows of phases (-1 where eq. 22 gives no F_q)."""
     tau = -(phases @ w) / (w @ w)
     d = phases + w[None, :] * tau[:, None]
     wc = w - w.mean()
     p1 = (d @ wc) / (wc @ wc)
     pred = -np.arcsin(np.clip(lam, -1, 1))[None, :] - w[None, :] * tau[:, None]
-    stat = np.mean(np.abs(wrap(phases - pred)), axis=1)
-    return np.where(p1 < 0, stat, np.pi)
+    fit = np.mean(np.cos(phases - pred), axis=1)
+    return np.where(p1 < 0, fit, -1.0)
 
 
 def _nls_grid(f, A, bounds: dict, fixed: dict):
@@ -179,22 +181,22 @@ def _nls_grid(f, A, bounds: dict, fixed: dict):
 
 
 def _grid_statistic(phases, grid):
-    """Smallest mean |wrapped residual| over the grid's rows, for each row of `phases`."""
+    """Largest mean cos(residual) over the grid's rows, for each row of `phases`:
+    cos(a - b) = cos a cos b + sin a sin b makes it one matrix product."""
     if grid.shape[0] == 0:
-        return np.full(phases.shape[0], np.pi)
-    out = np.empty(phases.shape[0])
-    step = max(1, 2_000_000 // grid.size)  # rows at once: ~16 MB of residuals
-    for i in range(0, phases.shape[0], step):
-        r = np.abs(wrap(phases[i:i + step, None, :] - grid[None, :, :]))
-        out[i:i + step] = r.mean(axis=2).min(axis=1)
-    return out
+        return np.full(phases.shape[0], -1.0)
+    x = np.hstack([np.cos(phases), np.sin(phases)])
+    y = np.hstack([np.cos(grid), np.sin(grid)])
+    return (x @ y.T).max(axis=1) / phases.shape[1]
 
 
 def _chance(theta, statistic, rng):
+    """(circular residual of the data, rad; p_chance)."""
     draws = rng.uniform(-np.pi, np.pi, size=(CHANCE_DRAWS, theta.size))
     observed = float(statistic(theta[None, :])[0])
     null = statistic(draws)
-    return observed, float((1 + np.sum(null <= observed + 1e-12)) / (CHANCE_DRAWS + 1))
+    p = float((1 + np.sum(null >= observed - 1e-12)) / (CHANCE_DRAWS + 1))
+    return float(np.arccos(np.clip(observed, -1.0, 1.0))), p
 
 
 def assess_adequacy(method, idn_values, locked, theta_model_rad, *, n_phase_parameters,
@@ -262,7 +264,7 @@ def assess_adequacy(method, idn_values, locked, theta_model_rad, *, n_phase_para
     if p >= ADEQUACY_ALPHA:
         return Adequacy("inadequate", reason=(
             f"the phases fit the model no better than random phases do (p_chance = {p:.3g}, "
-            f"mean residual {np.degrees(stat):.3g} deg)"), **common)
+            f"circular residual {np.degrees(stat):.3g} deg)"), **common)
     if preferred == "linear":
         return Adequacy("inadequate", reason=(
             f"a linear system (delay {tau:.3g} s, constant phase {np.degrees(c):.3g} deg) "

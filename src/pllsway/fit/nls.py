@@ -46,7 +46,7 @@ PHASE_PARAMETERS = ("tau_d_s", "f_q_hz", "A_f")
 DEFAULT_BOUNDS = {"tau_d_s": (0.0, 1.0), "f_q_hz": (0.05, 3.0), "A_f": (0.01, 1000.0)}
 
 _PENALTY = 10.0  # rad of residual per unit of |lambda| beyond 1
-_REFINE_MIN_DOF = 2  # locked trials beyond the free parameters needed to refine (demo: 1 overfits)
+_REFINE_ROUNDS = 2  # amplitude model, then phases by simulation; twice
 _COND_LIMIT = 1e6  # Jacobian condition number above which parameters are called traded off
 # |correlation| of two estimates above which one is undetermined when the other is: 0.9
 # means 81 % of one's variance moves with the other
@@ -68,16 +68,18 @@ class NLSOptions:
         Starting values of F_q spread over the trials' frequency range (+-0.2 Hz).
     refine : bool
         After the steady-state fit, refit the phase parameters on simulations of the full
-        model (ripple and transients included, `pllsway.fit.refine`); kept only when it lowers
-        the RMS phase residual measurably. Off by default: it costs ~25 simulations of each
-        locked trial (~0.15 s a subject with five 120 s trials, times the bootstrap's
+        model (ripple, the 0.1 Hz filters and transients included, `pllsway.fit.refine`),
+        whenever the steady-state fit determines them (none traded off or on a bound); kept
+        only when it lowers the RMS phase residual measurably. On by default: eq. 15 alone is
+        biased against the full model (docs/trust.md); it costs ~50 simulations of each
+        locked trial (~0.3 s a subject with five 120 s trials, times the bootstrap's
         replicates).
     """
 
     fixed: dict = field(default_factory=dict)
     bounds: dict = field(default_factory=dict)
     f_q_starts: int = 9
-    refine: bool = False
+    refine: bool = True
 
     def __post_init__(self):
         for key in list(self.fixed) + list(self.bounds):
@@ -307,7 +309,8 @@ def identify_nls(trials, quiet=None, fs=None, *, options: NLSOptions | None = No
     options : NLSOptions, optional
     platforms : list of ndarray, optional
         The trials' platform signals (same order as `trials`), needed by
-        ``options.refine``.
+        ``options.refine`` (without them the steady-state fit is returned, and
+        ``details["refine_skipped"]`` says why).
     ar_order, max_ar_order : optional
         Order of the AR noise model, as in `pllsway.fit.paper.identify_paper`.
     ar_method : {"burg", "yule-walker"}, optional
@@ -359,21 +362,24 @@ def identify_nls(trials, quiet=None, fs=None, *, options: NLSOptions | None = No
     else:
         tau_f = float(np.max(1 / (2 * w)))  # eq. 17: not identifiable from phases
         details["tau_f_source"] = "eq. 17 (the steady-state phase does not depend on tau_f)"
-    dof = len(locked) - n_free
-    if options.refine and n_free and (traded or dof < _REFINE_MIN_DOF):
-        why = (f"{', '.join(traded)} not determined" if traded else
-               f"{len(locked)} locked trials for {n_free} free parameters leave {dof} "
-               f"degree(s) of freedom")
-        warnings.append(f"refinement by simulation skipped: {why}; with fewer than "
-                        f"{_REFINE_MIN_DOF} it fits the noise (tau_d trades against F_q)")
+    noise_order = {"ar_order": ar_order, "max_ar_order": max_ar_order, "ar_method": ar_method}
+    if options.refine and n_free and (traded or bounds):
+        warnings.append(f"refinement by simulation skipped: {', '.join(list(bounds) + traded)} "
+                        f"not determined by the steady-state fit")
+    elif options.refine and n_free and (platforms is None or fs is None):
+        details["refine_skipped"] = "no platform signals given (platforms, fs)"
     elif options.refine and n_free:
-        if platforms is None or fs is None:
-            raise PllswayInputError("refine=True needs the trials' platform signals and fs")
         plats = [np.asarray(u, float) for u, t in zip(platforms, trials, strict=True)
                  if t.locked]
-        x, details["refine"] = refine_by_simulation(
-            problem, sol.x, tau_f=tau_f, phi_q=0.0, platforms=plats,
-            freqs=[t.f_platform_hz for t in locked], fs=fs)
+        x = sol.x
+        for _ in range(_REFINE_ROUNDS):  # the amplitude model at the current phases, then
+            start = _amplitudes(locked, quiet, fs, problem.params(x)["f_q_hz"],  # the phases
+                                noise_order, [], {})
+            amplitude = None if start["g"] is None else (start["A_q_mm"], start["g"])
+            x, details["refine"] = refine_by_simulation(
+                problem, x, tau_f=tau_f, phi_q=start["phi_q_rad"] or 0.0, platforms=plats,
+                freqs=[t.f_platform_hz for t in locked], fs=fs, amplitude=amplitude)
+        details["refine"]["signal"] = "cop" if amplitude else "x_p"
         p = problem.params(x)
     _, lam = _predict(p["tau_d_s"], p["f_q_hz"], p["A_f"], f, A)
     details["lambda_range"] = [float(lam.min()), float(lam.max())]
@@ -385,8 +391,6 @@ def identify_nls(trials, quiet=None, fs=None, *, options: NLSOptions | None = No
             ("A_q_mm", "g"), "undetermined: eq. 23 is written about F_q, which ended on a "
                              "bound"))
     elif out["f_q_hz"] is not None:
-        noise_order = {"ar_order": ar_order, "max_ar_order": max_ar_order,
-                       "ar_method": ar_method}
         out.update(_amplitudes(locked, quiet, fs, out["f_q_hz"], noise_order, warnings,
                                details))
     basis, reasons = nls_basis(out, details, options.fixed)

@@ -35,17 +35,23 @@ MIN_GAIN_DEG = 0.05
 _MAX_NFEV = 60  # residual evaluations: each simulates every locked trial once
 
 
-def _model_phases(p, tau_f, phi_q, platforms, freqs, fs):
-    model = PLLModel(tau_d_s=p["tau_d_s"], f_q_hz=p["f_q_hz"], A_q_mm=0.0, phi_q_rad=phi_q,
-                     tau_f_s=tau_f, A_f=p["A_f"], g=(0.0, 0.0, 0.0))
+def _model_phases(p, tau_f, phi_q, platforms, freqs, fs, amplitude=None):
+    """Phase shift of each simulated trial: of the CoP when the amplitude model (A_q, g) is
+    given (the data's phase is the CoP's: G, which follows the platform's envelope through
+    the 0.1 Hz filters, weights the record's start and end differently), else of x_p."""
+    a_q, g = amplitude if amplitude is not None else (0.0, (0.0, 0.0, 0.0))
+    model = PLLModel(tau_d_s=p["tau_d_s"], f_q_hz=p["f_q_hz"], A_q_mm=a_q, phi_q_rad=phi_q,
+                     tau_f_s=tau_f, A_f=p["A_f"], g=g)
+    signal = "cop" if amplitude is not None else "x_p"
     out = []
     for u, f in zip(platforms, freqs):  # trials may differ in length: one at a time
-        x_p = simulate_batch(model, (u - np.mean(u))[None, :], fs, signals=("x_p",)).x_p[0]
-        out.append(phase_shift(phasor_phase(x_p, fs, f), phasor_phase(u, fs, f)))
+        y = getattr(simulate_batch(model, (u - np.mean(u))[None, :], fs, signals=(signal,)),
+                    signal)[0]
+        out.append(phase_shift(phasor_phase(y, fs, f), phasor_phase(u, fs, f)))
     return np.array(out)
 
 
-def refine_by_simulation(problem, x0, *, tau_f, phi_q, platforms, freqs, fs):
+def refine_by_simulation(problem, x0, *, tau_f, phi_q, platforms, freqs, fs, amplitude=None):
     """Refit the free phase parameters of an "nls" problem on full simulations.
 
     Parameters
@@ -65,6 +71,9 @@ def refine_by_simulation(problem, x0, *, tau_f, phi_q, platforms, freqs, fs):
         Their platform frequencies, Hz.
     fs : float
         Sampling rate, Hz.
+    amplitude : (float, tuple of 3 float), optional
+        (A_q, g) of eq. 23 at the starting point: the CoP is simulated and its phase
+        compared, as the data's is measured (default: the phase of x_p).
 
     Returns
     -------
@@ -75,7 +84,7 @@ def refine_by_simulation(problem, x0, *, tau_f, phi_q, platforms, freqs, fs):
         number of simulations of each trial.
     """
     def residuals(x):
-        pred = _model_phases(problem.params(x), tau_f, phi_q, platforms, freqs, fs)
+        pred = _model_phases(problem.params(x), tau_f, phi_q, platforms, freqs, fs, amplitude)
         return wrap(problem.theta - pred)
 
     def rms_deg(r):
