@@ -40,7 +40,8 @@ from ..parameters import PARAMETERS, interval_keys
 from .data import SubjectData, TrialData
 from .subject import CI_METHODS, SubjectFit, estimate_subject
 
-__all__ = ["BootstrapResult", "bootstrap_subject", "bootstrap_fit", "interval_defect"]
+__all__ = ["BootstrapResult", "bootstrap_subject", "bootstrap_fit", "bootstrap_interval",
+           "interval_defect"]
 
 
 @dataclass(frozen=True)
@@ -54,6 +55,9 @@ class BootstrapResult:
     flags : dict
         ``{key: reason}`` of the intervals that are defects (zero width on noisy data, or
         excluding the estimate; module docstring).
+    values : dict
+        ``{key: ndarray}`` of the replicates' finite values (not written to model.json): any
+        other interval can be drawn from them (`bootstrap_interval`).
     replicates : int
         Replicates run.
     intervals : dict
@@ -74,6 +78,7 @@ class BootstrapResult:
     seconds: float = 0.0
     method: str = "percentile"
     flags: dict = field(default_factory=dict)
+    values: dict = field(default_factory=dict, repr=False)
 
     def to_dict(self) -> dict:
         """model.json's ``ci`` entry."""
@@ -113,6 +118,28 @@ def _summary(rep) -> dict:
         for i, t in enumerate(ev.trials):
             out[f"theta_model_deg[{i}]"] = t.theta_model_deg
     return out
+
+
+def bootstrap_interval(values, estimate, level: float = 0.95, method: str = "percentile"):
+    """The interval of replicate `values` around `estimate` (module docstring's methods).
+
+    Parameters
+    ----------
+    values : array_like
+        The replicates' values of one quantity (finite).
+    estimate : float or None
+        The data's value (needed by "bc").
+    level : float, optional
+        Coverage.
+    method : {"percentile", "bc"}, optional
+
+    Returns
+    -------
+    (float, float)
+    """
+    ok = np.asarray(values, float)
+    lo, hi = _levels(ok, estimate, (1 - level) / 2, method)
+    return float(np.quantile(ok, lo)), float(np.quantile(ok, hi))
 
 
 def _levels(ok, est, alpha, method):
@@ -172,9 +199,8 @@ def bootstrap_subject(data, fit, options, *, replicates: int = 200, level: float
             rows.append({})
     keys = (list(interval_keys()) + [k for k in rows[0] if k.startswith("theta_model")]
             if rows else [])
-    alpha = (1 - level) / 2
     estimate = _summary(fit)
-    intervals, failures, flags = {}, {}, {}
+    intervals, failures, flags, values = {}, {}, {}, {}
     for k in keys:
         vals = np.array([row.get(k) if row.get(k) is not None else np.nan for row in rows],
                         float)
@@ -189,14 +215,14 @@ def bootstrap_subject(data, fit, options, *, replicates: int = 200, level: float
         if ok.size < max(10, replicates // 2):
             intervals[k] = None
             continue
-        lo, hi = _levels(ok, est, alpha, method)
-        intervals[k] = (float(np.quantile(ok, lo)), float(np.quantile(ok, hi)))
+        values[k] = ok
+        intervals[k] = bootstrap_interval(ok, est, level, method)
         why = interval_defect(intervals[k], est, model.noise.sigma2 > 0)
         if why and k in interval_keys():
             flags[k] = why
     return BootstrapResult(level=level, replicates=replicates, intervals=intervals,
                            failures=failures, seconds=time.perf_counter() - t0, method=method,
-                           flags=flags)
+                           flags=flags, values=values)
 
 
 def interval_defect(interval, est, noisy: bool) -> str | None:

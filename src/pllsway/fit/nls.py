@@ -46,6 +46,9 @@ PHASE_PARAMETERS = ("tau_d_s", "f_q_hz", "A_f")
 DEFAULT_BOUNDS = {"tau_d_s": (0.0, 1.0), "f_q_hz": (0.05, 3.0), "A_f": (0.01, 1000.0)}
 
 _PENALTY = 10.0  # rad of residual per unit of |lambda| beyond 1
+#: Largest move of a parameter per degree of phase error before the design is said not to
+#: determine it: 10 ms, 0.01 Hz, 10 % (twice the recovery targets of docs/trust.md)
+_SENSITIVITY_LIMITS = {"tau_d_s": 0.010, "f_q_hz": 0.010, "A_f": 0.10}
 _REFINE_ROUNDS = 2  # amplitude model, then phases by simulation; twice
 _COND_LIMIT = 1e6  # Jacobian condition number above which parameters are called traded off
 # |correlation| of two estimates above which one is undetermined when the other is: 0.9
@@ -199,13 +202,43 @@ def _identifiability(problem, sol, n_locked, warnings, details):
             f"{', '.join(traded)} trade off: the Jacobian of the phase fit has rank {rank} of "
             f"{n_free} (condition {cond:.3g}); the data do not pin them down separately. "
             f"Trials that spread lambda over -1..1 at two or more amplitudes would.")
-    elif n_locked == n_free:
+    else:
+        _sensitivity(problem, J, warnings, details)
+    if not traded and n_locked == n_free:
         warnings.append(
             f"{n_locked} locked trials for {n_free} phase parameters: no degree of freedom is "
             f"left to judge the fit by; its RMS phase residual is {rms:.3g} deg (a model that "
             f"explains the phases passes through them, near 0 deg); the bootstrap intervals "
             f"(ci) give its uncertainty")
     return traded
+
+
+def _sensitivity(problem, J, warnings, details):
+    """How far a 1 deg phase error moves each free parameter; a warning naming the ones that
+    trade off when that exceeds `_SENSITIVITY_LIMITS` (the model itself is only good to about
+    1 deg: ripple, phase resolution)."""
+    try:
+        cov = np.linalg.inv(J.T @ J)
+    except np.linalg.LinAlgError:
+        return
+    sd = np.sqrt(np.abs(np.diag(cov)))
+    per_deg = sd * np.radians(1.0)  # s, Hz, and relative for A_f (fitted as log A_f)
+    details["sensitivity_per_deg"] = {k: float(v) for k, v in zip(problem.free, per_deg)}
+    weak = [k for k, v in zip(problem.free, per_deg) if v > _SENSITIVITY_LIMITS[k]]
+    if not weak:
+        return
+    details["weakly_determined"] = weak
+    unit = {"tau_d_s": lambda v: f"{v * 1e3:.0f} ms", "f_q_hz": lambda v: f"{v:.3f} Hz",
+            "A_f": lambda v: f"{100 * v:.0f} %"}
+    moves = " and ".join(f"{k} by {unit[k](details['sensitivity_per_deg'][k])}" for k in weak)
+    who = f"the phases determine {', '.join(weak)} poorly on this design"
+    if len(sd) > 1:
+        corr = cov / np.outer(sd, sd)
+        i, j = np.unravel_index(np.argmax(np.abs(corr - np.eye(len(sd)))), corr.shape)
+        who = (f"{problem.free[i]} and {problem.free[j]} trade off on this design "
+               f"(correlation {corr[i, j]:.3f})")
+    warnings.append(f"{who}: a 1 deg error in the phases moves {moves}; trials that spread "
+                    f"lambda over -1..1 at two or more amplitudes separate them")
 
 
 def _at_bounds(problem, sol, warnings) -> dict:

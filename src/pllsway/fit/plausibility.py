@@ -1,8 +1,10 @@
 """Which reported values are not to be taken at face value, and why.
 
 A model parameter of Table I (`pllsway.parameters`, ``in_table`` and kind "model") is
-flagged when it lies outside its plausible range (`pllsway.parameters.plausible_range`),
-when the fit ended on a bound, or when the subject's model is not "adequate"
+flagged when the fit ended on a bound, when the design determines it poorly (a 1 deg phase
+error moves it beyond the limits of `pllsway.fit.nls`: it trades off with another), when it
+lies outside its plausible range (`pllsway.parameters.plausible_range`), or when the
+subject's model is not "adequate"
 (`pllsway.fit.adequacy`). A flagged value is marked wherever it is shown and is left out of
 the cohort's mean and standard deviation (`pllsway.study.table`). Values whose basis is the
 design are marked too, but they are what the method defines, so they stay in the mean.
@@ -15,7 +17,7 @@ from ..parameters import PARAMETERS, parameter, plausible_range
 __all__ = ["flag_values", "FLAG_KINDS", "flag_warnings"]
 
 #: Kinds of flag, in model.json's ``flagged`` entries.
-FLAG_KINDS = ("bound", "range", "adequacy")
+FLAG_KINDS = ("bound", "tradeoff", "range", "adequacy")
 
 
 def _flagged_keys():
@@ -23,7 +25,7 @@ def _flagged_keys():
 
 
 def flag_values(values: dict, basis: dict, verdict: str | None,
-                platform_unit: str = "mm") -> dict:
+                platform_unit: str = "mm", weak=()) -> dict:
     """Flags of a subject's Table I parameters: ``{key: {"kind": ..., "reason": ...}}``.
 
     Parameters
@@ -36,6 +38,8 @@ def flag_values(values: dict, basis: dict, verdict: str | None,
         The subject's adequacy verdict (None: not assessed, no adequacy flag).
     platform_unit : str, optional
         "mm" or "deg" (ranges per mm of platform do not apply to a tilt).
+    weak : sequence of str, optional
+        Keys the design determines poorly (``details["weakly_determined"]`` of "nls").
 
     Returns
     -------
@@ -57,6 +61,10 @@ def flag_values(values: dict, basis: dict, verdict: str | None,
         if basis.get(key) == "bound":
             out[key] = {"kind": "bound", "reason": f"{key} = {v:.4g} {unit} is on a bound of "
                                                    f"the fit, not determined by the data"}
+        elif key in weak:
+            out[key] = {"kind": "tradeoff", "reason": (
+                f"{key} = {v:.4g} {unit} trades off with another parameter on this design "
+                f"(a 1 deg phase error moves it beyond the recovery limits)")}
         elif rng is not None and not rng[0] <= v <= rng[1]:
             out[key] = {"kind": "range", "reason": (
                 f"{key} = {v:.4g} {unit} lies outside the plausible range "

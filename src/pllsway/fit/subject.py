@@ -238,7 +238,8 @@ class SubjectFit:
         values = {k: self._value(k) for k in self.identification.basis}
         return flag_values(values, self.basis,
                            self.adequacy.verdict if self.adequacy else None,
-                           self.platform_unit)
+                           self.platform_unit,
+                           weak=self.identification.details.get("weakly_determined", ()))
 
     @property
     def trial_columns(self) -> tuple:
