@@ -85,13 +85,19 @@ def test_tilt_recordings_import_segment_and_fit(tmp_path):
         for cond in ("yo", "yf"):
             files = sorted(TILT.glob(f"{s}-{cond}-f*.brute"))
             assert len(files) == 3
+            # the files do not state the tilt's sign: s001-yo leaves it to the default
+            sign = [] if (s, cond) == ("s001", "yo") else ["--tilt-sign", "toes-up"]
             r = run("import", *files, "--subject", f"{s}-{cond}", "--out", cohort,
-                    "--condition", cond, *TILT_OPTIONS)
+                    "--condition", cond, *TILT_OPTIONS, *sign)
             assert r.exit_code == 0, r.output
             warnings += r.stderr.splitlines()
-    # the mislabelled file is reported, and only it
-    assert warnings == ["pllsway: warning: s002-yf-f2.brute: the name says 0.2 Hz but the "
-                        "platform moves at 0.1 Hz (measured); the measured frequency is used"]
+    # the default sign is "unknown", said once; the mislabelled file is reported
+    assert warnings == [
+        "pllsway: warning: tilting platform: the files do not state the sign of the tilt angle "
+        "(tilt_convention unknown); theta and tau_d are defined only up to 180 deg without it",
+        "pllsway: warning: s002-yf-f2.brute: the name says 0.2 Hz but the "
+        "platform moves at 0.1 Hz (measured); the measured frequency is used"]
+    assert 'tilt_convention = "toes-up"' in (cohort / "s002-yo" / "subject.toml").read_text()
     with open(cohort / "s001-yo" / "trial_s001-yo-f4.csv") as fh:
         header = fh.readline().strip().split(",")
     assert header == ["time_s", "platform_deg", "cop_mm"]
@@ -99,6 +105,11 @@ def test_tilt_recordings_import_segment_and_fit(tmp_path):
     assert r.exit_code == 0, r.output
     model = json.loads((tmp_path / "fit" / "s001-yo" / "model.json").read_text())
     assert model["platform_unit"] == "deg" and model["A_f_unit"] == "rad/s per deg"
+    assert model["tilt_convention"] == "unknown"
+    assert "depend on it" in model["phase_reference"]
+    assert any("unknown sign convention" in w for w in model["warnings"])
+    other = json.loads((tmp_path / "fit" / "s002-yo" / "model.json").read_text())
+    assert other["tilt_convention"] == "toes-up"
     with open(tmp_path / "fit" / "s001-yo" / "trials.csv") as fh:
         rows = list(csv.DictReader(fh))
     assert "A_platform_deg" in rows[0]

@@ -23,7 +23,7 @@ from pathlib import Path
 
 from .._version import __version__
 from ..errors import PllswayInputError
-from ..fit.data import SubjectData, TrialData
+from ..fit.data import TILT_CONVENTIONS, SubjectData, TrialData
 from ..io.c3d import C3DOptions, read_c3d
 from ..io.cohort_folder import write_subject
 from ..io.delimited import DelimitedOptions, read_delimited
@@ -50,6 +50,7 @@ class ImportOptions:
     name_hz_scale: float = 1.0
     max_gap_s: float = 0.0
     condition: str | None = None
+    tilt_convention: str | None = None
     delimited: DelimitedOptions = field(default_factory=DelimitedOptions)
     mat: MatOptions = field(default_factory=MatOptions)
     c3d: C3DOptions = field(default_factory=C3DOptions)
@@ -202,6 +203,21 @@ def _check_collected(got: _Collected, folder: Path) -> float:
     return float(rates.pop())
 
 
+def _tilt_convention(options: ImportOptions, got: _Collected, report: ImportReport) -> str:
+    """The option's convention, else the one the files state, else "unknown" (warned)."""
+    stated = {v.get("tilt_convention") for v in got.parts.values()} - {None}
+    conv = options.tilt_convention or (stated.pop() if len(stated) == 1 else None)
+    if conv is None:
+        report.warnings.append("tilting platform: the files do not state the sign of the "
+                               "tilt angle (tilt_convention unknown); theta and tau_d are "
+                               "defined only up to 180 deg without it")
+        return "unknown"
+    if conv not in TILT_CONVENTIONS:
+        raise PllswayInputError(f"tilt_convention={conv!r} must be one of "
+                                f"{', '.join(TILT_CONVENTIONS)}", parameter="tilt_convention")
+    return conv
+
+
 def _write_swapped(folder: Path, data: SubjectData, meta: dict):
     """Write beside the target, then swap: an interrupted import leaves the old folder or none."""
     tmp = folder.with_name(f".{folder.name}.importing")
@@ -239,6 +255,8 @@ def import_subject(files, subject: str, cohort, options: ImportOptions | None = 
         report.warnings.append("no quiet-standing part found: A_q, phi_q, g and the noise "
                                "model will be undetermined")
     meta = {"subject": subject, "importer": f"pllsway {__version__} import"}
+    if got.units == {"deg"}:
+        meta["tilt_convention"] = _tilt_convention(options, got, report)
     if options.condition:
         meta["condition"] = options.condition
     if report.warnings:

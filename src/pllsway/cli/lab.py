@@ -8,6 +8,7 @@ import click
 
 from ..app.importer import DEFAULT_NAME_HZ, import_subject, read_recordings
 from ..errors import PllswayInputError
+from ..fit.data import TILT_CONVENTIONS
 from ..fit.quiet import DEFAULT_QUIET_BAND_HZ, analyse_quiet
 from ..io.atomic import atomic_write_text
 from ..io.fit_files import read_model_json
@@ -37,15 +38,18 @@ __all__ = ["import_cmd", "quiet_cmd", "design_cmd"]
               help="Longest run of undefined samples (s) to interpolate; longer fails.")
 @click.option("--condition", default=None, help="Condition recorded in subject.toml "
               "(e.g. eyes-closed); import conditions as separate subjects to fit apart.")
+@click.option("--tilt-sign", type=click.Choice(TILT_CONVENTIONS), default=None,
+              help="Tilting platform: what a positive angle does (toes-up: raises the toes); "
+                   "default: what the files state, else unknown, with a warning.")
 @click.option("--force", is_flag=True, help="Replace an existing subject folder.")
 @reader_options
 @handle_errors
 def import_cmd(files, subject, out, segment, name_hz, name_hz_scale, max_gap, condition,
-               force, **kw):
+               tilt_sign, force, **kw):
     """Turn lab files of one subject (C3D, MAT, delimited) into a cohort subject."""
     options = build_import_options(kw, segment=segment, name_hz=name_hz,
                                    name_hz_scale=name_hz_scale, max_gap=max_gap,
-                                   condition=condition)
+                                   condition=condition, tilt_convention=tilt_sign)
     report = import_subject(files, subject, out, options, force=force)
     for w in report.warnings:
         click.echo(f"pllsway: warning: {w}", err=True)

@@ -30,6 +30,7 @@ FLAGS = {
     "replicates": "--replicates", "level": "--level", "ci_method": "--ci-method",
     "method": "--method", "fixed": "--fix", "bounds": "--bound", "jobs": "--jobs",
     "scheduler": "--scheduler", "fmt": "--format", "seed": "--seed",
+    "tilt_convention": "--tilt-sign",
 }
 
 
@@ -194,7 +195,7 @@ def reader_options(func):
 
 
 def build_import_options(kw, *, segment="auto", name_hz=DEFAULT_NAME_HZ, name_hz_scale=1.0,
-                         max_gap=0.0, condition=None) -> ImportOptions:
+                         max_gap=0.0, condition=None, tilt_convention=None) -> ImportOptions:
     """ImportOptions from the shared reader options."""
     sep = kw["sep"]
     if sep == "\\t":
@@ -202,7 +203,7 @@ def build_import_options(kw, *, segment="auto", name_hz=DEFAULT_NAME_HZ, name_hz
     return ImportOptions(
         fmt=kw["fmt"], segment=parse_segment(segment), name_hz=name_hz or None,
         name_hz_scale=name_hz_scale,
-        max_gap_s=max_gap, condition=condition,
+        max_gap_s=max_gap, condition=condition, tilt_convention=tilt_convention,
         delimited=DelimitedOptions(
             sep=sep, skiprows=kw["skiprows"], encoding=kw["encoding"], time_col=kw["time_col"],
             platform_col=kw["platform_col"], cop_col=kw["cop_col"], time_unit=kw["time_unit"],

@@ -12,7 +12,7 @@ import numpy as np
 
 from ..errors import PllswayInputError
 
-__all__ = ["TrialData", "SubjectData", "PLATFORM_UNITS"]
+__all__ = ["TrialData", "SubjectData", "PLATFORM_UNITS", "TILT_CONVENTIONS", "phase_reference"]
 
 #: Platform units: translation in mm, tilt in deg (docs/conventions.md).
 PLATFORM_UNITS = ("mm", "deg")
@@ -38,6 +38,27 @@ class TrialData:
     platform: np.ndarray
     cop: np.ndarray
     platform_unit: str = "mm"
+
+
+#: Sign conventions of a tilting platform's angle: positive raises the toes ("toes-up",
+#: dorsiflexion) or lowers them ("toes-down"); "unknown" when the files do not say.
+TILT_CONVENTIONS = ("toes-up", "toes-down", "unknown")
+
+
+def phase_reference(platform_unit: str, tilt_convention: str | None = None) -> str:
+    """What theta is measured against, in one sentence (model.json ``phase_reference``).
+
+    Examples
+    --------
+    >>> phase_reference("mm")
+    'platform displacement, positive anterior (the paper\'s translating platform)'
+    """
+    if platform_unit != "deg":
+        return "platform displacement, positive anterior (the paper's translating platform)"
+    return (f"platform tilt angle, sign convention {tilt_convention or 'unknown'}: the phase "
+            f"reference, and so theta and tau_d, depend on it (the opposite sign shifts every "
+            f"phase by 180 deg); the paper's model and phase reference are for a translating "
+            f"platform")
 
 
 @dataclass(frozen=True)
@@ -66,6 +87,15 @@ class SubjectData:
     trials: tuple
     metadata: dict = field(default_factory=dict)
     notes: tuple = ()
+
+    @property
+    def tilt_convention(self) -> str | None:
+        """Sign of a tilting platform's angle (subject.toml ``tilt_convention``, one of
+        `TILT_CONVENTIONS`; "unknown" when not stated), or None for a translating one."""
+        if self.platform_unit != "deg":
+            return None
+        conv = self.metadata.get("tilt_convention", "unknown")
+        return conv if conv in TILT_CONVENTIONS else "unknown"
 
     @property
     def platform_unit(self) -> str:

@@ -22,7 +22,7 @@ from ..parameters import PARAMETERS, parameter
 from ..signal.noise import DEFAULT_MAX_AR_ORDER, check_ar_method, check_ar_order
 from ..signal.sinusoids import DEFAULT_COP_BAND_HZ, DEFAULT_PLATFORM_BAND_HZ, Sinusoid
 from .adequacy import Adequacy, assess_adequacy
-from .data import SubjectData
+from .data import SubjectData, phase_reference
 from .evaluate import DEFAULT_STEADY_STATE_FRACTION, Evaluation, evaluate_model
 from .lock import LOCK_TESTS, LockCriterion, lock_decisions
 from .measure import TrialMeasurement, measure_trial
@@ -208,6 +208,9 @@ class SubjectFit:
     adequacy : Adequacy or None
         Whether the model explains the subject (`pllsway.fit.adequacy`); None in a
         bootstrap replicate, which is not assessed.
+    tilt_convention : str or None
+        Sign of a tilting platform's angle (`pllsway.fit.data.TILT_CONVENTIONS`); None for
+        a translating platform.
     """
 
     subject: str
@@ -220,6 +223,7 @@ class SubjectFit:
     notes: list = field(default_factory=list)
     ci: object = None
     adequacy: Adequacy | None = None
+    tilt_convention: str | None = None
 
     @property
     def warnings(self) -> list:
@@ -284,6 +288,8 @@ class SubjectFit:
             "warnings": self.warnings,
             "platform_unit": self.platform_unit,
             "A_f_unit": f"rad/s per {self.platform_unit}",
+            "phase_reference": phase_reference(self.platform_unit, self.tilt_convention),
+            "tilt_convention": self.tilt_convention,
             "ar_method": ar_method,
             "basis": self.basis,
             "basis_reason": dict(idn.basis_reason),
@@ -421,6 +427,10 @@ def estimate_subject(data: SubjectData, options: FitOptions | None = None, *,
         f"trial {m.name}: the platform frequency {m.f_platform_hz:.4g} Hz lies outside the "
         f"CoP search band {lo:g}-{hi:g} Hz, so it cannot lock; widen --cop-band"
         for m in measurements if not lo <= m.f_platform_hz <= hi]
+    if data.tilt_convention == "unknown":
+        notes.append("tilting platform with an unknown sign convention (subject.toml "
+                     "tilt_convention): theta, and so tau_d, are defined only up to 180 deg; "
+                     "the PLL model was made for a translating platform")
     idn = _identify(measurements, data, options)
     model = idn.model
     evaluation = None
@@ -432,4 +442,5 @@ def estimate_subject(data: SubjectData, options: FitOptions | None = None, *,
                 if platforms is None else None)
     return SubjectFit(subject=data.subject, fs=data.fs, identification=idn,
                       measurements=measurements, evaluation=evaluation, options=options,
-                      platform_unit=unit, notes=notes, adequacy=adequacy)
+                      platform_unit=unit, notes=notes, adequacy=adequacy,
+                      tilt_convention=data.tilt_convention)
