@@ -19,7 +19,9 @@ F_q 98 %, A_f 74 %; bias-corrected 96 %, 100 %, 98 %.
 A replicate in which a quantity is undetermined counts as a failure for that quantity; the
 number of failures is reported with the interval.
 
-Two outcomes are defects of an interval, not results, and are flagged with their reason
+Two outcomes are defects of a parameter's interval, not results, and are flagged with their
+reason (for the parameters the data measure: not the design's or the user's, nor the fit
+measures E_theta and E_a, which replicates made by the model undercut by design)
 (``flags`` in model.json's ``ci``, and a warning): an interval of zero width from noisy data
 (every replicate gave the same value: a bound, a fixed grid point, or a quantity the noise
 does not reach), and an interval that excludes its own estimate (the replicates sit to one
@@ -36,7 +38,7 @@ import numpy as np
 
 from .._phase import circular_mean_deg, wrap_deg
 from ..errors import PllswayInputError
-from ..parameters import PARAMETERS, interval_keys
+from ..parameters import PARAMETERS, interval_keys, parameter
 from .data import SubjectData, TrialData
 from .subject import CI_METHODS, SubjectFit, estimate_subject
 
@@ -200,6 +202,11 @@ def bootstrap_subject(data, fit, options, *, replicates: int = 200, level: float
     keys = (list(interval_keys()) + [k for k in rows[0] if k.startswith("theta_model")]
             if rows else [])
     estimate = _summary(fit)
+    # the parameters the data measure: not E_theta, E_a (a replicate made by the model fits
+    # it better than the data, so their intervals sit below the estimate by design), nor
+    # what the design or the user fixed (no width to expect)
+    measured = {k for k in interval_keys() if parameter(k).kind == "model"
+                and fit.identification.basis.get(k) not in ("design", "fixed")}
     intervals, failures, flags, values = {}, {}, {}, {}
     for k in keys:
         vals = np.array([row.get(k) if row.get(k) is not None else np.nan for row in rows],
@@ -218,7 +225,7 @@ def bootstrap_subject(data, fit, options, *, replicates: int = 200, level: float
         values[k] = ok
         intervals[k] = bootstrap_interval(ok, est, level, method)
         why = interval_defect(intervals[k], est, model.noise.sigma2 > 0)
-        if why and k in interval_keys():
+        if why and k in measured:
             flags[k] = why
     return BootstrapResult(level=level, replicates=replicates, intervals=intervals,
                            failures=failures, seconds=time.perf_counter() - t0, method=method,
