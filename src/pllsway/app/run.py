@@ -28,7 +28,7 @@ from ..fit.subject import FitOptions
 from ..io.cohort_folder import read_cohort, read_subject
 from ..io.fit_files import write_subject_fit, write_table
 from ..io.outputs import prepare_output_dir, write_csv, write_run_marker
-from ..study.table import table_row, table_with_summary
+from ..study.table import table_row, table_with_summary, warning_counts
 
 __all__ = ["CohortRun", "fit_cohort", "input_hashes", "default_jobs", "ERRORS_FILE"]
 
@@ -49,12 +49,15 @@ class CohortRun:
         Subjects taken from a previous run.
     bootstrap_seconds : dict
         Wall time of each subject's bootstrap, s (provenance: pllsway-run.json only).
+    warnings : dict
+        `pllsway.study.table.warning_counts` of each subject.
     """
 
     rows: list = field(default_factory=list)
     failures: list = field(default_factory=list)
     resumed: list = field(default_factory=list)
     bootstrap_seconds: dict = field(default_factory=dict)
+    warnings: dict = field(default_factory=dict)
 
 
 def input_hashes(folder: Path) -> dict:
@@ -66,7 +69,7 @@ def input_hashes(folder: Path) -> dict:
     return out
 
 
-def _resumable_row(model_path: Path, hashes: dict, options: FitOptions):
+def _resumable_model(model_path: Path, hashes: dict, options: FitOptions):
     try:
         d = json.loads(model_path.read_text(encoding="utf-8"))
     except (OSError, ValueError):
@@ -75,7 +78,7 @@ def _resumable_row(model_path: Path, hashes: dict, options: FitOptions):
         json.dumps(options.to_dict())) and d.get("pllsway_version") == __version__)
     if not same or not (model_path.parent / "trials.csv").is_file():
         return None
-    return table_row(d)
+    return d
 
 
 def _clean_stale(out: Path) -> None:
@@ -120,16 +123,18 @@ def _fit_one_here(task: _Task) -> dict:
     folder, out = Path(task.folder), Path(task.out)
     hashes = input_hashes(folder)
     if task.resume:
-        row = _resumable_row(out / folder.name / "model.json", hashes, task.options)
-        if row is not None:
-            return {"subject": folder.name, "row": row, "resumed": True}
+        d = _resumable_model(out / folder.name / "model.json", hashes, task.options)
+        if d is not None:
+            return {"subject": folder.name, "row": table_row(d), "resumed": True,
+                    "warnings": warning_counts(d)}
     try:
         data = read_subject(folder, max_gap_s=task.max_gap_s,
                             lowest_hz=task.options.cop_band[0],
                             drop_bad_trials=task.drop_bad_trials)
         bar = _replicate_bar(folder.name) if task.replicate_bar else None
         fit = fit_subject(data, task.options, progress=bar)
-        res = {"subject": folder.name, "row": table_row(write_subject_fit(out, fit, hashes))}
+        d = write_subject_fit(out, fit, hashes)
+        res = {"subject": folder.name, "row": table_row(d), "warnings": warning_counts(d)}
         if fit.ci is not None:
             res["bootstrap_seconds"] = round(fit.ci.seconds, 1)
         return res
@@ -215,6 +220,7 @@ def fit_cohort(cohort, out, options: FitOptions, *, force=False, resume=False,
             run.failures.append(res["failure"])
         else:
             rows.append(res["row"])
+            run.warnings[res["subject"]] = res["warnings"]
             if "bootstrap_seconds" in res:
                 run.bootstrap_seconds[res["subject"]] = res["bootstrap_seconds"]
             if res.get("resumed"):

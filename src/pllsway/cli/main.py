@@ -29,7 +29,7 @@ from ..io.outputs import RUN_MARKER, csv_text, prepare_output_dir, write_json, w
 from ..io.spec_table import demo_spec_path, read_spec_table
 from ..signal.noise import AR_METHODS
 from ..study.synth import synthesize_subject
-from ..study.table import format_table
+from ..study.table import format_table, warning_summary
 from . import lab, maps
 from .options import (
     EXIT_INTERNAL,
@@ -168,6 +168,8 @@ def fit(cohort, out, method, fix, bound, refine, lock_test, lock_alpha, lock_sur
                   max_gap=max_gap, drop_bad_trials=drop_bad_trials, jobs=jobs,
                   scheduler=scheduler)
     click.echo(format_table(run.rows))
+    for line in warning_summary(run.warnings, f"{out}/SUBJECT/model.json"):
+        click.echo(line, err=True)
     if run.bootstrap_seconds:
         click.echo(f"bootstrap: {options.replicates} replicates per subject, "
                    f"{sum(run.bootstrap_seconds.values()):.0f} s of fitting in all "
@@ -222,6 +224,8 @@ def demo(out, seed, report, force):
     run = run_fit(out / "cohort", out / "fit", FitOptions(), force=True, command="demo")
     click.echo("Table I of the demo cohort (method 'paper'):")
     click.echo(format_table(run.rows))
+    for line in warning_summary(run.warnings, f"{out / 'fit'}/SUBJECT/model.json"):
+        click.echo(line, err=True)
     if report:
         use_file_backend()
         from ..app.report import build_report  # matplotlib: only when a report is asked for

@@ -23,7 +23,7 @@ from ..parameters import parameter, table_interval_keys, table_keys
 
 __all__ = ["TABLE_COLUMNS", "MARK_COLUMNS", "SUMMARY_ROWS", "table_row", "table_with_summary",
            "table_columns", "cohort_table", "format_table", "DESIGN_MARK", "FLAG_MARK",
-           "table_footnotes"]
+           "table_footnotes", "warning_counts", "warning_summary"]
 
 #: Marks of a value that follows from the design, and of a flagged value.
 DESIGN_MARK, FLAG_MARK = "\u2020", "*"
@@ -122,9 +122,9 @@ def table_footnotes(rows) -> list:
         notes.append(f"{DESIGN_MARK} follows from the stimulus design (the trials' frequencies "
                      f"and amplitudes) alone, not from the subject (docs/trust.md)")
     if any(r.get("flagged") for r in rows):
-        notes.append(f"{FLAG_MARK} flagged: outside its plausible range, on a bound of the fit, "
-                     f"or the model is not adequate for the subject; left out of mean and std "
-                     f"(model.json: flagged, warnings)")
+        notes.append(f"{FLAG_MARK} flagged: on a bound of the fit, trading off with another "
+                     f"parameter on this design, outside its plausible range, or of a model not "
+                     f"adequate for the subject; left out of mean and std (model.json: flagged)")
     return notes
 
 
@@ -168,3 +168,35 @@ def format_table(rows) -> str:
             out.append(line(["-" * w for w in widths]))
         out.append(line(cells))
     return "\n".join(out + table_footnotes(rows))
+
+
+def warning_counts(d: dict) -> dict:
+    """What a subject's model.json warns about: ``{"warnings", "verdict", "flags": {kind: n}}``."""
+    kinds: dict = {}
+    for f in (d.get("flagged") or {}).values():
+        kinds[f["kind"]] = kinds.get(f["kind"], 0) + 1
+    return {"warnings": len(d.get("warnings") or []),
+            "verdict": (d.get("adequacy") or {}).get("verdict"), "flags": kinds}
+
+
+def warning_summary(counts: dict, where: str = "model.json") -> list:
+    """A few lines on a cohort's warnings from `warning_counts` by subject (none: [])."""
+    warned = [s for s, c in counts.items() if c["warnings"]]
+    if not warned:
+        return []
+    verdicts: dict = {}
+    kinds: dict = {}
+    for c in counts.values():
+        verdicts[c["verdict"]] = verdicts.get(c["verdict"], 0) + 1
+        for k, n in c["flags"].items():
+            kinds[k] = kinds.get(k, 0) + n
+    words = {"bound": "on a bound", "tradeoff": "trading off on the design",
+             "range": "outside the plausible range", "adequacy": "of a model not adequate"}
+    lines = [f"warnings: {len(warned)} of {len(counts)} subject(s) have warnings; adequacy: "
+             + ", ".join(f"{n} {v or 'not assessed'}" for v, n in sorted(
+                 verdicts.items(), key=lambda kv: str(kv[0])))]
+    if kinds:
+        lines.append("flagged values (left out of mean and std): " + ", ".join(
+            f"{n} {words.get(k, k)}" for k, n in sorted(kinds.items())))
+    lines.append(f"read them in {where} (warnings, flagged, adequacy)")
+    return lines
