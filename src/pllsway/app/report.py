@@ -27,7 +27,13 @@ from ..model.dual import dual_frequency_response
 from ..model.pll import PLLModel
 from ..parameters import PARAMETERS
 from ..signal.sinusoids import DEFAULT_PLATFORM_BAND_HZ, extract_sinusoid
-from ..study.table import TABLE_COLUMNS
+from ..study.table import (
+    DESIGN_MARK,
+    FLAG_MARK,
+    read_table_csv,
+    table_cells,
+    table_footnotes,
+)
 
 __all__ = ["build_report", "FIGURE_FILES"]
 
@@ -46,6 +52,7 @@ _STYLE = """body{font-family:sans-serif;max-width:1100px;margin:2em auto;color:#
 table{border-collapse:collapse;font-size:13px}td,th{border:1px solid #ccc;padding:3px 6px;
 text-align:right}th{background:#eee}img{max-width:100%;border:1px solid #ddd;margin:4px 0}
 .warn{color:#a40}.pass{color:#070}.fail{color:#a00}section{margin-top:2em}
+.note{font-size:12px;color:#555;margin:2px 0}td.t{text-align:left}
 figure{display:inline-block;width:48%;margin:0.5%;vertical-align:top}
 figcaption{font-size:12px;color:#555}"""
 
@@ -78,6 +85,52 @@ def _figure(b64: str, caption: str) -> str:
             f"<figcaption>{html.escape(caption)}</figcaption></figure>")
 
 
+def _table_i(rows: list) -> str:
+    """Table I with its marks (design, flagged), each subject's adequacy and the footnotes."""
+    head, body = table_cells(rows)
+    th = "".join(f"<th>{html.escape(h)}</th>" for h in head)
+    tr = []
+    for cells in body:
+        css = {"yes": ' class="pass"', "no": ' class="fail"'}.get(cells[-1], "")
+        tds = "".join(f"<td>{html.escape(c)}</td>" for c in cells[:-1])
+        tr.append(f"<tr>{tds}<td{css}>{html.escape(cells[-1])}</td></tr>")
+    notes = "".join(f"<p class='note'>{html.escape(n)}</p>" for n in table_footnotes(rows))
+    return f"<table><tr>{th}</tr>{''.join(tr)}</table>{notes}"
+
+
+def _marked(model_d: dict, keys) -> dict:
+    """A subject's values, with the marks of Table I on design and flagged ones."""
+    basis, flagged = model_d.get("basis") or {}, model_d.get("flagged") or {}
+    out = {}
+    for k in keys:
+        v = model_d.get(k)
+        if isinstance(v, float) and np.isfinite(v):
+            v = f"{v:.3g}" + (DESIGN_MARK if basis.get(k) == "design" else "") + (
+                FLAG_MARK if k in flagged else "")
+        out[k] = v
+    return out
+
+
+def _trust(model_d: dict) -> str:
+    """A subject's adequacy verdict and what determined each parameter."""
+    a = model_d.get("adequacy") or {}
+    verdict = a.get("verdict", "undetermined")
+    css = {"adequate": "pass", "inadequate": "fail"}.get(verdict, "warn")
+    nums = ", ".join(f"{k} {a[k]:.3g}" for k in ("p_chance", "aicc_pll", "aicc_linear")
+                     if isinstance(a.get(k), (int, float)))
+    out = [f'<p class="{css}">adequacy: {html.escape(verdict)} '
+           f'({html.escape(a.get("reason", ""))}{"; " + nums if nums else ""})</p>']
+    if model_d.get("platform_unit") == "deg":
+        out.append(f'<p class="warn">phase reference: '
+                   f'{html.escape(str(model_d.get("phase_reference", "")))}</p>')
+    basis, reasons = model_d.get("basis") or {}, model_d.get("basis_reason") or {}
+    flagged = model_d.get("flagged") or {}
+    rows = [{"parameter": k, "basis": v if v is not None else "undetermined",
+             "why": reasons.get(k, ""), "flag": flagged.get(k, {}).get("kind", "")}
+            for k, v in basis.items()]
+    return "".join(out) + _table(rows, ("parameter", "basis", "why", "flag"))
+
+
 def _table(rows: list, columns) -> str:
     head = "".join(f"<th>{html.escape(str(c))}</th>" for c in columns)
     body = []
@@ -87,7 +140,8 @@ def _table(rows: list, columns) -> str:
             v = r.get(c, "")
             if isinstance(v, float):
                 v = "-" if not np.isfinite(v) else f"{v:.3g}"
-            cells.append(f"<td>{html.escape(str(v))}</td>")
+            left = ' class="t"' if isinstance(v, str) and len(v) > 12 else ""
+            cells.append(f"<td{left}>{html.escape(str(v))}</td>")
         body.append("<tr>" + "".join(cells) + "</tr>")
     return f"<table><tr>{head}</tr>{''.join(body)}</table>"
 
@@ -112,7 +166,8 @@ def _subject_section(sub_dir: Path, cohort: Path | None, figdir: Path,
     sid = model_d["subject"]
     parts = [f"<section><h3>Subject {html.escape(str(sid))}</h3>"]
     keys = _SUBJECT_KEYS
-    parts.append(_table([{k: model_d.get(k) for k in keys}], keys))
+    parts.append(_table([_marked(model_d, keys)], keys))
+    parts.append(_trust(model_d))
     if model_d.get("ci"):
         ci = model_d["ci"]
         rows = [{"quantity": k, "lower": v["lower"], "upper": v["upper"]}
@@ -214,7 +269,8 @@ def _cohort_figures(all_trials: pd.DataFrame, models: list, figdir: Path,
                        f"Fig. 8 (r2: CoP {s8['CoP'][2]:.2f}, PLL {s8['PLL'][2]:.2f})"))
     out.append(_figure(_png(plotting.plot_residual_phase(all_trials, taus),
                             figdir / "fig09_residual_phase"), "Fig. 9"))
-    usable = [m for m in models if m.get("g") and m.get("A_f")]
+    usable = sorted((m for m in models if m.get("g") and m.get("A_f")),  # adequate first
+                    key=lambda m: (m.get("adequacy") or {}).get("verdict") != "adequate")
     if usable:
         model = PLLModel.from_dict(usable[0])
         out.append(_figure(_png(plotting.plot_dual_frequency(dual_frequency_response(model)),
@@ -255,7 +311,7 @@ def build_report(fit_dir, *, cohort=None, out=None) -> Path:
         cohort = Path(c) if c and Path(c).is_dir() else None
     figdir = fit_dir / "figures"
     figdir.mkdir(exist_ok=True)
-    table = pd.read_csv(fit_dir / "table.csv").to_dict("records")
+    table = read_table_csv(fit_dir / "table.csv")
     sections, trial_frames, models = [], [], []
     common = {f0: [] for f0 in _COMMON_HZ}
     for sub in sorted(p for p in fit_dir.iterdir() if (p / "model.json").is_file()):
@@ -271,7 +327,7 @@ def build_report(fit_dir, *, cohort=None, out=None) -> Path:
            f"{method}; conventions: theta = psi_cop - phi_platform - 90 deg (negative: the CoP "
            f"lags), A_f in rad/s per platform unit; Schilling &amp; Robinson, IEEE TNSRE "
            f"18(3), 2010.</p>",
-           "<h2>Table I</h2>", _table(table, TABLE_COLUMNS),
+           "<h2>Table I</h2>", _table_i(table),
            "<h2>Phase shifts by frequency (circular statistics)</h2>", _phase_stats(all_trials),
            "<h2>Cohort figures</h2>", _cohort_figures(all_trials, models, figdir, common),
            "<h2>Subjects</h2>", *sections, _SELF_CHECK, "</body></html>"]

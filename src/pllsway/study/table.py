@@ -23,7 +23,8 @@ from ..parameters import parameter, table_interval_keys, table_keys
 
 __all__ = ["TABLE_COLUMNS", "MARK_COLUMNS", "SUMMARY_ROWS", "table_row", "table_with_summary",
            "table_columns", "cohort_table", "format_table", "DESIGN_MARK", "FLAG_MARK",
-           "table_footnotes", "warning_counts", "warning_summary"]
+           "table_footnotes", "table_cells", "warning_counts", "warning_summary",
+           "read_table_csv"]
 
 #: Marks of a value that follows from the design, and of a flagged value.
 DESIGN_MARK, FLAG_MARK = "\u2020", "*"
@@ -145,20 +146,26 @@ def _cell(r, col, fmt):
     return cell
 
 
+def table_cells(rows) -> tuple[list, list]:
+    """Table I as text cells: the header, then one list of cells per row (the paper's
+    columns and precision, `pllsway.parameters`; the marks; each subject's adequacy)."""
+    params = [parameter(col) for col in TABLE_COLUMNS[1:]]
+    head = ["subject"] + [p.header for p in params] + ["adequate"]
+    body = [[str(r["subject"])] + [_cell(r, p.key, p.fmt) for p in params]
+            + [r.get("adequate") or "-" if r["subject"] not in SUMMARY_ROWS else ""]
+            for r in rows]
+    return head, body
+
+
 def format_table(rows) -> str:
-    """Table I as aligned text: the paper's columns and precision (`pllsway.parameters`),
-    each subject's adequacy, the marks of design and flagged values, and their footnotes.
+    """Table I as aligned text: `table_cells` in columns, then the marks' footnotes.
 
     Parameters
     ----------
     rows : list of dict
         `table_with_summary` rows.
     """
-    params = [parameter(col) for col in TABLE_COLUMNS[1:]]
-    head = ["subject"] + [p.header for p in params] + ["adequate"]
-    body = [[str(r["subject"])] + [_cell(r, p.key, p.fmt) for p in params]
-            + [r.get("adequate") or "-" if r["subject"] not in SUMMARY_ROWS else ""]
-            for r in rows]
+    head, body = table_cells(rows)
     widths = [max(len(x) for x in col) for col in zip(head, *body)]
     line = lambda cells: "  ".join(c.rjust(w) for c, w in zip(cells, widths))  # noqa: E731
     out = [line(head), line(["-" * w for w in widths])]
@@ -200,3 +207,15 @@ def warning_summary(counts: dict, where: str = "model.json") -> list:
             f"{n} {words.get(k, k)}" for k, n in sorted(kinds.items())))
     lines.append(f"read them in {where} (warnings, flagged, adequacy)")
     return lines
+
+
+def read_table_csv(path) -> list:
+    """table.csv's rows as `table_with_summary` gives them (marks as strings, "" if none)."""
+    import pandas as pd
+
+    marks = dict.fromkeys(MARK_COLUMNS, str)
+    frame = pd.read_csv(path, dtype={"subject": str, **marks})
+    for col in MARK_COLUMNS:
+        if col in frame:
+            frame[col] = frame[col].fillna("")
+    return frame.to_dict("records")
