@@ -183,8 +183,9 @@ def _fit_phases(problem: _Problem, n_starts: int):
     return best
 
 
-def _identifiability(problem, sol, n_locked, warnings, details):
-    """Rank and condition of the Jacobian; warnings for what the data do not determine."""
+def _identifiability(problem, sol, n_locked, warnings, details, on_bounds=False):
+    """Rank and condition of the Jacobian; warnings for what the data do not determine
+    (the sensitivity only at an optimum inside the bounds: on a bound it means nothing)."""
     J = sol.jac[:n_locked]  # phase residuals only (the penalty is zero at a valid optimum)
     s = np.linalg.svd(J, compute_uv=False) if J.size else np.array([])
     n_free = len(problem.free)
@@ -202,7 +203,7 @@ def _identifiability(problem, sol, n_locked, warnings, details):
             f"{', '.join(traded)} trade off: the Jacobian of the phase fit has rank {rank} of "
             f"{n_free} (condition {cond:.3g}); the data do not pin them down separately. "
             f"Trials that spread lambda over -1..1 at two or more amplitudes would.")
-    else:
+    elif not on_bounds:
         _sensitivity(problem, J, warnings, details)
     if not traded and n_locked == n_free:
         warnings.append(
@@ -377,7 +378,9 @@ def identify_nls(trials, quiet=None, fs=None, *, options: NLSOptions | None = No
                               basis_reason=reasons, **empty)
     sol = _fit_phases(problem, options.f_q_starts) if n_free else None
     p = problem.params(sol.x) if n_free else dict(problem.fixed)
-    traded = _identifiability(problem, sol, len(locked), warnings, details) if n_free else []
+    bounds = _at_bounds(problem, sol, []) if n_free else {}
+    traded = (_identifiability(problem, sol, len(locked), warnings, details, bool(bounds))
+              if n_free else [])
     bounds = _at_bounds(problem, sol, warnings) if n_free else {}
     lost = {k: "the data do not pin down separately" for k in traded}
     lost.update({k: f"ended on its {side} bound" for k, side in bounds.items()})
