@@ -27,6 +27,7 @@ from ..model.dual import dual_frequency_response
 from ..model.pll import PLLModel
 from ..parameters import PARAMETERS
 from ..signal.sinusoids import DEFAULT_PLATFORM_BAND_HZ, extract_sinusoid
+from ..study.stats import observation_tests
 from ..study.table import (
     DESIGN_MARK,
     FLAG_MARK,
@@ -288,6 +289,35 @@ def _cohort_figures(all_trials: pd.DataFrame, models: list, figdir: Path,
     return "".join(out)
 
 
+def _observations(all_trials: pd.DataFrame, models: list) -> str:
+    """The paper's observations C and D tested on the cohort's locked trials."""
+    from .plotting import amplitude_column, locked_mask
+
+    if not len(all_trials):
+        return ""
+    df = all_trials[locked_mask(all_trials)]
+    rows = [{"subject": r["subject"], "f_platform_hz": r["f_platform_hz"],
+             "A_platform": r[amplitude_column(df)], "theta_deg": r["theta_deg"],
+             "locked": True} for _, r in df.iterrows()]
+    out = observation_tests(rows, {str(m["subject"]): m for m in models})
+    c, d = out["C"], out["D"]
+
+    def line(name, text, p):
+        css = "warn" if p is None else ("pass" if p < 0.05 else "fail")
+        shown = "not testable" if p is None else f"p = {p:.3g}"
+        return f'<li class="{css}">{name}: {html.escape(text)} ({shown})</li>'
+
+    return ("<h3>Observations C and D on the cohort's locked trials</h3><ul>"
+            + line("C", f"the residual phase has the sign of F_q - f in {c['agree']} of "
+                        f"{c['n']} trials (one-sided binomial test)", c["p"])
+            + line("D", f"its magnitude against the platform amplitude within "
+                        f"{d['groups']} frequency group(s), {d['n']} trials: Kendall tau "
+                        + (f"{d['tau']:.2f}" if d["tau"] is not None else "-")
+                        + " (one-sided, Stouffer)", d["p"])
+            + "</ul><p class='note'>With the paper's method tau_d is fitted to the same "
+              "phases, so C is lenient; see docs/trust.md.</p>")
+
+
 def _phase_stats(all_trials: pd.DataFrame) -> str:
     from .plotting import locked_mask
 
@@ -330,6 +360,7 @@ def build_report(fit_dir, *, cohort=None, out=None) -> Path:
            "<h2>Table I</h2>", _table_i(table),
            "<h2>Phase shifts by frequency (circular statistics)</h2>", _phase_stats(all_trials),
            "<h2>Cohort figures</h2>", _cohort_figures(all_trials, models, figdir, common),
+           _observations(all_trials, models),
            "<h2>Subjects</h2>", *sections, _SELF_CHECK, "</body></html>"]
     path = Path(out) if out else fit_dir / "report.html"
     atomic_write_text(path, "\n".join(doc))
