@@ -21,6 +21,7 @@ from .._version import __version__
 from ..errors import PllswayInputError
 from ..io.atomic import atomic_write_bytes, atomic_write_text
 from ..io.cohort_folder import read_subject
+from ..io.fit_files import read_table
 from ..io.outputs import RUN_MARKER
 from ..model.capture import capture_grid, capture_map, check_claims
 from ..model.dual import dual_frequency_response
@@ -31,7 +32,6 @@ from ..study.stats import observation_tests
 from ..study.table import (
     DESIGN_MARK,
     FLAG_MARK,
-    read_table_csv,
     table_cells,
     table_footnotes,
 )
@@ -341,7 +341,7 @@ def build_report(fit_dir, *, cohort=None, out=None) -> Path:
         cohort = Path(c) if c and Path(c).is_dir() else None
     figdir = fit_dir / "figures"
     figdir.mkdir(exist_ok=True)
-    table = read_table_csv(fit_dir / "table.csv")
+    table = read_table(fit_dir / "table.csv")
     sections, trial_frames, models = [], [], []
     common = {f0: [] for f0 in _COMMON_HZ}
     for sub in sorted(p for p in fit_dir.iterdir() if (p / "model.json").is_file()):

@@ -12,10 +12,10 @@ from pathlib import Path
 
 from ..errors import PllswayInputError
 from ..model.pll import PLLModel
-from ..study.table import table_columns
+from ..study.table import MARK_COLUMNS, table_columns
 from .outputs import write_csv, write_json
 
-__all__ = ["write_subject_fit", "write_table", "read_model_json", "TABLE_FILE"]
+__all__ = ["write_subject_fit", "write_table", "read_table", "read_model_json", "TABLE_FILE"]
 
 #: Table I of a cohort fit.
 TABLE_FILE = "table.csv"
@@ -50,6 +50,20 @@ def write_subject_fit(out, fit, inputs: dict | None = None) -> dict:
 def write_table(out, rows) -> None:
     """Write ``out/table.csv``: Table I rows (subjects, then mean and std)."""
     write_csv(Path(out) / TABLE_FILE, rows, table_columns(rows))
+
+
+def read_table(path) -> list:
+    """table.csv's rows as `pllsway.study.table.table_with_summary` gives them: numbers as
+    floats (empty: NaN), the subject and the marks (`MARK_COLUMNS`) as text."""
+    import csv
+
+    def cell(col, text):
+        if col == "subject" or col in MARK_COLUMNS:
+            return text
+        return float(text) if text != "" else float("nan")
+
+    with open(path, newline="", encoding="utf-8") as fh:
+        return [{k: cell(k, v) for k, v in row.items()} for row in csv.DictReader(fh)]
 
 
 def read_model_json(path) -> tuple[dict, PLLModel]:

@@ -23,8 +23,7 @@ from ..parameters import parameter, table_interval_keys, table_keys
 
 __all__ = ["TABLE_COLUMNS", "MARK_COLUMNS", "SUMMARY_ROWS", "table_row", "table_with_summary",
            "table_columns", "cohort_table", "format_table", "DESIGN_MARK", "FLAG_MARK",
-           "table_footnotes", "table_cells", "warning_counts", "warning_summary",
-           "read_table_csv"]
+           "table_footnotes", "table_cells", "warning_counts", "warning_summary"]
 
 #: Marks of a value that follows from the design, and of a flagged value.
 DESIGN_MARK, FLAG_MARK = "\u2020", "*"
@@ -208,14 +207,3 @@ def warning_summary(counts: dict, where: str = "model.json") -> list:
     lines.append(f"read them in {where} (warnings, flagged, adequacy)")
     return lines
 
-
-def read_table_csv(path) -> list:
-    """table.csv's rows as `table_with_summary` gives them (marks as strings, "" if none)."""
-    import pandas as pd
-
-    marks = dict.fromkeys(MARK_COLUMNS, str)
-    frame = pd.read_csv(path, dtype={"subject": str, **marks})
-    for col in MARK_COLUMNS:
-        if col in frame:
-            frame[col] = frame[col].fillna("")
-    return frame.to_dict("records")
