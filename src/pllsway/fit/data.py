@@ -51,7 +51,7 @@ def phase_reference(platform_unit: str, tilt_convention: str | None = None) -> s
     Examples
     --------
     >>> phase_reference("mm")
-    'platform displacement, positive anterior (the paper\'s translating platform)'
+    "platform displacement, positive anterior (the paper's translating platform)"
     """
     if platform_unit != "deg":
         return "platform displacement, positive anterior (the paper's translating platform)"
