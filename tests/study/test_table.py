@@ -50,3 +50,21 @@ def test_printed_table_marks_values_and_explains_the_marks():
     assert any(line.startswith(FLAG_MARK) for line in lines)
     n_row = next(line for line in lines if line.split()[0] == "n")
     assert n_row.split()[1:3] == ["1", "2"]  # tau_d: one unflagged; F_q: both
+
+
+def test_warning_summary_counts_by_kind():
+    from pllsway.study.table import warning_counts, warning_summary
+
+    a = {"warnings": ["w1", "w2"], "adequacy": {"verdict": "inadequate"},
+         "flagged": {"tau_d_s": {"kind": "adequacy"}, "f_q_hz": {"kind": "adequacy"}}}
+    b = {"warnings": ["w"], "adequacy": {"verdict": "adequate"},
+         "flagged": {"A_f": {"kind": "range"}}}
+    c = {"warnings": [], "adequacy": {"verdict": "adequate"}, "flagged": {}}
+    lines = warning_summary({"a": warning_counts(a), "b": warning_counts(b),
+                             "c": warning_counts(c)}, "OUT/SUBJECT/model.json")
+    assert lines[0] == ("warnings: 2 of 3 subject(s) have warnings; adequacy: 2 adequate, "
+                        "1 inadequate")
+    assert lines[1] == ("flagged values (left out of mean and std): 2 of a model not "
+                        "adequate, 1 outside the plausible range")
+    assert "OUT/SUBJECT/model.json" in lines[2]
+    assert warning_summary({"c": warning_counts(c)}) == []
