@@ -206,7 +206,11 @@ def _check_collected(got: _Collected, folder: Path) -> float:
 def _tilt_convention(options: ImportOptions, got: _Collected, report: ImportReport) -> str:
     """The option's convention, else the one the files state, else "unknown" (warned)."""
     stated = {v.get("tilt_convention") for v in got.parts.values()} - {None}
-    conv = options.tilt_convention or (stated.pop() if len(stated) == 1 else None)
+    if len(stated) > 1 and not options.tilt_convention:
+        raise PllswayInputError(f"the files state different tilt conventions "
+                                f"{sorted(stated)}; say which holds with --tilt-sign",
+                                parameter="tilt_convention")
+    conv = options.tilt_convention or (stated.pop() if stated else None)
     if conv is None:
         report.warnings.append("tilting platform: the files do not state the sign of the "
                                "tilt angle (tilt_convention unknown); theta and tau_d are "

@@ -33,9 +33,11 @@ from dataclasses import dataclass
 
 import numpy as np
 from scipy.optimize import least_squares
+from scipy.stats import chi2 as chi2_dist
 
 from .._phase import wrap
 from ..model.analytic import normalized_frequency
+from .nls import DEFAULT_BOUNDS
 
 __all__ = ["Adequacy", "assess_adequacy", "phase_variances", "CHANCE_DRAWS",
            "ADEQUACY_ALPHA", "AICC_MARGIN", "VERDICTS"]
@@ -73,6 +75,9 @@ class Adequacy:
         One sentence.
     statistic_deg : float or None
         Circular residual of the method's fit of eq. 15 to the data, arccos(mean cos), deg.
+    p_fit : float or None
+        Goodness of fit of the PLL: chi^2 probability of its weighted phase residual on
+        n - k degrees of freedom (None without known phase variances).
     linear_tau_s, linear_phase_deg : float or None
         The linear model's delay (s) and constant phase (deg).
     """
@@ -84,6 +89,7 @@ class Adequacy:
     preferred: str | None = None
     reason: str = ""
     statistic_deg: float | None = None
+    p_fit: float | None = None
     linear_tau_s: float | None = None
     linear_phase_deg: float | None = None
 
@@ -94,6 +100,7 @@ class Adequacy:
                 "aicc_pll": f(self.aicc_pll), "aicc_linear": f(self.aicc_linear),
                 "preferred": self.preferred, "reason": self.reason,
                 "statistic_deg": f(self.statistic_deg), "chance_draws": CHANCE_DRAWS,
+                "p_fit": f(self.p_fit),
                 "linear_tau_s": f(self.linear_tau_s),
                 "linear_phase_deg": f(self.linear_phase_deg)}
 
@@ -128,6 +135,8 @@ def _aicc(chi2, k, n, known_variance):
     With an estimated variance the likelihood term is n ln(RSS / n) and the variance counts
     as a parameter.
     """
+    if not np.isfinite(chi2):
+        return None
     if not known_variance:
         k += 1
         chi2 = n * np.log(max(chi2, 1e-300) / n)
@@ -149,14 +158,15 @@ def _linear_fit(theta, w, weights):
 
 
 def _paper_statistic(phases, w, lam):
-    """The paper chain's mean cos(residual) for rows of phases (-1 where eq. 22 gives no F_q)."""
+    """The paper chain's mean cos(residual) for rows of phases (-1 where it gives no model:
+    p1 >= 0 in eq. 22, or a negative delay)."""
     tau = -(phases @ w) / (w @ w)
     d = phases + w[None, :] * tau[:, None]
     wc = w - w.mean()
     p1 = (d @ wc) / (wc @ wc)
     pred = -np.arcsin(np.clip(lam, -1, 1))[None, :] - w[None, :] * tau[:, None]
     fit = np.mean(np.cos(phases - pred), axis=1)
-    return np.where(p1 < 0, fit, -1.0)
+    return np.where((p1 < 0) & (tau >= 0), fit, -1.0)  # the chain gives no model otherwise
 
 
 def _nls_grid(f, A, bounds: dict, fixed: dict):
@@ -217,7 +227,8 @@ def assess_adequacy(method, idn_values, locked, theta_model_rad, *, n_phase_para
     noise : ARNoise, optional
         Noise model of the CoP, for the phase variances (`phase_variances`).
     bounds, fixed : dict, optional
-        Method "nls": the bounds and the fixed values of tau_d_s, f_q_hz, A_f.
+        Method "nls": the bounds (default `pllsway.fit.nls.DEFAULT_BOUNDS`) and the fixed
+        values of tau_d_s, f_q_hz, A_f.
     seed : int, optional
         Seed of the uniform phases.
 
@@ -226,13 +237,18 @@ def assess_adequacy(method, idn_values, locked, theta_model_rad, *, n_phase_para
     Adequacy
     """
     n, k = len(locked), int(n_phase_parameters)
-    if theta_model_rad is None or any(idn_values.get(x) is None
-                                      for x in ("tau_d_s", "f_q_hz", "A_f")):
+    if any(idn_values.get(x) is None for x in ("tau_d_s", "f_q_hz", "A_f")):
         return Adequacy("undetermined", reason="no model: a phase parameter is undetermined")
-    if n < _MIN_LOCKED or n - k < 1:
+    if theta_model_rad is None:
+        return Adequacy("undetermined", reason=(
+            "no model to simulate: the delay, F_q or A_f is not positive"))
+    if n < _MIN_LOCKED:
+        return Adequacy("undetermined", reason=(
+            f"{n} locked trial(s): at least {_MIN_LOCKED} are needed to judge the model"))
+    if n - k < 1:
         return Adequacy("undetermined", reason=(
             f"{n} locked trial(s) for {k} phase parameter(s): no degree of freedom to judge "
-            f"the model by (at least {max(_MIN_LOCKED, k + 1)} locked trials are needed)"))
+            f"the model by (at least {k + 1} locked trials are needed)"))
     f = np.array([m.f_platform_hz for m in locked])
     A = np.array([m.A_platform for m in locked])
     w = 2 * np.pi * f
@@ -244,13 +260,20 @@ def assess_adequacy(method, idn_values, locked, theta_model_rad, *, n_phase_para
     else:
         theta = np.array([m.theta_ls_rad if np.isfinite(m.theta_ls_rad) else m.theta_rad
                           for m in locked])
-        grid = _nls_grid(f, A, bounds or {}, fixed or {})
+        grid = _nls_grid(f, A, {**DEFAULT_BOUNDS, **(bounds or {})}, fixed or {})
+        if grid.shape[0] == 0:
+            return Adequacy("undetermined", reason=(
+                "no point within the bounds locks every trial: the chance test has nothing "
+                "to fit"))
         stat, p = _chance(theta, lambda ph: _grid_statistic(ph, grid), rng)
     var = phase_variances(noise, locked)
     weights = np.ones(n) if var is None else 1.0 / var
     c, tau, chi2_lin = _linear_fit(theta, w, weights)
     r_pll = wrap(theta - np.asarray(theta_model_rad, float))
-    aicc_pll = _aicc(float(r_pll ** 2 @ weights), k, n, var is not None)
+    chi2_pll = float(r_pll ** 2 @ weights)
+    aicc_pll = _aicc(chi2_pll, k, n, var is not None)
+    p_fit = (float(chi2_dist.sf(chi2_pll, n - k))
+             if var is not None and np.isfinite(chi2_pll) else None)
     aicc_lin = _aicc(chi2_lin, 2, n, var is not None)
     preferred = None
     if aicc_pll is not None and aicc_lin is not None:
@@ -259,6 +282,7 @@ def assess_adequacy(method, idn_values, locked, theta_model_rad, *, n_phase_para
         elif aicc_pll - aicc_lin > AICC_MARGIN:
             preferred = "linear"
     common = dict(p_chance=p, aicc_pll=aicc_pll, aicc_linear=aicc_lin, preferred=preferred,
+                  p_fit=p_fit,
                   statistic_deg=float(np.degrees(stat)), linear_tau_s=tau,
                   linear_phase_deg=float(np.degrees(c)))
     if p >= ADEQUACY_ALPHA:

@@ -2,7 +2,9 @@
 
 Each replicate simulates the subject again from the fitted model: every trial is driven by
 its own measured platform signal (same lengths) and gets fresh AR noise from the fitted
-noise model; the quiet trial is re-simulated the same way. The replicate is measured,
+noise model (Burg's, `pllsway.signal.noise`: for method "paper", whose model keeps the
+paper's Yule-Walker estimate, the Burg model of the same residual); the quiet trial is
+re-simulated the same way. The replicate is measured,
 identified and evaluated exactly as the data were, and the percentile interval of each
 quantity over the replicates is reported (default 95 %, R = 200, seeded: replicate r uses
 the random stream (seed, r)). Replicates keep the data's lock decisions (the intervals are
@@ -39,7 +41,7 @@ import numpy as np
 from .._phase import circular_mean_deg, wrap_deg
 from ..errors import PllswayInputError
 from ..parameters import PARAMETERS, interval_keys, parameter
-from .data import SubjectData, TrialData
+from .data import SubjectData, TrialData, toes_up
 from .subject import CI_METHODS, SubjectFit, estimate_subject
 
 __all__ = ["BootstrapResult", "bootstrap_subject", "bootstrap_fit", "bootstrap_interval",
@@ -94,7 +96,7 @@ class BootstrapResult:
 
 def _replicate(data, fit, options, seed, r):
     rng = np.random.default_rng([int(seed), int(r)])
-    model = fit.identification.model
+    model = _simulated(fit.identification)
     fs = data.fs
     trials = []
     for t in data.trials:
@@ -105,8 +107,16 @@ def _replicate(data, fit, options, seed, r):
     if data.quiet is not None:
         quiet = model.simulate(np.zeros(data.quiet.size), fs, noise=True, seed=rng).cop
     replica = SubjectData(subject=data.subject, fs=fs, quiet=quiet, trials=tuple(trials),
-                          metadata={}, notes=())
+                          metadata=dict(data.metadata), notes=())
     return estimate_subject(replica, options, platforms=[m for m in fit.measurements])
+
+
+def _simulated(idn):
+    """The model replicates are drawn from: with `simulation_noise` where it has one."""
+    model, noise = idn.model, idn.simulation_noise
+    if noise is None:
+        return model
+    return replace(model, ar_coeffs=tuple(noise.coeffs), ar_sigma2_mm2=noise.sigma2)
 
 
 def _summary(rep) -> dict:
@@ -180,6 +190,7 @@ def bootstrap_subject(data, fit, options, *, replicates: int = 200, level: float
     method : {"percentile", "bc"}, optional
         Percentile intervals (default) or bias-corrected percentile intervals.
     """
+    data = toes_up(data)  # the tilt convention the fit worked in
     model = fit.identification.model
     if model is None or model.g is None or model.noise is None:
         raise PllswayInputError("the bootstrap needs a fitted model with amplitude and noise "
@@ -224,7 +235,7 @@ def bootstrap_subject(data, fit, options, *, replicates: int = 200, level: float
             continue
         values[k] = ok
         intervals[k] = bootstrap_interval(ok, est, level, method)
-        why = interval_defect(intervals[k], est, model.noise.sigma2 > 0)
+        why = interval_defect(intervals[k], est, model.noise.sigma2 > 0, method)
         if why and k in measured:
             flags[k] = why
     return BootstrapResult(level=level, replicates=replicates, intervals=intervals,
@@ -232,7 +243,7 @@ def bootstrap_subject(data, fit, options, *, replicates: int = 200, level: float
                            flags=flags, values=values)
 
 
-def interval_defect(interval, est, noisy: bool) -> str | None:
+def interval_defect(interval, est, noisy: bool, method: str = "percentile") -> str | None:
     """Why an interval is a defect (module docstring), or None."""
     lo, hi = interval
     scale = max(abs(lo), abs(hi), 1e-12)
@@ -241,7 +252,8 @@ def interval_defect(interval, est, noisy: bool) -> str | None:
                 f"(a bound, or a value the noise does not move); not an uncertainty")
     if est is not None and np.isfinite(est) and not lo <= est <= hi:
         return (f"[{lo:.4g}, {hi:.4g}] excludes the estimate {est:.4g}: the replicates sit to "
-                f"one side (a biased estimator; ci_method 'bc' corrects for it)")
+                f"one side (a biased estimator"
+                + ("; ci_method 'bc' corrects for it)" if method == "percentile" else ")"))
     return None
 
 

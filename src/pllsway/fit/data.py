@@ -6,13 +6,14 @@ fit never sees a file.
 
 from __future__ import annotations
 
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 
 import numpy as np
 
 from ..errors import PllswayInputError
 
-__all__ = ["TrialData", "SubjectData", "PLATFORM_UNITS", "TILT_CONVENTIONS", "phase_reference"]
+__all__ = ["TrialData", "SubjectData", "PLATFORM_UNITS", "TILT_CONVENTIONS", "phase_reference",
+           "toes_up"]
 
 #: Platform units: translation in mm, tilt in deg (docs/conventions.md).
 PLATFORM_UNITS = ("mm", "deg")
@@ -50,15 +51,18 @@ def phase_reference(platform_unit: str, tilt_convention: str | None = None) -> s
 
     Examples
     --------
-    >>> phase_reference("mm")
-    "platform displacement, positive anterior (the paper's translating platform)"
+    >>> phase_reference("mm")[:45]
+    'platform displacement, positive anterior as d'
     """
     if platform_unit != "deg":
-        return "platform displacement, positive anterior (the paper's translating platform)"
-    return (f"platform tilt angle, sign convention {tilt_convention or 'unknown'}: the phase "
-            f"reference, and so theta and tau_d, depend on it (the opposite sign shifts every "
-            f"phase by 180 deg); the paper's model and phase reference are for a translating "
-            f"platform")
+        return ("platform displacement, positive anterior as docs/conventions.md asks of the "
+                "files (the paper's translating platform)")
+    known = tilt_convention in ("toes-up", "toes-down")
+    sign = ("positive raises the toes (a toes-down record is negated to match, so subjects "
+            "compare)" if known else "sign convention unknown")
+    return (f"platform tilt angle, {sign}: the phase reference, and so theta and tau_d, "
+            f"depend on the convention (the opposite sign shifts every phase by 180 deg); "
+            f"the paper's model and phase reference are for a translating platform")
 
 
 @dataclass(frozen=True)
@@ -105,3 +109,19 @@ class SubjectData:
             raise PllswayInputError(f"subject {self.subject!r}: trials mix platform units "
                                     f"{units}; one subject needs one unit (mm or deg)")
         return units[0]
+
+
+def toes_up(data: SubjectData) -> SubjectData:
+    """`data` with a "toes-down" tilt negated to the canonical "toes-up" (else unchanged).
+
+    Every fit works in one tilt convention, so that the phases of subjects recorded with
+    either sign compare; the metadata then say ``tilt_convention = "toes-up"`` and
+    ``tilt_negated = true``.
+    """
+    if data.tilt_convention != "toes-down":
+        return data
+    trials = tuple(replace(t, platform=-np.asarray(t.platform, float)) for t in data.trials)
+    meta = {**data.metadata, "tilt_convention": "toes-up", "tilt_negated": True}
+    return replace(data, trials=trials, metadata=meta,
+                   notes=tuple(data.notes) + ("the tilt was recorded toes-down positive; its "
+                                              "sign is reversed to toes-up positive",))

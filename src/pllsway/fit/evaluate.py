@@ -18,7 +18,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from .._phase import phase_shift, wrap
+from .._phase import phase_shift, phasor_phase, wrap
 from ..model.pll import PLLModel
 from ..signal.sinusoids import DEFAULT_COP_BAND_HZ, extract_sinusoid
 from .lock import LockCriterion
@@ -41,7 +41,10 @@ class ModelTrial:
     name : str
         Trial name.
     theta_model_rad : float
-        Model phase shift theta_pi, rad.
+        Model phase shift theta_pi, rad (lag phases, eq. 8, as the data's theta_rad).
+    theta_model_ls_rad : float
+        The same from continuous least-squares phases of model CoP and platform (as the
+        data's theta_ls_rad; what method "nls" compares).
     B_model_mm : float
         Steady-state peak of the model CoP, mm (NaN when g is undetermined).
     f_model_hz : float
@@ -58,6 +61,7 @@ class ModelTrial:
     f_model_hz: float
     rho_model: float
     model_locked: bool
+    theta_model_ls_rad: float = float("nan")
 
     @property
     def theta_model_deg(self) -> float:
@@ -99,6 +103,8 @@ def _model_trial(model, platform, meas: TrialMeasurement, cop_band, lock, ss_fra
         name=meas.name, theta_model_rad=phase_shift(at.phase, meas.phi_platform_rad),
         B_model_mm=B, f_model_hz=search.freq, rho_model=search.rho,
         model_locked=lock.is_locked(meas.f_platform_hz, search.freq, search.rho, fs, y.size),
+        theta_model_ls_rad=phase_shift(phasor_phase(y, fs, meas.f_platform_hz),
+                                       phasor_phase(platform, fs, meas.f_platform_hz)),
     )
 
 

@@ -12,8 +12,9 @@ depends on the platform amplitude too, A_q read off the quiet trial. Here:
   the model's hold-in range (|lambda| >= 1) adds a penalty, so the fit stays where every
   locked trial can lock.
 * With four or more locked trials, A_q and g come from the trials' amplitudes B_i (eq. 23
-  with A_q as the intercept); otherwise A_q from the quiet trial at F_q (eq. 8-9) and g by
-  eq. 24-26. phi_q and the AR noise come from the quiet trial as in the paper.
+  with A_q as the intercept); otherwise A_q from the quiet trial at F_q (eq. 8-9) and g from
+  eq. 23 with that A_q, both kept physical (`pllsway.fit.amplitude`). phi_q and the AR noise
+  (Burg's) come from the quiet trial.
 * Identifiability is reported: locked trials against free parameters, the rank and the
   condition number of the Jacobian at the optimum, and which parameters trade off. A
   parameter the data do not determine is None, with a plain-language warning.
@@ -24,6 +25,7 @@ Any parameter can be fixed (`fixed`) or bounded (`bounds`) by the user.
 from __future__ import annotations
 
 from dataclasses import dataclass, field
+from types import SimpleNamespace
 
 import numpy as np
 from scipy.optimize import least_squares
@@ -235,9 +237,12 @@ def _sensitivity(problem, J, warnings, details):
     who = f"the phases determine {', '.join(weak)} poorly on this design"
     if len(sd) > 1:
         corr = cov / np.outer(sd, sd)
-        i, j = np.unravel_index(np.argmax(np.abs(corr - np.eye(len(sd)))), corr.shape)
-        who = (f"{problem.free[i]} and {problem.free[j]} trade off on this design "
-               f"(correlation {corr[i, j]:.3f})")
+        pairs = [(abs(corr[i, j]), i, j) for i in range(len(sd)) for j in range(len(sd))
+                 if i < j and (problem.free[i] in weak or problem.free[j] in weak)]
+        r, i, j = max(pairs)
+        if r > _PARTNER_CORRELATION:
+            who = (f"{problem.free[i]} and {problem.free[j]} trade off on this design "
+                   f"(correlation {corr[i, j]:.3f})")
     warnings.append(f"{who}: a 1 deg error in the phases moves {moves}; trials that spread "
                     f"lambda over -1..1 at two or more amplitudes separate them")
 
@@ -417,18 +422,23 @@ def identify_nls(trials, quiet=None, fs=None, *, options: NLSOptions | None = No
                 freqs=[t.f_platform_hz for t in locked], fs=fs, amplitude=amplitude)
         details["refine"]["signal"] = "cop" if amplitude else "x_p"
         p = problem.params(x)
+        moved = _at_bounds(problem, SimpleNamespace(x=x), warnings)
+        for k, side in moved.items():  # the simulated fit ran onto a bound the formula's
+            bounds[k] = side          # did not: flagged as such
+        details["at_bounds"] = bounds
     _, lam = _predict(p["tau_d_s"], p["f_q_hz"], p["A_f"], f, A)
     details["lambda_range"] = [float(lam.min()), float(lam.max())]
     out = dict(empty)
     out.update({k: (None if k in traded else float(p[k])) for k in PHASE_PARAMETERS})
     out["tau_f_s"] = tau_f
-    if out["f_q_hz"] is not None and "f_q_hz" in bounds:
-        details["undetermined_reasons"].update(dict.fromkeys(
-            ("A_q_mm", "g"), "undetermined: eq. 23 is written about F_q, which ended on a "
-                             "bound"))
-    elif out["f_q_hz"] is not None:
+    if out["f_q_hz"] is not None:
         out.update(_amplitudes(locked, quiet, fs, out["f_q_hz"], noise_order, warnings,
                                details))
+    if out["f_q_hz"] is not None and "f_q_hz" in bounds:  # phi_q and the noise stand
+        out.update(A_q_mm=None, g=None)
+        why = "undetermined: eq. 23 is written about F_q, which ended on a bound"
+        details["undetermined_reasons"].update(dict.fromkeys(("A_q_mm", "g"), why))
+        warnings.append(f"A_q_mm and g {why}")
     basis, reasons = nls_basis(out, details, options.fixed)
     return Identification("nls", n_trials=len(trials), n_locked=len(locked),
                           warnings=warnings, details=details, basis=basis,

@@ -22,7 +22,7 @@ from ..parameters import PARAMETERS, parameter
 from ..signal.noise import DEFAULT_MAX_AR_ORDER, check_ar_method, check_ar_order
 from ..signal.sinusoids import DEFAULT_COP_BAND_HZ, DEFAULT_PLATFORM_BAND_HZ, Sinusoid
 from .adequacy import Adequacy, assess_adequacy
-from .data import SubjectData, phase_reference
+from .data import SubjectData, phase_reference, toes_up
 from .evaluate import DEFAULT_STEADY_STATE_FRACTION, Evaluation, evaluate_model
 from .lock import LOCK_TESTS, LockCriterion, lock_decisions
 from .measure import TrialMeasurement, measure_trial
@@ -358,7 +358,9 @@ def _adequacy(idn, measurements, evaluation, options, noise) -> Adequacy:
     locked = [m for m in measurements if m.locked]
     theta_model = None
     if evaluation is not None:
-        theta_model = [r.theta_model_rad for m, r in zip(measurements, evaluation.trials)
+        # the phases each method fits: lag phases ("paper"), least-squares ones ("nls")
+        attr = "theta_model_rad" if options.method == "paper" else "theta_model_ls_rad"
+        theta_model = [getattr(r, attr) for m, r in zip(measurements, evaluation.trials)
                        if m.locked]
     values = {k: getattr(idn, k) for k in ("tau_d_s", "f_q_hz", "A_f")}
     if options.method == "paper":
@@ -406,6 +408,7 @@ def estimate_subject(data: SubjectData, options: FitOptions | None = None, *,
     options = options or FitOptions()
     if not data.trials:
         raise PllswayInputError(f"subject {data.subject!r} has no trial to fit")
+    data = toes_up(data)  # one tilt convention for every subject
     unit = data.platform_unit
     known = [None] * len(data.trials) if platforms is None else [
         _known_platform(m) for m in platforms]

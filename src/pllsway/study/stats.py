@@ -52,7 +52,8 @@ def observation_tests(trials, models) -> dict:
     D: its magnitude falls as the platform amplitude rises: within each group of trials at
     one frequency (0.01 Hz) with three or more trials, Kendall's tau between A and
     |residual|, one-sided (tau < 0); the groups' p-values combined by Stouffer's method
-    weighted by their sizes.
+    weighted by the square roots of their sizes. Trials of different subjects at one
+    frequency are pooled as independent.
 
     Under method "paper" both use the subject's own tau_d and the design F_q (docs/trust.md):
     tau_d is fitted to the same phases, which makes C's residuals orthogonal to the
