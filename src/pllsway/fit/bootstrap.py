@@ -1,10 +1,12 @@
 """Confidence intervals by parametric bootstrap.
 
 Each replicate simulates the subject again from the fitted model: every trial is driven by
-its own measured platform signal (same lengths) and gets fresh AR noise from the fitted
-noise model (Burg's, `pllsway.signal.noise`: for method "paper", whose model keeps the
-paper's Yule-Walker estimate, the Burg model of the same residual); the quiet trial is
-re-simulated the same way. The replicate is measured,
+its own measured platform signal (same lengths) and gets fresh AR noise from a model of
+that trial's own noise (`trial_noises`: Burg's estimate, `pllsway.signal.noise`, of the
+trial's CoP minus its sinusoid at the platform frequency; a trial can drift more than the
+quiet record); the quiet trial is re-simulated with the subject's noise model (Burg's: for
+method "paper", whose model keeps the paper's Yule-Walker estimate, the Burg model of the
+same residual). The replicate is measured,
 identified and evaluated exactly as the data were, and the percentile interval of each
 quantity over the replicates is reported (default 95 %, R = 200, seeded: replicate r uses
 the random stream (seed, r)). Replicates keep the data's lock decisions (the intervals are
@@ -41,11 +43,12 @@ import numpy as np
 from .._phase import circular_mean_deg, wrap_deg
 from ..errors import PllswayInputError
 from ..parameters import PARAMETERS, interval_keys, parameter
+from ..signal.noise import fit_ar
 from .data import SubjectData, TrialData, toes_up
 from .subject import CI_METHODS, SubjectFit, estimate_subject
 
 __all__ = ["BootstrapResult", "bootstrap_subject", "bootstrap_fit", "bootstrap_interval",
-           "interval_defect"]
+           "interval_defect", "trial_noises"]
 
 
 @dataclass(frozen=True)
@@ -94,14 +97,33 @@ class BootstrapResult:
         return out
 
 
-def _replicate(data, fit, options, seed, r):
+def trial_noises(data: SubjectData, measurements) -> list:
+    """The AR model (Burg, white innovations) of each trial's residual: its CoP minus the
+    mean and the least-squares sinusoid at the platform frequency.
+
+    A trial's phase uncertainty is set by the noise of that trial, which need not be the
+    quiet record's (sway drifts more in one trial than in another); replicate trials draw
+    their noise from these.
+    """
+    out = []
+    for t, m in zip(data.trials, measurements, strict=True):
+        y = np.asarray(t.cop, float) - np.mean(t.cop)
+        k = np.arange(y.size) * (2 * np.pi * m.f_platform_hz / data.fs)
+        basis = np.column_stack([np.cos(k), np.sin(k)])
+        coef, *_ = np.linalg.lstsq(basis, y, rcond=None)
+        out.append(fit_ar(y - basis @ coef, "aic", method="burg"))
+    return out
+
+
+def _replicate(data, fit, options, seed, r, noises):
     rng = np.random.default_rng([int(seed), int(r)])
     model = _simulated(fit.identification)
     fs = data.fs
     trials = []
-    for t in data.trials:
-        sim = model.simulate(t.platform - np.mean(t.platform), fs, noise=True, seed=rng)
-        trials.append(TrialData(name=t.name, platform=t.platform, cop=sim.cop,
+    for t, noise in zip(data.trials, noises):
+        sim = model.simulate(t.platform - np.mean(t.platform), fs)
+        cop = sim.cop + noise.synthesize(sim.cop.size, rng)
+        trials.append(TrialData(name=t.name, platform=t.platform, cop=cop,
                                 platform_unit=t.platform_unit))
     quiet = None
     if data.quiet is not None:
@@ -205,9 +227,10 @@ def bootstrap_subject(data, fit, options, *, replicates: int = 200, level: float
     t0 = time.perf_counter()
     rows = []
     rng_range = range(replicates)
+    noises = trial_noises(data, fit.measurements)
     for r in (progress(rng_range) if progress else rng_range):
         try:
-            rows.append(_summary(_replicate(data, fit, options, seed, r)))
+            rows.append(_summary(_replicate(data, fit, options, seed, r, noises)))
         except PllswayInputError:
             rows.append({})
     keys = (list(interval_keys()) + [k for k in rows[0] if k.startswith("theta_model")]
