@@ -106,7 +106,7 @@ def test_tilt_recordings_import_segment_and_fit(tmp_path):
     model = json.loads((tmp_path / "fit" / "s001-yo" / "model.json").read_text())
     assert model["platform_unit"] == "deg" and model["A_f_unit"] == "rad/s per deg"
     assert model["tilt_convention"] == "unknown"
-    assert "depend on it" in model["phase_reference"]
+    assert "depend on the convention" in model["phase_reference"]
     assert any("unknown sign convention" in w for w in model["warnings"])
     other = json.loads((tmp_path / "fit" / "s002-yo" / "model.json").read_text())
     assert other["tilt_convention"] == "toes-up"

@@ -109,7 +109,7 @@ def main():
 @click.option("--method", type=click.Choice(METHODS), default="paper",
               show_default=True,
               help="'paper': eq. 17-26 as published; 'nls': tau_d, F_q, A_f fitted jointly to "
-                   "eq. 15 (docs/nls.md).")
+                   "simulations of the full model (docs/nls.md).")
 @click.option("--fix", multiple=True, metavar="KEY=VALUE",
               help="nls: hold a parameter (tau_d_s, f_q_hz, A_f, tau_f_s); repeatable.")
 @click.option("--bound", multiple=True, metavar="KEY=LO:HI",
