@@ -320,22 +320,29 @@ def _whiteness_lags(n: int, order_bound: int) -> int:
     return int(min(max(20, order_bound + 5), max(order_bound + 1, n // 5)))
 
 
-def _select_white(d, max_order: int) -> ARNoise:
-    """The smallest Burg order whose innovations pass Ljung-Box; else the AIC-best one."""
-    lags = _whiteness_lags(d.size, max_order)
+def _aic_best(d, max_order: int, one) -> ARNoise:
+    """The order 1..max_order of estimator `one` that minimises N ln(sigma^2) + 2 n."""
     best, best_aic = None, np.inf
     for n in range(1, max_order + 1):
-        model = burg(d, n)
+        model = one(d, n)
         if model.sigma2 <= 0:
             break
-        if ljung_box(model.innovations(d), lags, n) >= WHITENESS_ALPHA:
-            return model
         aic = d.size * np.log(model.sigma2) + 2 * n
         if aic < best_aic:
             best, best_aic = model, aic
     if best is None:
         raise PllswayInputError("d is perfectly predictable: no noise to model")
     return best
+
+
+def _select_white(d, max_order: int) -> ARNoise:
+    """The smallest Burg order whose innovations pass Ljung-Box; else the AIC-best one."""
+    lags = _whiteness_lags(d.size, max_order)
+    for n in range(1, max_order + 1):
+        model = burg(d, n)
+        if model.sigma2 > 0 and ljung_box(model.innovations(d), lags, n) >= WHITENESS_ALPHA:
+            return model
+    return _aic_best(d, max_order, burg)
 
 
 def fit_ar(d, order="aic", *, max_order: int = DEFAULT_MAX_AR_ORDER,
@@ -371,14 +378,4 @@ def fit_ar(d, order="aic", *, max_order: int = DEFAULT_MAX_AR_ORDER,
         raise PllswayInputError(f"d has {d.size} samples: too short for an AR fit")
     if method == "burg":
         return _select_white(d - d.mean(), max_order)
-    best, best_aic = None, np.inf
-    for n in range(1, max_order + 1):
-        model = yule_walker(d, n)
-        if model.sigma2 <= 0:
-            break
-        aic = d.size * np.log(model.sigma2) + 2 * n
-        if aic < best_aic:
-            best, best_aic = model, aic
-    if best is None:
-        raise PllswayInputError("d is perfectly predictable: no noise to model")
-    return best
+    return _aic_best(d, max_order, yule_walker)
