@@ -29,12 +29,7 @@ from ..model.pll import PLLModel
 from ..parameters import PARAMETERS
 from ..signal.sinusoids import DEFAULT_PLATFORM_BAND_HZ, extract_sinusoid
 from ..study.stats import observation_tests
-from ..study.table import (
-    DESIGN_MARK,
-    FLAG_MARK,
-    table_cells,
-    table_footnotes,
-)
+from ..study.table import marks, table_cells, table_footnotes
 
 __all__ = ["build_report", "FIGURE_FILES"]
 
@@ -101,13 +96,13 @@ def _table_i(rows: list) -> str:
 
 def _marked(model_d: dict, keys) -> dict:
     """A subject's values, with the marks of Table I on design and flagged ones."""
-    basis, flagged = model_d.get("basis") or {}, model_d.get("flagged") or {}
+    design = [k for k, b in (model_d.get("basis") or {}).items() if b == "design"]
+    flagged = model_d.get("flagged") or {}
     out = {}
     for k in keys:
         v = model_d.get(k)
         if isinstance(v, float) and np.isfinite(v):
-            v = f"{v:.3g}" + (DESIGN_MARK if basis.get(k) == "design" else "") + (
-                FLAG_MARK if k in flagged else "")
+            v = f"{v:.3g}" + marks(k, design, flagged)
         out[k] = v
     return out
 

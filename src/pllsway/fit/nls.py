@@ -25,7 +25,6 @@ Any parameter can be fixed (`fixed`) or bounded (`bounds`) by the user.
 from __future__ import annotations
 
 from dataclasses import dataclass, field
-from types import SimpleNamespace
 
 import numpy as np
 from scipy.optimize import least_squares
@@ -220,11 +219,10 @@ def _sensitivity(problem, J, warnings, details):
     """How far a 1 deg phase error moves each free parameter; a warning naming the ones that
     trade off when that exceeds `_SENSITIVITY_LIMITS` (the model itself is only good to about
     1 deg: ripple, phase resolution)."""
-    try:
-        cov = np.linalg.inv(J.T @ J)
-    except np.linalg.LinAlgError:
+    est = _covariance(J)
+    if est is None:
         return
-    sd = np.sqrt(np.abs(np.diag(cov)))
+    cov, sd = est
     per_deg = sd * np.radians(1.0)  # s, Hz, and relative for A_f (fitted as log A_f)
     details["sensitivity_per_deg"] = {k: float(v) for k, v in zip(problem.free, per_deg)}
     weak = [k for k, v in zip(problem.free, per_deg) if v > _SENSITIVITY_LIMITS[k]]
@@ -247,23 +245,28 @@ def _sensitivity(problem, J, warnings, details):
                     f"lambda over -1..1 at two or more amplitudes separate them")
 
 
-def _at_bounds(problem, sol, warnings) -> dict:
+def _at_bounds(problem, x) -> dict:
     """Parameters the optimiser pushed onto a bound, {key: "lower" | "upper"}."""
     out = {}
     for i, k in enumerate(problem.free):
         span = problem.hi[i] - problem.lo[i]
-        lower = sol.x[i] - problem.lo[i] < 1e-6 * span
-        if lower or problem.hi[i] - sol.x[i] < 1e-6 * span:
-            value = problem.params(sol.x)[k]
+        lower = x[i] - problem.lo[i] < 1e-6 * span
+        if lower or problem.hi[i] - x[i] < 1e-6 * span:
             out[k] = "lower" if lower else "upper"
-            warnings.append(f"{k} ends on its {out[k]} bound ({value:.4g}): undetermined by "
-                            f"the data (bounds {k}=LO:HI move it if the bound is wrong)")
     return out
 
 
-def _correlations(problem, sol, n_locked):
-    """Correlation matrix of the free parameters from the Jacobian (None when singular)."""
-    J = sol.jac[:n_locked]
+def _bound_warnings(problem, x, bounds: dict, warnings):
+    """One warning per parameter of `bounds` (`_at_bounds`), with its value at `x`."""
+    values = problem.params(x)
+    for k, side in bounds.items():
+        warnings.append(f"{k} ends on its {side} bound ({values[k]:.4g}): undetermined by "
+                        f"the data (bounds {k}=LO:HI move it if the bound is wrong)")
+
+
+def _covariance(J):
+    """(J^T J)^-1 of the phase residuals' Jacobian and its standard deviations (per rad of
+    phase error), or None when it is singular."""
     try:
         cov = np.linalg.inv(J.T @ J)
     except np.linalg.LinAlgError:
@@ -271,7 +274,7 @@ def _correlations(problem, sol, n_locked):
     sd = np.sqrt(np.abs(np.diag(cov)))
     if not np.all(sd > 0) or not np.all(np.isfinite(sd)):
         return None
-    return cov / np.outer(sd, sd)
+    return cov, sd
 
 
 def _partners(problem, sol, n_locked, lost: dict) -> dict:
@@ -282,7 +285,8 @@ def _partners(problem, sol, n_locked, lost: dict) -> dict:
     correlation at the optimum exceeds `_PARTNER_CORRELATION` in magnitude.
     """
     out = {}
-    corr = _correlations(problem, sol, n_locked)
+    est = _covariance(sol.jac[:n_locked])
+    corr = None if est is None else est[0] / np.outer(est[1], est[1])
     for key, why in lost.items():
         partners = []
         if key == "f_q_hz" and "A_f" in problem.free:
@@ -383,10 +387,11 @@ def identify_nls(trials, quiet=None, fs=None, *, options: NLSOptions | None = No
                               basis_reason=reasons, **empty)
     sol = _fit_phases(problem, options.f_q_starts) if n_free else None
     p = problem.params(sol.x) if n_free else dict(problem.fixed)
-    bounds = _at_bounds(problem, sol, []) if n_free else {}
+    bounds = _at_bounds(problem, sol.x) if n_free else {}
     traded = (_identifiability(problem, sol, len(locked), warnings, details, bool(bounds))
               if n_free else [])
-    bounds = _at_bounds(problem, sol, warnings) if n_free else {}
+    if n_free:
+        _bound_warnings(problem, sol.x, bounds, warnings)
     lost = {k: "the data do not pin down separately" for k in traded}
     lost.update({k: f"ended on its {side} bound" for k, side in bounds.items()})
     partners = _partners(problem, sol, len(locked), lost) if n_free else {}
@@ -422,9 +427,9 @@ def identify_nls(trials, quiet=None, fs=None, *, options: NLSOptions | None = No
                 freqs=[t.f_platform_hz for t in locked], fs=fs, amplitude=amplitude)
         details["refine"]["signal"] = "cop" if amplitude else "x_p"
         p = problem.params(x)
-        moved = _at_bounds(problem, SimpleNamespace(x=x), warnings)
-        for k, side in moved.items():  # the simulated fit ran onto a bound the formula's
-            bounds[k] = side          # did not: flagged as such
+        moved = _at_bounds(problem, x)  # the simulated fit ran onto a bound the formula's
+        _bound_warnings(problem, x, moved, warnings)  # did not: flagged as such
+        bounds.update(moved)
         details["at_bounds"] = bounds
     _, lam = _predict(p["tau_d_s"], p["f_q_hz"], p["A_f"], f, A)
     details["lambda_range"] = [float(lam.min()), float(lam.max())]

@@ -23,7 +23,7 @@ from ..parameters import parameter, table_interval_keys, table_keys
 
 __all__ = ["TABLE_COLUMNS", "MARK_COLUMNS", "SUMMARY_ROWS", "table_row", "table_with_summary",
            "table_columns", "cohort_table", "format_table", "DESIGN_MARK", "FLAG_MARK",
-           "table_footnotes", "table_cells", "warning_counts", "warning_summary"]
+           "table_footnotes", "table_cells", "marks", "warning_counts", "warning_summary"]
 
 #: Marks of a value that follows from the design, and of a flagged value.
 DESIGN_MARK, FLAG_MARK = "\u2020", "*"
@@ -128,6 +128,12 @@ def table_footnotes(rows) -> list:
     return notes
 
 
+def marks(key: str, design_keys, flagged_keys) -> str:
+    """The marks a value of `key` carries: `DESIGN_MARK`, then `FLAG_MARK`, as they apply."""
+    return ((DESIGN_MARK if key in design_keys else "")
+            + (FLAG_MARK if key in flagged_keys else ""))
+
+
 def _cell(r, col, fmt):
     v = r.get(col)
     if v is None or not np.isfinite(v):
@@ -138,11 +144,8 @@ def _cell(r, col, fmt):
     lo, hi = r.get(f"{col}_lo"), r.get(f"{col}_hi")
     if lo is not None and np.isfinite(lo) and np.isfinite(hi):
         cell += f" [{fmt.format(lo)}, {fmt.format(hi)}]"
-    if col in r.get("design_determined", "").split():
-        cell += DESIGN_MARK
-    if col in r.get("flagged", "").split():
-        cell += FLAG_MARK
-    return cell
+    return cell + marks(col, r.get("design_determined", "").split(),
+                        r.get("flagged", "").split())
 
 
 def table_cells(rows) -> tuple[list, list]:
