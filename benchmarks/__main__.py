@@ -239,7 +239,7 @@ def make_cohort(folder: Path, subjects: int):
 
 
 def bench_cohort(subjects):
-    from pllsway.app.run import fit_cohort
+    from pllsway.app.run import run_cohort
     from pllsway.fit.subject import FitOptions
 
     cache = Path(os.environ.get("PLLSWAY_BENCH_CACHE",
@@ -260,10 +260,10 @@ def bench_cohort(subjects):
     for o in (out1, out2):
         shutil.rmtree(o, ignore_errors=True)
     t0 = time.perf_counter()
-    fit_cohort(sub, out1, FitOptions(), jobs=1)
+    run_cohort(sub, out1, FitOptions(), jobs=1)
     serial_small = time.perf_counter() - t0
     t0 = time.perf_counter()
-    run = fit_cohort(cohort, out2, FitOptions())
+    run = run_cohort(cohort, out2, FitOptions())
     ours = time.perf_counter() - t0
     serial = serial_small * subjects / small
     same = all((out1 / p.name / "model.json").read_bytes()

@@ -33,7 +33,7 @@ from pllsway import PLLModel
 from pllsway.fit.bootstrap import bootstrap_interval
 from pllsway.fit.data import SubjectData, TrialData
 from pllsway.fit.nls import NLSOptions
-from pllsway.fit.pipeline import fit_subject
+from pllsway.fit.pipeline import estimate_with_intervals
 from pllsway.fit.subject import FitOptions
 
 FS = 100.0
@@ -94,7 +94,7 @@ def recovery():
             for tau, f_q, A_f in TRUTHS:
                 trials = design(kind, f_q, A_f)
                 truth = truth_model(tau, f_q, A_f, trials)
-                fit = fit_subject(make_subject(truth, trials),
+                fit = estimate_with_intervals(make_subject(truth, trials),
                                   FitOptions(method="nls", nls=NLSOptions(refine=refine)))
                 idn = fit.identification
                 if any(getattr(idn, k) is None for k in KEYS):
@@ -118,7 +118,7 @@ def _coverage_one(args):
     trials = design("spread", f_q, A_f)
     truth = truth_model(tau, f_q, A_f, trials, A_q=rng.uniform(0.3, 1.5))
     with threadpool_limits(1):
-        fit = fit_subject(make_subject(truth, trials, rng, name=f"C{i}"),
+        fit = estimate_with_intervals(make_subject(truth, trials, rng, name=f"C{i}"),
                           FitOptions(method="nls", replicates=replicates, seed=i))
     if fit.ci is None:
         return None

@@ -3,34 +3,67 @@
 Reference implementation of Schilling & Robinson, "A Phase-Locked Loop Model of the Response
 of the Postural Control System to Periodic Platform Motion", IEEE TNSRE 18(3), 2010.
 Conventions (units, phase, signs) are in docs/conventions.md.
+
+The whole pipeline is here, each name loaded on first use (``import pllsway`` itself loads
+only numpy):
+
+- a cohort: `read_cohort`, `import_recording`, `fit_cohort` (a `CohortFit`), `read_fit`;
+- one subject: `fit_subject` (a `SubjectFit`), `analyse_quiet`;
+- the model: `PLLModel` (``.simulate`` gives a `SimulationResult`), `lock_phase`,
+  `hold_in_halfwidth_hz`, `capture_map`, `dual_frequency_response`;
+- the signal steps: `extract_sinusoid` (eq. 5-10), `fit_ar` (eq. 3-4), `segment_recording`;
+- public recordings: `datasets` (`datasets.fetch`, `datasets.path`);
+- figures: `plotting` (every function takes results and ``ax=None``, returns the Figure).
 """
 
 from ._version import __version__
 from .errors import PllswayInputError
-from .fit.bootstrap import BootstrapResult, bootstrap_fit
-from .fit.data import SubjectData, TrialData
-from .fit.evaluate import Evaluation, evaluate_model
-from .fit.lock import LockCriterion, lock_pvalue
-from .fit.measure import TrialMeasurement, measure_trial
-from .fit.paper import Identification, PaperOptions, identify_paper
-from .fit.pipeline import fit_subject
-from .fit.quiet import QuietAnalysis, analyse_quiet
-from .fit.subject import FitOptions, SubjectFit, estimate_subject
-from .model.analytic import hold_in_halfwidth_hz, lock_phase, normalized_frequency, residual_phase
-from .model.pll import PLLModel, SimulationResult
-from .signal.noise import ARNoise, fit_ar, yule_walker
-from .signal.segment import Segmentation, segment_recording
-from .signal.sinusoids import Sinusoid, extract_sinusoid
-from .study.table import cohort_table
 
-__all__ = [
-    "PllswayInputError", "extract_sinusoid", "Sinusoid", "ARNoise", "fit_ar", "yule_walker",
-    "PLLModel", "SimulationResult", "lock_phase", "hold_in_halfwidth_hz",
-    "normalized_frequency", "residual_phase", "LockCriterion", "TrialMeasurement",
-    "measure_trial", "Identification", "PaperOptions", "identify_paper", "Evaluation",
-    "evaluate_model", "FitOptions", "SubjectData", "SubjectFit", "TrialData", "fit_subject",
-    "estimate_subject",
-    "cohort_table", "bootstrap_fit", "BootstrapResult", "lock_pvalue", "QuietAnalysis",
-    "analyse_quiet", "Segmentation", "segment_recording",
-    "__version__",
-]
+#: Public names, by the module that holds them (imported when first used).
+_LAZY = {
+    "app.workbench": ("read_cohort", "fit_cohort", "fit_subject", "read_fit", "fit_options",
+                      "Cohort", "CohortFit", "SubjectFit"),
+    "app.importer": ("import_recording", "ImportOptions", "ImportReport"),
+    "fit.bootstrap": ("BootstrapResult", "bootstrap_fit"),
+    "fit.data": ("SubjectData", "TrialData"),
+    "fit.evaluate": ("Evaluation", "evaluate_model"),
+    "fit.lock": ("LockCriterion", "lock_pvalue"),
+    "fit.measure": ("TrialMeasurement", "measure_trial"),
+    "fit.paper": ("Identification", "PaperOptions", "identify_paper"),
+    "fit.nls": ("NLSOptions",),
+    "fit.pipeline": ("estimate_with_intervals",),
+    "fit.quiet": ("QuietAnalysis", "analyse_quiet"),
+    "fit.subject": ("FitOptions", "SubjectEstimate", "estimate_subject"),
+    "model.analytic": ("hold_in_halfwidth_hz", "lock_phase", "normalized_frequency",
+                       "residual_phase"),
+    "model.capture": ("capture_map", "CaptureMap"),
+    "model.dual": ("dual_frequency_response",),
+    "model.pll": ("PLLModel", "SimulationResult"),
+    "signal.noise": ("ARNoise", "fit_ar", "yule_walker", "burg"),
+    "signal.segment": ("Segmentation", "segment_recording"),
+    "signal.sinusoids": ("Sinusoid", "extract_sinusoid"),
+    "study.synth": ("synthesize_subject", "SubjectSpec"),
+    "study.table": ("cohort_table",),
+}
+_WHERE = {name: mod for mod, names in _LAZY.items() for name in names}
+#: Modules offered as attributes: ``pllsway.plotting``, ``pllsway.datasets``.
+_MODULES = {"plotting": "app.plotting", "datasets": "io.datasets"}
+
+__all__ = ["__version__", "PllswayInputError", *_WHERE, *_MODULES]
+
+
+def __getattr__(name):
+    import importlib
+
+    if name in _WHERE:
+        value = getattr(importlib.import_module(f".{_WHERE[name]}", __name__), name)
+    elif name in _MODULES:
+        value = importlib.import_module(f".{_MODULES[name]}", __name__)
+    else:
+        raise AttributeError(f"module 'pllsway' has no attribute {name!r}")
+    globals()[name] = value
+    return value
+
+
+def __dir__():
+    return sorted(set(globals()) | set(__all__))

@@ -1,4 +1,4 @@
-"""Cohort runs (`fit_cohort`): interrupted and resumed, one bad subject among good ones,
+"""Cohort runs (`run_cohort`): interrupted and resumed, one bad subject among good ones,
 serial, pool and Dask runs alike, the bootstrap's progress and reproducibility."""
 
 import csv
@@ -139,7 +139,7 @@ def test_a_serial_run_shows_the_bootstrap_progress(demo_fit, tmp_path, monkeypat
         return wrap
 
     monkeypatch.setattr(cohort_run, "_replicate_bar", recorder)
-    cohort_run.fit_cohort(one, tmp_path / "fit", FitOptions(replicates=3), jobs=1,
+    cohort_run.run_cohort(one, tmp_path / "fit", FitOptions(replicates=3), jobs=1,
                           progress=lambda items: items)
     # the replicate loop of the one subject went through the bar, every replicate
     assert [s for s, _ in seen] == [src.name] * 3

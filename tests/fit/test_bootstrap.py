@@ -7,7 +7,7 @@ import pytest
 
 from pllsway import PllswayInputError
 from pllsway.fit.nls import NLSOptions
-from pllsway.fit.pipeline import fit_subject
+from pllsway.fit.pipeline import estimate_with_intervals
 from pllsway.fit.subject import FitOptions
 
 from known_subjects import TRUTHS, subject
@@ -18,7 +18,7 @@ def test_bootstrap_intervals_are_seeded_and_bracket_the_estimate():
     data = subject(truth, trials, noise_sd=1.0, seed=3)
     opts = FitOptions(method="nls", nls=NLSOptions(fixed={"tau_f_s": 1.0}), replicates=24,
                       seed=5)
-    a, b = (fit_subject(data, opts) for _ in range(2))
+    a, b = (estimate_with_intervals(data, opts) for _ in range(2))
     assert a.ci.intervals == b.ci.intervals
     for key in ("tau_d_s", "f_q_hz", "A_f"):
         lo, hi = a.ci.intervals[key]
@@ -40,7 +40,7 @@ def test_bootstrap_coverage():
     done = 0
     for s in range(n_subjects):
         data = subject(truth, trials, noise_sd=1.0, seed=100 + s)
-        fit = fit_subject(data, opts)
+        fit = estimate_with_intervals(data, opts)
         if fit.ci is None:
             continue
         done += 1
@@ -75,7 +75,7 @@ def test_ci_method_is_recorded_and_checked():
     data = subject(truth, trials, noise_sd=1.0, seed=3)
     opts = FitOptions(method="nls", nls=NLSOptions(fixed={"tau_f_s": 1.0}), replicates=12,
                       seed=5, ci_method="bc")
-    fit = fit_subject(data, opts)
+    fit = estimate_with_intervals(data, opts)
     assert fit.to_dict()["ci"]["method"] == "bc"
     assert fit.to_dict()["options"]["ci_method"] == "bc"
     with pytest.raises(PllswayInputError, match="ci_method=.bca. must be one of percentile, bc"):

@@ -4,7 +4,7 @@ import pytest
 
 from pllsway import evaluate_model, measure_trial
 from pllsway.fit.nls import NLSOptions, identify_nls
-from pllsway.fit.pipeline import fit_subject
+from pllsway.fit.pipeline import estimate_with_intervals
 from pllsway.fit.subject import FitOptions
 
 from known_subjects import FS, TRUTHS, platform, subject
@@ -16,7 +16,7 @@ def test_nls_recovers_noise_free_subjects(k):
     data = subject(truth, trials)
     # the steady-state phases do not depend on tau_f: it is given, as a user would fix it
     opts = FitOptions(method="nls", nls=NLSOptions(fixed={"tau_f_s": truth.tau_f_s}))
-    fit = fit_subject(data, opts)
+    fit = estimate_with_intervals(data, opts)
     idn = fit.identification
     assert fit.lock_pct == 100.0
     assert abs(idn.tau_d_s - truth.tau_d_s) < 0.010           # within 10 ms
@@ -27,10 +27,10 @@ def test_nls_recovers_noise_free_subjects(k):
 
 def test_refinement_runs_when_the_phases_determine_the_parameters_and_only_then():
     truth, trials = TRUTHS[1]  # four trials for three phase parameters: one spare
-    fit = fit_subject(subject(truth, trials), FitOptions(method="nls"))
+    fit = estimate_with_intervals(subject(truth, trials), FitOptions(method="nls"))
     assert fit.identification.details["refine"]["signal"] == "cop"  # on by default
     # F_q held below the truth ends on its bound: not determined, so not refined
-    bounded = fit_subject(subject(truth, trials), FitOptions(
+    bounded = estimate_with_intervals(subject(truth, trials), FitOptions(
         method="nls", nls=NLSOptions(bounds={"f_q_hz": (0.3, 0.4)})))
     idn = bounded.identification
     assert "refine" not in idn.details
@@ -40,13 +40,13 @@ def test_refinement_runs_when_the_phases_determine_the_parameters_and_only_then(
 def test_two_locked_trials_say_what_is_undetermined():
     truth, trials = TRUTHS[0]
     data = subject(truth, trials[:2])
-    fit = fit_subject(data, FitOptions(method="nls"))
+    fit = estimate_with_intervals(data, FitOptions(method="nls"))
     idn = fit.identification
     assert idn.n_locked == 2
     assert idn.tau_d_s is None and idn.f_q_hz is None and idn.A_f is None
     assert any("2 locked trial(s) for 3 free phase parameters" in w for w in idn.warnings)
     # fixing one parameter leaves two for two trials: determined, and said to be exact
-    fixed = fit_subject(data, FitOptions(method="nls", nls=NLSOptions(
+    fixed = estimate_with_intervals(data, FitOptions(method="nls", nls=NLSOptions(
         fixed={"tau_d_s": 0.25, "tau_f_s": 1.0})))
     assert fixed.identification.f_q_hz is not None
     assert any("no degree of freedom is left" in w and "RMS phase residual" in w

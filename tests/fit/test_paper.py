@@ -6,7 +6,7 @@ import pytest
 
 from pllsway import fit_ar, identify_paper
 from pllsway.fit.measure import TrialMeasurement
-from pllsway.fit.pipeline import fit_subject
+from pllsway.fit.pipeline import estimate_with_intervals
 
 from known_subjects import FS, TRUTHS, subject
 from reference import literal_rho
@@ -97,7 +97,7 @@ def test_without_quiet_trial_amplitude_parameters_are_undetermined():
 
 def test_paper_chain_is_biased_on_the_same_subject():
     truth, trials = TRUTHS[0]
-    fit = fit_subject(subject(truth, trials))
+    fit = estimate_with_intervals(subject(truth, trials))
     idn = fit.identification
     # the reason "nls" exists: the paper's A_f is a design rule, not an estimate
     assert abs(idn.A_f / truth.A_f - 1) > 0.2 or abs(idn.f_q_hz - truth.f_q_hz) > 0.02

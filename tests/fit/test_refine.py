@@ -2,7 +2,7 @@
 
 from pllsway import PLLModel
 from pllsway.fit.nls import NLSOptions
-from pllsway.fit.pipeline import fit_subject
+from pllsway.fit.pipeline import estimate_with_intervals
 from pllsway.fit.subject import FitOptions
 
 from known_subjects import TRUTHS, subject
@@ -14,9 +14,9 @@ def test_refinement_by_simulation_removes_the_ripple_bias():
     truth = PLLModel(**{**TRUTHS[0][0].to_dict(), "tau_f_s": 0.2})
     data = subject(truth, TRUTHS[0][1])
     fixed = {"tau_f_s": truth.tau_f_s}
-    plain = fit_subject(data, FitOptions(method="nls", nls=NLSOptions(fixed=fixed,
+    plain = estimate_with_intervals(data, FitOptions(method="nls", nls=NLSOptions(fixed=fixed,
                                                                       refine=False)))
-    refined = fit_subject(data, FitOptions(method="nls",
+    refined = estimate_with_intervals(data, FitOptions(method="nls",
                                            nls=NLSOptions(fixed=fixed, refine=True)))
     p, r = plain.identification, refined.identification
     rec = r.details["refine"]

@@ -18,7 +18,7 @@ from __future__ import annotations
 
 import re
 import shutil
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 from pathlib import Path
 
 from .._version import __version__
@@ -32,7 +32,8 @@ from ..io.outputs import check_subject_id
 from ..io.recording import Recording, interpolate_gaps
 from ..signal.segment import DEFAULT_MIN_QUIET_S, segment_recording
 
-__all__ = ["ImportOptions", "ImportReport", "import_subject", "detect_format",
+__all__ = ["ImportOptions", "ImportReport", "import_subject", "import_recording",
+           "detect_format",
            "DEFAULT_NAME_HZ", "read_recordings"]
 
 #: Default pattern for a frequency in a file name: "0.5Hz", "0p75hz", "1hz".
@@ -233,15 +234,8 @@ def _write_swapped(folder: Path, data: SubjectData, meta: dict):
     tmp.rename(folder)
 
 
-def import_subject(files, subject: str, cohort, options: ImportOptions | None = None, *,
-                   force: bool = False) -> ImportReport:
-    """Read `files` of one subject and write `cohort/subject/` (see module docstring)."""
-    options = options or ImportOptions()
-    check_subject_id(subject, field="--subject")
-    folder = Path(cohort) / subject
-    if folder.exists() and any(folder.iterdir()) and not force:
-        raise PllswayInputError("subject folder exists; pass --force to replace it",
-                                source=folder)
+def _gather(files, subject: str, options: ImportOptions, folder: Path):
+    """(SubjectData with its subject.toml metadata, ImportReport) of `files`."""
     report = ImportReport(subject=subject, folder=folder)
     got = _Collected()
     for f in files:
@@ -267,6 +261,48 @@ def import_subject(files, subject: str, cohort, options: ImportOptions | None = 
         meta["warnings"] = list(report.warnings)
     meta["parts"] = got.parts
     data = SubjectData(subject=subject, fs=fs, quiet=quiet[0][0] if quiet else None,
-                       trials=tuple(got.trials))
-    _write_swapped(folder, data, meta)
+                       trials=tuple(got.trials), metadata=meta,
+                       notes=tuple(report.warnings))
+    return data, report
+
+
+def import_recording(files, subject: str, options: ImportOptions | None = None
+                     ) -> SubjectData:
+    """Read one subject's lab files (C3D, MATLAB, delimited text) into memory.
+
+    Each file is cut into quiet standing and a trial as the module docstring says; the
+    result is what `pllsway.read_cohort` would read back after ``pllsway import``, ready
+    for `pllsway.fit_subject`.
+
+    Parameters
+    ----------
+    files : path-like or list of path-like
+        The subject's recordings.
+    subject : str
+        Subject id (a plain folder name).
+    options : ImportOptions, optional
+        Readers' options (columns, units, segmentation, tilt sign).
+
+    Returns
+    -------
+    SubjectData
+        ``metadata`` holds where each part came from (subject.toml's contents) and
+        ``notes`` what the import noticed (a file name that claims a wrong frequency).
+    """
+    files = [files] if isinstance(files, (str, Path)) else list(files)
+    check_subject_id(subject, field="subject")
+    return _gather(files, subject, options or ImportOptions(), Path(subject))[0]
+
+
+def import_subject(files, subject: str, cohort, options: ImportOptions | None = None, *,
+                   force: bool = False) -> ImportReport:
+    """Read `files` of one subject and write `cohort/subject/` (see module docstring)."""
+    options = options or ImportOptions()
+    check_subject_id(subject, field="--subject")
+    folder = Path(cohort) / subject
+    if folder.exists() and any(folder.iterdir()) and not force:
+        raise PllswayInputError("subject folder exists; pass --force to replace it",
+                                source=folder)
+    data, report = _gather(files, subject, options, folder)
+    _write_swapped(folder, replace(data, metadata={}, notes=()), data.metadata)
     return report

@@ -23,21 +23,21 @@ from pathlib import Path
 
 from .._version import __version__
 from ..errors import PllswayInputError
-from ..fit.pipeline import fit_subject
+from ..fit.pipeline import estimate_with_intervals
 from ..fit.subject import FitOptions
 from ..io.cohort_folder import read_cohort, read_subject
 from ..io.fit_files import write_subject_fit, write_table
 from ..io.outputs import prepare_output_dir, write_csv, write_run_marker
 from ..study.table import table_row, table_with_summary, warning_counts
 
-__all__ = ["CohortRun", "fit_cohort", "input_hashes", "default_jobs", "ERRORS_FILE"]
+__all__ = ["CohortRun", "run_cohort", "input_hashes", "default_jobs", "ERRORS_FILE"]
 
 ERRORS_FILE = "errors.csv"
 
 
 @dataclass
 class CohortRun:
-    """Outcome of `fit_cohort`.
+    """Outcome of `run_cohort`.
 
     Attributes
     ----------
@@ -132,7 +132,7 @@ def _fit_one_here(task: _Task) -> dict:
                             lowest_hz=task.options.cop_band[0],
                             drop_bad_trials=task.drop_bad_trials)
         bar = _replicate_bar(folder.name) if task.replicate_bar else None
-        fit = fit_subject(data, task.options, progress=bar)
+        fit = estimate_with_intervals(data, task.options, progress=bar)
         d = write_subject_fit(out, fit, hashes)
         res = {"subject": folder.name, "row": table_row(d), "warnings": warning_counts(d)}
         if fit.ci is not None:
@@ -187,7 +187,7 @@ def default_jobs() -> int:
         return max(1, os.cpu_count() or 1)
 
 
-def fit_cohort(cohort, out, options: FitOptions, *, force=False, resume=False,
+def run_cohort(cohort, out, options: FitOptions, *, force=False, resume=False,
                max_gap_s=0.0, drop_bad_trials=False, progress=None, command="fit",
                jobs: int | None = None, scheduler: str | None = None) -> CohortRun:
     """Fit every subject of `cohort` into `out` (see the module docstring).

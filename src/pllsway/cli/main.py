@@ -17,7 +17,7 @@ from pathlib import Path
 import click
 
 from .._version import __version__
-from ..app.run import fit_cohort
+from ..app.workbench import fit_cohort
 from ..errors import PllswayInputError
 from ..fit.lock import LockCriterion
 from ..fit.nls import NLSOptions
@@ -29,7 +29,6 @@ from ..io.outputs import RUN_MARKER, csv_text, prepare_output_dir, write_json, w
 from ..io.spec_table import demo_spec_path, read_spec_table
 from ..signal.noise import AR_METHODS
 from ..study.synth import synthesize_subject
-from ..study.table import format_table, warning_summary
 from . import lab, maps
 from .options import (
     EXIT_INTERNAL,
@@ -79,8 +78,9 @@ def _ar_order(text: str):
 def run_fit(cohort: Path, out: Path, options: FitOptions, *, force: bool, command: str,
             resume: bool = False, max_gap: float = 0.0, drop_bad_trials: bool = False,
             jobs: int | None = None, scheduler: str | None = None):
-    """Fit every subject of `cohort` into `out` (see `pllsway.app.run`)."""
-    return fit_cohort(cohort, out, options, force=force, resume=resume, max_gap_s=max_gap,
+    """Fit every subject of `cohort` into `out`: a `pllsway.app.workbench.CohortFit`."""
+    return fit_cohort(cohort, out=out, options=options, force=force, resume=resume,
+                      max_gap_s=max_gap,
                       drop_bad_trials=drop_bad_trials, jobs=jobs, scheduler=scheduler,
                       progress=lambda items: progress(items, "fitting"), command=command)
 
@@ -167,12 +167,13 @@ def fit(cohort, out, method, fix, bound, refine, lock_test, lock_alpha, lock_sur
     run = run_fit(cohort, out, options, force=force, command="fit", resume=resume,
                   max_gap=max_gap, drop_bad_trials=drop_bad_trials, jobs=jobs,
                   scheduler=scheduler)
-    click.echo(format_table(run.rows))
-    for line in warning_summary(run.warnings, f"{out}/SUBJECT/model.json"):
+    click.echo(run.format_table())
+    for line in run.warning_summary(f"{out}/SUBJECT/model.json"):
         click.echo(line, err=True)
-    if run.bootstrap_seconds:
+    seconds = run.run.get("bootstrap_seconds") or {}
+    if seconds:
         click.echo(f"bootstrap: {options.replicates} replicates per subject, "
-                   f"{sum(run.bootstrap_seconds.values()):.0f} s of fitting in all "
+                   f"{sum(seconds.values()):.0f} s of fitting in all "
                    f"(per subject: {out / RUN_MARKER})", err=True)
     if run.resumed:
         click.echo(f"resumed {len(run.resumed)} subject(s) from the previous run", err=True)
@@ -223,8 +224,8 @@ def demo(out, seed, report, force):
               force=True)
     run = run_fit(out / "cohort", out / "fit", FitOptions(), force=True, command="demo")
     click.echo("Table I of the demo cohort (method 'paper'):")
-    click.echo(format_table(run.rows))
-    for line in warning_summary(run.warnings, f"{out / 'fit'}/SUBJECT/model.json"):
+    click.echo(run.format_table())
+    for line in run.warning_summary(f"{out / 'fit'}/SUBJECT/model.json"):
         click.echo(line, err=True)
     if report:
         use_file_backend()

@@ -45,7 +45,7 @@ from ..errors import PllswayInputError
 from ..parameters import PARAMETERS, interval_keys, parameter
 from ..signal.noise import fit_ar
 from .data import SubjectData, TrialData, toes_up
-from .subject import CI_METHODS, SubjectFit, estimate_subject
+from .subject import CI_METHODS, SubjectEstimate, estimate_subject
 
 __all__ = ["BootstrapResult", "bootstrap_subject", "bootstrap_fit", "bootstrap_interval",
            "interval_defect", "trial_noises"]
@@ -197,7 +197,7 @@ def bootstrap_subject(data, fit, options, *, replicates: int = 200, level: float
     ----------
     data : SubjectData
         The subject's records (platform signals and lengths are re-used).
-    fit : SubjectFit
+    fit : SubjectEstimate
         The fit of `data`; its model must be simulatable with a noise model.
     options : FitOptions
         The options of the fit (the replicates are fitted the same way).
@@ -280,7 +280,7 @@ def interval_defect(interval, est, noisy: bool, method: str = "percentile") -> s
     return None
 
 
-def bootstrap_fit(data: SubjectData, fit: SubjectFit, *, progress=None) -> SubjectFit:
+def bootstrap_fit(data: SubjectData, fit: SubjectEstimate, *, progress=None) -> SubjectEstimate:
     """`fit` with the intervals its options ask for (``fit.options.replicates``, ``level``,
     ``seed``, ``ci_method``), or with a note saying why there are none.
 
@@ -288,14 +288,14 @@ def bootstrap_fit(data: SubjectData, fit: SubjectFit, *, progress=None) -> Subje
     ----------
     data : SubjectData
         The records `fit` was fitted to.
-    fit : SubjectFit
+    fit : SubjectEstimate
         The point estimate (`pllsway.fit.subject.estimate_subject`).
     progress : callable, optional
         Wraps the replicate range (a progress bar).
 
     Returns
     -------
-    SubjectFit
+    SubjectEstimate
         With ``ci`` set, and a note when more than 10 % of the replicates left an interval
         quantity undetermined.
     """

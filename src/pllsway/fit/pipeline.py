@@ -7,13 +7,13 @@ from __future__ import annotations
 
 from .bootstrap import bootstrap_fit
 from .data import SubjectData
-from .subject import FitOptions, SubjectFit, estimate_subject
+from .subject import FitOptions, SubjectEstimate, estimate_subject
 
-__all__ = ["fit_subject"]
+__all__ = ["estimate_with_intervals"]
 
 
-def fit_subject(data: SubjectData, options: FitOptions | None = None, *,
-                progress=None) -> SubjectFit:
+def estimate_with_intervals(data: SubjectData, options: FitOptions | None = None, *,
+                progress=None) -> SubjectEstimate:
     """Measure, identify and evaluate one subject, and bootstrap it when asked.
 
     Parameters
@@ -28,7 +28,7 @@ def fit_subject(data: SubjectData, options: FitOptions | None = None, *,
 
     Returns
     -------
-    SubjectFit
+    SubjectEstimate
         The point estimate (`pllsway.fit.subject.estimate_subject`), with ``ci`` set when
         intervals were asked for and could be computed, and a note when they could not.
     """

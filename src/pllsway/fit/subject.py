@@ -1,11 +1,11 @@
 """One subject's point estimate: measure every trial, decide lock, identify, evaluate.
 
 `estimate_subject` is the per-subject chain of the paper (Results A, eq. 17-28), with method
-"paper" (eq. 17-26 as published) or "nls" (a joint fit of eq. 15); its result, `SubjectFit`,
+"paper" (eq. 17-26 as published) or "nls" (a joint fit of eq. 15); its result, `SubjectEstimate`,
 knows its model.json (`to_dict`) and its trials.csv rows (`trial_rows`); its Table I row is
 `pllsway.study.table.table_row` of its model.json. `FitOptions` holds every option of a
 fit. The bootstrap (`pllsway.fit.bootstrap`) refits replicates with `estimate_subject`, and
-`pllsway.fit.pipeline.fit_subject` puts the two together. It works on arrays only; files
+`pllsway.fit.pipeline.estimate_with_intervals` puts the two together. It works on arrays only; files
 are `pllsway.io`'s.
 """
 
@@ -31,7 +31,7 @@ from .paper import Identification, PaperOptions, identify_paper
 from .plausibility import flag_values, flag_warnings
 from .quiet import residual_noise
 
-__all__ = ["FitOptions", "SubjectFit", "estimate_subject", "METHODS", "CI_METHODS",
+__all__ = ["FitOptions", "SubjectEstimate", "estimate_subject", "METHODS", "CI_METHODS",
            "TRIAL_COLUMNS", "trial_columns"]
 
 #: Identification methods: the paper's chain (eq. 17-26) and the joint fit of eq. 15.
@@ -186,7 +186,7 @@ def _none_or_float(x):
 
 
 @dataclass(frozen=True)
-class SubjectFit:
+class SubjectEstimate:
     """Result of fitting one subject.
 
     Attributes
@@ -204,7 +204,7 @@ class SubjectFit:
     notes : list of str
         Warnings about the data found before identification.
     ci : BootstrapResult or None
-        Bootstrap intervals, when asked for (`pllsway.fit.pipeline.fit_subject`).
+        Bootstrap intervals, when asked for (`pllsway.fit.pipeline.estimate_with_intervals`).
     adequacy : Adequacy or None
         Whether the model explains the subject (`pllsway.fit.adequacy`); None in a
         bootstrap replicate, which is not assessed.
@@ -388,14 +388,14 @@ def _known_platform(m: TrialMeasurement) -> Sinusoid:
 
 
 def estimate_subject(data: SubjectData, options: FitOptions | None = None, *,
-                     platforms=None) -> SubjectFit:
+                     platforms=None) -> SubjectEstimate:
     """Measure, identify and evaluate one subject: the point estimate, without intervals.
 
     Parameters
     ----------
     data : SubjectData
     options : FitOptions, optional
-        ``options.replicates`` is not used here: `pllsway.fit.pipeline.fit_subject` adds
+        ``options.replicates`` is not used here: `pllsway.fit.pipeline.estimate_with_intervals` adds
         the intervals it asks for.
     platforms : list of TrialMeasurement, optional
         Earlier measurements of the same platform signals, whose platform sinusoids and lock
@@ -403,7 +403,7 @@ def estimate_subject(data: SubjectData, options: FitOptions | None = None, *,
 
     Returns
     -------
-    SubjectFit
+    SubjectEstimate
     """
     options = options or FitOptions()
     if not data.trials:
@@ -443,7 +443,7 @@ def estimate_subject(data: SubjectData, options: FitOptions | None = None, *,
             lock=options.lock, steady_state_fraction=options.steady_state_fraction)
     adequacy = (_adequacy(idn, measurements, evaluation, options, noise)
                 if platforms is None else None)
-    return SubjectFit(subject=data.subject, fs=data.fs, identification=idn,
+    return SubjectEstimate(subject=data.subject, fs=data.fs, identification=idn,
                       measurements=measurements, evaluation=evaluation, options=options,
                       platform_unit=unit, notes=notes, adequacy=adequacy,
                       tilt_convention=data.tilt_convention)

@@ -1,7 +1,7 @@
 """The files of a fit: each subject's model.json and trials.csv, and the cohort's table.csv.
 
 Written deterministically and atomically through `pllsway.io.outputs`; the columns are the
-results' own (`pllsway.fit.subject.SubjectFit`, `pllsway.study.table`), documented in
+results' own (`pllsway.fit.subject.SubjectEstimate`, `pllsway.study.table`), documented in
 docs/conventions.md.
 """
 
@@ -13,22 +13,48 @@ from pathlib import Path
 from ..errors import PllswayInputError
 from ..model.pll import PLLModel
 from ..study.table import MARK_COLUMNS, table_columns
-from .outputs import write_csv, write_json
+from .atomic import atomic_write_text
+from .outputs import csv_text, json_text
 
-__all__ = ["write_subject_fit", "write_table", "read_table", "read_model_json", "TABLE_FILE"]
+__all__ = ["write_subject_fit", "write_table", "read_table", "read_model_json", "TABLE_FILE",
+           "MODEL_FILE", "TRIALS_FILE", "subject_fit_texts", "table_text", "write_fit_texts",
+           "parse_trials", "parse_table"]
 
 #: Table I of a cohort fit.
 TABLE_FILE = "table.csv"
+#: A subject's model, measures and warnings.
+MODEL_FILE = "model.json"
+#: A subject's trials, one row each.
+TRIALS_FILE = "trials.csv"
+
+
+def subject_fit_texts(fit, inputs: dict | None = None) -> dict:
+    """The text of ``model.json`` and ``trials.csv`` of one `SubjectEstimate`, by file name.
+
+    These are the bytes a fit writes (`write_subject_fit`); the workbench's results are
+    read from the same text, so what a script sees is what the files hold.
+    """
+    model = fit.to_dict()
+    if inputs is not None:
+        model["inputs"] = inputs
+    return {MODEL_FILE: json_text(model),
+            TRIALS_FILE: csv_text(fit.trial_rows(), fit.trial_columns)}
+
+
+def write_fit_texts(folder, texts: dict) -> None:
+    """Write file texts (`subject_fit_texts`, `table_text`) into `folder`, atomically."""
+    for name, text in texts.items():
+        atomic_write_text(Path(folder) / name, text)
 
 
 def write_subject_fit(out, fit, inputs: dict | None = None) -> dict:
-    """Write ``out/<subject>/model.json`` and ``trials.csv`` of one `SubjectFit`.
+    """Write ``out/<subject>/model.json`` and ``trials.csv`` of one `SubjectEstimate`.
 
     Parameters
     ----------
     out : path
         The fit's output folder.
-    fit : SubjectFit
+    fit : SubjectEstimate
     inputs : dict, optional
         sha256 of the input files by name, recorded in model.json as ``inputs`` (what a
         resumed run compares).
@@ -38,18 +64,57 @@ def write_subject_fit(out, fit, inputs: dict | None = None) -> dict:
     dict
         The contents of the model.json written.
     """
-    sub = Path(out) / fit.subject
-    model = fit.to_dict()
-    if inputs is not None:
-        model["inputs"] = inputs
-    write_json(sub / "model.json", model)
-    write_csv(sub / "trials.csv", fit.trial_rows(), fit.trial_columns)
-    return model
+    texts = subject_fit_texts(fit, inputs)
+    write_fit_texts(Path(out) / fit.subject, texts)
+    return json.loads(texts[MODEL_FILE])
+
+
+def table_text(rows) -> str:
+    """The text of table.csv: Table I rows (subjects, then mean, std and n)."""
+    return csv_text(rows, table_columns(rows))
 
 
 def write_table(out, rows) -> None:
-    """Write ``out/table.csv``: Table I rows (subjects, then mean and std)."""
-    write_csv(Path(out) / TABLE_FILE, rows, table_columns(rows))
+    """Write ``out/table.csv``: Table I rows (subjects, then mean, std and n)."""
+    atomic_write_text(Path(out) / TABLE_FILE, table_text(rows))
+
+
+def _frame(source, text_columns):
+    """A DataFrame of a CSV file or text: every cell read as text, then numbers parsed.
+
+    Text columns stay text (an empty cell is ""); "true"/"false" columns become bool; every
+    other column becomes float (an empty cell, an undetermined value, is NaN).
+    """
+    import io
+
+    import pandas as pd
+
+    buf = io.StringIO(source) if isinstance(source, str) else source
+    df = pd.read_csv(buf, dtype=str, keep_default_na=False)
+    for col in df.columns:
+        if col in text_columns:
+            continue
+        cells = df[col]
+        if len(cells) and cells.isin(["true", "false"]).all():
+            df[col] = cells == "true"
+        else:
+            df[col] = [float(c) if c != "" else float("nan") for c in cells]
+    return df
+
+
+def parse_trials(source):
+    """trials.csv (a path, or its text) as a DataFrame: one row per trial, units in the
+    column names (docs/data-dictionary.md)."""
+    if not isinstance(source, str):
+        source = Path(source).read_text(encoding="utf-8")
+    return _frame(source, ("trial",))
+
+
+def parse_table(source):
+    """table.csv (a path, or its text) as a DataFrame: subjects, then mean, std and n."""
+    if not isinstance(source, str):
+        source = Path(source).read_text(encoding="utf-8")
+    return _frame(source, ("subject",) + MARK_COLUMNS)
 
 
 def read_table(path) -> list:

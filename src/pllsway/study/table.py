@@ -111,7 +111,7 @@ def table_with_summary(rows: list[dict]) -> list[dict]:
 
 
 def cohort_table(fits) -> list[dict]:
-    """Table I from fitted subjects (`pllsway.fit.subject.SubjectFit`), with the summary rows."""
+    """Table I from fitted subjects (`pllsway.fit.subject.SubjectEstimate`), with summaries."""
     return table_with_summary([table_row(f.to_dict()) for f in fits])
 
 

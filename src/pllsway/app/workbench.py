@@ -1,0 +1,736 @@
+"""The researcher's workbench: the whole pipeline from Python, with results that show themselves.
+
+A script or a notebook reads a cohort (`read_cohort`), fits it (`fit_cohort`), looks at the
+results (`CohortFit.table`, `.trials`, `.subjects`, `.summary()`, the plots of each
+`SubjectFit`), saves them (`CohortFit.save`: exactly the files ``pllsway fit`` writes) and
+reads them back (`read_fit`). The command line is a thin layer over these functions.
+
+What a result holds is what its files hold: a `SubjectFit` is built from the text of its
+model.json and trials.csv, and `CohortFit` from that of table.csv, so a fit saved and read
+back compares equal to the one in memory, and ``save`` writes the same bytes as the command
+line. The in-memory fit also keeps the estimate itself (`SubjectFit.estimate`), which a
+fit read from files does not have.
+
+Examples
+--------
+>>> import pllsway
+>>> fit = pllsway.fit_cohort("demo-output/cohort")          # doctest: +SKIP
+>>> fit.table[["tau_d_s", "f_q_hz", "A_f"]]                  # doctest: +SKIP
+>>> fit.subjects["S1"].plot_phase()                           # doctest: +SKIP
+"""
+
+from __future__ import annotations
+
+import json
+from dataclasses import dataclass, field, fields, replace
+from pathlib import Path
+
+from ..errors import PllswayInputError
+from ..fit.data import SubjectData
+from ..fit.lock import LockCriterion
+from ..fit.nls import NLSOptions
+from ..fit.paper import PaperOptions
+from ..fit.pipeline import estimate_with_intervals
+from ..fit.subject import FitOptions
+from ..io.cohort_folder import read_cohort as list_subject_folders
+from ..io.cohort_folder import read_subject
+from ..io.fit_files import (
+    MODEL_FILE,
+    TABLE_FILE,
+    TRIALS_FILE,
+    parse_table,
+    parse_trials,
+    subject_fit_texts,
+    table_text,
+    write_fit_texts,
+)
+from ..io.outputs import RUN_MARKER, csv_text, prepare_output_dir, write_run_marker
+from ..model.pll import PLLModel
+from ..parameters import PARAMETERS
+from ..signal.sinusoids import DEFAULT_PLATFORM_BAND_HZ, extract_sinusoid
+from ..study.table import (
+    SUMMARY_ROWS,
+    format_table,
+    table_row,
+    table_with_summary,
+    warning_counts,
+    warning_summary,
+)
+from .run import ERRORS_FILE, input_hashes
+
+__all__ = ["Cohort", "SubjectFit", "CohortFit", "read_cohort", "fit_cohort", "fit_subject",
+           "read_fit", "fit_options", "OPTION_NAMES"]
+
+
+@dataclass(frozen=True)
+class Cohort:
+    """A cohort folder: one folder per subject (docs/input-format.md).
+
+    Subjects are read when asked for (``cohort["S1"]``, iteration), so a large cohort
+    never sits in memory whole.
+
+    Attributes
+    ----------
+    path : Path
+        The cohort folder.
+    folders : tuple of Path
+        Its subject folders, sorted by name.
+    max_gap_s : float
+        Runs of undefined samples up to this length are interpolated when a subject is
+        read, s (0: refused).
+    drop_bad_trials : bool
+        Leave out a trial file that fails validation, with a note.
+    """
+
+    path: Path
+    folders: tuple
+    max_gap_s: float = 0.0
+    drop_bad_trials: bool = False
+
+    @property
+    def subjects(self) -> list:
+        """The subject ids (folder names)."""
+        return [f.name for f in self.folders]
+
+    def __len__(self) -> int:
+        return len(self.folders)
+
+    def read(self, subject: str, *, lowest_hz: float | None = None) -> SubjectData:
+        """One subject's records (`pllsway.io.read_subject`).
+
+        Parameters
+        ----------
+        subject : str
+            Its folder name.
+        lowest_hz : float, optional
+            Lowest CoP search frequency, Hz (trials too short for it are refused).
+        """
+        names = self.subjects
+        if subject not in names:
+            raise PllswayInputError(f"no subject {subject!r} (there are {', '.join(names)})",
+                                    source=self.path, parameter="subject")
+        return read_subject(self.path / subject, max_gap_s=self.max_gap_s,
+                            lowest_hz=lowest_hz, drop_bad_trials=self.drop_bad_trials)
+
+    def __getitem__(self, subject: str) -> SubjectData:
+        return self.read(subject)
+
+    def __iter__(self):
+        return (self.read(s) for s in self.subjects)
+
+    def __repr__(self) -> str:
+        shown = ", ".join(self.subjects[:6]) + (", ..." if len(self) > 6 else "")
+        return f"Cohort({str(self.path)!r}, {len(self)} subjects: {shown})"
+
+
+def read_cohort(path, *, max_gap_s: float = 0.0, drop_bad_trials: bool = False) -> Cohort:
+    """Open a cohort folder (its subjects are read on use).
+
+    Parameters
+    ----------
+    path : path-like
+        The cohort folder: one folder per subject with quiet.csv, trial_<name>.csv files
+        and an optional subject.toml.
+    max_gap_s : float, optional
+        Interpolate runs of undefined samples up to this length, s (default 0: refuse
+        them, since an interpolated stretch is not data).
+    drop_bad_trials : bool, optional
+        Leave out a trial file that fails validation, with a note, instead of failing the
+        subject.
+
+    Returns
+    -------
+    Cohort
+    """
+    folder = Path(path)
+    return Cohort(path=folder, folders=tuple(list_subject_folders(folder)),
+                  max_gap_s=float(max_gap_s), drop_bad_trials=bool(drop_bad_trials))
+
+
+# ---------------------------------------------------------------------------- options
+
+#: Keyword options of `fit_cohort` and `fit_subject`, by the field of `FitOptions` (or of
+#: its parts) they set. Every other keyword is refused with the list of these.
+OPTION_NAMES = {
+    "cop_band": "cop band, Hz (lo, hi)", "platform_band": "platform band, Hz (lo, hi)",
+    "rho_threshold": "lock: rho_max threshold", "freq_tolerance_factor": "lock: frequency "
+    "tolerance factor", "lock_test": "'paper' or 'pvalue'", "lock_alpha": "lock p-value "
+    "threshold", "surrogates": "surrogate records per trial (0: exact null)",
+    "ar_order": "AR order or 'aic'", "max_ar_order": "bound of the AIC search",
+    "ar_method": "'yule-walker' or 'burg'", "precision": "frequency precision, Hz",
+    "steady_state_fraction": "final fraction of a trial for the model amplitude",
+    "replicates": "bootstrap replicates (0: no intervals)", "level": "interval coverage",
+    "ci_method": "'percentile' or 'bc'", "seed": "seed of surrogates and bootstrap",
+    "fixed": "nls: {key: value} held fixed", "bounds": "nls: {key: (lo, hi)}",
+    "refine": "nls: refit on simulations of the full model", "f_q_starts": "nls: starting "
+    "values of F_q", "theta_m_rad": "paper: "
+    "theta_m of eq. 19, rad", "min_amplitude_mm": "paper: smallest A in eq. 17-18, mm",
+}
+_LOCK = {"rho_threshold", "freq_tolerance_factor"}
+_PAPER = {"theta_m_rad", "min_amplitude_mm"}
+_NLS = {"fixed", "bounds", "refine", "f_q_starts"}
+
+
+def fit_options(method: str = "paper", **options) -> FitOptions:
+    """`FitOptions` from flat keywords (`OPTION_NAMES`), e.g. ``fit_options("nls",
+    replicates=200, cop_band=(0.3, 1.2))``.
+
+    Raises
+    ------
+    PllswayInputError
+        For a keyword that is no option, naming it and listing those there are.
+
+    Examples
+    --------
+    >>> fit_options("nls", replicates=40, refine=False).nls.refine
+    False
+    """
+    unknown = sorted(set(options) - set(OPTION_NAMES))
+    if unknown:
+        raise PllswayInputError(f"unknown option {unknown[0]!r}; the options are "
+                                f"{', '.join(OPTION_NAMES)}", parameter=unknown[0])
+    parts = {"lock": (LockCriterion, _LOCK), "paper": (PaperOptions, _PAPER),
+             "nls": (NLSOptions, _NLS)}
+    built = {name: cls(**{k: options.pop(k) for k in keys & set(options)})
+             for name, (cls, keys) in parts.items()}
+    if "cop_band" in options:
+        options["cop_band"] = tuple(options["cop_band"])
+    return FitOptions(method=method, **built, **options)
+
+
+# ---------------------------------------------------------------------------- results
+
+def _render(v, fmt="{:.4g}") -> str:
+    """A value for a summary: undetermined values read "undetermined" everywhere."""
+    if v is None or (isinstance(v, float) and v != v):
+        return "undetermined"
+    if isinstance(v, list):
+        return "[" + ", ".join(_render(x, fmt) for x in v) + "]"
+    return fmt.format(v) if isinstance(v, float) else str(v)
+
+
+@dataclass(frozen=True, eq=False)
+class SubjectFit:
+    """One subject's fit, as its files hold it: model.json (`record`) and trials.csv.
+
+    Attributes
+    ----------
+    record : dict
+        The contents of model.json (docs/data-dictionary.md: every key, unit and equation).
+    trials : pandas.DataFrame
+        trials.csv: one row per trial, units in the column names.
+    texts : dict
+        The files' text by name (what `CohortFit.save` writes).
+    estimate : SubjectEstimate or None
+        The fit itself (measurements, identification, evaluation, intervals) when it was
+        made in this session; None for a fit read from files.
+    source : Path or None
+        The subject's cohort folder, when known (`plot_extraction` reads the trial there).
+    data : SubjectData or None
+        The records fitted, when the fit was made in this session.
+
+    Two fits are equal when their files are.
+    """
+
+    record: dict
+    trials: object
+    texts: dict = field(repr=False)
+    estimate: object = field(default=None, repr=False)
+    source: Path | None = None
+    data: SubjectData | None = field(default=None, repr=False)
+
+    @classmethod
+    def from_texts(cls, texts: dict, **extra) -> "SubjectFit":
+        """A fit from the text of its model.json and trials.csv (`extra`: the other
+        attributes)."""
+        return cls(record=json.loads(texts[MODEL_FILE]), trials=parse_trials(
+            texts[TRIALS_FILE]), texts=dict(texts), **extra)
+
+    @classmethod
+    def from_estimate(cls, estimate, *, inputs=None, source=None, data=None) -> "SubjectFit":
+        """A fit from a `SubjectEstimate` (`pllsway.fit.pipeline.estimate_with_intervals`)."""
+        return cls.from_texts(subject_fit_texts(estimate, inputs), estimate=estimate,
+                              source=source, data=data)
+
+    @classmethod
+    def read(cls, folder, *, source=None) -> "SubjectFit":
+        """A fit from a subject's output folder (model.json and trials.csv)."""
+        folder = Path(folder)
+        texts = {}
+        for name in (MODEL_FILE, TRIALS_FILE):
+            if not (folder / name).is_file():
+                raise PllswayInputError("file not found", source=folder / name)
+            texts[name] = (folder / name).read_text(encoding="utf-8")
+        try:
+            return cls.from_texts(texts, source=source)
+        except ValueError as exc:
+            raise PllswayInputError(f"not a pllsway fit ({exc})", source=folder) from None
+
+    def __eq__(self, other) -> bool:
+        if not isinstance(other, SubjectFit):
+            return NotImplemented
+        return self.record == other.record and self.trials.equals(other.trials)
+
+    __hash__ = None
+
+    @property
+    def subject(self) -> str:
+        return self.record["subject"]
+
+    @property
+    def method(self) -> str:
+        return self.record["method"]
+
+    @property
+    def model(self) -> PLLModel | None:
+        """The fitted `PLLModel`, or None when a parameter it needs is undetermined."""
+        try:
+            return PLLModel.from_dict(self.record, source=f"subject {self.subject}")
+        except PllswayInputError:
+            return None
+
+    @property
+    def warnings(self) -> list:
+        """Every warning of the fit (data, identification, adequacy, flags), one line each."""
+        return list(self.record.get("warnings") or [])
+
+    @property
+    def parameters(self) -> dict:
+        """Table I's values of this subject (None: undetermined), by key."""
+        return {p.key: self.record.get(p.key) for p in PARAMETERS if p.in_table}
+
+    @property
+    def intervals(self) -> dict:
+        """Bootstrap intervals ``{key: (lower, upper)}`` (empty without ``replicates``)."""
+        ci = self.record.get("ci") or {}
+        return {k: (v["lower"], v["upper"]) for k, v in ci.items()
+                if isinstance(v, dict) and "lower" in v}
+
+    def to_dict(self) -> dict:
+        """The contents of model.json."""
+        return json.loads(self.texts[MODEL_FILE])
+
+    def summary(self) -> str:
+        """A plain-text summary: every parameter with its unit, basis, interval and flag,
+        the adequacy verdict and the warnings."""
+        d = self.record
+        unit = d.get("platform_unit", "mm")
+        lines = [f"Subject {self.subject}: method {self.method}, {d.get('n_locked')} of "
+                 f"{d.get('n_trials')} trials locked",
+                 f"{'parameter':<14}{'value':>14}  {'unit':<14}{'basis':<8}interval  flag"]
+        basis, flagged, ivs = d.get("basis") or {}, d.get("flagged") or {}, self.intervals
+        for p in PARAMETERS:
+            if not p.in_table:
+                continue
+            iv = ivs.get(p.key)
+            ci = f"[{_render(iv[0])}, {_render(iv[1])}]" if iv else ""
+            flag = (flagged.get(p.key) or {}).get("kind", "")
+            lines.append(f"{p.key:<14}{_render(d.get(p.key)):>14}  "
+                         f"{p.unit.replace('mm', unit) if p.key == 'A_f' else p.unit:<14}"
+                         f"{basis.get(p.key) or '':<8}{ci}  {flag}".rstrip())
+        ad = d.get("adequacy") or {}
+        lines.append(f"adequacy: {ad.get('verdict')} ({ad.get('reason', '')})")
+        lines += [f"warning: {w}" for w in self.warnings]
+        return "\n".join(lines)
+
+    def __str__(self) -> str:
+        return self.summary()
+
+    def _repr_html_(self) -> str:
+        import html
+
+        return f"<pre>{html.escape(self.summary())}</pre>"
+
+    # -- figures (pllsway.app.plotting) -------------------------------------------------
+
+    def plot_phase(self, ax=None):
+        """Fig. 5: measured and model phase shift against platform frequency."""
+        from .plotting import plot_phase_vs_frequency
+
+        return plot_phase_vs_frequency(self, ax=ax)
+
+    def plot_amplitude(self, ax=None):
+        """Fig. 6: measured and model amplitude against platform frequency."""
+        from .plotting import plot_amplitude_vs_frequency
+
+        return plot_amplitude_vs_frequency(self, ax=ax)
+
+    def read_data(self) -> SubjectData:
+        """The subject's records: those fitted, or read again from `source`."""
+        if self.data is not None:
+            return self.data
+        if self.source is None:
+            raise PllswayInputError(f"subject {self.subject}: the cohort folder is not known; "
+                                    f"pass data=", parameter="data")
+        return read_subject(self.source)
+
+    def plot_extraction(self, trial=0, *, data: SubjectData | None = None, ax=None):
+        """Fig. 1: one trial's CoP and platform with their extracted sinusoids (eq. 5-10).
+
+        Parameters
+        ----------
+        trial : int or str
+            The trial's position or name.
+        data : SubjectData, optional
+            The subject's records (default: read again from `source`).
+        """
+        from .plotting import plot_extraction
+
+        data = data or self.read_data()
+        names = [t.name for t in data.trials]
+        k = names.index(trial) if isinstance(trial, str) and trial in names else trial
+        if not isinstance(k, int) or not -len(names) <= k < len(names):
+            raise PllswayInputError(f"trial={trial!r} is not one of {names}",
+                                    parameter="trial")
+        t = data.trials[k]
+        band = tuple(self.record.get("options", {}).get("cop_band_hz", (0.25, 1.2)))
+        plat = extract_sinusoid(t.platform, data.fs, band=DEFAULT_PLATFORM_BAND_HZ)
+        cop = extract_sinusoid(t.cop, data.fs, band=band)
+        import numpy as np
+
+        fig = plot_extraction(np.arange(t.cop.size) / data.fs, t.platform, t.cop, plat, cop,
+                              ax=ax)
+        fig.axes[0].set_title(f"Subject {self.subject}, trial {t.name}: extracted sinusoids")
+        return fig
+
+    def capture_map(self, *, n_freqs: int = 41, n_amplitudes: int = 10,
+                    duration_s: float = 40.0, progress=None):
+        """Where the fitted model locks (`pllsway.model.capture.capture_map`) on a grid that
+        holds every trial; draw it with `plot_capture_map(cmap, trials=fit.trials)`.
+
+        Parameters
+        ----------
+        n_freqs, n_amplitudes : int
+            Grid size.
+        duration_s : float
+            Length of each simulation, s (the second half is the steady state).
+        """
+        from ..model.capture import capture_grid, capture_map
+
+        model = self.model
+        if model is None:
+            raise PllswayInputError(f"subject {self.subject}: no model (a parameter is "
+                                    f"undetermined), so no capture map", parameter="model")
+        amp = next(c for c in self.trials.columns if c.startswith("A_platform_"))
+        F, A = capture_grid(model.f_q_hz, trial_freqs=self.trials["f_platform_hz"],
+                            trial_amplitudes=self.trials[amp], n_freqs=n_freqs,
+                            n_amplitudes=n_amplitudes)
+        return capture_map(model, F, A, fs=float(self.record["fs_hz"]),
+                           duration_s=duration_s, progress=progress)
+
+
+@dataclass(frozen=True, eq=False)
+class CohortFit:
+    """A cohort's fit: Table I, every trial, every subject's fit, failures and warnings.
+
+    Attributes
+    ----------
+    subjects : dict
+        `SubjectFit` by subject id, in the table's order.
+    table_text : str
+        The text of table.csv.
+    failures : list of dict
+        Subjects that could not be fitted: ``{"subject", "kind", "error"}`` (kind "input"
+        or "internal").
+    cohort : Path or None
+        The cohort folder, when the fit came from one.
+    resumed : list of str
+        Subjects taken from an earlier run (``resume=True``).
+    run : dict
+        The run's provenance (pllsway-run.json: version, command, times, options, workers,
+        bootstrap seconds per subject); empty for a fit made in memory.
+
+    Two fits are equal when their files are (provenance aside).
+    """
+
+    subjects: dict
+    table_text: str = field(repr=False)
+    failures: list = field(default_factory=list)
+    cohort: Path | None = None
+    resumed: list = field(default_factory=list)
+    run: dict = field(default_factory=dict, repr=False)
+
+    def __eq__(self, other) -> bool:
+        if not isinstance(other, CohortFit):
+            return NotImplemented
+        return (self.subjects == other.subjects and self.failures == other.failures
+                and self._full_table.equals(other._full_table))
+
+    __hash__ = None
+
+    @property
+    def _full_table(self):
+        return parse_table(self.table_text)
+
+    @property
+    def table(self):
+        """Table I as a DataFrame: one row per subject (index ``subject``), the parameters
+        with their units in the column names (A_f: rad/s per mm, or per deg for a tilting
+        platform), then the marks and the interval columns."""
+        df = self._full_table
+        return df[~df["subject"].isin(SUMMARY_ROWS)].set_index("subject")
+
+    def summary(self):
+        """Table I's mean, std and n rows (flagged and undetermined values left out)."""
+        df = self._full_table
+        return df[df["subject"].isin(SUMMARY_ROWS)].set_index("subject")
+
+    @property
+    def trials(self):
+        """Every trial of every subject: one DataFrame, a ``subject`` column first."""
+        import pandas as pd
+
+        frames = [f.trials.assign(subject=s)[["subject", *f.trials.columns]]
+                  for s, f in self.subjects.items()]
+        return pd.concat(frames, ignore_index=True) if frames else pd.DataFrame()
+
+    @property
+    def warnings(self) -> dict:
+        """Each subject's warnings, by id (subjects without one left out)."""
+        return {s: f.warnings for s, f in self.subjects.items() if f.warnings}
+
+    def warning_summary(self, where: str = "model.json") -> list:
+        """A few lines: how many subjects warn, of which kinds, and where to read them."""
+        return warning_summary({s: warning_counts(f.record) for s, f in self.subjects.items()},
+                               where)
+
+    def format_table(self) -> str:
+        """Table I as text, with marks and footnotes (as ``pllsway fit`` prints it)."""
+        return format_table(self._full_table.to_dict("records"))
+
+    def __str__(self) -> str:
+        return self.format_table()
+
+    def _repr_html_(self) -> str:
+        import html
+
+        return f"<pre>{html.escape(self.format_table())}</pre>"
+
+    def save(self, out, *, force: bool = False) -> Path:
+        """Write the fit into `out`: exactly the files ``pllsway fit`` writes.
+
+        Parameters
+        ----------
+        out : path-like
+            Output folder; refused when it holds files pllsway did not write, unless
+            `force`.
+        """
+        out = prepare_output_dir(Path(out), force=force)
+        for sid, f in self.subjects.items():
+            write_fit_texts(out / sid, f.texts)
+        write_fit_texts(out, {TABLE_FILE: self.table_text})
+        errors = out / ERRORS_FILE
+        if self.failures:
+            write_fit_texts(out, {ERRORS_FILE: csv_text(self.failures,
+                                                        ("subject", "kind", "error"))})
+        elif errors.exists():
+            errors.unlink()
+        first = next(iter(self.subjects.values()))
+        write_run_marker(out, "fit", cohort=str(self.cohort) if self.cohort else None,
+                         options=first.record.get("options"), status="finished",
+                         subjects=list(self.subjects),
+                         failed=[f["subject"] for f in self.failures])
+        return out
+
+
+def _cohort_fit(subject_fits: list, failures: list, cohort=None, resumed=()) -> CohortFit:
+    rows = table_with_summary([table_row(f.record) for f in subject_fits])
+    return CohortFit(subjects={f.subject: f for f in subject_fits}, table_text=table_text(rows),
+                     failures=list(failures), cohort=cohort, resumed=list(resumed))
+
+
+# ---------------------------------------------------------------------------- fitting
+
+def _subjects_of(cohort):
+    """(SubjectData or subject folder, cohort folder or None) for each subject given."""
+    if isinstance(cohort, (str, Path)):
+        cohort = read_cohort(cohort)
+    if isinstance(cohort, Cohort):
+        return [(f, cohort.path) for f in cohort.folders], cohort
+    items = [cohort] if isinstance(cohort, SubjectData) else list(cohort)
+    if not items or not all(isinstance(x, SubjectData) for x in items):
+        raise PllswayInputError("cohort must be a cohort folder, a Cohort, or SubjectData "
+                                "objects", parameter="cohort")
+    return [(x, None) for x in items], None
+
+
+def _fit_in_memory(item, options: FitOptions, cohort: Cohort | None, progress=None):
+    """SubjectFit of a SubjectData or of a subject folder of `cohort`, in one BLAS thread
+    as a cohort run fits (so the numbers are the same bytes as ``pllsway fit``'s)."""
+    from threadpoolctl import threadpool_limits
+
+    with threadpool_limits(limits=1):
+        return _fit_here(item, options, cohort, progress)
+
+
+def _fit_here(item, options: FitOptions, cohort: Cohort | None, progress=None):
+    if isinstance(item, SubjectData):
+        return SubjectFit.from_estimate(estimate_with_intervals(item, options,
+                                                                progress=progress), data=item)
+    data = read_subject(item, max_gap_s=cohort.max_gap_s, lowest_hz=options.cop_band[0],
+                        drop_bad_trials=cohort.drop_bad_trials)
+    return SubjectFit.from_estimate(estimate_with_intervals(data, options, progress=progress),
+                                    inputs=input_hashes(item), source=item, data=data)
+
+
+def fit_subject(subject, method: str = "paper", *, options: FitOptions | None = None,
+                progress=None, **kwargs) -> SubjectFit:
+    """Fit one subject: its trials measured, its model identified and evaluated.
+
+    Parameters
+    ----------
+    subject : SubjectData or path-like
+        The subject's records, or its folder in a cohort.
+    method : {"paper", "nls"}
+        "paper": eq. 17-26 as published; "nls": a joint fit of eq. 15, refined on
+        simulations of the full model.
+    options : FitOptions, optional
+        Every option at once (then `method` and `kwargs` are not used).
+    progress : callable, optional
+        Wraps the bootstrap's replicates (a progress bar, e.g. ``tqdm``).
+    **kwargs
+        Options by name (`OPTION_NAMES`), e.g. ``replicates=200`` for intervals.
+
+    Returns
+    -------
+    SubjectFit
+    """
+    options = options or fit_options(method, **kwargs)
+    if isinstance(subject, SubjectData):
+        return _fit_in_memory(subject, options, None, progress)
+    folder = Path(subject)
+    return _fit_in_memory(folder, options, Cohort(folder.parent, (folder,)), progress)
+
+
+def _fit_all_in_memory(items, options, cohort, progress):
+    fits, failures = [], []
+    wrap = progress or (lambda x: x)
+    for item, _ in wrap(items):
+        name = item.subject if isinstance(item, SubjectData) else Path(item).name
+        try:
+            fits.append(_fit_in_memory(item, options, cohort))
+        except PllswayInputError as exc:
+            failures.append({"subject": name, "kind": "input", "error": str(exc)})
+    return fits, failures
+
+
+def fit_cohort(cohort, method: str = "paper", *, out=None, options: FitOptions | None = None,
+               jobs: int | None = 1, scheduler: str | None = None, force: bool = False,
+               resume: bool = False, max_gap_s: float = 0.0, drop_bad_trials: bool = False,
+               progress=None, command: str = "fit", **kwargs) -> CohortFit:
+    """Fit every subject of a cohort: Table I, every trial, every subject's model.
+
+    Parameters
+    ----------
+    cohort : path-like, Cohort, SubjectData or list of SubjectData
+        A cohort folder (`read_cohort`), or subjects already in memory (from
+        `pllsway.study.synth.synthesize_subject`, or read and edited).
+    method : {"paper", "nls"}
+        "paper": eq. 17-26 as published; "nls": a joint fit of eq. 15, refined on
+        simulations of the full model, that says what the design does not determine.
+    out : path-like, optional
+        Write the fit there as it goes (one subject at a time, atomically; the files of
+        ``pllsway fit``) and return it read back. Without `out` the fit stays in memory;
+        `CohortFit.save` writes the same files later.
+    options : FitOptions, optional
+        Every option at once (then `method` and `kwargs` are not used).
+    jobs : int or None
+        Worker processes with `out` (None: every core); without `out` subjects are
+        fitted in this process, one after another.
+    scheduler : str, optional
+        A Dask scheduler's address (with `out`).
+    force, resume : bool
+        With `out`: write into a folder that holds other files; skip subjects whose
+        outputs are current.
+    max_gap_s : float
+        Interpolate runs of undefined samples up to this length, s (default 0: refuse).
+    drop_bad_trials : bool
+        Leave out a trial file that fails validation, with a note.
+    progress : callable, optional
+        Wraps the iterable of subjects (a progress bar, e.g. ``tqdm``).
+    **kwargs
+        Options by name (`OPTION_NAMES`), e.g. ``replicates=200``, ``cop_band=(0.3, 1.2)``.
+
+    Returns
+    -------
+    CohortFit
+
+    Raises
+    ------
+    PllswayInputError
+        For a bad option, a cohort that cannot be read, or when no subject could be fitted.
+        A subject whose input is bad fails alone: it is listed in ``failures``.
+    """
+    options = options or fit_options(method, **kwargs)
+    if out is not None:
+        from .run import run_cohort
+
+        if isinstance(cohort, Cohort):
+            cohort = cohort.path
+        if not isinstance(cohort, (str, Path)):
+            raise PllswayInputError("out= needs a cohort folder; fit subjects in memory "
+                                    "without out= and save the result", parameter="out")
+        run = run_cohort(cohort, out, options, force=force, resume=resume,
+                         max_gap_s=max_gap_s, drop_bad_trials=drop_bad_trials,
+                         progress=progress, command=command, jobs=jobs, scheduler=scheduler)
+        fit = read_fit(out)
+        return replace(fit, failures=list(run.failures), resumed=list(run.resumed))
+    if isinstance(cohort, (str, Path)):
+        cohort = read_cohort(cohort, max_gap_s=max_gap_s, drop_bad_trials=drop_bad_trials)
+    items, opened = _subjects_of(cohort)
+    fits, failures = _fit_all_in_memory(items, options, opened, progress)
+    if not fits:
+        first = failures[0]["error"] if failures else "no subject"
+        raise PllswayInputError(f"no subject could be fitted; first failure: {first}",
+                                source=opened.path if opened else None)
+    return _cohort_fit(fits, failures, opened.path if opened else None)
+
+
+def read_fit(out) -> CohortFit:
+    """Read the output folder of ``pllsway fit`` (or of `CohortFit.save`) back.
+
+    Parameters
+    ----------
+    out : path-like
+        The folder: table.csv, one folder per subject, errors.csv when some failed.
+
+    Returns
+    -------
+    CohortFit
+        Equal to the fit that wrote the folder; its subjects know their cohort folder
+        when the run marker names one that exists (for `SubjectFit.plot_extraction`).
+    """
+    out = Path(out)
+    if not (out / TABLE_FILE).is_file():
+        raise PllswayInputError("no table.csv: not the output folder of a pllsway fit",
+                                source=out)
+    table_txt = (out / TABLE_FILE).read_text(encoding="utf-8")
+    run = {}
+    if (out / RUN_MARKER).is_file():
+        try:
+            run = json.loads((out / RUN_MARKER).read_text(encoding="utf-8"))
+        except ValueError:
+            run = {}
+    c = run.get("cohort") if isinstance(run, dict) else None
+    cohort = Path(c) if isinstance(c, str) and Path(c).is_dir() else None
+    names = [s for s in parse_table(table_txt)["subject"] if s not in SUMMARY_ROWS]
+    subjects = {}
+    for sid in (n[1:] if n.startswith("'") else n for n in names):
+        src = cohort / sid if cohort is not None and (cohort / sid).is_dir() else None
+        subjects[sid] = SubjectFit.read(out / sid, source=src)
+    failures = []
+    if (out / ERRORS_FILE).is_file():
+        import csv
+
+        with open(out / ERRORS_FILE, newline="", encoding="utf-8") as fh:
+            failures = [dict(r) for r in csv.DictReader(fh)]
+    return CohortFit(subjects=subjects, table_text=table_txt, failures=failures,
+                     cohort=cohort, run=run if isinstance(run, dict) else {})
+
+
+def _option_fields() -> set:
+    """Every field name `fit_options` can set (checked by a test against OPTION_NAMES)."""
+    names = {f.name for f in fields(FitOptions)} - {"method", "lock", "paper", "nls"}
+    for cls in (LockCriterion, PaperOptions, NLSOptions):
+        names |= {f.name for f in fields(cls)}
+    return names
