@@ -50,10 +50,28 @@ def _modules():
         yield path, ".".join(parts), parts[:-1]  # the package a relative import starts from
 
 
-def _imports(path: Path, package: list):
-    """(absolute module name, imported names) for every pllsway import in `path`."""
-    tree = ast.parse(path.read_text(encoding="utf-8"))
+#: Methods of a result that present it (docs/architecture.md, "Results know themselves"):
+#: they may import pandas or the plotting module when called, and nothing else may.
+PRESENTATION_HOOKS = ("to_dataframe", "plot")
+
+
+def _hook_imports(tree) -> set:
+    """The import nodes inside presentation hooks."""
+    out = set()
     for node in ast.walk(tree):
+        if isinstance(node, ast.FunctionDef) and node.name in PRESENTATION_HOOKS:
+            out |= {id(n) for n in ast.walk(node) if isinstance(n, (ast.Import, ast.ImportFrom))}
+    return out
+
+
+def _imports(path: Path, package: list):
+    """(absolute module name, imported names) for every pllsway import in `path` (those of
+    presentation hooks left out)."""
+    tree = ast.parse(path.read_text(encoding="utf-8"))
+    hooks = _hook_imports(tree)
+    for node in ast.walk(tree):
+        if id(node) in hooks:
+            continue
         if isinstance(node, ast.ImportFrom):
             names = [a.name for a in node.names]
             if node.level:
@@ -81,6 +99,19 @@ def _layer(module: str):
 
 
 MODULES = list(_modules())
+
+
+def test_presentation_hooks_import_only_pandas_or_the_plots():
+    hooked = []
+    for path, name, package in MODULES:
+        tree = ast.parse(path.read_text(encoding="utf-8"))
+        hooks = _hook_imports(tree)
+        for node in ast.walk(tree):
+            if id(node) in hooks:
+                mod = node.module if isinstance(node, ast.ImportFrom) else node.names[0].name
+                hooked.append((name, mod))
+                assert mod in ("pandas", "app.plotting"), f"{name}: a hook imports {mod}"
+    assert ("model.pll", "app.plotting") in hooked  # the rule is in use, so this can fail
 
 
 def test_the_table_lists_exactly_the_modules():

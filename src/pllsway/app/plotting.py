@@ -17,7 +17,7 @@ import pandas as pd
 from ..model.analytic import delay_corrected_phase_deg, hold_in_halfwidth_hz
 from ..study.stats import linear_fit
 
-__all__ = ["plot_extraction", "plot_smoothed_frequency", "plot_phase_vs_frequency",
+__all__ = ["plot_simulation", "plot_extraction", "plot_smoothed_frequency", "plot_phase_vs_frequency",
            "plot_amplitude_vs_frequency", "plot_phase_vs_lambda", "plot_gain",
            "plot_residual_phase", "plot_dual_frequency", "plot_capture_map", "locked_mask",
            "amplitude_column", "figure_bytes"]
@@ -30,7 +30,19 @@ def _axes(ax, size=(6.4, 4.0)):
 
 
 def _frame(trials) -> pd.DataFrame:
-    return trials if isinstance(trials, pd.DataFrame) else pd.DataFrame(list(trials))
+    """A trials table from what a user has at hand: a DataFrame or rows of trials.csv, a fit
+    (`SubjectFit`, `CohortFit`: their ``trials``) or a `SubjectEstimate`."""
+    if isinstance(trials, pd.DataFrame):
+        return trials
+    if isinstance(getattr(trials, "trials", None), pd.DataFrame):
+        return trials.trials
+    if hasattr(trials, "trial_rows"):
+        return pd.DataFrame(trials.trial_rows())
+    rows = list(trials)
+    if rows and not isinstance(rows[0], dict):
+        raise TypeError(f"trials must be a fit (SubjectFit, CohortFit), a trials.csv DataFrame "
+                        f"or its rows, not a list of {type(rows[0]).__name__}")
+    return pd.DataFrame(rows)
 
 
 def locked_mask(df) -> np.ndarray:
@@ -42,12 +54,27 @@ def locked_mask(df) -> np.ndarray:
 
 
 def _locked(df):
+    df = _frame(df)
     return df[locked_mask(df)]
 
 
 def amplitude_column(trials) -> str:
     """The platform-amplitude column of trials.csv: ``A_platform_mm`` or ``A_platform_deg``."""
-    return next(c for c in trials.columns if c.startswith("A_platform_"))
+    return next(c for c in _frame(trials).columns if c.startswith("A_platform_"))
+
+
+def plot_simulation(result, ax=None):
+    """A simulation (`SimulationResult`): platform and model CoP, and F(t) on a second axis."""
+    fig, ax = _axes(ax, (7.5, 3.6))
+    ax.plot(result.time, result.u, lw=0.8, color="0.5", label="platform u")
+    ax.plot(result.time, result.cop, lw=1.0, color="C0", label="model CoP (mm)")
+    ax.set(xlabel="time (s)", ylabel="platform, CoP", title="PLL model simulation")
+    right = ax.twinx()
+    right.plot(result.time, result.F, lw=1.0, color="C1", label="F(t) (Hz)")
+    right.set_ylabel("smoothed frequency F (Hz)")
+    lines = ax.get_lines() + right.get_lines()
+    ax.legend(lines, [ln.get_label() for ln in lines], fontsize=7, loc="upper right")
+    return fig
 
 
 def plot_extraction(time_s, platform, cop, platform_sinusoid, cop_sinusoid, ax=None):
@@ -140,9 +167,22 @@ def plot_gain(trials, ax=None):
     return fig
 
 
-def plot_residual_phase(trials, tau_d_by_subject: dict, freqs_hz=(0.5, 0.75), ax=None,
-                        tol_hz=0.01):
-    """Fig. 9: residual phase theta + omega tau_d against platform amplitude, per frequency."""
+def plot_residual_phase(trials, tau_d_by_subject: dict | None = None, freqs_hz=(0.5, 0.75),
+                        ax=None, tol_hz=0.01):
+    """Fig. 9: residual phase theta + omega tau_d against platform amplitude, per frequency.
+
+    Parameters
+    ----------
+    trials : CohortFit or DataFrame
+        Every subject's trials, with a ``subject`` column.
+    tau_d_by_subject : dict, optional
+        tau_d of each subject, s (default: the CohortFit's table).
+    """
+    if tau_d_by_subject is None:
+        table = getattr(trials, "table", None)
+        if table is None:
+            raise TypeError("tau_d_by_subject is needed unless trials is a CohortFit")
+        tau_d_by_subject = table["tau_d_s"].to_dict()
     fig, ax = _axes(ax)
     df = _locked(_frame(trials))
     A_col = amplitude_column(df)
@@ -225,6 +265,7 @@ def plot_capture_map(cmap, ax=None, trials=None):
     ax.plot(cmap.f_q_hz + half, a, "k--", lw=1)
     ax.set(xlim=(F.min(), F.max()), xlabel="platform frequency (Hz)",
            ylabel="platform amplitude", title="Where the model locks (grey: no lock)")
+    trials = None if trials is None else _frame(trials)
     if trials is not None and len(trials):
         amp_col = amplitude_column(trials)
         locked = locked_mask(trials)

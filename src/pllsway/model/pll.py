@@ -144,6 +144,29 @@ class SimulationResult:
         return {k: (v.tolist() if isinstance(v, np.ndarray) else v)
                 for k, v in ((f.name, getattr(self, f.name)) for f in fields(self))}
 
+    def to_dataframe(self):
+        """Every signal as a pandas DataFrame indexed by ``time_s``: columns named with their
+        units (``u``, ``u_delayed`` and ``x_A`` in the platform's unit, mm or deg).
+
+        pandas is imported here, on use: the model layer does not depend on it.
+        """
+        import pandas as pd  # presentation hook: see docs/architecture.md
+
+        cols = {"u": self.u, "u_delayed": self.u_delayed, "x_d": self.x_d,
+                "x_f_rad_s": self.x_f, "omega_rad_s": self.omega, "phase_rad": self.phase,
+                "x_p": self.x_p, "F_hz": self.F, "x_A": self.x_A, "a_mm": self.a,
+                "cop_mm": self.cop}
+        if self.noise is not None:
+            cols["noise_mm"] = self.noise
+        return pd.DataFrame(cols, index=pd.Index(self.time, name="time_s"))
+
+    def plot(self, ax=None):
+        """The simulation at a glance: platform, model CoP and F(t) (`pllsway.plotting.
+        plot_simulation`); returns the Figure."""
+        from ..app.plotting import plot_simulation  # presentation hook
+
+        return plot_simulation(self, ax=ax)
+
 
 @functools.lru_cache(maxsize=16)
 def _smoothing_zi(fs: float) -> np.ndarray:

@@ -1,0 +1,168 @@
+"""The workbench API: a fit in memory equals the files the command line writes, and reads
+back equal; results show themselves; options are checked by name."""
+
+import filecmp
+import json
+
+import matplotlib
+import numpy as np
+import pandas as pd
+import pytest
+
+import pllsway
+from pllsway.app.workbench import OPTION_NAMES, _option_fields
+
+matplotlib.use("Agg")
+
+
+@pytest.fixture(scope="module")
+def memory_fit(demo_fit):
+    """The demo cohort fitted in this process with the defaults (method paper)."""
+    return pllsway.fit_cohort(demo_fit / "cohort")
+
+
+def _data_files(folder):
+    return sorted(p.relative_to(folder) for p in folder.rglob("*")
+                  if p.is_file() and p.name != "pllsway-run.json")
+
+
+def test_save_writes_the_bytes_of_pllsway_fit(memory_fit, demo_fit, tmp_path):
+    out = memory_fit.save(tmp_path / "fit")
+    cli = demo_fit / "fit"
+    assert _data_files(out) == _data_files(cli)
+    # a byte-for-byte match of every file: the same functions produce the same text
+    mismatch = [p for p in _data_files(cli) if not filecmp.cmp(out / p, cli / p, shallow=False)]
+    assert mismatch == []
+
+
+def test_read_fit_round_trips_to_an_equal_object(memory_fit, demo_fit, tmp_path):
+    back = pllsway.read_fit(memory_fit.save(tmp_path / "fit"))
+    assert back == memory_fit
+    assert pllsway.read_fit(demo_fit / "fit") == memory_fit
+    # equality can fail: one changed value in one subject's record breaks it
+    s1 = back.subjects["S1"]
+    changed = dict(s1.record, tau_d_s=s1.record["tau_d_s"] + 1e-9)
+    other = type(s1)(record=changed, trials=s1.trials, texts=s1.texts)
+    assert other != s1
+
+
+def test_table_has_one_row_per_subject_and_the_summary_apart(memory_fit, demo_fit):
+    t = memory_fit.table
+    assert list(t.index) == [f"S{i}" for i in range(1, 10)]
+    assert t["tau_d_s"].dtype == float
+    s = memory_fit.summary()
+    assert list(s.index) == ["mean", "std", "n"]
+    # the mean row is the mean over the subjects neither undetermined nor flagged
+    keep = [sid for sid in t.index if "tau_d_s" not in t.loc[sid, "flagged"].split()]
+    assert s.loc["mean", "tau_d_s"] == pytest.approx(t.loc[keep, "tau_d_s"].mean(), rel=1e-9)
+    # table.csv's numbers, as pandas reads the file itself
+    raw = pd.read_csv(demo_fit / "fit" / "table.csv").set_index("subject")
+    np.testing.assert_allclose(t["A_f"], raw.loc[t.index, "A_f"], rtol=0)
+
+
+def test_trials_of_every_subject_in_one_frame(memory_fit):
+    tr = memory_fit.trials
+    assert tr.columns[0] == "subject"
+    assert len(tr) == sum(len(f.trials) for f in memory_fit.subjects.values())
+    assert tr["locked"].dtype == bool
+    s1 = memory_fit.subjects["S1"]
+    # the trials frame holds the estimate's own measurements (10 significant digits)
+    est = s1.estimate.measurements
+    np.testing.assert_allclose(s1.trials["theta_deg"], [m.theta_deg for m in est], rtol=1e-9)
+
+
+def test_subject_fit_knows_its_model_warnings_and_summary(memory_fit):
+    s6 = memory_fit.subjects["S6"]
+    assert isinstance(s6.model, pllsway.PLLModel)
+    assert s6.model.tau_d_s == s6.record["tau_d_s"]
+    text = s6.summary()
+    assert "tau_d_s" in text and "rad/s per mm" in text and "adequacy" in text
+    assert memory_fit.warnings.keys() <= memory_fit.subjects.keys()
+    assert all(isinstance(w, str) for ws in memory_fit.warnings.values() for w in ws)
+    assert memory_fit.warning_summary()[0].startswith("warnings:")
+
+
+def test_plots_take_the_results(memory_fit):
+    s1 = memory_fit.subjects["S1"]
+    fig = s1.plot_phase()
+    locked = s1.trials[s1.trials["locked"]]
+    xs = fig.axes[0].lines[0].get_xdata()
+    assert sorted(xs) == sorted(locked["f_platform_hz"])
+    assert pllsway.plotting.plot_phase_vs_frequency(s1.estimate).axes[0].lines[0] \
+        .get_xdata().size == len(locked)
+    assert len(pllsway.plotting.plot_phase_vs_lambda(memory_fit).axes[0].lines) == 4
+    with pytest.raises(TypeError, match="SubjectFit"):
+        pllsway.plotting.plot_phase_vs_frequency(s1.estimate.measurements)
+    fig = s1.plot_extraction("1")
+    assert "trial 1" in fig.axes[0].get_title()
+
+
+def test_plot_extraction_reads_the_cohort_of_a_fit_read_back(demo_fit):
+    back = pllsway.read_fit(demo_fit / "fit")
+    assert back.cohort == demo_fit / "cohort"
+    assert len(back.subjects["S2"].plot_extraction(0).axes[0].lines) == 4
+
+
+def test_simulation_result_presents_itself():
+    m = pllsway.PLLModel(tau_d_s=0.2, f_q_hz=0.6, A_q_mm=1.0, phi_q_rad=0.0, tau_f_s=0.2,
+                         A_f=5.0, g=(1.0, 0.5, 0.0))
+    t = np.arange(2000) / 100.0
+    r = m.simulate(np.sin(2 * np.pi * 0.6 * t), 100.0)
+    df = r.to_dataframe()
+    assert df.index.name == "time_s" and df.index[1] == pytest.approx(0.01)
+    np.testing.assert_array_equal(df["cop_mm"], r.cop)
+    np.testing.assert_allclose(df["F_hz"], r.x_F / (2 * np.pi))
+    fig = r.plot()
+    assert len(fig.axes) == 2  # the signals, and F(t) on its own axis
+
+
+def test_options_by_name_are_checked():
+    with pytest.raises(pllsway.PllswayInputError, match="unknown option 'replicate'"):
+        pllsway.fit_options("nls", replicate=40)
+    o = pllsway.fit_options("nls", replicates=40, refine=False, rho_threshold=0.3)
+    assert (o.replicates, o.nls.refine, o.lock.rho_threshold) == (40, False, 0.3)
+    # every option a FitOptions has (and its parts) can be set by name, and no other
+    assert set(OPTION_NAMES) == _option_fields()
+
+
+def test_fit_in_memory_subjects_and_failures(demo_fit, tmp_path):
+    from pllsway.study.synth import synthesize_subject
+    from pllsway.io.spec_table import demo_spec_path, read_spec_table
+
+    spec = read_spec_table(demo_spec_path())[5]
+    data, _ = synthesize_subject(spec, 100.0, seed=[1, 2])
+    fit = pllsway.fit_cohort([data])
+    assert list(fit.subjects) == [spec.subject] and fit.subjects[spec.subject].source is None
+    # a bad subject fails alone, listed with its reason
+    bad = tmp_path / "cohort"
+    (bad / "S1").mkdir(parents=True)
+    for f in (demo_fit / "cohort" / "S1").iterdir():
+        (bad / "S1" / f.name).write_bytes(f.read_bytes())
+    (bad / "X").mkdir()
+    (bad / "X" / "trial_1.csv").write_text("time_s,cop_mm\n0,1\n")
+    fit = pllsway.fit_cohort(bad)
+    assert list(fit.subjects) == ["S1"]
+    assert fit.failures[0]["subject"] == "X" and "platform" in fit.failures[0]["error"]
+    saved = fit.save(tmp_path / "out")
+    assert pllsway.read_fit(saved) == fit
+    assert json.loads((saved / "pllsway-run.json").read_text())["failed"] == ["X"]
+
+
+def test_cohort_reads_subjects_on_use(demo_fit):
+    c = pllsway.read_cohort(demo_fit / "cohort")
+    assert len(c) == 9 and c.subjects[0] == "S1"
+    s = c["S3"]
+    assert isinstance(s, pllsway.SubjectData) and s.subject == "S3"
+    with pytest.raises(pllsway.PllswayInputError, match="no subject 'S10'"):
+        c["S10"]
+
+
+def test_import_pllsway_loads_no_heavy_module():
+    import subprocess
+    import sys
+
+    code = ("import sys, pllsway; pllsway.__version__; print(sorted(m for m in ('scipy', "
+            "'pandas', 'matplotlib', 'numba', 'numpy') if m in sys.modules))")
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True,
+                         check=True).stdout
+    assert out.strip() == "[]"
