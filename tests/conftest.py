@@ -1,5 +1,7 @@
 """Shared fixtures and helpers."""
 
+import os
+import tempfile
 from pathlib import Path
 
 import numpy as np
@@ -7,11 +9,24 @@ import pytest
 from click.testing import CliRunner
 
 from pllsway.cli import main
+from pllsway.io import datasets
 
 #: Public lab recordings (C3D force plates, Santos & Duarte quiet standing, tilt recordings),
-#: kept outside the repository in ../shared/data; the tests that read them skip without it.
+#: kept outside the repository in ../shared/data, which stands in for their public origins:
+#: the tests fetch them through `pllsway.datasets` (hash-checked) into a temporary cache.
 DATA = Path(__file__).resolve().parents[1].parent / "shared" / "data"
-needs_data = pytest.mark.skipif(not DATA.is_dir(), reason="../shared/data is not present")
+if DATA.is_dir():
+    os.environ.setdefault(datasets.ORIGIN_ENV, str(DATA))
+os.environ.setdefault(datasets.CACHE_ENV, tempfile.mkdtemp(prefix="pllsway-datasets-"))
+HAVE_DATA = Path(os.environ.get(datasets.ORIGIN_ENV, "/nonexistent")).is_dir()
+needs_data = pytest.mark.skipif(not HAVE_DATA, reason="no local origin of the public data "
+                                "sets (../shared/data or PLLSWAY_DATASETS_ORIGIN)")
+
+
+def dataset(name: str) -> Path:
+    """The folder of a public data set, fetched through `pllsway.datasets` (a path that
+    does not exist when no origin is at hand: the tests that use it are skipped)."""
+    return datasets.fetch(name) if HAVE_DATA else datasets.cache_folder() / name
 
 
 @pytest.fixture

@@ -11,10 +11,10 @@ from click.testing import CliRunner
 
 from pllsway.cli import main
 
-from conftest import DATA, needs_data
+from conftest import dataset, needs_data
 from lab_files import FS, standing_signals, write_c3d, write_mat_v5
 
-TILT = DATA / "mosickosci-tilt"
+TILT = dataset("mosickosci-tilt")
 TILT_OPTIONS = ["--sep", "\\t", "--skiprows", "1", "--encoding", "latin-1", "--time-col", "0",
                 "--platform-col", "1", "--cop-col", "7", "--name-hz", r"-f(\d)\.",
                 "--name-hz-scale", "0.1"]

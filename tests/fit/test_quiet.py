@@ -9,7 +9,7 @@ from click.testing import CliRunner
 from pllsway.cli import main
 from pllsway.fit.quiet import analyse_quiet
 
-from conftest import DATA, needs_data
+from conftest import dataset, needs_data
 
 FS = 100.0
 
@@ -31,7 +31,7 @@ def test_quiet_analysis_finds_a_buried_oscillator():
 
 @needs_data
 def test_quiet_command_on_santos_duarte(tmp_path):
-    files = [DATA / "santos-duarte-2016-bds" / f"BDS{k:05d}.txt" for k in (1, 4)]
+    files = [dataset("santos-duarte-2016-bds") / f"BDS{k:05d}.txt" for k in (1, 4)]
     r = run("quiet", *files, "--sep", "\\t", "--time-col", "Time[s]", "--cop-col", "COPx[cm]",
             "--json", tmp_path / "q.json")
     assert r.exit_code == 0, r.output

@@ -7,7 +7,7 @@ import pytest
 from pllsway import PllswayInputError
 from pllsway.io.c3d import C3DOptions, plate_cop, read_c3d
 
-from conftest import DATA, needs_data
+from conftest import dataset, needs_data
 from lab_files import write_c3d
 
 
@@ -44,7 +44,7 @@ def test_c3d_needs_the_anterior_axis_and_rejects_truncation(tmp_path):
 def test_c3d_cop_equals_ezc3d(name):
     import ezc3d
 
-    path = DATA / "c3d-forceplate-samples" / name
+    path = dataset("c3d-forceplate-samples") / name
     c = ezc3d.c3d(str(path), extract_forceplat_data=True)
     compared = 0
     for i, plate in enumerate(c["data"]["platform"]):

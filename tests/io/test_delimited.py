@@ -6,7 +6,7 @@ import pytest
 from pllsway import PllswayInputError
 from pllsway.io.delimited import DelimitedOptions, read_delimited
 
-from conftest import DATA, needs_data
+from conftest import dataset, needs_data
 from lab_files import FS, standing_signals
 
 
@@ -82,7 +82,7 @@ def _bds_metrics(ap_mm, ml_mm):
 def test_santos_duarte_units_and_axes_match_the_authors_metrics():
     import pandas as pd
 
-    folder = DATA / "santos-duarte-2016-bds"
+    folder = dataset("santos-duarte-2016-bds")
     info = pd.read_csv(folder / "BDSinfoCOP.txt", sep="\t").set_index("Trial")
     for k in range(1, 13):
         f = folder / f"BDS{k:05d}.txt"
