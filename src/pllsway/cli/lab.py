@@ -16,7 +16,7 @@ from ..io.outputs import json_text
 from ..signal.segment import segment_recording
 from ..signal.spectrum import psd_peaks
 from ..study.design import suggest_stimuli
-from .options import build_import_options, handle_errors, reader_options
+from .options import build_import_options, handle_errors, number_list, reader_options
 
 __all__ = ["import_cmd", "quiet_cmd", "design_cmd"]
 
@@ -24,7 +24,7 @@ __all__ = ["import_cmd", "quiet_cmd", "design_cmd"]
 @click.command("import")
 @click.argument("files", nargs=-1, required=True, type=click.Path(path_type=Path))
 @click.option("--subject", required=True, help="Subject id (the folder name).")
-@click.option("--out", "out", required=True, type=click.Path(path_type=Path),
+@click.option("-o", "--out", "out", required=True, type=click.Path(path_type=Path),
               help="Cohort folder to add the subject to.")
 @click.option("--segment", default="auto", show_default=True,
               help="auto: cut still / moving parts from the platform; none: whole file "
@@ -99,8 +99,8 @@ def quiet_cmd(files, band, json_out, **kw):
 @click.argument("quiet", type=click.Path(path_type=Path))
 @click.option("--model", "model_path", type=click.Path(path_type=Path), default=None,
               help="A fitted model.json: suggest stimuli inside its hold-in range.")
-@click.option("--amplitudes", default="0.5,1.5", show_default=True,
-              help="Platform amplitudes of the suggested trials, comma separated.")
+@click.option("--amplitudes", default="0.5,1.5", show_default=True, metavar="LIST",
+              help="Platform amplitudes of the suggested trials: a comma list or LO:HI:N.")
 @reader_options
 @handle_errors
 def design_cmd(quiet, model_path, amplitudes, **kw):
@@ -117,10 +117,7 @@ def design_cmd(quiet, model_path, amplitudes, **kw):
         click.echo("pass --model model.json for trials spread over the hold-in range")
         return
     _, model = read_model_json(model_path)
-    try:
-        amps = tuple(float(a) for a in amplitudes.split(","))
-    except ValueError:
-        raise PllswayInputError(f"--amplitudes {amplitudes!r} must be numbers") from None
+    amps = number_list(amplitudes, "--amplitudes")
     click.echo("suggested trials (lambda spread over -0.75..0.75 at each amplitude):")
     click.echo(f"{'f Hz':>7} {'A':>6} {'lambda':>7}")
     for row in suggest_stimuli(model.f_q_hz, model.A_f, amplitudes=amps):

@@ -29,7 +29,7 @@ from ..io.outputs import RUN_MARKER, csv_text, prepare_output_dir, write_json, w
 from ..io.spec_table import demo_spec_path, read_spec_table
 from ..signal.noise import AR_METHODS
 from ..study.synth import synthesize_subject
-from . import lab, maps
+from . import data, lab, maps
 from .options import (
     EXIT_INTERNAL,
     EXIT_SOME_FAILED,
@@ -104,7 +104,7 @@ def main():
 
 @main.command()
 @click.argument("cohort", type=click.Path(path_type=Path))
-@click.option("--out", "out", required=True, type=click.Path(path_type=Path),
+@click.option("-o", "--out", "out", required=True, type=click.Path(path_type=Path),
               help="Output folder (model.json and trials.csv per subject, table.csv).")
 @click.option("--method", type=click.Choice(METHODS), default="paper",
               show_default=True,
@@ -194,7 +194,7 @@ def run_synth(specs, out: Path, *, seed: int, fs: float, force: bool):
 
 @main.command()
 @click.argument("params", required=False, type=click.Path(path_type=Path))
-@click.option("--out", "out", required=True, type=click.Path(path_type=Path),
+@click.option("-o", "--out", "out", required=True, type=click.Path(path_type=Path),
               help="Cohort folder to write.")
 @click.option("--seed", type=int, default=2010, show_default=True, help="Random seed.")
 @click.option("--fs", type=float, default=100.0, show_default=True, help="Sampling rate, Hz.")
@@ -208,7 +208,7 @@ def synth(params, out, seed, fs, force):
 
 
 @main.command()
-@click.option("--out", "out", default=Path("demo-output"), show_default=True,
+@click.option("-o", "--out", "out", default=Path("demo-output"), show_default=True,
               type=click.Path(path_type=Path), help="Folder for the cohort and the fit.")
 @click.option("--seed", type=int, default=2010, show_default=True, help="Random seed.")
 @click.option("--report/--no-report", default=True, show_default=True,
@@ -241,7 +241,7 @@ def demo(out, seed, report, force):
               help="model.json of a fitted subject.")
 @click.option("--platform", "platform_path", required=True, type=click.Path(path_type=Path),
               help="CSV with time_s and platform_mm (or platform_deg for a tilt model).")
-@click.option("--out", "out", required=True, type=click.Path(path_type=Path),
+@click.option("-o", "--out", "out", required=True, type=click.Path(path_type=Path),
               help="Output CSV (time_s, platform_mm, cop_mm).")
 @click.option("--noise", is_flag=True, help="Add the model's AR noise (seeded).")
 @click.option("--seed", type=int, default=0, show_default=True, help="Seed of the noise.")
@@ -266,6 +266,30 @@ def simulate(model_path, platform_path, out, noise, seed):
 
 
 for _command in (lab.import_cmd, lab.quiet_cmd, lab.design_cmd, maps.capture_cmd,
-                 maps.report_cmd):
+                 maps.report_cmd, data.info_cmd, data.datasets_group):
     main.add_command(_command)
+
+#: An example for every command's --help (tests/cli/test_data.py runs those that use the
+#: demo's files as written).
+EXAMPLES = {
+    "demo": ["pllsway demo -o demo-output"],
+    "fit": ["pllsway fit demo-output/cohort -o fit",
+            "pllsway fit demo-output/cohort -o fit-nls --method nls --ci --replicates 100"],
+    "synth": ["pllsway synth -o cohort --seed 1"],
+    "simulate": ["pllsway simulate --model fit/S1/model.json --platform platform.csv "
+                 "-o cop.csv --noise"],
+    "import": ["pllsway info s001-yo-f2.brute --sep '\\t' --skiprows 1 --encoding latin-1",
+               "pllsway import s001-yo-f*.brute --subject s001 -o cohort --sep '\\t' "
+               "--skiprows 1 --encoding latin-1 --time-col 0 --platform-col 1 --cop-col 7"],
+    "quiet": ["pllsway quiet BDS00001.txt --time-col 'Time[s]' --cop-col 'COPx[cm]'"],
+    "design": ["pllsway design cohort/S1/quiet.csv --model fit/S1/model.json "
+               "--amplitudes 0.5,1.5"],
+    "capture-map": ["pllsway capture-map --model fit/S1/model.json -o map "
+                    "--amplitudes 0.1:2:12"],
+    "report": ["pllsway report fit"],
+    "info": ["pllsway info trial.csv", "pllsway info walk.c3d"],
+    "datasets": ["pllsway datasets list", "pllsway datasets fetch mosickosci-tilt"],
+}
+for _name, _lines in EXAMPLES.items():
+    main.commands[_name].epilog = "\b\nExamples:\n" + "\n".join(f"  {x}" for x in _lines)
 

@@ -12,7 +12,7 @@ from ..io.atomic import atomic_write_bytes
 from ..io.fit_files import read_model_json
 from ..io.outputs import prepare_output_dir, write_csv
 from ..model.capture import capture_map, check_claims, default_freq_range
-from .options import handle_errors, progress, use_file_backend
+from .options import handle_errors, number_list, progress, use_file_backend
 
 __all__ = ["capture_cmd", "report_cmd"]
 
@@ -20,12 +20,13 @@ __all__ = ["capture_cmd", "report_cmd"]
 @click.command("capture-map")
 @click.option("--model", "model_path", required=True, type=click.Path(path_type=Path),
               help="model.json of a fitted subject.")
-@click.option("--out", "out", required=True, type=click.Path(path_type=Path),
+@click.option("-o", "--out", "out", required=True, type=click.Path(path_type=Path),
               help="Folder for capture_map.png, .svg and .csv.")
-@click.option("--freqs", nargs=3, type=float, default=None, metavar="LO HI N",
-              help="Frequency grid, Hz (default F_q +- 0.6 Hz, 41 points).")
-@click.option("--amplitudes", "amps", nargs=3, type=float, default=(0.1, 2.0, 12),
-              show_default=True, metavar="LO HI N", help="Amplitude grid.")
+@click.option("--freqs", default=None, metavar="LIST",
+              help="Frequency grid, Hz: LO:HI:N or a comma list (default F_q +- 0.6 Hz, "
+                   "41 points).")
+@click.option("--amplitudes", "amps", default="0.1:2:12", show_default=True, metavar="LIST",
+              help="Amplitude grid (mm, or deg for a tilt model): LO:HI:N or a comma list.")
 @handle_errors
 def capture_cmd(model_path, out, freqs, amps):
     """Map where a fitted model locks (frequency x amplitude) against eq. 16."""
@@ -34,12 +35,14 @@ def capture_cmd(model_path, out, freqs, amps):
     from ..app import plotting
 
     _, model = read_model_json(model_path)
-    f_lo, f_hi, f_n = freqs or (*default_freq_range(model.f_q_hz), 41)
-    if not (0 < f_lo < f_hi and f_n >= 2 and 0 < amps[0] < amps[1] and amps[2] >= 1):
-        raise PllswayInputError("--freqs and --amplitudes need 0 < LO < HI and N >= 2")
+    F = (np.asarray(number_list(freqs, "--freqs")) if freqs else
+         np.linspace(*default_freq_range(model.f_q_hz), 41))
+    A = np.asarray(number_list(amps, "--amplitudes"))
+    if F.size < 2 or np.any(F <= 0) or np.any(A <= 0):
+        raise PllswayInputError("--freqs needs 2+ positive frequencies and --amplitudes "
+                                "positive amplitudes")
     prepare_output_dir(out, force=True)
-    cmap = capture_map(model, np.linspace(f_lo, f_hi, int(f_n)),
-                       np.linspace(amps[0], amps[1], int(amps[2])),
+    cmap = capture_map(model, F, A,
                        progress=lambda c: progress(c, "simulating", unit="block"))
     write_csv(out / "capture_map.csv", cmap.rows(),
               ("f_platform_hz", "A_platform", "locked", "theta_deg", "mean_freq_hz",

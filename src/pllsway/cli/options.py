@@ -109,6 +109,33 @@ def key_values(items, flag, parse):
     return out
 
 
+def number_list(text: str, flag: str) -> tuple:
+    """A list of numbers as every command takes it: ``0.5,1,1.5`` (the values) or
+    ``LO:HI:N`` (N values evenly spaced from LO to HI).
+
+    Examples
+    --------
+    >>> number_list("0.5,1.5", "--amplitudes"), number_list("0.1:0.4:4", "--amplitudes")
+    ((0.5, 1.5), (0.1, 0.2, 0.3, 0.4))
+    """
+    import numpy as np
+
+    try:
+        if ":" in text:
+            lo, hi, n = text.split(":")
+            n = int(n)
+            if not (float(lo) < float(hi) and n >= 2):
+                raise ValueError
+            return tuple(round(float(x), 12) for x in np.linspace(float(lo), float(hi), n))
+        values = tuple(float(x) for x in text.split(","))
+    except ValueError:
+        raise PllswayInputError(f"{flag} {text!r} must be numbers separated by commas "
+                                f"(0.5,1.5) or LO:HI:N with LO < HI and N >= 2") from None
+    if not all(np.isfinite(values)):
+        raise PllswayInputError(f"{flag} {text!r} must be finite numbers")
+    return values
+
+
 def parse_segment(text: str):
     """Parse the --segment option: "auto", "none" or "START:END" in seconds."""
     if text in ("auto", "none"):

@@ -16,7 +16,7 @@ import pandas as pd
 from ..errors import PllswayInputError
 from .recording import LENGTH_TO_MM, TIME_TO_S, Recording, fs_from_time, resolve_unit, to_mm
 
-__all__ = ["DelimitedOptions", "read_delimited"]
+__all__ = ["DelimitedOptions", "read_delimited", "read_table"]
 
 
 @dataclass(frozen=True)
@@ -77,7 +77,9 @@ def _numeric(df, col, path) -> np.ndarray:
     return values
 
 
-def _read_table(path: Path, opt: DelimitedOptions) -> pd.DataFrame:
+def read_table(path: Path, opt: DelimitedOptions) -> pd.DataFrame:
+    """The whole table of a delimited file as pandas reads it (separator detected when
+    `opt.sep` is None), or one clear PllswayInputError."""
     sep = opt.sep
     kwargs = {"sep": sep} if sep not in (None, "whitespace") else (
         {"sep": r"\s+"} if sep == "whitespace" else {"sep": None, "engine": "python"})
@@ -111,7 +113,7 @@ def read_delimited(path, options: DelimitedOptions) -> Recording:
     if options.cop_col is None:
         raise PllswayInputError("the CoP column is not named: pass --cop-col (the AP axis)",
                                 source=path)
-    df = _read_table(path, options)
+    df = read_table(path, options)
     if len(df) < 2:
         raise PllswayInputError("fewer than 2 data rows", source=path)
     fs, prov = _sampling(df, options, path)

@@ -1,0 +1,164 @@
+"""`pllsway info`: what a lab file holds, so a user can choose the import options.
+
+For a delimited file: every column with the unit its header names, its range, and the
+sampling rate and duration of a time column. For a C3D file: the rates, the analog channels
+with their units, the force plates and the point unit. For a MATLAB file: every variable with
+its shape and class. Nothing is converted or guessed: a unit the file does not name is shown
+as "?".
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import numpy as np
+
+from ..errors import PllswayInputError
+from ..io.delimited import DelimitedOptions, read_table
+from ..io.recording import unit_from_header
+from .importer import detect_format
+
+__all__ = ["FileDescription", "describe_file"]
+
+_TIME_UNITS = {"s": 1.0, "ms": 1e-3}
+
+
+@dataclass(frozen=True)
+class FileDescription:
+    """What `describe_file` found.
+
+    Attributes
+    ----------
+    path : str
+    format : {"csv", "c3d", "mat"}
+    fields : list of dict
+        One per column, channel or variable: ``name``, ``unit`` ("?" where the file names
+        none) and ``detail`` (range, shape or class).
+    rate_hz, duration_s : float or None
+        Sampling rate and length, where the file states them.
+    notes : list of str
+    """
+
+    path: str
+    format: str
+    fields: list = field(default_factory=list)
+    rate_hz: float | None = None
+    duration_s: float | None = None
+    notes: list = field(default_factory=list)
+
+    def to_text(self) -> str:
+        """The description as lines of text."""
+        lines = [f"{self.path}: {self.format}"]
+        if self.rate_hz:
+            lines.append(f"  rate {self.rate_hz:g} Hz"
+                         + (f", duration {self.duration_s:.2f} s" if self.duration_s else ""))
+        width = max([len(f["name"]) for f in self.fields] + [4])
+        lines.append(f"  {'#':>3}  {'name':<{width}}  {'unit':<6}  detail")
+        for i, f in enumerate(self.fields):
+            lines.append(f"  {i:>3}  {f['name']:<{width}}  {f['unit']:<6}  {f['detail']}")
+        return "\n".join(lines + [f"  note: {n}" for n in self.notes])
+
+
+def _delimited(path: Path, opt: DelimitedOptions) -> FileDescription:
+    import pandas as pd
+
+    df = read_table(path, opt)
+    fields, rate, duration, notes = [], None, None, []
+    for col in df.columns:
+        v = pd.to_numeric(df[col], errors="coerce").to_numpy(float)
+        unit = unit_from_header(col) or "?"
+        ok = np.isfinite(v)
+        detail = (f"{ok.sum()} numbers, {np.nanmin(v):.6g} to {np.nanmax(v):.6g}"
+                  if ok.any() else f"text, e.g. {df[col].iloc[0]!r}")
+        if ok.any() and (~ok).sum():
+            detail += f", {(~ok).sum()} empty or not numeric"
+        fields.append({"name": str(col), "unit": unit, "detail": detail})
+        if rate is None and unit in _TIME_UNITS and ok.sum() > 2:
+            dt = np.median(np.diff(v[ok])) * _TIME_UNITS[unit]
+            if dt > 0:
+                rate, duration = 1.0 / dt, float(ok.sum() / (1.0 / dt))
+                notes.append(f"rate from the time column {col!r} ({unit})")
+    if rate is None:
+        notes.append("no column names a time unit (s or ms): pass --time-col and "
+                     "--time-unit, or --fs")
+    return FileDescription(str(path), "csv", fields, rate, duration, notes)
+
+
+def _c3d(path: Path) -> FileDescription:
+    import ezc3d
+
+    try:
+        c = ezc3d.c3d(str(path))
+    except Exception as exc:  # noqa: BLE001 - ezc3d raises plain RuntimeError/IOError
+        raise PllswayInputError(f"cannot read as C3D ({exc})", source=path) from None
+    p = c["parameters"]
+
+    def values(group, name):
+        return list(np.ravel(p[group][name]["value"])) if name in p.get(group, {}) else []
+
+    labels, units = values("ANALOG", "LABELS"), values("ANALOG", "UNITS")
+    rate = float(values("ANALOG", "RATE")[0]) if values("ANALOG", "RATE") else None
+    n = np.asarray(c["data"]["analogs"]).shape[-1]
+    fields = [{"name": str(lab).strip(), "unit": (str(units[i]).strip() if i < len(units)
+                                                  else "") or "?", "detail": "analog"}
+              for i, lab in enumerate(labels)]
+    punit = [str(u).strip() for u in values("POINT", "UNITS")]
+    notes = [f"points: {len(values('POINT', 'LABELS'))} markers at "
+             f"{values('POINT', 'RATE')[0] if values('POINT', 'RATE') else '?'} Hz, unit "
+             f"{punit[0] if punit and punit[0] else '? (not stated)'}"]
+    types = [int(t) for t in values("FORCE_PLATFORM", "TYPE")]
+    notes.append(f"force plates: {len(types)} (types {', '.join(map(str, types)) or '-'}); "
+                 f"choose one with --plate and its anterior axis with --ap-axis")
+    return FileDescription(str(path), "c3d", fields, rate, n / rate if rate else None, notes)
+
+
+def _mat(path: Path) -> FileDescription:
+    fields = []
+    try:
+        import scipy.io
+
+        for name, shape, cls in scipy.io.whosmat(path):
+            fields.append({"name": name, "unit": "?", "detail": f"{cls} {shape}"})
+    except (ValueError, NotImplementedError, OSError):
+        import h5py
+
+        try:
+            with h5py.File(path, "r") as fh:
+                for name, obj in fh.items():
+                    if isinstance(obj, h5py.Dataset):
+                        fields.append({"name": name, "unit": "?",
+                                       "detail": f"{obj.dtype} {tuple(reversed(obj.shape))}"})
+        except OSError as exc:
+            raise PllswayInputError(f"cannot read as a MATLAB file ({exc})",
+                                    source=path) from None
+    return FileDescription(str(path), "mat", fields, None, None,
+                           ["MATLAB files state no units: pass --cop-unit and --platform-unit "
+                            "(default mm), and --fs or --fs-var"])
+
+
+def describe_file(path, *, fmt: str = "auto",
+                  delimited: DelimitedOptions | None = None) -> FileDescription:
+    """Describe a lab file without importing it.
+
+    Parameters
+    ----------
+    path : path-like
+    fmt : {"auto", "csv", "c3d", "mat"}
+        File format (auto: from the extension and first bytes).
+    delimited : DelimitedOptions, optional
+        Separator, skipped lines and encoding of a delimited file.
+
+    Returns
+    -------
+    FileDescription
+    """
+    path = Path(path)
+    if not path.is_file():
+        raise PllswayInputError("file not found (or not a regular file)", source=path)
+    fmt = detect_format(path) if fmt == "auto" else fmt
+    if fmt == "c3d":
+        return _c3d(path)
+    if fmt == "mat":
+        return _mat(path)
+    return _delimited(path, delimited or DelimitedOptions())
