@@ -103,7 +103,7 @@ MODULES = list(_modules())
 
 def test_presentation_hooks_import_only_pandas_or_the_plots():
     hooked = []
-    for path, name, package in MODULES:
+    for path, name, _ in MODULES:
         tree = ast.parse(path.read_text(encoding="utf-8"))
         hooks = _hook_imports(tree)
         for node in ast.walk(tree):

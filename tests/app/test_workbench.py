@@ -126,8 +126,8 @@ def test_options_by_name_are_checked():
 
 
 def test_fit_in_memory_subjects_and_failures(demo_fit, tmp_path):
-    from pllsway.study.synth import synthesize_subject
     from pllsway.io.spec_table import demo_spec_path, read_spec_table
+    from pllsway.study.synth import synthesize_subject
 
     spec = read_spec_table(demo_spec_path())[5]
     data, _ = synthesize_subject(spec, 100.0, seed=[1, 2])

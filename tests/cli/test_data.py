@@ -5,12 +5,13 @@ import shlex
 
 import pytest
 from click.testing import CliRunner
-from conftest import dataset, needs_data
 
 from pllsway.cli import main
 from pllsway.cli.main import EXAMPLES
 from pllsway.cli.options import number_list
 from pllsway.errors import PllswayInputError
+
+from conftest import dataset, needs_data
 
 
 def invoke(*args):

@@ -6,10 +6,11 @@ import os
 import shutil
 
 import pytest
-from conftest import DATA, needs_data
 
 import pllsway
 from pllsway.io import datasets
+
+from conftest import DATA, needs_data
 
 
 def _sha256(path):

@@ -17,7 +17,8 @@ import pandas as pd
 from ..model.analytic import delay_corrected_phase_deg, hold_in_halfwidth_hz
 from ..study.stats import linear_fit
 
-__all__ = ["plot_simulation", "plot_extraction", "plot_smoothed_frequency", "plot_phase_vs_frequency",
+__all__ = ["plot_simulation", "plot_extraction", "plot_smoothed_frequency",
+           "plot_phase_vs_frequency",
            "plot_amplitude_vs_frequency", "plot_phase_vs_lambda", "plot_gain",
            "plot_residual_phase", "plot_dual_frequency", "plot_capture_map", "locked_mask",
            "amplitude_column", "figure_bytes"]
