@@ -134,6 +134,8 @@ def _scatter_with_lines(ax, x, ys, labels):
         stats[label] = (slope, icpt, r2)
         line = ax.plot(x, y, marker, mfc="none" if marker == "s" else None, ls="none",
                        label=label)[0]
+        if not np.isfinite(slope):  # no two points to fit a line through
+            continue
         xs = np.linspace(np.nanmin(x), np.nanmax(x), 2)
         ax.plot(xs, slope * xs + icpt, color=line.get_color(),
                 label=f"{label} fit, r$^2$ = {r2:.2f}")

@@ -117,7 +117,7 @@ def capture_map(model: PLLModel, freqs_hz, amplitudes, *, fs: float = 100.0,
     duration_s : float, optional
         Length of each simulation, s (the second half is the steady state).
     tolerance_hz : float, optional
-        Largest |mean oscillator frequency - f| that counts as locked, Hz.
+        Largest ``|mean oscillator frequency - f|`` that counts as locked, Hz.
     block : int, optional
         Grid points simulated together (bounds memory).
     progress : callable, optional

@@ -161,8 +161,8 @@ class SimulationResult:
         return pd.DataFrame(cols, index=pd.Index(self.time, name="time_s"))
 
     def plot(self, ax=None):
-        """The simulation at a glance: platform, model CoP and F(t) (`pllsway.plotting.
-        plot_simulation`); returns the Figure."""
+        """The simulation at a glance: platform, model CoP and F(t); returns the Figure
+        (`pllsway.app.plotting.plot_simulation`)."""
         from ..app.plotting import plot_simulation  # presentation hook
 
         return plot_simulation(self, ax=ax)
