@@ -166,3 +166,14 @@ def test_import_pllsway_loads_no_heavy_module():
     out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True,
                          check=True).stdout
     assert out.strip() == "[]"
+
+
+def test_capture_map_of_a_subject_covers_its_trials(memory_fit):
+    s6 = memory_fit.subjects["S6"]
+    cmap = s6.capture_map(n_freqs=9, n_amplitudes=3, duration_s=20.0)
+    f = s6.trials["f_platform_hz"]
+    assert cmap.freqs_hz.min() <= f.min() and cmap.freqs_hz.max() >= f.max()
+    assert cmap.A_f == s6.record["A_f"] and cmap.f_q_hz == s6.record["f_q_hz"]
+    # eq. 16 at the grid's largest amplitude: the centre frequency locks
+    centre = abs(cmap.freqs_hz - cmap.f_q_hz).argmin()
+    assert cmap.locked[-1, centre]
