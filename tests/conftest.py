@@ -29,6 +29,16 @@ def dataset(name: str) -> Path:
     return datasets.fetch(name) if HAVE_DATA else datasets.cache_folder() / name
 
 
+@pytest.fixture(autouse=True)
+def _close_figures():
+    """Close the figures a test drew (pyplot keeps them, and warns past 20)."""
+    yield
+    import sys
+
+    if "matplotlib.pyplot" in sys.modules:
+        sys.modules["matplotlib.pyplot"].close("all")
+
+
 @pytest.fixture
 def rng():
     """A seeded generator, so every test is reproducible."""
