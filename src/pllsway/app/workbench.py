@@ -25,6 +25,8 @@ import json
 from dataclasses import dataclass, field, fields, replace
 from pathlib import Path
 
+import numpy as np
+
 from ..errors import PllswayInputError
 from ..fit.data import SubjectData
 from ..fit.lock import LockCriterion
@@ -386,8 +388,6 @@ class SubjectFit:
         band = tuple(self.record.get("options", {}).get("cop_band_hz", (0.25, 1.2)))
         plat = extract_sinusoid(t.platform, data.fs, band=DEFAULT_PLATFORM_BAND_HZ)
         cop = extract_sinusoid(t.cop, data.fs, band=band)
-        import numpy as np
-
         fig = plot_extraction(np.arange(t.cop.size) / data.fs, t.platform, t.cop, plat, cop,
                               ax=ax)
         fig.axes[0].set_title(f"Subject {self.subject}, trial {t.name}: extracted sinusoids")
@@ -542,16 +542,14 @@ def _cohort_fit(subject_fits: list, failures: list, cohort=None, resumed=()) -> 
 # ---------------------------------------------------------------------------- fitting
 
 def _subjects_of(cohort):
-    """(SubjectData or subject folder, cohort folder or None) for each subject given."""
-    if isinstance(cohort, (str, Path)):
-        cohort = read_cohort(cohort)
+    """(the subjects: SubjectData or subject folders, the Cohort or None)."""
     if isinstance(cohort, Cohort):
-        return [(f, cohort.path) for f in cohort.folders], cohort
+        return list(cohort.folders), cohort
     items = [cohort] if isinstance(cohort, SubjectData) else list(cohort)
     if not items or not all(isinstance(x, SubjectData) for x in items):
         raise PllswayInputError("cohort must be a cohort folder, a Cohort, or SubjectData "
                                 "objects", parameter="cohort")
-    return [(x, None) for x in items], None
+    return items, None
 
 
 def _fit_in_memory(item, options: FitOptions, cohort: Cohort | None, progress=None):
@@ -605,7 +603,7 @@ def fit_subject(subject, method: str = "paper", *, options: FitOptions | None = 
 def _fit_all_in_memory(items, options, cohort, progress):
     fits, failures = [], []
     wrap = progress or (lambda x: x)
-    for item, _ in wrap(items):
+    for item in wrap(items):
         name = item.subject if isinstance(item, SubjectData) else Path(item).name
         try:
             fits.append(_fit_in_memory(item, options, cohort))
