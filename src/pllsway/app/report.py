@@ -1,48 +1,66 @@
 """`pllsway report DIR`: one self-contained report.html for a fitted cohort.
 
-Everything is embedded (figures as base64 PNG, styles inline): the file opens offline and can
-be shared alone. Every piece of text that comes from input files (subject ids, warnings,
-metadata) is HTML-escaped.
+The report shows exactly the subjects of the fit in DIR (those table.csv lists, read with
+`pllsway.app.workbench.read_fit`). Everything is embedded (figures as compressed PNG,
+styles inline): the file opens offline and can be shared alone; each subject's detail is
+folded. Beside it, figures/ holds every figure at full quality (PNG at `DEFAULT_DPI`, SVG)
+and figures.pdf all of them, a page each. Every piece of text that comes from input files
+(subject ids, warnings, metadata) is HTML-escaped.
 """
 
 from __future__ import annotations
 
 import base64
 import html
-import json
+import io
 from pathlib import Path
-from types import SimpleNamespace
 
 import numpy as np
-import pandas as pd
 
 from .._phase import circular_mean_deg, circular_std_deg
 from .._version import __version__
-from ..errors import PllswayInputError
+from ..fit.bootstrap import interval_remarks
 from ..io.atomic import atomic_write_bytes, atomic_write_text
-from ..io.cohort_folder import read_subject
-from ..io.fit_files import read_table
-from ..io.outputs import RUN_MARKER
-from ..model.capture import capture_grid, capture_map, check_claims
+from ..io.fit_files import TABLE_FILE, read_table
+from ..io.fit_folder import FIGURES_DIR, FIGURES_PDF, REPORT_FILE
+from ..io.outputs import check_subject_id
+from ..model.capture import paper_claims
 from ..model.dual import dual_frequency_response
 from ..model.pll import PLLModel
 from ..parameters import PARAMETERS
-from ..signal.sinusoids import DEFAULT_PLATFORM_BAND_HZ, extract_sinusoid
 from ..study.stats import observation_tests
-from ..study.table import marks, table_cells, table_footnotes
+from ..study.table import (
+    UNDETERMINED,
+    format_value,
+    marks,
+    table_cells,
+    table_footnotes,
+    warning_counts,
+    warning_summary,
+)
+from .figstyle import DEFAULT_DPI, figure_bytes
+from .workbench import read_fit
 
-__all__ = ["build_report", "FIGURE_FILES"]
+__all__ = ["build_report", "FIGURE_FILES", "EMBED_DPI", "SUBJECT_EMBED_DPI"]
 
-#: Figure files written to figures/ beside report.html (PNG and SVG), by paper figure; per
-#: subject also SUBJECT_fig01_extraction, _fig03_frequency, _fig05_phase, _fig06_amplitude.
+#: Cohort figure files written to figures/ (PNG and SVG); per subject also
+#: SUBJECT_fig01_extraction, _fig03_frequency, _fig05_phase, _fig06_amplitude, _capture_map.
 FIGURE_FILES = {
-    "fig03_common_frequencies": "Fig. 3: smoothed PLL frequency at 0.5 and 0.75 Hz",
+    "fig03_common_frequencies": "Fig. 3: every subject's model at the shared frequencies",
     "fig07_phase_vs_lambda": "Fig. 7: phase shift against normalised frequency",
     "fig08_gain": "Fig. 8: amplitude gain against frequency",
     "fig09_residual_phase": "Fig. 9: residual phase against amplitude",
     "fig10_dual_frequency": "Fig. 10: single and dual-frequency PSD",
-    "capture_map": "Capture-range map of the first subject's model",
+    "capture_map": "Capture-range map of one subject's model",
 }
+
+#: Resolution of the figures embedded in report.html, dpi: the few cohort figures, and the
+#: many subject figures. Embedded copies are reduced to a 32-colour palette and stored as
+#: lossless WebP, so that a report of 100 subjects stays under 5 MB (about 43 kB a subject);
+#: the files in figures/ keep full quality.
+EMBED_DPI = 80
+SUBJECT_EMBED_DPI = 64
+_EMBED_COLOURS = 32
 
 _STYLE = """body{font-family:sans-serif;max-width:1100px;margin:2em auto;color:#222}
 table{border-collapse:collapse;font-size:13px}td,th{border:1px solid #ccc;padding:3px 6px;
@@ -50,8 +68,9 @@ text-align:right}th{background:#eee}img{max-width:100%;border:1px solid #ddd;mar
 .warn{color:#a40}.pass{color:#070}.fail{color:#a00}section{margin-top:2em}
 .note{font-size:12px;color:#555;margin:2px 0}td.t{text-align:left}
 figure{display:inline-block;width:48%;margin:0.5%;vertical-align:top}
-figcaption{font-size:12px;color:#555}"""
-
+figure.wide{width:98%}figcaption{font-size:12px;color:#555}
+details{border-top:1px solid #ccc;padding:4px 0}
+summary{cursor:pointer;font-weight:bold}"""
 
 # After loading, the page records whether every figure decoded (a check for tests and for
 # anyone who opens the page with the developer tools): body[data-figures] = "N ok" or the
@@ -62,84 +81,94 @@ _SELF_CHECK = ("<script>window.addEventListener('load',function(){var im=documen
                "));});</script>")
 
 
-def _png(fig, stem: Path | None = None) -> str:
-    """The figure as base64 PNG; with `stem`, also written as stem.png and stem.svg."""
-    import matplotlib.pyplot as plt
+class _Figures:
+    """Writes each figure to figures/ (PNG, SVG) and as a page of one PDF, keeps a
+    compressed copy to embed, and closes it (a report of many subjects holds one figure at a
+    time)."""
 
-    from .plotting import figure_bytes
+    def __init__(self, folder: Path, dpi: int):
+        from matplotlib.backends.backend_pdf import PdfPages
 
-    png = figure_bytes(fig, "png")
-    if stem is not None:
-        atomic_write_bytes(stem.with_suffix(".png"), png)
-        atomic_write_bytes(stem.with_suffix(".svg"), figure_bytes(fig, "svg"))
-    plt.close(fig)
-    return base64.b64encode(png).decode("ascii")
+        self.folder, self.dpi = folder, dpi
+        self._pdf_buf = io.BytesIO()
+        self._pdf = PdfPages(self._pdf_buf, metadata={"CreationDate": None,
+                                                      "Producer": None, "Creator": None})
+
+    def add(self, fig, stem: str, caption: str, embed_dpi: int = EMBED_DPI,
+            wide: bool = False) -> str:
+        import matplotlib.pyplot as plt
+
+        self._write(fig, stem)
+        small = _compressed_webp(figure_bytes(fig, "png", embed_dpi))
+        plt.close(fig)
+        b64 = base64.b64encode(small).decode("ascii")
+        css = ' class="wide"' if wide else ""
+        return (f'<figure{css}><img alt="{html.escape(caption)}" '
+                f'src="data:image/webp;base64,{b64}">'
+                f"<figcaption>{html.escape(caption)}</figcaption></figure>")
+
+    def _write(self, fig, stem: str) -> None:
+        png = figure_bytes(fig, "png", self.dpi)
+        fig.set_layout_engine("none")  # laid out once: the other formats reuse it
+        atomic_write_bytes(self.folder / f"{stem}.png", png)
+        atomic_write_bytes(self.folder / f"{stem}.svg", figure_bytes(fig, "svg", self.dpi))
+        self._pdf.savefig(fig)
+
+    def write_only(self, fig, stem: str) -> None:
+        """Write `fig` to figures/ and the PDF without embedding it; closes it."""
+        import matplotlib.pyplot as plt
+
+        self._write(fig, stem)
+        plt.close(fig)
+
+    def pdf(self) -> bytes:
+        """The PDF of every figure added, a page each (closes it)."""
+        self._pdf.close()
+        return self._pdf_buf.getvalue()
 
 
-def _figure(b64: str, caption: str) -> str:
-    return (f'<figure><img alt="{html.escape(caption)}" src="data:image/png;base64,{b64}">'
-            f"<figcaption>{html.escape(caption)}</figcaption></figure>")
+def _compressed_webp(png: bytes) -> bytes:
+    """`png` reduced to a `_EMBED_COLOURS` palette and stored as lossless WebP (line art
+    loses nothing visible; WebP is about 15 % smaller than the optimised PNG)."""
+    from PIL import Image
+
+    im = Image.open(io.BytesIO(png)).convert("RGB")
+    im = im.quantize(colors=_EMBED_COLOURS, method=Image.Quantize.MEDIANCUT,
+                     dither=Image.Dither.NONE)
+    buf = io.BytesIO()
+    im.save(buf, format="WEBP", lossless=True, quality=100, method=4)
+    return buf.getvalue()
 
 
-def _table_i(rows: list) -> str:
-    """Table I with its marks (design, flagged), each subject's adequacy and the footnotes."""
-    head, body = table_cells(rows)
-    th = "".join(f"<th>{html.escape(h)}</th>" for h in head)
-    tr = []
-    for cells in body:
-        css = {"yes": ' class="pass"', "no": ' class="fail"'}.get(cells[-1], "")
-        tds = "".join(f"<td>{html.escape(c)}</td>" for c in cells[:-1])
-        tr.append(f"<tr>{tds}<td{css}>{html.escape(cells[-1])}</td></tr>")
-    notes = "".join(f"<p class='note'>{html.escape(n)}</p>" for n in table_footnotes(rows))
-    return f"<table><tr>{th}</tr>{''.join(tr)}</table>{notes}"
-
-
-def _marked(model_d: dict, keys) -> dict:
-    """A subject's values, with the marks of Table I on design and flagged ones."""
-    design = [k for k, b in (model_d.get("basis") or {}).items() if b == "design"]
-    flagged = model_d.get("flagged") or {}
-    out = {}
-    for k in keys:
-        v = model_d.get(k)
-        if isinstance(v, float) and np.isfinite(v):
-            v = f"{v:.3g}" + marks(k, design, flagged)
-        out[k] = v
-    return out
-
-
-def _trust(model_d: dict) -> str:
-    """A subject's adequacy verdict and what determined each parameter."""
-    a = model_d.get("adequacy") or {}
-    verdict = a.get("verdict", "undetermined")
-    css = {"adequate": "pass", "inadequate": "fail"}.get(verdict, "warn")
-    nums = ", ".join(f"{k} {a[k]:.3g}" for k in ("p_chance", "aicc_pll", "aicc_linear")
-                     if isinstance(a.get(k), (int, float)))
-    out = [f'<p class="{css}">adequacy: {html.escape(verdict)} '
-           f'({html.escape(a.get("reason", ""))}{"; " + nums if nums else ""})</p>']
-    if model_d.get("platform_unit") == "deg":
-        out.append(f'<p class="warn">phase reference: '
-                   f'{html.escape(str(model_d.get("phase_reference", "")))}</p>')
-    basis, reasons = model_d.get("basis") or {}, model_d.get("basis_reason") or {}
-    flagged = model_d.get("flagged") or {}
-    rows = [{"parameter": k, "basis": v if v is not None else "undetermined",
-             "why": reasons.get(k, ""), "flag": flagged.get(k, {}).get("kind", "")}
-            for k, v in basis.items()]
-    return "".join(out) + _table(rows, ("parameter", "basis", "why", "flag"))
+def _esc(v) -> str:
+    return html.escape(str(v))
 
 
 def _table(rows: list, columns) -> str:
-    head = "".join(f"<th>{html.escape(str(c))}</th>" for c in columns)
+    head = "".join(f"<th>{_esc(c)}</th>" for c in columns)
     body = []
     for r in rows:
         cells = []
         for c in columns:
             v = r.get(c, "")
-            if isinstance(v, float):
-                v = "-" if not np.isfinite(v) else f"{v:.3g}"
-            left = ' class="t"' if isinstance(v, str) and len(v) > 12 else ""
-            cells.append(f"<td{left}>{html.escape(str(v))}</td>")
+            text = format_value(v, "{:.3g}") if v is None or isinstance(v, float) else str(v)
+            left = ' class="t"' if len(text) > 12 else ""
+            cells.append(f"<td{left}>{_esc(text)}</td>")
         body.append("<tr>" + "".join(cells) + "</tr>")
     return f"<table><tr>{head}</tr>{''.join(body)}</table>"
+
+
+def _table_i(rows: list) -> str:
+    """Table I with its marks (design, flagged), each subject's adequacy and the footnotes."""
+    head, body = table_cells(rows)
+    th = "".join(f"<th>{_esc(h)}</th>" for h in head)
+    tr = []
+    for cells in body:
+        css = {"yes": ' class="pass"', "no": ' class="fail"'}.get(cells[-1], "")
+        tds = "".join(f"<td>{_esc(c)}</td>" for c in cells[:-1])
+        tr.append(f"<tr>{tds}<td{css}>{_esc(cells[-1])}</td></tr>")
+    notes = "".join(f"<p class='note'>{_esc(n)}</p>" for n in table_footnotes(rows))
+    return f"<table><tr>{th}</tr>{''.join(tr)}</table>{notes}"
 
 
 #: A subject's summary row: Table I's model parameters, the trial counts, Table I's measures.
@@ -147,216 +176,310 @@ _SUBJECT_KEYS = (tuple(p.key for p in PARAMETERS if p.in_table and p.kind == "mo
                  + ("n_trials", "n_locked")
                  + tuple(p.key for p in PARAMETERS if p.in_table and p.kind != "model"))
 
-#: Platform frequencies of the paper's cohort Fig. 3, Hz, and the match tolerance.
-_COMMON_HZ = (0.5, 0.75)
-_COMMON_TOL_HZ = 0.01
+
+def _marked(record: dict) -> dict:
+    """A subject's values as text, with the marks of Table I on design and flagged ones."""
+    design = [k for k, b in (record.get("basis") or {}).items() if b == "design"]
+    flagged = record.get("flagged") or {}
+    out = {}
+    for k in _SUBJECT_KEYS:
+        v = record.get(k)
+        out[k] = format_value(v, "{:.3g}") + (marks(k, design, flagged)
+                                              if isinstance(v, float) else "")
+    return out
 
 
-def _subject_section(sub_dir: Path, cohort: Path | None, figdir: Path,
-                     common: dict) -> tuple[str, list]:
-    """One subject's HTML; adds its model's F(t) at the common frequencies to `common`."""
-    from . import plotting
-
-    model_d = json.loads((sub_dir / "model.json").read_text(encoding="utf-8"))
-    trials = pd.read_csv(sub_dir / "trials.csv")
-    sid = model_d["subject"]
-    parts = [f"<section><h3>Subject {html.escape(str(sid))}</h3>"]
-    keys = _SUBJECT_KEYS
-    parts.append(_table([_marked(model_d, keys)], keys))
-    parts.append(_trust(model_d))
-    if model_d.get("ci"):
-        ci = model_d["ci"]
-        rows = [{"quantity": k, "lower": v["lower"], "upper": v["upper"]}
-                for k, v in ci.items() if isinstance(v, dict) and "lower" in v]
-        parts.append(f"<p>{ci['level']:.0%} bootstrap intervals ({ci['replicates']} "
-                     f"replicates):</p>" + _table(rows, ("quantity", "lower", "upper")))
-    for w in model_d.get("warnings", []):
-        parts.append(f'<p class="warn">warning: {html.escape(str(w))}</p>')
-    figs = []
-    stem = figdir / str(sid)
-    if {"theta_model_deg", "theta_deg"} <= set(trials.columns):
-        figs.append(_figure(_png(plotting.plot_phase_vs_frequency(trials),
-                                 Path(f"{stem}_fig05_phase")), "Fig. 5: phase"))
-        figs.append(_figure(_png(plotting.plot_amplitude_vs_frequency(trials),
-                                 Path(f"{stem}_fig06_amplitude")), "Fig. 6: amplitude"))
-    if cohort is not None and (cohort / sid).is_dir():
-        data = read_subject(cohort / sid)
-        t0 = data.trials[0]
-        fs = data.fs
-        plat = extract_sinusoid(t0.platform, fs, band=DEFAULT_PLATFORM_BAND_HZ)
-        band = tuple(model_d.get("options", {}).get("cop_band_hz", (0.25, 1.2)))
-        cop = extract_sinusoid(t0.cop, fs, band=band)
-        t = np.arange(t0.cop.size) / fs
-        figs.insert(0, _figure(_png(plotting.plot_extraction(t, t0.platform, t0.cop, plat,
-                                                              cop),
-                                    Path(f"{stem}_fig01_extraction")),
-                               f"Fig. 1: trial {t0.name}"))
-        try:
-            model = PLLModel.from_dict(model_d)
-            sims = [(f"trial {t.name}", model.simulate(t.platform - t.platform.mean(), fs))
-                    for t in data.trials]
-            f_by_trial = dict(zip(trials["trial"].astype(str), trials["f_platform_hz"]))
-            for (_, r), t in zip(sims, data.trials):
-                for f0 in _COMMON_HZ:
-                    if model.g is not None and abs(f_by_trial.get(str(t.name), np.nan) - f0) \
-                            < _COMMON_TOL_HZ:
-                        common[f0].append((sid, SimpleNamespace(time=r.time, F=r.F)))
-            figs.append(_figure(_png(plotting.plot_smoothed_frequency(sims),
-                                     Path(f"{stem}_fig03_frequency")),
-                                "Fig. 3: smoothed PLL frequency"))
-            figs.append(_subject_capture_map(model, trials, Path(f"{stem}_capture_map")))
-        except PllswayInputError:
-            pass
-    parts.append("".join(figs) + "</section>")
-    trials["subject"] = sid
-    return "".join(parts), [trials, model_d]
+def _trust(record: dict) -> str:
+    """A subject's adequacy verdict and what determined each parameter (provenance)."""
+    a = record.get("adequacy") or {}
+    verdict = a.get("verdict") or UNDETERMINED
+    css = {"adequate": "pass", "inadequate": "fail"}.get(verdict, "warn")
+    nums = ", ".join(f"{k} {a[k]:.3g}" for k in ("p_chance", "aicc_pll", "aicc_linear")
+                     if isinstance(a.get(k), (int, float)))
+    out = [f'<p class="{css}">adequacy: {_esc(verdict)} '
+           f'({_esc(a.get("reason", ""))}{"; " + nums if nums else ""})</p>']
+    if record.get("platform_unit") == "deg":
+        out.append(f'<p class="warn">phase reference: {_esc(record.get("phase_reference"))}'
+                   f'</p>')
+    basis, reasons = record.get("basis") or {}, record.get("basis_reason") or {}
+    flagged = record.get("flagged") or {}
+    rows = [{"parameter": k, "determined by": v or UNDETERMINED, "why": reasons.get(k, ""),
+             "flag": (flagged.get(k) or {}).get("kind", "")} for k, v in basis.items()]
+    return "".join(out) + _table(rows, ("parameter", "determined by", "why", "flag"))
 
 
-def _capture_grid(model: PLLModel, trials=None):
-    """Axes of a capture map (`pllsway.model.capture.capture_grid`) holding every trial."""
-    from .plotting import amplitude_column
-
-    if trials is None or not len(trials):
-        return capture_grid(model.f_q_hz)
-    return capture_grid(model.f_q_hz, trial_freqs=trials["f_platform_hz"],
-                        trial_amplitudes=trials[amplitude_column(trials)])
-
-
-def _subject_capture_map(model: PLLModel, trials, path: Path) -> str:
-    """The model's capture map with the subject's trials on it (locked: filled)."""
-    from . import plotting
-
-    F, A = _capture_grid(model, trials)
-    cmap = capture_map(model, F, A, duration_s=40.0)
-    return _figure(_png(plotting.plot_capture_map(cmap, trials=trials), path),
-                   "Capture map of the model, with the measured trials")
+def _intervals(record: dict) -> str:
+    """The bootstrap intervals, each with its estimate and, where it needs one, a remark."""
+    ci = record.get("ci")
+    if not ci:
+        return ""
+    remarks = interval_remarks(record)
+    rows = []
+    for k, v in ci.items():
+        if isinstance(v, dict) and "lower" in v:
+            rows.append({"quantity": k, "estimate": record.get(k, ""), "lower": v["lower"],
+                         "upper": v["upper"], "remark": remarks.get(k, "")})
+    flagged = sum(bool(r["remark"]) for r in rows)
+    return (f"<p>{ci['level']:.0%} bootstrap intervals ({ci['replicates']} replicates, "
+            f"{_esc(ci.get('method', 'percentile'))}){'; ' if flagged else ''}"
+            f"{'<span class=warn>' + str(flagged) + ' flagged</span>' if flagged else ''}:"
+            f"</p>" + _table(rows, ("quantity", "estimate", "lower", "upper", "remark")))
 
 
-def _common_frequency_figure(common: dict, figdir: Path) -> str:
-    """Fig. 3 as in the paper: F(t) of every subject's model at 0.5 and 0.75 Hz."""
+def _warnings(lines, none="no warnings") -> str:
+    if not lines:
+        return f"<p class='note'>{none}</p>"
+    return "<ul>" + "".join(f'<li class="warn">{_esc(w)}</li>' for w in lines) + "</ul>"
+
+
+def _subject_section(sf, figs: _Figures, common: dict) -> str:
+    """One subject's folded HTML; adds its model's F(t) by trial frequency to `common`."""
+    rec, sid = sf.record, sf.subject
+    stem = check_subject_id(sid, source=f"{sid}/model.json")
+    verdict = (rec.get("adequacy") or {}).get("verdict") or UNDETERMINED
+    n_warn = len(sf.warnings)
+    head = (f"Subject {_esc(sid)}: {rec.get('n_locked', '?')} of {rec.get('n_trials', '?')} "
+            f"trials locked; adequacy {_esc(verdict)}; {n_warn} warning(s)")
+    parts = [f'<details id="subject-{_esc(sid)}"><summary>{head}</summary>',
+             _table([_marked(rec)], _SUBJECT_KEYS), _trust(rec), _intervals(rec),
+             "<h4>Warnings</h4>", _warnings(sf.warnings)]
+    out = []
+    data = None
+
+    def add(fig, name, caption):
+        return figs.add(fig, name, caption, embed_dpi=SUBJECT_EMBED_DPI)
+
+    if sf.source is not None or sf.data is not None:
+        data = sf.read_data()
+        out.append(add(sf.plot_extraction(0, data=data), f"{stem}_fig01_extraction",
+                            f"Fig. 1: subject {sid}, trial {data.trials[0].name}"))
+    out.append(add(sf.plot_phase(), f"{stem}_fig05_phase", f"Fig. 5: subject {sid}"))
+    out.append(add(sf.plot_amplitude(), f"{stem}_fig06_amplitude",
+                        f"Fig. 6: subject {sid}"))
+    if data is not None and sf.model is not None:
+        sims = sf.simulate_trials(data=data)
+        common[sid] = [(f, r) for _, f, r in sims]
+        # written to figures/ and the PDF, not embedded: the cohort Fig. 3 shows the
+        # subjects at their shared frequencies, and the report stays small
+        figs.write_only(sf.plot_frequency(simulations=sims), f"{stem}_fig03_frequency")
+        parts.append(f"<p class='note'>Fig. 3 of this subject (the model on each trial's "
+                     f"platform): {FIGURES_DIR}/{_esc(stem)}_fig03_frequency.png</p>")
+    if sf.model is not None:
+        from .plotting import plot_capture_map
+
+        out.append(add(plot_capture_map(sf.capture_map(), trials=sf.trials),
+                            f"{stem}_capture_map",
+                            f"Capture map of subject {sid}'s model, with the measured trials"))
+    if data is None:
+        parts.append("<p class='note'>the cohort folder is not known or not found: Fig. 1 "
+                     "and Fig. 3 need the records (pllsway report --cohort)</p>")
+    return "".join(parts + out) + "</details>"
+
+
+def _common_frequency_figure(common: dict, figs: _Figures) -> str:
+    """Fig. 3 as in the paper: F(t) of every subject's model at the platform frequencies
+    that two or more subjects share (up to three, the most shared first)."""
     import matplotlib.pyplot as plt
 
-    from . import plotting
+    from .plotting import frequency_groups, plot_smoothed_frequency
 
-    if not any(common.values()):
-        return ""
-    fig, axes = plt.subplots(1, 2, figsize=(10, 3.6), layout="constrained", sharey=True)
-    for ax, f0 in zip(axes, _COMMON_HZ):
-        plotting.plot_smoothed_frequency(common[f0], ax=ax)
-        ax.axhline(f0, color="k", lw=0.8, ls="--")
-        ax.set_title(f"Smoothed PLL frequency, platform at {f0:g} Hz")
-    return _figure(_png(fig, figdir / "fig03_common_frequencies"),
-                   "Fig. 3: every subject's model at 0.5 and 0.75 Hz")
+    items = [(sid, f, r) for sid, runs in common.items() for f, r in runs]
+    if not items:
+        return "<p class='note'>Fig. 3: no subject has a model and its records</p>"
+    groups = frequency_groups([f for _, f, _ in items])
+    subjects_at = {g: {items[i][0] for i in np.flatnonzero(groups == g)} for g in set(groups)}
+    shared = sorted((g for g, s in subjects_at.items() if len(s) >= 2),
+                    key=lambda g: (-len(subjects_at[g]), g))[:3]
+    if not shared:
+        return ("<p class='note'>Fig. 3 (cohort): no platform frequency is shared by two "
+                "subjects; each subject's own Fig. 3 is in its section</p>")
+    fig, axes = plt.subplots(1, len(shared), figsize=(5.2 * len(shared), 3.8),
+                             layout="constrained", sharey=True, squeeze=False)
+    for ax, g in zip(axes[0], sorted(shared)):
+        runs = [(sid, r) for (sid, f, r), gi in zip(items, groups) if gi == g]
+        plot_smoothed_frequency([(f"subject {sid}", r) for sid, r in runs], ax=ax,
+                                title=f"Fig. 3: every model at {g:g} Hz")
+        ax.axhline(g, color="k", lw=0.8, ls="--")
+    left_out = sorted(set(common) - set().union(*(subjects_at[g] for g in shared)))
+    caption = (f"Fig. 3: smoothed PLL frequency of each subject's model at "
+               f"{', '.join(f'{g:g}' for g in sorted(shared))} Hz (dashed: the platform)"
+               + (f"; not at these frequencies: {', '.join(left_out)}" if left_out else ""))
+    return figs.add(fig, "fig03_common_frequencies", caption, wide=len(shared) > 1)
 
 
-def _cohort_figures(all_trials: pd.DataFrame, models: list, figdir: Path,
-                    common: dict) -> str:
-    from . import plotting
+def _claims_html(model: PLLModel, sid: str, trials, figs: _Figures) -> str:
+    from .plotting import plot_capture_map
 
-    out = [_common_frequency_figure(common, figdir)]
-    taus = {m["subject"]: m.get("tau_d_s") for m in models}
-    f7 = plotting.plot_phase_vs_lambda(all_trials)
-    s7 = f7.stats
-    out.append(_figure(_png(f7, figdir / "fig07_phase_vs_lambda"),
-                       f"Fig. 7 (r2: CoP {s7['CoP'][2]:.2f}, PLL {s7['PLL'][2]:.2f})"))
-    f8 = plotting.plot_gain(all_trials)
-    s8 = f8.stats
-    out.append(_figure(_png(f8, figdir / "fig08_gain"),
-                       f"Fig. 8 (r2: CoP {s8['CoP'][2]:.2f}, PLL {s8['PLL'][2]:.2f})"))
-    out.append(_figure(_png(plotting.plot_residual_phase(all_trials, taus),
-                            figdir / "fig09_residual_phase"), "Fig. 9"))
-    usable = sorted((m for m in models if m.get("g") and m.get("A_f")),  # adequate first
-                    key=lambda m: (m.get("adequacy") or {}).get("verdict") != "adequate")
-    if usable:
-        model = PLLModel.from_dict(usable[0])
-        out.append(_figure(_png(plotting.plot_dual_frequency(dual_frequency_response(model)),
-                                figdir / "fig10_dual_frequency"),
-                           f"Fig. 10: subject {usable[0]['subject']}"))
-        F, A = _capture_grid(model)
-        cmap = capture_map(model, F, A, duration_s=40.0)
-        out.append(_figure(_png(plotting.plot_capture_map(cmap), figdir / "capture_map"),
-                           f"Capture map: subject {usable[0]['subject']}"))
-        claims = check_claims(cmap)
-        out.append("<h3>The paper's observations A-D on this model</h3><ul>" + "".join(
-            f'<li class="{"pass" if c["passed"] else "fail"}">{c["claim"]}: '
-            f'{"pass" if c["passed"] else "fail"} ({html.escape(c["detail"])})</li>'
-            for c in claims) + "</ul>")
+    cmap, claims = paper_claims(model)
+    out = [figs.add(plot_capture_map(cmap, trials=trials), "capture_map",
+                    f"Capture map: subject {sid} (the grid the claims are decided on)")]
+    out.append(f"<h3>The paper's observations A-D on subject {_esc(sid)}'s model</h3><ul>"
+               + "".join(f'<li class="{"pass" if c["passed"] else "fail"}">{c["claim"]}: '
+                         f'{"pass" if c["passed"] else "fail"} ({_esc(c["detail"])})</li>'
+                         for c in claims) + "</ul>")
     return "".join(out)
 
 
-def _observations(all_trials: pd.DataFrame, models: list) -> str:
+def _cohort_figures(fit, figs: _Figures, common: dict) -> str:
+    from .plotting import plot_dual_frequency, plot_gain, plot_phase_vs_lambda, plot_residual_phase
+
+    out = [_common_frequency_figure(common, figs)]
+    out.append(figs.add(plot_phase_vs_lambda(fit), "fig07_phase_vs_lambda",
+                        FIGURE_FILES["fig07_phase_vs_lambda"]))
+    out.append(figs.add(plot_gain(fit), "fig08_gain", FIGURE_FILES["fig08_gain"]))
+    taus = {sid: sf.record.get("tau_d_s") for sid, sf in fit.subjects.items()}
+    out.append(figs.add(plot_residual_phase(fit, taus), "fig09_residual_phase",
+                        FIGURE_FILES["fig09_residual_phase"]))
+    usable = sorted((sf for sf in fit.subjects.values() if sf.model is not None
+                     and sf.model.g is not None),  # adequate models first
+                    key=lambda sf: (sf.record.get("adequacy") or {}).get("verdict")
+                    != "adequate")
+    if not usable:
+        return "".join(out) + ("<p class='note'>Fig. 10 and the capture map: no subject has "
+                               "a complete model</p>")
+    sf = usable[0]
+    unit = sf.record.get("platform_unit") or "mm"
+    out.append(figs.add(plot_dual_frequency(dual_frequency_response(sf.model), unit=unit),
+                        "fig10_dual_frequency", f"Fig. 10: subject {sf.subject}'s model"))
+    out.append(_claims_html(sf.model, sf.subject, sf.trials, figs))
+    return "".join(out)
+
+
+def _observations(fit) -> str:
     """The paper's observations C and D tested on the cohort's locked trials."""
     from .plotting import amplitude_column, locked_mask
 
-    if not len(all_trials):
+    df = fit.trials
+    if not len(df):
         return ""
-    df = all_trials[locked_mask(all_trials)]
+    df = df[locked_mask(df)]
     rows = [{"subject": r["subject"], "f_platform_hz": r["f_platform_hz"],
              "A_platform": r[amplitude_column(df)], "theta_deg": r["theta_deg"],
              "locked": True} for _, r in df.iterrows()]
-    out = observation_tests(rows, {str(m["subject"]): m for m in models})
+    out = observation_tests(rows, {sid: sf.record for sid, sf in fit.subjects.items()})
     c, d = out["C"], out["D"]
 
     def line(name, text, p):
         css = "warn" if p is None else ("pass" if p < 0.05 else "fail")
         shown = "not testable" if p is None else f"p = {p:.3g}"
-        return f'<li class="{css}">{name}: {html.escape(text)} ({shown})</li>'
+        return f'<li class="{css}">{name}: {_esc(text)} ({shown})</li>'
 
     return ("<h3>Observations C and D on the cohort's locked trials</h3><ul>"
             + line("C", f"the residual phase has the sign of F_q - f in {c['agree']} of "
                         f"{c['n']} trials (one-sided binomial test)", c["p"])
             + line("D", f"its magnitude against the platform amplitude within "
                         f"{d['groups']} frequency group(s), {d['n']} trials: Kendall tau "
-                        + (f"{d['tau']:.2f}" if d["tau"] is not None else "-")
-                        + " (one-sided, Stouffer)", d["p"])
+                        + format_value(d["tau"], "{:.2f}") + " (one-sided, Stouffer)", d["p"])
             + "</ul><p class='note'>With the paper's method tau_d is fitted to the same "
-              "phases, so C is lenient; see docs/trust.md.</p>")
+              "phases, so C is lenient (docs/trust.md).</p>")
 
 
-def _phase_stats(all_trials: pd.DataFrame) -> str:
-    from .plotting import locked_mask
+def _phase_stats(fit) -> str:
+    from .plotting import frequency_groups, locked_mask
 
+    df = fit.trials
+    if not len(df):
+        return "<p class='note'>no trials</p>"
+    locked = df[locked_mask(df)]
     rows = []
-    locked = all_trials[locked_mask(all_trials)] if len(all_trials) else all_trials
-    for f0, grp in locked.groupby(locked["f_platform_hz"].round(2)):
-        rows.append({"f_platform_hz": float(f0), "n": len(grp),
-                     "circular_mean_deg": circular_mean_deg(grp["theta_deg"]),
-                     "circular_std_deg": circular_std_deg(grp["theta_deg"])})
+    groups = frequency_groups(locked["f_platform_hz"])
+    for g in sorted(set(groups[np.isfinite(groups)])):
+        th = locked["theta_deg"].to_numpy(float)[groups == g]
+        rows.append({"f_platform_hz": f"{g:.3g}", "n": str(len(th)),  # deg to 0.1
+                     "circular_mean_deg": f"{circular_mean_deg(th):.1f}",
+                     "circular_std_deg": f"{abs(circular_std_deg(th)):.1f}"})
+    if not rows:
+        return "<p class='note'>no locked trial</p>"
     return _table(rows, ("f_platform_hz", "n", "circular_mean_deg", "circular_std_deg"))
 
 
-def build_report(fit_dir, *, cohort=None, out=None) -> Path:
-    """Write fit_dir/report.html (and the figure files in fit_dir/figures)."""
+def _provenance(fit) -> str:
+    """What ran: the run marker's command, cohort, times, status and options."""
+    run = fit.run or {}
+    methods = sorted({sf.method for sf in fit.subjects.values()})
+    items = [("pllsway", __version__), ("method", ", ".join(methods) or UNDETERMINED),
+             ("command", run.get("command")), ("cohort", run.get("cohort")),
+             ("started (UTC)", run.get("started_utc")),
+             ("finished (UTC)", run.get("finished_utc")), ("status", run.get("status")),
+             ("subjects fitted", len(fit.subjects)), ("subjects failed", len(fit.failures))]
+    rows = "".join(f"<tr><th>{_esc(k)}</th><td class='t'>{_esc(format_value(v))}</td></tr>"
+                   for k, v in items if v is not None)
+    status = run.get("status")
+    warn = ("" if status in (None, "finished") else
+            f"<p class='fail'>the run marker says '{_esc(status)}': the fit did not finish; "
+            f"these results may be incomplete</p>")
+    return f"<table>{rows}</table>{warn}"
+
+
+def _cohort_warnings(fit) -> str:
+    counts = {sid: warning_counts(sf.record) for sid, sf in fit.subjects.items()}
+    lines = warning_summary(counts, where="each subject's section below")
+    out = [_warnings(lines, "no subject has a warning")]
+    if fit.failures:
+        out.append(f"<p class='fail'>{len(fit.failures)} subject(s) could not be fitted "
+                   f"(errors.csv):</p>"
+                   + _table(fit.failures, ("subject", "kind", "error")))
+    return "".join(out)
+
+
+def _clear_figures(folder: Path) -> None:
+    """Remove the figure files of an earlier report (so none is left of a subject gone)."""
+    if folder.is_dir():
+        for p in folder.iterdir():
+            if p.is_file() and p.suffix in (".png", ".svg", ".pdf"):
+                p.unlink()
+
+
+def build_report(fit_dir, *, cohort=None, out=None, dpi: int = DEFAULT_DPI) -> Path:
+    """Write fit_dir/report.html, the figure files in fit_dir/figures and figures.pdf.
+
+    Parameters
+    ----------
+    fit_dir : path-like
+        The output folder of ``pllsway fit``.
+    cohort : path-like, optional
+        The cohort folder (default: the one the run marker names), for Fig. 1 and Fig. 3.
+    out : path-like, optional
+        Where report.html goes (default: in `fit_dir`).
+    dpi : int, optional
+        Resolution of the PNG files, dots per inch.
+
+    Returns
+    -------
+    Path
+        The report.
+    """
+    from ..errors import PllswayInputError
+
+    if not isinstance(dpi, int) or not 50 <= dpi <= 1200:
+        raise PllswayInputError(f"dpi={dpi!r} must be a whole number from 50 to 1200",
+                                parameter="dpi")
     fit_dir = Path(fit_dir)
-    if not (fit_dir / "table.csv").is_file():
-        raise PllswayInputError("no table.csv: not the output folder of pllsway fit",
-                                source=fit_dir)
-    if cohort is None and (fit_dir / RUN_MARKER).is_file():
-        c = json.loads((fit_dir / RUN_MARKER).read_text()).get("cohort")
-        cohort = Path(c) if c and Path(c).is_dir() else None
-    figdir = fit_dir / "figures"
+    fit = read_fit(fit_dir)
+    if cohort is not None:
+        fit = fit.with_cohort(cohort)
+    figdir = fit_dir / FIGURES_DIR
     figdir.mkdir(exist_ok=True)
-    table = read_table(fit_dir / "table.csv")
-    sections, trial_frames, models = [], [], []
-    common = {f0: [] for f0 in _COMMON_HZ}
-    for sub in sorted(p for p in fit_dir.iterdir() if (p / "model.json").is_file()):
-        text, (trials, model_d) = _subject_section(sub, cohort, figdir, common)
-        sections.append(text)
-        trial_frames.append(trials)
-        models.append(model_d)
-    all_trials = pd.concat(trial_frames, ignore_index=True) if trial_frames else pd.DataFrame()
-    method = html.escape(str(models[0].get("method", "?"))) if models else "?"
+    _clear_figures(figdir)
+    figs = _Figures(figdir, dpi)
+    common: dict = {}
+    sections = [_subject_section(sf, figs, common) for sf in fit.subjects.values()]
+    cohort_figs = _cohort_figures(fit, figs, common)
     doc = [f"<!DOCTYPE html><html><head><meta charset='utf-8'><title>pllsway report</title>"
            f"<style>{_STYLE}</style></head><body>",
-           f"<h1>PLL model of sway: cohort report</h1><p>pllsway {__version__}, method "
-           f"{method}; conventions: theta = psi_cop - phi_platform - 90 deg (negative: the CoP "
-           f"lags), A_f in rad/s per platform unit; Schilling &amp; Robinson, IEEE TNSRE "
-           f"18(3), 2010.</p>",
-           "<h2>Table I</h2>", _table_i(table),
-           "<h2>Phase shifts by frequency (circular statistics)</h2>", _phase_stats(all_trials),
-           "<h2>Cohort figures</h2>", _cohort_figures(all_trials, models, figdir, common),
-           _observations(all_trials, models),
-           "<h2>Subjects</h2>", *sections, _SELF_CHECK, "</body></html>"]
-    path = Path(out) if out else fit_dir / "report.html"
+           "<h1>PLL model of sway: cohort report</h1>",
+           "<p>Conventions: theta = psi_cop - phi_platform - 90 deg (negative: the CoP lags), "
+           "A_f in rad/s per platform unit; Schilling &amp; Robinson, IEEE TNSRE 18(3), "
+           "2010. Undetermined values read 'undetermined'. Figures at full quality: "
+           "figures/ (PNG, SVG) and figures/figures.pdf.</p>",
+           "<h2>Provenance</h2>", _provenance(fit),
+           "<h2>Warnings</h2>", _cohort_warnings(fit),
+           "<h2>Table I</h2>", _table_i(read_table(fit_dir / TABLE_FILE)),
+           "<h2>Phase shifts by frequency (circular statistics)</h2>", _phase_stats(fit),
+           "<h2>Cohort figures</h2>", cohort_figs, _observations(fit),
+           f"<h2>Subjects ({len(sections)})</h2>", *sections, _SELF_CHECK, "</body></html>"]
+    atomic_write_bytes(figdir / FIGURES_PDF, figs.pdf())
+    path = Path(out) if out else fit_dir / REPORT_FILE
     atomic_write_text(path, "\n".join(doc))
     return path
+

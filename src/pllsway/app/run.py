@@ -27,12 +27,12 @@ from ..fit.pipeline import estimate_with_intervals
 from ..fit.subject import FitOptions
 from ..io.cohort_folder import read_cohort, read_subject
 from ..io.fit_files import write_subject_fit, write_table
+from ..io.fit_folder import ERRORS_FILE, check_fit_output, clear_fit_outputs
 from ..io.outputs import prepare_output_dir, write_csv, write_run_marker
 from ..study.table import table_row, table_with_summary, warning_counts
 
-__all__ = ["CohortRun", "run_cohort", "input_hashes", "default_jobs", "ERRORS_FILE"]
+__all__ = ["CohortRun", "run_cohort", "input_hashes", "default_jobs"]
 
-ERRORS_FILE = "errors.csv"
 
 
 @dataclass
@@ -206,7 +206,10 @@ def run_cohort(cohort, out, options: FitOptions, *, force=False, resume=False,
         raise PllswayInputError(f"jobs={jobs} must be >= 1", parameter="jobs")
     subjects = read_cohort(cohort)
     created = not out.exists()
-    prepare_output_dir(out, force=force or resume)
+    check_fit_output(out, cohort, force=force)
+    prepare_output_dir(out, force=True)
+    if not resume:  # a fresh fit: no subject of an earlier one is left beside the new ones
+        clear_fit_outputs(out)
     _clean_stale(out)
     started = datetime.now(timezone.utc).isoformat(timespec="seconds")
     # the marker first: an interrupted run leaves a folder that pllsway may write again

@@ -46,6 +46,7 @@ from ..io.fit_files import (
     table_text,
     write_fit_texts,
 )
+from ..io.fit_folder import ERRORS_FILE, clear_fit_outputs, foreign_entries
 from ..io.outputs import RUN_MARKER, csv_text, prepare_output_dir, write_run_marker
 from ..model.pll import PLLModel
 from ..parameters import PARAMETERS
@@ -53,12 +54,13 @@ from ..signal.sinusoids import DEFAULT_PLATFORM_BAND_HZ, extract_sinusoid
 from ..study.table import (
     SUMMARY_ROWS,
     format_table,
+    format_value,
     table_row,
     table_with_summary,
     warning_counts,
     warning_summary,
 )
-from .run import ERRORS_FILE, input_hashes
+from .run import input_hashes
 
 __all__ = ["Cohort", "SubjectFit", "CohortFit", "read_cohort", "fit_cohort", "fit_subject",
            "read_fit", "fit_options", "OPTION_NAMES"]
@@ -203,12 +205,8 @@ def fit_options(method: str = "paper", **options) -> FitOptions:
 # ---------------------------------------------------------------------------- results
 
 def _render(v, fmt="{:.4g}") -> str:
-    """A value for a summary: undetermined values read "undetermined" everywhere."""
-    if v is None or (isinstance(v, float) and v != v):
-        return "undetermined"
-    if isinstance(v, list):
-        return "[" + ", ".join(_render(x, fmt) for x in v) + "]"
-    return fmt.format(v) if isinstance(v, float) else str(v)
+    """A value for a summary (`pllsway.study.table.format_value`)."""
+    return format_value(v, fmt)
 
 
 @dataclass(frozen=True, eq=False)
@@ -388,10 +386,11 @@ class SubjectFit:
         band = tuple(self.record.get("options", {}).get("cop_band_hz", (0.25, 1.2)))
         plat = extract_sinusoid(t.platform, data.fs, band=DEFAULT_PLATFORM_BAND_HZ)
         cop = extract_sinusoid(t.cop, data.fs, band=band)
-        fig = plot_extraction(np.arange(t.cop.size) / data.fs, t.platform, t.cop, plat, cop,
-                              ax=ax)
-        fig.axes[0].set_title(f"Subject {self.subject}, trial {t.name}: extracted sinusoids")
-        return fig
+        return plot_extraction(
+            np.arange(t.cop.size) / data.fs, t.platform, t.cop, plat, cop, ax=ax,
+            platform_unit=self.record.get("platform_unit") or "mm",
+            title=f"Fig. 1: subject {self.subject}, trial {t.name} at {plat.freq:.3g} Hz: "
+                  f"extracted sinusoids")
 
     def capture_map(self, *, n_freqs: int = 41, n_amplitudes: int = 10,
                     duration_s: float = 40.0, progress=None):
@@ -417,6 +416,42 @@ class SubjectFit:
                             n_amplitudes=n_amplitudes)
         return capture_map(model, F, A, fs=float(self.record["fs_hz"]),
                            duration_s=duration_s, progress=progress)
+
+    def simulate_trials(self, *, data: SubjectData | None = None) -> list:
+        """The fitted model driven by each fitted trial's platform record, noise-free:
+        ``[(trial name, platform frequency in Hz, SimulationResult)]`` ([] without a model).
+
+        Parameters
+        ----------
+        data : SubjectData, optional
+            The subject's records (default: read again from `source`).
+        """
+        model = self.model
+        if model is None:
+            return []
+        data = data or self.read_data()
+        f_by_trial = dict(zip(self.trials["trial"].astype(str), self.trials["f_platform_hz"]))
+        return [(t.name, float(f_by_trial[str(t.name)]),
+                 model.simulate(t.platform - t.platform.mean(), data.fs))
+                for t in data.trials if str(t.name) in f_by_trial]
+
+    def plot_frequency(self, *, simulations=None, data: SubjectData | None = None, ax=None):
+        """Fig. 3: the model's smoothed frequency F(t) on each trial's platform record.
+
+        Parameters
+        ----------
+        simulations : list, optional
+            `simulate_trials` output, when already at hand.
+        """
+        from .figstyle import empty_panel, new_axes
+        from .plotting import plot_smoothed_frequency
+
+        title = f"Fig. 3: smoothed PLL frequency: subject {self.subject}"
+        if self.model is None:
+            return empty_panel(new_axes(ax)[1], title,
+                               "no model: a parameter it needs is undetermined")
+        sims = self.simulate_trials(data=data) if simulations is None else simulations
+        return plot_smoothed_frequency([(f, r) for _, f, r in sims], ax=ax, title=title)
 
 
 @dataclass(frozen=True, eq=False)
@@ -457,6 +492,17 @@ class CohortFit:
                 and self._full_table.equals(other._full_table))
 
     __hash__ = None
+
+    def with_cohort(self, cohort) -> "CohortFit":
+        """This fit with its subjects' records read from `cohort` (a cohort folder), for the
+        figures that need them (`SubjectFit.plot_extraction`)."""
+        cohort = Path(cohort)
+        if not cohort.is_dir():
+            raise PllswayInputError("not a folder", source=cohort)
+        subjects = {sid: replace(f, source=cohort / sid if (cohort / sid).is_dir() else None,
+                                 data=None)
+                    for sid, f in self.subjects.items()}
+        return replace(self, subjects=subjects, cohort=cohort)
 
     @property
     def _full_table(self):
@@ -515,7 +561,13 @@ class CohortFit:
             Output folder; refused when it holds files pllsway did not write, unless
             `force`.
         """
-        out = prepare_output_dir(Path(out), force=force)
+        out = Path(out)
+        if foreign_entries(out) and not force:
+            raise PllswayInputError(f"out={out} holds files a fit did not write; choose "
+                                    f"another folder, or pass force=True (they are left "
+                                    f"alone)", parameter="out")
+        out = prepare_output_dir(out, force=True)
+        clear_fit_outputs(out)
         for sid, f in self.subjects.items():
             write_fit_texts(out / sid, f.texts)
         write_fit_texts(out, {TABLE_FILE: self.table_text})

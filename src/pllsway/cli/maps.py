@@ -11,8 +11,8 @@ from ..errors import PllswayInputError
 from ..io.atomic import atomic_write_bytes
 from ..io.fit_files import read_model_json
 from ..io.outputs import prepare_output_dir, write_csv
-from ..model.capture import capture_map, check_claims, default_freq_range
-from .options import handle_errors, number_list, progress, use_file_backend
+from ..model.capture import capture_map, default_freq_range, paper_claims
+from .options import dpi_option, handle_errors, number_list, progress, use_file_backend
 
 __all__ = ["capture_cmd", "report_cmd"]
 
@@ -27,8 +27,9 @@ __all__ = ["capture_cmd", "report_cmd"]
                    "41 points).")
 @click.option("--amplitudes", "amps", default="0.1:2:12", show_default=True, metavar="LIST",
               help="Amplitude grid (mm, or deg for a tilt model): LO:HI:N or a comma list.")
+@dpi_option
 @handle_errors
-def capture_cmd(model_path, out, freqs, amps):
+def capture_cmd(model_path, out, freqs, amps, dpi):
     """Map where a fitted model locks (frequency x amplitude) against eq. 16."""
 
     use_file_backend()
@@ -48,21 +49,26 @@ def capture_cmd(model_path, out, freqs, amps):
               ("f_platform_hz", "A_platform", "locked", "theta_deg", "mean_freq_hz",
                "hold_in"))
     fig = plotting.plot_capture_map(cmap)
-    atomic_write_bytes(out / "capture_map.png", plotting.figure_bytes(fig, "png", dpi=120))
-    atomic_write_bytes(out / "capture_map.svg", plotting.figure_bytes(fig, "svg"))
-    for c in check_claims(cmap):
+    atomic_write_bytes(out / "capture_map.png", plotting.figure_bytes(fig, "png", dpi=dpi))
+    atomic_write_bytes(out / "capture_map.svg", plotting.figure_bytes(fig, "svg", dpi=dpi))
+    _, claims = paper_claims(model)
+    click.echo("the paper's observations A-D on this model (decided on pllsway's fixed claims "
+               "grid, as in the report):")
+    for c in claims:
         click.echo(f"claim {c['claim']}: {'pass' if c['passed'] else 'fail'} ({c['detail']})")
     click.echo(f"wrote {out}/capture_map.png, .svg, .csv")
+
 
 @click.command("report")
 @click.argument("fit_dir", type=click.Path(path_type=Path))
 @click.option("--cohort", type=click.Path(path_type=Path), default=None,
               help="The cohort folder (default: the one the fit recorded).")
+@dpi_option
 @handle_errors
-def report_cmd(fit_dir, cohort):
+def report_cmd(fit_dir, cohort, dpi):
     """Write FIT_DIR/report.html: Table I, the paper's figures, every subject."""
     use_file_backend()
     from ..app.report import build_report
 
-    path = build_report(fit_dir, cohort=cohort)
+    path = build_report(fit_dir, cohort=cohort, dpi=dpi)
     click.echo(f"wrote {path}")

@@ -30,7 +30,7 @@ FLAGS = {
     "replicates": "--replicates", "level": "--level", "ci_method": "--ci-method",
     "method": "--method", "fixed": "--fix", "bounds": "--bound", "jobs": "--jobs",
     "scheduler": "--scheduler", "fmt": "--format", "seed": "--seed",
-    "tilt_convention": "--tilt-sign",
+    "tilt_convention": "--tilt-sign", "out": "--out", "dpi": "--dpi",
 }
 
 
@@ -159,6 +159,10 @@ ar_option = click.option(
     "--ar-order", default="aic", show_default=True,
     help=f"AR noise order, or 'aic' to choose it by Akaike's criterion (up to "
          f"{DEFAULT_MAX_AR_ORDER}).")
+dpi_option = click.option("--dpi", type=click.IntRange(50, 1200), default=300,
+                          show_default=True,
+                          help="Resolution of PNG figures, dots per inch (300: print quality; "
+                               "100 is enough for a screen and a third of the time).")
 force_option = click.option("--force", is_flag=True,
                             help="Write into an output folder that holds other files.")
 resume_option = click.option("--resume", is_flag=True,

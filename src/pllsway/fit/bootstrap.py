@@ -48,7 +48,7 @@ from .data import SubjectData, TrialData, toes_up
 from .subject import CI_METHODS, SubjectEstimate, estimate_subject
 
 __all__ = ["BootstrapResult", "bootstrap_subject", "bootstrap_fit", "bootstrap_interval",
-           "interval_defect", "trial_noises"]
+           "interval_defect", "trial_noises", "interval_remarks"]
 
 
 @dataclass(frozen=True)
@@ -316,3 +316,39 @@ def bootstrap_fit(data: SubjectData, fit: SubjectEstimate, *, progress=None) -> 
         notes.append(f"{bad} of {options.replicates} bootstrap replicates left a parameter "
                      f"undetermined: its interval is wide or missing")
     return replace(fit, ci=ci, notes=notes)
+
+
+def interval_remarks(record: dict) -> dict:
+    """What a reader must know about the intervals of a fit, ``{key: reason}``.
+
+    The flags the bootstrap set (`interval_defect`: zero width, or excluding the estimate),
+    and, for the fit measures E_theta and E_a (which the bootstrap does not flag), an
+    interval that excludes its estimate: their replicates are simulated from the fitted
+    model, so the interval is the error the model's own noise gives, and an estimate above
+    it says the model misses something the data hold (a lack of fit), not that the interval
+    is wrong.
+
+    Parameters
+    ----------
+    record : dict
+        A subject's model.json contents.
+    """
+    ci = record.get("ci") or {}
+    out = {k: str(v) for k, v in (ci.get("flags") or {}).items()}
+    for p in PARAMETERS:
+        iv, est = ci.get(p.key), record.get(p.key)
+        if p.kind != "evaluation" or not isinstance(iv, dict) or not isinstance(est, (int, float)):
+            continue
+        lo, hi = iv.get("lower"), iv.get("upper")
+        if lo is None or hi is None or lo <= est <= hi:
+            continue
+        if est > hi:
+            why = ("larger than the model's own noise gives: the model misses something the "
+                   "data hold (a lack of fit), not a defect of the interval")
+        else:
+            why = ("smaller than the model's noise gives: the noise model overstates the "
+                   "subject's noise")
+        out[p.key] = (f"[{lo:.4g}, {hi:.4g}] excludes the estimate {est:.4g}: the replicates "
+                      f"are simulated from the fitted model, and the data's error is " + why)
+    return out
+

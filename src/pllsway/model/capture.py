@@ -4,8 +4,9 @@ Eq. 16 gives the hold-in range |omega - omega_q| <= A A_f / 2, where lock is pos
 capture range, where it actually happens from quiet standing, is a subset (paper, section
 III-B). The map simulates the model (noise-free, batched) at every grid point with
 u = A sin(2 pi f t) and calls a point locked when the oscillator's mean frequency over the
-second half of the record (the least-squares trend of its phase) equals f within
-`tolerance_hz`; where it locks, the steady-state
+second half of the record (the least-squares trend of its phase, averaged over each
+platform period first: `phase_drift_hz`) equals f within `tolerance_hz`; where it locks,
+the steady-state
 phase shift is measured (least squares, continuous). The paper's qualitative claims A-D are
 then checked on the map.
 """
@@ -22,7 +23,9 @@ from ..errors import PllswayInputError
 from .analytic import delay_corrected_phase_deg, hold_in_halfwidth_hz, residual_phase
 from .pll import PLLModel, simulate_batch
 
-__all__ = ["CaptureMap", "capture_map", "check_claims", "capture_grid", "default_freq_range"]
+__all__ = ["CaptureMap", "capture_map", "check_claims", "capture_grid", "default_freq_range",
+           "phase_drift_hz",
+           "paper_claims", "CLAIMS_AMPLITUDES", "CLAIMS_N_FREQS", "CLAIMS_DURATION_S"]
 
 #: Half-width of the default frequency axis around F_q, Hz (the paper's trials lie within).
 DEFAULT_SPAN_HZ = 0.6
@@ -102,6 +105,37 @@ class CaptureMap:
         return out
 
 
+def phase_drift_hz(phase_error, fs: float, f_hz) -> np.ndarray:
+    """Mean frequency offset of each row of a phase error (rad) from its platform, Hz.
+
+    The least-squares slope of the phase error after a moving average over exactly one
+    platform period (round(fs / f) samples). The average removes the 2 omega ripple and
+    every other harmonic of f first: a trend fitted to the raw phase error is biased by the
+    ripple (about c / T^2 for a window of T s), and with a ripple of 2 rad peak to peak
+    that bias reached 2.5 mHz at 40 s, more than the lock tolerance, so points that had
+    locked within 10 s were drawn as unlocked islands (tests/model/test_capture.py).
+
+    Parameters
+    ----------
+    phase_error : ndarray, shape (K, N)
+        Oscillator phase minus 2 pi f t, rad.
+    fs : float
+        Sampling rate, Hz.
+    f_hz : array_like, shape (K,)
+        Each row's platform frequency, Hz.
+    """
+    err = np.atleast_2d(np.asarray(phase_error, float))
+    n = err.shape[1]
+    csum = np.concatenate([np.zeros((err.shape[0], 1)), np.cumsum(err, axis=1)], axis=1)
+    out = np.empty(err.shape[0])
+    for k, f in enumerate(np.broadcast_to(np.asarray(f_hz, float), err.shape[:1])):
+        w = int(min(max(round(fs / f), 1), max(n // 2, 1)))
+        smooth = (csum[k, w:] - csum[k, :-w]) / w
+        tc = np.arange(smooth.size) - (smooth.size - 1) / 2
+        out[k] = (smooth @ tc) / (tc @ tc) * fs / (2 * np.pi)
+    return out
+
+
 def capture_map(model: PLLModel, freqs_hz, amplitudes, *, fs: float = 100.0,
                 duration_s: float = 60.0, tolerance_hz: float = 2e-3, block: int = 400,
                 progress=None) -> CaptureMap:
@@ -140,14 +174,9 @@ def capture_map(model: PLLModel, freqs_hz, amplitudes, *, fs: float = 100.0,
     for chunk in (progress(chunks) if progress else chunks):
         U = np.array([A[i] * np.sin(2 * np.pi * F[j] * t) for i, j in chunk])
         r = simulate_batch(model, U, fs, signals=("phase", "x_p"))
-        # frequency offset from the least-squares trend of the phase error: the 2 omega
-        # ripple (up to ~1 rad) averages out of a trend, not out of the mean of omega
-        th = t[half]
-        err = r.phase[:, half] - 2 * np.pi * np.array([F[j] for _, j in chunk])[:, None] * th
-        tc = th - th.mean()
-        slope = (err - err.mean(axis=1, keepdims=True)) @ tc / (tc @ tc)
-        mf = np.array([F[j] for _, j in chunk]) + slope / (2 * np.pi)
         f_rows = np.array([F[j] for _, j in chunk])
+        err = r.phase[:, half] - 2 * np.pi * f_rows[:, None] * t[half]
+        mf = f_rows + phase_drift_hz(err, fs, f_rows)
         ph_x = np.angle(phasor(r.x_p[:, half], fs, f_rows, demean=False))
         ph_u = np.angle(phasor(U[:, half], fs, f_rows, demean=False))
         for k, (i, j) in enumerate(chunk):
@@ -204,3 +233,32 @@ def check_claims(cmap: CaptureMap) -> list:
                           f"show |residual phase| falling with amplitude"
                           + ("" if len(theory) else "; no such frequency on the grid")})
     return out
+
+
+#: The grid and record length on which `paper_claims` decides A-D: amplitudes (mm, or deg
+#: for tilt), frequencies (`default_freq_range`) and seconds simulated.
+CLAIMS_AMPLITUDES = tuple(np.linspace(0.1, 2.0, 12))
+CLAIMS_N_FREQS = 41
+CLAIMS_DURATION_S = 60.0
+
+
+def paper_claims(model: PLLModel, *, progress=None) -> tuple:
+    """The paper's observations A-D on `model`, decided on one fixed grid.
+
+    The verdicts depend on the grid and on the simulated length (`check_claims` reads them
+    off a map), so every part of pllsway that states them (the report, ``pllsway
+    capture-map``) calls this function and states the same verdicts for the same model.
+
+    Returns
+    -------
+    cmap : CaptureMap
+        The map on `default_freq_range` (`CLAIMS_N_FREQS` points) x `CLAIMS_AMPLITUDES`,
+        `CLAIMS_DURATION_S` per point.
+    claims : list of dict
+        `check_claims` of that map.
+    """
+    F = np.linspace(*default_freq_range(model.f_q_hz), CLAIMS_N_FREQS)
+    cmap = capture_map(model, F, np.asarray(CLAIMS_AMPLITUDES), duration_s=CLAIMS_DURATION_S,
+                       progress=progress)
+    return cmap, check_claims(cmap)
+

@@ -23,7 +23,29 @@ from ..parameters import parameter, table_interval_keys, table_keys
 
 __all__ = ["TABLE_COLUMNS", "MARK_COLUMNS", "SUMMARY_ROWS", "table_row", "table_with_summary",
            "table_columns", "cohort_table", "format_table", "DESIGN_MARK", "FLAG_MARK",
-           "table_footnotes", "table_cells", "marks", "warning_counts", "warning_summary"]
+           "table_footnotes", "table_cells", "marks", "warning_counts", "warning_summary",
+           "UNDETERMINED", "format_value"]
+
+#: How an undetermined value (null in model.json, an empty cell in CSV) reads wherever
+#: pllsway shows it to a person: tables, summaries and the report.
+UNDETERMINED = "undetermined"
+
+
+def format_value(v, fmt: str = "{:.4g}") -> str:
+    """A value as text: numbers by `fmt`, None and NaN as `UNDETERMINED`, lists in brackets.
+
+    Examples
+    --------
+    >>> format_value(0.123456), format_value(None), format_value(float("nan"))
+    ('0.1235', 'undetermined', 'undetermined')
+    """
+    if v is None or (isinstance(v, float) and v != v):
+        return UNDETERMINED
+    if isinstance(v, (list, tuple)):
+        return "[" + ", ".join(format_value(x, fmt) for x in v) + "]"
+    if isinstance(v, bool) or not isinstance(v, (int, float, np.floating, np.integer)):
+        return str(v)
+    return fmt.format(v)
 
 #: Marks of a value that follows from the design, and of a flagged value.
 DESIGN_MARK, FLAG_MARK = "\u2020", "*"
@@ -137,7 +159,7 @@ def marks(key: str, design_keys, flagged_keys) -> str:
 def _cell(r, col, fmt):
     v = r.get(col)
     if v is None or not np.isfinite(v):
-        return "-"
+        return UNDETERMINED
     if r["subject"] == "n":
         return f"{int(v)}"
     cell = fmt.format(v)
@@ -154,7 +176,7 @@ def table_cells(rows) -> tuple[list, list]:
     params = [parameter(col) for col in TABLE_COLUMNS[1:]]
     head = ["subject"] + [p.header for p in params] + ["adequate"]
     body = [[str(r["subject"])] + [_cell(r, p.key, p.fmt) for p in params]
-            + [r.get("adequate") or "-" if r["subject"] not in SUMMARY_ROWS else ""]
+            + [r.get("adequate") or UNDETERMINED if r["subject"] not in SUMMARY_ROWS else ""]
             for r in rows]
     return head, body
 

@@ -1,0 +1,106 @@
+"""How pllsway's figures look and how they are written: colours, empty panels, files.
+
+Colours are Okabe & Ito's colour-blind-safe palette (Okabe M, Ito K, "Color universal design",
+2008), in a fixed role per series so that a colour means the same thing in every figure:
+CoP is blue, the platform vermillion, the model black. Phase maps use matplotlib's cyclic
+"twilight" map, which is continuous across -180/180 deg; where the model does not lock the
+map is hatched grey, a texture no phase colour has.
+
+Figure files are written reproducibly (no date, no random ids): PNG at `DEFAULT_DPI`, SVG,
+and one PDF of several figures, a page each, for supplementary material.
+"""
+
+from __future__ import annotations
+
+import io
+from pathlib import Path
+
+import matplotlib as mpl
+import matplotlib.pyplot as plt
+
+from ..io.atomic import atomic_write_bytes
+
+__all__ = ["COLORS", "SERIES_COLORS", "PHASE_CMAP", "NO_LOCK", "DEFAULT_DPI", "new_axes",
+           "empty_panel", "figure_bytes", "write_figure", "pdf_bytes", "unit_label"]
+
+#: Okabe-Ito colours by role.
+COLORS = {"cop": "#0072B2", "cop_raw": "#56B4E9", "platform": "#D55E00",
+          "platform_raw": "#E69F00", "model": "#000000", "green": "#009E73",
+          "purple": "#CC79A7", "yellow": "#F0E442"}
+
+#: Colours of series that have no role (subjects, frequencies, amplitudes), in order.
+SERIES_COLORS = ("#0072B2", "#D55E00", "#009E73", "#CC79A7", "#E69F00", "#56B4E9",
+                 "#000000", "#F0E442")
+
+#: Cyclic colour map of phase, deg (-180 and 180 get the same colour).
+PHASE_CMAP = "twilight"
+
+#: Where the model does not lock: hatched light grey (matplotlib facecolor and hatch).
+NO_LOCK = {"facecolor": "#d9d9d9", "hatch": "////", "edgecolor": "#8c8c8c"}
+
+#: Resolution of PNG files, dots per inch: 300, what journals ask of line art's raster copy.
+DEFAULT_DPI = 300
+
+
+def new_axes(ax=None, size=(6.4, 4.0)):
+    """`ax`'s figure and `ax`, or a new figure (constrained layout) with one axes."""
+    if ax is None:
+        fig, ax = plt.subplots(figsize=size, layout="constrained")
+    return ax.figure, ax
+
+
+def empty_panel(ax, title: str, reason: str):
+    """Turn `ax` into a panel that says why there is nothing to draw; returns its figure."""
+    ax.set(xticks=[], yticks=[], title=title)
+    ax.text(0.5, 0.5, reason, transform=ax.transAxes, ha="center", va="center", wrap=True,
+            fontsize=10, color="0.3")
+    ax.figure.empty_reason = reason
+    return ax.figure
+
+
+def unit_label(unit: str | None) -> str:
+    """A platform unit as it reads on an axis: "mm", "deg" or "platform unit"."""
+    return unit if unit in ("mm", "deg") else "platform unit"
+
+
+def figure_bytes(fig, fmt: str, dpi: int = DEFAULT_DPI) -> bytes:
+    """The figure as PNG, SVG or PDF bytes, the same for the same figure on every run.
+
+    Matplotlib stamps files with the date, random element ids and its version; those are
+    left out (or fixed), so figure files are reproducible like the data files.
+
+    Parameters
+    ----------
+    fig : matplotlib Figure
+    fmt : {"png", "svg", "pdf"}
+    dpi : int, optional
+        Resolution of the PNG (and of rasterised parts of SVG and PDF), dots per inch.
+    """
+    buf = io.BytesIO()
+    meta = {"png": {"Software": None}, "svg": {"Date": None},
+            "pdf": {"CreationDate": None, "Producer": None, "Creator": None}}[fmt]
+    with mpl.rc_context({"svg.hashsalt": "pllsway"}):
+        fig.savefig(buf, format=fmt, dpi=dpi, metadata=meta)
+    return buf.getvalue()
+
+
+def write_figure(fig, stem, *, dpi: int = DEFAULT_DPI, formats=("png", "svg")) -> list:
+    """Write `fig` as stem.png (at `dpi`) and stem.svg, atomically; returns the paths."""
+    paths = []
+    for fmt in formats:
+        path = Path(stem).with_suffix("." + fmt)
+        atomic_write_bytes(path, figure_bytes(fig, fmt, dpi=dpi))
+        paths.append(path)
+    return paths
+
+
+def pdf_bytes(figures) -> bytes:
+    """One PDF with a page per figure, in order, reproducible (no dates)."""
+    from matplotlib.backends.backend_pdf import PdfPages
+
+    buf = io.BytesIO()
+    with PdfPages(buf, metadata={"CreationDate": None, "Producer": None,
+                                 "Creator": None}) as pdf:
+        for fig in figures:
+            pdf.savefig(fig)
+    return buf.getvalue()
