@@ -1,5 +1,7 @@
-"""`pllsway report`: report.html escapes text from the inputs, embeds every figure, needs
-nothing from the network, and opens in a real browser."""
+"""`pllsway report`: report.html shows exactly the subjects of the fit, escapes text from
+the inputs, embeds every figure, renders undetermined values one way, states the claims as
+`pllsway capture-map` does, flags intervals, stays small, and opens in a real browser on the
+demo and on real tilting-platform subjects."""
 
 import html
 import re
@@ -8,58 +10,179 @@ import subprocess
 from pathlib import Path
 
 import pytest
+from click.testing import CliRunner
 
-from conftest import run_cli
+import pllsway
+from conftest import dataset, needs_data, run_cli
+from pllsway.cli import main
 
 CHROMIUM = shutil.which("chromium") or shutil.which("chromium-browser")
 ARTIFACTS = Path(__file__).resolve().parents[1] / "artifacts"
 FLAGS = ["--headless", "--no-sandbox", "--disable-gpu", "--disable-background-networking",
          "--disable-component-update", "--disable-sync", "--no-first-run", "--disable-quic"]
+IMG = re.compile(r'<img alt="([^"]*)" src="data:image/webp;base64,([^"]*)"')
+HOSTILE = "a<b>&c"
 
 
 @pytest.fixture(scope="module")
 def reported(demo_fit, tmp_path_factory):
-    """A copy of the demo cohort with one subject folder renamed, fitted, and its report."""
+    """The demo cohort with one subject folder renamed, fitted into a folder that held an
+    earlier fit of other subjects, and its report (at 100 dpi: the files' resolution is
+    tested in test_plotting)."""
     root = tmp_path_factory.mktemp("report")
     shutil.copytree(demo_fit / "cohort", root / "cohort")
     # a hostile folder name: text from inputs must be escaped in the report
-    (root / "cohort" / "S9").rename(root / "cohort" / "a<b>&c")
+    (root / "cohort" / "S9").rename(root / "cohort" / HOSTILE)
+    shutil.copytree(demo_fit / "cohort" / "S1", root / "earlier" / "OLD1")
+    run_cli("fit", root / "earlier", "--out", root / "fit")
+    run_cli("report", root / "fit", "--dpi", 100)
     run_cli("fit", root / "cohort", "--out", root / "fit")
-    run_cli("report", root / "fit")
+    run_cli("report", root / "fit", "--dpi", 100)
     return root
+
+
+def subject_ids(text):
+    return [html.unescape(s) for s in re.findall(r'<details id="subject-([^"]*)">', text)]
+
+
+def test_report_shows_exactly_the_subjects_of_this_fit(reported):
+    text = (reported / "fit" / "report.html").read_text()
+    fit = pllsway.read_fit(reported / "fit")
+    assert subject_ids(text) == list(fit.subjects)
+    assert len(fit.subjects) == 9 and "OLD1" not in text
+    assert not list((reported / "fit" / "figures").glob("OLD1*"))
 
 
 def test_report_is_escaped_offline_and_has_every_figure(reported):
     text = (reported / "fit" / "report.html").read_text()
     assert "a&lt;b&gt;&amp;c" in text and "<b>&c" not in text  # escaped
-    imgs = re.findall(r'<img alt="([^"]*)" src="data:image/png;base64,', text)
-    assert len(imgs) >= 5 + 2 * 9  # cohort figures and two per subject at least
-    assert sum("with the measured trials" in a for a in imgs) >= 1  # per-subject maps
+    imgs = IMG.findall(text)
+    per_subject = ("Fig. 1:", "Fig. 5:", "Fig. 6:", "with the measured trials")
+    for sid in pllsway.read_fit(reported / "fit").subjects:
+        alts = [a for a, _ in imgs if f"subject {html.escape(sid)}" in a]
+        assert all(any(p in a for a in alts) for p in per_subject), (sid, alts)
     assert "http" not in text.replace("https://", "")  # nothing to fetch: works offline
-    for name in ("fig07_phase_vs_lambda", "fig08_gain", "fig09_residual_phase",
-                 "fig10_dual_frequency", "capture_map"):
-        assert (reported / "fit" / "figures" / f"{name}.png").is_file()
-    assert html.escape("Table I") in text
+    figures = reported / "fit" / "figures"
+    for name in ("fig03_common_frequencies", "fig07_phase_vs_lambda", "fig08_gain",
+                 "fig09_residual_phase", "fig10_dual_frequency", "capture_map"):
+        assert (figures / f"{name}.png").is_file() and (figures / f"{name}.svg").is_file()
+    pngs = sorted(figures.glob("*.png"))
+    assert len(pngs) == 6 + 5 * 9  # the cohort's and five per subject (Fig. 3 as a file)
+    pdf = (figures / "figures.pdf").read_bytes()
+    assert len(re.findall(rb"/Type /Page\b", pdf)) == len(pngs)  # a page per figure
+
+
+def test_undetermined_values_read_one_way(reported):
+    text = (reported / "fit" / "report.html").read_text()
+    cells = re.findall(r"<td[^>]*>([^<]*)</td>", text)
+    assert "None" not in cells and "-" not in cells and "nan" not in cells
+    assert "undetermined" in cells  # the demo has undetermined values (S3, S5: E_a)
+
+
+def test_claims_are_the_ones_capture_map_states(reported, tmp_path):
+    text = (reported / "fit" / "report.html").read_text()
+    sid = re.search(r"observations A-D on subject (\S+)&#x27;s model|"
+                    r"observations A-D on subject (\S+)'s model", text)
+    sid = html.unescape(sid.group(1) or sid.group(2))
+    in_report = re.findall(r'<li class="(?:pass|fail)">([ABCD]): (pass|fail)', text)
+    r = CliRunner().invoke(main, ["capture-map", "--model",
+                                  str(reported / "fit" / sid / "model.json"),
+                                  "-o", str(tmp_path / "map"), "--amplitudes", "0.2:1:3",
+                                  "--dpi", "60"])
+    assert r.exit_code == 0, r.output
+    from_cli = re.findall(r"^claim ([ABCD]): (pass|fail)", r.output, re.M)
+    assert len(from_cli) == 4 and in_report[:4] == from_cli
+
+
+def test_each_subject_and_the_cohort_have_warnings_and_provenance(reported):
+    text = (reported / "fit" / "report.html").read_text()
+    sections = text.split('<details id="subject-')[1:]
+    assert all("<h4>Warnings</h4>" in s for s in sections)
+    fit = pllsway.read_fit(reported / "fit")
+    for sec, sf in zip(sections, fit.subjects.values()):
+        for w in sf.warnings:
+            assert html.escape(w) in sec
+        assert "determined by" in sec  # each parameter's provenance
+        verdict = (sf.record.get("adequacy") or {}).get("verdict") or "undetermined"
+        assert f"adequacy {verdict}" in sec
+    cohort = text.split("<h2>Warnings</h2>")[1].split("<h2>")[0]
+    assert "subject(s) have warnings" in cohort
+    assert "<th>status</th><td class='t'>finished</td>" in text
+
+
+def test_a_report_of_100_subjects_stays_under_5_mb(reported):
+    """What a subject adds (its folded section, figures included) times 100, plus what the
+    cohort part takes, is under 5 MB (the demo's subjects have 4 trials each, as the
+    paper's)."""
+    text = (reported / "fit" / "report.html").read_text()
+    sections = re.findall(r'<details id="subject-.*?</details>', text, re.S)
+    per_subject = sum(map(len, sections)) / len(sections)
+    rest = len(text) - sum(map(len, sections))
+    assert rest + 100 * per_subject < 5e6, (rest, per_subject)
+
+
+def test_interval_remarks_say_why_an_interval_excludes_its_estimate():
+    from pllsway.fit.bootstrap import interval_remarks
+
+    record = {"E_theta_deg": 12.9, "tau_d_s": 0.3,
+              "ci": {"level": 0.95, "replicates": 40,
+                     "E_theta_deg": {"lower": 0.7, "upper": 9.1},
+                     "tau_d_s": {"lower": 0.25, "upper": 0.35},
+                     "flags": {"A_f": "zero width"}}}
+    remarks = interval_remarks(record)
+    assert set(remarks) == {"E_theta_deg", "A_f"}
+    assert "excludes the estimate 12.9" in remarks["E_theta_deg"]
+    assert "lack of fit" in remarks["E_theta_deg"]
+
+
+def _dom(page: Path, profile: Path):
+    dom = subprocess.run([CHROMIUM, *FLAGS, f"--user-data-dir={profile}",
+                          "--enable-logging=stderr", "--v=0", "--virtual-time-budget=5000",
+                          "--dump-dom", page.as_uri()], capture_output=True, text=True,
+                         timeout=120)
+    assert dom.returncode == 0, dom.stderr[-2000:]
+    console = [ln for ln in dom.stderr.splitlines() if "CONSOLE" in ln or "Uncaught" in ln]
+    assert not [ln for ln in console if "rror" in ln], console
+    m = re.search(r'data-figures="([^"]+)"', dom.stdout)
+    assert m and m.group(1).endswith(" ok"), m and m.group(1)  # every image decoded
+    return dom.stdout, int(m.group(1).split()[0])
 
 
 @pytest.mark.skipif(CHROMIUM is None, reason="chromium is not installed (.ci/run installs it)")
 def test_report_opens_in_chromium(reported, tmp_path):
-    """Headless Chromium loads the report, every figure decodes, and a screenshot is kept as
-    an artefact (tests/artifacts/report.png)."""
-    page = (reported / "fit" / "report.html").as_uri()
-    profile = tmp_path / "profile"
-    dom = subprocess.run([CHROMIUM, *FLAGS, f"--user-data-dir={profile}",
-                          "--enable-logging=stderr", "--v=0", "--virtual-time-budget=5000",
-                          "--dump-dom", page], capture_output=True, text=True, timeout=120)
-    assert dom.returncode == 0, dom.stderr[-2000:]
-    m = re.search(r'data-figures="([^"]+)"', dom.stdout)
-    assert m and m.group(1).endswith(" ok"), m and m.group(1)
-    assert int(m.group(1).split()[0]) >= 9  # cohort figures and two subjects' figures at least
-    console = [ln for ln in dom.stderr.splitlines() if "CONSOLE" in ln or "Uncaught" in ln]
-    assert not [ln for ln in console if "rror" in ln], console
+    """Headless Chromium loads the report, every figure decodes, only this fit's subjects
+    are in the page, and a screenshot is kept as an artefact (tests/artifacts/report.png)."""
+    page = reported / "fit" / "report.html"
+    dom, n_images = _dom(page, tmp_path / "profile")
+    fit = pllsway.read_fit(reported / "fit")
+    assert n_images == 6 + 4 * len(fit.subjects)
+    assert subject_ids(dom) == list(fit.subjects)
     ARTIFACTS.mkdir(exist_ok=True)
     shot = ARTIFACTS / "report.png"
-    subprocess.run([CHROMIUM, *FLAGS, f"--user-data-dir={profile}",
-                    "--window-size=1200,2400", f"--screenshot={shot}", page],
+    subprocess.run([CHROMIUM, *FLAGS, f"--user-data-dir={tmp_path / 'profile'}",
+                    "--window-size=1200,2400", f"--screenshot={shot}", page.as_uri()],
                    capture_output=True, timeout=120, check=True)
     assert shot.stat().st_size > 10_000
+
+
+@needs_data
+@pytest.mark.skipif(CHROMIUM is None, reason="chromium is not installed (.ci/run installs it)")
+def test_report_of_real_tilt_subjects_opens_in_chromium(tmp_path):
+    """Two subjects of the shared tilting-platform recordings (most parameters
+    undetermined, degrees for the platform): the report opens, its figures decode, it
+    holds these two subjects only, and the figures say deg where the platform is meant."""
+    raw = dataset("mosickosci-tilt")
+    cohort = tmp_path / "cohort"
+    for s in ("s001", "s002"):
+        files = sorted(raw.glob(f"{s}-yo-*.brute"))
+        run_cli("import", *files, "--subject", f"{s}-yo", "--out", cohort, "--sep", "\\t",
+                "--skiprows", 1, "--encoding", "latin-1", "--time-col", 0,
+                "--platform-col", 1, "--cop-col", 7)
+    run_cli("fit", cohort, "--out", tmp_path / "fit", "--cop-band", 0.05, 0.6)
+    run_cli("report", tmp_path / "fit", "--dpi", 80)
+    text = (tmp_path / "fit" / "report.html").read_text()
+    assert "RuntimeWarning" not in text
+    dom, n_images = _dom(tmp_path / "fit" / "report.html", tmp_path / "profile")
+    assert subject_ids(dom) == ["s001-yo", "s002-yo"] and n_images >= 2 * 3 + 3
+    fig = pllsway.read_fit(tmp_path / "fit").subjects["s001-yo"].plot_extraction(0)
+    assert fig.axes[1].get_ylabel() == "platform (deg)"

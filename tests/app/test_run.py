@@ -158,3 +158,34 @@ def test_bootstrap_runs_are_byte_identical(demo_fit, tmp_path):
     for subject in run["bootstrap_seconds"]:
         model = json.loads((tmp_path / "a" / subject / "model.json").read_text())
         assert "seconds" not in model["ci"]
+
+
+def test_a_fresh_fit_replaces_an_earlier_one_and_force_spares_foreign_files(demo_fit,
+                                                                           tmp_path):
+    """Refitting into a folder leaves no subject of the earlier fit (the report would show
+    it beside the new ones); files a fit did not write refuse the folder, and with --force
+    they are left alone while the fit's own old outputs go."""
+    import shutil
+
+    cohort = tmp_path / "cohort"
+    for s in ("S1", "S2"):
+        shutil.copytree(demo_fit / "cohort" / s, cohort / s)
+    shutil.copytree(demo_fit / "cohort" / "S3", tmp_path / "old" / "OLD")
+    shutil.copytree(demo_fit / "cohort" / "S1", tmp_path / "old" / "S1")
+    runner = CliRunner()
+    out = tmp_path / "fit"
+    assert runner.invoke(main, ["fit", str(tmp_path / "old"), "-o", str(out)]).exit_code == 0
+    assert (out / "OLD" / "model.json").is_file()
+    assert runner.invoke(main, ["fit", str(cohort), "-o", str(out)]).exit_code == 0
+    assert sorted(p.name for p in out.iterdir() if p.is_dir()) == ["S1", "S2"]
+    (out / "notes.txt").write_text("mine")
+    (out / "S1" / "my-plot.png").write_bytes(b"png")
+    r = runner.invoke(main, ["fit", str(cohort), "-o", str(out)])
+    assert r.exit_code == 2 and "notes.txt" in r.output and "S1" in r.output
+    r = runner.invoke(main, ["fit", str(tmp_path / "old"), "-o", str(out), "--force"])
+    assert r.exit_code == 0, r.output
+    assert (out / "notes.txt").read_text() == "mine"
+    assert (out / "S1" / "my-plot.png").is_file()  # a subject folder holding a foreign file
+    assert not (out / "S2").exists()  # the earlier fit's own subject is gone
+    table = [r["subject"] for r in read_rows(out / "table.csv")]
+    assert table[:2] == ["OLD", "S1"]

@@ -90,7 +90,8 @@ def test_plots_take_the_results(memory_fit):
     assert sorted(xs) == sorted(locked["f_platform_hz"])
     assert pllsway.plotting.plot_phase_vs_frequency(s1.estimate).axes[0].lines[0] \
         .get_xdata().size == len(locked)
-    assert len(pllsway.plotting.plot_phase_vs_lambda(memory_fit).axes[0].lines) == 4
+    # data and model points, their two lines, and the A_f rule's lambda = -0.707 column
+    assert len(pllsway.plotting.plot_phase_vs_lambda(memory_fit).axes[0].lines) == 5
     with pytest.raises(TypeError, match="SubjectFit"):
         pllsway.plotting.plot_phase_vs_frequency(s1.estimate.measurements)
     fig = s1.plot_extraction("1")
@@ -100,7 +101,8 @@ def test_plots_take_the_results(memory_fit):
 def test_plot_extraction_reads_the_cohort_of_a_fit_read_back(demo_fit):
     back = pllsway.read_fit(demo_fit / "fit")
     assert back.cohort == demo_fit / "cohort"
-    assert len(back.subjects["S2"].plot_extraction(0).axes[0].lines) == 4
+    fig = back.subjects["S2"].plot_extraction(0)
+    assert sum(len(ax.lines) for ax in fig.axes[:2]) == 4  # CoP, platform, their sinusoids
 
 
 def test_simulation_result_presents_itself():

@@ -205,6 +205,14 @@ CORPUS = {
                                        ["fit", root / "cohort", "--out", root / "out",
                                         "--fix", "tau_d_s=0.2"], "--fix", root / "out"),
     "output folder holds other files": fit_case(_occupied, "out"),
+    "--out is the cohort": lambda root: (good_cohort(root) and
+                                         ["fit", root / "cohort", "--out", root / "cohort"],
+                                         "is, holds or lies in the cohort folder",
+                                         root / "cohort" / "table.csv"),
+    "--out inside the cohort": lambda root: (good_cohort(root) and
+                                             ["fit", root / "cohort", "--out",
+                                              root / "cohort" / "fit", "--force"],
+                                             "--out", root / "cohort" / "fit"),
     "model.json missing key": model_case(_remove("A_f")),
     "model.json wrong type": model_case(_set("tau_d_s", "0.2")),
     "model.json negative tau_f": model_case(_set("tau_f_s", -0.2)),
@@ -255,7 +263,7 @@ def test_corpus_is_large_enough():
     ("missing_column", ["fit", "{tmp}/c", "--out", "{tmp}/o"],
      "trial_1.csv: field 'cop_mm': missing column"),
     ("occupied", ["fit", "{cohort}", "--out", "{tmp}/busy"],
-     "output folder exists and holds other files"),
+     "busy holds files a fit did not write (notes.txt)"),
     (None, ["simulate", "--model", "{tmp}/m.json", "--platform", "{tmp}/p.csv", "--out",
             "{tmp}/s.csv"], "m.json: file not found"),
 ])

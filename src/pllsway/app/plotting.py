@@ -97,7 +97,7 @@ def platform_unit(trials) -> np.ndarray:
     if "A_platform_deg" in df.columns:
         has_deg = df["A_platform_deg"].notna().to_numpy()
         if "A_platform_mm" in df.columns:
-            has_deg &= df["A_platform_mm"].isna().to_numpy()
+            has_deg = has_deg & df["A_platform_mm"].isna().to_numpy()
         unit[has_deg] = "deg"
     return unit
 
@@ -655,6 +655,13 @@ def plot_capture_map(cmap, ax=None, trials=None, unit: str | None = None):
                 ax.plot(trials.loc[mask, "f_platform_hz"], amp[mask], "o",
                         mfc=face, mec="k", mew=1.5, ms=7, ls="none", path_effects=halo,
                         label=f"{label} ({int(mask.sum())})", zorder=3)
+    slips = int(np.sum(~cmap.locked & cmap.hold_in()))
+    if slips:  # tests/model/test_capture.py shows what these are
+        ax.text(0.01, 0.01, f"{slips} grid point(s) inside the hold-in edges do not lock: the "
+                            f"simulated loop slips cycles\n(eq. 16 neglects the 2$\\omega$ "
+                            f"ripple, which grows with A A_f)", transform=ax.transAxes,
+                fontsize=6.5, va="bottom", zorder=4,
+                bbox={"facecolor": "white", "alpha": 0.85, "lw": 0})
     lines = ax.get_lines()
     ax.legend([*lines[:1], *lines[2:], *handles],
               [ln.get_label() for ln in (*lines[:1], *lines[2:])] + [h.get_label()

@@ -19,6 +19,7 @@ import numpy as np
 
 from .._phase import circular_mean_deg, circular_std_deg
 from .._version import __version__
+from ..errors import PllswayInputError
 from ..fit.bootstrap import interval_remarks
 from ..io.atomic import atomic_write_bytes, atomic_write_text
 from ..io.fit_files import TABLE_FILE, read_table
@@ -232,10 +233,24 @@ def _warnings(lines, none="no warnings") -> str:
     return "<ul>" + "".join(f'<li class="warn">{_esc(w)}</li>' for w in lines) + "</ul>"
 
 
+def _stem(sid: str) -> str:
+    """A file-name stem for a subject's figures: its id when that is a plain name, else
+    the id with every other character replaced and a hash of it (no path can be built
+    from what a file says)."""
+    import hashlib
+    import re
+
+    try:
+        return check_subject_id(sid)
+    except PllswayInputError:
+        safe = re.sub(r"[^A-Za-z0-9_.=+@-]", "_", sid)[:60].lstrip(".") or "subject"
+        return f"{safe}-{hashlib.sha256(sid.encode('utf-8')).hexdigest()[:8]}"
+
+
 def _subject_section(sf, figs: _Figures, common: dict) -> str:
     """One subject's folded HTML; adds its model's F(t) by trial frequency to `common`."""
     rec, sid = sf.record, sf.subject
-    stem = check_subject_id(sid, source=f"{sid}/model.json")
+    stem = _stem(sid)
     verdict = (rec.get("adequacy") or {}).get("verdict") or UNDETERMINED
     n_warn = len(sf.warnings)
     head = (f"Subject {_esc(sid)}: {rec.get('n_locked', '?')} of {rec.get('n_trials', '?')} "
@@ -449,8 +464,6 @@ def build_report(fit_dir, *, cohort=None, out=None, dpi: int = DEFAULT_DPI) -> P
     Path
         The report.
     """
-    from ..errors import PllswayInputError
-
     if not isinstance(dpi, int) or not 50 <= dpi <= 1200:
         raise PllswayInputError(f"dpi={dpi!r} must be a whole number from 50 to 1200",
                                 parameter="dpi")
