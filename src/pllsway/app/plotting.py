@@ -445,6 +445,9 @@ def _scatter_with_lines(ax, x, y_data, y_model):
         slope, icpt, r2 = linear_fit(x, y)
         stats[key] = (slope, icpt, r2)
         ok = np.isfinite(x) & np.isfinite(y)
+        if not ok.any():
+            _no_model_note(ax, f"{label}: no values (its parameters are undetermined)")
+            continue
         ax.plot(x[ok], y[ok], marker, color=color, ms=6, ls="none",
                 label=f"{label} ({int(ok.sum())} locked trials)")
         if np.isfinite(slope):
