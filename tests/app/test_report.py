@@ -13,8 +13,9 @@ import pytest
 from click.testing import CliRunner
 
 import pllsway
-from conftest import dataset, needs_data, run_cli
 from pllsway.cli import main
+
+from conftest import dataset, needs_data, run_cli
 
 CHROMIUM = shutil.which("chromium") or shutil.which("chromium-browser")
 ARTIFACTS = Path(__file__).resolve().parents[1] / "artifacts"

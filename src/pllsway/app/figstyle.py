@@ -21,7 +21,7 @@ import matplotlib.pyplot as plt
 from ..io.atomic import atomic_write_bytes
 
 __all__ = ["COLORS", "SERIES_COLORS", "PHASE_CMAP", "NO_LOCK", "DEFAULT_DPI", "new_axes",
-           "empty_panel", "figure_bytes", "write_figure", "pdf_bytes", "unit_label"]
+           "empty_panel", "corner_note", "figure_bytes", "write_figure", "pdf_bytes", "unit_label"]
 
 #: Okabe-Ito colours by role.
 COLORS = {"cop": "#0072B2", "cop_raw": "#56B4E9", "platform": "#D55E00",
@@ -56,6 +56,11 @@ def empty_panel(ax, title: str, reason: str):
             fontsize=10, color="0.3")
     ax.figure.empty_reason = reason
     return ax.figure
+
+
+def corner_note(ax, text: str):
+    """A small note in the lower left corner of `ax` (what is missing from the figure)."""
+    ax.text(0.02, 0.02, text, transform=ax.transAxes, fontsize=7, color="0.3", va="bottom")
 
 
 def unit_label(unit: str | None) -> str:

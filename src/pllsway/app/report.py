@@ -338,13 +338,16 @@ def _claims_html(model: PLLModel, sid: str, trials, figs: _Figures) -> str:
 def _cohort_figures(fit, figs: _Figures, common: dict) -> str:
     from .plotting import plot_dual_frequency, plot_gain, plot_phase_vs_lambda, plot_residual_phase
 
+    method = ", ".join(sorted({sf.method for sf in fit.subjects.values()}))
+    n = len(fit.subjects)
+    caption = lambda key: f"{FIGURE_FILES[key]}: {n} subjects, method {method}"  # noqa: E731
     out = [_common_frequency_figure(common, figs)]
     out.append(figs.add(plot_phase_vs_lambda(fit), "fig07_phase_vs_lambda",
-                        FIGURE_FILES["fig07_phase_vs_lambda"]))
-    out.append(figs.add(plot_gain(fit), "fig08_gain", FIGURE_FILES["fig08_gain"]))
+                        caption("fig07_phase_vs_lambda")))
+    out.append(figs.add(plot_gain(fit), "fig08_gain", caption("fig08_gain")))
     taus = {sid: sf.record.get("tau_d_s") for sid, sf in fit.subjects.items()}
     out.append(figs.add(plot_residual_phase(fit, taus), "fig09_residual_phase",
-                        FIGURE_FILES["fig09_residual_phase"]))
+                        caption("fig09_residual_phase")))
     usable = sorted((sf for sf in fit.subjects.values() if sf.model is not None
                      and sf.model.g is not None),  # adequate models first
                     key=lambda sf: (sf.record.get("adequacy") or {}).get("verdict")

@@ -28,6 +28,7 @@ from pathlib import Path
 import numpy as np
 
 from ..errors import PllswayInputError
+from ..fit.bootstrap import interval_remarks
 from ..fit.data import SubjectData
 from ..fit.lock import LockCriterion
 from ..fit.nls import NLSOptions
@@ -328,8 +329,9 @@ class SubjectFit:
             lines.append(f"{p.key:<14}{_render(d.get(p.key)):>14}  "
                          f"{p.unit.replace('mm', unit) if p.key == 'A_f' else p.unit:<14}"
                          f"{basis.get(p.key) or '':<8}{ci}  {flag}".rstrip())
+        lines += [f"interval of {k}: {why}" for k, why in interval_remarks(d).items()]
         ad = d.get("adequacy") or {}
-        lines.append(f"adequacy: {ad.get('verdict')} ({ad.get('reason', '')})")
+        lines.append(f"adequacy: {_render(ad.get('verdict'))} ({ad.get('reason', '')})")
         lines += [f"warning: {w}" for w in self.warnings]
         return "\n".join(lines)
 

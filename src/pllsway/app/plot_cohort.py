@@ -1,0 +1,171 @@
+"""The cohort's figures: Fig. 7 (phase against lambda), Fig. 8 (gain), Fig. 9 (residual
+phase against amplitude), drawn from every subject's locked trials.
+
+The conventions every figure follows are in `pllsway.app.plotting`.
+"""
+
+from __future__ import annotations
+
+import matplotlib.pyplot as plt
+import numpy as np
+
+from ..model.analytic import delay_corrected_phase_deg
+from ..study.stats import linear_fit
+from .figstyle import COLORS, SERIES_COLORS, corner_note, empty_panel, new_axes, unit_label
+from .trial_table import (
+    frequency_groups,
+    locked_mask,
+    platform_amplitude,
+    platform_unit,
+    trials_frame,
+)
+
+__all__ = ["plot_phase_vs_lambda", "plot_gain", "plot_residual_phase", "DESIGN_LAMBDA"]
+
+#: lambda of the lowest-frequency locked trial under the paper's A_f rule (eq. 18-19 set
+#: A_f so that this trial sits at theta_M = 45 deg): -sin(45 deg).
+DESIGN_LAMBDA = -np.sin(np.pi / 4)
+
+
+def _scatter_with_lines(ax, x, y_data, y_model):
+    """Data (filled circles) and model (crosses) with their least-squares lines; returns
+    {"CoP": (slope, intercept, r2), "PLL": ...}."""
+    stats = {}
+    for y, key, label, marker, color in ((y_data, "CoP", "CoP", "o", COLORS["cop"]),
+                                         (y_model, "PLL", "PLL model", "x", COLORS["model"])):
+        slope, icpt, r2 = linear_fit(x, y)
+        stats[key] = (slope, icpt, r2)
+        ok = np.isfinite(x) & np.isfinite(y)
+        if not ok.any():
+            corner_note(ax, f"{label}: no values (its parameters are undetermined)")
+            continue
+        ax.plot(x[ok], y[ok], marker, color=color, ms=6, ls="none",
+                label=f"{label} ({int(ok.sum())} locked trials)")
+        if np.isfinite(slope):
+            xs = np.linspace(np.min(x[ok]), np.max(x[ok]), 2)
+            ax.plot(xs, slope * xs + icpt, color=color, lw=1.2,
+                    ls="-" if marker == "o" else "--",
+                    label=f"{label} least-squares line, r$^2$ = {r2:.2f}")
+    return stats
+
+
+def _by_unit(trials, ax, title, draw):
+    """One panel per platform unit of the locked trials (`draw(ax, df, unit)` fills it)."""
+    df = trials_frame(trials)
+    df = df[locked_mask(df)] if len(df) else df
+    units = sorted(set(platform_unit(df))) if len(df) else []
+    if ax is not None or len(units) <= 1:
+        fig, ax = new_axes(ax)
+        if not units:
+            return empty_panel(ax, title, "no locked trial: nothing the model describes")
+        fig.stats = draw(ax, df[platform_unit(df) == units[0]], units[0])
+        return fig
+    fig, axes = plt.subplots(1, len(units), figsize=(6.4 * len(units), 4.0),
+                             layout="constrained")
+    fig.stats = {}
+    for a, unit in zip(axes, units):
+        fig.stats[unit] = draw(a, df[platform_unit(df) == unit], unit)
+    return fig
+
+
+def plot_phase_vs_lambda(trials, ax=None):
+    """Fig. 7: phase shift of data and model against the normalised frequency lambda (eq. 29)
+    of the locked trials.
+
+    Under the paper's A_f rule (eq. 18-19) each subject's lowest-frequency locked trial sits
+    at lambda = -sin 45 deg = -0.707 by construction; such a column is marked.
+    """
+    title = "Fig. 7: phase shift against normalised frequency"
+    fig, ax = new_axes(ax)
+    df = trials_frame(trials)
+    df = df[locked_mask(df)] if len(df) else df
+    lam = df["lambda"].to_numpy(float) if len(df) else np.array([])
+    if not np.isfinite(lam).any():
+        return empty_panel(ax, title, "no locked trial with a model: lambda needs F_q and A_f")
+    fig.stats = _scatter_with_lines(ax, lam, df["theta_deg"].to_numpy(float),
+                                    df["theta_model_deg"].to_numpy(float))
+    n_design = int(np.sum(np.abs(lam - DESIGN_LAMBDA) < 1e-6))
+    if n_design >= 2:
+        ax.axvline(DESIGN_LAMBDA, color="0.5", lw=0.8, ls=":",
+                   label=f"$\\lambda$ = -0.707: {n_design} trials placed there by the A_f "
+                         f"rule (eq. 18-19)")
+    ax.set(xlabel=r"normalised frequency $\lambda$ (eq. 29, dimensionless)",
+           ylabel=r"phase shift $\theta$ (deg)", title=title)
+    ax.legend(fontsize=7, loc="best")
+    return fig
+
+
+def _draw_gain(ax, df, unit):
+    A = platform_amplitude(df)
+    f = df["f_platform_hz"].to_numpy(float)
+    stats = _scatter_with_lines(ax, f, df["B_mm"].to_numpy(float) / A,
+                                df["B_model_mm"].to_numpy(float) / A)
+    ax.set(xlabel="platform frequency (Hz)",
+           ylabel=rf"gain $\gamma = B/A$ (mm/{unit_label(unit)})",
+           title=f"Fig. 8: amplitude gain ({unit_label(unit)} platform)")
+    ax.legend(fontsize=7, loc="best")
+    return stats
+
+
+def plot_gain(trials, ax=None):
+    """Fig. 8: amplitude gain B/A of data and model against platform frequency (locked
+    trials; a panel per platform unit, since mm/mm and mm/deg do not share an axis)."""
+    return _by_unit(trials, ax, "Fig. 8: amplitude gain", _draw_gain)
+
+
+def _draw_residual(ax, df, unit, taus):
+    tau = df["subject"].map(taus).astype(float).to_numpy()
+    res = delay_corrected_phase_deg(df["theta_deg"].to_numpy(float),
+                                    df["f_platform_hz"].to_numpy(float), tau)
+    A = platform_amplitude(df)
+    groups = frequency_groups(df["f_platform_hz"])
+    ok = np.isfinite(res) & np.isfinite(A)
+    stats = {}
+    if not ok.any():
+        empty_panel(ax, "Fig. 9: residual phase", "no locked trial with a determined tau_d")
+        return stats
+    shared = [g for g in np.unique(groups[ok]) if np.sum(ok & (groups == g)) >= 2]
+    # a line needs three trials to say anything (two always fit, r^2 = 1)
+    for k, f0 in enumerate(shared):
+        sel = ok & (groups == f0)
+        color = SERIES_COLORS[k % len(SERIES_COLORS)]
+        slope, icpt, r2 = linear_fit(A[sel], res[sel])
+        stats[float(f0)] = (slope, icpt, r2)
+        ax.plot(A[sel], res[sel], "osD^v"[k % 5], color=color, ls="none",
+                label=f"{f0:g} Hz ({int(sel.sum())} trials)")
+        if np.isfinite(slope) and sel.sum() >= 3:
+            xs = np.linspace(A[sel].min(), A[sel].max(), 2)
+            ax.plot(xs, slope * xs + icpt, color=color, lw=1.0,
+                    label=f"{f0:g} Hz line, r$^2$ = {r2:.2f}")
+    lone = ok & ~np.isin(groups, shared)
+    if lone.any():
+        ax.plot(A[lone], res[lone], ".", color="0.5", ls="none",
+                label=f"frequencies with one trial ({int(lone.sum())})")
+    ax.axhline(0, color="0.7", lw=0.8)
+    ax.set(xlabel=f"platform amplitude A ({unit_label(unit)})",
+           ylabel=r"residual phase $\theta + \omega\tau_d$ (deg)",
+           title=r"Fig. 9: residual phase $\theta + \omega\tau_d$ (observations C, D)")
+    ax.legend(fontsize=7, loc="best")
+    return stats
+
+
+def plot_residual_phase(trials, tau_d_by_subject: dict | None = None, ax=None):
+    """Fig. 9: residual phase theta + omega tau_d of the locked trials against platform
+    amplitude, one series per platform frequency shared by two or more trials.
+
+    Parameters
+    ----------
+    trials : CohortFit or DataFrame
+        Every subject's trials, with a ``subject`` column.
+    tau_d_by_subject : dict, optional
+        tau_d of each subject, s (default: the CohortFit's table).
+    ax : matplotlib Axes, optional
+    """
+    if tau_d_by_subject is None:
+        table = getattr(trials, "table", None)
+        if table is None:
+            raise TypeError("tau_d_by_subject is needed unless trials is a CohortFit")
+        tau_d_by_subject = table["tau_d_s"].to_dict()
+    taus = {k: (np.nan if v is None else v) for k, v in tau_d_by_subject.items()}
+    return _by_unit(trials, ax, "Fig. 9: residual phase",
+                    lambda a, df, unit: _draw_residual(a, df, unit, taus))

@@ -1,0 +1,291 @@
+"""A subject's figures: Fig. 1 (extraction), Fig. 3 (smoothed frequency), Fig. 5 and 6
+(phase and amplitude against frequency, with eq. 15 and eq. 23), and a simulation.
+
+The conventions every figure follows are in `pllsway.app.plotting`.
+"""
+
+from __future__ import annotations
+
+import matplotlib.pyplot as plt
+import numpy as np
+
+from .._phase import wrap_deg
+from ..model.analytic import hold_in_halfwidth_hz
+from ..model.pll import amplitude_gain
+from .figstyle import COLORS, SERIES_COLORS, corner_note, empty_panel, new_axes, unit_label
+from .trial_table import (
+    locked_mask,
+    model_parameters,
+    platform_amplitude,
+    platform_unit,
+    source_label,
+    trials_frame,
+)
+
+__all__ = ["plot_simulation", "plot_smoothed_frequency", "plot_extraction",
+           "plot_phase_vs_frequency", "plot_amplitude_vs_frequency"]
+
+
+def _titled(what: str, who: str) -> str:
+    return f"{what}: {who}" if who else what
+
+
+def _finite(*values) -> bool:
+    return all(v is not None and np.all(np.isfinite(np.asarray(v, float))) for v in values)
+
+
+def plot_simulation(result, ax=None, unit: str = "mm"):
+    """A simulation (`SimulationResult`): platform and model CoP, and F(t) on a second axis.
+
+    Parameters
+    ----------
+    result : SimulationResult
+    ax : matplotlib Axes, optional
+    unit : str, optional
+        The platform's unit, "mm" or "deg".
+    """
+    fig, ax = new_axes(ax, (7.5, 3.6))
+    ax.plot(result.time, result.u, lw=0.8, color=COLORS["platform"],
+            label=f"platform u ({unit_label(unit)})")
+    ax.plot(result.time, result.cop, lw=1.0, color=COLORS["cop"], label="model CoP (mm)")
+    ax.set(xlabel="time (s)", ylabel=f"platform ({unit_label(unit)}), CoP (mm)",
+           title="PLL model simulation")
+    right = ax.twinx()
+    right.plot(result.time, result.F, lw=1.0, color=COLORS["green"], label="F(t) (Hz)")
+    right.set_ylabel("smoothed frequency F (Hz)")
+    lines = ax.get_lines() + right.get_lines()
+    ax.legend(lines, [ln.get_label() for ln in lines], fontsize=7, loc="upper right")
+    return fig
+
+
+def plot_smoothed_frequency(results, ax=None, title: str | None = None):
+    """Fig. 3: F(t) = x_F / 2 pi for simulations given as (label, SimulationResult) pairs.
+
+    Labels that are numbers are read as the platform frequency, Hz.
+    """
+    fig, ax = new_axes(ax)
+    results = list(results)
+    if not results:
+        return empty_panel(ax, title or "Smoothed PLL frequency", "no simulation to draw")
+    for k, (label, r) in enumerate(results):
+        color = SERIES_COLORS[k % len(SERIES_COLORS)]
+        if isinstance(label, (int, float)):  # a platform frequency: F(t) locks onto it
+            ax.plot(r.time, r.F, lw=1.0, color=color, label=f"platform {label:.3g} Hz")
+            ax.axhline(label, color=color, lw=0.6, ls=":")
+        else:
+            ax.plot(r.time, r.F, lw=1.0, color=color, label=str(label))
+    ax.set(xlabel="time (s)", ylabel="smoothed frequency F (Hz)",
+           title=title or "Fig. 3: smoothed PLL frequency")
+    ax.legend(fontsize=7, loc="best", ncols=2 if len(results) > 4 else 1)
+    return fig
+
+
+def _envelope(ax, t, y, color, bins: int = 200):
+    """A long record as the band between its minimum and maximum in `bins` time bins (what
+    a line of every sample would show at this size, in far fewer points)."""
+    n = (y.size // bins) * bins
+    if n < bins:
+        ax.plot(t, y, lw=0.4, color=color)
+        return
+    shape = (bins, n // bins)
+    tb = t[:n].reshape(shape).mean(axis=1)
+    ax.fill_between(tb, y[:n].reshape(shape).min(axis=1), y[:n].reshape(shape).max(axis=1),
+                    color=color, lw=0)
+
+
+def plot_extraction(time_s, platform, cop, platform_sinusoid, cop_sinusoid, *,
+                    platform_unit: str = "mm", cycles: float = 4.0, title: str | None = None,
+                    ax=None):
+    """Fig. 1: a few cycles of CoP and platform with their extracted sinusoids, and the
+    whole record below as an overview with that window marked.
+
+    Parameters
+    ----------
+    time_s : ndarray
+        Sample times, s.
+    platform, cop : ndarray
+        The records: platform (`platform_unit`) and CoP (mm).
+    platform_sinusoid, cop_sinusoid : Sinusoid
+        Their sinusoids (eq. 5-10); rho_max is in the legend.
+    platform_unit : str, optional
+        "mm" (translation) or "deg" (tilt).
+    cycles : float, optional
+        Platform cycles in the window, from the middle of the record.
+    ax : matplotlib Axes, optional
+        Draw only the window, CoP on `ax` and the platform on a second y axis.
+    """
+    t = np.asarray(time_s, float)
+    f = platform_sinusoid.freq
+    span = cycles / f if f > 0 else t[-1] - t[0]
+    t0 = max(t[0], 0.5 * (t[0] + t[-1]) - span / 2)
+    win = (t >= t0) & (t <= t0 + span)
+    unit = unit_label(platform_unit)
+    if ax is None:
+        fig, (top, mid, low) = plt.subplots(
+            3, 1, figsize=(7.0, 5.0), layout="constrained", height_ratios=(3, 3, 1.1))
+    else:
+        fig, top, mid, low = ax.figure, ax, ax.twinx(), None
+    c, p = cop - np.mean(cop), platform - np.mean(platform)
+    top.plot(t[win], c[win], lw=0.8, color=COLORS["cop_raw"], label="CoP")
+    top.plot(t[win], cop_sinusoid.waveform(len(t))[win], lw=2.0, color=COLORS["cop"],
+             label=f"CoP sinusoid, {cop_sinusoid.freq:.3g} Hz, "
+                   rf"$\rho_{{max}}$ = {cop_sinusoid.rho:.2f}")
+    mid.plot(t[win], p[win], lw=0.8, color=COLORS["platform_raw"], label="platform")
+    mid.plot(t[win], platform_sinusoid.waveform(len(t))[win], lw=2.0, ls="--",
+             color=COLORS["platform"],
+             label=f"platform sinusoid, {f:.3g} Hz, "
+                   rf"$\rho_{{max}}$ = {platform_sinusoid.rho:.2f}")
+    top.set(ylabel="CoP (mm)", title=title or f"Fig. 1: extracted sinusoids, {f:.3g} Hz")
+    mid.set(ylabel=f"platform ({unit})")
+    if low is None:
+        lines = top.get_lines() + mid.get_lines()
+        top.legend(lines, [ln.get_label() for ln in lines], fontsize=7, loc="upper right")
+        top.set_xlabel("time (s)")
+        return fig
+    for a in (top, mid):
+        a.legend(fontsize=7, loc="upper right", ncols=2)
+    mid.set_xlabel("time (s)")
+    _envelope(low, t, c, COLORS["cop_raw"])
+    low.axvspan(t[win][0], t[win][-1], color=COLORS["yellow"], alpha=0.6, lw=0)
+    low.set(xlim=(t[0], t[-1]), yticks=[], xlabel="time (s)")
+    low.set_title(f"whole record, CoP ({t[-1] - t[0]:.0f} s; shaded: the window above)",
+                  fontsize=8)
+    return fig
+
+
+def _measured(ax, df, col, label):
+    """Measured values: filled markers where locked, hollow where not, counted."""
+    locked = locked_mask(df)
+    f = df["f_platform_hz"].to_numpy(float)
+    y = df[col].to_numpy(float)
+    for mask, face, what in ((locked, COLORS["cop"], "locked"), (~locked, "none", "not locked")):
+        ok = mask & np.isfinite(y)
+        if ok.any():
+            ax.plot(f[ok], y[ok], "o", ms=7, mfc=face, mec=COLORS["cop"], ls="none",
+                    label=f"{label}, {what} ({int(ok.sum())} of {len(df)})")
+    return locked
+
+
+def _model_at_trials(ax, df, col):
+    y = df[col].to_numpy(float) if col in df.columns else np.full(len(df), np.nan)
+    ok = np.isfinite(y)
+    if ok.any():
+        ax.plot(df["f_platform_hz"].to_numpy(float)[ok], y[ok], "x", ms=7, mew=1.5,
+                color=COLORS["model"], ls="none", label="model, simulated at each trial")
+
+
+def _curve_grid(df):
+    f = df["f_platform_hz"].to_numpy(float)
+    lo, hi = np.nanmin(f), np.nanmax(f)
+    pad = max(0.1 * (hi - lo), 0.05)
+    return np.linspace(max(lo - pad, 1e-3), hi + pad, 400)
+
+
+def _amplitude_levels(df):
+    """The distinct trial amplitudes (to 2 significant digits) and their unit."""
+    a = platform_amplitude(df)
+    levels = sorted({float(f"{v:.2g}") for v in a[np.isfinite(a)]})
+    return levels, unit_label(platform_unit(df)[0]) if len(df) else "mm"
+
+
+def _hold_in_split(ax, f, y, inside, color, label):
+    """y(f) as a line, solid inside eq. 16's hold-in range and dashed outside it; True
+    when some of it is outside."""
+    solid = np.where(inside, y, np.nan)
+    dashed = np.where(~inside, y, np.nan)
+    for i in np.flatnonzero(np.diff(inside.astype(int)) != 0):  # join the parts at the edges
+        dashed[i:i + 2] = y[i:i + 2]
+    ax.plot(f, solid, "-", lw=1.6, color=color, label=label)
+    if np.isfinite(dashed).any():
+        ax.plot(f, dashed, "--", lw=1.0, color=color)
+        return True
+    return False
+
+
+def _outside_legend(ax, any_outside: bool):
+    if any_outside:
+        ax.plot([], [], "--", color="0.4", lw=1.0,
+                label="dashed: outside the hold-in range (eq. 16), no lock predicted")
+
+
+def _phase_curves(ax, df, d):
+    """Eq. 15 with the delay at each trial amplitude; False when the model lacks a part."""
+    if not _finite(d.get("tau_d_s"), d.get("f_q_hz"), d.get("A_f")):
+        return False
+    f = _curve_grid(df)
+    levels, unit = _amplitude_levels(df)
+    outside = False
+    for k, A in enumerate(levels):
+        half = hold_in_halfwidth_hz(A, d["A_f"])
+        inside = np.abs(f - d["f_q_hz"]) <= half
+        # outside the hold-in range eq. 15 has no solution: the dashed line is the edge
+        # value, asin(+-1), continued (where the model predicts no lock)
+        lam = np.clip(2 * (f - d["f_q_hz"]) / (2 * half), -1, 1)
+        th = np.degrees(-np.arcsin(lam) - 2 * np.pi * f * d["tau_d_s"])
+        th = wrap_deg(th)
+        th[1:][np.abs(np.diff(th)) > 180] = np.nan  # no line across the wrap
+        color = COLORS["model"] if len(levels) == 1 else SERIES_COLORS[(k + 1) % 8]
+        outside |= _hold_in_split(ax, f, th, inside, color, f"eq. 15 at A = {A:g} {unit}")
+    _outside_legend(ax, outside)
+    return True
+
+
+def plot_phase_vs_frequency(trials, ax=None, *, model=None):
+    """Fig. 5: measured phase shift against platform frequency, with the model.
+
+    Parameters
+    ----------
+    trials : SubjectFit or DataFrame
+        One subject's trials.csv.
+    ax : matplotlib Axes, optional
+    model : PLLModel or dict, optional
+        The fitted model (default: the fit's own). Its eq. 15 (with the delay) is drawn at
+        each trial amplitude, dashed outside the hold-in range of eq. 16.
+    """
+    fig, ax = new_axes(ax)
+    df = trials_frame(trials).sort_values("f_platform_hz")
+    title = _titled("Fig. 5: phase shift", source_label(trials))
+    if not len(df):
+        return empty_panel(ax, title, "no trials")
+    _measured(ax, df, "theta_deg", "CoP")
+    _model_at_trials(ax, df, "theta_model_deg")
+    if not _phase_curves(ax, df, model_parameters(trials, model)):
+        corner_note(ax, "no eq. 15 curve: tau_d, F_q or A_f undetermined")
+    ax.set(xlabel="platform frequency (Hz)", ylabel=r"phase shift $\theta$ (deg)",
+           title=title)
+    ax.legend(fontsize=7, loc="best")
+    return fig
+
+
+def _amplitude_curves(ax, df, d):
+    if not _finite(d.get("f_q_hz"), d.get("A_f"), d.get("A_q_mm")) or d.get("g") is None \
+            or not _finite(d["g"]):
+        return False
+    f = _curve_grid(df)
+    levels, unit = _amplitude_levels(df)
+    outside = False
+    for k, A in enumerate(levels):
+        inside = np.abs(f - d["f_q_hz"]) <= hold_in_halfwidth_hz(A, d["A_f"])
+        B = amplitude_gain(d["A_q_mm"], tuple(d["g"]), A, 2 * np.pi * (f - d["f_q_hz"]))
+        color = COLORS["model"] if len(levels) == 1 else SERIES_COLORS[(k + 1) % 8]
+        outside |= _hold_in_split(ax, f, B, inside, color, f"eq. 23 at A = {A:g} {unit}")
+    _outside_legend(ax, outside)
+    return True
+
+
+def plot_amplitude_vs_frequency(trials, ax=None, *, model=None):
+    """Fig. 6: measured CoP amplitude against platform frequency, with the model's eq. 23
+    at each trial amplitude (dashed outside the hold-in range). Parameters as
+    `plot_phase_vs_frequency`."""
+    fig, ax = new_axes(ax)
+    df = trials_frame(trials).sort_values("f_platform_hz")
+    title = _titled("Fig. 6: CoP amplitude", source_label(trials))
+    if not len(df):
+        return empty_panel(ax, title, "no trials")
+    _measured(ax, df, "B_mm", "CoP")
+    _model_at_trials(ax, df, "B_model_mm")
+    if not _amplitude_curves(ax, df, model_parameters(trials, model)):
+        corner_note(ax, "no eq. 23 curve: A_q, g, F_q or A_f undetermined")
+    ax.set(xlabel="platform frequency (Hz)", ylabel="CoP amplitude B (mm)", title=title)
+    ax.legend(fontsize=7, loc="best")
+    return fig
