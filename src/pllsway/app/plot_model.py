@@ -46,7 +46,8 @@ def plot_dual_frequency(response, ax=None, unit: str = "mm"):
     return fig
 
 
-def plot_capture_map(cmap, ax=None, trials=None, unit: str | None = None):
+def plot_capture_map(cmap, ax=None, trials=None, unit: str | None = None,
+                     who: str | None = None):
     """Capture-range map: steady phase where the model locks, eq. 16's hold-in edges.
 
     Parameters
@@ -60,6 +61,8 @@ def plot_capture_map(cmap, ax=None, trials=None, unit: str | None = None):
         lock region can be compared with what was measured.
     unit : str, optional
         The platform's unit (default: the trials', else mm).
+    who : str, optional
+        Whose model, for the title ("subject S1, method paper").
     """
     fig, ax = new_axes(ax, (7.0, 4.2))
     F, A = cmap.freqs_hz, cmap.amplitudes
@@ -79,7 +82,8 @@ def plot_capture_map(cmap, ax=None, trials=None, unit: str | None = None):
     handles = [Patch(label="no lock (simulated)", **NO_LOCK)]
     ax.set(xlim=(F.min(), F.max()), ylim=(A.min(), A.max()), xlabel="platform frequency (Hz)",
            ylabel=f"platform amplitude A ({unit_label(unit)})",
-           title=f"Where the model locks (F_q = {cmap.f_q_hz:.3g} Hz)")
+           title=f"{who + ': w' if who else 'W'}here the model locks "
+                 f"(F_q = {cmap.f_q_hz:.3g} Hz)")
     if trials is not None and len(trials):
         amp = platform_amplitude(trials)
         locked = locked_mask(trials)
@@ -91,12 +95,12 @@ def plot_capture_map(cmap, ax=None, trials=None, unit: str | None = None):
                         mfc=face, mec="k", mew=1.5, ms=7, ls="none", path_effects=halo,
                         label=f"{label} ({int(mask.sum())})", zorder=3)
     slips = int(np.sum(~cmap.locked & cmap.hold_in()))
-    if slips:  # tests/model/test_capture.py shows what these are
-        ax.text(0.01, 0.01, f"{slips} grid point(s) inside the hold-in edges do not lock: the "
-                            f"simulated loop slips cycles\n(eq. 16 neglects the 2$\\omega$ "
-                            f"ripple, which grows with A A_f)", transform=ax.transAxes,
-                fontsize=6.5, va="bottom", zorder=4,
-                bbox={"facecolor": "white", "alpha": 0.85, "lw": 0})
+    if slips:  # below the axes, where it hides nothing (tests/model/test_capture.py)
+        ax.annotate(f"{slips} grid point(s) inside the hold-in edges do not lock: the simulated\n"
+                    f"loop slips cycles (eq. 16 neglects the 2$\\omega$ ripple)",
+                    xy=(0.5, 0), xycoords="axes fraction", xytext=(0, -36),
+                    textcoords="offset points", ha="center", va="top", fontsize=7,
+                    color="0.3", annotation_clip=False)
     lines = ax.get_lines()
     ax.legend([*lines[:1], *lines[2:], *handles],
               [ln.get_label() for ln in (*lines[:1], *lines[2:])] + [h.get_label()

@@ -282,7 +282,8 @@ def _subject_section(sf, figs: _Figures, common: dict) -> str:
     if sf.model is not None:
         from .plotting import plot_capture_map
 
-        out.append(add(plot_capture_map(sf.capture_map(), trials=sf.trials),
+        out.append(add(plot_capture_map(sf.capture_map(), trials=sf.trials,
+                                        who=f"subject {sid}, method {sf.method}"),
                             f"{stem}_capture_map",
                             f"Capture map of subject {sid}'s model, with the measured trials"))
     if data is None:
@@ -326,7 +327,7 @@ def _claims_html(model: PLLModel, sid: str, trials, figs: _Figures) -> str:
     from .plotting import plot_capture_map
 
     cmap, claims = paper_claims(model)
-    out = [figs.add(plot_capture_map(cmap, trials=trials), "capture_map",
+    out = [figs.add(plot_capture_map(cmap, trials=trials, who=f"subject {sid}"), "capture_map",
                     f"Capture map: subject {sid} (the grid the claims are decided on)")]
     out.append(f"<h3>The paper's observations A-D on subject {_esc(sid)}'s model</h3><ul>"
                + "".join(f'<li class="{"pass" if c["passed"] else "fail"}">{c["claim"]}: '
