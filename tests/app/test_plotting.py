@@ -202,6 +202,7 @@ def test_fig9_takes_its_frequencies_from_the_data():
     ref = stats.linregress(df.loc[sel, "A_platform_mm"], res[sel])
     assert fig.stats[0.2][0] == pytest.approx(ref.slope, rel=1e-9)
     assert fig.axes[0].get_xlabel() == "platform amplitude A (mm)"
+    no_nan_text(fig)
 
 
 def test_fig1_shows_a_window_of_a_few_cycles_and_the_whole_record():
@@ -219,6 +220,8 @@ def test_fig1_shows_a_window_of_a_few_cycles_and_the_whole_record():
     assert any(r"$\rho_{max}$ = 1.00" in lb and "0.5 Hz" in lb for lb in labels)
     colours = {ln.get_color() for ln in cop_ax.lines + plat_ax.lines}
     assert len(colours) == 4  # raw and sinusoid of each signal, all distinct
+    assert [len(cop_ax.lines), len(plat_ax.lines)] == [2, 2]
+    no_nan_text(fig)
 
 
 def test_fig3_names_trials_by_frequency_and_fig10_states_its_stimulus():
@@ -231,6 +234,9 @@ def test_fig3_names_trials_by_frequency_and_fig10_states_its_stimulus():
     resp = dual_frequency_response(MODEL, duration_s=100)
     ax = pllsway.plotting.plot_dual_frequency(resp).axes[0]
     assert f"A = {resp.amplitude:g} mm each" in ax.get_title()
+    assert ax.get_xlabel() == "frequency (Hz)" and ax.get_ylabel().endswith("(mm$^2$/Hz)")
+    no_nan_text(ax.figure)
+    no_nan_text(fig)
     lo, hi = ax.get_ylim()
     assert lo >= hi * 1e-6  # the log axis shows what matters, not 1e-8 of the peak
     assert len(curves(ax)) == 3
@@ -253,6 +259,8 @@ def test_capture_map_shows_units_trials_and_a_distinct_no_lock():
     labels = [t.get_text() for t in ax.get_legend().get_texts()]
     assert "no lock (simulated)" in labels and "trial, not locked (1)" in labels
     assert fig.axes[1].get_ylabel().endswith("(deg)")  # the colour bar
+    assert ax.get_xlabel() == "platform frequency (Hz)"
+    no_nan_text(fig)
 
 
 def test_figure_files_are_300_dpi_reproducible_and_one_pdf():
