@@ -14,6 +14,7 @@ import base64
 import html
 import io
 from pathlib import Path
+from types import SimpleNamespace
 
 import numpy as np
 
@@ -273,7 +274,8 @@ def _subject_section(sf, figs: _Figures, common: dict) -> str:
                         f"Fig. 6: subject {sid}"))
     if data is not None and sf.model is not None:
         sims = sf.simulate_trials(data=data)
-        common[sid] = [(f, r) for _, f, r in sims]
+        # keep only F(t) for the cohort's Fig. 3: a whole simulation is ~1 MB
+        common[sid] = [(f, SimpleNamespace(time=r.time, F=r.F)) for _, f, r in sims]
         # written to figures/ and the PDF, not embedded: the cohort Fig. 3 shows the
         # subjects at their shared frequencies, and the report stays small
         figs.write_only(sf.plot_frequency(simulations=sims), f"{stem}_fig03_frequency")
