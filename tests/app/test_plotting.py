@@ -141,7 +141,7 @@ def test_empty_cases_draw_a_panel_that_says_why_and_warn_nothing():
         assert why in " ".join(texts(fig)), texts(fig)
         assert not fig.axes[0].lines  # a panel with a reason, not empty axes
     # unlocked trials are still drawn (hollow), and the missing model is said
-    assert "tau_d, F_q or A_f undetermined" in " ".join(texts(f5))
+    assert "no eq. 15 curve: tau_d_s, f_q_hz, A_f not all determined" in " ".join(texts(f5))
     legend = [t.get_text() for t in f5.axes[0].get_legend().get_texts()]
     assert not any("eq. 15" in t for t in legend)  # no legend entry without a curve
     for fig in (f5, f7, f8, f9):

@@ -208,26 +208,56 @@ def _outside_legend(ax, any_outside: bool):
                 label="dashed: outside the hold-in range (eq. 16), no lock predicted")
 
 
-def _phase_curves(ax, df, d):
-    """Eq. 15 with the delay at each trial amplitude; False when the model lacks a part."""
-    if not _finite(d.get("tau_d_s"), d.get("f_q_hz"), d.get("A_f")):
-        return False
+def _model_curves(ax, df, d, y_of, equation: str):
+    """`y_of(f, A)` of the model at each trial amplitude A, solid inside the hold-in range
+    of eq. 16 and dashed outside it."""
     f = _curve_grid(df)
     levels, unit = _amplitude_levels(df)
     outside = False
     for k, A in enumerate(levels):
-        half = hold_in_halfwidth_hz(A, d["A_f"])
-        inside = np.abs(f - d["f_q_hz"]) <= half
-        # outside the hold-in range eq. 15 has no solution: the dashed line is the edge
-        # value, asin(+-1), continued (where the model predicts no lock)
-        lam = np.clip(2 * (f - d["f_q_hz"]) / (2 * half), -1, 1)
-        th = np.degrees(-np.arcsin(lam) - 2 * np.pi * f * d["tau_d_s"])
-        th = wrap_deg(th)
-        th[1:][np.abs(np.diff(th)) > 180] = np.nan  # no line across the wrap
+        inside = np.abs(f - d["f_q_hz"]) <= hold_in_halfwidth_hz(A, d["A_f"])
         color = COLORS["model"] if len(levels) == 1 else SERIES_COLORS[(k + 1) % 8]
-        outside |= _hold_in_split(ax, f, th, inside, color, f"eq. 15 at A = {A:g} {unit}")
+        outside |= _hold_in_split(ax, f, y_of(f, A), inside, color,
+                                  f"{equation} at A = {A:g} {unit}")
     _outside_legend(ax, outside)
-    return True
+
+
+def _eq15_deg(d):
+    """theta(f, A) of eq. 15 with the delay, deg; outside the hold-in range eq. 15 has no
+    solution, and the edge value asin(+-1) is continued (drawn dashed: no lock there)."""
+    def theta(f, A):
+        lam = np.clip((f - d["f_q_hz"]) / hold_in_halfwidth_hz(A, d["A_f"]), -1, 1)
+        th = wrap_deg(np.degrees(-np.arcsin(lam) - 2 * np.pi * f * d["tau_d_s"]))
+        th[1:][np.abs(np.diff(th)) > 180] = np.nan  # no line across the wrap
+        return th
+    return theta
+
+
+def _eq23_mm(d):
+    """B(f, A) of eq. 23, mm."""
+    return lambda f, A: amplitude_gain(d["A_q_mm"], tuple(d["g"]), A,
+                                       2 * np.pi * (f - d["f_q_hz"]))
+
+
+def _data_and_model(trials, model, ax, *, title, data_col, model_col, ylabel, equation,
+                    needs, y_of):
+    """Fig. 5 or 6: one subject's measured values, the model at each trial and the model's
+    closed form `y_of` at each trial amplitude (when every key in `needs` is known)."""
+    fig, ax = new_axes(ax)
+    df = trials_frame(trials).sort_values("f_platform_hz")
+    title = _titled(title, source_label(trials))
+    if not len(df):
+        return empty_panel(ax, title, "no trials")
+    _measured(ax, df, data_col, "CoP")
+    _model_at_trials(ax, df, model_col)
+    d = model_parameters(trials, model)
+    if all(_finite(d.get(k)) for k in needs):
+        _model_curves(ax, df, d, y_of(d), equation)
+    else:
+        corner_note(ax, f"no {equation} curve: {', '.join(needs)} not all determined")
+    ax.set(xlabel="platform frequency (Hz)", ylabel=ylabel, title=title)
+    ax.legend(fontsize=7, loc="best")
+    return fig
 
 
 def plot_phase_vs_frequency(trials, ax=None, *, model=None):
@@ -242,50 +272,17 @@ def plot_phase_vs_frequency(trials, ax=None, *, model=None):
         The fitted model (default: the fit's own). Its eq. 15 (with the delay) is drawn at
         each trial amplitude, dashed outside the hold-in range of eq. 16.
     """
-    fig, ax = new_axes(ax)
-    df = trials_frame(trials).sort_values("f_platform_hz")
-    title = _titled("Fig. 5: phase shift", source_label(trials))
-    if not len(df):
-        return empty_panel(ax, title, "no trials")
-    _measured(ax, df, "theta_deg", "CoP")
-    _model_at_trials(ax, df, "theta_model_deg")
-    if not _phase_curves(ax, df, model_parameters(trials, model)):
-        corner_note(ax, "no eq. 15 curve: tau_d, F_q or A_f undetermined")
-    ax.set(xlabel="platform frequency (Hz)", ylabel=r"phase shift $\theta$ (deg)",
-           title=title)
-    ax.legend(fontsize=7, loc="best")
-    return fig
-
-
-def _amplitude_curves(ax, df, d):
-    if not _finite(d.get("f_q_hz"), d.get("A_f"), d.get("A_q_mm")) or d.get("g") is None \
-            or not _finite(d["g"]):
-        return False
-    f = _curve_grid(df)
-    levels, unit = _amplitude_levels(df)
-    outside = False
-    for k, A in enumerate(levels):
-        inside = np.abs(f - d["f_q_hz"]) <= hold_in_halfwidth_hz(A, d["A_f"])
-        B = amplitude_gain(d["A_q_mm"], tuple(d["g"]), A, 2 * np.pi * (f - d["f_q_hz"]))
-        color = COLORS["model"] if len(levels) == 1 else SERIES_COLORS[(k + 1) % 8]
-        outside |= _hold_in_split(ax, f, B, inside, color, f"eq. 23 at A = {A:g} {unit}")
-    _outside_legend(ax, outside)
-    return True
+    return _data_and_model(trials, model, ax, title="Fig. 5: phase shift",
+                           data_col="theta_deg", model_col="theta_model_deg",
+                           ylabel=r"phase shift $\theta$ (deg)", equation="eq. 15",
+                           needs=("tau_d_s", "f_q_hz", "A_f"), y_of=_eq15_deg)
 
 
 def plot_amplitude_vs_frequency(trials, ax=None, *, model=None):
     """Fig. 6: measured CoP amplitude against platform frequency, with the model's eq. 23
     at each trial amplitude (dashed outside the hold-in range). Parameters as
     `plot_phase_vs_frequency`."""
-    fig, ax = new_axes(ax)
-    df = trials_frame(trials).sort_values("f_platform_hz")
-    title = _titled("Fig. 6: CoP amplitude", source_label(trials))
-    if not len(df):
-        return empty_panel(ax, title, "no trials")
-    _measured(ax, df, "B_mm", "CoP")
-    _model_at_trials(ax, df, "B_model_mm")
-    if not _amplitude_curves(ax, df, model_parameters(trials, model)):
-        corner_note(ax, "no eq. 23 curve: A_q, g, F_q or A_f undetermined")
-    ax.set(xlabel="platform frequency (Hz)", ylabel="CoP amplitude B (mm)", title=title)
-    ax.legend(fontsize=7, loc="best")
-    return fig
+    return _data_and_model(trials, model, ax, title="Fig. 6: CoP amplitude",
+                           data_col="B_mm", model_col="B_model_mm",
+                           ylabel="CoP amplitude B (mm)", equation="eq. 23",
+                           needs=("A_q_mm", "g", "f_q_hz", "A_f"), y_of=_eq23_mm)
