@@ -187,3 +187,38 @@ def test_report_of_real_tilt_subjects_opens_in_chromium(tmp_path):
     assert subject_ids(dom) == ["s001-yo", "s002-yo"] and n_images >= 2 * 3 + 3
     fig = pllsway.read_fit(tmp_path / "fit").subjects["s001-yo"].plot_extraction(0)
     assert fig.axes[1].get_ylabel() == "platform (deg)"
+
+
+def test_report_never_writes_through_a_link_and_rereads_records_as_the_fit_did(demo_fit,
+                                                                               tmp_path):
+    """figures/ as a link to someone's folder is refused (nothing there is deleted); a fit
+    made with --max-gap reads its records again the same way for Fig. 1; text from
+    model.json is escaped, numbers included."""
+    cohort = tmp_path / "cohort"
+    shutil.copytree(demo_fit / "cohort" / "S1", cohort / "S1")
+    trial = cohort / "S1" / "trial_1.csv"
+    lines = trial.read_text().splitlines()
+    cells = lines[100].split(",")
+    lines[100] = ",".join([cells[0], ""] + cells[2:])  # one empty sample
+    trial.write_text("\n".join(lines) + "\n")
+    run_cli("fit", cohort, "-o", tmp_path / "fit", "--max-gap", 0.5)
+    record = tmp_path / "fit" / "S1" / "model.json"
+    record.write_text(record.read_text().replace('"n_locked": 4', '"n_locked": "<i>4</i>"'))
+    theirs = tmp_path / "theirs"
+    theirs.mkdir()
+    (theirs / "thesis_fig.png").write_bytes(b"mine")
+    (tmp_path / "fit" / "figures").symlink_to(theirs)
+    r = CliRunner().invoke(main, ["report", str(tmp_path / "fit"), "--dpi", "60"])
+    assert r.exit_code == 2 and "is a link" in r.output
+    assert (theirs / "thesis_fig.png").read_bytes() == b"mine"
+    (tmp_path / "fit" / "figures").unlink()
+    run_cli("report", tmp_path / "fit", "--dpi", 60)
+    assert (tmp_path / "fit" / "figures" / "S1_fig01_extraction.png").is_file()
+    text = (tmp_path / "fit" / "report.html").read_text()
+    assert "<i>4</i>" not in text and "&lt;i&gt;4&lt;/i&gt;" in text
+
+
+def test_a_subject_may_not_take_the_name_of_the_fit_s_own_files(demo_fit, tmp_path):
+    shutil.copytree(demo_fit / "cohort" / "S1", tmp_path / "cohort" / "figures")
+    r = CliRunner().invoke(main, ["fit", str(tmp_path / "cohort"), "-o", str(tmp_path / "o")])
+    assert r.exit_code == 2 and "figures" in r.output and not (tmp_path / "o").exists()

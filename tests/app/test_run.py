@@ -189,3 +189,13 @@ def test_a_fresh_fit_replaces_an_earlier_one_and_force_spares_foreign_files(demo
     assert not (out / "S2").exists()  # the earlier fit's own subject is gone
     table = [r["subject"] for r in read_rows(out / "table.csv")]
     assert table[:2] == ["OLD", "S1"]
+    # a folder pllsway never wrote (no run marker): --force writes there and deletes nothing
+    theirs = tmp_path / "theirs"
+    (theirs / "figures").mkdir(parents=True)
+    (theirs / "figures" / "plot.png").write_bytes(b"png")
+    (theirs / "table.csv").write_text("mine")
+    (theirs / "mine").mkdir()
+    (theirs / "mine" / "model.json").write_text("{}")
+    r = runner.invoke(main, ["fit", str(cohort), "-o", str(theirs), "--force"])
+    assert r.exit_code == 0, r.output
+    assert (theirs / "figures" / "plot.png").is_file() and (theirs / "mine").is_dir()

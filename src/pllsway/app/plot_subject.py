@@ -244,10 +244,11 @@ def _data_and_model(trials, model, ax, *, title, data_col, model_col, ylabel, eq
     """Fig. 5 or 6: one subject's measured values, the model at each trial and the model's
     closed form `y_of` at each trial amplitude (when every key in `needs` is known)."""
     fig, ax = new_axes(ax)
-    df = trials_frame(trials).sort_values("f_platform_hz")
+    df = trials_frame(trials)
     title = _titled(title, source_label(trials))
     if not len(df):
         return empty_panel(ax, title, "no trials")
+    df = df.sort_values("f_platform_hz")
     _measured(ax, df, data_col, "CoP")
     _model_at_trials(ax, df, model_col)
     d = model_parameters(trials, model)

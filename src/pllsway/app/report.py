@@ -13,6 +13,7 @@ from __future__ import annotations
 import base64
 import html
 import io
+import re
 from pathlib import Path
 from types import SimpleNamespace
 
@@ -24,7 +25,7 @@ from ..errors import PllswayInputError
 from ..fit.bootstrap import interval_remarks
 from ..io.atomic import atomic_write_bytes, atomic_write_text
 from ..io.fit_files import TABLE_FILE, read_table
-from ..io.fit_folder import FIGURES_DIR, FIGURES_PDF, REPORT_FILE
+from ..io.fit_folder import FIGURES_DIR, FIGURES_PDF, REPORT_FILE, figures_folder
 from ..io.outputs import check_subject_id
 from ..model.capture import paper_claims
 from ..model.dual import dual_frequency_response
@@ -222,8 +223,10 @@ def _intervals(record: dict) -> str:
             rows.append({"quantity": k, "estimate": record.get(k, ""), "lower": v["lower"],
                          "upper": v["upper"], "remark": remarks.get(k, "")})
     flagged = sum(bool(r["remark"]) for r in rows)
-    return (f"<p>{ci['level']:.0%} bootstrap intervals ({ci['replicates']} replicates, "
-            f"{_esc(ci.get('method', 'percentile'))}){'; ' if flagged else ''}"
+    level = ci.get("level")
+    level = f"{level:.0%}" if isinstance(level, (int, float)) else "?"
+    return (f"<p>{_esc(level)} bootstrap intervals ({_esc(ci.get('replicates', '?'))} "
+            f"replicates, {_esc(ci.get('method', 'percentile'))}){'; ' if flagged else ''}"
             f"{'<span class=warn>' + str(flagged) + ' flagged</span>' if flagged else ''}:"
             f"</p>" + _table(rows, ("quantity", "estimate", "lower", "upper", "remark")))
 
@@ -239,7 +242,6 @@ def _stem(sid: str) -> str:
     the id with every other character replaced and a hash of it (no path can be built
     from what a file says)."""
     import hashlib
-    import re
 
     try:
         return check_subject_id(sid)
@@ -254,8 +256,9 @@ def _subject_section(sf, figs: _Figures, common: dict) -> str:
     stem = _stem(sid)
     verdict = (rec.get("adequacy") or {}).get("verdict") or UNDETERMINED
     n_warn = len(sf.warnings)
-    head = (f"Subject {_esc(sid)}: {rec.get('n_locked', '?')} of {rec.get('n_trials', '?')} "
-            f"trials locked; adequacy {_esc(verdict)}; {n_warn} warning(s)")
+    head = (f"Subject {_esc(sid)}: {_esc(rec.get('n_locked', '?'))} of "
+            f"{_esc(rec.get('n_trials', '?'))} trials locked; adequacy {_esc(verdict)}; "
+            f"{n_warn} warning(s)")
     parts = [f'<details id="subject-{_esc(sid)}"><summary>{head}</summary>',
              _table([_marked(rec)], _SUBJECT_KEYS), _trust(rec), _intervals(rec),
              "<h4>Warnings</h4>", _warnings(sf.warnings)]
@@ -265,10 +268,15 @@ def _subject_section(sf, figs: _Figures, common: dict) -> str:
     def add(fig, name, caption):
         return figs.add(fig, name, caption, embed_dpi=SUBJECT_EMBED_DPI)
 
+    unread = None
     if sf.source is not None or sf.data is not None:
-        data = sf.read_data()
+        try:
+            data = sf.read_data()
+        except PllswayInputError as exc:  # the records changed since the fit
+            unread = str(exc)
+    if data is not None:
         out.append(add(sf.plot_extraction(0, data=data), f"{stem}_fig01_extraction",
-                            f"Fig. 1: subject {sid}, trial {data.trials[0].name}"))
+                       f"Fig. 1: subject {sid}, trial {data.trials[0].name}"))
     out.append(add(sf.plot_phase(), f"{stem}_fig05_phase", f"Fig. 5: subject {sid}"))
     out.append(add(sf.plot_amplitude(), f"{stem}_fig06_amplitude",
                         f"Fig. 6: subject {sid}"))
@@ -288,7 +296,10 @@ def _subject_section(sf, figs: _Figures, common: dict) -> str:
                                         who=f"subject {sid}, method {sf.method}"),
                             f"{stem}_capture_map",
                             f"Capture map of subject {sid}'s model, with the measured trials"))
-    if data is None:
+    if unread is not None:
+        parts.append(f"<p class='warn'>the records could not be read again ({_esc(unread)}): "
+                     f"no Fig. 1 and Fig. 3</p>")
+    elif data is None:
         parts.append("<p class='note'>the cohort folder is not known or not found: Fig. 1 "
                      "and Fig. 3 need the records (pllsway report --cohort)</p>")
     return "".join(parts + out) + "</details>"
@@ -332,7 +343,7 @@ def _claims_html(model: PLLModel, sid: str, trials, figs: _Figures) -> str:
     out = [figs.add(plot_capture_map(cmap, trials=trials, who=f"subject {sid}"), "capture_map",
                     f"Capture map: subject {sid} (the grid the claims are decided on)")]
     out.append(f"<h3>The paper's observations A-D on subject {_esc(sid)}'s model</h3><ul>"
-               + "".join(f'<li class="{"pass" if c["passed"] else "fail"}">{c["claim"]}: '
+               + "".join(f'<li class="{"pass" if c["passed"] else "fail"}">{_esc(c["claim"])}: '
                          f'{"pass" if c["passed"] else "fail"} ({_esc(c["detail"])})</li>'
                          for c in claims) + "</ul>")
     return "".join(out)
@@ -360,23 +371,27 @@ def _cohort_figures(fit, figs: _Figures, common: dict) -> str:
                                "a complete model</p>")
     sf = usable[0]
     unit = sf.record.get("platform_unit") or "mm"
+    verdict = (sf.record.get("adequacy") or {}).get("verdict") or UNDETERMINED
     out.append(figs.add(plot_dual_frequency(dual_frequency_response(sf.model), unit=unit),
-                        "fig10_dual_frequency", f"Fig. 10: subject {sf.subject}'s model"))
+                        "fig10_dual_frequency",
+                        f"Fig. 10: subject {sf.subject}'s model (adequacy {verdict}; the "
+                        f"first adequate subject when there is one)"))
     out.append(_claims_html(sf.model, sf.subject, sf.trials, figs))
     return "".join(out)
 
 
 def _observations(fit) -> str:
     """The paper's observations C and D tested on the cohort's locked trials."""
-    from .plotting import amplitude_column, locked_mask
+    from .trial_table import locked_mask, platform_amplitude
 
     df = fit.trials
     if not len(df):
         return ""
     df = df[locked_mask(df)]
+    amp = platform_amplitude(df)  # each trial in its own unit (mm or deg)
     rows = [{"subject": r["subject"], "f_platform_hz": r["f_platform_hz"],
-             "A_platform": r[amplitude_column(df)], "theta_deg": r["theta_deg"],
-             "locked": True} for _, r in df.iterrows()]
+             "A_platform": a, "theta_deg": r["theta_deg"], "locked": True}
+            for (_, r), a in zip(df.iterrows(), amp)]
     out = observation_tests(rows, {sid: sf.record for sid, sf in fit.subjects.items()})
     c, d = out["C"], out["D"]
 
@@ -443,12 +458,16 @@ def _cohort_warnings(fit) -> str:
     return "".join(out)
 
 
+#: The names of the figure files a report writes (stems of FIGURE_FILES, SUBJECT_figNN_...,
+#: SUBJECT_capture_map, figures.pdf): only these are replaced.
+_OWN_FIGURE = re.compile(r"^(.+_)?(fig\d\d_[a-z_]+|capture_map)\.(png|svg)$|^figures\.pdf$")
+
+
 def _clear_figures(folder: Path) -> None:
     """Remove the figure files of an earlier report (so none is left of a subject gone)."""
-    if folder.is_dir():
-        for p in folder.iterdir():
-            if p.is_file() and p.suffix in (".png", ".svg", ".pdf"):
-                p.unlink()
+    for p in folder.iterdir():
+        if p.is_file() and not p.is_symlink() and _OWN_FIGURE.match(p.name):
+            p.unlink()
 
 
 def build_report(fit_dir, *, cohort=None, out=None, dpi: int = DEFAULT_DPI) -> Path:
@@ -477,8 +496,7 @@ def build_report(fit_dir, *, cohort=None, out=None, dpi: int = DEFAULT_DPI) -> P
     fit = read_fit(fit_dir)
     if cohort is not None:
         fit = fit.with_cohort(cohort)
-    figdir = fit_dir / FIGURES_DIR
-    figdir.mkdir(exist_ok=True)
+    figdir = figures_folder(fit_dir)
     _clear_figures(figdir)
     figs = _Figures(figdir, dpi)
     common: dict = {}

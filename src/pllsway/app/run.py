@@ -27,7 +27,7 @@ from ..fit.pipeline import estimate_with_intervals
 from ..fit.subject import FitOptions
 from ..io.cohort_folder import read_cohort, read_subject
 from ..io.fit_files import write_subject_fit, write_table
-from ..io.fit_folder import ERRORS_FILE, check_fit_output, clear_fit_outputs
+from ..io.fit_folder import ERRORS_FILE, check_fit_output, check_subject_names, clear_fit_outputs
 from ..io.outputs import prepare_output_dir, write_csv, write_run_marker
 from ..study.table import table_row, table_with_summary, warning_counts
 
@@ -205,6 +205,7 @@ def run_cohort(cohort, out, options: FitOptions, *, force=False, resume=False,
     if jobs < 1:
         raise PllswayInputError(f"jobs={jobs} must be >= 1", parameter="jobs")
     subjects = read_cohort(cohort)
+    check_subject_names(f.name for f in subjects)
     created = not out.exists()
     check_fit_output(out, cohort, force=force)
     prepare_output_dir(out, force=True)
@@ -242,7 +243,9 @@ def run_cohort(cohort, out, options: FitOptions, *, force=False, resume=False,
     elif errors.exists():
         errors.unlink()
     write_run_marker(
-        out, command, cohort=str(cohort), options=options.to_dict(), started_utc=started,
+        out, command, cohort=str(cohort), options=options.to_dict(),
+        read_options={"max_gap_s": float(max_gap_s), "drop_bad_trials": bool(drop_bad_trials)},
+        started_utc=started,
         finished_utc=datetime.now(timezone.utc).isoformat(timespec="seconds"),
         status="finished", jobs=jobs, scheduler=scheduler,
         subjects=[r["subject"] for r in rows], resumed=run.resumed,

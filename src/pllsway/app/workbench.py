@@ -47,7 +47,7 @@ from ..io.fit_files import (
     table_text,
     write_fit_texts,
 )
-from ..io.fit_folder import ERRORS_FILE, clear_fit_outputs, foreign_entries
+from ..io.fit_folder import ERRORS_FILE, check_fit_output, clear_fit_outputs, foreign_entries
 from ..io.outputs import RUN_MARKER, csv_text, prepare_output_dir, write_run_marker
 from ..model.pll import PLLModel
 from ..parameters import PARAMETERS
@@ -239,6 +239,7 @@ class SubjectFit:
     estimate: object = field(default=None, repr=False)
     source: Path | None = None
     data: SubjectData | None = field(default=None, repr=False)
+    read_options: dict = field(default_factory=dict, repr=False)
 
     @classmethod
     def from_texts(cls, texts: dict, **extra) -> "SubjectFit":
@@ -364,7 +365,7 @@ class SubjectFit:
         if self.source is None:
             raise PllswayInputError(f"subject {self.subject}: the cohort folder is not known; "
                                     f"pass data=", parameter="data")
-        return read_subject(self.source)
+        return read_subject(self.source, **self.read_options)
 
     def plot_extraction(self, trial=0, *, data: SubjectData | None = None, ax=None):
         """Fig. 1: one trial's CoP and platform with their extracted sinusoids (eq. 5-10).
@@ -385,7 +386,7 @@ class SubjectFit:
             raise PllswayInputError(f"trial={trial!r} is not one of {names}",
                                     parameter="trial")
         t = data.trials[k]
-        band = tuple(self.record.get("options", {}).get("cop_band_hz", (0.25, 1.2)))
+        band = tuple((self.record.get("options") or {}).get("cop_band_hz", (0.25, 1.2)))
         plat = extract_sinusoid(t.platform, data.fs, band=DEFAULT_PLATFORM_BAND_HZ)
         cop = extract_sinusoid(t.cop, data.fs, band=band)
         return plot_extraction(
@@ -564,6 +565,10 @@ class CohortFit:
             `force`.
         """
         out = Path(out)
+        if not self.subjects:
+            raise PllswayInputError("the fit has no subject to save", parameter="out")
+        if self.cohort is not None:
+            check_fit_output(out, self.cohort, force=force)
         if foreign_entries(out) and not force:
             raise PllswayInputError(f"out={out} holds files a fit did not write; choose "
                                     f"another folder, or pass force=True (they are left "
@@ -769,7 +774,8 @@ def read_fit(out) -> CohortFit:
     subjects = {}
     for sid in (n[1:] if n.startswith("'") else n for n in names):
         src = cohort / sid if cohort is not None and (cohort / sid).is_dir() else None
-        subjects[sid] = SubjectFit.read(out / sid, source=src)
+        subjects[sid] = replace(SubjectFit.read(out / sid, source=src),
+                                read_options=_read_options(run))
     failures = []
     if (out / ERRORS_FILE).is_file():
         import csv
@@ -778,6 +784,15 @@ def read_fit(out) -> CohortFit:
             failures = [dict(r) for r in csv.DictReader(fh)]
     return CohortFit(subjects=subjects, table_text=table_txt, failures=failures,
                      cohort=cohort, run=run if isinstance(run, dict) else {})
+
+
+def _read_options(run) -> dict:
+    """How the run read its records (`read_subject`'s max_gap_s, drop_bad_trials), from
+    its run marker, so that figures read them again the same way."""
+    r = run.get("read_options") if isinstance(run, dict) else None
+    if not isinstance(r, dict):
+        return {}
+    return {k: r[k] for k in ("max_gap_s", "drop_bad_trials") if k in r}
 
 
 def _option_fields() -> set:

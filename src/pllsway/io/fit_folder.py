@@ -16,8 +16,9 @@ from ..errors import PllswayInputError
 from .fit_files import MODEL_FILE, TABLE_FILE, TRIALS_FILE
 from .outputs import RUN_MARKER
 
-__all__ = ["ERRORS_FILE", "REPORT_FILE", "FIGURES_DIR", "FIGURES_PDF", "foreign_entries",
-           "clear_fit_outputs", "check_fit_output"]
+__all__ = ["ERRORS_FILE", "REPORT_FILE", "FIGURES_DIR", "FIGURES_PDF", "RESERVED_NAMES",
+           "foreign_entries", "clear_fit_outputs", "check_fit_output", "check_subject_names",
+           "figures_folder"]
 
 #: Subjects that could not be fitted, with the reason.
 ERRORS_FILE = "errors.csv"
@@ -29,6 +30,9 @@ FIGURES_DIR = "figures"
 FIGURES_PDF = "figures.pdf"
 
 _TOP_FILES = (RUN_MARKER, TABLE_FILE, ERRORS_FILE, REPORT_FILE)
+
+#: Names a subject may not have: its folder would be one of the fit's own files.
+RESERVED_NAMES = _TOP_FILES + (FIGURES_DIR,)
 _SUBJECT_FILES = (MODEL_FILE, TRIALS_FILE)
 _FIGURE_SUFFIXES = (".png", ".svg", ".pdf")
 
@@ -38,14 +42,17 @@ def _tmp(p: Path) -> bool:
 
 
 def _own_subject(p: Path) -> bool:
-    return (p.is_dir() and not p.is_symlink() and (p / MODEL_FILE).is_file()
-            and all(c.name in _SUBJECT_FILES or _tmp(c) for c in p.iterdir()))
+    """A subject folder a fit wrote: model.json and trials.csv, or what an interrupted
+    write left (temporary files, nothing)."""
+    return (p.is_dir() and not p.is_symlink() and p.name not in RESERVED_NAMES
+            and all(c.name in _SUBJECT_FILES and c.is_file() and not c.is_symlink() or _tmp(c)
+                    for c in p.iterdir()))
 
 
 def _own_figures(p: Path) -> bool:
     return (p.is_dir() and not p.is_symlink()
-            and all(c.is_file() and c.suffix in _FIGURE_SUFFIXES or _tmp(c)
-                    for c in p.iterdir()))
+            and all(c.is_file() and not c.is_symlink() and c.suffix in _FIGURE_SUFFIXES
+                    or _tmp(c) for c in p.iterdir()))
 
 
 def foreign_entries(out) -> list:
@@ -57,21 +64,47 @@ def foreign_entries(out) -> list:
     entries = sorted(out.iterdir())
     if entries and not (out / RUN_MARKER).is_file():
         return entries
-    return [p for p in entries
-            if not (p.name in _TOP_FILES and p.is_file() or _tmp(p) or _own_subject(p)
-                    or p.name == FIGURES_DIR and _own_figures(p))]
+    return [p for p in entries if not _own(p)]
+
+
+def _own(p: Path) -> bool:
+    return (p.name in _TOP_FILES and p.is_file() and not p.is_symlink() or _tmp(p)
+            or _own_subject(p) or p.name == FIGURES_DIR and _own_figures(p))
 
 
 def clear_fit_outputs(out) -> None:
-    """Remove what an earlier fit wrote in `out` (not the run marker; nothing foreign)."""
+    """Remove what an earlier fit wrote in `out`: nothing in a folder without the run
+    marker, nothing `foreign_entries` names, not the run marker itself."""
     out = Path(out)
-    if not out.is_dir():
+    if not out.is_dir() or not (out / RUN_MARKER).is_file():
         return
     for p in out.iterdir():
-        if p.name in _TOP_FILES[1:] and p.is_file() or _tmp(p):
-            p.unlink()
-        elif _own_subject(p) or p.name == FIGURES_DIR and _own_figures(p):
+        if p.name == RUN_MARKER or not _own(p):
+            continue
+        if p.is_dir():
             shutil.rmtree(p)
+        else:
+            p.unlink()
+
+
+def check_subject_names(names) -> None:
+    """Refuse subjects whose folder in a fit would be one of the fit's own files."""
+    bad = sorted(set(map(str, names)) & set(RESERVED_NAMES))
+    if bad:
+        raise PllswayInputError(f"subject folder(s) {', '.join(bad)}: these names are the "
+                                f"output folder's own files; rename the subject")
+
+
+def figures_folder(out) -> Path:
+    """out/figures, created; refused when it is a link or holds files a report did not
+    write (a report replaces its figure files)."""
+    folder = Path(out) / FIGURES_DIR
+    if folder.is_symlink() or folder.exists() and not _own_figures(folder):
+        raise PllswayInputError("holds files a report did not write, or is a link; move "
+                                "them away (the report replaces its figure files)",
+                                source=folder)
+    folder.mkdir(exist_ok=True)
+    return folder
 
 
 def check_fit_output(out, cohort, *, force: bool = False) -> None:
