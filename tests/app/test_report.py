@@ -222,3 +222,20 @@ def test_a_subject_may_not_take_the_name_of_the_fit_s_own_files(demo_fit, tmp_pa
     shutil.copytree(demo_fit / "cohort" / "S1", tmp_path / "cohort" / "figures")
     r = CliRunner().invoke(main, ["fit", str(tmp_path / "cohort"), "-o", str(tmp_path / "o")])
     assert r.exit_code == 2 and "figures" in r.output and not (tmp_path / "o").exists()
+
+
+def test_a_subject_id_from_model_json_never_leaves_the_folder(demo_fit, tmp_path):
+    """model.json's "subject" is text from a file: "../../X" or an absolute path must not
+    become a path (figures used to be written there)."""
+    shutil.copytree(demo_fit / "cohort" / "S1", tmp_path / "cohort" / "S1")
+    shutil.copytree(demo_fit / "cohort" / "S2", tmp_path / "cohort" / "S2")
+    run_cli("fit", tmp_path / "cohort", "-o", tmp_path / "a" / "b" / "fit")
+    for sid, evil in (("S1", "../../../X"), ("S2", str(tmp_path / "abs"))):
+        record = tmp_path / "a" / "b" / "fit" / sid / "model.json"
+        record.write_text(record.read_text().replace(f'"subject": "{sid}"',
+                                                     f'"subject": "{evil}"'))
+    before = {p for p in tmp_path.rglob("*") if "fit" not in p.parts}
+    run_cli("report", tmp_path / "a" / "b" / "fit", "--dpi", 50)
+    assert {p for p in tmp_path.rglob("*") if "fit" not in p.parts} == before
+    names = [p.name for p in (tmp_path / "a" / "b" / "fit" / "figures").iterdir()]
+    assert not any("/" in n or n.startswith("..") for n in names)

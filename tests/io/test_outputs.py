@@ -28,3 +28,18 @@ def test_hostile_subject_names_are_neutralised(tmp_path):
     first = (tmp_path / "o" / "table.csv").read_text().splitlines()[1]
     assert first.startswith("'=SUM,")  # a spreadsheet shows the text, does not run it
     shutil.rmtree(tmp_path / "c")
+
+
+def test_text_from_inputs_cannot_split_a_csv_row_or_run_as_a_formula():
+    """A CR inside a cell is quoted (Python's csv module leaves it bare with a "\\n"
+    terminator, and a spreadsheet splits the row there); cells starting with a tab or a CR
+    get the leading quote, as = + - @ do (OWASP's list)."""
+    import csv
+    import io
+
+    from pllsway.io.outputs import csv_text
+
+    text = csv_text([{"s": "a\rb", "t": "\tx", "u": "\rcmd", "v": 1.5}], ("s", "t", "u", "v"))
+    assert text.count("\n") == 2 and '"a\rb"' in text
+    rows = list(csv.reader(io.StringIO(text, newline="")))
+    assert rows[1] == ["a\rb", "'\tx", "'\rcmd", "1.5"]

@@ -27,6 +27,7 @@ from pathlib import Path
 import numpy as np
 
 from ..errors import PllswayInputError
+from .input_files import check_input_file
 from .recording import LENGTH_TO_MM, Recording
 
 __all__ = ["C3DOptions", "read_c3d", "plate_cop"]
@@ -215,8 +216,7 @@ def _platform_signal(c3d, opt: C3DOptions, path, fs_out):
 def read_c3d(path, options: C3DOptions) -> Recording:
     """Read the AP CoP (mm, plate frame) and optionally the platform motion of a C3D file."""
     path = Path(path)
-    if not path.is_file():
-        raise PllswayInputError("file not found", source=path)
+    check_input_file(path)
     import ezc3d
 
     try:

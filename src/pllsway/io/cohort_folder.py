@@ -12,6 +12,7 @@ is reported as a `PllswayInputError` naming the file and the field.
 from __future__ import annotations
 
 import difflib
+import os
 import tomllib
 from pathlib import Path
 
@@ -22,6 +23,7 @@ from ..errors import PllswayInputError
 from ..fit.data import SubjectData, TrialData
 from ..signal.sinusoids import MIN_CYCLES, lowest_resolvable_hz
 from .atomic import atomic_write_text
+from .input_files import check_input_file
 from .outputs import SIGNAL_FLOAT_FORMAT, array_csv_text
 from .recording import UNIFORM_TOLERANCE, fs_from_time, interpolate_gaps
 
@@ -95,6 +97,18 @@ def _validated(cols: dict, columns, path, max_gap_s):
     return cols, fs
 
 
+def _check_header(path: Path) -> None:
+    """Refuse a header that names a column twice: which one holds the signal would be a
+    guess (pandas renames the second to NAME.1 and the first would be used silently)."""
+    with open(path, encoding="utf-8", errors="replace", newline="") as fh:
+        header = fh.readline(1 << 16)
+    names = [c.strip() for c in header.rstrip("\r\n").split(",")]
+    twice = sorted({n for n in names if n and names.count(n) > 1})
+    if twice:
+        raise PllswayInputError(f"column(s) named twice in the header: {', '.join(twice)}",
+                                source=path, field=twice[0])
+
+
 def read_signal_csv(path, columns, *, max_gap_s: float = 0.0) -> tuple[dict, float]:
     """Read a comma-separated record and return ({column: array}, fs in Hz).
 
@@ -108,10 +122,10 @@ def read_signal_csv(path, columns, *, max_gap_s: float = 0.0) -> tuple[dict, flo
         Interpolate runs of empty/NaN/Inf samples up to this length, s (default 0: refuse).
     """
     path = Path(path)
-    if not path.is_file():
-        raise PllswayInputError("file not found", source=path)
+    check_input_file(path)
     if path.stat().st_size == 0:
         raise PllswayInputError("file is empty", source=path)
+    _check_header(path)
     fast = _read_numeric(path, columns)
     if fast is not None:
         return _validated(fast, columns, path, max_gap_s)
@@ -163,6 +177,7 @@ def check_magnitudes(cols: dict, path) -> None:
 def _platform_unit(path: Path) -> str:
     """ "deg" when the header has platform_deg (a tilting platform), else "mm"."""
     try:
+        check_input_file(path)
         with open(path, encoding="utf-8", errors="replace") as fh:
             header = [c.strip() for c in fh.readline().split(",")]
     except OSError:
@@ -190,6 +205,7 @@ def read_platform_csv(path) -> tuple[np.ndarray, float, str]:
 
 
 def _read_toml(path: Path) -> dict:
+    check_input_file(path)
     try:
         with open(path, "rb") as fh:
             return tomllib.load(fh)
@@ -241,12 +257,15 @@ def read_subject(folder, *, max_gap_s: float = 0.0, lowest_hz: float | None = No
     if not folder.is_dir():
         raise PllswayInputError("subject folder not found", source=folder)
     trial_files = sorted(folder.glob("trial_*.csv"))
+    for p in trial_files:
+        if p.name == "trial_.csv":
+            raise PllswayInputError("a trial file needs a name: trial_<name>.csv", source=p)
     if not trial_files:
         raise PllswayInputError("no trial_<name>.csv file", source=folder)
     rates, notes, trials = {}, [], []
     quiet = None
     qpath = folder / "quiet.csv"
-    if qpath.exists():
+    if os.path.lexists(qpath):
         cols, rates[str(qpath)] = read_signal_csv(qpath, ("time_s", "cop_mm"),
                                                   max_gap_s=max_gap_s)
         check_magnitudes(cols, qpath)
@@ -261,7 +280,8 @@ def read_subject(folder, *, max_gap_s: float = 0.0, lowest_hz: float | None = No
             notes.append(f"trial file {p.name} dropped (--drop-bad-trials): {exc.problem}")
     if not trials:
         raise PllswayInputError("every trial file was dropped", source=folder)
-    meta = _read_toml(folder / "subject.toml") if (folder / "subject.toml").exists() else {}
+    toml = folder / "subject.toml"
+    meta = _read_toml(toml) if os.path.lexists(toml) else {}
     return SubjectData(subject=folder.name, fs=_same_fs(rates, folder), quiet=quiet,
                        trials=tuple(trials), metadata=meta, notes=tuple(notes))
 

@@ -14,6 +14,7 @@ import numpy as np
 import pandas as pd
 
 from ..errors import PllswayInputError
+from .input_files import check_input_file
 from .recording import LENGTH_TO_MM, TIME_TO_S, Recording, fs_from_time, resolve_unit, to_mm
 
 __all__ = ["DelimitedOptions", "read_delimited", "read_table"]
@@ -108,8 +109,7 @@ def _sampling(df, opt, path):
 def read_delimited(path, options: DelimitedOptions) -> Recording:
     """Read a delimited export into a `Recording` (CoP in mm, platform in mm or deg)."""
     path = Path(path)
-    if not path.is_file():
-        raise PllswayInputError("file not found", source=path)
+    check_input_file(path)
     if options.cop_col is None:
         raise PllswayInputError("the CoP column is not named: pass --cop-col (the AP axis)",
                                 source=path)

@@ -14,6 +14,7 @@ from ..errors import PllswayInputError
 from ..model.pll import PLLModel
 from ..study.table import MARK_COLUMNS, table_columns
 from .atomic import atomic_write_text
+from .input_files import check_input_file
 from .outputs import csv_text, json_text
 
 __all__ = ["write_subject_fit", "write_table", "read_table", "read_model_json", "TABLE_FILE",
@@ -134,8 +135,7 @@ def read_table(path) -> list:
 def read_model_json(path) -> tuple[dict, PLLModel]:
     """Read a model.json: (its dictionary, the PLLModel), or one clear PllswayInputError."""
     path = Path(path)
-    if not path.is_file():
-        raise PllswayInputError("file not found", source=path)
+    check_input_file(path)
     try:
         d = json.loads(path.read_text(encoding="utf-8"))
     except (json.JSONDecodeError, UnicodeDecodeError) as exc:

@@ -14,6 +14,7 @@ from pathlib import Path
 import numpy as np
 
 from ..errors import PllswayInputError
+from .input_files import check_input_file
 from .recording import LENGTH_TO_MM, Recording, to_mm
 
 __all__ = ["MatOptions", "read_mat"]
@@ -105,8 +106,7 @@ def _columns(a: np.ndarray, path, name) -> np.ndarray:
 def read_mat(path, options: MatOptions) -> list[Recording]:
     """Read a MATLAB file: the quiet trial (platform None) first, then one per trial column."""
     path = Path(path)
-    if not path.is_file():
-        raise PllswayInputError("file not found", source=path)
+    check_input_file(path)
     if options.cop_unit not in LENGTH_TO_MM:
         raise PllswayInputError(f"cop unit {options.cop_unit!r} must be mm, cm or m",
                                 source=path)

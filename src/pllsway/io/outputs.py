@@ -71,18 +71,29 @@ def _cell(v, float_format: str) -> str:
         v = float(v)
         return "" if not math.isfinite(v) else float_format.format(v)
     s = str(v)
-    return "'" + s if s[:1] in ("=", "+", "-", "@") else s
+    return "'" + s if s[:1] in _FORMULA_STARTS else s
 
 
 def csv_text(rows, columns, *, float_format: str = TABLE_FLOAT_FORMAT) -> str:
-    """CSV text of rows (dicts, or sequences in column order) in the given column order."""
+    """CSV text of rows (dicts, or sequences in column order) in the given column order.
+
+    Lines end in "\n"; a cell holding a line break of either kind (CR included, which
+    Python's csv module leaves unquoted with a "\n" terminator) is quoted, so no text from
+    an input can split a row.
+    """
     buf = io.StringIO()
-    writer = csv.writer(buf, lineterminator="\n")
-    writer.writerow(columns)
-    for r in rows:
-        cells = (r.get(c) for c in columns) if isinstance(r, dict) else r
-        writer.writerow([_cell(v, float_format) for v in cells])
-    return buf.getvalue()
+    # "\r\n" as the terminator makes the writer quote any cell with a CR or LF; each row's
+    # own terminator is then written as "\n"
+    writer = csv.writer(buf, lineterminator="\r\n")
+    out = []
+    for cells in [columns] + [[r.get(c) for c in columns] if isinstance(r, dict) else r
+                              for r in rows]:
+        buf.seek(0)
+        buf.truncate()
+        writer.writerow([_cell(v, float_format) if cells is not columns else v
+                         for v in cells])
+        out.append(buf.getvalue()[:-2])
+    return "\n".join(out) + "\n"
 
 
 def array_csv_text(columns: dict, *, float_format: str = TABLE_FLOAT_FORMAT) -> str:
@@ -108,6 +119,10 @@ def write_run_marker(folder, command: str, **fields) -> None:
     write_json(Path(folder) / RUN_MARKER, {"pllsway_version": __version__, "command": command,
                                            **fields})
 
+
+#: First characters that make a spreadsheet run a cell as a formula (OWASP: = + - @, tab,
+#: carriage return); such text cells get a leading single quote.
+_FORMULA_STARTS = ("=", "+", "-", "@", "\t", "\r")
 
 _SUBJECT_ID = re.compile(r"^[A-Za-z0-9_=+@-][A-Za-z0-9_.=+@-]*$")
 

@@ -23,6 +23,7 @@ from ..errors import PllswayInputError
 from ..model.pll import PLLModel
 from ..parameters import model_keys
 from ..study.synth import SubjectSpec, TrialSpec
+from .input_files import check_input_file
 from .outputs import check_subject_id
 
 __all__ = ["read_spec_table", "demo_spec_path", "SPEC_COLUMNS"]
@@ -59,8 +60,7 @@ def _trials(text: str, path, row: int) -> tuple:
 def read_spec_table(path) -> list[SubjectSpec]:
     """Parse a parameter table into subject specifications."""
     path = Path(path)
-    if not path.is_file():
-        raise PllswayInputError("file not found", source=path)
+    check_input_file(path)
     try:
         df = pd.read_csv(path, comment="#", dtype=str, keep_default_na=False)
     except pd.errors.EmptyDataError:
