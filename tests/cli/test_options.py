@@ -347,3 +347,31 @@ def test_cli_message_maps_only_parameters_it_knows():
     # a message about a file keeps its file
     err = PllswayInputError("bad", source="a.csv", field="cop_mm", parameter="cop_band")
     assert cli_message(err) == "a.csv: field 'cop_mm': bad"
+
+
+@pytest.mark.parametrize("flag, value", [("--max-gap", "nan"), ("--rho-threshold", "nan"),
+                                         ("--rho-threshold", "inf"), ("--level", "nan"),
+                                         ("--seed", "-1")])
+def test_numeric_options_refuse_nan_and_out_of_range(demo_fit, tmp_path, flag, value):
+    """--max-gap nan used to interpolate 100 s of a 120 s trial silently, --rho-threshold
+    nan to call every trial unlocked (exit 0)."""
+    from click.testing import CliRunner
+
+    from pllsway.cli import main
+
+    r = CliRunner().invoke(main, ["fit", str(demo_fit / "cohort"), "-o", str(tmp_path / "o"),
+                                  flag, value])
+    assert r.exit_code == 2 and flag in r.output, r.output
+    assert not (tmp_path / "o").exists()
+
+
+def test_the_core_refuses_nan_where_the_command_line_would():
+    from pllsway.errors import PllswayInputError
+    from pllsway.fit.lock import LockCriterion
+    from pllsway.io.cohort_folder import read_subject
+
+    for bad in (float("nan"), -0.1, 1.0):
+        with pytest.raises(PllswayInputError, match="rho_threshold"):
+            LockCriterion(rho_threshold=bad)
+    with pytest.raises(PllswayInputError, match="max_gap_s=nan must be finite"):
+        read_subject(".", max_gap_s=float("nan"))

@@ -16,7 +16,7 @@ from ..io.outputs import json_text
 from ..signal.segment import segment_recording
 from ..signal.spectrum import psd_peaks
 from ..study.design import suggest_stimuli
-from .options import build_import_options, handle_errors, number_list, reader_options
+from .options import FINITE, build_import_options, handle_errors, number_list, reader_options
 
 __all__ = ["import_cmd", "quiet_cmd", "design_cmd"]
 
@@ -32,9 +32,9 @@ __all__ = ["import_cmd", "quiet_cmd", "design_cmd"]
 @click.option("--name-hz", default=DEFAULT_NAME_HZ, show_default=True,
               help="Regex with one numeric group for a frequency claimed by a file "
                    "name, checked against the measured one; '' to skip.")
-@click.option("--name-hz-scale", type=float, default=1.0, show_default=True,
+@click.option("--name-hz-scale", type=FINITE, default=1.0, show_default=True,
               help="Factor from the --name-hz number to Hz (f2 meaning 0.2 Hz: 0.1).")
-@click.option("--max-gap", type=float, default=0.0, show_default=True,
+@click.option("--max-gap", type=FINITE, default=0.0, show_default=True,
               help="Longest run of undefined samples (s) to interpolate; longer fails.")
 @click.option("--condition", default=None, help="Condition recorded in subject.toml "
               "(e.g. eyes-closed); import conditions as separate subjects to fit apart.")
@@ -61,7 +61,7 @@ def import_cmd(files, subject, out, segment, name_hz, name_hz_scale, max_gap, co
 
 @click.command("quiet")
 @click.argument("files", nargs=-1, required=True, type=click.Path(path_type=Path))
-@click.option("--band", nargs=2, type=float, default=DEFAULT_QUIET_BAND_HZ,
+@click.option("--band", nargs=2, type=FINITE, default=DEFAULT_QUIET_BAND_HZ,
               show_default=True, metavar="LO HI", help="Oscillator search band, Hz.")
 @click.option("--json", "json_out", type=click.Path(path_type=Path), default=None,
               help="Also write the results as JSON.")

@@ -33,6 +33,8 @@ from . import data, lab, maps
 from .options import (
     EXIT_INTERNAL,
     EXIT_SOME_FAILED,
+    FINITE,
+    SEED,
     ar_option,
     band_option,
     drop_option,
@@ -121,7 +123,7 @@ def main():
 @click.option("--lock-test", type=click.Choice(["paper", "pvalue"]), default=None,
               help="Lock criterion: the paper's (default for paper) or the noise p-value (lock_p) "
                    "(default for nls).")
-@click.option("--lock-alpha", type=float, default=0.05, show_default=True,
+@click.option("--lock-alpha", type=FINITE, default=0.05, show_default=True,
               help="p-value below which a trial counts as locked (--lock-test pvalue).")
 @click.option("--lock-surrogates", type=int, default=0, show_default=True,
               help="lock_p from K surrogate records per trial; 0: from the exact null "
@@ -129,13 +131,13 @@ def main():
 @click.option("--ci", is_flag=True, help="Confidence intervals by parametric bootstrap.")
 @click.option("--replicates", type=int, default=200, show_default=True,
               help="Bootstrap replicates (with --ci).")
-@click.option("--level", type=float, default=0.95, show_default=True,
+@click.option("--level", type=FINITE, default=0.95, show_default=True,
               help="Coverage of the intervals (with --ci).")
 @click.option("--ci-method", type=click.Choice(CI_METHODS), default="percentile",
               show_default=True,
               help="Percentile or bias-corrected percentile intervals (bc holds A_f far "
                    "better: docs/nls.md).")
-@click.option("--seed", type=int, default=0, show_default=True,
+@click.option("--seed", type=SEED, default=0, show_default=True,
               help="Seed of the lock surrogates and the bootstrap.")
 @click.option("--ar-method", type=click.Choice(AR_METHODS), default=None,
               help="Estimator of the noise model: the paper's yule-walker (default for "
@@ -196,8 +198,8 @@ def run_synth(specs, out: Path, *, seed: int, fs: float, force: bool):
 @click.argument("params", required=False, type=click.Path(path_type=Path))
 @click.option("-o", "--out", "out", required=True, type=click.Path(path_type=Path),
               help="Cohort folder to write.")
-@click.option("--seed", type=int, default=2010, show_default=True, help="Random seed.")
-@click.option("--fs", type=float, default=100.0, show_default=True, help="Sampling rate, Hz.")
+@click.option("--seed", type=SEED, default=2010, show_default=True, help="Random seed.")
+@click.option("--fs", type=FINITE, default=100.0, show_default=True, help="Sampling rate, Hz.")
 @force_option
 @handle_errors
 def synth(params, out, seed, fs, force):
@@ -210,7 +212,7 @@ def synth(params, out, seed, fs, force):
 @main.command()
 @click.option("-o", "--out", "out", default=Path("demo-output"), show_default=True,
               type=click.Path(path_type=Path), help="Folder for the cohort and the fit.")
-@click.option("--seed", type=int, default=2010, show_default=True, help="Random seed.")
+@click.option("--seed", type=SEED, default=2010, show_default=True, help="Random seed.")
 @click.option("--report/--no-report", default=True, show_default=True,
               help="Write report.html with the figures at the end.")
 @force_option
@@ -244,7 +246,7 @@ def demo(out, seed, report, force):
 @click.option("-o", "--out", "out", required=True, type=click.Path(path_type=Path),
               help="Output CSV (time_s, platform_mm, cop_mm).")
 @click.option("--noise", is_flag=True, help="Add the model's AR noise (seeded).")
-@click.option("--seed", type=int, default=0, show_default=True, help="Seed of the noise.")
+@click.option("--seed", type=SEED, default=0, show_default=True, help="Seed of the noise.")
 @handle_errors
 def simulate(model_path, platform_path, out, noise, seed):
     """Drive a fitted model with a platform signal."""

@@ -7,6 +7,7 @@ with the flag that sets it (``--cop-band ...``), from the one table `FLAGS`.
 from __future__ import annotations
 
 import functools
+import math
 import os
 import sys
 import traceback
@@ -31,7 +32,27 @@ FLAGS = {
     "method": "--method", "fixed": "--fix", "bounds": "--bound", "jobs": "--jobs",
     "scheduler": "--scheduler", "fmt": "--format", "seed": "--seed",
     "tilt_convention": "--tilt-sign", "out": "--out", "dpi": "--dpi",
+    "rho_threshold": "--rho-threshold", "max_gap_s": "--max-gap",
 }
+
+
+class _Finite(click.ParamType):
+    """A float option: a finite number (nan and inf are refused at the command line)."""
+
+    name = "float"
+
+    def convert(self, value, param, ctx):
+        v = click.FLOAT.convert(value, param, ctx)
+        if not math.isfinite(v):
+            self.fail(f"{value!r} is not a finite number", param, ctx)
+        return v
+
+
+#: The type of every float option.
+FINITE = _Finite()
+
+#: The type of every random seed: a whole number >= 0 (numpy's SeedSequence needs it).
+SEED = click.IntRange(min=0)
 
 
 def cli_message(exc: PllswayInputError) -> str:
@@ -150,10 +171,10 @@ def parse_segment(text: str):
 
 
 band_option = click.option(
-    "--cop-band", nargs=2, type=float, default=DEFAULT_COP_BAND_HZ, show_default=True,
+    "--cop-band", nargs=2, type=FINITE, default=DEFAULT_COP_BAND_HZ, show_default=True,
     metavar="LO HI", help="CoP frequency search band, Hz (drift dominates below 0.3 Hz).")
 rho_option = click.option(
-    "--rho-threshold", type=float, default=DEFAULT_RHO_THRESHOLD, show_default=True,
+    "--rho-threshold", type=FINITE, default=DEFAULT_RHO_THRESHOLD, show_default=True,
     help="Phase lock needs the CoP's rho_max above this (paper: 0.2).")
 ar_option = click.option(
     "--ar-order", default="aic", show_default=True,
@@ -168,7 +189,7 @@ force_option = click.option("--force", is_flag=True,
 resume_option = click.option("--resume", is_flag=True,
                              help="Fit only subjects whose outputs are missing, failed or "
                                   "out of date (inputs, options or version changed).")
-gap_option = click.option("--max-gap", type=float, default=0.0, show_default=True,
+gap_option = click.option("--max-gap", type=FINITE, default=0.0, show_default=True,
                           help="Interpolate runs of empty/NaN samples up to this many "
                                "seconds (default: refuse them).")
 jobs_option = click.option("--jobs", type=int, default=None,
@@ -202,7 +223,7 @@ def reader_options(func):
                      help="CoP unit (default: from the header; MAT: mm)."),
         click.option("--platform-unit", type=click.Choice(["mm", "cm", "m", "deg"]),
                      default=None, help="Platform unit; deg for a tilting platform."),
-        click.option("--fs", type=float, default=None,
+        click.option("--fs", type=FINITE, default=None,
                      help="Sampling rate, Hz, when the file has no time column or fs."),
         click.option("--quiet-var", default="Q", show_default=True, help="MAT: quiet CoP."),
         click.option("--platform-var", default="U", show_default=True,
@@ -213,9 +234,9 @@ def reader_options(func):
         click.option("--plate", type=int, default=None, help="C3D: force plate (1-based)."),
         click.option("--ap-axis", type=click.Choice(["x", "-x", "y", "-y"]), default=None,
                      help="C3D: the plate axis that points anterior."),
-        click.option("--min-force", type=float, default=20.0, show_default=True,
+        click.option("--min-force", type=FINITE, default=20.0, show_default=True,
                      help="C3D: vertical force (N) below which CoP is undefined."),
-        click.option("--fs-out", type=float, default=100.0, show_default=True,
+        click.option("--fs-out", type=FINITE, default=100.0, show_default=True,
                      help="C3D: analysis rate, Hz (anti-aliased resampling)."),
         click.option("--platform-channel", default=None, help="C3D: analog channel label."),
         click.option("--platform-marker", default=None, help="C3D: LABEL:AXIS of a marker."),

@@ -61,6 +61,15 @@ class LockCriterion:
     rho_threshold: float = DEFAULT_RHO_THRESHOLD
     freq_tolerance_factor: float = 0.5
 
+    def __post_init__(self):
+        r = self.rho_threshold
+        if not (isinstance(r, (int, float)) and 0 <= r < 1):  # NaN fails here too
+            raise PllswayInputError(f"rho_threshold={r!r} must be a number in [0, 1)",
+                                    parameter="rho_threshold")
+        object.__setattr__(self, "rho_threshold", float(r))
+        object.__setattr__(self, "freq_tolerance_factor",
+                           check_positive(self.freq_tolerance_factor, "freq_tolerance_factor"))
+
     def tolerance_hz(self, fs: float, n: int) -> float:
         """Frequency tolerance for a trial of n samples at fs, Hz."""
         return self.freq_tolerance_factor * fs / n

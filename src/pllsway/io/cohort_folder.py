@@ -19,6 +19,7 @@ from pathlib import Path
 import numpy as np
 import pandas as pd
 
+from .._checks import check_positive
 from ..errors import PllswayInputError
 from ..fit.data import SubjectData, TrialData
 from ..signal.sinusoids import MIN_CYCLES, lowest_resolvable_hz
@@ -97,7 +98,7 @@ def _validated(cols: dict, columns, path, max_gap_s):
     return cols, fs
 
 
-def _check_header(path: Path) -> None:
+def _check_unique_columns(path: Path) -> None:
     """Refuse a header that names a column twice: which one holds the signal would be a
     guess (pandas renames the second to NAME.1 and the first would be used silently)."""
     with open(path, encoding="utf-8", errors="replace", newline="") as fh:
@@ -125,7 +126,7 @@ def read_signal_csv(path, columns, *, max_gap_s: float = 0.0) -> tuple[dict, flo
     check_input_file(path)
     if path.stat().st_size == 0:
         raise PllswayInputError("file is empty", source=path)
-    _check_header(path)
+    _check_unique_columns(path)
     fast = _read_numeric(path, columns)
     if fast is not None:
         return _validated(fast, columns, path, max_gap_s)
@@ -253,6 +254,7 @@ def read_subject(folder, *, max_gap_s: float = 0.0, lowest_hz: float | None = No
         Leave out a trial file that fails validation, with a note, instead of failing the
         subject (a bad trial changes the science, so this is off by default).
     """
+    max_gap_s = check_positive(max_gap_s, "max_gap_s", allow_zero=True)
     folder = Path(folder)
     if not folder.is_dir():
         raise PllswayInputError("subject folder not found", source=folder)
