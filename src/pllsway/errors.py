@@ -1,8 +1,43 @@
-"""The error pllsway raises for bad input from a user."""
+"""The errors of pllsway, in three kinds (mapped to exit codes in one place, the command
+line's `handle_errors`):
+
+* bad input (`PllswayInputError`, and an input or output path that cannot be read or
+  written): exit 2;
+* the environment (`environment_problem`: a full disk, a file-size limit, no memory):
+  exit 4;
+* anything else is a bug: exit 1.
+"""
 
 from __future__ import annotations
 
-__all__ = ["PllswayInputError"]
+__all__ = ["PllswayInputError", "PllswayEnvironmentError", "environment_problem",
+           "ENVIRONMENT_ERRNOS"]
+
+import errno
+
+#: OSError numbers that are the machine's problem, not the input's nor pllsway's: a full
+#: disk or quota, a file too large for the file system or its limit, too many open files,
+#: no memory. (No permission to read or write a path the user named is bad input.)
+ENVIRONMENT_ERRNOS = {
+    errno.ENOSPC: "the disk is full", errno.EDQUOT: "the disk quota is used up",
+    errno.EFBIG: "a file is larger than the file system or its size limit allows",
+    errno.EMFILE: "too many open files", errno.ENOMEM: "out of memory"}
+
+
+def environment_problem(exc: BaseException) -> str | None:
+    """One line saying what in the environment failed, or None when `exc` is not that.
+
+    The taxonomy of pllsway's errors is: bad input (`PllswayInputError`, exit 2), the
+    environment (this function: exit 4), everything else a bug (exit 1).
+    """
+    if isinstance(exc, PllswayEnvironmentError):
+        return str(exc)
+    if isinstance(exc, MemoryError):
+        return "out of memory"
+    if isinstance(exc, OSError) and exc.errno in ENVIRONMENT_ERRNOS:
+        where = f" ({exc.filename})" if exc.filename else ""
+        return f"{ENVIRONMENT_ERRNOS[exc.errno]}{where}"
+    return None
 
 
 class PllswayInputError(ValueError):
@@ -35,3 +70,7 @@ class PllswayInputError(ValueError):
             parts.append(f"field '{field}'")
         prefix = ": ".join(parts)
         super().__init__(f"{prefix}: {message}" if prefix else message)
+
+
+class PllswayEnvironmentError(RuntimeError):
+    """The machine failed pllsway (a full disk, no memory): not the input, not a bug."""

@@ -199,3 +199,115 @@ def test_a_fresh_fit_replaces_an_earlier_one_and_force_spares_foreign_files(demo
     r = runner.invoke(main, ["fit", str(cohort), "-o", str(theirs), "--force"])
     assert r.exit_code == 0, r.output
     assert (theirs / "figures" / "plot.png").is_file() and (theirs / "mine").is_dir()
+
+
+def _children(pid):
+    """Pids of the processes whose parent is `pid` (from /proc)."""
+    import os
+
+    out = []
+    for entry in os.listdir("/proc"):
+        if entry.isdigit():
+            try:
+                with open(f"/proc/{entry}/stat") as fh:
+                    fields = fh.read().rsplit(")", 1)[1].split()
+            except OSError:
+                continue
+            if int(fields[1]) == pid and fields[0] != "Z":
+                out.append(int(entry))
+    return out
+
+
+def _cmdline(pid) -> bytes:
+    try:
+        with open(f"/proc/{pid}/cmdline", "rb") as fh:
+            return fh.read()
+    except OSError:
+        return b""
+
+
+def _alive(pid):
+    try:
+        with open(f"/proc/{pid}/stat") as fh:
+            return fh.read().rsplit(")", 1)[1].split()[0] != "Z"
+    except OSError:
+        return False
+
+
+@pytest.mark.skipif(not sys.platform.startswith("linux"), reason="reads /proc")
+def test_pool_workers_die_with_their_parent(demo_fit, tmp_path):
+    """Killing `fit --ci` (SIGKILL: no clean-up can run) used to leave its workers writing
+    subjects into --out 25 s later; they now exit within a second of their parent."""
+    import shutil
+
+    cohort = tmp_path / "cohort"
+    for s in ("S1", "S2", "S3", "S4"):
+        shutil.copytree(demo_fit / "cohort" / s, cohort / s)
+    out = tmp_path / "out"
+    proc = subprocess.Popen([sys.executable, "-m", "pllsway.cli", "fit", str(cohort), "-o",
+                             str(out), "--ci", "--replicates", "400", "--jobs", "2"],
+                            stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+    try:
+        deadline = time.time() + 90
+        workers = []
+        while time.time() < deadline and len(workers) < 2:
+            workers = [p for p in _children(proc.pid) if b"spawn_main" in _cmdline(p)]
+            time.sleep(0.2)
+        assert len(workers) == 2, "the workers did not start"
+        time.sleep(2)  # at work on the bootstrap
+        proc.kill()
+        proc.wait()
+        deadline = time.time() + 10
+        while time.time() < deadline and any(_alive(p) for p in workers):
+            time.sleep(0.1)
+        assert not any(_alive(p) for p in workers)
+        files = sorted(str(p) for p in out.rglob("*"))
+        time.sleep(2)
+        assert sorted(str(p) for p in out.rglob("*")) == files  # nothing writes any more
+    finally:
+        proc.kill()
+
+
+def test_resume_refuses_a_run_that_read_the_records_otherwise(demo_fit, tmp_path):
+    """--resume after changing --max-gap reused the old results (exit 0) where a fresh run
+    would differ: how the records are read is recorded and compared."""
+    import shutil
+
+    shutil.copytree(demo_fit / "cohort" / "S1", tmp_path / "cohort" / "S1")
+    runner = CliRunner()
+    args = ["fit", str(tmp_path / "cohort"), "-o", str(tmp_path / "out")]
+    assert runner.invoke(main, args).exit_code == 0
+    assert runner.invoke(main, args + ["--resume"]).exit_code == 0
+    r = runner.invoke(main, args + ["--resume", "--max-gap", "0.5"])
+    assert r.exit_code == 2 and "read the records with" in r.output, r.output
+    r = runner.invoke(main, args + ["--resume", "--drop-bad-trials"])
+    assert r.exit_code == 2 and "'drop_bad_trials': False" in r.output
+
+
+def test_environment_errors_exit_4_and_unwritable_paths_exit_2(demo_fit, tmp_path,
+                                                              monkeypatch):
+    """A full disk is the machine's problem (exit 4, its own message), a path that cannot
+    be written the user's (exit 2); both used to be "internal error" (exit 1)."""
+    import errno
+    import shutil
+
+    from pllsway.app import run as run_module
+
+    shutil.copytree(demo_fit / "cohort" / "S1", tmp_path / "cohort" / "S1")
+    args = ["fit", str(tmp_path / "cohort"), "-o", str(tmp_path / "out"), "--jobs", "1"]
+
+    def full(out, fit, inputs=None):
+        raise OSError(errno.ENOSPC, "No space left on device", str(out / "S1" / "model.json"))
+
+    monkeypatch.setattr(run_module, "write_subject_fit", full)
+    r = CliRunner().invoke(main, args)
+    assert r.exit_code == 4, r.output
+    assert "environment: " in r.output and "the disk is full" in r.output
+    assert not (tmp_path / "out").exists()
+
+    def denied(out, fit, inputs=None):
+        raise PermissionError(errno.EACCES, "Permission denied", str(out / "S1"))
+
+    monkeypatch.setattr(run_module, "write_subject_fit", denied)
+    r = CliRunner().invoke(main, args)
+    assert r.exit_code == 2 and "Permission denied" in r.output and "internal" not in r.output

@@ -22,13 +22,14 @@ from datetime import datetime, timezone
 from pathlib import Path
 
 from .._version import __version__
-from ..errors import PllswayInputError
+from ..errors import PllswayEnvironmentError, PllswayInputError, environment_problem
 from ..fit.pipeline import estimate_with_intervals
 from ..fit.subject import FitOptions
 from ..io.cohort_folder import read_cohort, read_subject
 from ..io.fit_files import write_subject_fit, write_table
 from ..io.fit_folder import ERRORS_FILE, check_fit_output, check_subject_names, clear_fit_outputs
-from ..io.outputs import prepare_output_dir, write_csv, write_run_marker
+from ..io.input_files import check_input_file
+from ..io.outputs import RUN_MARKER, prepare_output_dir, write_csv, write_run_marker
 from ..study.table import table_row, table_with_summary, warning_counts
 
 __all__ = ["CohortRun", "run_cohort", "input_hashes", "default_jobs"]
@@ -65,7 +66,8 @@ def input_hashes(folder: Path) -> dict:
     out = {}
     for p in sorted(folder.iterdir()):
         if p.is_file() and (p.suffix in (".csv", ".toml")) and not p.name.startswith("."):
-            out[p.name] = "sha256:" + hashlib.sha256(p.read_bytes()).hexdigest()
+            with open(check_input_file(p), "rb") as fh:
+                out[p.name] = "sha256:" + hashlib.file_digest(fh, "sha256").hexdigest()
     return out
 
 
@@ -79,6 +81,19 @@ def _resumable_model(model_path: Path, hashes: dict, options: FitOptions):
     if not same or not (model_path.parent / "trials.csv").is_file():
         return None
     return d
+
+
+def _check_resumable(out: Path, read_options: dict) -> None:
+    """Refuse to resume a run that read its records otherwise (the subjects it fitted came
+    from other samples; the fit options are compared subject by subject)."""
+    try:
+        before = json.loads((out / RUN_MARKER).read_text(encoding="utf-8")).get("read_options")
+    except (OSError, ValueError, AttributeError):
+        return  # no earlier run to compare with: every subject is fitted
+    if before is not None and before != read_options:
+        raise PllswayInputError(
+            f"resume: the earlier run in {out} read the records with {before}, this one with "
+            f"{read_options}; run without resume to fit them again", parameter="resume")
 
 
 def _clean_stale(out: Path) -> None:
@@ -121,13 +136,13 @@ def _fit_one(task: _Task) -> dict:
 def _fit_one_here(task: _Task) -> dict:
     """Fit and write one subject; returns its row, or its failure. Runs in any process."""
     folder, out = Path(task.folder), Path(task.out)
-    hashes = input_hashes(folder)
-    if task.resume:
-        d = _resumable_model(out / folder.name / "model.json", hashes, task.options)
-        if d is not None:
-            return {"subject": folder.name, "row": table_row(d), "resumed": True,
-                    "warnings": warning_counts(d)}
     try:
+        hashes = input_hashes(folder)  # inside: an unreadable file fails this subject only
+        if task.resume:
+            d = _resumable_model(out / folder.name / "model.json", hashes, task.options)
+            if d is not None:
+                return {"subject": folder.name, "row": table_row(d), "resumed": True,
+                        "warnings": warning_counts(d)}
         data = read_subject(folder, max_gap_s=task.max_gap_s,
                             lowest_hz=task.options.cop_band[0],
                             drop_bad_trials=task.drop_bad_trials)
@@ -140,6 +155,13 @@ def _fit_one_here(task: _Task) -> dict:
         return res
     except PllswayInputError as exc:
         failure = {"subject": folder.name, "kind": "input", "error": str(exc)}
+    except OSError as exc:  # a file that cannot be read is the input's problem
+        if environment_problem(exc):
+            failure = {"subject": folder.name, "kind": "environment",
+                       "error": environment_problem(exc)}
+        else:
+            failure = {"subject": folder.name, "kind": "input",
+                       "error": f"{exc.filename or folder}: {exc.strerror or exc}"}
     except Exception as exc:  # noqa: BLE001 - one subject's bug must not stop the others
         failure = {"subject": folder.name, "kind": "internal",
                    "error": f"internal error: {type(exc).__name__}: {exc}"}
@@ -173,10 +195,30 @@ def _run_tasks(tasks, jobs, scheduler, progress):
     import multiprocessing
     from concurrent.futures import ProcessPoolExecutor
 
-    # spawned workers: no state inherited from the parent (threads, numba's thread pool)
+    # spawned workers: no state inherited from the parent (threads, numba's thread pool);
+    # each watches its parent and exits when the parent is gone (killed, or stopped by a
+    # signal), so no worker goes on writing into --out after the run has ended
     ctx = multiprocessing.get_context("spawn")
-    with ProcessPoolExecutor(max_workers=jobs, mp_context=ctx) as pool:
+    with ProcessPoolExecutor(max_workers=jobs, mp_context=ctx, initializer=_watch_parent,
+                             initargs=(os.getpid(),)) as pool:
         return list(wrap(pool.map(_fit_one, tasks)))
+
+
+#: How often a worker checks that its parent is alive, s.
+PARENT_POLL_S = 0.5
+
+
+def _watch_parent(parent_pid: int) -> None:
+    """In a worker: exit at once when the parent process is no longer its parent."""
+    import threading
+    import time
+
+    def watch():
+        while os.getppid() == parent_pid:
+            time.sleep(PARENT_POLL_S)
+        os._exit(1)
+
+    threading.Thread(target=watch, name="pllsway-parent-watch", daemon=True).start()
 
 
 def default_jobs() -> int:
@@ -185,6 +227,42 @@ def default_jobs() -> int:
         return max(1, len(os.sched_getaffinity(0)))
     except AttributeError:  # pragma: no cover - not Linux
         return max(1, os.cpu_count() or 1)
+
+
+def _claim_output(out: Path, cohort: Path, force: bool, resume: bool, read_options) -> None:
+    """Check `out` may take this run's outputs, create it, clear an earlier fit's."""
+    check_fit_output(out, cohort, force=force)
+    if resume:
+        _check_resumable(out, read_options)
+    prepare_output_dir(out, force=True)
+    if not resume:  # a fresh fit: no subject of an earlier one is left beside the new ones
+        clear_fit_outputs(out)
+    _clean_stale(out)
+
+
+def _collect(results) -> tuple:
+    """The run's record (failures, warnings, resumed, bootstrap times) and the rows."""
+    run, rows = CohortRun(), []
+    for res in results:
+        if "failure" in res:
+            run.failures.append(res["failure"])
+            continue
+        rows.append(res["row"])
+        run.warnings[res["subject"]] = res["warnings"]
+        if "bootstrap_seconds" in res:
+            run.bootstrap_seconds[res["subject"]] = res["bootstrap_seconds"]
+        if res.get("resumed"):
+            run.resumed.append(res["subject"])
+    return run, rows
+
+
+def _nothing_fitted(failures: list, cohort: Path):
+    """Raise what made every subject fail: the environment's error, or the input's."""
+    first = failures[0]["error"] if failures else "no subject"
+    if failures and all(f["kind"] == "environment" for f in failures):
+        raise PllswayEnvironmentError(f"no subject could be fitted: {first}")
+    raise PllswayInputError(f"no subject could be fitted; first failure: {first}",
+                            source=cohort)
 
 
 def run_cohort(cohort, out, options: FitOptions, *, force=False, resume=False,
@@ -207,34 +285,19 @@ def run_cohort(cohort, out, options: FitOptions, *, force=False, resume=False,
     subjects = read_cohort(cohort)
     check_subject_names(f.name for f in subjects)
     created = not out.exists()
-    check_fit_output(out, cohort, force=force)
-    prepare_output_dir(out, force=True)
-    if not resume:  # a fresh fit: no subject of an earlier one is left beside the new ones
-        clear_fit_outputs(out)
-    _clean_stale(out)
+    read_options = {"max_gap_s": float(max_gap_s), "drop_bad_trials": bool(drop_bad_trials)}
+    _claim_output(out, cohort, force, resume, read_options)
     started = datetime.now(timezone.utc).isoformat(timespec="seconds")
     # the marker first: an interrupted run leaves a folder that pllsway may write again
-    write_run_marker(out, command, cohort=str(cohort), started_utc=started, status="running")
+    write_run_marker(out, command, cohort=str(cohort), read_options=read_options,
+                     started_utc=started, status="running")
     tasks = [_Task(str(f), str(out), options, resume, float(max_gap_s), bool(drop_bad_trials))
              for f in subjects]
-    run = CohortRun()
-    rows = []
-    for res in _run_tasks(tasks, jobs, scheduler, progress):
-        if "failure" in res:
-            run.failures.append(res["failure"])
-        else:
-            rows.append(res["row"])
-            run.warnings[res["subject"]] = res["warnings"]
-            if "bootstrap_seconds" in res:
-                run.bootstrap_seconds[res["subject"]] = res["bootstrap_seconds"]
-            if res.get("resumed"):
-                run.resumed.append(res["subject"])
+    run, rows = _collect(_run_tasks(tasks, jobs, scheduler, progress))
     if not rows:
-        first = run.failures[0]["error"] if run.failures else "no subject"
         if created:  # nothing to show: leave nothing behind
             shutil.rmtree(out, ignore_errors=True)
-        raise PllswayInputError(f"no subject could be fitted; first failure: {first}",
-                                source=cohort)
+        _nothing_fitted(run.failures, cohort)
     run.rows = table_with_summary(rows)
     write_table(out, run.rows)
     errors = out / ERRORS_FILE
@@ -244,8 +307,7 @@ def run_cohort(cohort, out, options: FitOptions, *, force=False, resume=False,
         errors.unlink()
     write_run_marker(
         out, command, cohort=str(cohort), options=options.to_dict(),
-        read_options={"max_gap_s": float(max_gap_s), "drop_bad_trials": bool(drop_bad_trials)},
-        started_utc=started,
+        read_options=read_options, started_utc=started,
         finished_utc=datetime.now(timezone.utc).isoformat(timespec="seconds"),
         status="finished", jobs=jobs, scheduler=scheduler,
         subjects=[r["subject"] for r in rows], resumed=run.resumed,

@@ -15,7 +15,7 @@ import traceback
 import click
 
 from ..app.importer import DEFAULT_NAME_HZ, ImportOptions
-from ..errors import PllswayInputError
+from ..errors import PllswayEnvironmentError, PllswayInputError, environment_problem
 from ..fit.lock import DEFAULT_RHO_THRESHOLD
 from ..io.c3d import C3DOptions
 from ..io.delimited import DelimitedOptions
@@ -69,6 +69,7 @@ def cli_message(exc: PllswayInputError) -> str:
 EXIT_BAD_INPUT = 2
 EXIT_SOME_FAILED = 3
 EXIT_INTERNAL = 1
+EXIT_ENVIRONMENT = 4
 
 
 def _fail(message: str, code: int):
@@ -89,6 +90,13 @@ def handle_errors(func):
             _fail("interrupted", 130)
         except (click.exceptions.Exit, click.ClickException, SystemExit):
             raise
+        except (MemoryError, OSError, PllswayEnvironmentError) as exc:
+            problem = environment_problem(exc)
+            if problem is not None:
+                _fail(f"environment: {problem}", EXIT_ENVIRONMENT)
+            if not isinstance(exc, OSError):  # pragma: no cover - MemoryError is above
+                raise
+            _fail(f"{exc.filename or 'a file'}: {exc.strerror or exc}", EXIT_BAD_INPUT)
         except Exception as exc:  # noqa: BLE001 - the last line of defence
             if os.environ.get("PLLSWAY_DEBUG"):
                 traceback.print_exc()
