@@ -311,3 +311,52 @@ def test_environment_errors_exit_4_and_unwritable_paths_exit_2(demo_fit, tmp_pat
     monkeypatch.setattr(run_module, "write_subject_fit", denied)
     r = CliRunner().invoke(main, args)
     assert r.exit_code == 2 and "Permission denied" in r.output and "internal" not in r.output
+
+
+def test_a_port_that_is_not_dask_is_refused_within_the_deadline(monkeypatch):
+    """A listener that accepts and never answers used to hold the run past 100 s; the
+    handshake now has a deadline of its own (shortened here)."""
+    import socket
+
+    pytest.importorskip("distributed")
+    from pllsway.app import run as run_module
+    from pllsway.errors import PllswayInputError
+
+    monkeypatch.setattr(run_module, "DASK_HANDSHAKE_DEADLINE_S", 3.0)
+    with socket.socket() as silent:
+        silent.bind(("127.0.0.1", 0))
+        silent.listen(5)
+        address = f"tcp://127.0.0.1:{silent.getsockname()[1]}"
+        t0 = time.time()
+        with pytest.raises(PllswayInputError, match="cannot reach the Dask scheduler"):
+            run_module._dask_client(__import__("distributed").Client, address)
+        assert time.time() - t0 < 3.0 + 2.0
+
+
+def test_a_run_owns_its_output_folder_while_it_writes(demo_fit, tmp_path):
+    """Two runs into one --out mixed their files (both exit 0); a run now holds a lock
+    file: a live holder refuses the second run, a stale one (its process gone) is taken
+    over, and the lock is gone when the run ends."""
+    import json
+    import shutil
+    import socket
+
+    shutil.copytree(demo_fit / "cohort" / "S1", tmp_path / "cohort" / "S1")
+    out = tmp_path / "out"
+    runner = CliRunner()
+    args = ["fit", str(tmp_path / "cohort"), "-o", str(out)]
+    assert runner.invoke(main, args).exit_code == 0
+    assert not (out / ".pllsway.lock").exists()
+    other = subprocess.Popen([sys.executable, "-c", "import time; time.sleep(60)"])
+    try:  # a live run (another process) holds the lock
+        (out / ".pllsway.lock").write_text(json.dumps({"pid": other.pid,
+                                                       "host": socket.gethostname()}))
+        r = runner.invoke(main, args)
+        assert r.exit_code == 2 and f"another pllsway run (pid {other.pid}" in r.output
+        assert (out / "S1" / "model.json").is_file()  # the holder's folder is untouched
+    finally:
+        other.kill()
+        other.wait()
+    r = runner.invoke(main, args)  # its process is gone: the lock is stale
+    assert r.exit_code == 0, r.output
+    assert not (out / ".pllsway.lock").exists()

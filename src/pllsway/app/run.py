@@ -27,7 +27,13 @@ from ..fit.pipeline import estimate_with_intervals
 from ..fit.subject import FitOptions
 from ..io.cohort_folder import read_cohort, read_subject
 from ..io.fit_files import write_subject_fit, write_table
-from ..io.fit_folder import ERRORS_FILE, check_fit_output, check_subject_names, clear_fit_outputs
+from ..io.fit_folder import (
+    ERRORS_FILE,
+    check_fit_output,
+    check_subject_names,
+    clear_fit_outputs,
+    output_lock,
+)
 from ..io.input_files import check_input_file
 from ..io.outputs import RUN_MARKER, prepare_output_dir, write_csv, write_run_marker
 from ..study.table import table_row, table_with_summary, warning_counts
@@ -169,6 +175,37 @@ def _fit_one_here(task: _Task) -> dict:
     return {"subject": folder.name, "failure": failure}
 
 
+#: Seconds to connect to a Dask scheduler, and to finish its handshake: a port that
+#: accepts connections but does not speak Dask (an HTTP server, a silent listener) would
+#: otherwise hold the run past the connect timeout.
+DASK_CONNECT_TIMEOUT_S = 10.0
+DASK_HANDSHAKE_DEADLINE_S = 20.0
+
+
+def _dask_client(client_class, scheduler: str):
+    """A connected Dask client, or one PllswayInputError within the deadline."""
+    import threading
+
+    box: dict = {}
+
+    def connect():
+        try:
+            box["client"] = client_class(scheduler, timeout=DASK_CONNECT_TIMEOUT_S)
+        except Exception as exc:  # noqa: BLE001 - reported below, in the caller's thread
+            box["error"] = exc
+
+    # a daemon thread: one stuck in a handshake does not keep the process alive
+    thread = threading.Thread(target=connect, name="pllsway-dask-connect", daemon=True)
+    thread.start()
+    thread.join(DASK_HANDSHAKE_DEADLINE_S)
+    if "client" in box:
+        return box["client"]
+    why = (f"{type(box['error']).__name__}: {box['error']}" if "error" in box else
+           f"no Dask handshake within {DASK_HANDSHAKE_DEADLINE_S:g} s")
+    raise PllswayInputError(f"cannot reach the Dask scheduler {scheduler!r} ({why})",
+                            parameter="scheduler")
+
+
 def _run_tasks(tasks, jobs, scheduler, progress):
     """Results of `_fit_one` for every task, in task order (serial, process pool or Dask)."""
     wrap = progress or (lambda items: items)
@@ -179,11 +216,7 @@ def _run_tasks(tasks, jobs, scheduler, progress):
             raise PllswayInputError(f"scheduler={scheduler!r} needs the 'distributed' "
                                     f"package (pip install distributed)",
                                     parameter="scheduler") from None
-        try:
-            client = Client(scheduler, timeout=30)
-        except (OSError, TimeoutError, ValueError) as exc:
-            raise PllswayInputError(f"cannot reach the Dask scheduler {scheduler!r} "
-                                    f"({exc})", parameter="scheduler") from None
+        client = _dask_client(Client, scheduler)
         with client:
             futures = client.map(_fit_one, tasks, pure=False)
             for _ in wrap(as_completed(futures)):
@@ -229,12 +262,10 @@ def default_jobs() -> int:
         return max(1, os.cpu_count() or 1)
 
 
-def _claim_output(out: Path, cohort: Path, force: bool, resume: bool, read_options) -> None:
-    """Check `out` may take this run's outputs, create it, clear an earlier fit's."""
-    check_fit_output(out, cohort, force=force)
+def _claim_output(out: Path, resume: bool, read_options) -> None:
+    """Check an earlier run may be resumed, or clear what it wrote."""
     if resume:
         _check_resumable(out, read_options)
-    prepare_output_dir(out, force=True)
     if not resume:  # a fresh fit: no subject of an earlier one is left beside the new ones
         clear_fit_outputs(out)
     _clean_stale(out)
@@ -286,7 +317,23 @@ def run_cohort(cohort, out, options: FitOptions, *, force=False, resume=False,
     check_subject_names(f.name for f in subjects)
     created = not out.exists()
     read_options = {"max_gap_s": float(max_gap_s), "drop_bad_trials": bool(drop_bad_trials)}
-    _claim_output(out, cohort, force, resume, read_options)
+    check_fit_output(out, cohort, force=force)
+    prepare_output_dir(out, force=True)
+    try:
+        with output_lock(out):
+            return _run_locked(out, cohort, subjects, options, resume, read_options, progress,
+                               command, jobs, scheduler, created)
+    except BaseException:
+        if created and out.is_dir() and not any(out.iterdir()):
+            out.rmdir()  # a failed first run leaves nothing behind
+        raise
+
+
+def _run_locked(out, cohort, subjects, options, resume, read_options, progress, command,
+                jobs, scheduler, created) -> CohortRun:
+    """`run_cohort` once it holds the lock on `out`."""
+    max_gap_s, drop_bad_trials = read_options["max_gap_s"], read_options["drop_bad_trials"]
+    _claim_output(out, resume, read_options)
     started = datetime.now(timezone.utc).isoformat(timespec="seconds")
     # the marker first: an interrupted run leaves a folder that pllsway may write again
     write_run_marker(out, command, cohort=str(cohort), read_options=read_options,

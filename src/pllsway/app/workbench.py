@@ -47,7 +47,13 @@ from ..io.fit_files import (
     table_text,
     write_fit_texts,
 )
-from ..io.fit_folder import ERRORS_FILE, check_fit_output, clear_fit_outputs, foreign_entries
+from ..io.fit_folder import (
+    ERRORS_FILE,
+    check_fit_output,
+    clear_fit_outputs,
+    foreign_entries,
+    output_lock,
+)
 from ..io.outputs import RUN_MARKER, csv_text, prepare_output_dir, write_run_marker
 from ..model.pll import PLLModel
 from ..parameters import PARAMETERS
@@ -574,6 +580,12 @@ class CohortFit:
                                     f"another folder, or pass force=True (they are left "
                                     f"alone)", parameter="out")
         out = prepare_output_dir(out, force=True)
+        with output_lock(out):
+            self._write(out)
+        return out
+
+    def _write(self, out: Path) -> None:
+        """Write the files (`save`, holding the lock on `out`)."""
         clear_fit_outputs(out)
         for sid, f in self.subjects.items():
             write_fit_texts(out / sid, f.texts)
@@ -589,7 +601,6 @@ class CohortFit:
                          options=first.record.get("options"), status="finished",
                          subjects=list(self.subjects),
                          failed=[f["subject"] for f in self.failures])
-        return out
 
 
 def _cohort_fit(subject_fits: list, failures: list, cohort=None, resumed=()) -> CohortFit:

@@ -9,6 +9,7 @@ anyway (``force``), and then leaves those files alone.
 
 from __future__ import annotations
 
+import contextlib
 import shutil
 from pathlib import Path
 
@@ -18,7 +19,7 @@ from .outputs import RUN_MARKER
 
 __all__ = ["ERRORS_FILE", "REPORT_FILE", "FIGURES_DIR", "FIGURES_PDF", "RESERVED_NAMES",
            "foreign_entries", "clear_fit_outputs", "check_fit_output", "check_subject_names",
-           "figures_folder"]
+           "figures_folder", "LOCK_FILE", "output_lock"]
 
 #: Subjects that could not be fitted, with the reason.
 ERRORS_FILE = "errors.csv"
@@ -31,6 +32,9 @@ FIGURES_PDF = "figures.pdf"
 
 _TOP_FILES = (RUN_MARKER, TABLE_FILE, ERRORS_FILE, REPORT_FILE)
 
+#: The lock a run holds on its output folder while it writes there (pid and host inside).
+LOCK_FILE = ".pllsway.lock"
+
 #: Names a subject may not have: its folder would be one of the fit's own files.
 RESERVED_NAMES = _TOP_FILES + (FIGURES_DIR,)
 _SUBJECT_FILES = (MODEL_FILE, TRIALS_FILE)
@@ -38,7 +42,7 @@ _FIGURE_SUFFIXES = (".png", ".svg", ".pdf")
 
 
 def _tmp(p: Path) -> bool:
-    return p.name.startswith(".") and p.name.endswith(".tmp")
+    return p.name.startswith(".") and p.name.endswith(".tmp") or p.name == LOCK_FILE
 
 
 def _own_subject(p: Path) -> bool:
@@ -62,7 +66,7 @@ def foreign_entries(out) -> list:
     if not out.is_dir():
         return []
     entries = sorted(out.iterdir())
-    if entries and not (out / RUN_MARKER).is_file():
+    if [p for p in entries if not _tmp(p)] and not (out / RUN_MARKER).is_file():
         return entries
     return [p for p in entries if not _own(p)]
 
@@ -79,7 +83,7 @@ def clear_fit_outputs(out) -> None:
     if not out.is_dir() or not (out / RUN_MARKER).is_file():
         return
     for p in out.iterdir():
-        if p.name == RUN_MARKER or not _own(p):
+        if p.name in (RUN_MARKER, LOCK_FILE) or not _own(p):
             continue
         if p.is_dir():
             shutil.rmtree(p)
@@ -128,3 +132,64 @@ def check_fit_output(out, cohort, *, force: bool = False) -> None:
         raise PllswayInputError(
             f"out={out} holds files a fit did not write ({names}); choose another folder, "
             f"or pass force to write there (they are left alone)", parameter="out")
+
+
+def _holder(lock: Path):
+    """(pid, host) of a lock's holder, or None when the lock is stale (its process is gone,
+    or it was left empty long ago)."""
+    import json
+    import os
+    import socket
+    import time
+
+    try:
+        d = json.loads(lock.read_text(encoding="utf-8"))
+        pid, host = int(d["pid"]), str(d["host"])
+    except (OSError, ValueError, KeyError, TypeError):
+        try:  # being written this instant, or left broken by a crash
+            return (None, "?") if time.time() - lock.stat().st_mtime < 10 else None
+        except OSError:
+            return None
+    if host != socket.gethostname():
+        return pid, host  # another machine's: it cannot be checked from here
+    try:
+        os.kill(pid, 0)
+    except ProcessLookupError:
+        return None
+    except PermissionError:
+        pass  # alive, another user's
+    return pid, host
+
+
+@contextlib.contextmanager
+def output_lock(out):
+    """Hold `out` for one run: a lock file created exclusively (O_EXCL) with this
+    process's pid and host, removed at the end. A lock whose process is gone is stale and
+    taken over; a live one refuses the run (two runs would mix their files)."""
+    import json
+    import os
+    import socket
+
+    lock = Path(out) / LOCK_FILE
+    for _ in range(2):
+        try:
+            fd = os.open(lock, os.O_CREAT | os.O_EXCL | os.O_WRONLY, 0o644)
+            break
+        except FileExistsError:
+            holder = _holder(lock)
+            if holder is not None:
+                raise PllswayInputError(
+                    f"another pllsway run (pid {holder[0]} on {holder[1]}) is writing into "
+                    f"out={Path(out)}; wait for it, or remove {lock} if it is gone",
+                    parameter="out") from None
+            lock.unlink(missing_ok=True)  # stale: its run ended without removing it
+    else:  # pragma: no cover - a stale lock re-created between unlink and open
+        raise PllswayInputError(f"out={Path(out)} is being locked by another run",
+                                parameter="out")
+    with os.fdopen(fd, "w", encoding="utf-8") as fh:
+        fh.write(json.dumps({"pid": os.getpid(), "host": socket.gethostname()}))
+    try:
+        yield lock
+    finally:
+        lock.unlink(missing_ok=True)
+
