@@ -178,3 +178,24 @@ def test_batch_keeps_only_the_signals_asked_for():
     assert part.cop is None and part.x_F is None
     with pytest.raises(PllswayInputError, match="signals"):
         simulate_batch(MODEL, U, FS, signals=("phase", "phi"))
+
+
+def test_a_model_refuses_values_no_body_has():
+    """`simulate` accepted NaN or unstable AR coefficients and A_f or g of 1e308 and wrote
+    empty or 1e306 cells (exit 0); the model now refuses them, naming the field."""
+    import pytest
+
+    from pllsway import PLLModel
+    from pllsway.errors import PllswayInputError
+
+    base = dict(tau_d_s=0.2, f_q_hz=0.6, A_q_mm=0.5, phi_q_rad=0.0, tau_f_s=0.2, A_f=5.0,
+                g=(1.0, 0.0, 0.0))
+    PLLModel(**base, ar_coeffs=(-0.9,), ar_sigma2_mm2=0.01)  # stable: pole at 0.9
+    for change, field in (({"A_f": 1e308}, "A_f"), ({"tau_d_s": float("nan")}, "tau_d_s"),
+                          ({"g": (1e308, 0, 0)}, "g"), ({"f_q_hz": 50.0}, "f_q_hz"),
+                          ({"ar_coeffs": (float("nan"),)}, "ar_coeffs"),
+                          ({"ar_coeffs": (-1.1,)}, "ar_coeffs"),  # pole at 1.1: unstable
+                          ({"ar_coeffs": (0.0,) * 1001}, "ar_coeffs")):
+        with pytest.raises(PllswayInputError) as exc:
+            PLLModel(**{**base, **change})
+        assert exc.value.field == field

@@ -67,6 +67,38 @@ def amplitude_gain(A_q_mm, g, x_A, dw):
     return A_q_mm + g1 * x_A + g2 * dw + g3 * x_A * dw
 
 
+#: Physical ranges of the model's scalars: (low, high, low excluded). Wide on purpose: they
+#: refuse what no body does (a delay of minutes, a 1e308 gain that would overflow the
+#: simulation to inf), not what is implausible, which the fit flags (`pllsway.parameters`).
+MODEL_LIMITS = {"tau_d_s": (0.0, 10.0, False), "f_q_hz": (0.0, 10.0, True),
+                "tau_f_s": (0.0, 1000.0, True), "A_f": (0.0, 1e4, True),
+                "A_q_mm": (0.0, 1e3, False), "ar_sigma2_mm2": (0.0, 1e6, False)}
+#: Largest |g_i| of eq. 23 (mm/mm, mm per rad/s, per rad/s).
+G_LIMIT = 1e6
+#: Highest AR order of a noise model (the fits choose 1-30; a long filter only costs).
+AR_ORDER_LIMIT = 1000
+
+
+def _stable_ar(coeffs) -> tuple:
+    """AR coefficients as floats when finite, at most `AR_ORDER_LIMIT` of them, and stable
+    (every root of z^n + a_1 z^(n-1) + ... + a_n inside the unit circle: else the noise
+    grows without bound)."""
+    a = tuple(float(x) for x in coeffs)
+    if len(a) > AR_ORDER_LIMIT or not all(np.isfinite(a)):
+        raise PllswayInputError(f"ar_coeffs must be at most {AR_ORDER_LIMIT} finite numbers",
+                                field="ar_coeffs")
+    if a and not _is_stable(a):
+        raise PllswayInputError("ar_coeffs describe an unstable AR model (a root on or "
+                                "outside the unit circle): its noise would grow without "
+                                "bound", field="ar_coeffs")
+    return a
+
+
+@functools.lru_cache(maxsize=256)  # models are copied often (fits, replicates): same noise
+def _is_stable(a: tuple) -> bool:
+    return bool(np.max(np.abs(np.roots(np.r_[1.0, a]))) < 1.0)
+
+
 @functools.lru_cache(maxsize=16)
 def _smoothing_sos(fs: float, cutoff_hz: float, order: int) -> np.ndarray:
     from scipy.signal import butter  # scipy.signal is slow to import: only when used
@@ -292,24 +324,20 @@ class PLLModel:
     ar_sigma2_mm2: float = 0.0
 
     def __post_init__(self):
-        checks = {
-            "tau_d_s": self.tau_d_s >= 0,
-            "f_q_hz": self.f_q_hz > 0,
-            "tau_f_s": self.tau_f_s > 0,
-            "A_f": self.A_f > 0,
-            "A_q_mm": self.A_q_mm >= 0,
-            "ar_sigma2_mm2": self.ar_sigma2_mm2 >= 0,
-        }
-        for name, ok in checks.items():
+        for name, (lo, hi, open_lo) in MODEL_LIMITS.items():
             value = getattr(self, name)
-            if not (np.isfinite(value) and ok):
-                raise PllswayInputError(f"{name}={value!r} is not physical", field=name)
+            ok = np.isfinite(value) and (value > lo if open_lo else value >= lo) and value <= hi
+            if not ok:
+                rel = ">" if open_lo else ">="
+                raise PllswayInputError(f"{name}={value!r} is not physical (must be {rel} {lo:g} "
+                                        f"and <= {hi:g})", field=name)
         if self.g is not None:
             g = tuple(float(x) for x in self.g)
-            if len(g) != 3 or not all(np.isfinite(g)):
-                raise PllswayInputError(f"g={self.g!r} must be 3 finite numbers", field="g")
+            if len(g) != 3 or not all(np.isfinite(g)) or max(map(abs, g)) > G_LIMIT:
+                raise PllswayInputError(f"g={self.g!r} must be 3 finite numbers within "
+                                        f"+-{G_LIMIT:g}", field="g")
             object.__setattr__(self, "g", g)
-        object.__setattr__(self, "ar_coeffs", tuple(float(a) for a in self.ar_coeffs))
+        object.__setattr__(self, "ar_coeffs", _stable_ar(self.ar_coeffs))
 
     @property
     def omega_q(self) -> float:
