@@ -375,3 +375,16 @@ def test_the_core_refuses_nan_where_the_command_line_would():
             LockCriterion(rho_threshold=bad)
     with pytest.raises(PllswayInputError, match="max_gap_s=nan must be finite"):
         read_subject(".", max_gap_s=float("nan"))
+
+
+@pytest.mark.parametrize("args, says", [
+    (["fit"], "Missing argument 'COHORT'. (see 'pllsway fit --help')"),
+    (["fit", "x", "--bogus"], "No such option '--bogus'"),
+    (["report", "x", "--dpi", "0"], "Invalid value for '--dpi'"),
+])
+def test_usage_errors_are_one_line_like_every_other_error(args, says):
+    proc = subprocess.run([sys.executable, "-m", "pllsway.cli", *args], capture_output=True,
+                          text=True)
+    lines = proc.stderr.strip().splitlines()
+    assert proc.returncode == 2 and len(lines) == 1, proc.stderr
+    assert lines[0].startswith("pllsway: error: ") and says in lines[0]

@@ -35,6 +35,7 @@ from .options import (
     EXIT_SOME_FAILED,
     FINITE,
     SEED,
+    OneLineGroup,
     ar_option,
     band_option,
     drop_option,
@@ -98,7 +99,7 @@ def _report_failures(run):
     sys.exit(EXIT_INTERNAL if internal else EXIT_SOME_FAILED)
 
 
-@click.group(context_settings={"help_option_names": ["-h", "--help"]})
+@click.group(cls=OneLineGroup, context_settings={"help_option_names": ["-h", "--help"]})
 @click.version_option(__version__, prog_name="pllsway")
 def main():
     """pllsway: the phase-locked-loop model of sway under periodic platform motion."""

@@ -55,6 +55,30 @@ FINITE = _Finite()
 SEED = click.IntRange(min=0)
 
 
+class OneLineGroup(click.Group):
+    """The command group: a usage error (a missing argument, an unknown option, a bad
+    value) is one line, ``pllsway: error: ... (see 'pllsway CMD --help')``, exit 2, like
+    every other error, instead of click's three (usage, hint, error)."""
+
+    def main(self, args=None, prog_name=None, complete_var=None, standalone_mode=True,
+             **extra):
+        if not standalone_mode:
+            return super().main(args, prog_name, complete_var, False, **extra)
+        try:
+            code = super().main(args, prog_name, complete_var, False, **extra)
+        except click.exceptions.NoArgsIsHelpError as exc:  # bare "pllsway": the help
+            click.echo(exc.format_message(), err=True)
+            sys.exit(exc.exit_code)
+        except click.UsageError as exc:
+            where = exc.ctx.command_path if exc.ctx is not None else "pllsway"
+            _fail(f"{exc.format_message()} (see '{where} --help')", exc.exit_code)
+        except click.ClickException as exc:
+            _fail(exc.format_message(), exc.exit_code)
+        except click.exceptions.Abort:
+            _fail("interrupted", 130)
+        sys.exit(code if isinstance(code, int) else 0)
+
+
 def cli_message(exc: PllswayInputError) -> str:
     """The error's message, with the parameter it names said as the flag that sets it."""
     flag = FLAGS.get(exc.parameter) if exc.parameter else None
