@@ -360,3 +360,37 @@ def test_a_run_owns_its_output_folder_while_it_writes(demo_fit, tmp_path):
     r = runner.invoke(main, args)  # its process is gone: the lock is stale
     assert r.exit_code == 0, r.output
     assert not (out / ".pllsway.lock").exists()
+
+
+def test_a_failed_rerun_leaves_the_earlier_results_as_they_were(demo_fit, tmp_path):
+    """A rerun over good results that fails (no subject can be fitted, or the scheduler
+    cannot be reached) used to delete S1/ and leave a "running" marker beside the old
+    table.csv; a first run that fails into an empty folder left the marker behind."""
+    import shutil
+
+    cohort, bad = tmp_path / "cohort", tmp_path / "bad"
+    for s in ("S1", "S2"):
+        shutil.copytree(demo_fit / "cohort" / s, cohort / s)
+        shutil.copytree(demo_fit / "cohort" / s, bad / s)
+        (bad / s / "trial_1.csv").write_text("time_s,platform_mm,cop_mm\n0,0,x\n")
+    out = tmp_path / "out"
+    runner = CliRunner()
+    assert runner.invoke(main, ["fit", str(cohort), "-o", str(out)]).exit_code == 0
+    before = {str(p.relative_to(out)): p.read_bytes() for p in out.rglob("*") if p.is_file()}
+    for args in (["fit", str(bad), "-o", str(out)],
+                 ["fit", str(cohort), "-o", str(out), "--scheduler", "tcp://127.0.0.1:9"]):
+        r = runner.invoke(main, args)
+        assert r.exit_code == 2, r.output
+        after = {str(p.relative_to(out)): p.read_bytes() for p in out.rglob("*")
+                 if p.is_file()}
+        assert after == before  # the marker included: still "finished"
+        assert not list(tmp_path.glob(".out.pllsway-new*"))
+    # a rerun that succeeds replaces the results (here: other options)
+    assert runner.invoke(main, ["fit", str(cohort), "-o", str(out), "--rho-threshold",
+                                "0.3"]).exit_code == 0
+    assert json.loads((out / "S1" / "model.json").read_text())["options"][
+        "lock_rho_threshold"] == 0.3
+    empty = tmp_path / "empty"
+    empty.mkdir()
+    assert runner.invoke(main, ["fit", str(bad), "-o", str(empty)]).exit_code == 2
+    assert not empty.exists() or not any(empty.iterdir())

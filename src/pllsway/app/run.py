@@ -32,7 +32,10 @@ from ..io.fit_folder import (
     check_fit_output,
     check_subject_names,
     clear_fit_outputs,
+    has_fit_outputs,
     output_lock,
+    stage_folder,
+    swap_in,
 )
 from ..io.input_files import check_input_file
 from ..io.outputs import RUN_MARKER, prepare_output_dir, write_csv, write_run_marker
@@ -315,22 +318,34 @@ def run_cohort(cohort, out, options: FitOptions, *, force=False, resume=False,
         raise PllswayInputError(f"jobs={jobs} must be >= 1", parameter="jobs")
     subjects = read_cohort(cohort)
     check_subject_names(f.name for f in subjects)
-    created = not out.exists()
+    created = not out.exists() or out.is_dir() and not any(out.iterdir())  # nothing to keep
     read_options = {"max_gap_s": float(max_gap_s), "drop_bad_trials": bool(drop_bad_trials)}
     check_fit_output(out, cohort, force=force)
     prepare_output_dir(out, force=True)
+    args = (cohort, subjects, options, resume, read_options, progress, command, jobs,
+            scheduler)
     try:
         with output_lock(out):
-            return _run_locked(out, cohort, subjects, options, resume, read_options, progress,
-                               command, jobs, scheduler, created)
-    except BaseException:
-        if created and out.is_dir() and not any(out.iterdir()):
-            out.rmdir()  # a failed first run leaves nothing behind
+            if resume or not has_fit_outputs(out):
+                return _run_locked(out, *args)
+            # a rerun over earlier results: written beside them and swapped in only when it
+            # succeeds, so a failed rerun leaves the earlier results as they were
+            stage = stage_folder(out)
+            try:
+                run = _run_locked(stage, *args)
+            except BaseException:
+                shutil.rmtree(stage, ignore_errors=True)
+                raise
+            swap_in(stage, out)
+            return run
+    except Exception:
+        if created:  # a failed first run leaves nothing behind (an interrupted one resumes)
+            shutil.rmtree(out, ignore_errors=True)
         raise
 
 
 def _run_locked(out, cohort, subjects, options, resume, read_options, progress, command,
-                jobs, scheduler, created) -> CohortRun:
+                jobs, scheduler) -> CohortRun:
     """`run_cohort` once it holds the lock on `out`."""
     max_gap_s, drop_bad_trials = read_options["max_gap_s"], read_options["drop_bad_trials"]
     _claim_output(out, resume, read_options)
@@ -342,8 +357,6 @@ def _run_locked(out, cohort, subjects, options, resume, read_options, progress, 
              for f in subjects]
     run, rows = _collect(_run_tasks(tasks, jobs, scheduler, progress))
     if not rows:
-        if created:  # nothing to show: leave nothing behind
-            shutil.rmtree(out, ignore_errors=True)
         _nothing_fitted(run.failures, cohort)
     run.rows = table_with_summary(rows)
     write_table(out, run.rows)

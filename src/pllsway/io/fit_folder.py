@@ -19,7 +19,8 @@ from .outputs import RUN_MARKER
 
 __all__ = ["ERRORS_FILE", "REPORT_FILE", "FIGURES_DIR", "FIGURES_PDF", "RESERVED_NAMES",
            "foreign_entries", "clear_fit_outputs", "check_fit_output", "check_subject_names",
-           "figures_folder", "LOCK_FILE", "output_lock"]
+           "figures_folder", "LOCK_FILE", "output_lock", "has_fit_outputs", "stage_folder",
+           "swap_in"]
 
 #: Subjects that could not be fitted, with the reason.
 ERRORS_FILE = "errors.csv"
@@ -192,4 +193,43 @@ def output_lock(out):
         yield lock
     finally:
         lock.unlink(missing_ok=True)
+
+
+def has_fit_outputs(out) -> bool:
+    """Whether `out` holds results of an earlier fit (a table or a subject), which a new
+    run must not lose should it fail."""
+    out = Path(out)
+    return out.is_dir() and ((out / TABLE_FILE).is_file() or any(
+        _own_subject(p) and (p / MODEL_FILE).is_file() for p in out.iterdir()))
+
+
+def stage_folder(out) -> Path:
+    """An empty sibling of `out` for a run to write into (one left by a killed run is
+    emptied first); `swap_in` moves its contents into `out` when the run succeeded."""
+    out = Path(out)
+    stage = out.parent / f".{out.name}.pllsway-new"
+    if stage.is_symlink() or stage.is_file():
+        stage.unlink()
+    shutil.rmtree(stage, ignore_errors=True)
+    stage.mkdir()
+    return stage
+
+
+def swap_in(stage, out) -> None:
+    """Replace what an earlier fit wrote in `out` by the contents of `stage` (renames on
+    one file system; the run marker last), leaving foreign files alone; removes `stage`."""
+    import os
+
+    stage, out = Path(stage), Path(out)
+    clear_fit_outputs(out)
+    entries = sorted(stage.iterdir(), key=lambda p: p.name == RUN_MARKER)
+    for p in entries:
+        dest = out / p.name
+        if p.is_dir() and dest.is_dir():  # a subject folder holding someone's files too
+            for c in p.iterdir():
+                os.replace(c, dest / c.name)
+            p.rmdir()
+        else:
+            os.replace(p, dest)
+    stage.rmdir()
 
