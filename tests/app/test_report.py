@@ -239,3 +239,23 @@ def test_a_subject_id_from_model_json_never_leaves_the_folder(demo_fit, tmp_path
     assert {p for p in tmp_path.rglob("*") if "fit" not in p.parts} == before
     names = [p.name for p in (tmp_path / "a" / "b" / "fit" / "figures").iterdir()]
     assert not any("/" in n or n.startswith("..") for n in names)
+
+
+def test_a_failed_report_leaves_the_earlier_figures(demo_fit, tmp_path, monkeypatch):
+    """A report that failed half-way used to leave 24 new figure files among the old."""
+    from pllsway.app import report
+
+    shutil.copytree(demo_fit / "cohort" / "S1", tmp_path / "cohort" / "S1")
+    run_cli("fit", tmp_path / "cohort", "-o", tmp_path / "fit")
+    run_cli("report", tmp_path / "fit", "--dpi", 50)
+    figures = tmp_path / "fit" / "figures"
+    before = {p.name: p.read_bytes() for p in figures.iterdir()}
+
+    def broken(*args, **kwargs):
+        raise RuntimeError("a bug half-way")
+
+    monkeypatch.setattr(report, "_cohort_figures", broken)
+    with pytest.raises(RuntimeError):
+        report.build_report(tmp_path / "fit", dpi=60)  # the subject's figures are drawn
+    assert {p.name: p.read_bytes() for p in figures.iterdir()} == before
+    assert [p.name for p in (tmp_path / "fit").iterdir() if p.name.startswith(".")] == []

@@ -13,7 +13,9 @@ from __future__ import annotations
 import base64
 import html
 import io
+import os
 import re
+import shutil
 from pathlib import Path
 from types import SimpleNamespace
 
@@ -25,7 +27,7 @@ from ..errors import PllswayInputError
 from ..fit.bootstrap import interval_remarks
 from ..io.atomic import atomic_write_bytes, atomic_write_text
 from ..io.fit_files import TABLE_FILE, read_table
-from ..io.fit_folder import FIGURES_DIR, FIGURES_PDF, REPORT_FILE, figures_folder
+from ..io.fit_folder import FIGURES_DIR, FIGURES_PDF, REPORT_FILE, figures_folder, stage_folder
 from ..io.outputs import check_subject_id
 from ..model.capture import paper_claims
 from ..model.dual import dual_frequency_response
@@ -470,6 +472,27 @@ def _clear_figures(folder: Path) -> None:
             p.unlink()
 
 
+def _document(fit, fit_dir: Path, figs: _Figures) -> tuple:
+    """The report's HTML lines (drawing every figure into `figs`) and the figures' PDF."""
+    common: dict = {}
+    sections = [_subject_section(sf, figs, common) for sf in fit.subjects.values()]
+    cohort_figs = _cohort_figures(fit, figs, common)
+    doc = [f"<!DOCTYPE html><html><head><meta charset='utf-8'><title>pllsway report</title>"
+           f"<style>{_STYLE}</style></head><body>",
+           "<h1>PLL model of sway: cohort report</h1>",
+           "<p>Conventions: theta = psi_cop - phi_platform - 90 deg (negative: the CoP lags), "
+           "A_f in rad/s per platform unit; Schilling &amp; Robinson, IEEE TNSRE 18(3), "
+           "2010. Undetermined values read 'undetermined'. Figures at full quality: "
+           "figures/ (PNG, SVG) and figures/figures.pdf.</p>",
+           "<h2>Provenance</h2>", _provenance(fit),
+           "<h2>Warnings</h2>", _cohort_warnings(fit),
+           "<h2>Table I</h2>", _table_i(read_table(fit_dir / TABLE_FILE)),
+           "<h2>Phase shifts by frequency (circular statistics)</h2>", _phase_stats(fit),
+           "<h2>Cohort figures</h2>", cohort_figs, _observations(fit),
+           f"<h2>Subjects ({len(sections)})</h2>", *sections, _SELF_CHECK, "</body></html>"]
+    return doc, figs.pdf()
+
+
 def build_report(fit_dir, *, cohort=None, out=None, dpi: int = DEFAULT_DPI) -> Path:
     """Write fit_dir/report.html, the figure files in fit_dir/figures and figures.pdf.
 
@@ -497,25 +520,19 @@ def build_report(fit_dir, *, cohort=None, out=None, dpi: int = DEFAULT_DPI) -> P
     if cohort is not None:
         fit = fit.with_cohort(cohort)
     figdir = figures_folder(fit_dir)
+    # the figures are drawn into a sibling folder and moved in at the end: a report that
+    # fails half-way leaves the earlier figures, not a mix
+    stage = stage_folder(figdir)
+    try:
+        doc, pdf = _document(fit, fit_dir, _Figures(stage, dpi))
+        atomic_write_bytes(stage / FIGURES_PDF, pdf)
+    except BaseException:
+        shutil.rmtree(stage, ignore_errors=True)
+        raise
     _clear_figures(figdir)
-    figs = _Figures(figdir, dpi)
-    common: dict = {}
-    sections = [_subject_section(sf, figs, common) for sf in fit.subjects.values()]
-    cohort_figs = _cohort_figures(fit, figs, common)
-    doc = [f"<!DOCTYPE html><html><head><meta charset='utf-8'><title>pllsway report</title>"
-           f"<style>{_STYLE}</style></head><body>",
-           "<h1>PLL model of sway: cohort report</h1>",
-           "<p>Conventions: theta = psi_cop - phi_platform - 90 deg (negative: the CoP lags), "
-           "A_f in rad/s per platform unit; Schilling &amp; Robinson, IEEE TNSRE 18(3), "
-           "2010. Undetermined values read 'undetermined'. Figures at full quality: "
-           "figures/ (PNG, SVG) and figures/figures.pdf.</p>",
-           "<h2>Provenance</h2>", _provenance(fit),
-           "<h2>Warnings</h2>", _cohort_warnings(fit),
-           "<h2>Table I</h2>", _table_i(read_table(fit_dir / TABLE_FILE)),
-           "<h2>Phase shifts by frequency (circular statistics)</h2>", _phase_stats(fit),
-           "<h2>Cohort figures</h2>", cohort_figs, _observations(fit),
-           f"<h2>Subjects ({len(sections)})</h2>", *sections, _SELF_CHECK, "</body></html>"]
-    atomic_write_bytes(figdir / FIGURES_PDF, figs.pdf())
+    for p in stage.iterdir():
+        os.replace(p, figdir / p.name)
+    stage.rmdir()
     path = Path(out) if out else fit_dir / REPORT_FILE
     atomic_write_text(path, "\n".join(doc))
     return path

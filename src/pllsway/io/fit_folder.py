@@ -43,7 +43,9 @@ _FIGURE_SUFFIXES = (".png", ".svg", ".pdf")
 
 
 def _tmp(p: Path) -> bool:
-    return p.name.startswith(".") and p.name.endswith(".tmp") or p.name == LOCK_FILE
+    """A temporary file or staging folder of a write, or the run's lock."""
+    return (p.name.startswith(".") and p.name.endswith((".tmp", ".pllsway-new"))
+            or p.name == LOCK_FILE)
 
 
 def _own_subject(p: Path) -> bool:
