@@ -213,10 +213,73 @@ def _platform_signal(c3d, opt: C3DOptions, path, fs_out):
     return x * LENGTH_TO_MM[unit], "mm"
 
 
+#: Seconds a C3D file may take to be parsed in its child process.
+C3D_TIME_LIMIT_S = 60.0
+
+
 def read_c3d(path, options: C3DOptions) -> Recording:
-    """Read the AP CoP (mm, plate frame) and optionally the platform motion of a C3D file."""
+    """Read the AP CoP (mm, plate frame) and optionally the platform motion of a C3D file.
+
+    ezc3d is a C++ parser, and a corrupt file can crash it (a segmentation fault takes the
+    interpreter with it, with no message). So the file is parsed in a child process with a
+    time limit (`C3D_TIME_LIMIT_S`): a crash, a hang or any error of the parser is one
+    PllswayInputError naming the file.
+    """
     path = Path(path)
     check_input_file(path)
+    return run_isolated(_read_c3d_here, path, options, what="C3D")
+
+
+def _child(conn, func, path, options) -> None:
+    """In the child: `func(path, options)`, sent back as ("ok", value) or (kind, text)."""
+    try:
+        conn.send(("ok", func(path, options)))
+    except PllswayInputError as exc:
+        conn.send(("input", str(exc)))
+    except Exception as exc:  # noqa: BLE001 - a malformed file trips the parser anywhere
+        conn.send(("error", f"{type(exc).__name__}: {exc}"))
+    finally:
+        conn.close()
+
+
+def run_isolated(func, path, options, *, what: str, time_limit_s: float | None = None):
+    """`func(path, options)` run in a child process (forkserver: started once, forked per
+    call): its value, or one PllswayInputError when it raised, crashed or ran past the
+    time limit (default `C3D_TIME_LIMIT_S`)."""
+    import multiprocessing
+
+    ctx = multiprocessing.get_context("forkserver")
+    # what the parse needs is imported once, in the server; each child starts with it
+    ctx.set_forkserver_preload(["pllsway.io.c3d", "numpy", "scipy.signal", "ezc3d"])
+    receive, send = ctx.Pipe(duplex=False)
+    proc = ctx.Process(target=_child, args=(send, func, path, options), daemon=True)
+    proc.start()
+    send.close()
+    limit = C3D_TIME_LIMIT_S if time_limit_s is None else time_limit_s
+    try:
+        if not receive.poll(limit):
+            raise PllswayInputError(f"cannot read as {what}: the parser ran past {limit:g} s",
+                                    source=path)
+        kind, value = receive.recv()
+    except EOFError:  # the child died without an answer
+        proc.join(5)
+        raise PllswayInputError(f"cannot read as {what}: the parser crashed on this file "
+                                f"(exit {proc.exitcode})", source=path) from None
+    finally:
+        receive.close()
+        proc.join(1)
+        if proc.is_alive():
+            proc.kill()
+            proc.join()
+    if kind == "ok":
+        return value
+    if kind == "input":
+        raise PllswayInputError(value)
+    raise PllswayInputError(f"cannot read as {what} ({value})", source=path)
+
+
+def _read_c3d_here(path: Path, options: C3DOptions) -> Recording:
+    """`read_c3d` in this process (the child's work)."""
     import ezc3d
 
     try:
@@ -243,8 +306,13 @@ def read_c3d(path, options: C3DOptions) -> Recording:
                                 "anterior", source=path)
     cop, _, _ = plate_cop(c3d, plate - 1, path, options.min_force_n)
     axis, sign = _AXES[options.ap_axis]
-    punit = str(np.ravel(params["POINT"]["UNITS"]["value"])[0]).strip() \
-        if "UNITS" in params["POINT"] else "m"
+    units = np.ravel(params["POINT"]["UNITS"]["value"]) if "UNITS" in params["POINT"] \
+        else np.array(["m"])
+    if not units.size:
+        raise PllswayInputError("POINT:UNITS is empty: the force plate's corner positions, "
+                                "and so the CoP, have no length unit", source=path,
+                                field="POINT:UNITS")
+    punit = str(units[0]).strip()
     if punit not in LENGTH_TO_MM:
         raise PllswayInputError(f"POINT:UNITS {punit!r} is not a length unit", source=path)
     rate = float(np.ravel(params["ANALOG"]["RATE"]["value"])[0])
