@@ -29,6 +29,7 @@ from ..io.cohort_folder import read_cohort, read_subject
 from ..io.fit_files import write_subject_fit, write_table
 from ..io.fit_folder import (
     ERRORS_FILE,
+    LOCK_FILE,
     check_fit_output,
     check_subject_names,
     clear_fit_outputs,
@@ -324,24 +325,39 @@ def run_cohort(cohort, out, options: FitOptions, *, force=False, resume=False,
     prepare_output_dir(out, force=True)
     args = (cohort, subjects, options, resume, read_options, progress, command, jobs,
             scheduler)
+    failed_first_run = False
     try:
-        with output_lock(out):
-            if resume or not has_fit_outputs(out):
-                return _run_locked(out, *args)
-            # a rerun over earlier results: written beside them and swapped in only when it
-            # succeeds, so a failed rerun leaves the earlier results as they were
-            stage = stage_folder(out)
+        with output_lock(out):  # what follows (clean-up included) happens only to our run
             try:
-                run = _run_locked(stage, *args)
-            except BaseException:
-                shutil.rmtree(stage, ignore_errors=True)
+                return _run_or_rerun(out, args)
+            except Exception:
+                # a failed first run leaves nothing behind (an interrupted one resumes)
+                failed_first_run = created
+                if created:
+                    for p in out.iterdir():
+                        if p.name != LOCK_FILE:
+                            shutil.rmtree(p) if p.is_dir() else p.unlink()
                 raise
-            swap_in(stage, out)
-            return run
-    except Exception:
-        if created:  # a failed first run leaves nothing behind (an interrupted one resumes)
-            shutil.rmtree(out, ignore_errors=True)
+    finally:
+        if failed_first_run and out.is_dir() and not any(out.iterdir()):
+            out.rmdir()
+
+
+def _run_or_rerun(out: Path, args) -> CohortRun:
+    """The run into `out`, or, over earlier results, into a sibling folder that is swapped
+    in only when the run succeeds (a failed rerun leaves the earlier results as they
+    were)."""
+    resume = args[3]
+    if resume or not has_fit_outputs(out):
+        return _run_locked(out, *args)
+    stage = stage_folder(out)
+    try:
+        run = _run_locked(stage, *args)
+    except BaseException:
+        shutil.rmtree(stage, ignore_errors=True)
         raise
+    swap_in(stage, out)
+    return run
 
 
 def _run_locked(out, cohort, subjects, options, resume, read_options, progress, command,
