@@ -51,7 +51,6 @@ from ..io.fit_folder import (
     ERRORS_FILE,
     check_fit_output,
     clear_fit_outputs,
-    foreign_entries,
     output_lock,
 )
 from ..io.outputs import RUN_MARKER, csv_text, prepare_output_dir, write_run_marker
@@ -573,12 +572,7 @@ class CohortFit:
         out = Path(out)
         if not self.subjects:
             raise PllswayInputError("the fit has no subject to save", parameter="out")
-        if self.cohort is not None:
-            check_fit_output(out, self.cohort, force=force)
-        if foreign_entries(out) and not force:
-            raise PllswayInputError(f"out={out} holds files a fit did not write; choose "
-                                    f"another folder, or pass force=True (they are left "
-                                    f"alone)", parameter="out")
+        check_fit_output(out, self.cohort, force=force)
         out = prepare_output_dir(out, force=True)
         with output_lock(out):
             self._write(out)

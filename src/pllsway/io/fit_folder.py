@@ -114,17 +114,19 @@ def figures_folder(out) -> Path:
     return folder
 
 
-def check_fit_output(out, cohort, *, force: bool = False) -> None:
-    """Refuse an output folder that is, holds or lies in the cohort folder, or that holds
-    files a fit did not write (unless `force`).
+def check_fit_output(out, cohort=None, *, force: bool = False) -> None:
+    """Refuse an output folder that is, holds or lies in the cohort folder (when `cohort`
+    is known), or that holds files a fit did not write (unless `force`).
 
     Raises
     ------
     PllswayInputError
         Naming the parameter ``out``.
     """
-    out, cohort = Path(out).resolve(), Path(cohort).resolve()
-    if out == cohort or cohort in out.parents or out in cohort.parents:
+    out = Path(out).resolve()
+    cohort = None if cohort is None else Path(cohort).resolve()
+    if cohort is not None and (out == cohort or cohort in out.parents
+                               or out in cohort.parents):
         raise PllswayInputError(
             f"out={out} is, holds or lies in the cohort folder {cohort}: the outputs would "
             f"mix with the inputs; choose a folder outside it (force does not allow this)",
