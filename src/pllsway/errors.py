@@ -5,13 +5,14 @@ line's `handle_errors`):
   written): exit 2;
 * the environment (`environment_problem`: a full disk, a file-size limit, no memory):
   exit 4;
-* anything else is a bug: exit 1.
+* anything else is a bug: exit 1 (`PllswayInternalError` when pllsway itself says so:
+  every subject of a run failed and one failure was a bug).
 """
 
 from __future__ import annotations
 
-__all__ = ["PllswayInputError", "PllswayEnvironmentError", "environment_problem",
-           "ENVIRONMENT_ERRNOS"]
+__all__ = ["PllswayInputError", "PllswayEnvironmentError", "PllswayInternalError",
+           "environment_problem", "ENVIRONMENT_ERRNOS"]
 
 import errno
 
@@ -71,6 +72,18 @@ class PllswayInputError(ValueError):
         prefix = ": ".join(parts)
         super().__init__(f"{prefix}: {message}" if prefix else message)
 
+    def with_source(self, source) -> "PllswayInputError":
+        """This error, said of `source` when it names no file of its own (a check deep in
+        the signal processing knows the values, its caller the file they came from)."""
+        if self.source:
+            return self
+        return PllswayInputError(self.problem, source=source, field=self.field,
+                                 parameter=self.parameter)
+
 
 class PllswayEnvironmentError(RuntimeError):
     """The machine failed pllsway (a full disk, no memory): not the input, not a bug."""
+
+
+class PllswayInternalError(RuntimeError):
+    """A bug in pllsway that it has caught and described (the message says what failed)."""

@@ -1,6 +1,8 @@
 """Fuzzing the readers with a fixed seed: byte-flipped C3D files (ezc3d, a C++ parser that
-a corrupt file can crash, runs in a child process) and mutated cohort CSV files. Every case
-ends in a result or one PllswayInputError: no other exception, no crash, no hang."""
+a corrupt file can crash, runs in a child process), byte-flipped MATLAB files (v5, plain and
+compressed, and v7.3, whose HDF5 library is C and also runs in a child) and mutated cohort
+CSV files. Every case ends in a result or one PllswayInputError: no other exception, no
+crash, no hang."""
 
 import numpy as np
 import pytest
@@ -10,6 +12,7 @@ from pllsway.errors import PllswayInputError
 from conftest import dataset, needs_data
 
 C3D_CASES = 80
+MAT_CASES = 40  # per format: v5, v5 compressed, v7.3
 CSV_CASES = 300
 
 
@@ -42,6 +45,52 @@ def test_byte_flipped_c3d_files_never_crash_the_reader(tmp_path):
     assert outcomes["read"] + outcomes["refused"] > 0
 
 
+def _mat_samples(tmp_path) -> dict:
+    import scipy.io
+
+    from lab_files import write_mat_v73
+
+    rng = np.random.default_rng(3)
+    t = np.arange(3000) / 100.0
+    U = 10 * np.sin(2 * np.pi * 0.2 * t).reshape(-1, 1)
+    Y = 3 * np.sin(2 * np.pi * 0.2 * t + 1).reshape(-1, 1) + rng.normal(size=(3000, 1))
+    Q = rng.normal(size=(1000, 1))
+    out = {}
+    for name, compress in (("v5", False), ("v5z", True)):
+        out[name] = tmp_path / f"{name}.mat"
+        scipy.io.savemat(out[name], {"Q": Q, "U": U, "Y": Y, "fs": 100.0},
+                         do_compression=compress)
+    out["v73"] = tmp_path / "v73.mat"
+    write_mat_v73(out["v73"], Q.ravel(), U, Y, 100.0)
+    return out
+
+
+def test_byte_flipped_mat_files_never_crash_the_reader(tmp_path):
+    """scipy.io used to raise zlib.error, IndexError and others on a corrupt file, h5py
+    RuntimeError and KeyError (exit 1); each is now one line naming the file."""
+    from pllsway.io.matlab import MatOptions, read_mat
+
+    rng = np.random.default_rng(2011)
+    outcomes = {}
+    for fmt, src in _mat_samples(tmp_path).items():
+        data = src.read_bytes()
+        for k in range(MAT_CASES):
+            case = tmp_path / f"case_{fmt}_{k}.mat"
+            # half the cases flip bytes of the first kB: headers, variable tags, superblock
+            head = data[:1024] if k % 2 else b""
+            case.write_bytes(flipped(head, rng, 4) + data[len(head):] if head else
+                             flipped(data, rng, 4))
+            try:
+                recs = read_mat(case, MatOptions())
+                assert all(np.isfinite(r.fs) and r.fs > 0 for r in recs)
+                outcomes[fmt, "read"] = outcomes.get((fmt, "read"), 0) + 1
+            except PllswayInputError as exc:
+                assert str(case) in str(exc) and "\n" not in str(exc)
+                outcomes[fmt, "refused"] = outcomes.get((fmt, "refused"), 0) + 1
+    for fmt in ("v5", "v5z", "v73"):  # the flips hit both outcomes: the test sees each path
+        assert outcomes.get((fmt, "refused"), 0) > 0, outcomes
+
+
 def _segfault(path, options):
     import os
     import signal
@@ -58,7 +107,7 @@ def _hang(path, options):
 def test_a_parser_that_crashes_or_hangs_is_one_line_not_a_dead_interpreter(tmp_path):
     """What a corrupt C3D did to ezc3d (4 of 240 byte-flipped samples: SIGSEGV, exit -11,
     nothing on stderr), done on purpose in the isolated child."""
-    from pllsway.io.c3d import run_isolated
+    from pllsway.io.isolation import run_isolated
 
     path = tmp_path / "x.c3d"
     path.write_bytes(b"\0" * 512)

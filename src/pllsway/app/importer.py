@@ -167,7 +167,10 @@ class _Collected:
 
 
 def _collect(rec: Recording, path: Path, label: str, options, report, got: _Collected):
-    q, t, seg = _parts(rec, options.segment, label)
+    try:
+        q, t, seg = _parts(rec, options.segment, label)
+    except PllswayInputError as exc:  # the segmentation knows the signal, not its file
+        raise exc.with_source(path) from None
     cop = _clean(rec.cop_mm, rec, "cop", options.max_gap_s, report.warnings)
     info = {"file": str(path), "fs_hz": rec.fs, **rec.provenance, "segmentation": seg}
     if t is not None:

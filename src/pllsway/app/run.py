@@ -22,7 +22,12 @@ from datetime import datetime, timezone
 from pathlib import Path
 
 from .._version import __version__
-from ..errors import PllswayEnvironmentError, PllswayInputError, environment_problem
+from ..errors import (
+    PllswayEnvironmentError,
+    PllswayInputError,
+    PllswayInternalError,
+    environment_problem,
+)
 from ..fit.pipeline import estimate_with_intervals
 from ..fit.subject import FitOptions
 from ..io.cohort_folder import read_cohort, read_subject
@@ -38,11 +43,11 @@ from ..io.fit_folder import (
     stage_folder,
     swap_in,
 )
-from ..io.input_files import check_input_file
+from ..io.input_files import check_input_file, read_json
 from ..io.outputs import RUN_MARKER, prepare_output_dir, write_csv, write_run_marker
 from ..study.table import table_row, table_with_summary, warning_counts
 
-__all__ = ["CohortRun", "run_cohort", "input_hashes", "default_jobs"]
+__all__ = ["CohortRun", "run_cohort", "input_hashes", "default_jobs", "nothing_fitted"]
 
 
 
@@ -83,8 +88,10 @@ def input_hashes(folder: Path) -> dict:
 
 def _resumable_model(model_path: Path, hashes: dict, options: FitOptions):
     try:
-        d = json.loads(model_path.read_text(encoding="utf-8"))
-    except (OSError, ValueError):
+        d = read_json(model_path)
+    except PllswayInputError:
+        return None
+    if not isinstance(d, dict):
         return None
     same = (d.get("inputs") == hashes and d.get("options") == json.loads(
         json.dumps(options.to_dict())) and d.get("pllsway_version") == __version__)
@@ -97,8 +104,8 @@ def _check_resumable(out: Path, read_options: dict) -> None:
     """Refuse to resume a run that read its records otherwise (the subjects it fitted came
     from other samples; the fit options are compared subject by subject)."""
     try:
-        before = json.loads((out / RUN_MARKER).read_text(encoding="utf-8")).get("read_options")
-    except (OSError, ValueError, AttributeError):
+        before = read_json(out / RUN_MARKER).get("read_options")
+    except (PllswayInputError, AttributeError):
         return  # no earlier run to compare with: every subject is fitted
     if before is not None and before != read_options:
         raise PllswayInputError(
@@ -154,8 +161,8 @@ def _fit_one_here(task: _Task) -> dict:
                 return {"subject": folder.name, "row": table_row(d), "resumed": True,
                         "warnings": warning_counts(d)}
         data = read_subject(folder, max_gap_s=task.max_gap_s,
-                            lowest_hz=task.options.cop_band[0],
-                            drop_bad_trials=task.drop_bad_trials)
+                            drop_bad_trials=task.drop_bad_trials,
+                            **task.options.frequency_range)
         bar = _replicate_bar(folder.name) if task.replicate_bar else None
         fit = estimate_with_intervals(data, task.options, progress=bar)
         d = write_subject_fit(out, fit, hashes)
@@ -163,8 +170,9 @@ def _fit_one_here(task: _Task) -> dict:
         if fit.ci is not None:
             res["bootstrap_seconds"] = round(fit.ci.seconds, 1)
         return res
-    except PllswayInputError as exc:
-        failure = {"subject": folder.name, "kind": "input", "error": str(exc)}
+    except PllswayInputError as exc:  # named by the subject's folder when not by a file
+        failure = {"subject": folder.name, "kind": "input",
+                   "error": str(exc.with_source(folder))}
     except OSError as exc:  # a file that cannot be read is the input's problem
         if environment_problem(exc):
             failure = {"subject": folder.name, "kind": "environment",
@@ -291,11 +299,15 @@ def _collect(results) -> tuple:
     return run, rows
 
 
-def _nothing_fitted(failures: list, cohort: Path):
-    """Raise what made every subject fail: the environment's error, or the input's."""
+def nothing_fitted(failures: list, cohort) -> None:
+    """Raise what made every subject fail: a bug (`PllswayInternalError`) when one of the
+    failures was, else the environment's error when all were, else the input's."""
     first = failures[0]["error"] if failures else "no subject"
     if failures and all(f["kind"] == "environment" for f in failures):
         raise PllswayEnvironmentError(f"no subject could be fitted: {first}")
+    if any(f["kind"] == "internal" for f in failures):
+        bug = next(f for f in failures if f["kind"] == "internal")["error"]
+        raise PllswayInternalError(f"no subject could be fitted; {bug}")
     raise PllswayInputError(f"no subject could be fitted; first failure: {first}",
                             source=cohort)
 
@@ -373,7 +385,7 @@ def _run_locked(out, cohort, subjects, options, resume, read_options, progress, 
              for f in subjects]
     run, rows = _collect(_run_tasks(tasks, jobs, scheduler, progress))
     if not rows:
-        _nothing_fitted(run.failures, cohort)
+        nothing_fitted(run.failures, cohort)
     run.rows = table_with_summary(rows)
     write_table(out, run.rows)
     errors = out / ERRORS_FILE

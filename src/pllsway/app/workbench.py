@@ -53,6 +53,7 @@ from ..io.fit_folder import (
     clear_fit_outputs,
     output_lock,
 )
+from ..io.input_files import parse_json, read_input_text, read_json
 from ..io.outputs import RUN_MARKER, csv_text, prepare_output_dir, write_run_marker
 from ..model.pll import PLLModel
 from ..parameters import PARAMETERS
@@ -66,7 +67,7 @@ from ..study.table import (
     warning_counts,
     warning_summary,
 )
-from .run import input_hashes
+from .run import input_hashes, nothing_fitted
 
 __all__ = ["Cohort", "SubjectFit", "CohortFit", "read_cohort", "fit_cohort", "fit_subject",
            "read_fit", "fit_options", "OPTION_NAMES"]
@@ -105,7 +106,8 @@ class Cohort:
     def __len__(self) -> int:
         return len(self.folders)
 
-    def read(self, subject: str, *, lowest_hz: float | None = None) -> SubjectData:
+    def read(self, subject: str, *, lowest_hz: float | None = None,
+             highest_hz: float | None = None) -> SubjectData:
         """One subject's records (`pllsway.io.read_subject`).
 
         Parameters
@@ -114,13 +116,16 @@ class Cohort:
             Its folder name.
         lowest_hz : float, optional
             Lowest CoP search frequency, Hz (trials too short for it are refused).
+        highest_hz : float, optional
+            Highest search frequency, Hz (trials sampled below twice it are refused).
         """
         names = self.subjects
         if subject not in names:
             raise PllswayInputError(f"no subject {subject!r} (there are {', '.join(names)})",
                                     source=self.path, parameter="subject")
         return read_subject(self.path / subject, max_gap_s=self.max_gap_s,
-                            lowest_hz=lowest_hz, drop_bad_trials=self.drop_bad_trials)
+                            lowest_hz=lowest_hz, highest_hz=highest_hz,
+                            drop_bad_trials=self.drop_bad_trials)
 
     def __getitem__(self, subject: str) -> SubjectData:
         return self.read(subject)
@@ -265,9 +270,10 @@ class SubjectFit:
         folder = Path(folder)
         texts = {}
         for name in (MODEL_FILE, TRIALS_FILE):
-            if not (folder / name).is_file():
-                raise PllswayInputError("file not found", source=folder / name)
-            texts[name] = (folder / name).read_text(encoding="utf-8")
+            texts[name] = read_input_text(folder / name)
+        if not isinstance(parse_json(texts[MODEL_FILE], source=folder / MODEL_FILE), dict):
+            raise PllswayInputError("not a pllsway fit (not a JSON object)",
+                                    source=folder / MODEL_FILE)
         try:
             return cls.from_texts(texts, source=source)
         except ValueError as exc:
@@ -629,8 +635,8 @@ def _fit_here(item, options: FitOptions, cohort: Cohort | None, progress=None):
     if isinstance(item, SubjectData):
         return SubjectFit.from_estimate(estimate_with_intervals(item, options,
                                                                 progress=progress), data=item)
-    data = read_subject(item, max_gap_s=cohort.max_gap_s, lowest_hz=options.cop_band[0],
-                        drop_bad_trials=cohort.drop_bad_trials)
+    data = read_subject(item, max_gap_s=cohort.max_gap_s,
+                        drop_bad_trials=cohort.drop_bad_trials, **options.frequency_range)
     return SubjectFit.from_estimate(estimate_with_intervals(data, options, progress=progress),
                                     inputs=input_hashes(item), source=item, data=data)
 
@@ -742,9 +748,7 @@ def fit_cohort(cohort, method: str = "paper", *, out=None, options: FitOptions |
     items, opened = _subjects_of(cohort)
     fits, failures = _fit_all_in_memory(items, options, opened, progress)
     if not fits:
-        first = failures[0]["error"] if failures else "no subject"
-        raise PllswayInputError(f"no subject could be fitted; first failure: {first}",
-                                source=opened.path if opened else None)
+        nothing_fitted(failures, opened.path if opened else None)
     return _cohort_fit(fits, failures, opened.path if opened else None)
 
 
@@ -766,12 +770,12 @@ def read_fit(out) -> CohortFit:
     if not (out / TABLE_FILE).is_file():
         raise PllswayInputError("no table.csv: not the output folder of a pllsway fit",
                                 source=out)
-    table_txt = (out / TABLE_FILE).read_text(encoding="utf-8")
+    table_txt = read_input_text(out / TABLE_FILE)
     run = {}
     if (out / RUN_MARKER).is_file():
         try:
-            run = json.loads((out / RUN_MARKER).read_text(encoding="utf-8"))
-        except ValueError:
+            run = read_json(out / RUN_MARKER)
+        except PllswayInputError:
             run = {}
     c = run.get("cohort") if isinstance(run, dict) else None
     cohort = Path(c) if isinstance(c, str) and Path(c).is_dir() else None

@@ -15,7 +15,12 @@ import traceback
 import click
 
 from ..app.importer import DEFAULT_NAME_HZ, ImportOptions
-from ..errors import PllswayEnvironmentError, PllswayInputError, environment_problem
+from ..errors import (
+    PllswayEnvironmentError,
+    PllswayInputError,
+    PllswayInternalError,
+    environment_problem,
+)
 from ..fit.lock import DEFAULT_RHO_THRESHOLD
 from ..io.c3d import C3DOptions
 from ..io.delimited import DelimitedOptions
@@ -114,6 +119,9 @@ def handle_errors(func):
             _fail("interrupted", 130)
         except (click.exceptions.Exit, click.ClickException, SystemExit):
             raise
+        except PllswayInternalError as exc:
+            _fail(f"internal error: {exc} (set PLLSWAY_DEBUG=1 for the traceback)",
+                  EXIT_INTERNAL)
         except (MemoryError, OSError, PllswayEnvironmentError) as exc:
             problem = environment_problem(exc)
             if problem is not None:

@@ -159,6 +159,14 @@ class FitOptions:
         if self.ar_method is None:
             object.__setattr__(self, "ar_method", "yule-walker" if paper else "burg")
 
+    @property
+    def frequency_range(self) -> dict:
+        """The lowest and highest search frequencies, Hz, as `pllsway.io.read_subject`
+        takes them (``lowest_hz``, ``highest_hz``): a record must last long enough for the
+        lowest and be sampled fast enough for the highest."""
+        return {"lowest_hz": float(self.cop_band[0]),
+                "highest_hz": float(max(self.cop_band[1], self.platform_band[1]))}
+
     def to_dict(self) -> dict:
         """Plain dictionary for model.json."""
         return {

@@ -28,6 +28,7 @@ import numpy as np
 
 from ..errors import PllswayInputError
 from .input_files import check_input_file
+from .isolation import run_isolated
 from .recording import LENGTH_TO_MM, Recording
 
 __all__ = ["C3DOptions", "read_c3d", "plate_cop"]
@@ -227,55 +228,8 @@ def read_c3d(path, options: C3DOptions) -> Recording:
     """
     path = Path(path)
     check_input_file(path)
-    return run_isolated(_read_c3d_here, path, options, what="C3D")
-
-
-def _child(conn, func, path, options) -> None:
-    """In the child: `func(path, options)`, sent back as ("ok", value) or (kind, text)."""
-    try:
-        conn.send(("ok", func(path, options)))
-    except PllswayInputError as exc:
-        conn.send(("input", str(exc)))
-    except Exception as exc:  # noqa: BLE001 - a malformed file trips the parser anywhere
-        conn.send(("error", f"{type(exc).__name__}: {exc}"))
-    finally:
-        conn.close()
-
-
-def run_isolated(func, path, options, *, what: str, time_limit_s: float | None = None):
-    """`func(path, options)` run in a child process (forkserver: started once, forked per
-    call): its value, or one PllswayInputError when it raised, crashed or ran past the
-    time limit (default `C3D_TIME_LIMIT_S`)."""
-    import multiprocessing
-
-    ctx = multiprocessing.get_context("forkserver")
-    # what the parse needs is imported once, in the server; each child starts with it
-    ctx.set_forkserver_preload(["pllsway.io.c3d", "numpy", "scipy.signal", "ezc3d"])
-    receive, send = ctx.Pipe(duplex=False)
-    proc = ctx.Process(target=_child, args=(send, func, path, options), daemon=True)
-    proc.start()
-    send.close()
-    limit = C3D_TIME_LIMIT_S if time_limit_s is None else time_limit_s
-    try:
-        if not receive.poll(limit):
-            raise PllswayInputError(f"cannot read as {what}: the parser ran past {limit:g} s",
-                                    source=path)
-        kind, value = receive.recv()
-    except EOFError:  # the child died without an answer
-        proc.join(5)
-        raise PllswayInputError(f"cannot read as {what}: the parser crashed on this file "
-                                f"(exit {proc.exitcode})", source=path) from None
-    finally:
-        receive.close()
-        proc.join(1)
-        if proc.is_alive():
-            proc.kill()
-            proc.join()
-    if kind == "ok":
-        return value
-    if kind == "input":
-        raise PllswayInputError(value)
-    raise PllswayInputError(f"cannot read as {what} ({value})", source=path)
+    return run_isolated(_read_c3d_here, path, options, what="C3D",
+                        time_limit_s=C3D_TIME_LIMIT_S)
 
 
 def _read_c3d_here(path: Path, options: C3DOptions) -> Recording:

@@ -13,7 +13,6 @@ from __future__ import annotations
 
 import difflib
 import os
-import tomllib
 from pathlib import Path
 
 import numpy as np
@@ -24,7 +23,7 @@ from ..errors import PllswayInputError
 from ..fit.data import SubjectData, TrialData
 from ..signal.sinusoids import MIN_CYCLES, lowest_resolvable_hz
 from .atomic import atomic_write_text
-from .input_files import check_input_file
+from .input_files import check_input_file, read_toml
 from .outputs import SIGNAL_FLOAT_FORMAT, array_csv_text
 from .recording import UNIFORM_TOLERANCE, fs_from_time, interpolate_gaps
 
@@ -190,7 +189,8 @@ def _platform_unit(path: Path) -> str:
 
 
 def read_platform_csv(path) -> tuple[np.ndarray, float, str]:
-    """Read a platform record (time_s, platform_mm or platform_deg) for `pllsway simulate`.
+    """Read a platform record (time_s, platform_mm or platform_deg) for `pllsway simulate`,
+    with the checks of a trial's platform (`check_magnitudes`).
 
     Returns
     -------
@@ -202,16 +202,8 @@ def read_platform_csv(path) -> tuple[np.ndarray, float, str]:
     """
     unit = _platform_unit(Path(path))
     cols, fs = read_signal_csv(path, ("time_s", f"platform_{unit}"))
+    check_magnitudes(cols, path)  # a unit mistake, or a platform that does not move
     return cols[f"platform_{unit}"], fs, unit
-
-
-def _read_toml(path: Path) -> dict:
-    check_input_file(path)
-    try:
-        with open(path, "rb") as fh:
-            return tomllib.load(fh)
-    except tomllib.TOMLDecodeError as exc:
-        raise PllswayInputError(f"invalid TOML ({exc})", source=path) from None
 
 
 def _same_fs(fs_values: dict, folder: Path) -> float:
@@ -223,10 +215,21 @@ def _same_fs(fs_values: dict, folder: Path) -> float:
     return float(next(iter(fs_values.values())))
 
 
-def _read_trial(p: Path, max_gap_s: float, lowest_hz):
+def _check_rate(fs: float, highest_hz, path: Path) -> None:
+    """Refuse a sampling rate whose Nyquist frequency is below the highest search
+    frequency (no sinusoid above fs/2 can be extracted)."""
+    if highest_hz and fs < 2 * highest_hz:
+        raise PllswayInputError(
+            f"sampled at {fs:g} Hz: the search bands reach {highest_hz:g} Hz, which needs at "
+            f"least {2 * highest_hz:g} Hz (resample the record, or narrow the bands)",
+            source=path, field="time_s")
+
+
+def _read_trial(p: Path, max_gap_s: float, lowest_hz, highest_hz=None):
     unit = _platform_unit(p)
     cols, fs = read_signal_csv(p, ("time_s", f"platform_{unit}", "cop_mm"), max_gap_s=max_gap_s)
     check_magnitudes(cols, p)
+    _check_rate(fs, highest_hz, p)
     n = cols["cop_mm"].size
     if lowest_hz and lowest_hz < lowest_resolvable_hz(n, fs):
         raise PllswayInputError(
@@ -239,7 +242,7 @@ def _read_trial(p: Path, max_gap_s: float, lowest_hz):
 
 
 def read_subject(folder, *, max_gap_s: float = 0.0, lowest_hz: float | None = None,
-                 drop_bad_trials: bool = False) -> SubjectData:
+                 highest_hz: float | None = None, drop_bad_trials: bool = False) -> SubjectData:
     """Read one subject folder (quiet.csv, trial_*.csv, optional subject.toml).
 
     Parameters
@@ -250,6 +253,9 @@ def read_subject(folder, *, max_gap_s: float = 0.0, lowest_hz: float | None = No
     lowest_hz : float, optional
         Lowest CoP search frequency, Hz: a trial must hold
         `pllsway.signal.sinusoids.MIN_CYCLES` of its periods (the extraction's rule).
+    highest_hz : float, optional
+        Highest search frequency (CoP or platform), Hz: a trial must be sampled at twice
+        it or more.
     drop_bad_trials : bool, optional
         Leave out a trial file that fails validation, with a note, instead of failing the
         subject (a bad trial changes the science, so this is off by default).
@@ -274,7 +280,7 @@ def read_subject(folder, *, max_gap_s: float = 0.0, lowest_hz: float | None = No
         quiet = cols["cop_mm"]
     for p in trial_files:
         try:
-            trial, rates[str(p)] = _read_trial(p, max_gap_s, lowest_hz)
+            trial, rates[str(p)] = _read_trial(p, max_gap_s, lowest_hz, highest_hz)
             trials.append(trial)
         except PllswayInputError as exc:
             if not drop_bad_trials:
@@ -283,7 +289,7 @@ def read_subject(folder, *, max_gap_s: float = 0.0, lowest_hz: float | None = No
     if not trials:
         raise PllswayInputError("every trial file was dropped", source=folder)
     toml = folder / "subject.toml"
-    meta = _read_toml(toml) if os.path.lexists(toml) else {}
+    meta = read_toml(toml) if os.path.lexists(toml) else {}
     return SubjectData(subject=folder.name, fs=_same_fs(rates, folder), quiet=quiet,
                        trials=tuple(trials), metadata=meta, notes=tuple(notes))
 

@@ -14,7 +14,7 @@ from ..errors import PllswayInputError
 from ..model.pll import PLLModel
 from ..study.table import MARK_COLUMNS, table_columns
 from .atomic import atomic_write_text
-from .input_files import check_input_file
+from .input_files import read_json
 from .outputs import csv_text, json_text
 
 __all__ = ["write_subject_fit", "write_table", "read_table", "read_model_json", "TABLE_FILE",
@@ -135,10 +135,8 @@ def read_table(path) -> list:
 def read_model_json(path) -> tuple[dict, PLLModel]:
     """Read a model.json: (its dictionary, the PLLModel), or one clear PllswayInputError."""
     path = Path(path)
-    check_input_file(path)
-    try:
-        d = json.loads(path.read_text(encoding="utf-8"))
-    except (json.JSONDecodeError, UnicodeDecodeError) as exc:
-        raise PllswayInputError(f"invalid JSON ({exc})", source=path) from None
+    d = read_json(path)
+    if not isinstance(d, dict):
+        raise PllswayInputError("is not a model (a JSON object)", source=path)
     return d, PLLModel.from_dict(d, source=str(path))
 

@@ -1,5 +1,5 @@
-"""Checks every input file passes before it is opened: a regular file, of a size a record
-can take.
+"""Checks every input file passes before it is opened (a regular file, of a size a record
+can take), and the readers of the structured text files pllsway reads (JSON, TOML).
 
 Opening a pipe (FIFO) blocks until something writes to it, and a device or a huge sparse
 file would be read without end; so a file is looked at (``os.stat``) before it is opened,
@@ -7,18 +7,25 @@ and refused with one line naming it when it is not a regular file or is larger t
 `max_input_bytes`. The limit is 1 GiB by default: a 120 s trial at 1 kHz with a dozen
 columns is under 20 MB, and reading 1 GiB of text takes about a minute and several GiB
 of memory. ``PLLSWAY_MAX_INPUT_BYTES`` raises (or lowers) it.
+
+JSON and TOML are read as UTF-8 (whatever the locale), and what the parsers refuse or
+cannot take (text that is not UTF-8, nesting deeper than Python's recursion allows, a
+whole number of more than 4300 digits) is one `PllswayInputError` naming the file.
 """
 
 from __future__ import annotations
 
+import json
 import os
 import stat
+import tomllib
 from pathlib import Path
 
 from ..errors import PllswayInputError
 
 __all__ = ["check_input_file", "max_input_bytes", "MAX_INPUT_BYTES_ENV",
-           "DEFAULT_MAX_INPUT_BYTES"]
+           "DEFAULT_MAX_INPUT_BYTES", "check_declared_size", "read_input_text", "read_json",
+           "parse_json", "read_toml"]
 
 #: Environment variable that sets the largest input file, bytes.
 MAX_INPUT_BYTES_ENV = "PLLSWAY_MAX_INPUT_BYTES"
@@ -69,3 +76,90 @@ def check_input_file(path) -> Path:
                                 f"file may take (set {MAX_INPUT_BYTES_ENV} to raise the limit)",
                                 source=path)
     return path
+
+
+def check_declared_size(shape, *, source, field=None, limit: int | None = None) -> None:
+    """Refuse an array whose declared shape would take more than `max_input_bytes` as
+    float64, before it is read (a small compressed or HDF5 file can declare billions of
+    values: a 117 kB file asked for 15 GiB).
+
+    Parameters
+    ----------
+    shape : tuple of int
+        The shape the file declares.
+    source, field : str
+        The file and the variable, named in the message.
+    limit : int, optional
+        Bytes (default `max_input_bytes`; a child process is given its parent's).
+    """
+    n = 1
+    for k in shape:
+        n *= int(k)
+    limit = max_input_bytes() if limit is None else limit
+    if 8 * n > limit:
+        raise PllswayInputError(
+            f"declares {n} values ({8 * n} bytes as float64), more than the {limit} bytes an "
+            f"input may take (set {MAX_INPUT_BYTES_ENV} to raise the limit)",
+            source=source, field=field)
+
+
+def read_input_text(path) -> str:
+    """The text of a UTF-8 input file (checked by `check_input_file` first).
+
+    Raises
+    ------
+    PllswayInputError
+        When the file fails `check_input_file` or is not UTF-8 text (the byte and its
+        offset are named).
+    """
+    path = check_input_file(path)
+    with open(path, "rb") as fh:
+        raw = fh.read()
+    try:
+        return raw.decode("utf-8")
+    except UnicodeDecodeError as exc:
+        raise PllswayInputError(
+            f"is not UTF-8 text (byte 0x{raw[exc.start]:02x} at offset {exc.start}); save it "
+            f"as UTF-8", source=path) from None
+
+
+def _parse_error(exc: Exception, kind: str) -> str:
+    """What a parser's exception means, in one line."""
+    if isinstance(exc, RecursionError):
+        return f"invalid {kind}: nested too deeply"
+    text = str(exc).splitlines()[0] if str(exc) else type(exc).__name__
+    if "digits" in text and "integer" in text:
+        import sys
+
+        return (f"invalid {kind}: a whole number of more than "
+                f"{sys.get_int_max_str_digits()} digits")
+    return f"invalid {kind} ({text})"
+
+
+def parse_json(text: str, source=None):
+    """The value of JSON `text`, or one `PllswayInputError` naming `source`.
+
+    NaN and Infinity (which Python's json accepts) are refused: pllsway writes an
+    undetermined value as null.
+    """
+    def no_constant(name):
+        raise ValueError(f"{name} is not JSON (an undetermined value is null)")
+
+    try:
+        return json.loads(text, parse_constant=no_constant)
+    except (ValueError, RecursionError) as exc:  # JSONDecodeError is a ValueError
+        raise PllswayInputError(_parse_error(exc, "JSON"), source=source) from None
+
+
+def read_json(path):
+    """The value of a JSON input file (`read_input_text`, then `parse_json`)."""
+    return parse_json(read_input_text(path), source=path)
+
+
+def read_toml(path) -> dict:
+    """The table of a TOML input file, or one `PllswayInputError` naming it."""
+    text = read_input_text(path)
+    try:
+        return tomllib.loads(text)
+    except (tomllib.TOMLDecodeError, ValueError, RecursionError) as exc:
+        raise PllswayInputError(_parse_error(exc, "TOML"), source=path) from None

@@ -13,13 +13,17 @@ from pathlib import Path
 
 import numpy as np
 
-from ..errors import PllswayInputError
-from .input_files import check_input_file
-from .recording import LENGTH_TO_MM, Recording, to_mm
+from ..errors import PllswayInputError, environment_problem
+from .input_files import check_declared_size, check_input_file, max_input_bytes
+from .isolation import run_isolated
+from .recording import LENGTH_TO_MM, Recording, check_fs, to_mm
 
 __all__ = ["MatOptions", "read_mat"]
 
 _HDF5_MAGIC = b"\x89HDF\r\n\x1a\n"
+#: MATLAB classes read as numbers (logical, char, cell, struct, sparse, object are not).
+_NUMERIC_CLASSES = ("double", "single", "int8", "int16", "int32", "int64", "uint8", "uint16",
+                    "uint32", "uint64")
 
 
 @dataclass(frozen=True)
@@ -48,18 +52,60 @@ class MatOptions:
     fs: float | None = None
 
 
-def _load_v5(path: Path, names) -> dict:
+def _parse_failure(exc: Exception, path: Path, what: str) -> PllswayInputError:
+    """What a parser's exception on a corrupt file means, as one PllswayInputError (a
+    corrupt file trips scipy.io and h5py anywhere: ValueError, zlib.error, IndexError,
+    ZeroDivisionError, KeyError, RuntimeError ...). The environment's failures (no memory,
+    a full disk) are raised as they are."""
+    if environment_problem(exc):
+        raise exc
+    text = str(exc).strip().splitlines()[0] if str(exc).strip() else type(exc).__name__
+    return PllswayInputError(f"cannot read as a MATLAB {what} file ({text})", source=path)
+
+
+#: Seconds a MATLAB file may take to be read in its child process.
+MAT_TIME_LIMIT_S = 60.0
+
+
+def _load(path: Path, names, is_h5: bool) -> dict:
+    """The named variables of a MATLAB file, read in a child process (`run_isolated`):
+    scipy.io's compiled reader and the HDF5 library are C, and a corrupt file can crash
+    them (a byte-flipped v5 file did, with a segmentation fault)."""
+    return run_isolated(_load_here, path, (tuple(names), max_input_bytes(), is_h5),
+                        what="MATLAB", time_limit_s=MAT_TIME_LIMIT_S)
+
+
+def _load_here(path: Path, task) -> dict:
+    """`_load`'s work, in the child."""
+    names, limit, is_h5 = task
+    return _load_v73(path, names, limit) if is_h5 else _load_v5(path, names, limit)
+
+
+def _load_v5(path: Path, names, limit: int) -> dict:
+    """The named variables of a v5 file, each checked by its declared shape (the header
+    scipy lists without decompressing the data) before it is read."""
     import scipy.io
 
     try:
-        raw = scipy.io.loadmat(path, variable_names=list(names), squeeze_me=False,
+        declared = scipy.io.whosmat(path)
+    except Exception as exc:  # noqa: BLE001 - see _parse_failure
+        raise _parse_failure(exc, path, "v5") from None
+    wanted = [(name, shape, cls) for name, shape, cls in declared if name in names]
+    for name, shape, cls in wanted:
+        if cls not in _NUMERIC_CLASSES:
+            raise PllswayInputError(f"is not a plain numeric array (MATLAB class {cls!r})",
+                                    source=path, field=name)
+        check_declared_size(shape, source=path, field=name, limit=limit)
+    try:
+        raw = scipy.io.loadmat(path, variable_names=[w[0] for w in wanted], squeeze_me=False,
                                struct_as_record=True, mat_dtype=False)
-    except (ValueError, TypeError, OSError, NotImplementedError) as exc:
-        raise PllswayInputError(f"cannot read as a MATLAB v5 file ({exc})", source=path) from None
+    except Exception as exc:  # noqa: BLE001 - see _parse_failure
+        raise _parse_failure(exc, path, "v5") from None
     return {k: v for k, v in raw.items() if not k.startswith("__")}
 
 
-def _load_v73(path: Path, names) -> dict:
+def _load_v73(path: Path, names, limit: int) -> dict:
+    """The named variables of a v7.3 (HDF5) file, each checked by its declared shape."""
     import h5py
 
     out = {}
@@ -73,15 +119,16 @@ def _load_v73(path: Path, names) -> dict:
                     raise PllswayInputError("is not a plain numeric array (a struct or cell)",
                                             source=path, field=name)
                 cls = obj.attrs.get("MATLAB_class", b"double")
-                cls = cls.decode() if isinstance(cls, bytes) else str(cls)
-                if cls not in ("double", "single", "int8", "int16", "int32", "int64", "uint8",
-                               "uint16", "uint32", "uint64"):
+                cls = cls.decode(errors="replace") if isinstance(cls, bytes) else str(cls)
+                if cls not in _NUMERIC_CLASSES:
                     raise PllswayInputError(f"MATLAB class {cls!r} is not a numeric array",
                                             source=path, field=name)
+                check_declared_size(obj.shape, source=path, field=name, limit=limit)
                 out[name] = np.asarray(obj[()]).T  # HDF5 stores MATLAB arrays transposed
-    except OSError as exc:
-        raise PllswayInputError(f"cannot read as a MATLAB v7.3 (HDF5) file ({exc})",
-                                source=path) from None
+    except PllswayInputError:
+        raise
+    except Exception as exc:  # noqa: BLE001 - see _parse_failure
+        raise _parse_failure(exc, path, "v7.3 (HDF5)") from None
     return out
 
 
@@ -114,14 +161,18 @@ def read_mat(path, options: MatOptions) -> list[Recording]:
         head = fh.read(512 + 8)
     names = (options.quiet_var, options.platform_var, options.cop_var, options.fs_var)
     is_h5 = head[512:520] == _HDF5_MAGIC or head[:8] == _HDF5_MAGIC
-    raw = _load_v73(path, names) if is_h5 else _load_v5(path, names)
+    raw = _load(path, names, is_h5)
     fs = options.fs
     if options.fs_var in raw:
-        fs = float(_numeric(raw[options.fs_var], path, options.fs_var).ravel()[0])
-    if fs is None or not np.isfinite(fs) or fs <= 0:
-        raise PllswayInputError("no valid sampling rate: the file has no positive "
-                                f"{options.fs_var!r}; pass --fs", source=path,
-                                field=options.fs_var)
+        value = _numeric(raw[options.fs_var], path, options.fs_var)
+        if value.size != 1:
+            raise PllswayInputError(f"must be one number (the sampling rate, Hz), got shape "
+                                    f"{value.shape}", source=path, field=options.fs_var)
+        fs = float(value.ravel()[0])
+    if fs is None:
+        raise PllswayInputError(f"no sampling rate: the file has no {options.fs_var!r}; pass "
+                                f"--fs", source=path, field=options.fs_var)
+    check_fs(fs, source=path, field=options.fs_var)
     reader = f"matlab {'v7.3 (h5py)' if is_h5 else 'v5 (scipy.io)'}"
     recs = []
     if options.quiet_var in raw:

@@ -15,11 +15,15 @@ import numpy as np
 from ..errors import PllswayInputError
 
 __all__ = ["Recording", "LENGTH_TO_MM", "to_mm", "unit_from_header", "interpolate_gaps",
-           "fs_from_time", "UNIFORM_TOLERANCE"]
+           "fs_from_time", "UNIFORM_TOLERANCE", "check_fs", "MAX_FS_HZ"]
 
 #: Largest accepted deviation of a sampling interval from the median interval, as a
 #: fraction of it (time stamps written with a few decimals jitter by far less).
 UNIFORM_TOLERANCE = 0.01
+
+#: Highest sampling rate accepted, Hz: force plates sample at up to a few kHz; a rate far
+#: above this is a unit mistake (time in ms read as s gives 1000 times the rate).
+MAX_FS_HZ = 100_000.0
 
 #: Factors from a displacement unit to mm.
 LENGTH_TO_MM = {"mm": 1.0, "cm": 10.0, "m": 1000.0}
@@ -57,6 +61,23 @@ class Recording:
     platform: np.ndarray | None = None
     platform_unit: str | None = None
     provenance: dict = field(default_factory=dict)
+
+    def __post_init__(self):
+        check_fs(self.fs, source=self.source)
+
+
+def check_fs(fs: float, *, source, field: str = "fs") -> float:
+    """`fs` (Hz) when it is a finite rate in (0, `MAX_FS_HZ`], else one error naming the
+    file."""
+    fs = float(fs)
+    if not np.isfinite(fs) or fs <= 0:
+        raise PllswayInputError(f"sampling rate {fs:g} Hz is not a positive number",
+                                source=source, field=field)
+    if fs > MAX_FS_HZ:
+        raise PllswayInputError(f"sampling rate {fs:g} Hz is implausible (at most "
+                                f"{MAX_FS_HZ:g} Hz): is the unit wrong?", source=source,
+                                field=field)
+    return fs
 
 
 def unit_from_header(name: str) -> str | None:
@@ -101,7 +122,10 @@ def interpolate_gaps(x: np.ndarray, fs: float, max_gap_s: float, *, source, fiel
     edges = np.diff(np.r_[0, bad.astype(int), 0])
     starts, stops = np.flatnonzero(edges == 1), np.flatnonzero(edges == -1)
     longest = int(np.max(stops - starts))
-    if longest > max_gap_s * fs or bad.all():
+    if bad.all():
+        raise PllswayInputError(f"all {x.size} samples are undefined (NaN or Inf)",
+                                source=source, field=field_name)
+    if longest > max_gap_s * fs:
         k = int(starts[np.argmax(stops - starts)])
         raise PllswayInputError(
             f"{int(bad.sum())} undefined sample(s); the longest gap is {longest / fs:.3g} s "
