@@ -394,3 +394,26 @@ def test_a_failed_rerun_leaves_the_earlier_results_as_they_were(demo_fit, tmp_pa
     empty.mkdir()
     assert runner.invoke(main, ["fit", str(bad), "-o", str(empty)]).exit_code == 2
     assert not empty.exists() or not any(empty.iterdir())
+
+
+def test_a_bug_in_every_subject_is_exit_1_not_bad_input(demo_fit, tmp_path, monkeypatch):
+    """When no subject could be fitted because of a bug (here: a patched estimator that
+    raises), the run said "bad input" (exit 2); a bug is exit 1, whatever failed with it."""
+    import shutil
+
+    from pllsway.app import run as run_module
+
+    for s in ("S1", "S2"):
+        shutil.copytree(demo_fit / "cohort" / s, tmp_path / "cohort" / s)
+    (tmp_path / "cohort" / "S2" / "trial_1.csv").write_text("time_s,platform_mm\n0,1\n")
+
+    def broken(*args, **kwargs):
+        raise ZeroDivisionError("a bug")
+
+    monkeypatch.setattr(run_module, "estimate_with_intervals", broken)
+    r = CliRunner().invoke(main, ["fit", str(tmp_path / "cohort"), "--out",
+                                  str(tmp_path / "out"), "--jobs", "1"])
+    assert r.exit_code == 1, r.stderr
+    assert r.stderr.strip().splitlines() == [
+        "pllsway: error: internal error: no subject could be fitted (subject S1: "
+        "ZeroDivisionError: a bug) (set PLLSWAY_DEBUG=1 for the traceback)"]

@@ -149,6 +149,43 @@ def _bad_toml(root, sub):
     (sub / "subject.toml").write_text("age = = 3\n")
 
 
+def _latin1_toml(root, sub):
+    (sub / "subject.toml").write_bytes("name = \"J\u00e9r\u00f4me\"\n".encode("latin-1"))
+
+
+def _deep_toml(root, sub):  # RecursionError inside tomllib (exit 1 before)
+    (sub / "subject.toml").write_text("a = " + "[" * 100_000 + "]" * 100_000 + "\n")
+
+
+def _huge_int_toml(root, sub):  # ValueError past Python's 4300-digit limit (exit 1 before)
+    (sub / "subject.toml").write_text("a = " + "1" * 5000 + "\n")
+
+
+def _slow_sampling(root, sub):  # 5 Hz: the 5 Hz platform search band failed unnamed
+    for name in ("quiet.csv", "trial_1.csv"):
+        lines = (sub / name).read_text().splitlines()
+        (sub / name).write_text("\n".join(lines[:1] + lines[1::20]) + "\n")
+
+
+def _mat_fs(fs):
+    def write(root):
+        import scipy.io
+
+        t = np.arange(3000) / FS
+        scipy.io.savemat(root / "fs.mat", {"U": 10 * np.sin(2 * np.pi * 0.2 * t)[:, None],
+                                           "Y": np.cos(t)[:, None], "fs": fs})
+        return root / "fs.mat"
+    return write
+
+
+def _huge_platform_case(root):
+    args, _, out = model_case(lambda d: None)(root)
+    t = np.arange(1000) / FS
+    (root / "plat.csv").write_text(_signal_csv({"time_s": t, "platform_mm":
+                                                1e300 * np.sin(2 * np.pi * 0.5 * t)}))
+    return args, "plat.csv: field 'platform_mm': peak-to-peak 2e+300 mm is implausible", out
+
+
 def _occupied(root, sub):
     (root / "out").mkdir()
     (root / "out" / "notes.txt").write_text("mine")
@@ -197,6 +234,14 @@ CORPUS = {
     "both platform units": edit_trial(lambda lines: "\n".join(
         [lines[0] + ",platform_deg"] + [x + ",0" for x in lines[1:]]) + "\n"),
     "invalid subject.toml": fit_case(_bad_toml, "subject.toml"),
+    "latin-1 subject.toml": fit_case(_latin1_toml, "subject.toml: is not UTF-8 text (byte "
+                                                   "0xe9 at offset 9)"),
+    "deeply nested subject.toml": fit_case(_deep_toml, "subject.toml: invalid TOML: nested "
+                                                       "too deeply"),
+    "5000-digit integer in subject.toml": fit_case(_huge_int_toml, "subject.toml: invalid "
+                                                   "TOML: a whole number of more than"),
+    "sampled too slowly for the bands": fit_case(_slow_sampling, "trial_1.csv: field "
+                                                 "'time_s': sampled at 5 Hz"),
     "binary garbage": fit_case(_garbage, "trial_1.csv"),
     "conflicting band": lambda root: (good_cohort(root) and
                                       ["fit", root / "cohort", "--out", root / "out",
@@ -219,6 +264,19 @@ CORPUS = {
     "model.json A_f <= 0": model_case(_set("A_f", 0.0)),
     "model.json truncated": model_case(lambda d: None, raw='{"tau_d_s": 0.2, "f_q'),
     "model.json null g": model_case(_set("g", None)),
+    "model.json nested too deeply": model_case(
+        lambda d: None, raw='{"tau_d_s": ' + "[" * 100_000 + "]" * 100_000 + "}",
+        name="model.json: invalid JSON: nested too deeply"),
+    "model.json 5000-digit integer": model_case(
+        lambda d: None, raw='{"tau_d_s": ' + "1" * 5000 + "}",
+        name="model.json: invalid JSON: a whole number of more than"),
+    "model.json not an object": model_case(lambda d: None, raw="[1, 2]",
+                                           name="model.json: is not a model"),
+    "simulate platform absurd": _huge_platform_case,
+    "MAT fs empty": import_case(_mat_fs(np.zeros((0, 0))), [], "fs.mat: field 'fs': must be "
+                                                              "one number"),
+    "MAT fs absurd": import_case(_mat_fs(1e300), [], "fs.mat: field 'fs': sampling rate "
+                                                     "1e+300 Hz is implausible"),
     "truncated C3D": import_case(_truncated_c3d, ["--ap-axis", "x"], "cut.c3d"),
     "truncated MAT": import_case(_truncated_mat, [], "cut.mat"),
     "MAT struct": import_case(_struct_mat, [], "s.mat"),

@@ -306,8 +306,10 @@ def nothing_fitted(failures: list, cohort) -> None:
     if failures and all(f["kind"] == "environment" for f in failures):
         raise PllswayEnvironmentError(f"no subject could be fitted: {first}")
     if any(f["kind"] == "internal" for f in failures):
-        bug = next(f for f in failures if f["kind"] == "internal")["error"]
-        raise PllswayInternalError(f"no subject could be fitted; {bug}")
+        bug = next(f for f in failures if f["kind"] == "internal")
+        what = bug["error"].removeprefix("internal error: ")
+        raise PllswayInternalError(f"no subject could be fitted (subject {bug['subject']}: "
+                                   f"{what})")
     raise PllswayInputError(f"no subject could be fitted; first failure: {first}",
                             source=cohort)
 
