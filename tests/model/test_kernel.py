@@ -69,3 +69,42 @@ def test_batch_equals_single_runs_sample_for_sample():
             # the same arithmetic in the same order in both layouts: equal to the last bit
             np.testing.assert_array_equal(getattr(r, name)[b], getattr(single, name),
                                           err_msg=f"row {b}, {name}")
+
+
+NO_CACHE_FOLDER = '''
+import numba.core.caching as caching
+
+def refuse(self):  # every folder numba could cache in is unwritable
+    raise PermissionError(13, "Permission denied", self.get_cache_path())
+
+caching._CacheLocator.ensure_cache_path = refuse
+import numpy as np
+from pllsway.model import _kernel
+from pllsway.model.pll import PLLModel
+
+m = PLLModel(tau_d_s=0.2, f_q_hz=0.6, A_q_mm=0.5, phi_q_rad=0.0, tau_f_s=0.3, A_f=6.0,
+             g=(1.0, 0.0, 0.0))
+cop = m.simulate(np.sin(2 * np.pi * 0.5 * np.arange(1000) / 100.0), 100.0).cop
+print(_kernel.CACHE, cop.tobytes().hex())
+'''
+
+
+def test_the_kernel_compiles_without_a_writable_cache_folder():
+    """A read-only install with an unwritable HOME made numba raise at import ("cannot
+    cache function: no locator available"), so every fit failed; the kernel now compiles
+    in the process, uncached, and gives the cached kernel's bits."""
+    import subprocess
+    import sys
+
+    import numpy as np
+
+    from pllsway.model.pll import PLLModel
+
+    r = subprocess.run([sys.executable, "-c", NO_CACHE_FOLDER], capture_output=True,
+                       text=True, timeout=300)
+    assert r.returncode == 0, r.stderr
+    cached, bits = r.stdout.split()
+    m = PLLModel(tau_d_s=0.2, f_q_hz=0.6, A_q_mm=0.5, phi_q_rad=0.0, tau_f_s=0.3, A_f=6.0,
+                 g=(1.0, 0.0, 0.0))
+    here = m.simulate(np.sin(2 * np.pi * 0.5 * np.arange(1000) / 100.0), 100.0).cop
+    assert cached == "False" and bits == here.tobytes().hex()

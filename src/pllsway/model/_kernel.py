@@ -2,7 +2,10 @@
 
 The loop is the one place where a per-sample recursion is unavoidable: x_p(k) feeds back into
 x_d(k) through the loop filter and the oscillator. numba compiles it on first use (cached on
-disk, so later processes load it); `import pllsway` does not import numba at all.
+disk, so later processes load it); `import pllsway` does not import numba at all. Where no
+cache folder is writable (a read-only install and an unwritable HOME, with no
+``NUMBA_CACHE_DIR``), the kernel is compiled in each process instead of failing: `CACHE`
+says which.
 
 Everything of Fig. 4 runs in the one loop (delay, phase detector, loop filter, oscillator,
 the two 0.1 Hz low-pass filters, G and the output), so a sample is read once and every
@@ -36,7 +39,7 @@ import math
 import numba
 import numpy as np
 
-__all__ = ["run_batch", "BLOCK", "SIGNALS"]
+__all__ = ["run_batch", "BLOCK", "SIGNALS", "CACHE"]
 
 #: Most cases integrated together by one thread: enough independent work to hide the
 #: recursion's latency, a state (15 x BLOCK doubles) that stays in L1, and blocks long
@@ -50,12 +53,32 @@ SIGNALS = ("u_delayed", "x_d", "x_f", "omega", "phase", "x_p", "x_F", "x_A", "a"
 #: Parameters per case, in the order of the parameter array's columns.
 PARAMS = ("shift", "w_q", "phi_q", "tau_f", "A_f", "A_q", "g1", "g2", "g3")
 
+
+
+def _cache_probe(x):  # pragma: no cover - never called; numba locates a cache for it
+    return x
+
+
+def _cache_usable() -> bool:
+    """Whether numba can cache this module's functions on disk: it raises at decoration
+    ("cannot cache function ...: no locator available") when no folder it would use (the
+    package's __pycache__, NUMBA_CACHE_DIR, the user's cache) is writable."""
+    try:
+        numba.njit(cache=True)(_cache_probe)
+    except RuntimeError:
+        return False
+    return True
+
+
+#: True when the compiled kernel is cached on disk (see the module docstring).
+CACHE = _cache_usable()
+
 _RESYNC = 255  # (k & _RESYNC) == 0: cos/sin of the phase recomputed with libm
 _NEWTON_TOL = 2e-12  # |beta| dn^2: twice the error (rad) left by the last Newton step
 _NEWTON_MAX = 6
 
 
-@numba.njit(cache=True, nogil=True)
+@numba.njit(cache=CACHE, nogil=True)
 def _rotate(c, s, d):
     """(cos(x + d), sin(x + d)) from (cos x, sin x).
 
@@ -77,7 +100,7 @@ def _rotate(c, s, d):
     return c * cd - s * sd, s * cd + c * sd
 
 
-@numba.njit(cache=True, nogil=True)
+@numba.njit(cache=CACHE, nogil=True)
 def _nudge(c, s, d):
     """`_rotate` for the Newton correction, |d| ~ 1e-4: series to d^4 and d^5 when
     |d| <= 1e-3 (omitted terms below 2e-21)."""
@@ -89,7 +112,7 @@ def _nudge(c, s, d):
     return _rotate(c, s, d)
 
 
-@numba.njit(cache=True, nogil=True)
+@numba.njit(cache=CACHE, nogil=True)
 def _phase_step(k, u, ph, c, s, xf, a, w_q, c1, c2, T):
     """One oscillator/loop-filter sample: returns (phase, cos, sin, x_f, a_next).
 
@@ -127,7 +150,7 @@ def _phase_step(k, u, ph, c, s, xf, a, w_q, c1, c2, T):
     return p, cp, sp, xf_k, a_next
 
 
-@numba.njit(cache=True, nogil=True)
+@numba.njit(cache=CACHE, nogil=True)
 def _biquad(x, z0, z1, b0, b1, b2, a1, a2):
     """One sample through one second-order section (direct form II transposed, as sosfilt):
     returns (y, z0, z1)."""
@@ -135,13 +158,13 @@ def _biquad(x, z0, z1, b0, b1, b2, a1, a2):
     return y, b1 * x - a1 * y + z1, b2 * x - a2 * y
 
 
-@numba.njit(cache=True, nogil=True)
+@numba.njit(cache=CACHE, nogil=True)
 def _delayed(u0, u1, fr):
     """Linear interpolation between the two samples around k - shift."""
     return (1.0 - fr) * u0 + fr * u1
 
 
-@numba.njit(cache=True, nogil=True, inline="always")
+@numba.njit(cache=CACHE, nogil=True, inline="always")
 def _taps(k, shift, n):
     """Samples k0, k1 and weight of u(k - shift), the first value held before k = 0."""
     pos = min(max(k - shift, 0.0), n - 1.0)
@@ -149,7 +172,7 @@ def _taps(k, shift, n):
     return k0, min(k0 + 1, n - 1), pos - k0
 
 
-@numba.njit(cache=True, nogil=True)
+@numba.njit(cache=CACHE, nogil=True)
 def _start(par, b, T, ziF):
     """State at k = -1 (quiet standing at omega_q) of case b, in the order of `_STATE`."""
     w_q, tau_f, A_f = par[b, 1], par[b, 3], par[b, 4]
@@ -164,7 +187,7 @@ def _start(par, b, T, ziF):
 _STATE = 15  # c1, c2, phase, cos, sin, x_f, a, x_F filter (4), x_A filter (4)
 
 
-@numba.njit(cache=True, nogil=True)
+@numba.njit(cache=CACHE, nogil=True)
 def _sample(k, ud, w_q, A_q, g1, g2, g3, T, co, c1, c2, ph, c, s, xf, a, f0, f1, f2, f3, e0,
             e1, e2, e3):
     """Sample k of one case: every block of Fig. 4 after the delay (scalars only, so that
@@ -183,7 +206,7 @@ def _sample(k, ud, w_q, A_q, g1, g2, g3, T, co, c1, c2, ph, c, s, xf, a, f0, f1,
             (ph, c, s, xf, a, f0, f1, f2, f3, e0, e1, e2, e3))
 
 
-@numba.njit(cache=True, nogil=True, inline="always")
+@numba.njit(cache=CACHE, nogil=True, inline="always")
 def _store(out, rows, k, b, ud, sig):
     """Write the kept signals of sample k, case b: signal i goes to row rows[i] (-1: not
     kept)."""
@@ -194,7 +217,7 @@ def _store(out, rows, k, b, ud, sig):
             out[rows[i + 1], k, b] = sig[i]
 
 
-@numba.njit(cache=True, nogil=True)
+@numba.njit(cache=CACHE, nogil=True)
 def _run_block(uT, T, par, co, ziF, out, rows, b0, b1):
     """Cases b0..b1-1: samples outer, cases inner (independent recursions overlap).
 
@@ -222,7 +245,7 @@ def _run_block(uT, T, par, co, ziF, out, rows, b0, b1):
                 st[i + 2, j] = new[i]
 
 
-@numba.njit(cache=True, nogil=True)
+@numba.njit(cache=CACHE, nogil=True)
 def _run_one(uT, T, par, co, ziF, out, rows):
     """One case: the same arithmetic as `_run_block`, with the state in registers."""
     n = uT.shape[0]
@@ -239,7 +262,7 @@ def _run_one(uT, T, par, co, ziF, out, rows):
         ph, c, s, xf, a, f0, f1, f2, f3, e0, e1, e2, e3 = new
 
 
-@numba.njit(cache=True, parallel=True, nogil=True)
+@numba.njit(cache=CACHE, parallel=True, nogil=True)
 def _run_many(uT, T, par, co, ziF, out, rows, block):
     B = uT.shape[1]
     nblocks = (B + block - 1) // block
