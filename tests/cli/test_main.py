@@ -130,3 +130,32 @@ def test_demo_prints_nine_subjects_with_mean_and_std(tmp_path):
                                                              100, 100]
     for line in ("Table I", "mean", "std"):
         assert line in r.output
+
+
+def test_output_does_not_depend_on_the_locale(demo_fit, tmp_path):
+    """Under LC_ALL=C with PYTHONUTF8=0 a non-ASCII cohort path used to end in
+    UnicodeEncodeError (exit 1): Python decoded file names as ASCII. The command restarts
+    itself in UTF-8 mode, so the files are those of a UTF-8 locale, byte for byte; a name
+    whose bytes are not UTF-8 is refused for its subject (it could not be read back)."""
+    import os
+    import shutil
+    import subprocess
+    import sys
+
+    cohort = tmp_path / "coh\u00e9"
+    shutil.copytree(demo_fit / "cohort" / "S1", cohort / "S\u00e9")
+    shutil.copytree(demo_fit / "cohort" / "S1", os.fsdecode(os.fsencode(cohort) + b"/S\xe9"))
+    runs = {}
+    for name, env in (("C", {"LC_ALL": "C", "PYTHONUTF8": "0"}),
+                      ("UTF-8", {"LC_ALL": "C.UTF-8"})):
+        out = tmp_path / f"out-{name}-\u00e9"
+        r = subprocess.run([sys.executable, "-m", "pllsway.cli", "fit", os.fsencode(cohort),
+                            "-o", os.fsencode(out)], capture_output=True, timeout=300,
+                           env={**os.environ, **env})
+        assert r.returncode == 3, r.stderr  # the non-UTF-8 name fails its subject only
+        assert b"is not UTF-8 text; rename it" in r.stderr
+        runs[name] = out
+    for f in ("table.csv", "S\u00e9/model.json", "S\u00e9/trials.csv", "errors.csv"):
+        assert (runs["C"] / f).read_bytes() == (runs["UTF-8"] / f).read_bytes()
+    assert json.loads((runs["C"] / "S\u00e9" / "model.json").read_text(
+        encoding="utf-8"))["subject"] == "S\u00e9"

@@ -60,6 +60,24 @@ FINITE = _Finite()
 SEED = click.IntRange(min=0)
 
 
+def restart_in_utf8_mode() -> None:
+    """Run this command again in Python's UTF-8 mode when the locale is not UTF-8.
+
+    Under ``LANG=C`` (or ``LC_ALL=C``) with ``PYTHONUTF8=0`` Python decodes file names as
+    ASCII, so a non-ASCII path became text that could not be written into model.json
+    (UnicodeEncodeError), and what was written depended on the locale. In UTF-8 mode names,
+    files and the terminal are UTF-8 whatever the locale; the arguments are passed on as the
+    bytes they were given.
+    """
+    if sys.flags.utf8_mode or not sys.executable:
+        return
+    if sys.getfilesystemencoding().lower().replace("-", "") == "utf8":
+        return
+    argv = [os.fsencode(a) for a in sys.argv[1:]]
+    os.execv(sys.executable, [os.fsencode(sys.executable), b"-X", b"utf8", b"-m",
+                              b"pllsway.cli", *argv])
+
+
 class OneLineGroup(click.Group):
     """The command group: a usage error (a missing argument, an unknown option, a bad
     value) is one line, ``pllsway: error: ... (see 'pllsway CMD --help')``, exit 2, like
@@ -67,6 +85,8 @@ class OneLineGroup(click.Group):
 
     def main(self, args=None, prog_name=None, complete_var=None, standalone_mode=True,
              **extra):
+        if args is None and standalone_mode:
+            restart_in_utf8_mode()
         if not standalone_mode:
             return super().main(args, prog_name, complete_var, False, **extra)
         try:

@@ -10,8 +10,14 @@ __all__ = ["atomic_write_text", "atomic_write_bytes"]
 
 
 def atomic_write_text(path, text: str) -> None:
-    """Write `text` to `path` through a temporary file in the same folder and a rename."""
-    atomic_write_bytes(path, text.encode("utf-8"))
+    """Write `text` to `path` as UTF-8, through a temporary file in the same folder and a
+    rename.
+
+    Text that holds a file name's bytes that are not UTF-8 (Python keeps them as lone
+    surrogates) is written with those bytes escaped (``\\udcXX``): the file is UTF-8 and
+    the same whatever the locale.
+    """
+    atomic_write_bytes(path, text.encode("utf-8", errors="backslashreplace"))
 
 
 def atomic_write_bytes(path, data: bytes) -> None:

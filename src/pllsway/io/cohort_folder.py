@@ -23,7 +23,7 @@ from ..errors import PllswayInputError
 from ..fit.data import SubjectData, TrialData
 from ..signal.sinusoids import MIN_CYCLES, lowest_resolvable_hz
 from .atomic import atomic_write_text
-from .input_files import check_input_file, read_toml
+from .input_files import check_input_file, check_name_is_text, read_toml
 from .outputs import SIGNAL_FLOAT_FORMAT, array_csv_text
 from .recording import UNIFORM_TOLERANCE, fs_from_time, interpolate_gaps
 
@@ -264,8 +264,10 @@ def read_subject(folder, *, max_gap_s: float = 0.0, lowest_hz: float | None = No
     folder = Path(folder)
     if not folder.is_dir():
         raise PllswayInputError("subject folder not found", source=folder)
+    check_name_is_text(folder)
     trial_files = sorted(folder.glob("trial_*.csv"))
     for p in trial_files:
+        check_name_is_text(p)
         if p.name == "trial_.csv":
             raise PllswayInputError("a trial file needs a name: trial_<name>.csv", source=p)
     if not trial_files:

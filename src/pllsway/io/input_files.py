@@ -25,7 +25,7 @@ from ..errors import PllswayInputError
 
 __all__ = ["check_input_file", "max_input_bytes", "MAX_INPUT_BYTES_ENV",
            "DEFAULT_MAX_INPUT_BYTES", "check_declared_size", "read_input_text", "read_json",
-           "parse_json", "read_toml"]
+           "parse_json", "read_toml", "check_name_is_text"]
 
 #: Environment variable that sets the largest input file, bytes.
 MAX_INPUT_BYTES_ENV = "PLLSWAY_MAX_INPUT_BYTES"
@@ -76,6 +76,20 @@ def check_input_file(path) -> Path:
                                 f"file may take (set {MAX_INPUT_BYTES_ENV} to raise the limit)",
                                 source=path)
     return path
+
+
+def check_name_is_text(path) -> None:
+    """Refuse a file or folder whose name is not UTF-8 text (bytes written by another
+    encoding, kept by Python as lone surrogates): such a name becomes a subject id or a
+    trial name in model.json and table.csv, and could not be read back as the same name.
+    """
+    name = Path(path).name
+    try:
+        name.encode("utf-8")
+    except UnicodeEncodeError:
+        shown = name.encode("utf-8", errors="backslashreplace").decode("ascii", "replace")
+        raise PllswayInputError(f"the name '{shown}' is not UTF-8 text; rename it",
+                                source=path) from None
 
 
 def check_declared_size(shape, *, source, field=None, limit: int | None = None) -> None:
