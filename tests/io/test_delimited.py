@@ -96,3 +96,19 @@ def test_santos_duarte_units_and_axes_match_the_authors_metrics():
         # are reproduced to their printed precision
         assert velo == pytest.approx(row["COPvelo"], rel=1e-6)
         assert area == pytest.approx(row["COParea"], rel=1e-6)
+
+
+def test_a_column_chosen_by_name_that_the_header_names_twice_is_refused(tmp_path):
+    """pandas renames the second copy NAME.1, so the first was read silently; which copy
+    holds the CoP cannot be known. Chosen by index, it is unambiguous."""
+    t = np.arange(300) / 100.0
+    f = tmp_path / "dup.tsv"
+    f.write_text("time_s\tplat_mm\tcop_mm\tcop_mm\n" + "".join(
+        f"{a}\t{np.sin(a)}\t{np.cos(a)}\t0\n" for a in t))
+    opt = DelimitedOptions(time_col="time_s", platform_col="plat_mm", cop_col="cop_mm")
+    with pytest.raises(PllswayInputError, match=r"dup.tsv: field 'cop': the header names "
+                                                r"column 'cop_mm' 2 times"):
+        read_delimited(f, opt)
+    second = read_delimited(f, DelimitedOptions(time_col="time_s", platform_col="plat_mm",
+                                                cop_col="3", cop_unit="mm"))
+    np.testing.assert_array_equal(second.cop_mm, np.zeros(t.size))

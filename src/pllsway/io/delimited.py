@@ -78,12 +78,20 @@ def _numeric(df, col, path) -> np.ndarray:
     return values
 
 
-def read_table(path: Path, opt: DelimitedOptions) -> pd.DataFrame:
-    """The whole table of a delimited file as pandas reads it (separator detected when
-    `opt.sep` is None), or one clear PllswayInputError."""
+def _separator(opt: DelimitedOptions) -> dict:
     sep = opt.sep
-    kwargs = {"sep": sep} if sep not in (None, "whitespace") else (
+    return {"sep": sep} if sep not in (None, "whitespace") else (
         {"sep": r"\s+"} if sep == "whitespace" else {"sep": None, "engine": "python"})
+
+
+def read_table(path: Path, opt: DelimitedOptions, *, header_only: bool = False
+               ) -> pd.DataFrame:
+    """The whole table of a delimited file as pandas reads it (separator detected when
+    `opt.sep` is None), or one clear PllswayInputError. `header_only`: the header line
+    as the one row of a table without column names (names as written, duplicates kept)."""
+    kwargs = _separator(opt)
+    if header_only:
+        kwargs.update(header=None, nrows=1, dtype=str)
     try:
         return pd.read_csv(path, skiprows=opt.skiprows, encoding=opt.encoding, **kwargs)
     except pd.errors.EmptyDataError:
@@ -106,6 +114,19 @@ def _sampling(df, opt, path):
     return fs, {"time": str(col), "time_unit": unit}
 
 
+def _check_named_once(path: Path, opt: DelimitedOptions) -> None:
+    """Refuse a column chosen by name that the header names twice: pandas reads the second
+    as NAME.1, and the first would be used silently (a trial could flip from locked to
+    unlocked)."""
+    names = [str(c).strip() for c in read_table(path, opt, header_only=True).iloc[0]]
+    for role, spec in (("time", opt.time_col), ("platform", opt.platform_col),
+                       ("cop", opt.cop_col)):
+        if spec is not None and names.count(str(spec)) > 1:
+            raise PllswayInputError(f"the header names column {spec!r} {names.count(spec)} "
+                                    f"times; choose one by its 0-based index", source=path,
+                                    field=role)
+
+
 def read_delimited(path, options: DelimitedOptions) -> Recording:
     """Read a delimited export into a `Recording` (CoP in mm, platform in mm or deg)."""
     path = Path(path)
@@ -114,6 +135,7 @@ def read_delimited(path, options: DelimitedOptions) -> Recording:
         raise PllswayInputError("the CoP column is not named: pass --cop-col (the AP axis)",
                                 source=path)
     df = read_table(path, options)
+    _check_named_once(path, options)
     if len(df) < 2:
         raise PllswayInputError("fewer than 2 data rows", source=path)
     fs, prov = _sampling(df, options, path)
