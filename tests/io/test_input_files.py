@@ -64,3 +64,27 @@ def test_a_column_named_twice_is_an_error(cohort, tmp_path):
     fit(cohort, tmp_path / "out")
     errors = (tmp_path / "out" / "errors.csv").read_text()
     assert "trial_1.csv: field 'cop_mm': column(s) named twice in the header: cop_mm" in errors
+
+
+def test_links_out_of_the_cohort_and_link_loops_fail_their_subject(cohort, tmp_path):
+    """A trial file linked to a file elsewhere on the machine had its first line copied
+    into errors.csv; a subject folder that is a link loop was skipped silently."""
+    secret = tmp_path / "secret.csv"
+    secret.write_text("time_s,platform_mm,the-secret-line\n0,1,2\n")
+    (cohort / "S2" / "trial_1.csv").unlink()
+    (cohort / "S2" / "trial_1.csv").symlink_to(secret)
+    (cohort / "S3").symlink_to("S3")  # a loop
+    (cohort / "S4").symlink_to(tmp_path / "nowhere")
+    elsewhere = tmp_path / "store" / "S1"  # a subject folder that is a link: allowed
+    shutil.copytree(cohort / "S1", elsewhere)
+    (cohort / "S5").symlink_to(elsewhere)
+    r = fit(cohort, tmp_path / "out")
+    assert r.returncode == 3, r.stderr
+    errors = (tmp_path / "out" / "errors.csv").read_text()
+    assert "the-secret-line" not in errors and "the-secret-line" not in r.stderr
+    assert ("S2/trial_1.csv: is a link that leads out of its subject folder and cohort"
+            in errors)
+    assert "S3: subject folder is a link loop" in errors
+    assert "S4: subject folder is a link to nothing" in errors
+    assert (tmp_path / "out" / "S5" / "model.json").is_file()
+    assert (tmp_path / "out" / "S1" / "model.json").is_file()

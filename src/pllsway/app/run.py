@@ -43,7 +43,7 @@ from ..io.fit_folder import (
     stage_folder,
     swap_in,
 )
-from ..io.input_files import check_input_file, read_json
+from ..io.input_files import check_folder, check_input_file, read_json
 from ..io.outputs import RUN_MARKER, prepare_output_dir, write_csv, write_run_marker
 from ..study.table import table_row, table_with_summary, warning_counts
 
@@ -79,7 +79,7 @@ class CohortRun:
 def input_hashes(folder: Path) -> dict:
     """sha256 of every input file of a subject folder, by file name."""
     out = {}
-    for p in sorted(folder.iterdir()):
+    for p in sorted(check_folder(folder, "subject folder").iterdir()):
         if p.is_file() and (p.suffix in (".csv", ".toml")) and not p.name.startswith("."):
             with open(check_input_file(p), "rb") as fh:
                 out[p.name] = "sha256:" + hashlib.file_digest(fh, "sha256").hexdigest()

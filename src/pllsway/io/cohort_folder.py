@@ -23,7 +23,13 @@ from ..errors import PllswayInputError
 from ..fit.data import SubjectData, TrialData
 from ..signal.sinusoids import MIN_CYCLES, lowest_resolvable_hz
 from .atomic import atomic_write_text
-from .input_files import check_input_file, check_name_is_text, read_toml
+from .input_files import (
+    check_folder,
+    check_input_file,
+    check_name_is_text,
+    check_stays_inside,
+    read_toml,
+)
 from .outputs import SIGNAL_FLOAT_FORMAT, array_csv_text
 from .recording import UNIFORM_TOLERANCE, fs_from_time, interpolate_gaps
 
@@ -261,13 +267,12 @@ def read_subject(folder, *, max_gap_s: float = 0.0, lowest_hz: float | None = No
         subject (a bad trial changes the science, so this is off by default).
     """
     max_gap_s = check_positive(max_gap_s, "max_gap_s", allow_zero=True)
-    folder = Path(folder)
-    if not folder.is_dir():
-        raise PllswayInputError("subject folder not found", source=folder)
+    folder = check_folder(folder, "subject folder")
     check_name_is_text(folder)
     trial_files = sorted(folder.glob("trial_*.csv"))
     for p in trial_files:
         check_name_is_text(p)
+        check_stays_inside(p, folder, folder.parent)
         if p.name == "trial_.csv":
             raise PllswayInputError("a trial file needs a name: trial_<name>.csv", source=p)
     if not trial_files:
@@ -276,6 +281,7 @@ def read_subject(folder, *, max_gap_s: float = 0.0, lowest_hz: float | None = No
     quiet = None
     qpath = folder / "quiet.csv"
     if os.path.lexists(qpath):
+        check_stays_inside(qpath, folder, folder.parent)
         cols, rates[str(qpath)] = read_signal_csv(qpath, ("time_s", "cop_mm"),
                                                   max_gap_s=max_gap_s)
         check_magnitudes(cols, qpath)
@@ -291,17 +297,23 @@ def read_subject(folder, *, max_gap_s: float = 0.0, lowest_hz: float | None = No
     if not trials:
         raise PllswayInputError("every trial file was dropped", source=folder)
     toml = folder / "subject.toml"
+    if os.path.lexists(toml):
+        check_stays_inside(toml, folder, folder.parent)
     meta = read_toml(toml) if os.path.lexists(toml) else {}
     return SubjectData(subject=folder.name, fs=_same_fs(rates, folder), quiet=quiet,
                        trials=tuple(trials), metadata=meta, notes=tuple(notes))
 
 
 def read_cohort(folder) -> list[Path]:
-    """List the subject folders of a cohort (sorted by name)."""
-    folder = Path(folder)
-    if not folder.is_dir():
-        raise PllswayInputError("cohort folder not found", source=folder)
-    subjects = sorted(p for p in folder.iterdir() if p.is_dir() and not p.name.startswith("."))
+    """List the subject folders of a cohort (sorted by name).
+
+    Links among them that lead nowhere or back to themselves are listed too, so that
+    reading them says so (`read_subject`) instead of skipping them silently; files beside
+    the folders (a README) are not subjects.
+    """
+    folder = check_folder(folder, "cohort folder")
+    subjects = sorted(p for p in folder.iterdir() if not p.name.startswith(".")
+                      and (p.is_dir() or p.is_symlink()))
     if not subjects:
         raise PllswayInputError("cohort folder holds no subject folder", source=folder)
     return subjects

@@ -15,6 +15,7 @@ whole number of more than 4300 digits) is one `PllswayInputError` naming the fil
 
 from __future__ import annotations
 
+import errno
 import json
 import os
 import stat
@@ -25,7 +26,8 @@ from ..errors import PllswayInputError
 
 __all__ = ["check_input_file", "max_input_bytes", "MAX_INPUT_BYTES_ENV",
            "DEFAULT_MAX_INPUT_BYTES", "check_declared_size", "read_input_text", "read_json",
-           "parse_json", "read_toml", "check_name_is_text"]
+           "parse_json", "read_toml", "check_name_is_text", "check_stays_inside",
+           "check_folder"]
 
 #: Environment variable that sets the largest input file, bytes.
 MAX_INPUT_BYTES_ENV = "PLLSWAY_MAX_INPUT_BYTES"
@@ -90,6 +92,40 @@ def check_name_is_text(path) -> None:
         shown = name.encode("utf-8", errors="backslashreplace").decode("ascii", "replace")
         raise PllswayInputError(f"the name '{shown}' is not UTF-8 text; rename it",
                                 source=path) from None
+
+
+def check_stays_inside(path, *folders) -> None:
+    """Refuse a file that is (or passes through) a link leading out of every one of
+    `folders`: a cohort's files are read only from the cohort, so a link to a file
+    elsewhere on the machine (``trial_1.csv -> /etc/passwd``) is never read, and no line
+    of it reaches a message or errors.csv. A subject folder that is itself a link is
+    allowed: its files resolve inside it."""
+    real = Path(os.path.realpath(path))
+    for folder in folders:
+        root = Path(os.path.realpath(folder))
+        if real == root or root in real.parents:
+            return
+    raise PllswayInputError("is a link that leads out of its subject folder and cohort; "
+                            "copy the file in instead", source=path)
+
+
+def check_folder(path, what: str = "folder") -> Path:
+    """`path` when it is a folder, else one error saying what it is instead (missing, a
+    link to nothing, a link loop, a file)."""
+    path = Path(path)
+    try:
+        st = os.stat(path)
+    except FileNotFoundError:
+        raise PllswayInputError(f"{what} not found" if not path.is_symlink() else
+                                f"{what} is a link to nothing", source=path) from None
+    except OSError as exc:
+        if exc.errno == errno.ELOOP:
+            raise PllswayInputError(f"{what} is a link loop (it leads back to itself)",
+                                    source=path) from None
+        raise PllswayInputError(f"{what} cannot be read ({exc.strerror})", source=path) from None
+    if not stat.S_ISDIR(st.st_mode):
+        raise PllswayInputError(f"{what} is a file, not a folder", source=path)
+    return path
 
 
 def check_declared_size(shape, *, source, field=None, limit: int | None = None) -> None:
