@@ -19,7 +19,7 @@ def standing_signals(n, fs=FS, *, f_platform=0.5, A=1.5, still_s=30.0, moving_s=
     return t, platform, cop
 
 
-def write_c3d(path, *, n_frames=300, ratio=10, kind=2, point_rate=100.0):
+def write_c3d(path, *, n_frames=300, ratio=10, kind=2, point_rate=100.0, corners=None):
     """A one-plate C3D: Fz ~ 700 N, CoP x = 20 sin(2 pi 0.3 t), y = 5 cos(2 pi 0.2 t) mm.
 
     Returns the true CoP (x, y) at the analog rate, in mm, plate frame.
@@ -52,7 +52,9 @@ def write_c3d(path, *, n_frames=300, ratio=10, kind=2, point_rate=100.0):
     fp["TYPE"]["value"] = np.array([kind])
     fp["CHANNEL"]["value"] = np.arange(1, 7).reshape(6, 1)
     fp["ORIGIN"]["value"] = np.zeros((3, 1))
-    corners = np.array([[250, 300, 0], [-250, 300, 0], [-250, -300, 0], [250, -300, 0]], float)
+    if corners is None:
+        corners = np.array([[250, 300, 0], [-250, 300, 0], [-250, -300, 0], [250, -300, 0]],
+                           float)
     fp["CORNERS"]["value"] = corners.T.reshape(3, 4, 1)
     fp["CAL_MATRIX"]["value"] = np.zeros((6, 6, 1))
     c.write(str(path))

@@ -45,6 +45,12 @@ def test_info_refuses_a_missing_file_in_one_line(tmp_path):
     r = invoke("info", tmp_path / "nope.csv")
     assert r.exit_code == 2
     assert r.output.strip().count("\n") == 0 and "nope.csv" in r.output
+    import os
+
+    os.mkfifo(tmp_path / "pipe.c3d")  # said "file not found"; reading it would block
+    for name, problem in (("pipe.c3d", "is not a regular file"), ("", "is a folder")):
+        r = invoke("info", tmp_path / name)
+        assert r.exit_code == 2 and problem in r.output, r.output
 
 
 @needs_data

@@ -57,3 +57,22 @@ def test_c3d_cop_equals_ezc3d(name):
         np.testing.assert_allclose(ours[:2, ok], ref[:2, ok], atol=1e-9, rtol=1e-9)
         compared += ok.sum()
     assert compared > 0
+
+
+def test_plates_whose_corners_are_all_zero_read_without_a_warning(tmp_path):
+    """Some files store zero corners; the plate frame divided by their zero norm and Python
+    printed a RuntimeWarning line among pllsway's own. The CoP in the plate frame does not
+    need the corners, so the import succeeds with nothing on stderr but its report."""
+    import subprocess
+    import sys
+
+    f = tmp_path / "zero.c3d"
+    t, x, _ = write_c3d(f, corners=np.zeros((4, 3)))
+    r = subprocess.run([sys.executable, "-W", "error::RuntimeWarning", "-c",
+                        "import sys, numpy as np\n"
+                        "from pllsway.io.c3d import C3DOptions, read_c3d\n"
+                        "rec = read_c3d(sys.argv[1], C3DOptions(ap_axis='x', plate=1))\n"
+                        "print(rec.cop_mm.size)", str(f)],
+                       capture_output=True, text=True, timeout=120)
+    assert r.returncode == 0 and r.stdout.strip() == "300", r.stderr
+    assert r.stderr == ""

@@ -68,7 +68,7 @@ def _mat_samples(tmp_path) -> dict:
 def test_byte_flipped_mat_files_never_crash_the_reader(tmp_path):
     """scipy.io used to raise zlib.error, IndexError and others on a corrupt file, h5py
     RuntimeError and KeyError (exit 1); each is now one line naming the file."""
-    from pllsway.io.matlab import MatOptions, read_mat
+    from pllsway.io.matlab import MatOptions, mat_variables, read_mat
 
     rng = np.random.default_rng(2011)
     outcomes = {}
@@ -80,6 +80,10 @@ def test_byte_flipped_mat_files_never_crash_the_reader(tmp_path):
             head = data[:1024] if k % 2 else b""
             case.write_bytes(flipped(head, rng, 4) + data[len(head):] if head else
                              flipped(data, rng, 4))
+            try:  # what `pllsway info` lists
+                assert all(len(v) == 3 for v in mat_variables(case))
+            except PllswayInputError as exc:
+                assert str(case) in str(exc) and "\n" not in str(exc)
             try:
                 recs = read_mat(case, MatOptions())
                 assert all(np.isfinite(r.fs) and r.fs > 0 for r in recs)

@@ -14,8 +14,10 @@ from pathlib import Path
 
 import numpy as np
 
-from ..errors import PllswayInputError
+from ..io.c3d import c3d_parameters
 from ..io.delimited import DelimitedOptions, read_table
+from ..io.input_files import check_input_file
+from ..io.matlab import mat_variables
 from ..io.recording import unit_from_header
 from .importer import detect_format
 
@@ -86,52 +88,24 @@ def _delimited(path: Path, opt: DelimitedOptions) -> FileDescription:
 
 
 def _c3d(path: Path) -> FileDescription:
-    import ezc3d
-
-    try:
-        c = ezc3d.c3d(str(path))
-    except Exception as exc:  # noqa: BLE001 - ezc3d raises plain RuntimeError/IOError
-        raise PllswayInputError(f"cannot read as C3D ({exc})", source=path) from None
-    p = c["parameters"]
-
-    def values(group, name):
-        return list(np.ravel(p[group][name]["value"])) if name in p.get(group, {}) else []
-
-    labels, units = values("ANALOG", "LABELS"), values("ANALOG", "UNITS")
-    rate = float(values("ANALOG", "RATE")[0]) if values("ANALOG", "RATE") else None
-    n = np.asarray(c["data"]["analogs"]).shape[-1]
-    fields = [{"name": str(lab).strip(), "unit": (str(units[i]).strip() if i < len(units)
-                                                  else "") or "?", "detail": "analog"}
-              for i, lab in enumerate(labels)]
-    punit = [str(u).strip() for u in values("POINT", "UNITS")]
-    notes = [f"points: {len(values('POINT', 'LABELS'))} markers at "
-             f"{values('POINT', 'RATE')[0] if values('POINT', 'RATE') else '?'} Hz, unit "
+    c = c3d_parameters(path)
+    labels, units, rate = c["analog_labels"], c["analog_units"], c["analog_rate"]
+    fields = [{"name": lab, "unit": (units[i] if i < len(units) else "") or "?",
+               "detail": "analog"} for i, lab in enumerate(labels)]
+    punit = c["point_units"]
+    notes = [f"points: {len(c['point_labels'])} markers at "
+             f"{c['point_rate'] if c['point_rate'] is not None else '?'} Hz, unit "
              f"{punit[0] if punit and punit[0] else '? (not stated)'}"]
-    types = [int(t) for t in values("FORCE_PLATFORM", "TYPE")]
+    types = c["plate_types"]
     notes.append(f"force plates: {len(types)} (types {', '.join(map(str, types)) or '-'}); "
                  f"choose one with --plate and its anterior axis with --ap-axis")
+    n = c["analog_frames"]
     return FileDescription(str(path), "c3d", fields, rate, n / rate if rate else None, notes)
 
 
 def _mat(path: Path) -> FileDescription:
-    fields = []
-    try:
-        import scipy.io
-
-        for name, shape, cls in scipy.io.whosmat(path):
-            fields.append({"name": name, "unit": "?", "detail": f"{cls} {shape}"})
-    except (ValueError, NotImplementedError, OSError):
-        import h5py
-
-        try:
-            with h5py.File(path, "r") as fh:
-                for name, obj in fh.items():
-                    if isinstance(obj, h5py.Dataset):
-                        fields.append({"name": name, "unit": "?",
-                                       "detail": f"{obj.dtype} {tuple(reversed(obj.shape))}"})
-        except OSError as exc:
-            raise PllswayInputError(f"cannot read as a MATLAB file ({exc})",
-                                    source=path) from None
+    fields = [{"name": name, "unit": "?", "detail": f"{cls} {shape}"}
+              for name, shape, cls in mat_variables(path)]
     return FileDescription(str(path), "mat", fields, None, None,
                            ["MATLAB files state no units: pass --cop-unit and --platform-unit "
                             "(default mm), and --fs or --fs-var"])
@@ -153,9 +127,7 @@ def describe_file(path, *, fmt: str = "auto",
     -------
     FileDescription
     """
-    path = Path(path)
-    if not path.is_file():
-        raise PllswayInputError("file not found (or not a regular file)", source=path)
+    path = check_input_file(path)
     fmt = detect_format(path) if fmt == "auto" else fmt
     if fmt == "c3d":
         return _c3d(path)

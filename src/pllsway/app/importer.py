@@ -27,6 +27,7 @@ from ..fit.data import TILT_CONVENTIONS, SubjectData, TrialData
 from ..io.c3d import C3DOptions, read_c3d
 from ..io.cohort_folder import write_subject
 from ..io.delimited import DelimitedOptions, read_delimited
+from ..io.input_files import check_input_file
 from ..io.matlab import MatOptions, read_mat
 from ..io.outputs import check_subject_id
 from ..io.recording import Recording, interpolate_gaps
@@ -75,10 +76,8 @@ def detect_format(path: Path) -> str:
         return "c3d"
     if suffix == ".mat":
         return "mat"
-    try:
-        head = path.read_bytes()[:128]
-    except OSError:
-        raise PllswayInputError("file not found", source=path) from None
+    with open(check_input_file(path), "rb") as fh:  # a pipe or a 5 GB file: refused first
+        head = fh.read(128)
     if head.startswith(b"MATLAB") or head[:8] == b"\x89HDF\r\n\x1a\n":
         return "mat"
     if len(head) > 1 and head[1:2] == b"\x50":  # C3D: byte 2 of the header is 0x50

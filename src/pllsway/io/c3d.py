@@ -31,7 +31,7 @@ from .input_files import check_input_file
 from .isolation import run_isolated
 from .recording import LENGTH_TO_MM, Recording
 
-__all__ = ["C3DOptions", "read_c3d", "plate_cop"]
+__all__ = ["C3DOptions", "read_c3d", "plate_cop", "c3d_parameters"]
 
 _AXES = {"x": (0, 1.0), "-x": (0, -1.0), "y": (1, 1.0), "-y": (1, -1.0)}
 
@@ -75,12 +75,19 @@ def _param(params, group, name, path):
 
 
 def _plate_frame(corners: np.ndarray):
-    """Rotation (columns = plate axes in the lab frame) and centre, from 4 corners (3 x 4)."""
+    """Rotation (columns = plate axes in the lab frame) and centre, from 4 corners (3 x 4).
+
+    Corners that span no plane (all zero, as some files store them, or collinear) give a
+    rotation of NaN: the CoP in the plate frame does not need it.
+    """
     x = corners[:, 0] - corners[:, 1]
     y = corners[:, 0] - corners[:, 3]
     z = np.cross(x, y)
     y = np.cross(z, x)
-    R = np.column_stack([v / np.linalg.norm(v) for v in (x, y, z)])
+    norms = [float(np.linalg.norm(v)) for v in (x, y, z)]
+    if min(norms) == 0.0 or not np.all(np.isfinite(norms)):
+        return np.full((3, 3), np.nan), corners.mean(axis=1)
+    R = np.column_stack([v / n for v, n in zip((x, y, z), norms)])
     return R, corners.mean(axis=1)
 
 
@@ -285,3 +292,45 @@ def _read_c3d_here(path: Path, options: C3DOptions) -> Recording:
             "min_force_n": options.min_force_n, "undefined_samples": int(np.isnan(ap).sum())}
     return Recording(source=str(path), fs=float(options.fs_out), cop_mm=ap, platform=platform,
                      platform_unit=unit, provenance=prov)
+
+
+def c3d_parameters(path) -> dict:
+    """What `pllsway info` shows of a C3D file, parsed in a child process like `read_c3d`.
+
+    Returns
+    -------
+    dict
+        ``analog_labels``, ``analog_units`` (lists of str), ``analog_rate`` (Hz or None),
+        ``analog_frames`` (int), ``point_labels``, ``point_units`` (lists of str),
+        ``point_rate`` (Hz or None), ``plate_types`` (list of int).
+    """
+    path = Path(path)
+    check_input_file(path)
+    return run_isolated(_c3d_parameters_here, path, None, what="C3D",
+                        time_limit_s=C3D_TIME_LIMIT_S)
+
+
+def _c3d_parameters_here(path: Path, _options) -> dict:
+    import ezc3d
+
+    try:
+        c = ezc3d.c3d(str(path))
+    except Exception as exc:  # noqa: BLE001 - ezc3d raises plain RuntimeError/IOError
+        raise PllswayInputError(f"cannot read as C3D ({exc})", source=path) from None
+    p = c["parameters"]
+
+    def values(group, name):
+        return list(np.ravel(p[group][name]["value"])) if name in p.get(group, {}) else []
+
+    def rate(group):
+        r = values(group, "RATE")
+        return float(r[0]) if r else None
+
+    return {"analog_labels": [str(v).strip() for v in values("ANALOG", "LABELS")],
+            "analog_units": [str(v).strip() for v in values("ANALOG", "UNITS")],
+            "analog_rate": rate("ANALOG"),
+            "analog_frames": int(np.asarray(c["data"]["analogs"]).shape[-1]),
+            "point_labels": [str(v).strip() for v in values("POINT", "LABELS")],
+            "point_units": [str(v).strip() for v in values("POINT", "UNITS")],
+            "point_rate": rate("POINT"),
+            "plate_types": [int(t) for t in values("FORCE_PLATFORM", "TYPE")]}

@@ -18,7 +18,7 @@ from .input_files import check_declared_size, check_input_file, max_input_bytes
 from .isolation import run_isolated
 from .recording import LENGTH_TO_MM, Recording, check_fs, to_mm
 
-__all__ = ["MatOptions", "read_mat"]
+__all__ = ["MatOptions", "read_mat", "mat_variables"]
 
 _HDF5_MAGIC = b"\x89HDF\r\n\x1a\n"
 #: MATLAB classes read as numbers (logical, char, cell, struct, sparse, object are not).
@@ -199,3 +199,29 @@ def read_mat(path, options: MatOptions) -> list[Recording]:
                         "cop": f"{options.cop_var}[:, {i}]", "cop_unit": options.cop_unit,
                         "platform_unit_in_file": unit, "column": i}))
     return recs
+
+
+def mat_variables(path) -> list[tuple]:
+    """The variables of a MATLAB file as (name, shape, class), read in a child process like
+    `read_mat` (MATLAB's shape order, as ``whos`` shows it)."""
+    path = check_input_file(path)
+    with open(path, "rb") as fh:
+        head = fh.read(512 + 8)
+    is_h5 = head[512:520] == _HDF5_MAGIC or head[:8] == _HDF5_MAGIC
+    return run_isolated(_variables_here, path, is_h5, what="MATLAB",
+                        time_limit_s=MAT_TIME_LIMIT_S)
+
+
+def _variables_here(path: Path, is_h5: bool) -> list[tuple]:
+    try:
+        if not is_h5:
+            import scipy.io
+
+            return [(n, tuple(s), c) for n, s, c in scipy.io.whosmat(path)]
+        import h5py
+
+        with h5py.File(path, "r") as fh:
+            return [(name, tuple(reversed(obj.shape)), str(obj.dtype))
+                    for name, obj in fh.items() if isinstance(obj, h5py.Dataset)]
+    except Exception as exc:  # noqa: BLE001 - see _parse_failure
+        raise _parse_failure(exc, path, "v7.3 (HDF5)" if is_h5 else "v5") from None
