@@ -393,7 +393,10 @@ def test_a_failed_rerun_leaves_the_earlier_results_as_they_were(demo_fit, tmp_pa
     empty = tmp_path / "empty"
     empty.mkdir()
     assert runner.invoke(main, ["fit", str(bad), "-o", str(empty)]).exit_code == 2
-    assert not empty.exists() or not any(empty.iterdir())
+    assert empty.is_dir() and not any(empty.iterdir())  # the user's folder stays, empty
+    fresh = tmp_path / "fresh"
+    assert runner.invoke(main, ["fit", str(bad), "-o", str(fresh)]).exit_code == 2
+    assert not fresh.exists()  # the run made it: nothing is left
 
 
 def test_a_bug_in_every_subject_is_exit_1_not_bad_input(demo_fit, tmp_path, monkeypatch):

@@ -333,7 +333,8 @@ def run_cohort(cohort, out, options: FitOptions, *, force=False, resume=False,
         raise PllswayInputError(f"jobs={jobs} must be >= 1", parameter="jobs")
     subjects = read_cohort(cohort)
     check_subject_names(f.name for f in subjects)
-    created = not out.exists() or out.is_dir() and not any(out.iterdir())  # nothing to keep
+    existed = out.exists()
+    created = not existed or out.is_dir() and not any(out.iterdir())  # nothing to keep
     read_options = {"max_gap_s": float(max_gap_s), "drop_bad_trials": bool(drop_bad_trials)}
     check_fit_output(out, cohort, force=force)
     prepare_output_dir(out, force=True)
@@ -353,8 +354,8 @@ def run_cohort(cohort, out, options: FitOptions, *, force=False, resume=False,
                             shutil.rmtree(p) if p.is_dir() else p.unlink()
                 raise
     finally:
-        if failed_first_run and out.is_dir() and not any(out.iterdir()):
-            out.rmdir()
+        if failed_first_run and not existed and out.is_dir() and not any(out.iterdir()):
+            out.rmdir()  # the run made it: an empty folder the user made stays
 
 
 def _run_or_rerun(out: Path, args) -> CohortRun:
