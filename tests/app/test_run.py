@@ -235,9 +235,11 @@ def _alive(pid):
 
 
 @pytest.mark.skipif(not sys.platform.startswith("linux"), reason="reads /proc")
-def test_pool_workers_die_with_their_parent(demo_fit, tmp_path):
-    """Killing `fit --ci` (SIGKILL: no clean-up can run) used to leave its workers writing
-    subjects into --out 25 s later; they now exit within a second of their parent."""
+@pytest.mark.parametrize("sig", [signal.SIGKILL, signal.SIGTERM])
+def test_pool_workers_die_with_their_parent(demo_fit, tmp_path, sig):
+    """Killing `fit --ci` (SIGKILL: no clean-up can run; SIGTERM) used to leave its workers
+    writing subjects into --out 25 s later; they now exit within a second of their parent,
+    and the folder is one that --resume completes (its marker says "running")."""
     import shutil
 
     cohort = tmp_path / "cohort"
@@ -255,7 +257,7 @@ def test_pool_workers_die_with_their_parent(demo_fit, tmp_path):
             time.sleep(0.2)
         assert len(workers) == 2, "the workers did not start"
         time.sleep(2)  # at work on the bootstrap
-        proc.kill()
+        proc.send_signal(sig)
         proc.wait()
         deadline = time.time() + 10
         while time.time() < deadline and any(_alive(p) for p in workers):
@@ -264,6 +266,7 @@ def test_pool_workers_die_with_their_parent(demo_fit, tmp_path):
         files = sorted(str(p) for p in out.rglob("*"))
         time.sleep(2)
         assert sorted(str(p) for p in out.rglob("*")) == files  # nothing writes any more
+        assert json.loads((out / "pllsway-run.json").read_text())["status"] == "running"
     finally:
         proc.kill()
 
