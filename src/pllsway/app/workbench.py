@@ -55,6 +55,7 @@ from ..io.fit_folder import (
 )
 from ..io.input_files import parse_json, read_input_text, read_json
 from ..io.outputs import RUN_MARKER, csv_text, prepare_output_dir, write_run_marker
+from ..io.recording import check_fs
 from ..model.pll import PLLModel
 from ..parameters import PARAMETERS
 from ..signal.sinusoids import DEFAULT_PLATFORM_BAND_HZ, extract_sinusoid
@@ -271,9 +272,14 @@ class SubjectFit:
         texts = {}
         for name in (MODEL_FILE, TRIALS_FILE):
             texts[name] = read_input_text(folder / name)
-        if not isinstance(parse_json(texts[MODEL_FILE], source=folder / MODEL_FILE), dict):
+        record = parse_json(texts[MODEL_FILE], source=folder / MODEL_FILE)
+        if not isinstance(record, dict):
             raise PllswayInputError("not a pllsway fit (not a JSON object)",
                                     source=folder / MODEL_FILE)
+        PLLModel.check_record(record, source=str(folder / MODEL_FILE))
+        if record.get("fs_hz") is not None:  # the figures simulate at this rate
+            check_fs(record["fs_hz"] if isinstance(record["fs_hz"], (int, float)) else
+                     float("nan"), source=folder / MODEL_FILE, field="fs_hz")
         try:
             return cls.from_texts(texts, source=source)
         except ValueError as exc:

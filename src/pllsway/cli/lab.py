@@ -12,11 +12,18 @@ from ..fit.data import TILT_CONVENTIONS
 from ..fit.quiet import DEFAULT_QUIET_BAND_HZ, analyse_quiet
 from ..io.atomic import atomic_write_text
 from ..io.fit_files import read_model_json
-from ..io.outputs import json_text
+from ..io.outputs import check_output_file, json_text
 from ..signal.segment import segment_recording
 from ..signal.spectrum import psd_peaks
 from ..study.design import suggest_stimuli
-from .options import FINITE, build_import_options, handle_errors, number_list, reader_options
+from .options import (
+    FINITE,
+    OUT_PATH,
+    build_import_options,
+    handle_errors,
+    number_list,
+    reader_options,
+)
 
 __all__ = ["import_cmd", "quiet_cmd", "design_cmd"]
 
@@ -24,7 +31,7 @@ __all__ = ["import_cmd", "quiet_cmd", "design_cmd"]
 @click.command("import")
 @click.argument("files", nargs=-1, required=True, type=click.Path(path_type=Path))
 @click.option("--subject", required=True, help="Subject id (the folder name).")
-@click.option("-o", "--out", "out", required=True, type=click.Path(path_type=Path),
+@click.option("-o", "--out", "out", required=True, type=OUT_PATH,
               help="Cohort folder to add the subject to.")
 @click.option("--segment", default="auto", show_default=True,
               help="auto: cut still / moving parts from the platform; none: whole file "
@@ -55,7 +62,9 @@ def import_cmd(files, subject, out, segment, name_hz, name_hz_scale, max_gap, co
         click.echo(f"pllsway: warning: {w}", err=True)
     for name, measured, claimed in report.trials:
         extra = f" (name: {claimed:g} Hz)" if claimed else ""
-        click.echo(f"{subject}: trial {name}: platform at {measured:.4g} Hz{extra}")
+        at = (f"platform at {measured:.4g} Hz" if measured is not None else
+              "platform frequency not measured (a --segment given by hand)")
+        click.echo(f"{subject}: trial {name}: {at}{extra}")
     click.echo(f"{subject}: quiet standing from {report.quiet_from or 'nothing'}; "
                f"wrote {report.folder}")
 
@@ -63,13 +72,15 @@ def import_cmd(files, subject, out, segment, name_hz, name_hz_scale, max_gap, co
 @click.argument("files", nargs=-1, required=True, type=click.Path(path_type=Path))
 @click.option("--band", nargs=2, type=FINITE, default=DEFAULT_QUIET_BAND_HZ,
               show_default=True, metavar="LO HI", help="Oscillator search band, Hz.")
-@click.option("--json", "json_out", type=click.Path(path_type=Path), default=None,
+@click.option("--json", "json_out", type=OUT_PATH, default=None,
               help="Also write the results as JSON.")
 @reader_options
 @handle_errors
 def quiet_cmd(files, band, json_out, **kw):
     """Quiet-standing analysis: QS oscillator by cross-correlation, SNR, AR, PSD peaks."""
     options = build_import_options(kw, name_hz="")
+    if json_out:
+        check_output_file(json_out, inputs=[(f, "FILES") for f in files])
     results = {}
     head = (f"{'file':<28} {'F_q Hz':>7} {'A_q mm':>7} {'rho':>5} {'SNR dB':>7} "
             f"{'edge':>5} {'dist':>5} {'AR':>3}  PSD peaks Hz")

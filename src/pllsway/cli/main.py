@@ -25,7 +25,14 @@ from ..fit.subject import CI_METHODS, METHODS, FitOptions
 from ..io.atomic import atomic_write_text
 from ..io.cohort_folder import read_platform_csv, write_subject
 from ..io.fit_files import read_model_json
-from ..io.outputs import RUN_MARKER, csv_text, prepare_output_dir, write_json, write_run_marker
+from ..io.outputs import (
+    RUN_MARKER,
+    check_output_file,
+    csv_text,
+    prepare_output_dir,
+    write_json,
+    write_run_marker,
+)
 from ..io.spec_table import demo_spec_path, read_spec_table
 from ..signal.noise import AR_METHODS
 from ..study.synth import synthesize_subject
@@ -34,6 +41,7 @@ from .options import (
     EXIT_INTERNAL,
     EXIT_SOME_FAILED,
     FINITE,
+    OUT_PATH,
     SEED,
     OneLineGroup,
     ar_option,
@@ -58,6 +66,8 @@ def _fit_options(method, cop_band, rho_threshold, ar_order, *, fix=(), bound=(),
                  ar_method=None) -> FitOptions:
     if (fix or bound) and method != "nls":
         raise PllswayInputError("--fix and --bound apply to --method nls only")
+    if ci and replicates < 2:
+        raise PllswayInputError(f"--replicates {replicates} must be >= 2")
     nls = NLSOptions(fixed=key_values(fix, "--fix", float),
                      bounds=key_values(bound, "--bound",
                                        lambda v: tuple(float(x) for x in v.split(":"))),
@@ -107,7 +117,7 @@ def main():
 
 @main.command()
 @click.argument("cohort", type=click.Path(path_type=Path))
-@click.option("-o", "--out", "out", required=True, type=click.Path(path_type=Path),
+@click.option("-o", "--out", "out", required=True, type=OUT_PATH,
               help="Output folder (model.json and trials.csv per subject, table.csv).")
 @click.option("--method", type=click.Choice(METHODS), default="paper",
               show_default=True,
@@ -197,7 +207,7 @@ def run_synth(specs, out: Path, *, seed: int, fs: float, force: bool):
 
 @main.command()
 @click.argument("params", required=False, type=click.Path(path_type=Path))
-@click.option("-o", "--out", "out", required=True, type=click.Path(path_type=Path),
+@click.option("-o", "--out", "out", required=True, type=OUT_PATH,
               help="Cohort folder to write.")
 @click.option("--seed", type=SEED, default=2010, show_default=True, help="Random seed.")
 @click.option("--fs", type=FINITE, default=100.0, show_default=True, help="Sampling rate, Hz.")
@@ -212,7 +222,7 @@ def synth(params, out, seed, fs, force):
 
 @main.command()
 @click.option("-o", "--out", "out", default=Path("demo-output"), show_default=True,
-              type=click.Path(path_type=Path), help="Folder for the cohort and the fit.")
+              type=OUT_PATH, help="Folder for the cohort and the fit.")
 @click.option("--seed", type=SEED, default=2010, show_default=True, help="Random seed.")
 @click.option("--report/--no-report", default=True, show_default=True,
               help="Write report.html with the figures at the end.")
@@ -244,13 +254,14 @@ def demo(out, seed, report, force):
               help="model.json of a fitted subject.")
 @click.option("--platform", "platform_path", required=True, type=click.Path(path_type=Path),
               help="CSV with time_s and platform_mm (or platform_deg for a tilt model).")
-@click.option("-o", "--out", "out", required=True, type=click.Path(path_type=Path),
+@click.option("-o", "--out", "out", required=True, type=OUT_PATH,
               help="Output CSV (time_s, platform_mm, cop_mm).")
 @click.option("--noise", is_flag=True, help="Add the model's AR noise (seeded).")
 @click.option("--seed", type=SEED, default=0, show_default=True, help="Seed of the noise.")
 @handle_errors
 def simulate(model_path, platform_path, out, noise, seed):
     """Drive a fitted model with a platform signal."""
+    check_output_file(out, inputs=((model_path, "--model"), (platform_path, "--platform")))
     d, model = read_model_json(model_path)
     if model.g is None:
         raise PllswayInputError("g is null (undetermined by the fit): the model gives no "

@@ -12,7 +12,14 @@ from ..io.atomic import atomic_write_bytes
 from ..io.fit_files import read_model_json
 from ..io.outputs import prepare_output_dir, write_csv
 from ..model.capture import capture_map, default_freq_range, paper_claims
-from .options import dpi_option, handle_errors, number_list, progress, use_file_backend
+from .options import (
+    OUT_PATH,
+    dpi_option,
+    handle_errors,
+    number_list,
+    progress,
+    use_file_backend,
+)
 
 __all__ = ["capture_cmd", "report_cmd"]
 
@@ -20,7 +27,7 @@ __all__ = ["capture_cmd", "report_cmd"]
 @click.command("capture-map")
 @click.option("--model", "model_path", required=True, type=click.Path(path_type=Path),
               help="model.json of a fitted subject.")
-@click.option("-o", "--out", "out", required=True, type=click.Path(path_type=Path),
+@click.option("-o", "--out", "out", required=True, type=OUT_PATH,
               help="Folder for capture_map.png, .svg and .csv.")
 @click.option("--freqs", default=None, metavar="LIST",
               help="Frequency grid, Hz: LO:HI:N or a comma list (default F_q +- 0.6 Hz, "

@@ -11,6 +11,7 @@ import math
 import os
 import sys
 import traceback
+from pathlib import Path
 
 import click
 
@@ -37,7 +38,8 @@ FLAGS = {
     "method": "--method", "fixed": "--fix", "bounds": "--bound", "jobs": "--jobs",
     "scheduler": "--scheduler", "fmt": "--format", "seed": "--seed",
     "tilt_convention": "--tilt-sign", "out": "--out", "dpi": "--dpi",
-    "rho_threshold": "--rho-threshold", "max_gap_s": "--max-gap",
+    "rho_threshold": "--rho-threshold", "max_gap_s": "--max-gap", "encoding": "--encoding",
+    "skiprows": "--skiprows",
 }
 
 
@@ -55,6 +57,20 @@ class _Finite(click.ParamType):
 
 #: The type of every float option.
 FINITE = _Finite()
+
+
+class _OutPath(click.Path):
+    """An output path: not empty ("" is the current folder to pathlib, and a fit given
+    ``-o ""`` wrote into it)."""
+
+    def convert(self, value, param, ctx):
+        if isinstance(value, str) and not value.strip():
+            self.fail("must not be empty", param, ctx)
+        return super().convert(value, param, ctx)
+
+
+#: The type of every output file or folder option.
+OUT_PATH = _OutPath(path_type=Path)
 
 #: The type of every random seed: a whole number >= 0 (numpy's SeedSequence needs it).
 SEED = click.IntRange(min=0)
@@ -225,8 +241,8 @@ def parse_segment(text: str):
         a, b = (float(x) for x in text.split(":"))
     except ValueError:
         raise PllswayInputError(f"--segment {text!r} must be auto, none or START:END (s)") from None
-    if not 0 <= a < b:
-        raise PllswayInputError(f"--segment {text!r}: need 0 <= START < END")
+    if not (0 <= a < b and math.isfinite(b)):
+        raise PllswayInputError(f"--segment {text!r}: need 0 <= START < END, both finite")
     return (a, b)
 
 
@@ -268,7 +284,7 @@ def reader_options(func):
                      default="auto", show_default=True, help="File format (auto: detect)."),
         click.option("--sep", default=None, help="Delimited: separator (default: detect; "
                      "'\\t' for tab, 'whitespace')."),
-        click.option("--skiprows", type=int, default=0, show_default=True,
+        click.option("--skiprows", type=click.IntRange(min=0), default=0, show_default=True,
                      help="Delimited: lines before the header."),
         click.option("--encoding", default="utf-8", show_default=True,
                      help="Delimited: text encoding (latin-1 for many lab exports)."),

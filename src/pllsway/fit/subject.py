@@ -53,6 +53,14 @@ def trial_columns(platform_unit: str = "mm") -> tuple:
                  for c in TRIAL_COLUMNS)
 
 
+#: Most lock surrogates per trial (p-values resolve to 1e-4; the exact null, 0, is the
+#: limit of infinitely many).
+SURROGATES_LIMIT = 10_000
+#: Most bootstrap replicates (the intervals' Monte Carlo error is below 1 % of their width
+#: long before).
+REPLICATES_LIMIT = 100_000
+
+
 @dataclass(frozen=True)
 class FitOptions:
     """Options of a fit, recorded in model.json.
@@ -128,9 +136,13 @@ class FitOptions:
         if self.ci_method not in CI_METHODS:
             raise PllswayInputError(f"ci_method={self.ci_method!r} must be one of "
                                     f"{', '.join(CI_METHODS)}", parameter="ci_method")
-        if self.surrogates < 0:
-            raise PllswayInputError(f"surrogates={self.surrogates} must be >= 0",
+        if not 0 <= self.surrogates <= SURROGATES_LIMIT:
+            raise PllswayInputError(f"surrogates={self.surrogates} must lie in 0-"
+                                    f"{SURROGATES_LIMIT} (each costs about 1 ms a trial)",
                                     parameter="surrogates")
+        if self.replicates > REPLICATES_LIMIT:
+            raise PllswayInputError(f"replicates={self.replicates} must be at most "
+                                    f"{REPLICATES_LIMIT}", parameter="replicates")
         if not 0 < self.lock_alpha < 1:
             raise PllswayInputError(f"lock_alpha={self.lock_alpha:g} must lie in (0, 1)",
                                     parameter="lock_alpha")

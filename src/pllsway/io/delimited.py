@@ -7,6 +7,7 @@ reader refuses rather than guesses.
 
 from __future__ import annotations
 
+import csv
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -56,6 +57,19 @@ class DelimitedOptions:
     platform_unit: str | None = None
     fs: float | None = None
 
+    def __post_init__(self):
+        import codecs
+
+        if not (isinstance(self.skiprows, int) and self.skiprows >= 0):
+            raise PllswayInputError(f"skiprows={self.skiprows!r} must be a whole number >= 0",
+                                    parameter="skiprows")
+        try:
+            codecs.lookup(self.encoding)
+        except (LookupError, TypeError):
+            raise PllswayInputError(f"encoding={self.encoding!r} is not a text encoding "
+                                    f"Python knows (utf-8, latin-1, cp1252, ...)",
+                                    parameter="encoding") from None
+
 
 def _column(df: pd.DataFrame, spec: str, path, role: str) -> str:
     cols = list(df.columns)
@@ -79,9 +93,15 @@ def _numeric(df, col, path) -> np.ndarray:
 
 
 def _separator(opt: DelimitedOptions) -> dict:
+    """pandas' arguments for the separator: detected by the python engine when None, a
+    regular expression (python engine, said so: pandas would warn) when longer than one
+    character."""
     sep = opt.sep
-    return {"sep": sep} if sep not in (None, "whitespace") else (
-        {"sep": r"\s+"} if sep == "whitespace" else {"sep": None, "engine": "python"})
+    if sep is None:
+        return {"sep": None, "engine": "python"}
+    if sep == "whitespace":
+        return {"sep": r"\s+"}
+    return {"sep": sep, "engine": "python"} if len(sep) > 1 else {"sep": sep}
 
 
 def read_table(path: Path, opt: DelimitedOptions, *, header_only: bool = False
@@ -96,7 +116,7 @@ def read_table(path: Path, opt: DelimitedOptions, *, header_only: bool = False
         return pd.read_csv(path, skiprows=opt.skiprows, encoding=opt.encoding, **kwargs)
     except pd.errors.EmptyDataError:
         raise PllswayInputError("file is empty", source=path) from None
-    except (pd.errors.ParserError, UnicodeDecodeError, ValueError) as exc:
+    except (pd.errors.ParserError, UnicodeDecodeError, ValueError, csv.Error) as exc:
         first = str(exc).strip().splitlines()[0] if str(exc).strip() else type(exc).__name__
         raise PllswayInputError(f"cannot parse ({first}); check --sep, --skiprows and "
                                 f"--encoding", source=path) from None

@@ -14,6 +14,7 @@ import csv
 import io
 import json
 import math
+import os
 import re
 from pathlib import Path
 
@@ -23,7 +24,8 @@ from .._version import __version__
 from ..errors import PllswayInputError
 from .atomic import atomic_write_text
 
-__all__ = ["write_json", "write_csv", "prepare_output_dir", "json_text", "check_subject_id",
+__all__ = ["write_json", "write_csv", "prepare_output_dir", "check_output_file", "json_text",
+           "check_subject_id",
            "csv_text", "array_csv_text", "write_run_marker", "RUN_MARKER",
            "SIGNAL_FLOAT_FORMAT"]
 
@@ -138,6 +140,35 @@ def check_subject_id(subject: str, *, source=None, field="subject") -> str:
             f"subject id {s!r} must be a plain name (letters, digits, _ . - = + @; no path "
             f"separators or '..'; at most 100 characters)", source=source, field=field)
     return s
+
+
+def check_output_file(path, *, inputs=()) -> Path:
+    """`path` when a result file may be written there, else one error naming it.
+
+    A result file replaces only a regular file (or nothing): not a folder, a device
+    (``/dev/null`` was renamed over) or a pipe, and never one of the command's own
+    `inputs` (``simulate -o model.json`` replaced the model with its CSV).
+
+    Parameters
+    ----------
+    path : path-like
+        Where the result goes.
+    inputs : iterable of (path-like, str)
+        The command's input files and the option that names each, for the message.
+    """
+    path = Path(path)
+    if os.path.lexists(path) and not path.is_symlink() and not path.is_file():
+        raise PllswayInputError("output path exists and is not a regular file (a folder, "
+                                "a device or a pipe); choose a file name", source=path)
+    for other, option in inputs:
+        try:
+            same = os.path.exists(path) and os.path.samefile(path, other)
+        except OSError:
+            same = False
+        if same:
+            raise PllswayInputError(f"output path is the input {option}: writing it would "
+                                    f"destroy the input; choose another name", source=path)
+    return path
 
 
 def prepare_output_dir(path, *, force: bool = False) -> Path:

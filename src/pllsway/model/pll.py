@@ -79,6 +79,16 @@ G_LIMIT = 1e6
 AR_ORDER_LIMIT = 1000
 
 
+def _as_float(value, key, source):
+    """A number of a model file as float(s): a whole number too large for a float (10**400
+    in JSON) is refused by name instead of failing later."""
+    try:
+        return [float(x) for x in value] if isinstance(value, list) else float(value)
+    except OverflowError:
+        raise PllswayInputError("is too large for a number", source=source,
+                                field=key) from None
+
+
 def _stable_ar(coeffs) -> tuple:
     """AR coefficients as floats when finite, at most `AR_ORDER_LIMIT` of them, and stable
     (every root of z^n + a_1 z^(n-1) + ... + a_n inside the unit circle: else the noise
@@ -442,7 +452,36 @@ class PLLModel:
             if not ok:
                 raise PllswayInputError(f"wrong type {type(value).__name__}: {value!r}",
                                         source=source, field=key)
+            kwargs[key] = _as_float(value, key, source)
         try:
             return cls(**kwargs)
         except PllswayInputError as exc:
             raise PllswayInputError(exc.problem, source=source, field=exc.field) from None
+
+    @staticmethod
+    def check_record(d: dict, *, source: str | None = None) -> None:
+        """Refuse a fit's model.json whose values are not numbers where a model has them
+        (a string, a bool, a g of 2 values, a number too large for a float).
+
+        Values the fit left undetermined (null) are allowed, and so are values outside the
+        physical ranges: a fit may estimate a slightly negative tau_d, and flags it; such
+        a record has no `PLLModel` (`from_dict` refuses it), but it is a fit.
+        """
+        if not isinstance(d, dict):
+            raise PllswayInputError("model must be a JSON object", source=source)
+        for key in (*model_keys(), "ar_coeffs", "ar_sigma2_mm2"):
+            value = d.get(key)
+            if value is None:
+                continue
+            items = value if key in ("g", "ar_coeffs") else [value]
+            if key in ("g", "ar_coeffs") and not isinstance(value, list):
+                items = [value]  # refused below: a list is needed
+            ok = isinstance(value, list) == (key in ("g", "ar_coeffs")) and all(
+                isinstance(x, (int, float)) and not isinstance(x, bool) for x in items)
+            if key == "g" and ok and len(value) != 3:
+                raise PllswayInputError(f"g={value!r} must be 3 numbers (g1, g2, g3)",
+                                        source=source, field=key)
+            if not ok:
+                raise PllswayInputError(f"wrong type {type(value).__name__}: {value!r}",
+                                        source=source, field=key)
+            _as_float(value, key, source)
