@@ -115,3 +115,17 @@ def test_tilt_recordings_import_segment_and_fit(tmp_path):
     assert "A_platform_deg" in rows[0]
     assert [round(float(r["f_platform_hz"]), 3) for r in rows] == [0.1, 0.2, 0.4]
     assert all(3.7 < float(r["A_platform_deg"]) < 4.1 for r in rows)  # +-4 deg tilt
+
+
+def test_a_segment_given_by_hand_imports_and_says_the_frequency_is_not_measured(demo_fit,
+                                                                                 tmp_path):
+    """--segment START:END ended in "internal error: TypeError" (the report printed a
+    frequency that a hand-made segment does not measure), after the folder was written."""
+    trial = demo_fit / "cohort" / "S1" / "trial_1.csv"
+    r = run("import", trial, "--subject", "A", "--out", tmp_path / "c", "--time-col",
+            "time_s", "--platform-col", "platform_mm", "--cop-col", "cop_mm",
+            "--segment", "30:40")
+    assert r.exit_code == 0, r.output
+    assert "platform frequency not measured (a --segment given by hand)" in r.output
+    with open(tmp_path / "c" / "A" / "trial_trial_1.csv") as fh:
+        assert sum(1 for _ in fh) == 1 + 1000  # 10 s at 100 Hz, and the header

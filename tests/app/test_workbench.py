@@ -179,3 +179,47 @@ def test_capture_map_of_a_subject_covers_its_trials(memory_fit):
     # eq. 16 at the grid's largest amplitude: the centre frequency locks
     centre = abs(cmap.freqs_hz - cmap.f_q_hz).argmin()
     assert cmap.locked[-1, centre]
+
+
+@pytest.mark.parametrize("change, problem", [
+    ({"tau_d_s": "NaN"}, "field 'tau_d_s': wrong type str"),
+    ({"tau_d_s": True}, "field 'tau_d_s': wrong type bool"),
+    ({"g": [1.0]}, r"field 'g': g=\[1.0\] must be 3 numbers"),
+    ({"ar_coeffs": "abc"}, "field 'ar_coeffs': wrong type str"),
+    ({"tau_d_s": 10 ** 400}, "field 'tau_d_s': is too large for a number"),
+    ({"fs_hz": -100}, "field 'fs_hz': sampling rate -100 Hz is not a positive number"),
+])
+def test_a_fit_with_a_hostile_model_json_is_refused_by_name(demo_fit, tmp_path, change,
+                                                              problem):
+    """`pllsway report` on a fit whose model.json was edited used to end in TypeError,
+    ValueError or OverflowError (exit 1), or in a message naming no file."""
+    import shutil
+
+    from pllsway import PllswayInputError, read_fit
+
+    out = tmp_path / "fit"
+    shutil.copytree(demo_fit / "fit", out)
+    path = out / "S1" / "model.json"
+    d = json.loads(path.read_text())
+    d.update(change)
+    path.write_text(json.dumps(d))
+    with pytest.raises(PllswayInputError, match=rf"S1/model.json: {problem}"):
+        read_fit(out)
+
+
+def test_a_fit_may_hold_undetermined_and_implausible_values(demo_fit, tmp_path):
+    """What a fit itself writes is read back: null (undetermined) values, and estimates
+    outside the physical ranges (the paper's method can give tau_d < 0; it is flagged),
+    which have no PLLModel."""
+    import shutil
+
+    from pllsway import read_fit
+
+    out = tmp_path / "fit"
+    shutil.copytree(demo_fit / "fit", out)
+    path = out / "S1" / "model.json"
+    d = json.loads(path.read_text())
+    d.update({"tau_d_s": -0.002, "g": None})
+    path.write_text(json.dumps(d))
+    fit = read_fit(out)
+    assert fit.subjects["S1"].record["tau_d_s"] == -0.002 and fit.subjects["S1"].model is None

@@ -186,6 +186,25 @@ def _huge_platform_case(root):
     return args, "plat.csv: field 'platform_mm': peak-to-peak 2e+300 mm is implausible", out
 
 
+def _output_over(target):
+    """simulate writing over its own input (the model was replaced by CSV) or a folder."""
+    def make(root):
+        args, _, out = model_case(lambda d: None)(root)
+        if target == "folder":
+            (root / "sim.csv").mkdir()
+            return args, "sim.csv: output path exists and is not a regular file", \
+                root / "sim.csv" / "x"
+        args[args.index(root / "sim.csv")] = root / target
+        return args, f"{target}: output path is the input", out
+    return make
+
+
+def _fit_with(*options, name):
+    return lambda root: (good_cohort(root) and
+                         ["fit", root / "cohort", "--out", root / "out", *options], name,
+                         root / "out")
+
+
 def _occupied(root, sub):
     (root / "out").mkdir()
     (root / "out" / "notes.txt").write_text("mine")
@@ -273,6 +292,28 @@ CORPUS = {
     "model.json not an object": model_case(lambda d: None, raw="[1, 2]",
                                            name="model.json: is not a model"),
     "simulate platform absurd": _huge_platform_case,
+    "simulate -o its model": _output_over("model.json"),
+    "simulate -o its platform": _output_over("plat.csv"),
+    "simulate -o a folder": _output_over("folder"),
+    "fit -o empty": lambda root: (good_cohort(root) and ["fit", root / "cohort", "--out", ""],
+                                  "'--out': must not be empty", root / "table.csv"),
+    "--fix nan": _fit_with("--method", "nls", "--fix", "tau_d_s=nan",
+                           name="--fix tau_d_s=nan is outside the physical range"),
+    "--bound 1e300": _fit_with("--method", "nls", "--bound", "f_q_hz=0.1:1e300",
+                               name="--bound f_q_hz=1e+300 is outside the physical range"),
+    "--ci --replicates 0": _fit_with("--ci", "--replicates", "0",
+                                     name="--replicates 0 must be >= 2"),
+    "--lock-surrogates too many": _fit_with("--lock-surrogates", "100000000",
+                                            name="--lock-surrogates 100000000 must lie in"),
+    "unknown --encoding": import_case(_csv_export, ["--time-col", "t_s", "--cop-col", "c_mm",
+                                                    "--encoding", "bogus"],
+                                      "--encoding 'bogus' is not a text encoding"),
+    "--skiprows past the end": import_case(_csv_export, ["--time-col", "t_s", "--cop-col",
+                                                         "c_mm", "--skiprows", "100000"],
+                                           "e.csv: cannot parse"),
+    "--segment to inf": import_case(_csv_export, ["--time-col", "t_s", "--cop-col", "c_mm",
+                                                  "--platform-col", "p_mm", "--segment",
+                                                  "0:inf"], "both finite"),
     "MAT fs empty": import_case(_mat_fs(np.zeros((0, 0))), [], "fs.mat: field 'fs': must be "
                                                               "one number"),
     "MAT fs absurd": import_case(_mat_fs(1e300), [], "fs.mat: field 'fs': sampling rate "
