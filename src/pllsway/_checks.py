@@ -11,7 +11,18 @@ import numpy as np
 
 from .errors import PllswayInputError
 
-__all__ = ["as_signal", "check_fs", "check_positive", "check_band"]
+__all__ = ["as_signal", "check_fs", "check_positive", "check_band", "check_stimulus_axis",
+           "MAX_STIMULUS_AMPLITUDE", "MAX_STIMULUS_HZ", "MAX_AXIS_VALUES"]
+
+#: Largest platform amplitude a stimulus may have (mm, or deg for a tilt): a platform
+#: spanning more than 1 m (or 90 deg) is not a posture experiment (`pllsway.io` refuses
+#: such records as a unit mistake).
+MAX_STIMULUS_AMPLITUDE = 500.0
+#: Highest stimulus frequency, Hz (sway responds below a few Hz).
+MAX_STIMULUS_HZ = 50.0
+#: Most values on one axis of a stimulus grid (a capture map, a design): 1e7 amplitudes
+#: ran out of memory.
+MAX_AXIS_VALUES = 10_000
 
 
 def as_signal(x, name: str, *, min_length: int = 2) -> np.ndarray:
@@ -72,3 +83,19 @@ def check_band(band, fs: float, name: str = "band") -> tuple[float, float]:
             f"{name}={band!r} must satisfy 0 <= lo < hi <= fs/2 = {fs / 2:g} Hz"
         )
     return lo, hi
+
+
+def check_stimulus_axis(values, name: str, *, kind: str) -> np.ndarray:
+    """Stimulus amplitudes or frequencies as a 1-D float array: finite, > 0, at most
+    `MAX_STIMULUS_AMPLITUDE` (kind "amplitude", mm or deg) or `MAX_STIMULUS_HZ` (kind
+    "frequency", Hz), and no more than `MAX_AXIS_VALUES` of them."""
+    arr = np.atleast_1d(np.asarray(values, dtype=float))
+    limit = MAX_STIMULUS_AMPLITUDE if kind == "amplitude" else MAX_STIMULUS_HZ
+    unit = "mm or deg" if kind == "amplitude" else "Hz"
+    if arr.ndim != 1 or arr.size > MAX_AXIS_VALUES:
+        raise PllswayInputError(f"{name} must be at most {MAX_AXIS_VALUES} values, got "
+                                f"{arr.size}", parameter=name)
+    if not np.all(np.isfinite(arr)) or np.any(arr <= 0) or np.any(arr > limit):
+        raise PllswayInputError(f"{name} must be finite, > 0 and <= {limit:g} {unit}",
+                                parameter=name)
+    return arr

@@ -263,6 +263,15 @@ def test_capture_map_shows_units_trials_and_a_distinct_no_lock():
     no_nan_text(fig)
 
 
+def test_a_capture_map_of_one_amplitude_draws_its_row_without_a_warning():
+    """One amplitude (or one repeated) set identical y limits: matplotlib printed a
+    UserWarning on stderr (an error here: the suite turns warnings into errors)."""
+    for amps in ([1.0], [1.0, 1.0, 1.0]):
+        cmap = capture_map(MODEL, np.linspace(0.4, 0.9, 6), amps, duration_s=20)
+        ax = pllsway.plotting.plot_capture_map(cmap).axes[0]
+        assert ax.get_ylim() == (0.5, 1.5)
+
+
 def test_figure_files_are_300_dpi_reproducible_and_one_pdf():
     from PIL import Image
 

@@ -305,6 +305,18 @@ CORPUS = {
                                      name="--replicates 0 must be >= 2"),
     "--lock-surrogates too many": _fit_with("--lock-surrogates", "100000000",
                                             name="--lock-surrogates 100000000 must lie in"),
+    "design with negative amplitudes": lambda root: (
+        model_case(lambda d: None)(root) and good_cohort(root) and
+        ["design", root / "cohort" / "S1" / "quiet.csv", "--model", root / "model.json",
+         "--amplitudes=-1,-2"], "--amplitudes must be finite, > 0 and <= 500", root / "x"),
+    "capture-map amplitude absurd": lambda root: (
+        model_case(lambda d: None)(root) and
+        ["capture-map", "--model", root / "model.json", "-o", root / "map", "--amplitudes",
+         "1e9"], "--amplitudes must be finite, > 0 and <= 500", root / "map"),
+    "capture-map grid too large": lambda root: (
+        model_case(lambda d: None)(root) and
+        ["capture-map", "--model", root / "model.json", "-o", root / "map", "--amplitudes",
+         "0.1:2:10000000"], "2 <= N <= 10000", root / "map"),
     "unknown --encoding": import_case(_csv_export, ["--time-col", "t_s", "--cop-col", "c_mm",
                                                     "--encoding", "bogus"],
                                       "--encoding 'bogus' is not a text encoding"),

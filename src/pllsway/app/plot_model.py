@@ -80,7 +80,9 @@ def plot_capture_map(cmap, ax=None, trials=None, unit: str | None = None,
     ax.plot(cmap.f_q_hz - half, a, "k--", lw=1.2, label="hold-in edge (eq. 16)", zorder=2)
     ax.plot(cmap.f_q_hz + half, a, "k--", lw=1.2, zorder=2)
     handles = [Patch(label="no lock (simulated)", **NO_LOCK)]
-    ax.set(xlim=(F.min(), F.max()), ylim=(A.min(), A.max()), xlabel="platform frequency (Hz)",
+    # one amplitude (or the same one repeated) is a row: show it with half its value around
+    a_lim = (A.min(), A.max()) if A.max() > A.min() else (0.5 * A.min(), 1.5 * A.max())
+    ax.set(xlim=(F.min(), F.max()), ylim=a_lim, xlabel="platform frequency (Hz)",
            ylabel=f"platform amplitude A ({unit_label(unit)})",
            title=f"{who + ': w' if who else 'W'}here the model locks "
                  f"(F_q = {cmap.f_q_hz:.3g} Hz)")

@@ -7,6 +7,7 @@ from pathlib import Path
 import click
 import numpy as np
 
+from .._checks import check_stimulus_axis
 from ..errors import PllswayInputError
 from ..io.atomic import atomic_write_bytes
 from ..io.fit_files import read_model_json
@@ -45,11 +46,12 @@ def capture_cmd(model_path, out, freqs, amps, dpi):
     _, model = read_model_json(model_path)
     F = (np.asarray(number_list(freqs, "--freqs")) if freqs else
          np.linspace(*default_freq_range(model.f_q_hz), 41))
-    A = np.asarray(number_list(amps, "--amplitudes"))
-    if F.size < 2 or np.any(F <= 0) or np.any(A <= 0):
-        raise PllswayInputError("--freqs needs 2+ positive frequencies and --amplitudes "
-                                "positive amplitudes")
-    prepare_output_dir(out, force=True)
+    A = check_stimulus_axis(number_list(amps, "--amplitudes"), "amplitudes",
+                            kind="amplitude")
+    F = check_stimulus_axis(F, "freqs_hz", kind="frequency")
+    if F.size < 2:
+        raise PllswayInputError("--freqs needs 2+ frequencies")
+    prepare_output_dir(out, force=True)  # after the checks: a refused grid writes nothing
     cmap = capture_map(model, F, A,
                        progress=lambda c: progress(c, "simulating", unit="block"))
     write_csv(out / "capture_map.csv", cmap.rows(),

@@ -15,6 +15,7 @@ from pathlib import Path
 
 import click
 
+from .._checks import MAX_AXIS_VALUES
 from ..app.importer import DEFAULT_NAME_HZ, ImportOptions
 from ..errors import (
     PllswayEnvironmentError,
@@ -39,7 +40,7 @@ FLAGS = {
     "scheduler": "--scheduler", "fmt": "--format", "seed": "--seed",
     "tilt_convention": "--tilt-sign", "out": "--out", "dpi": "--dpi",
     "rho_threshold": "--rho-threshold", "max_gap_s": "--max-gap", "encoding": "--encoding",
-    "skiprows": "--skiprows",
+    "skiprows": "--skiprows", "amplitudes": "--amplitudes", "freqs_hz": "--freqs",
 }
 
 
@@ -221,13 +222,14 @@ def number_list(text: str, flag: str) -> tuple:
         if ":" in text:
             lo, hi, n = text.split(":")
             n = int(n)
-            if not (float(lo) < float(hi) and n >= 2):
+            if not (float(lo) < float(hi) and 2 <= n <= MAX_AXIS_VALUES):
                 raise ValueError
             return tuple(round(float(x), 12) for x in np.linspace(float(lo), float(hi), n))
         values = tuple(float(x) for x in text.split(","))
     except ValueError:
         raise PllswayInputError(f"{flag} {text!r} must be numbers separated by commas "
-                                f"(0.5,1.5) or LO:HI:N with LO < HI and N >= 2") from None
+                                f"(0.5,1.5) or LO:HI:N with LO < HI and 2 <= N <= "
+                                f"{MAX_AXIS_VALUES}") from None
     if not all(np.isfinite(values)):
         raise PllswayInputError(f"{flag} {text!r} must be finite numbers")
     return values

@@ -17,7 +17,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from .._checks import check_fs
+from .._checks import check_fs, check_stimulus_axis
 from .._phase import phase_shift, phasor
 from ..errors import PllswayInputError
 from .analytic import delay_corrected_phase_deg, hold_in_halfwidth_hz, residual_phase
@@ -158,9 +158,9 @@ def capture_map(model: PLLModel, freqs_hz, amplitudes, *, fs: float = 100.0,
         Wraps the iterable of blocks (a progress bar).
     """
     fs = check_fs(fs)
-    F = np.asarray(freqs_hz, float)
-    A = np.asarray(amplitudes, float)
-    if F.ndim != 1 or A.ndim != 1 or F.size < 2 or A.size < 1 or np.any(F <= 0) or np.any(A <= 0):
+    F = check_stimulus_axis(freqs_hz, "freqs_hz", kind="frequency")
+    A = check_stimulus_axis(amplitudes, "amplitudes", kind="amplitude")
+    if F.size < 2:
         raise PllswayInputError("the grid needs 2+ positive frequencies and 1+ positive "
                                 "amplitudes")
     n = int(round(duration_s * fs))

@@ -7,6 +7,7 @@ fitted model's hold-in range instead.
 
 from __future__ import annotations
 
+from .._checks import check_stimulus_axis
 from ..model.analytic import hold_in_halfwidth_hz
 from ..signal.spectrum import STIMULUS_BAND_HZ
 
@@ -28,6 +29,7 @@ def suggest_stimuli(f_q_hz: float, A_f: float, *, amplitudes=(0.5, 1.5),
     list of dict
         ``{"f_hz", "amplitude", "lambda"}`` rows, by amplitude then frequency.
     """
+    amplitudes = check_stimulus_axis(amplitudes, "amplitudes", kind="amplitude")
     lo, hi = band
     out = []
     for a in amplitudes:
