@@ -129,3 +129,17 @@ def test_a_segment_given_by_hand_imports_and_says_the_frequency_is_not_measured(
     assert "platform frequency not measured (a --segment given by hand)" in r.output
     with open(tmp_path / "c" / "A" / "trial_trial_1.csv") as fh:
         assert sum(1 for _ in fh) == 1 + 1000  # 10 s at 100 Hz, and the header
+
+
+def test_files_in_the_cohort_format_need_no_column_options(demo_fit, tmp_path):
+    """`pllsway quiet cohort/S1/quiet.csv` asked for --cop-col and then --time-col although
+    the file names time_s and cop_mm (design read the same file without them)."""
+    sub = demo_fit / "cohort" / "S1"
+    r = run("quiet", sub / "quiet.csv")
+    assert r.exit_code == 0, r.output
+    assert r.output.splitlines()[1].startswith("quiet.csv")
+    r = run("import", sub / "trial_1.csv", sub / "quiet.csv", "--subject", "Z", "--out",
+            tmp_path / "c")
+    assert r.exit_code == 0, r.output
+    with open(tmp_path / "c" / "Z" / "quiet.csv") as fh, open(sub / "quiet.csv") as orig:
+        assert sum(1 for _ in fh) == sum(1 for _ in orig)  # the whole quiet record

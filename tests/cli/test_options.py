@@ -205,6 +205,13 @@ def _fit_with(*options, name):
                          root / "out")
 
 
+def _tilt_typo(root, sub):  # was read as "unknown", the typo never named
+    for name in ("trial_1.csv",):
+        path = sub / name
+        path.write_text(path.read_text().replace("platform_mm", "platform_deg", 1))
+    (sub / "subject.toml").write_text('tilt_convention = "toes_down"\n')
+
+
 def _occupied(root, sub):
     (root / "out").mkdir()
     (root / "out" / "notes.txt").write_text("mine")
@@ -253,6 +260,8 @@ CORPUS = {
     "both platform units": edit_trial(lambda lines: "\n".join(
         [lines[0] + ",platform_deg"] + [x + ",0" for x in lines[1:]]) + "\n"),
     "invalid subject.toml": fit_case(_bad_toml, "subject.toml"),
+    "tilt_convention typo": fit_case(_tilt_typo, "subject.toml: field 'tilt_convention': "
+                                                 "tilt_convention 'toes_down' must be one of"),
     "latin-1 subject.toml": fit_case(_latin1_toml, "subject.toml: is not UTF-8 text (byte "
                                                    "0xe9 at offset 9)"),
     "deeply nested subject.toml": fit_case(_deep_toml, "subject.toml: invalid TOML: nested "

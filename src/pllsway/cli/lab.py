@@ -117,8 +117,6 @@ def quiet_cmd(files, band, json_out, **kw):
 def design_cmd(quiet, model_path, amplitudes, **kw):
     """Stimulus design: the paper's two PSD peaks, and a well-conditioned set of trials."""
 
-    if kw["cop_col"] is None and kw["time_col"] is None:
-        kw.update(time_col="time_s", cop_col="cop_mm")  # a cohort quiet.csv
     recs = read_recordings(Path(quiet), build_import_options(kw, name_hz=""))
     rec = recs[0]
     peaks, power = psd_peaks(rec.cop_mm, rec.fs)

@@ -20,7 +20,7 @@ import pandas as pd
 
 from .._checks import check_positive
 from ..errors import PllswayInputError
-from ..fit.data import SubjectData, TrialData
+from ..fit.data import TILT_CONVENTIONS, SubjectData, TrialData
 from ..signal.sinusoids import MIN_CYCLES, lowest_resolvable_hz
 from .atomic import atomic_write_text
 from .input_files import (
@@ -300,6 +300,11 @@ def read_subject(folder, *, max_gap_s: float = 0.0, lowest_hz: float | None = No
     if os.path.lexists(toml):
         check_stays_inside(toml, folder, folder.parent)
     meta = read_toml(toml) if os.path.lexists(toml) else {}
+    conv = meta.get("tilt_convention")
+    if conv is not None and conv not in TILT_CONVENTIONS:  # a typo must not read as unknown
+        raise PllswayInputError(f"tilt_convention {conv!r} must be one of "
+                                f"{', '.join(TILT_CONVENTIONS)}", source=toml,
+                                field="tilt_convention")
     return SubjectData(subject=folder.name, fs=_same_fs(rates, folder), quiet=quiet,
                        trials=tuple(trials), metadata=meta, notes=tuple(notes))
 

@@ -147,14 +147,33 @@ def _check_named_once(path: Path, opt: DelimitedOptions) -> None:
                                     field=role)
 
 
+def _cohort_format(df: pd.DataFrame, opt: DelimitedOptions) -> DelimitedOptions:
+    """With no column named, a file in pllsway's own cohort format (time_s, cop_mm and
+    perhaps platform_mm or platform_deg) is read by those names; else `opt` as given."""
+    from dataclasses import replace
+
+    if (opt.time_col, opt.cop_col, opt.platform_col) != (None, None, None):
+        return opt
+    cols = [str(c).strip() for c in df.columns]
+    if not {"time_s", "cop_mm"} <= set(cols):
+        return opt
+    plat = next((c for c in ("platform_mm", "platform_deg") if c in cols), None)
+    return replace(opt, time_col="time_s", cop_col="cop_mm", platform_col=plat)
+
+
 def read_delimited(path, options: DelimitedOptions) -> Recording:
-    """Read a delimited export into a `Recording` (CoP in mm, platform in mm or deg)."""
+    """Read a delimited export into a `Recording` (CoP in mm, platform in mm or deg).
+
+    With no column named, a file in the cohort format (``time_s, cop_mm`` and perhaps
+    ``platform_mm`` or ``platform_deg``) is read by those columns.
+    """
     path = Path(path)
     check_input_file(path)
+    df = read_table(path, options)
+    options = _cohort_format(df, options)
     if options.cop_col is None:
         raise PllswayInputError("the CoP column is not named: pass --cop-col (the AP axis)",
                                 source=path)
-    df = read_table(path, options)
     _check_named_once(path, options)
     if len(df) < 2:
         raise PllswayInputError("fewer than 2 data rows", source=path)

@@ -136,6 +136,10 @@ def phase_drift_hz(phase_error, fs: float, f_hz) -> np.ndarray:
     return out
 
 
+#: Most points of a capture map (41 x 12 by default; 1e5 take about a minute).
+MAX_GRID_POINTS = 100_000
+
+
 def capture_map(model: PLLModel, freqs_hz, amplitudes, *, fs: float = 100.0,
                 duration_s: float = 60.0, tolerance_hz: float = 2e-3, block: int = 400,
                 progress=None) -> CaptureMap:
@@ -163,6 +167,10 @@ def capture_map(model: PLLModel, freqs_hz, amplitudes, *, fs: float = 100.0,
     if F.size < 2:
         raise PllswayInputError("the grid needs 2+ positive frequencies and 1+ positive "
                                 "amplitudes")
+    if F.size * A.size > MAX_GRID_POINTS:
+        raise PllswayInputError(f"the grid has {F.size} x {A.size} points, more than "
+                                f"{MAX_GRID_POINTS} (each is a {duration_s:g} s simulation)",
+                                parameter="amplitudes")
     n = int(round(duration_s * fs))
     t = np.arange(n) / fs
     pts = [(i, j) for i in range(A.size) for j in range(F.size)]
