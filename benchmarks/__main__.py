@@ -278,6 +278,26 @@ def bench_cohort(subjects):
            f"{kids:.0f} MB (largest worker)")
 
 
+# ----------------------------------------------------------------- the command line's start
+
+def bench_startup(repeat):
+    """`pllsway --help` and `--version` against `python -c "import numpy, click"` (the
+    interpreter and the two libraries a command line of this kind needs): each a fresh
+    process, so the ratio is what a user waits for. Target: within 2x of the baseline."""
+    import subprocess
+
+    def run(args):
+        return lambda: subprocess.run(args, capture_output=True, check=True)
+
+    base, _ = timed(run([sys.executable, "-c", "import numpy, click"]), repeat)
+    for flag in ("--help", "--version"):
+        ours, _ = timed(run([sys.executable, "-m", "pllsway.cli", flag]), repeat)
+        ratio = ours / base
+        print(f"| pllsway {flag} (fresh process) | {base * 1e3:,.0f} ms | {ours * 1e3:,.0f} ms "
+              f"| {ratio:.2f}x the baseline's time | 1 process | target <= 2x: "
+              f"{'met' if ratio <= 2 else 'NOT met'} |", flush=True)
+
+
 def main(argv=None):
     ap = argparse.ArgumentParser(prog="python -m benchmarks", description=__doc__.split("\n")[0])
     ap.add_argument("--subjects", type=int, default=1000, help="cohort size (default 1000)")
@@ -288,6 +308,7 @@ def main(argv=None):
           f"{os.cpu_count()} cores, Python {platform.python_version()}, numpy {np.__version__}")
     print("| case | baseline | pllsway | ratio | size | notes |")
     print("|---|---|---|---|---|---|")
+    bench_startup(5 if args.quick else 11)
     bench_extraction(repeat)
     base_rate = bench_simulation(repeat)
     bench_batch(base_rate, 200 if args.quick else 2000)

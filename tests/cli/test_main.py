@@ -159,3 +159,19 @@ def test_output_does_not_depend_on_the_locale(demo_fit, tmp_path):
         assert (runs["C"] / f).read_bytes() == (runs["UTF-8"] / f).read_bytes()
     assert json.loads((runs["C"] / "S\u00e9" / "model.json").read_text(
         encoding="utf-8"))["subject"] == "S\u00e9"
+
+
+def test_the_command_line_starts_without_the_numerical_libraries():
+    """`pllsway --help` took 0.75-1.9 s, importing scipy, pandas and the fitting code to
+    show option defaults; they now come from `pllsway.defaults` and each command imports
+    its work when it runs (`make bench` times the start against numpy + click)."""
+    import subprocess
+    import sys
+
+    probe = ("import sys\nfrom pllsway.cli.main import main\n"
+             "print(' '.join(m for m in ('scipy', 'pandas', 'matplotlib', 'numba', 'h5py', "
+             "'ezc3d', 'tqdm', 'pllsway.fit', 'pllsway.app.workbench') if m in sys.modules))")
+    r = subprocess.run([sys.executable, "-c", probe], capture_output=True, text=True,
+                       timeout=60)
+    assert r.returncode == 0, r.stderr
+    assert r.stdout.strip() == ""

@@ -22,6 +22,7 @@ from dataclasses import dataclass, field, replace
 from pathlib import Path
 
 from .._version import __version__
+from ..defaults import DEFAULT_NAME_HZ
 from ..errors import PllswayInputError
 from ..fit.data import TILT_CONVENTIONS, SubjectData, TrialData
 from ..io.c3d import C3DOptions, read_c3d
@@ -37,8 +38,6 @@ __all__ = ["ImportOptions", "ImportReport", "import_subject", "import_recording"
            "detect_format",
            "DEFAULT_NAME_HZ", "read_recordings"]
 
-#: Default pattern for a frequency in a file name: "0.5Hz", "0p75hz", "1hz".
-DEFAULT_NAME_HZ = r"(\d+(?:[.p]\d+)?)\s*hz"
 _SAFE = re.compile(r"[^A-Za-z0-9_.-]+")
 
 

@@ -6,16 +6,10 @@ from pathlib import Path
 
 import click
 
-from ..app.importer import DEFAULT_NAME_HZ, import_subject, read_recordings
+from ..defaults import DEFAULT_NAME_HZ, DEFAULT_QUIET_BAND_HZ, TILT_CONVENTIONS
 from ..errors import PllswayInputError
-from ..fit.data import TILT_CONVENTIONS
-from ..fit.quiet import DEFAULT_QUIET_BAND_HZ, analyse_quiet
 from ..io.atomic import atomic_write_text
-from ..io.fit_files import read_model_json
 from ..io.outputs import check_output_file, json_text
-from ..signal.segment import segment_recording
-from ..signal.spectrum import psd_peaks
-from ..study.design import suggest_stimuli
 from .options import (
     FINITE,
     OUT_PATH,
@@ -54,6 +48,8 @@ __all__ = ["import_cmd", "quiet_cmd", "design_cmd"]
 def import_cmd(files, subject, out, segment, name_hz, name_hz_scale, max_gap, condition,
                tilt_sign, force, **kw):
     """Turn lab files of one subject (C3D, MAT, delimited) into a cohort subject."""
+    from ..app.importer import import_subject
+
     options = build_import_options(kw, segment=segment, name_hz=name_hz,
                                    name_hz_scale=name_hz_scale, max_gap=max_gap,
                                    condition=condition, tilt_convention=tilt_sign)
@@ -78,6 +74,10 @@ def import_cmd(files, subject, out, segment, name_hz, name_hz_scale, max_gap, co
 @handle_errors
 def quiet_cmd(files, band, json_out, **kw):
     """Quiet-standing analysis: QS oscillator by cross-correlation, SNR, AR, PSD peaks."""
+    from ..app.importer import read_recordings
+    from ..fit.quiet import analyse_quiet
+    from ..signal.segment import segment_recording
+
     options = build_import_options(kw, name_hz="")
     if json_out:
         check_output_file(json_out, inputs=[(f, "FILES") for f in files])
@@ -116,6 +116,11 @@ def quiet_cmd(files, band, json_out, **kw):
 @handle_errors
 def design_cmd(quiet, model_path, amplitudes, **kw):
     """Stimulus design: the paper's two PSD peaks, and a well-conditioned set of trials."""
+    from ..app.importer import read_recordings
+    from ..io.fit_files import read_model_json
+    from ..signal.spectrum import psd_peaks
+    from ..study.design import suggest_stimuli
+
 
     recs = read_recordings(Path(quiet), build_import_options(kw, name_hz=""))
     rec = recs[0]

@@ -13,18 +13,14 @@ from __future__ import annotations
 import sys
 import time
 from pathlib import Path
+from typing import TYPE_CHECKING
 
 import click
 
 from .._version import __version__
-from ..app.workbench import fit_cohort
+from ..defaults import AR_METHODS, CI_METHODS, METHODS
 from ..errors import PllswayInputError
-from ..fit.lock import LockCriterion
-from ..fit.nls import NLSOptions
-from ..fit.subject import CI_METHODS, METHODS, FitOptions
 from ..io.atomic import atomic_write_text
-from ..io.cohort_folder import read_platform_csv, write_subject
-from ..io.fit_files import read_model_json
 from ..io.outputs import (
     RUN_MARKER,
     check_output_file,
@@ -33,9 +29,6 @@ from ..io.outputs import (
     write_json,
     write_run_marker,
 )
-from ..io.spec_table import demo_spec_path, read_spec_table
-from ..signal.noise import AR_METHODS
-from ..study.synth import synthesize_subject
 from . import data, lab, maps
 from .options import (
     EXIT_INTERNAL,
@@ -59,11 +52,18 @@ from .options import (
     use_file_backend,
 )
 
+if TYPE_CHECKING:  # the numerical code is imported when a command runs, not for --help
+    from ..fit.subject import FitOptions
+
 
 def _fit_options(method, cop_band, rho_threshold, ar_order, *, fix=(), bound=(),
                  lock_test=None, lock_alpha=0.05, ci=False, replicates=200, level=0.95,
                  seed=0, refine=True, surrogates=0, ci_method="percentile",
                  ar_method=None) -> FitOptions:
+    from ..fit.lock import LockCriterion
+    from ..fit.nls import NLSOptions
+    from ..fit.subject import FitOptions
+
     if (fix or bound) and method != "nls":
         raise PllswayInputError("--fix and --bound apply to --method nls only")
     if ci and replicates < 2:
@@ -92,6 +92,8 @@ def run_fit(cohort: Path, out: Path, options: FitOptions, *, force: bool, comman
             resume: bool = False, max_gap: float = 0.0, drop_bad_trials: bool = False,
             jobs: int | None = None, scheduler: str | None = None):
     """Fit every subject of `cohort` into `out`: a `pllsway.app.workbench.CohortFit`."""
+    from ..app.workbench import fit_cohort
+
     return fit_cohort(cohort, out=out, options=options, force=force, resume=resume,
                       max_gap_s=max_gap,
                       drop_bad_trials=drop_bad_trials, jobs=jobs, scheduler=scheduler,
@@ -195,6 +197,9 @@ def fit(cohort, out, method, fix, bound, refine, lock_test, lock_alpha, lock_sur
 
 def run_synth(specs, out: Path, *, seed: int, fs: float, force: bool):
     """Write a synthetic cohort folder from subject specifications."""
+    from ..io.cohort_folder import write_subject
+    from ..study.synth import synthesize_subject
+
     prepare_output_dir(out, force=force)
     for i, spec in enumerate(progress(specs, "synthesising")):
         data, truth = synthesize_subject(spec, fs, seed=[seed, i])
@@ -215,6 +220,8 @@ def run_synth(specs, out: Path, *, seed: int, fs: float, force: bool):
 @handle_errors
 def synth(params, out, seed, fs, force):
     """Write a synthetic cohort from a table of model parameters (default: the demo)."""
+    from ..io.spec_table import demo_spec_path, read_spec_table
+
     specs = read_spec_table(params or demo_spec_path())
     run_synth(specs, out, seed=seed, fs=fs, force=force)
     click.echo(f"wrote {len(specs)} subject(s) to {out}")
@@ -230,6 +237,9 @@ def synth(params, out, seed, fs, force):
 @handle_errors
 def demo(out, seed, report, force):
     """Generate the bundled nine-subject cohort, fit it, print Table I."""
+    from ..fit.subject import FitOptions
+    from ..io.spec_table import demo_spec_path, read_spec_table
+
     t0 = time.perf_counter()
     prepare_output_dir(out, force=force)
     write_run_marker(out, "demo")
@@ -261,6 +271,9 @@ def demo(out, seed, report, force):
 @handle_errors
 def simulate(model_path, platform_path, out, noise, seed):
     """Drive a fitted model with a platform signal."""
+    from ..io.cohort_folder import read_platform_csv
+    from ..io.fit_files import read_model_json
+
     check_output_file(out, inputs=((model_path, "--model"), (platform_path, "--platform")))
     d, model = read_model_json(model_path)
     if model.g is None:

@@ -10,9 +10,7 @@ import numpy as np
 from .._checks import check_stimulus_axis
 from ..errors import PllswayInputError
 from ..io.atomic import atomic_write_bytes
-from ..io.fit_files import read_model_json
 from ..io.outputs import prepare_output_dir, write_csv
-from ..model.capture import capture_map, default_freq_range, paper_claims
 from .options import (
     OUT_PATH,
     dpi_option,
@@ -42,6 +40,8 @@ def capture_cmd(model_path, out, freqs, amps, dpi):
 
     use_file_backend()
     from ..app import plotting
+    from ..io.fit_files import read_model_json
+    from ..model.capture import capture_map, default_freq_range, paper_claims
 
     _, model = read_model_json(model_path)
     F = (np.asarray(number_list(freqs, "--freqs")) if freqs else

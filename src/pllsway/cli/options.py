@@ -16,19 +16,18 @@ from pathlib import Path
 import click
 
 from .._checks import MAX_AXIS_VALUES
-from ..app.importer import DEFAULT_NAME_HZ, ImportOptions
+from ..defaults import (
+    DEFAULT_COP_BAND_HZ,
+    DEFAULT_MAX_AR_ORDER,
+    DEFAULT_NAME_HZ,
+    DEFAULT_RHO_THRESHOLD,
+)
 from ..errors import (
     PllswayEnvironmentError,
     PllswayInputError,
     PllswayInternalError,
     environment_problem,
 )
-from ..fit.lock import DEFAULT_RHO_THRESHOLD
-from ..io.c3d import C3DOptions
-from ..io.delimited import DelimitedOptions
-from ..io.matlab import MatOptions
-from ..signal.noise import DEFAULT_MAX_AR_ORDER
-from ..signal.sinusoids import DEFAULT_COP_BAND_HZ
 
 #: Library parameters and the flags that set them.
 FLAGS = {
@@ -325,8 +324,13 @@ def reader_options(func):
 
 
 def build_import_options(kw, *, segment="auto", name_hz=DEFAULT_NAME_HZ, name_hz_scale=1.0,
-                         max_gap=0.0, condition=None, tilt_convention=None) -> ImportOptions:
-    """ImportOptions from the shared reader options."""
+                         max_gap=0.0, condition=None, tilt_convention=None):
+    """`pllsway.app.importer.ImportOptions` from the shared reader options."""
+    from ..app.importer import ImportOptions
+    from ..io.c3d import C3DOptions
+    from ..io.delimited import DelimitedOptions
+    from ..io.matlab import MatOptions
+
     sep = kw["sep"]
     if sep == "\\t":
         sep = "\t"

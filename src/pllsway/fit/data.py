@@ -10,6 +10,7 @@ from dataclasses import dataclass, field, replace
 
 import numpy as np
 
+from ..defaults import TILT_CONVENTIONS
 from ..errors import PllswayInputError
 
 __all__ = ["TrialData", "SubjectData", "PLATFORM_UNITS", "TILT_CONVENTIONS", "phase_reference",
@@ -40,10 +41,6 @@ class TrialData:
     cop: np.ndarray
     platform_unit: str = "mm"
 
-
-#: Sign conventions of a tilting platform's angle: positive raises the toes ("toes-up",
-#: dorsiflexion) or lowers them ("toes-down"); "unknown" when the files do not say.
-TILT_CONVENTIONS = ("toes-up", "toes-down", "unknown")
 
 
 def phase_reference(platform_unit: str, tilt_convention: str | None = None) -> str:

@@ -32,17 +32,12 @@ from scipy.linalg import matmul_toeplitz
 
 from .._checks import as_signal, check_fs, check_positive
 from .._phase import phasor
+from ..defaults import DEFAULT_RHO_THRESHOLD, LOCK_TESTS
 from ..errors import PllswayInputError
 from ..signal.noise import ARNoise
 
 __all__ = ["LockCriterion", "lock_pvalue", "lock_decisions", "amplitude_at",
            "DEFAULT_RHO_THRESHOLD", "DEFAULT_SURROGATES", "LOCK_TESTS"]
-
-#: Lock tests: the paper's criterion, or the p-value against the subject's noise.
-LOCK_TESTS = ("paper", "pvalue")
-
-#: Paper's threshold on the CoP's rho_max for phase lock (Results A).
-DEFAULT_RHO_THRESHOLD = 0.2
 
 
 @dataclass(frozen=True)

@@ -19,16 +19,13 @@ from dataclasses import asdict, dataclass
 import numpy as np
 
 from .._checks import as_signal, check_band, check_fs
+from ..defaults import DEFAULT_QUIET_BAND_HZ
 from ..signal.noise import DEFAULT_MAX_AR_ORDER, ARNoise, fit_ar
 from ..signal.sinusoids import Sinusoid, extract_sinusoid, lowest_resolvable_hz
 from ..signal.spectrum import STIMULUS_BAND_HZ, psd_peaks
 
 __all__ = ["QuietAnalysis", "analyse_quiet", "qs_oscillator", "oscillator_near",
            "residual_noise", "DEFAULT_QUIET_BAND_HZ"]
-
-#: Search band of the QS oscillator, Hz: wider than the CoP default, because on real quiet
-#: standing the peak correlation often lies near 0.2-0.3 Hz or above 1.2 Hz (0.2-2 Hz).
-DEFAULT_QUIET_BAND_HZ = (0.2, 2.0)
 
 
 @dataclass(frozen=True)

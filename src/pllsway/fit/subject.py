@@ -16,6 +16,7 @@ from dataclasses import dataclass, field, replace
 import numpy as np
 
 from .._version import __version__
+from ..defaults import CI_METHODS, METHODS
 from ..errors import PllswayInputError
 from ..model.analytic import normalized_frequency
 from ..parameters import PARAMETERS, parameter
@@ -33,12 +34,6 @@ from .quiet import residual_noise
 
 __all__ = ["FitOptions", "SubjectEstimate", "estimate_subject", "METHODS", "CI_METHODS",
            "TRIAL_COLUMNS", "trial_columns"]
-
-#: Identification methods: the paper's chain (eq. 17-26) and the joint fit of eq. 15.
-METHODS = ("paper", "nls")
-
-#: Bootstrap interval methods: the percentile interval (the default) and the bias-corrected one.
-CI_METHODS = ("percentile", "bc")
 
 #: Columns of trials.csv (docs/conventions.md), for a translating platform.
 TRIAL_COLUMNS = ("trial", "f_platform_hz", "A_platform_mm", "phi_platform_rad", "f_cop_hz",

@@ -37,13 +37,11 @@ import numpy as np
 from scipy.linalg import solve_toeplitz
 
 from .._checks import as_signal, check_positive
+from ..defaults import AR_METHODS, DEFAULT_MAX_AR_ORDER
 from ..errors import PllswayInputError
 
 __all__ = ["ARNoise", "fit_ar", "yule_walker", "burg", "ljung_box", "check_ar_order",
            "check_ar_method", "AR_METHODS", "DEFAULT_MAX_AR_ORDER", "WHITENESS_ALPHA"]
-
-#: AR estimators: the paper's Yule-Walker with AIC, and Burg with a whiteness test.
-AR_METHODS = ("yule-walker", "burg")
 
 #: Ljung-Box p-value at or above which the innovations count as white (order selection of
 #: "burg"): the conventional 5 % level.
@@ -63,11 +61,6 @@ def _lfiltic(*args, **kwargs):
 
     return lfiltic(*args, **kwargs)
 
-
-#: Largest order tried by AIC selection. Sway sampled at 100 Hz has its power below a few
-#: Hz; low orders capture that spectrum, and a bound keeps a long record from buying
-#: spurious high-order detail.
-DEFAULT_MAX_AR_ORDER = 12
 
 #: Samples discarded at the start of synthesis so the output is stationary, at least.
 _BURN_IN = 2000

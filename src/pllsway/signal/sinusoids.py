@@ -39,22 +39,11 @@ import numpy as np
 
 from .._checks import as_signal, check_band, check_fs, check_positive
 from .._phase import wrap
+from ..defaults import DEFAULT_COP_BAND_HZ, DEFAULT_PLATFORM_BAND_HZ
 from ..errors import PllswayInputError
 
 __all__ = ["Sinusoid", "extract_sinusoid", "DEFAULT_COP_BAND_HZ", "DEFAULT_PLATFORM_BAND_HZ",
            "MIN_CYCLES", "lowest_resolvable_hz"]
-
-#: Default search band for CoP sway, Hz. CoP power is dominated by drift below 0.3 Hz
-#: (a whole-band search finds the drift instead of the entrained component); the paper's
-#: stimuli lie in 0.3-1.1 Hz. The band leaves a small margin on both sides of that range,
-#: and stops at 1.2 Hz so that the third harmonic of a distorted response at 0.4 Hz or above (large
-#: loop gain: the 2 omega ripple of the multiplier distorts the model's CoP) is not taken for
-#: the entrained component.
-DEFAULT_COP_BAND_HZ = (0.25, 1.2)
-
-#: Default search band for a platform channel, Hz: the platform signal is clean, so a wide
-#: band is safe (tilt protocols go down to 0.1 Hz).
-DEFAULT_PLATFORM_BAND_HZ = (0.05, 5.0)
 
 #: Fewest cycles of a frequency a record must hold for it to be searched or measured: the
 #: lags span one period, and a lag with little overlap would correlate perfectly by accident.
