@@ -423,3 +423,22 @@ def test_a_bug_in_every_subject_is_exit_1_not_bad_input(demo_fit, tmp_path, monk
     assert r.stderr.strip().splitlines() == [
         "pllsway: error: internal error: no subject could be fitted (subject S1: "
         "ZeroDivisionError: a bug) (set PLLSWAY_DEBUG=1 for the traceback)"]
+
+
+def test_the_default_pool_is_used_only_when_it_pays(monkeypatch):
+    """The default --jobs started a pool for the 9-subject demo (12.0 s against 7.7 s in
+    one process). On two cores, with a pool costing POOL_START_S and a paper-method
+    subject SUBJECT_SECONDS["paper"]: serial n t against start + n t / 2, so the pool pays
+    from n > 2 start / t subjects, and for any two subjects with a bootstrap."""
+    from pllsway.app import run as run_module
+    from pllsway.fit.subject import FitOptions
+
+    monkeypatch.setattr(run_module.os, "sched_getaffinity", lambda pid: {0, 1})
+    t, start = run_module.SUBJECT_SECONDS["paper"], run_module.POOL_START_S
+    paper = FitOptions()
+    edge = 2 * start / t  # 20 subjects
+    assert run_module.default_jobs(9, paper) == 1
+    assert run_module.default_jobs(int(edge) - 1, paper) == 1
+    assert run_module.default_jobs(int(edge) + 1, paper) == 2
+    assert run_module.default_jobs(2, FitOptions(replicates=200)) == 2
+    assert run_module.default_jobs() == 2  # nothing known of the work: every core

@@ -266,12 +266,38 @@ def _watch_parent(parent_pid: int) -> None:
     threading.Thread(target=watch, name="pllsway-parent-watch", daemon=True).start()
 
 
-def default_jobs() -> int:
-    """Worker processes used by default: every core the process may run on."""
+#: Seconds a process pool costs to start (spawn, imports, the compiled kernel loaded in
+#: each worker), measured on the 2-core machine: ~3 s.
+POOL_START_S = 3.0
+#: Seconds one subject takes in one process, by method, without the bootstrap (demo
+#: subjects of 4 trials: paper ~0.3 s, nls with its refinement ~1 s); the bootstrap
+#: repeats the fit once per replicate.
+SUBJECT_SECONDS = {"paper": 0.3, "nls": 1.0}
+
+
+def default_jobs(n_subjects: int | None = None, options: FitOptions | None = None) -> int:
+    """Worker processes used by default: every core the process may run on, when the
+    work pays for starting them; else 1 (the 9-subject demo took 12.0 s in a pool of two
+    and 7.7 s in one process).
+
+    Parameters
+    ----------
+    n_subjects : int, optional
+        Subjects to fit (None: every core).
+    options : FitOptions, optional
+        Their options: the method and the bootstrap replicates set the work per subject.
+    """
     try:
-        return max(1, len(os.sched_getaffinity(0)))
+        cores = max(1, len(os.sched_getaffinity(0)))
     except AttributeError:  # pragma: no cover - not Linux
-        return max(1, os.cpu_count() or 1)
+        cores = max(1, os.cpu_count() or 1)
+    if n_subjects is None or cores == 1:
+        return cores
+    per_subject = SUBJECT_SECONDS.get(getattr(options, "method", "paper"), 1.0)
+    per_subject *= 1 + getattr(options, "replicates", 0)
+    serial = n_subjects * per_subject
+    pooled = POOL_START_S + serial / min(cores, n_subjects)
+    return cores if pooled < serial else 1
 
 
 def _claim_output(out: Path, resume: bool, read_options) -> None:
@@ -322,16 +348,17 @@ def run_cohort(cohort, out, options: FitOptions, *, force=False, resume=False,
     Parameters
     ----------
     jobs : int, optional
-        Worker processes (default: every core). 1 fits in this process.
+        Worker processes (default: every core when the work pays for starting them,
+        `default_jobs`). 1 fits in this process.
     scheduler : str, optional
         Address of a Dask scheduler; the subjects then run on its cluster. The results are
         the same files, byte for byte, however the work is spread.
     """
     cohort, out = Path(cohort), Path(out)
-    jobs = default_jobs() if jobs is None else int(jobs)
-    if jobs < 1:
+    if jobs is not None and int(jobs) < 1:
         raise PllswayInputError(f"jobs={jobs} must be >= 1", parameter="jobs")
     subjects = read_cohort(cohort)
+    jobs = default_jobs(len(subjects), options) if jobs is None else int(jobs)
     check_subject_names(f.name for f in subjects)
     existed = out.exists()
     created = not existed or out.is_dir() and not any(out.iterdir())  # nothing to keep

@@ -709,7 +709,8 @@ def fit_cohort(cohort, method: str = "paper", *, out=None, options: FitOptions |
     options : FitOptions, optional
         Every option at once (then `method` and `kwargs` are not used).
     jobs : int or None
-        Worker processes with `out` (None: every core); without `out` subjects are
+        Worker processes with `out` (None: every core when the work pays for starting
+        them, `pllsway.app.run.default_jobs`); without `out` subjects are
         fitted in this process, one after another.
     scheduler : str, optional
         A Dask scheduler's address (with `out`).

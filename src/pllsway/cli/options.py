@@ -270,7 +270,8 @@ gap_option = click.option("--max-gap", type=FINITE, default=0.0, show_default=Tr
                           help="Interpolate runs of empty/NaN samples up to this many "
                                "seconds (default: refuse them).")
 jobs_option = click.option("--jobs", type=int, default=None,
-                           help="Worker processes (default: every core; 1: in this process).")
+                           help="Worker processes (default: every core when the work pays "
+                                "for starting them, else 1; 1: in this process).")
 scheduler_option = click.option("--scheduler", default=None, metavar="ADDRESS",
                                 help="Run the subjects on a Dask cluster (tcp://host:port).")
 drop_option = click.option("--drop-bad-trials", is_flag=True,
