@@ -473,10 +473,9 @@ class PLLModel:
             value = d.get(key)
             if value is None:
                 continue
-            items = value if key in ("g", "ar_coeffs") else [value]
-            if key in ("g", "ar_coeffs") and not isinstance(value, list):
-                items = [value]  # refused below: a list is needed
-            ok = isinstance(value, list) == (key in ("g", "ar_coeffs")) and all(
+            listed = key in ("g", "ar_coeffs")  # lists of numbers; the others numbers
+            items = value if listed and isinstance(value, list) else [value]
+            ok = isinstance(value, list) == listed and all(
                 isinstance(x, (int, float)) and not isinstance(x, bool) for x in items)
             if key == "g" and ok and len(value) != 3:
                 raise PllswayInputError(f"g={value!r} must be 3 numbers (g1, g2, g3)",
