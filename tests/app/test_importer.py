@@ -143,3 +143,6 @@ def test_files_in_the_cohort_format_need_no_column_options(demo_fit, tmp_path):
     assert r.exit_code == 0, r.output
     with open(tmp_path / "c" / "Z" / "quiet.csv") as fh, open(sub / "quiet.csv") as orig:
         assert sum(1 for _ in fh) == sum(1 for _ in orig)  # the whole quiet record
+    r = run("quiet", sub / "trial_1.csv")  # a trial that starts moving at once: no quiet part
+    assert r.exit_code == 2 and r.stdout == ""  # no table header before the error
+    assert "no quiet-standing part" in r.stderr

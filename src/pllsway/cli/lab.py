@@ -84,7 +84,7 @@ def quiet_cmd(files, band, json_out, **kw):
     results = {}
     head = (f"{'file':<28} {'F_q Hz':>7} {'A_q mm':>7} {'rho':>5} {'SNR dB':>7} "
             f"{'edge':>5} {'dist':>5} {'AR':>3}  PSD peaks Hz")
-    click.echo(head)
+    lines = [head]  # printed once every file is read: an error leaves no half table
     for f in files:
         for i, rec in enumerate(read_recordings(Path(f), options)):
             cop = rec.cop_mm
@@ -98,11 +98,12 @@ def quiet_cmd(files, band, json_out, **kw):
             key = f"{Path(f).name}" + (f"[{i}]" if i else "")
             results[key] = a.to_dict()
             peaks = ", ".join(f"{p:.3f}" for p in a.psd_peaks_hz)
-            click.echo(f"{key:<28} {a.f_q_hz:7.3f} {a.A_q_mm:7.2f} {a.rho:5.2f} "
-                       f"{a.snr_db:7.1f} {'yes' if a.at_band_edge else 'no':>5} "
-                       f"{a.distinctness:5.2f} {a.ar_order:3d}  {peaks}")
+            lines.append(f"{key:<28} {a.f_q_hz:7.3f} {a.A_q_mm:7.2f} {a.rho:5.2f} "
+                         f"{a.snr_db:7.1f} {'yes' if a.at_band_edge else 'no':>5} "
+                         f"{a.distinctness:5.2f} {a.ar_order:3d}  {peaks}")
     if not results:
         raise PllswayInputError("no quiet-standing part in the files given")
+    click.echo("\n".join(lines))
     if json_out:
         atomic_write_text(json_out, json_text(results))
 
