@@ -76,3 +76,13 @@ def test_plates_whose_corners_are_all_zero_read_without_a_warning(tmp_path):
                        capture_output=True, text=True, timeout=120)
     assert r.returncode == 0 and r.stdout.strip() == "300", r.stderr
     assert r.stderr == ""
+
+
+@needs_data
+def test_the_kistler_sample_says_its_point_units_are_empty():
+    """The unmodified Kistler sample (its POINT:UNITS is an empty list) gave "internal
+    error: IndexError"; the CoP of a file without a length unit cannot be given in mm."""
+    path = dataset("c3d-forceplate-samples") / "ezc3d-testFiles_Kistler.c3d"
+    with pytest.raises(PllswayInputError, match=r"Kistler.c3d: field 'POINT:UNITS': "
+                                                r"POINT:UNITS is empty"):
+        read_c3d(path, C3DOptions(ap_axis="x", plate=1))
