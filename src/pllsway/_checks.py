@@ -12,8 +12,11 @@ import numpy as np
 from .errors import PllswayInputError
 
 __all__ = ["as_signal", "check_fs", "check_positive", "check_band", "check_stimulus_axis",
-           "MAX_STIMULUS_AMPLITUDE", "MAX_STIMULUS_HZ", "MAX_AXIS_VALUES"]
+           "MAX_STIMULUS_AMPLITUDE", "MAX_STIMULUS_HZ", "MAX_AXIS_VALUES", "MAX_FS_HZ"]
 
+#: Highest sampling rate accepted, Hz: force plates sample at up to a few kHz; a rate far
+#: above this is a unit mistake (time in ms read as s gives 1000 times the rate).
+MAX_FS_HZ = 100_000.0
 #: Largest platform amplitude a stimulus may have (mm, or deg for a tilt): a platform
 #: spanning more than 1 m (or 90 deg) is not a posture experiment (`pllsway.io` refuses
 #: such records as a unit mistake).
@@ -67,9 +70,28 @@ def check_positive(value, name: str, *, allow_zero: bool = False) -> float:
     return v
 
 
-def check_fs(fs) -> float:
-    """Validate a sampling rate in Hz."""
-    return check_positive(fs, "fs")
+def check_fs(fs, *, source=None, field: str | None = None) -> float:
+    """`fs` (Hz) as float when it is a finite rate in (0, `MAX_FS_HZ`], else one error.
+
+    Parameters
+    ----------
+    fs : float
+        Sampling rate, Hz.
+    source, field : str, optional
+        The file and field it came from, named in the message (a reader's check); without
+        them the message is about the argument ``fs``.
+    """
+    named = {"source": source, "field": field} if source else {"parameter": "fs"}
+    try:
+        v = float(fs)
+    except (TypeError, ValueError):
+        raise PllswayInputError(f"sampling rate {fs!r} is not a number", **named) from None
+    if not np.isfinite(v) or v <= 0:
+        raise PllswayInputError(f"sampling rate {v:g} Hz is not a positive number", **named)
+    if v > MAX_FS_HZ:
+        raise PllswayInputError(f"sampling rate {v:g} Hz is implausible (at most "
+                                f"{MAX_FS_HZ:g} Hz): is the unit wrong?", **named)
+    return v
 
 
 def check_band(band, fs: float, name: str = "band") -> tuple[float, float]:

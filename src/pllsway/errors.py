@@ -12,7 +12,7 @@ line's `handle_errors`):
 from __future__ import annotations
 
 __all__ = ["PllswayInputError", "PllswayEnvironmentError", "PllswayInternalError",
-           "environment_problem", "ENVIRONMENT_ERRNOS"]
+           "environment_problem", "ENVIRONMENT_ERRNOS", "first_line"]
 
 import errno
 
@@ -23,6 +23,13 @@ ENVIRONMENT_ERRNOS = {
     errno.ENOSPC: "the disk is full", errno.EDQUOT: "the disk quota is used up",
     errno.EFBIG: "a file is larger than the file system or its size limit allows",
     errno.EMFILE: "too many open files", errno.ENOMEM: "out of memory"}
+
+
+def first_line(exc: BaseException) -> str:
+    """The first line of an exception's message (a parser's can run over many lines), or
+    its type's name when it has none: what a one-line error quotes of it."""
+    text = str(exc).strip()
+    return text.splitlines()[0] if text else type(exc).__name__
 
 
 def environment_problem(exc: BaseException) -> str | None:

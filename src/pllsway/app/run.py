@@ -174,9 +174,9 @@ def _fit_one_here(task: _Task) -> dict:
         failure = {"subject": folder.name, "kind": "input",
                    "error": str(exc.with_source(folder))}
     except OSError as exc:  # a file that cannot be read is the input's problem
-        if environment_problem(exc):
-            failure = {"subject": folder.name, "kind": "environment",
-                       "error": environment_problem(exc)}
+        problem = environment_problem(exc)
+        if problem:
+            failure = {"subject": folder.name, "kind": "environment", "error": problem}
         else:
             failure = {"subject": folder.name, "kind": "input",
                        "error": f"{exc.filename or folder}: {exc.strerror or exc}"}
@@ -304,7 +304,7 @@ def _claim_output(out: Path, resume: bool, read_options) -> None:
     """Check an earlier run may be resumed, or clear what it wrote."""
     if resume:
         _check_resumable(out, read_options)
-    if not resume:  # a fresh fit: no subject of an earlier one is left beside the new ones
+    else:  # a fresh fit: no subject of an earlier one is left beside the new ones
         clear_fit_outputs(out)
     _clean_stale(out)
 
@@ -331,8 +331,8 @@ def nothing_fitted(failures: list, cohort) -> None:
     first = failures[0]["error"] if failures else "no subject"
     if failures and all(f["kind"] == "environment" for f in failures):
         raise PllswayEnvironmentError(f"no subject could be fitted: {first}")
-    if any(f["kind"] == "internal" for f in failures):
-        bug = next(f for f in failures if f["kind"] == "internal")
+    bug = next((f for f in failures if f["kind"] == "internal"), None)
+    if bug is not None:
         what = bug["error"].removeprefix("internal error: ")
         raise PllswayInternalError(f"no subject could be fitted (subject {bug['subject']}: "
                                    f"{what})")

@@ -27,6 +27,7 @@ from pathlib import Path
 
 import numpy as np
 
+from .._checks import check_fs
 from ..errors import PllswayInputError
 from ..fit.bootstrap import interval_remarks
 from ..fit.data import SubjectData
@@ -55,7 +56,6 @@ from ..io.fit_folder import (
 )
 from ..io.input_files import parse_json, read_input_text, read_json
 from ..io.outputs import RUN_MARKER, csv_text, prepare_output_dir, write_run_marker
-from ..io.recording import check_fs
 from ..model.pll import PLLModel
 from ..parameters import PARAMETERS
 from ..signal.sinusoids import DEFAULT_PLATFORM_BAND_HZ, extract_sinusoid
@@ -278,8 +278,7 @@ class SubjectFit:
                                     source=folder / MODEL_FILE)
         PLLModel.check_record(record, source=str(folder / MODEL_FILE))
         if record.get("fs_hz") is not None:  # the figures simulate at this rate
-            check_fs(record["fs_hz"] if isinstance(record["fs_hz"], (int, float)) else
-                     float("nan"), source=folder / MODEL_FILE, field="fs_hz")
+            check_fs(record["fs_hz"], source=folder / MODEL_FILE, field="fs_hz")
         try:
             return cls.from_texts(texts, source=source)
         except ValueError as exc:

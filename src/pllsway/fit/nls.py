@@ -32,7 +32,7 @@ from scipy.optimize import least_squares
 from .._phase import wrap
 from ..errors import PllswayInputError
 from ..model.analytic import normalized_frequency
-from ..model.pll import MODEL_LIMITS
+from ..model.pll import limits_text, within_limits
 from ..signal.noise import DEFAULT_MAX_AR_ORDER
 from .amplitude import check_gain_domain, fit_amplitude_model
 from .paper import Identification, undetermined
@@ -108,14 +108,10 @@ class NLSOptions:
         NaN, inf or 1e300 gave a fit of nothing (A_f "held at inf") or overflow warnings."""
         for key, values, what in ([(k, (v,), "fixed") for k, v in self.fixed.items()]
                                   + [(k, tuple(v), "bounds") for k, v in self.bounds.items()]):
-            lo, hi, open_lo = MODEL_LIMITS.get(key, (0.0, np.inf, False))
             for v in values:
-                v = float(v)
-                ok = np.isfinite(v) and (v > lo if open_lo else v >= lo) and v <= hi
-                if not ok:
-                    rel = ">" if open_lo else ">="
-                    raise PllswayInputError(f"{what} {key}={v!r} is outside the physical "
-                                            f"range ({rel} {lo:g} and <= {hi:g})",
+                if not within_limits(key, float(v)):
+                    raise PllswayInputError(f"{what} {key}={float(v)!r} is outside the "
+                                            f"physical range ({limits_text(key)})",
                                             parameter=what)
 
     def bound(self, key):

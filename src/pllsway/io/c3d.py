@@ -239,14 +239,21 @@ def read_c3d(path, options: C3DOptions) -> Recording:
                         time_limit_s=C3D_TIME_LIMIT_S)
 
 
-def _read_c3d_here(path: Path, options: C3DOptions) -> Recording:
-    """`read_c3d` in this process (the child's work)."""
+def _open(path: Path):
+    """The parsed C3D file (ezc3d), in the child process, or one PllswayInputError."""
     import ezc3d
 
     try:
-        c3d = ezc3d.c3d(str(path))
+        return ezc3d.c3d(str(path))
     except Exception as exc:  # noqa: BLE001 - ezc3d raises plain RuntimeError/IOError
         raise PllswayInputError(f"cannot read as C3D ({exc})", source=path) from None
+
+
+def _read_c3d_here(path: Path, options: C3DOptions) -> Recording:
+    """`read_c3d` in this process (the child's work)."""
+    import ezc3d  # for its version, in the provenance
+
+    c3d = _open(path)
     params = c3d["parameters"]
     if "FORCE_PLATFORM" not in params:
         raise PllswayInputError("no FORCE_PLATFORM group: the file has no force plate",
@@ -311,12 +318,7 @@ def c3d_parameters(path) -> dict:
 
 
 def _c3d_parameters_here(path: Path, _options) -> dict:
-    import ezc3d
-
-    try:
-        c = ezc3d.c3d(str(path))
-    except Exception as exc:  # noqa: BLE001 - ezc3d raises plain RuntimeError/IOError
-        raise PllswayInputError(f"cannot read as C3D ({exc})", source=path) from None
+    c = _open(path)
     p = c["parameters"]
 
     def values(group, name):

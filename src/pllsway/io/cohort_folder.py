@@ -19,7 +19,7 @@ import numpy as np
 import pandas as pd
 
 from .._checks import check_positive
-from ..errors import PllswayInputError
+from ..errors import PllswayInputError, first_line
 from ..fit.data import TILT_CONVENTIONS, SubjectData, TrialData
 from ..signal.sinusoids import MIN_CYCLES, lowest_resolvable_hz
 from .atomic import atomic_write_text
@@ -140,7 +140,7 @@ def read_signal_csv(path, columns, *, max_gap_s: float = 0.0) -> tuple[dict, flo
     except pd.errors.EmptyDataError:
         raise PllswayInputError("file is empty", source=path) from None
     except (pd.errors.ParserError, UnicodeDecodeError) as exc:
-        first = str(exc).strip().splitlines()[0]
+        first = first_line(exc)
         raise PllswayInputError(f"cannot parse as CSV ({first})", source=path) from None
     header = [str(c).strip() for c in df.columns]
     df.columns = header

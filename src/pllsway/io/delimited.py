@@ -14,7 +14,7 @@ from pathlib import Path
 import numpy as np
 import pandas as pd
 
-from ..errors import PllswayInputError
+from ..errors import PllswayInputError, first_line
 from .input_files import check_input_file
 from .recording import LENGTH_TO_MM, TIME_TO_S, Recording, fs_from_time, resolve_unit, to_mm
 
@@ -117,7 +117,7 @@ def read_table(path: Path, opt: DelimitedOptions, *, header_only: bool = False
     except pd.errors.EmptyDataError:
         raise PllswayInputError("file is empty", source=path) from None
     except (pd.errors.ParserError, UnicodeDecodeError, ValueError, csv.Error) as exc:
-        first = str(exc).strip().splitlines()[0] if str(exc).strip() else type(exc).__name__
+        first = first_line(exc)
         raise PllswayInputError(f"cannot parse ({first}); check --sep, --skiprows and "
                                 f"--encoding", source=path) from None
 

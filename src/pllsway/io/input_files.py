@@ -22,7 +22,7 @@ import stat
 import tomllib
 from pathlib import Path
 
-from ..errors import PllswayInputError
+from ..errors import PllswayInputError, first_line
 
 __all__ = ["check_input_file", "max_input_bytes", "MAX_INPUT_BYTES_ENV",
            "DEFAULT_MAX_INPUT_BYTES", "check_declared_size", "read_input_text", "read_json",
@@ -177,7 +177,7 @@ def _parse_error(exc: Exception, kind: str) -> str:
     """What a parser's exception means, in one line."""
     if isinstance(exc, RecursionError):
         return f"invalid {kind}: nested too deeply"
-    text = str(exc).splitlines()[0] if str(exc) else type(exc).__name__
+    text = first_line(exc)
     if "digits" in text and "integer" in text:
         import sys
 

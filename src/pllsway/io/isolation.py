@@ -1,10 +1,11 @@
 """Third-party parsers run where a crash cannot take the run down.
 
-ezc3d (C3D) and the HDF5 library under h5py (MATLAB v7.3) are C and C++ code; a corrupt
-file can crash them with a segmentation fault, which kills the interpreter without a
-message, or make them loop. `run_isolated` runs such a parse in a child process (a fork
-server started once, one fork per file) with a time limit, and turns whatever happens
-there into a value or one `PllswayInputError` naming the file.
+ezc3d (C3D), scipy.io's compiled reader (MATLAB v5) and the HDF5 library under h5py
+(MATLAB v7.3) are C and C++ code; a corrupt file can crash them with a segmentation fault,
+which kills the interpreter without a message, or make them loop. `run_isolated` runs
+such a parse in a child process (a fork server started once, one fork per file) with a
+time limit, and turns whatever happens there into a value or one `PllswayInputError`
+naming the file.
 """
 
 from __future__ import annotations
@@ -62,11 +63,10 @@ def run_isolated(func, path, options, *, what: str, time_limit_s: float = 60.0):
     proc = ctx.Process(target=_child, args=(send, func, path, options), daemon=True)
     proc.start()
     send.close()
-    limit = time_limit_s
     try:
-        if not receive.poll(limit):
-            raise PllswayInputError(f"cannot read as {what}: the parser ran past {limit:g} s",
-                                    source=path)
+        if not receive.poll(time_limit_s):
+            raise PllswayInputError(f"cannot read as {what}: the parser ran past "
+                                    f"{time_limit_s:g} s", source=path)
         kind, value = receive.recv()
     except EOFError:  # the child died without an answer
         proc.join(5)

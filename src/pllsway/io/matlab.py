@@ -13,10 +13,11 @@ from pathlib import Path
 
 import numpy as np
 
-from ..errors import PllswayInputError, environment_problem
+from .._checks import check_fs
+from ..errors import PllswayInputError, environment_problem, first_line
 from .input_files import check_declared_size, check_input_file, max_input_bytes
 from .isolation import run_isolated
-from .recording import LENGTH_TO_MM, Recording, check_fs, to_mm
+from .recording import LENGTH_TO_MM, Recording, to_mm
 
 __all__ = ["MatOptions", "read_mat", "mat_variables"]
 
@@ -52,6 +53,13 @@ class MatOptions:
     fs: float | None = None
 
 
+def _is_hdf5(path: Path) -> bool:
+    """Whether a MATLAB file is v7.3 (HDF5, after MATLAB's 512-byte header) rather than v5."""
+    with open(path, "rb") as fh:
+        head = fh.read(512 + 8)
+    return head[512:520] == _HDF5_MAGIC or head[:8] == _HDF5_MAGIC
+
+
 def _parse_failure(exc: Exception, path: Path, what: str) -> PllswayInputError:
     """What a parser's exception on a corrupt file means, as one PllswayInputError (a
     corrupt file trips scipy.io and h5py anywhere: ValueError, zlib.error, IndexError,
@@ -59,8 +67,8 @@ def _parse_failure(exc: Exception, path: Path, what: str) -> PllswayInputError:
     a full disk) are raised as they are."""
     if environment_problem(exc):
         raise exc
-    text = str(exc).strip().splitlines()[0] if str(exc).strip() else type(exc).__name__
-    return PllswayInputError(f"cannot read as a MATLAB {what} file ({text})", source=path)
+    return PllswayInputError(f"cannot read as a MATLAB {what} file ({first_line(exc)})",
+                             source=path)
 
 
 #: Seconds a MATLAB file may take to be read in its child process.
@@ -157,10 +165,8 @@ def read_mat(path, options: MatOptions) -> list[Recording]:
     if options.cop_unit not in LENGTH_TO_MM:
         raise PllswayInputError(f"cop unit {options.cop_unit!r} must be mm, cm or m",
                                 source=path)
-    with open(path, "rb") as fh:
-        head = fh.read(512 + 8)
     names = (options.quiet_var, options.platform_var, options.cop_var, options.fs_var)
-    is_h5 = head[512:520] == _HDF5_MAGIC or head[:8] == _HDF5_MAGIC
+    is_h5 = _is_hdf5(path)
     raw = _load(path, names, is_h5)
     fs = options.fs
     if options.fs_var in raw:
@@ -205,10 +211,7 @@ def mat_variables(path) -> list[tuple]:
     """The variables of a MATLAB file as (name, shape, class), read in a child process like
     `read_mat` (MATLAB's shape order, as ``whos`` shows it)."""
     path = check_input_file(path)
-    with open(path, "rb") as fh:
-        head = fh.read(512 + 8)
-    is_h5 = head[512:520] == _HDF5_MAGIC or head[:8] == _HDF5_MAGIC
-    return run_isolated(_variables_here, path, is_h5, what="MATLAB",
+    return run_isolated(_variables_here, path, _is_hdf5(path), what="MATLAB",
                         time_limit_s=MAT_TIME_LIMIT_S)
 
 

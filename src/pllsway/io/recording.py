@@ -12,6 +12,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from .._checks import MAX_FS_HZ, check_fs
 from ..errors import PllswayInputError
 
 __all__ = ["Recording", "LENGTH_TO_MM", "to_mm", "unit_from_header", "interpolate_gaps",
@@ -20,10 +21,6 @@ __all__ = ["Recording", "LENGTH_TO_MM", "to_mm", "unit_from_header", "interpolat
 #: Largest accepted deviation of a sampling interval from the median interval, as a
 #: fraction of it (time stamps written with a few decimals jitter by far less).
 UNIFORM_TOLERANCE = 0.01
-
-#: Highest sampling rate accepted, Hz: force plates sample at up to a few kHz; a rate far
-#: above this is a unit mistake (time in ms read as s gives 1000 times the rate).
-MAX_FS_HZ = 100_000.0
 
 #: Factors from a displacement unit to mm.
 LENGTH_TO_MM = {"mm": 1.0, "cm": 10.0, "m": 1000.0}
@@ -63,21 +60,7 @@ class Recording:
     provenance: dict = field(default_factory=dict)
 
     def __post_init__(self):
-        check_fs(self.fs, source=self.source)
-
-
-def check_fs(fs: float, *, source, field: str = "fs") -> float:
-    """`fs` (Hz) when it is a finite rate in (0, `MAX_FS_HZ`], else one error naming the
-    file."""
-    fs = float(fs)
-    if not np.isfinite(fs) or fs <= 0:
-        raise PllswayInputError(f"sampling rate {fs:g} Hz is not a positive number",
-                                source=source, field=field)
-    if fs > MAX_FS_HZ:
-        raise PllswayInputError(f"sampling rate {fs:g} Hz is implausible (at most "
-                                f"{MAX_FS_HZ:g} Hz): is the unit wrong?", source=source,
-                                field=field)
-    return fs
+        check_fs(self.fs, source=self.source, field="fs")
 
 
 def unit_from_header(name: str) -> str | None:

@@ -34,7 +34,8 @@ from ..parameters import model_keys
 from ..signal.noise import ARNoise
 
 __all__ = ["PLLModel", "SimulationResult", "BatchResult", "simulate_batch", "smoothing_filter",
-           "amplitude_gain", "SMOOTHING_CUTOFF_HZ"]
+           "amplitude_gain", "SMOOTHING_CUTOFF_HZ", "MODEL_LIMITS", "within_limits",
+           "limits_text"]
 
 #: Cut-off of the low-pass H_L used for x_F and x_A, Hz (paper: "for example ... 0.1 Hz").
 SMOOTHING_CUTOFF_HZ = 0.1
@@ -73,6 +74,21 @@ def amplitude_gain(A_q_mm, g, x_A, dw):
 MODEL_LIMITS = {"tau_d_s": (0.0, 10.0, False), "f_q_hz": (0.0, 10.0, True),
                 "tau_f_s": (0.0, 1000.0, True), "A_f": (0.0, 1e4, True),
                 "A_q_mm": (0.0, 1e3, False), "ar_sigma2_mm2": (0.0, 1e6, False)}
+
+
+def within_limits(name: str, value: float) -> bool:
+    """Whether `value` lies in `MODEL_LIMITS[name]` (a name without limits: any finite)."""
+    lo, hi, open_lo = MODEL_LIMITS.get(name, (-np.inf, np.inf, False))
+    return bool(np.isfinite(value) and (value > lo if open_lo else value >= lo)
+                and value <= hi)
+
+
+def limits_text(name: str) -> str:
+    """`MODEL_LIMITS[name]` in words: ">= 0 and <= 10"."""
+    lo, hi, open_lo = MODEL_LIMITS[name]
+    return f"{'>' if open_lo else '>='} {lo:g} and <= {hi:g}"
+
+
 #: Largest |g_i| of eq. 23 (mm/mm, mm per rad/s, per rad/s).
 G_LIMIT = 1e6
 #: Highest AR order of a noise model (the fits choose 1-30; a long filter only costs).
@@ -334,13 +350,11 @@ class PLLModel:
     ar_sigma2_mm2: float = 0.0
 
     def __post_init__(self):
-        for name, (lo, hi, open_lo) in MODEL_LIMITS.items():
+        for name in MODEL_LIMITS:
             value = getattr(self, name)
-            ok = np.isfinite(value) and (value > lo if open_lo else value >= lo) and value <= hi
-            if not ok:
-                rel = ">" if open_lo else ">="
-                raise PllswayInputError(f"{name}={value!r} is not physical (must be {rel} {lo:g} "
-                                        f"and <= {hi:g})", field=name)
+            if not within_limits(name, value):
+                raise PllswayInputError(f"{name}={value!r} is not physical (must be "
+                                        f"{limits_text(name)})", field=name)
         if self.g is not None:
             g = tuple(float(x) for x in self.g)
             if len(g) != 3 or not all(np.isfinite(g)) or max(map(abs, g)) > G_LIMIT:
