@@ -4,14 +4,16 @@ code (``pllsway --help`` imports this module, click and nothing heavy).
 
 The modules that use them import them from here (and name them in their ``__all__``):
 `pllsway.signal.sinusoids`, `pllsway.signal.noise`, `pllsway.fit.lock`,
-`pllsway.fit.subject`, `pllsway.fit.quiet`, `pllsway.fit.data`, `pllsway.app.importer`.
+`pllsway.fit.subject`, `pllsway.fit.quiet`, `pllsway.fit.data`, `pllsway.app.importer`,
+`pllsway.app.report`.
 """
 
 from __future__ import annotations
 
 __all__ = ["DEFAULT_COP_BAND_HZ", "DEFAULT_PLATFORM_BAND_HZ", "AR_METHODS",
            "DEFAULT_MAX_AR_ORDER", "LOCK_TESTS", "DEFAULT_RHO_THRESHOLD", "METHODS",
-           "CI_METHODS", "DEFAULT_QUIET_BAND_HZ", "TILT_CONVENTIONS", "DEFAULT_NAME_HZ"]
+           "CI_METHODS", "DEFAULT_QUIET_BAND_HZ", "TILT_CONVENTIONS", "DEFAULT_NAME_HZ",
+           "REPORT_FORMATS", "DEFAULT_REPORT_FORMATS"]
 
 
 # -- signal.sinusoids
@@ -59,3 +61,12 @@ TILT_CONVENTIONS = ("toes-up", "toes-down", "unknown")
 # -- app.importer
 #: Default pattern for a frequency in a file name: "0.5Hz", "0p75hz", "1hz".
 DEFAULT_NAME_HZ = r"(\d+(?:[.p]\d+)?)\s*hz"
+
+# -- app.report
+#: The figure files a report can write: PNG (at the report's dpi), SVG, and figures.pdf
+#: with every figure a page.
+REPORT_FORMATS = ("png", "svg", "pdf")
+#: PNG only: each figure is then drawn once (the copy embedded in report.html is resampled
+#: from the PNG's picture), where SVG and PDF each draw it again and figures.pdf keeps the
+#: report in one process. Ask for them when a figure goes into a paper.
+DEFAULT_REPORT_FORMATS = ("png",)

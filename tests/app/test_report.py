@@ -4,6 +4,7 @@ the inputs, embeds every figure, renders undetermined values one way, states the
 demo and on real tilting-platform subjects."""
 
 import html
+import os
 import re
 import shutil
 import subprocess
@@ -29,7 +30,7 @@ HOSTILE = "a<b>&c"
 def reported(demo_fit, tmp_path_factory):
     """The demo cohort with one subject folder renamed, fitted into a folder that held an
     earlier fit of other subjects, and its report (at 100 dpi: the files' resolution is
-    tested in test_plotting)."""
+    tested in test_plotting), with every figure format."""
     root = tmp_path_factory.mktemp("report")
     shutil.copytree(demo_fit / "cohort", root / "cohort")
     # a hostile folder name: text from inputs must be escaped in the report
@@ -38,7 +39,7 @@ def reported(demo_fit, tmp_path_factory):
     run_cli("fit", root / "earlier", "--out", root / "fit")
     run_cli("report", root / "fit", "--dpi", 100)
     run_cli("fit", root / "cohort", "--out", root / "fit")
-    run_cli("report", root / "fit", "--dpi", 100)
+    run_cli("report", root / "fit", "--dpi", 100, "--formats", "png,svg,pdf")
     return root
 
 
@@ -71,6 +72,34 @@ def test_report_is_escaped_offline_and_has_every_figure(reported):
     assert len(pngs) == 6 + 5 * 9  # the cohort's and five per subject (Fig. 3 as a file)
     pdf = (figures / "figures.pdf").read_bytes()
     assert len(re.findall(rb"/Type /Page\b", pdf)) == len(pngs)  # a page per figure
+
+
+def test_by_default_each_figure_is_drawn_once_and_the_report_is_the_same_in_any_process(
+        reported, tmp_path, monkeypatch):
+    """The default report writes PNG only and draws each figure once (the embedded copy is
+    resampled from it); drawn in forked processes it is byte for byte the report drawn in
+    one (figures, HTML), and it holds the same figures as the report with every format."""
+    from pllsway.app import figstyle, report
+
+    fit = tmp_path / "fit"
+    shutil.copytree(reported / "fit", fit)
+    draws = []
+    raster = figstyle.figure_raster
+    monkeypatch.setattr(report, "figure_raster", lambda fig, dpi: draws.append(dpi)
+                        or raster(fig, dpi))
+    one = report.build_report(fit, cohort=reported / "cohort", dpi=100, jobs=1).read_text()
+    pngs = sorted((fit / "figures").glob("*.png"))
+    assert len(draws) == len(pngs) == 6 + 5 * 9 and set(draws) == {100}
+    assert not list((fit / "figures").glob("*.svg"))
+    assert not (fit / "figures" / "figures.pdf").exists()  # the earlier report's is gone
+    assert report.report_jobs(9, ("png",)) == min(10, len(os.sched_getaffinity(0)))
+    assert report.report_jobs(9, ("png", "pdf")) == 1  # its pages are added in one process
+    first = {p.name: p.read_bytes() for p in pngs}
+    many = report.build_report(fit, cohort=reported / "cohort", dpi=100, jobs=2).read_text()
+    assert many == one
+    assert {p.name: p.read_bytes() for p in sorted((fit / "figures").glob("*.png"))} == first
+    every = (reported / "fit" / "report.html").read_text()
+    assert [a for a, _ in IMG.findall(one)] == [a for a, _ in IMG.findall(every)]
 
 
 def test_undetermined_values_read_one_way(reported):

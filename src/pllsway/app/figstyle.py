@@ -21,7 +21,8 @@ import matplotlib.pyplot as plt
 from ..io.atomic import atomic_write_bytes
 
 __all__ = ["COLORS", "SERIES_COLORS", "PHASE_CMAP", "NO_LOCK", "DEFAULT_DPI", "new_axes",
-           "empty_panel", "corner_note", "figure_bytes", "write_figure", "pdf_bytes", "unit_label"]
+           "empty_panel", "corner_note", "figure_bytes", "figure_raster", "png_bytes",
+           "write_figure", "pdf_bytes", "unit_label"]
 
 #: Okabe-Ito colours by role.
 COLORS = {"cop": "#0072B2", "cop_raw": "#56B4E9", "platform": "#D55E00",
@@ -87,6 +88,41 @@ def figure_bytes(fig, fmt: str, dpi: int = DEFAULT_DPI) -> bytes:
     with mpl.rc_context({"svg.hashsalt": "pllsway"}):
         fig.savefig(buf, format=fmt, dpi=dpi, metadata=meta)
     return buf.getvalue()
+
+
+def figure_raster(fig, dpi: int = DEFAULT_DPI):
+    """Draw `fig` once at `dpi` and return the picture (an RGB PIL Image).
+
+    The layout is computed in this draw and then frozen (the figure's layout engine is
+    set to none), so that later formats of the same figure (SVG, PDF) reuse it instead of
+    laying it out again: a constrained layout costs as much as the drawing itself.
+    """
+    import numpy as np
+    from PIL import Image
+
+    keep = fig.dpi
+    fig.set_dpi(dpi)
+    try:
+        fig.canvas.draw()
+        rgba = np.asarray(fig.canvas.buffer_rgba())
+        image = Image.fromarray(rgba[..., :3].copy(), "RGB")
+    finally:
+        fig.set_dpi(keep)
+    fig.set_layout_engine("none")
+    return image
+
+
+def png_bytes(image, dpi: int = DEFAULT_DPI) -> bytes:
+    """`image` (from `figure_raster`) as PNG bytes with its resolution recorded, the same
+    bytes for the same picture (no date, no software tag)."""
+    buf = io.BytesIO()
+    image.save(buf, format="PNG", dpi=(dpi, dpi), compress_level=_PNG_LEVEL)
+    return buf.getvalue()
+
+
+#: zlib level of PNG files: 3 writes a 300-dpi figure about a quarter faster than level 6
+#: (57 against 78 ms for Fig. 1), for files about 10 % larger.
+_PNG_LEVEL = 3
 
 
 def write_figure(fig, stem, *, dpi: int = DEFAULT_DPI, formats=("png", "svg")) -> list:

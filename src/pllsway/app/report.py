@@ -1,11 +1,13 @@
 """`pllsway report DIR`: one self-contained report.html for a fitted cohort.
 
 The report shows exactly the subjects of the fit in DIR (those table.csv lists, read with
-`pllsway.app.workbench.read_fit`). Everything is embedded (figures as compressed PNG,
+`pllsway.app.workbench.read_fit`). Everything is embedded (figures as compressed WebP,
 styles inline): the file opens offline and can be shared alone; each subject's detail is
-folded. Beside it, figures/ holds every figure at full quality (PNG at `DEFAULT_DPI`, SVG)
-and figures.pdf all of them, a page each. Every piece of text that comes from input files
-(subject ids, warnings, metadata) is HTML-escaped.
+folded. Beside it, figures/ holds every figure at full quality in the formats asked for
+(`REPORT_FORMATS`: PNG at `DEFAULT_DPI`, SVG, and figures.pdf with all of them, a page
+each; PNG only by default). Each figure is drawn once; the embedded copy is resampled
+from the PNG's picture. Every piece of text that comes from input files (subject ids,
+warnings, metadata) is HTML-escaped.
 """
 
 from __future__ import annotations
@@ -23,6 +25,7 @@ import numpy as np
 
 from .._phase import circular_mean_deg, circular_std_deg
 from .._version import __version__
+from ..defaults import DEFAULT_REPORT_FORMATS, REPORT_FORMATS
 from ..errors import PllswayInputError
 from ..fit.bootstrap import interval_remarks
 from ..io.atomic import atomic_write_bytes, atomic_write_text
@@ -43,10 +46,11 @@ from ..study.table import (
     warning_counts,
     warning_summary,
 )
-from .figstyle import DEFAULT_DPI, figure_bytes
+from .figstyle import DEFAULT_DPI, figure_bytes, figure_raster, png_bytes
 from .workbench import read_fit
 
-__all__ = ["build_report", "FIGURE_FILES", "EMBED_DPI", "SUBJECT_EMBED_DPI"]
+__all__ = ["build_report", "FIGURE_FILES", "EMBED_DPI", "SUBJECT_EMBED_DPI", "REPORT_FORMATS",
+           "DEFAULT_REPORT_FORMATS", "report_jobs"]
 
 #: Cohort figure files written to figures/ (PNG and SVG); per subject also
 #: SUBJECT_fig01_extraction, _fig03_frequency, _fig05_phase, _fig06_amplitude, _capture_map.
@@ -87,24 +91,30 @@ _SELF_CHECK = ("<script>window.addEventListener('load',function(){var im=documen
 
 
 class _Figures:
-    """Writes each figure to figures/ (PNG, SVG) and as a page of one PDF, keeps a
-    compressed copy to embed, and closes it (a report of many subjects holds one figure at a
-    time)."""
+    """Draws each figure once, writes it to figures/ in the chosen `formats` (PNG from that
+    drawing, SVG and a page of one PDF reusing its layout), keeps a reduced copy to embed,
+    and closes it (a report of many subjects holds one figure at a time)."""
 
-    def __init__(self, folder: Path, dpi: int):
-        from matplotlib.backends.backend_pdf import PdfPages
+    def __init__(self, folder: Path, dpi: int, formats=DEFAULT_REPORT_FORMATS):
+        self.folder, self.dpi, self.formats = folder, dpi, tuple(formats)
+        self._pdf = self._pdf_buf = None
+        if "pdf" in self.formats:
+            from matplotlib.backends.backend_pdf import PdfPages
 
-        self.folder, self.dpi = folder, dpi
-        self._pdf_buf = io.BytesIO()
-        self._pdf = PdfPages(self._pdf_buf, metadata={"CreationDate": None,
-                                                      "Producer": None, "Creator": None})
+            self._pdf_buf = io.BytesIO()
+            self._pdf = PdfPages(self._pdf_buf, metadata={"CreationDate": None,
+                                                          "Producer": None, "Creator": None})
+
+    @property
+    def writes_files(self) -> bool:
+        """Whether figures/ gets any file (else figures only embedded are drawn)."""
+        return bool(self.formats)
 
     def add(self, fig, stem: str, caption: str, embed_dpi: int = EMBED_DPI,
             wide: bool = False) -> str:
         import matplotlib.pyplot as plt
 
-        self._write(fig, stem)
-        small = _compressed_webp(figure_bytes(fig, "png", embed_dpi))
+        small = _compressed_webp(self._write(fig, stem, embed_dpi))
         plt.close(fig)
         b64 = base64.b64encode(small).decode("ascii")
         css = ' class="wide"' if wide else ""
@@ -112,12 +122,20 @@ class _Figures:
                 f'src="data:image/webp;base64,{b64}">'
                 f"<figcaption>{html.escape(caption)}</figcaption></figure>")
 
-    def _write(self, fig, stem: str) -> None:
-        png = figure_bytes(fig, "png", self.dpi)
-        fig.set_layout_engine("none")  # laid out once: the other formats reuse it
-        atomic_write_bytes(self.folder / f"{stem}.png", png)
-        atomic_write_bytes(self.folder / f"{stem}.svg", figure_bytes(fig, "svg", self.dpi))
-        self._pdf.savefig(fig)
+    def _write(self, fig, stem: str, embed_dpi: int | None = None):
+        """Write `fig`'s files; its picture at `embed_dpi` (None: no picture needed)."""
+        image = None
+        if "png" in self.formats:
+            image = figure_raster(fig, self.dpi)
+            atomic_write_bytes(self.folder / f"{stem}.png", png_bytes(image, self.dpi))
+        if embed_dpi is not None:  # resampled down from the PNG's picture when it has one
+            image = (_reduced(image, fig, embed_dpi) if image is not None
+                     and self.dpi >= embed_dpi else figure_raster(fig, embed_dpi))
+        if "svg" in self.formats:
+            atomic_write_bytes(self.folder / f"{stem}.svg", figure_bytes(fig, "svg", self.dpi))
+        if self._pdf is not None:
+            self._pdf.savefig(fig)
+        return image
 
     def write_only(self, fig, stem: str) -> None:
         """Write `fig` to figures/ and the PDF without embedding it; closes it."""
@@ -126,19 +144,31 @@ class _Figures:
         self._write(fig, stem)
         plt.close(fig)
 
-    def pdf(self) -> bytes:
-        """The PDF of every figure added, a page each (closes it)."""
+    def pdf(self) -> bytes | None:
+        """The PDF of every figure added, a page each (closes it); None when not asked."""
+        if self._pdf is None:
+            return None
         self._pdf.close()
         return self._pdf_buf.getvalue()
 
 
-def _compressed_webp(png: bytes) -> bytes:
-    """`png` reduced to a `_EMBED_COLOURS` palette and stored as lossless WebP (line art
+def _reduced(image, fig, dpi: int):
+    """`image`, drawn at a higher resolution, resampled to the size of `fig` at `dpi`: one
+    drawing instead of two. Each pixel is the mean of the pixels it covers (a box filter):
+    text reads more clearly than in a drawing at `dpi`, and the embedded WebP stays about
+    as small (a Lanczos filter's sharper edges made it half as large again)."""
+    from PIL import Image
+
+    w, h = fig.get_size_inches() * dpi
+    return image.resize((max(1, int(w)), max(1, int(h))), Image.Resampling.BOX)
+
+
+def _compressed_webp(image) -> bytes:
+    """`image` (RGB) reduced to a `_EMBED_COLOURS` palette and stored as lossless WebP (line art
     loses nothing visible; WebP is about 15 % smaller than the optimised PNG)."""
     from PIL import Image
 
-    im = Image.open(io.BytesIO(png)).convert("RGB")
-    im = im.quantize(colors=_EMBED_COLOURS, method=Image.Quantize.MEDIANCUT,
+    im = image.quantize(colors=_EMBED_COLOURS, method=Image.Quantize.MEDIANCUT,
                      dither=Image.Dither.NONE)
     buf = io.BytesIO()
     im.save(buf, format="WEBP", lossless=True, quality=100, method=4)
@@ -288,9 +318,11 @@ def _subject_section(sf, figs: _Figures, common: dict) -> str:
         common[sid] = [(f, SimpleNamespace(time=r.time, F=r.F)) for _, f, r in sims]
         # written to figures/ and the PDF, not embedded: the cohort Fig. 3 shows the
         # subjects at their shared frequencies, and the report stays small
-        figs.write_only(sf.plot_frequency(simulations=sims), f"{stem}_fig03_frequency")
-        parts.append(f"<p class='note'>Fig. 3 of this subject (the model on each trial's "
-                     f"platform): {FIGURES_DIR}/{_esc(stem)}_fig03_frequency.png</p>")
+        if figs.writes_files:
+            figs.write_only(sf.plot_frequency(simulations=sims), f"{stem}_fig03_frequency")
+            parts.append(f"<p class='note'>Fig. 3 of this subject (the model on each "
+                         f"trial's platform): {FIGURES_DIR}/{_esc(stem)}_fig03_frequency."
+                         f"{_file_format(figs.formats)}</p>")
     if sf.model is not None:
         from .plotting import plot_capture_map
 
@@ -305,6 +337,84 @@ def _subject_section(sf, figs: _Figures, common: dict) -> str:
         parts.append("<p class='note'>the cohort folder is not known or not found: Fig. 1 "
                      "and Fig. 3 need the records (pllsway report --cohort)</p>")
     return "".join(parts + out) + "</details>"
+
+
+#: A drawing worker's fit and figure writer (set once per process by `_start_worker`).
+_WORKER: dict = {}
+
+
+def _start_worker(parent_pid: int, fit, folder: Path, dpi: int, formats) -> None:
+    """In a new worker process: exit when the parent is gone (`watch_parent`), draw with
+    Agg, keep the fit and a figure writer."""
+    import matplotlib
+
+    from .run import watch_parent
+
+    watch_parent(parent_pid)
+    matplotlib.use("Agg")
+    _WORKER.update(fit=fit, figs=_Figures(folder, dpi, formats))
+
+
+def _worker_part(i: int) -> tuple:
+    """In a worker: part `i` of the report (`_report_part`)."""
+    return _report_part(_WORKER["fit"], _WORKER["figs"], i)
+
+
+def _report_part(fit, figs, i: int) -> tuple:
+    """Subject `i`'s section and its F(t) runs, or for i = -1 the cohort figures after Fig. 3:
+    ``(html, {subject: runs})``."""
+    if i < 0:
+        return _cohort_figures(fit, figs), {}
+    common: dict = {}
+    return _subject_section(list(fit.subjects.values())[i], figs, common), common
+
+
+#: Seconds a pool of drawing processes costs to start (spawn, matplotlib and pllsway
+#: imported, the compiled kernel loaded), and seconds one subject's figures take, on the
+#: 2-core development machine: a pool pays from about four subjects.
+REPORT_POOL_START_S = 2.5
+REPORT_SUBJECT_S = 1.2
+
+
+def report_jobs(n_subjects: int, formats) -> int:
+    """Processes that draw a report by default: every core (up to one per subject and one
+    for the cohort figures) when that pays for starting them; 1 when figures.pdf is asked
+    for (its pages are added in order, in one process) or the report is small.
+
+    Parameters
+    ----------
+    n_subjects : int
+        Subjects in the report.
+    formats : sequence of str
+        The figure files asked for (`REPORT_FORMATS`).
+    """
+    try:
+        cores = len(os.sched_getaffinity(0))
+    except AttributeError:  # pragma: no cover - not Linux
+        cores = os.cpu_count() or 1
+    jobs = max(1, min(cores, n_subjects + 1))
+    if "pdf" in formats or jobs == 1:
+        return 1
+    serial = (n_subjects + 1) * REPORT_SUBJECT_S
+    return jobs if REPORT_POOL_START_S + serial / jobs < serial else 1
+
+
+def _pooled_parts(fit, figs, jobs: int) -> list:
+    """`_report_part` of every subject, then of the cohort (-1), in `jobs` processes.
+
+    The workers are spawned (a fork would copy whatever the caller's process holds: an
+    OpenMP runtime aborts a forked child) and each watches its parent.
+    """
+    import multiprocessing
+    from concurrent.futures import ProcessPoolExecutor
+
+    ctx = multiprocessing.get_context("spawn")
+    init = (os.getpid(), fit, figs.folder, figs.dpi, figs.formats)
+    with ProcessPoolExecutor(jobs, mp_context=ctx, initializer=_start_worker,
+                             initargs=init) as pool:
+        # the cohort figures first: one long task, the subjects share the rest
+        out = list(pool.map(_worker_part, [-1, *range(len(fit.subjects))]))
+    return out[1:] + out[:1]
 
 
 def _common_frequency_figure(common: dict, figs: _Figures) -> str:
@@ -351,15 +461,15 @@ def _claims_html(model: PLLModel, sid: str, trials, figs: _Figures) -> str:
     return "".join(out)
 
 
-def _cohort_figures(fit, figs: _Figures, common: dict) -> str:
+def _cohort_figures(fit, figs: _Figures) -> str:
+    """The cohort's figures after Fig. 3 (Fig. 7-10 and the claims' capture map)."""
     from .plotting import plot_dual_frequency, plot_gain, plot_phase_vs_lambda, plot_residual_phase
 
     method = ", ".join(sorted({sf.method for sf in fit.subjects.values()}))
     n = len(fit.subjects)
     caption = lambda key: f"{FIGURE_FILES[key]}: {n} subjects, method {method}"  # noqa: E731
-    out = [_common_frequency_figure(common, figs)]
-    out.append(figs.add(plot_phase_vs_lambda(fit), "fig07_phase_vs_lambda",
-                        caption("fig07_phase_vs_lambda")))
+    out = [figs.add(plot_phase_vs_lambda(fit), "fig07_phase_vs_lambda",
+                    caption("fig07_phase_vs_lambda"))]
     out.append(figs.add(plot_gain(fit), "fig08_gain", caption("fig08_gain")))
     taus = {sid: sf.record.get("tau_d_s") for sid, sf in fit.subjects.items()}
     out.append(figs.add(plot_residual_phase(fit, taus), "fig09_residual_phase",
@@ -472,18 +582,43 @@ def _clear_figures(folder: Path) -> None:
             p.unlink()
 
 
-def _document(fit, fit_dir: Path, figs: _Figures) -> tuple:
+def _file_format(formats) -> str:
+    """The suffix to point a reader to: png, else svg, else pdf."""
+    return next(f for f in REPORT_FORMATS if f in formats)
+
+
+def _files_note(formats) -> str:
+    """Where the figures are at full quality (the report's formats)."""
+    names = [f.upper() for f in formats if f != "pdf"]
+    where = ([f"{FIGURES_DIR}/ ({', '.join(names)})"] if names else []) + (
+        [f"{FIGURES_DIR}/{FIGURES_PDF}"] if "pdf" in formats else [])
+    if not where:
+        return "Figure files were not asked for (pllsway report --formats)."
+    return f"Figures at full quality: {' and '.join(where)}."
+
+
+def _runs(parts) -> dict:
+    """The F(t) runs of every subject's part, by subject."""
+    return {sid: runs for _, c in parts for sid, runs in c.items()}
+
+
+def _document(fit, fit_dir: Path, figs: _Figures, jobs: int = 1) -> tuple:
     """The report's HTML lines (drawing every figure into `figs`) and the figures' PDF."""
-    common: dict = {}
-    sections = [_subject_section(sf, figs, common) for sf in fit.subjects.values()]
-    cohort_figs = _cohort_figures(fit, figs, common)
+    if jobs < 2:  # in the paper's order, as the pages of figures.pdf
+        parts = [_report_part(fit, figs, i) for i in range(len(fit.subjects))]
+        fig3 = _common_frequency_figure(_runs(parts), figs)
+        cohort_figs = fig3 + _cohort_figures(fit, figs)
+    else:
+        *parts, (later, _) = _pooled_parts(fit, figs, jobs)
+        cohort_figs = _common_frequency_figure(_runs(parts), figs) + later
+    sections = [h for h, _ in parts]
     doc = [f"<!DOCTYPE html><html><head><meta charset='utf-8'><title>pllsway report</title>"
            f"<style>{_STYLE}</style></head><body>",
            "<h1>PLL model of sway: cohort report</h1>",
            "<p>Conventions: theta = psi_cop - phi_platform - 90 deg (negative: the CoP lags), "
            "A_f in rad/s per platform unit; Schilling &amp; Robinson, IEEE TNSRE 18(3), "
-           "2010. Undetermined values read 'undetermined'. Figures at full quality: "
-           "figures/ (PNG, SVG) and figures/figures.pdf.</p>",
+           f"2010. Undetermined values read 'undetermined'. {_files_note(figs.formats)}"
+           "</p>",
            "<h2>Provenance</h2>", _provenance(fit),
            "<h2>Warnings</h2>", _cohort_warnings(fit),
            "<h2>Table I</h2>", _table_i(read_table(fit_dir / TABLE_FILE)),
@@ -493,8 +628,20 @@ def _document(fit, fit_dir: Path, figs: _Figures) -> tuple:
     return doc, figs.pdf()
 
 
-def build_report(fit_dir, *, cohort=None, out=None, dpi: int = DEFAULT_DPI) -> Path:
-    """Write fit_dir/report.html, the figure files in fit_dir/figures and figures.pdf.
+def _check_formats(formats) -> tuple:
+    if isinstance(formats, str):
+        formats = [formats]
+    formats = tuple(dict.fromkeys(formats))
+    bad = [f for f in formats if f not in REPORT_FORMATS]
+    if bad:
+        raise PllswayInputError(f"formats={list(formats)!r}: {bad[0]!r} is not one of "
+                                f"{', '.join(REPORT_FORMATS)}", parameter="formats")
+    return formats
+
+
+def build_report(fit_dir, *, cohort=None, out=None, dpi: int = DEFAULT_DPI,
+                 formats=DEFAULT_REPORT_FORMATS, jobs: int | None = None) -> Path:
+    """Write fit_dir/report.html and the figure files in fit_dir/figures.
 
     Parameters
     ----------
@@ -506,6 +653,13 @@ def build_report(fit_dir, *, cohort=None, out=None, dpi: int = DEFAULT_DPI) -> P
         Where report.html goes (default: in `fit_dir`).
     dpi : int, optional
         Resolution of the PNG files, dots per inch.
+    formats : sequence of {"png", "svg", "pdf"}, optional
+        The figure files to write: NAME.png, NAME.svg, and figures.pdf with every figure a
+        page. Default PNG only (each figure drawn once: SVG and PDF draw it again and
+        triple the time); empty for none (the report still embeds every figure).
+    jobs : int, optional
+        Most processes that draw (default and limit `report_jobs`: one per core on Linux,
+        one when figures.pdf is asked for). The report is the same for any number.
 
     Returns
     -------
@@ -515,8 +669,14 @@ def build_report(fit_dir, *, cohort=None, out=None, dpi: int = DEFAULT_DPI) -> P
     if not isinstance(dpi, int) or not 50 <= dpi <= 1200:
         raise PllswayInputError(f"dpi={dpi!r} must be a whole number from 50 to 1200",
                                 parameter="dpi")
+    formats = _check_formats(formats)
+    if jobs is not None and (not isinstance(jobs, int) or isinstance(jobs, bool) or jobs < 1):
+        raise PllswayInputError(f"jobs={jobs!r} must be a whole number >= 1",
+                                parameter="jobs")
     fit_dir = Path(fit_dir)
     fit = read_fit(fit_dir)
+    pooled = report_jobs(len(fit.subjects), formats)
+    jobs = pooled if jobs is None else min(jobs, pooled)
     if cohort is not None:
         fit = fit.with_cohort(cohort)
     figdir = figures_folder(fit_dir)
@@ -524,8 +684,9 @@ def build_report(fit_dir, *, cohort=None, out=None, dpi: int = DEFAULT_DPI) -> P
     # fails half-way leaves the earlier figures, not a mix
     stage = stage_folder(figdir)
     try:
-        doc, pdf = _document(fit, fit_dir, _Figures(stage, dpi))
-        atomic_write_bytes(stage / FIGURES_PDF, pdf)
+        doc, pdf = _document(fit, fit_dir, _Figures(stage, dpi, formats), jobs)
+        if pdf is not None:
+            atomic_write_bytes(stage / FIGURES_PDF, pdf)
     except BaseException:
         shutil.rmtree(stage, ignore_errors=True)
         raise

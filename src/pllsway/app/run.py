@@ -47,7 +47,8 @@ from ..io.input_files import check_folder, check_input_file, read_json
 from ..io.outputs import RUN_MARKER, prepare_output_dir, write_csv, write_run_marker
 from ..study.table import table_row, table_with_summary, warning_counts
 
-__all__ = ["CohortRun", "run_cohort", "input_hashes", "default_jobs", "nothing_fitted"]
+__all__ = ["CohortRun", "run_cohort", "input_hashes", "default_jobs", "nothing_fitted",
+           "watch_parent"]
 
 
 
@@ -244,7 +245,7 @@ def _run_tasks(tasks, jobs, scheduler, progress):
     # each watches its parent and exits when the parent is gone (killed, or stopped by a
     # signal), so no worker goes on writing into --out after the run has ended
     ctx = multiprocessing.get_context("spawn")
-    with ProcessPoolExecutor(max_workers=jobs, mp_context=ctx, initializer=_watch_parent,
+    with ProcessPoolExecutor(max_workers=jobs, mp_context=ctx, initializer=watch_parent,
                              initargs=(os.getpid(),)) as pool:
         return list(wrap(pool.map(_fit_one, tasks)))
 
@@ -253,7 +254,7 @@ def _run_tasks(tasks, jobs, scheduler, progress):
 PARENT_POLL_S = 0.5
 
 
-def _watch_parent(parent_pid: int) -> None:
+def watch_parent(parent_pid: int) -> None:
     """In a worker: exit at once when the parent process is no longer its parent."""
     import threading
     import time

@@ -14,6 +14,8 @@ from ..io.outputs import prepare_output_dir, write_csv
 from .options import (
     OUT_PATH,
     dpi_option,
+    format_list,
+    formats_option,
     handle_errors,
     number_list,
     progress,
@@ -73,11 +75,13 @@ def capture_cmd(model_path, out, freqs, amps, dpi):
 @click.option("--cohort", type=click.Path(path_type=Path), default=None,
               help="The cohort folder (default: the one the fit recorded).")
 @dpi_option
+@formats_option
 @handle_errors
-def report_cmd(fit_dir, cohort, dpi):
+def report_cmd(fit_dir, cohort, dpi, formats):
     """Write FIT_DIR/report.html: Table I, the paper's figures, every subject."""
+    formats = format_list(formats)
     use_file_backend()
     from ..app.report import build_report
 
-    path = build_report(fit_dir, cohort=cohort, dpi=dpi)
+    path = build_report(fit_dir, cohort=cohort, dpi=dpi, formats=formats)
     click.echo(f"wrote {path}")

@@ -20,7 +20,9 @@ from ..defaults import (
     DEFAULT_COP_BAND_HZ,
     DEFAULT_MAX_AR_ORDER,
     DEFAULT_NAME_HZ,
+    DEFAULT_REPORT_FORMATS,
     DEFAULT_RHO_THRESHOLD,
+    REPORT_FORMATS,
 )
 from ..errors import (
     PllswayEnvironmentError,
@@ -40,6 +42,7 @@ FLAGS = {
     "tilt_convention": "--tilt-sign", "out": "--out", "dpi": "--dpi",
     "rho_threshold": "--rho-threshold", "max_gap_s": "--max-gap", "encoding": "--encoding",
     "skiprows": "--skiprows", "amplitudes": "--amplitudes", "freqs_hz": "--freqs",
+    "formats": "--formats",
 }
 
 
@@ -261,6 +264,31 @@ dpi_option = click.option("--dpi", type=click.IntRange(50, 1200), default=300,
                           show_default=True,
                           help="Resolution of PNG figures, dots per inch (300: print quality; "
                                "100 is enough for a screen and a third of the time).")
+
+
+def format_list(text: str) -> tuple:
+    """The --formats option: figure formats separated by commas, or "none".
+
+    Examples
+    --------
+    >>> format_list("png,pdf"), format_list("none")
+    (('png', 'pdf'), ())
+    """
+    if text.strip().lower() == "none":
+        return ()
+    formats = tuple(dict.fromkeys(f.strip().lower() for f in text.split(",")))
+    bad = [f for f in formats if f not in REPORT_FORMATS]
+    if bad:
+        raise PllswayInputError(f"--formats {text!r}: {bad[0]!r} is not one of "
+                                f"{', '.join(REPORT_FORMATS)} (or none)")
+    return formats
+
+
+formats_option = click.option(
+    "--formats", default=",".join(DEFAULT_REPORT_FORMATS), show_default=True,
+    metavar="png,svg,pdf|none",
+    help="Figure files to write beside the report (figures.pdf: every figure a page). PNG "
+         "alone draws each figure once; SVG and PDF draw it again, and PDF in one process.")
 force_option = click.option("--force", is_flag=True,
                             help="Write into an output folder that holds other files.")
 resume_option = click.option("--resume", is_flag=True,

@@ -28,7 +28,7 @@ from __future__ import annotations
 from dataclasses import dataclass, replace
 
 import numpy as np
-from scipy.linalg import matmul_toeplitz
+from scipy.fft import next_fast_len, rfft
 
 from .._checks import as_signal, check_fs, check_positive
 from .._phase import phasor
@@ -92,13 +92,33 @@ def amplitude_at(y: np.ndarray, fs: float, f_hz: float) -> np.ndarray:
 
 
 def _null_covariance(n: int, fs: float, f_hz: float, noise: ARNoise) -> np.ndarray:
-    """2 x 2 covariance of (Re Y, Im Y), Y = sum_k (d_k - mean d) e^{-iwk}, d ~ the AR model."""
+    """2 x 2 covariance of (Re Y, Im Y), Y = sum_k (d_k - mean d) e^{-iwk}, d ~ the AR model.
+
+    That is B' T B, B the (n, 2) basis (real and imaginary part of the mean-removed
+    exponential) and T the Toeplitz matrix of the model's autocovariance r(0..n-1). T is the
+    top left block of the symmetric circulant C of length L >= 2n - 1 whose first column is
+    r, zeros, and r reversed; B padded with zeros to L gives B' C B = sum_f R_f B_f* B_f / L
+    over the DFT (R the real spectrum of that column). L is a length the FFT factors well:
+    2n - 1 is often a product of large primes (23999 = 103 x 233 for a 120 s trial at
+    100 Hz, where a direct Toeplitz product took 22 ms and this takes about 1 ms).
+    """
     w = 2 * np.pi * f_hz / fs
     c = np.exp(-1j * w * np.arange(n))
     c -= c.mean()
-    basis = np.stack([c.real, c.imag], axis=1)  # (n, 2)
+    basis = np.stack([c.real, c.imag])  # (2, n)
     r = noise.autocovariance(n)
-    return basis.T @ matmul_toeplitz(r, basis)
+    size = next_fast_len(2 * n - 1, real=True)
+    column = np.zeros(size)
+    column[:n] = r
+    column[size - n + 1:] = r[:0:-1]
+    spectrum = rfft(column).real  # C is symmetric: its eigenvalues are real
+    b = rfft(basis, size, axis=1)
+    weight = np.full(b.shape[1], 2.0)  # each bin but 0 (and L/2) stands for two
+    weight[0] = 1.0
+    if size % 2 == 0:
+        weight[-1] = 1.0
+    wb = b * (weight * spectrum)
+    return (wb @ b.conj().T).real / size
 
 
 def _gaussian_exceedance(radius: float, cov: np.ndarray) -> float:

@@ -182,13 +182,21 @@ def yule_walker(d, order: int) -> ARNoise:
     >>> np.round(yule_walker(d, 2).coeffs, 2)
     array([-0.9,  0.2])
     """
-    d, order = _check_record(d, order)
-    r = _autocorrelation(d, order)
+    *_, model = _yule_walker_orders(d, order)
+    return model
+
+
+def _yule_walker_orders(d, max_order: int):
+    """`yule_walker(d, n)` for n = 1..max_order, in turn, from one autocorrelation (the
+    same numbers as separate calls: the FFT's length depends on the record alone)."""
+    d, max_order = _check_record(d, max_order)
+    r = _autocorrelation(d, max_order)
     if not r[0] > 0:
         raise PllswayInputError("d is constant: no noise to model")
-    phi = solve_toeplitz(r[:-1], r[1:])  # d(k) = sum phi_i d(k-i) + v(k)
-    sigma2 = float(r[0] - phi @ r[1:])
-    return ARNoise(coeffs=tuple(float(-p) for p in phi), sigma2=max(sigma2, 0.0))
+    for n in range(1, max_order + 1):
+        phi = solve_toeplitz(r[:n], r[1:n + 1])  # d(k) = sum phi_i d(k-i) + v(k)
+        sigma2 = float(r[0] - phi @ r[1:n + 1])
+        yield ARNoise(coeffs=tuple(float(-p) for p in phi), sigma2=max(sigma2, 0.0))
 
 
 def check_ar_order(order, name: str = "ar_order"):
@@ -252,11 +260,19 @@ def burg(d, order: int) -> ARNoise:
     >>> round(burg(d, 2).sigma2, 1), round(yule_walker(d, 2).sigma2, 1)
     (1.0, 606.6)
     """
-    d, order = _check_record(d, order)
+    *_, model = _burg_orders(d, order)
+    return model
+
+
+def _burg_orders(d, max_order: int):
+    """`burg(d, n)` for n = 1..max_order, in turn: Burg's recursion passes through every
+    lower order on its way, so an order search costs one fit of the largest order tried
+    (the same numbers as separate calls)."""
+    d, max_order = _check_record(d, max_order)
     f, b = d[1:].copy(), d[:-1].copy()
     a = np.array([1.0])
     energy = float(d @ d) / d.size
-    for _ in range(order):
+    for _ in range(max_order):
         power = float(f @ f + b @ b)
         if not power > 0:
             raise PllswayInputError("d is perfectly predictable: no noise to model")
@@ -265,7 +281,8 @@ def burg(d, order: int) -> ARNoise:
         a = ext + k * ext[::-1]
         energy *= 1.0 - k * k
         f, b = (f + k * b)[1:], (b + k * f)[:-1]
-    return ARNoise(coeffs=tuple(float(x) for x in a[1:]), sigma2=float(energy), method="burg")
+        yield ARNoise(coeffs=tuple(float(x) for x in a[1:]), sigma2=float(energy),
+                      method="burg")
 
 
 def ljung_box(v, lags: int, fitted: int = 0) -> float:
@@ -313,14 +330,13 @@ def _whiteness_lags(n: int, order_bound: int) -> int:
     return int(min(max(20, order_bound + 5), max(order_bound + 1, n // 5)))
 
 
-def _aic_best(d, max_order: int, one) -> ARNoise:
-    """The order 1..max_order of estimator `one` that minimises N ln(sigma^2) + 2 n."""
+def _aic_best(n_samples: int, models) -> ARNoise:
+    """Of `models` (orders 1, 2, ... in turn) the one that minimises N ln(sigma^2) + 2 n."""
     best, best_aic = None, np.inf
-    for n in range(1, max_order + 1):
-        model = one(d, n)
+    for model in models:
         if model.sigma2 <= 0:
             break
-        aic = d.size * np.log(model.sigma2) + 2 * n
+        aic = n_samples * np.log(model.sigma2) + 2 * model.order
         if aic < best_aic:
             best, best_aic = model, aic
     if best is None:
@@ -331,11 +347,13 @@ def _aic_best(d, max_order: int, one) -> ARNoise:
 def _select_white(d, max_order: int) -> ARNoise:
     """The smallest Burg order whose innovations pass Ljung-Box; else the AIC-best one."""
     lags = _whiteness_lags(d.size, max_order)
-    for n in range(1, max_order + 1):
-        model = burg(d, n)
-        if model.sigma2 > 0 and ljung_box(model.innovations(d), lags, n) >= WHITENESS_ALPHA:
+    tried = []
+    for model in _burg_orders(d, max_order):
+        tried.append(model)
+        if model.sigma2 > 0 and ljung_box(model.innovations(d), lags,
+                                          model.order) >= WHITENESS_ALPHA:
             return model
-    return _aic_best(d, max_order, burg)
+    return _aic_best(d.size, tried)
 
 
 def fit_ar(d, order="aic", *, max_order: int = DEFAULT_MAX_AR_ORDER,
@@ -371,4 +389,4 @@ def fit_ar(d, order="aic", *, max_order: int = DEFAULT_MAX_AR_ORDER,
         raise PllswayInputError(f"d has {d.size} samples: too short for an AR fit")
     if method == "burg":
         return _select_white(d - d.mean(), max_order)
-    return _aic_best(d, max_order, yule_walker)
+    return _aic_best(d.size, _yule_walker_orders(d, max_order))
