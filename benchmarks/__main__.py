@@ -26,6 +26,8 @@ import numpy as np
 from pllsway import PLLModel, extract_sinusoid
 from pllsway.model.pll import simulate_batch, smoothing_filter
 
+from .interactive import interactive_cases, print_targets, target
+
 FS = 100.0
 FAILURES: list[str] = []
 
@@ -108,6 +110,7 @@ def bench_extraction(repeat):
     check(abs(s.freq - f_lit) <= 1e-4 and abs(s.rho - rho_lit) < 1e-9 and s.lag == lag_lit,
           f"extraction: ours ({s.freq}, {s.rho}, {s.lag}) vs literal ({f_lit}, {rho_lit}, "
           f"{lag_lit})")
+    RATES.update(extraction=ours, extraction_ratio=base / ours)
     report("extraction, 120 s trial at 100 Hz (median)", base, ours, f"N = {n}, band "
            f"{band[0]}-{band[1]} Hz", f"same f, lag, rho; first call of this length "
            f"{first * 1e3:.2f} ms (builds the cached grid tables)")
@@ -213,6 +216,7 @@ def bench_batch(base_rate, cases):
                   f"batch row {b} ({label}) differs from the single run")
         del r
         rate = U.size / ours
+        RATES[label] = rate / cores
         report(f"batched simulation, {cases} cases, {label}", base, ours,
                f"{cases} x {n} samples", f"{rate / 1e6:.1f} M sample-steps/s on {cores} cores "
                f"= {rate / cores / 1e6:.1f} M per core")
@@ -293,9 +297,28 @@ def bench_startup(repeat):
     for flag in ("--help", "--version"):
         ours, _ = timed(run([sys.executable, "-m", "pllsway.cli", flag]), repeat)
         ratio = ours / base
+        target(f"pllsway {flag} within 2x of python -c 'import numpy, click'",
+               f"{ours * 1e3:.0f} ms against {base * 1e3:.0f} ms", f"{ratio:.2f}x",
+               ratio <= 2)
         print(f"| pllsway {flag} (fresh process) | {base * 1e3:,.0f} ms | {ours * 1e3:,.0f} ms "
               f"| {ratio:.2f}x the baseline's time | 1 process | target <= 2x: "
               f"{'met' if ratio <= 2 else 'NOT met'} |", flush=True)
+
+
+#: Batched rates measured in this run (sample-steps per second per core), by label.
+RATES: dict = {}
+
+
+def bench_targets(base_rate) -> None:
+    """The targets of the cases above: startup (recorded there), extraction, batches."""
+    ext = RATES.get("extraction")
+    if ext is not None:
+        target("extraction of a 120 s trial <= 2 ms (stays)", f"{ext * 1e3:.2f} ms",
+               f"{RATES['extraction_ratio']:,.0f}x the literal eq. 6", ext <= 0.002)
+    per_core = RATES.get("phase and x_p, as capture maps")
+    if per_core is not None:
+        target("batched simulation >= 5e7 sample-steps/s/core", f"{per_core:.2g} per core",
+               f"{per_core / base_rate:,.0f}x the plain Python loop", per_core >= 5e7)
 
 
 def main(argv=None):
@@ -313,6 +336,9 @@ def main(argv=None):
     base_rate = bench_simulation(repeat)
     bench_batch(base_rate, 200 if args.quick else 2000)
     bench_cohort(20 if args.quick else args.subjects)
+    interactive_cases(repeat, args.quick, MODEL, check)
+    bench_targets(base_rate)
+    print_targets()
     if FAILURES:
         print(f"{len(FAILURES)} result(s) disagree with their baseline", file=sys.stderr)
         return 1

@@ -39,8 +39,8 @@ LAYERS = tuple(name for name in TABLE if name != "bottom")
 BOTTOM = tuple(TABLE["bottom"])
 #: Libraries the numerical core (bottom to study) must not import.
 CORE = LAYERS[: LAYERS.index("study") + 1]
-EDGE_LIBRARIES = ("matplotlib", "click", "pandas", "tqdm", "ezc3d", "h5py", "distributed",
-                  "threadpoolctl")
+#: (threadpoolctl is not one: the bottom module _threads limits BLAS for every public call.)
+EDGE_LIBRARIES = ("matplotlib", "click", "pandas", "tqdm", "ezc3d", "h5py", "distributed")
 
 
 def _modules():

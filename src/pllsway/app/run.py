@@ -21,6 +21,7 @@ from dataclasses import dataclass, field, replace
 from datetime import datetime, timezone
 from pathlib import Path
 
+from .._threads import one_blas_thread
 from .._version import __version__
 from ..errors import (
     PllswayEnvironmentError,
@@ -141,14 +142,12 @@ def _replicate_bar(subject: str):
                               disable=None, leave=False)
 
 
+@one_blas_thread
 def _fit_one(task: _Task) -> dict:
-    """Fit and write one subject in a single BLAS thread (see `_fit_one_here`)."""
-    from threadpoolctl import threadpool_limits
-
-    # BLAS reductions split over threads round differently: with one thread everywhere,
-    # serial, process-pool and Dask runs give the same bytes (Dask workers run one thread)
-    with threadpool_limits(limits=1):
-        return _fit_one_here(task)
+    """Fit and write one subject in a single BLAS thread (see `_fit_one_here`): BLAS
+    reductions split over threads round differently, so serial, process-pool and Dask runs
+    give the same bytes."""
+    return _fit_one_here(task)
 
 
 def _fit_one_here(task: _Task) -> dict:

@@ -28,6 +28,7 @@ from pathlib import Path
 import numpy as np
 
 from .._checks import check_fs
+from .._threads import one_blas_thread
 from ..errors import PllswayInputError
 from ..fit.bootstrap import interval_remarks
 from ..fit.data import SubjectData
@@ -627,13 +628,11 @@ def _subjects_of(cohort):
     return items, None
 
 
+@one_blas_thread
 def _fit_in_memory(item, options: FitOptions, cohort: Cohort | None, progress=None):
     """SubjectFit of a SubjectData or of a subject folder of `cohort`, in one BLAS thread
     as a cohort run fits (so the numbers are the same bytes as ``pllsway fit``'s)."""
-    from threadpoolctl import threadpool_limits
-
-    with threadpool_limits(limits=1):
-        return _fit_here(item, options, cohort, progress)
+    return _fit_here(item, options, cohort, progress)
 
 
 def _fit_here(item, options: FitOptions, cohort: Cohort | None, progress=None):

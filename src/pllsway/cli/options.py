@@ -263,7 +263,7 @@ ar_option = click.option(
 dpi_option = click.option("--dpi", type=click.IntRange(50, 1200), default=300,
                           show_default=True,
                           help="Resolution of PNG figures, dots per inch (300: print quality; "
-                               "100 is enough for a screen and a third of the time).")
+                               "100 is enough for a screen).")
 
 
 def format_list(text: str) -> tuple:

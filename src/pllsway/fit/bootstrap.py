@@ -41,6 +41,7 @@ from statistics import NormalDist
 import numpy as np
 
 from .._phase import circular_mean_deg, wrap_deg
+from .._threads import one_blas_thread
 from ..errors import PllswayInputError
 from ..parameters import PARAMETERS, interval_keys, parameter
 from ..signal.noise import fit_ar
@@ -280,6 +281,7 @@ def interval_defect(interval, est, noisy: bool, method: str = "percentile") -> s
     return None
 
 
+@one_blas_thread
 def bootstrap_fit(data: SubjectData, fit: SubjectEstimate, *, progress=None) -> SubjectEstimate:
     """`fit` with the intervals its options ask for (``fit.options.replicates``, ``level``,
     ``seed``, ``ci_method``), or with a note saying why there are none.

@@ -19,6 +19,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from .._phase import phase_shift, phasor_phase, wrap
+from .._threads import one_blas_thread
 from ..model.pll import PLLModel
 from ..signal.sinusoids import DEFAULT_COP_BAND_HZ, extract_sinusoid
 from .lock import LockCriterion
@@ -108,6 +109,7 @@ def _model_trial(model, platform, meas: TrialMeasurement, cop_band, lock, ss_fra
     )
 
 
+@one_blas_thread
 def evaluate_model(model: PLLModel, platforms, measurements: list[TrialMeasurement], *,
                    cop_band=DEFAULT_COP_BAND_HZ, lock: LockCriterion | None = None,
                    steady_state_fraction: float = DEFAULT_STEADY_STATE_FRACTION) -> Evaluation:

@@ -32,6 +32,7 @@ from scipy.fft import next_fast_len, rfft
 
 from .._checks import as_signal, check_fs, check_positive
 from .._phase import phasor
+from .._threads import one_blas_thread
 from ..defaults import DEFAULT_RHO_THRESHOLD, LOCK_TESTS
 from ..errors import PllswayInputError
 from ..signal.noise import ARNoise
@@ -132,6 +133,7 @@ def _gaussian_exceedance(radius: float, cov: np.ndarray) -> float:
     return float(min(1.0, max(p, P_FLOOR)))
 
 
+@one_blas_thread
 def lock_pvalue(cop, fs, f_hz, noise: ARNoise, *, n_surrogates: int | None = None,
                 rng=None, block: int = 200) -> float:
     """p-value of the CoP's component at the platform frequency under the subject's noise.
@@ -178,6 +180,7 @@ def lock_pvalue(cop, fs, f_hz, noise: ARNoise, *, n_surrogates: int | None = Non
     return (1 + exceed) / (1 + n_surrogates)
 
 
+@one_blas_thread
 def lock_decisions(measurements, cops, fs, noise: ARNoise | None, *, test: str = "paper",
                    criterion: LockCriterion | None = None, alpha: float = 0.05,
                    band=(0.0, np.inf), n_surrogates: int | None = None, seed: int = 0):

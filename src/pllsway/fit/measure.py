@@ -21,6 +21,7 @@ import numpy as np
 
 from .._checks import as_signal, check_fs
 from .._phase import phase_shift, phasor_phase
+from .._threads import one_blas_thread
 from ..errors import PllswayInputError
 from ..signal.sinusoids import (
     DEFAULT_COP_BAND_HZ,
@@ -100,6 +101,7 @@ class TrialMeasurement:
         return d
 
 
+@one_blas_thread
 def measure_trial(platform, cop, fs, *, name: str = "", cop_band=DEFAULT_COP_BAND_HZ,
                   platform_band=DEFAULT_PLATFORM_BAND_HZ, lock: LockCriterion | None = None,
                   precision: float = 1e-4, platform_sinusoid: Sinusoid | None = None

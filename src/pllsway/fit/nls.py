@@ -30,6 +30,7 @@ import numpy as np
 from scipy.optimize import least_squares
 
 from .._phase import wrap
+from .._threads import one_blas_thread
 from ..errors import PllswayInputError
 from ..model.analytic import normalized_frequency
 from ..model.pll import limits_text, within_limits
@@ -349,6 +350,7 @@ def _amplitudes(locked, quiet, fs, f_q, noise_order, warnings, details):
     return out
 
 
+@one_blas_thread
 def identify_nls(trials, quiet=None, fs=None, *, options: NLSOptions | None = None,
                  platforms=None, ar_order="aic", max_ar_order: int = DEFAULT_MAX_AR_ORDER,
                  ar_method: str = "burg") -> Identification:

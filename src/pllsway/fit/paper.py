@@ -25,6 +25,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from .._threads import one_blas_thread
 from ..errors import PllswayInputError
 from ..model.pll import PLLModel
 from ..parameters import model_keys
@@ -215,6 +216,7 @@ def _quiet_oscillator(quiet, fs, f_q, noise_order, warnings, details):
     return s.amplitude, s.phase, noise, burg
 
 
+@one_blas_thread
 def identify_paper(trials: list[TrialMeasurement], quiet=None, fs=None, *,
                    options: PaperOptions | None = None, ar_order="aic",
                    max_ar_order: int = DEFAULT_MAX_AR_ORDER,

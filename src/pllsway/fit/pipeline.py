@@ -5,6 +5,7 @@ This is what a cohort run does for each subject, and what a script calls for one
 
 from __future__ import annotations
 
+from .._threads import one_blas_thread
 from .bootstrap import bootstrap_fit
 from .data import SubjectData
 from .subject import FitOptions, SubjectEstimate, estimate_subject
@@ -12,6 +13,7 @@ from .subject import FitOptions, SubjectEstimate, estimate_subject
 __all__ = ["estimate_with_intervals"]
 
 
+@one_blas_thread
 def estimate_with_intervals(data: SubjectData, options: FitOptions | None = None, *,
                 progress=None) -> SubjectEstimate:
     """Measure, identify and evaluate one subject, and bootstrap it when asked.

@@ -19,6 +19,7 @@ from dataclasses import asdict, dataclass
 import numpy as np
 
 from .._checks import as_signal, check_band, check_fs
+from .._threads import one_blas_thread
 from ..defaults import DEFAULT_QUIET_BAND_HZ
 from ..signal.noise import DEFAULT_MAX_AR_ORDER, ARNoise, fit_ar
 from ..signal.sinusoids import Sinusoid, extract_sinusoid, lowest_resolvable_hz
@@ -123,6 +124,7 @@ def oscillator_near(quiet, fs, f_q_hz) -> Sinusoid:
     return extract_sinusoid(quiet, fs, at=f_q_hz)
 
 
+@one_blas_thread
 def residual_noise(quiet, oscillator: Sinusoid | None, *, ar_order="aic",
                    max_ar_order: int = DEFAULT_MAX_AR_ORDER,
                    ar_method: str = "yule-walker") -> ARNoise:
@@ -158,6 +160,7 @@ def _distinctness(y, fs, band, rho_peak):
     return float(rho_peak / med) if med > 0 else float("inf")
 
 
+@one_blas_thread
 def analyse_quiet(y, fs, *, band=DEFAULT_QUIET_BAND_HZ, ar_order="aic",
                   max_ar_order: int = DEFAULT_MAX_AR_ORDER) -> QuietAnalysis:
     """Analyse a quiet-standing record.

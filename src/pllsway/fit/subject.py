@@ -15,6 +15,7 @@ from dataclasses import dataclass, field, replace
 
 import numpy as np
 
+from .._threads import one_blas_thread
 from .._version import __version__
 from ..defaults import CI_METHODS, METHODS
 from ..errors import PllswayInputError
@@ -402,6 +403,7 @@ def _known_platform(m: TrialMeasurement) -> Sinusoid:
                     rho=m.rho_platform, lag=0, snr_db=float("nan"), fs=m.fs, n=m.n)
 
 
+@one_blas_thread
 def estimate_subject(data: SubjectData, options: FitOptions | None = None, *,
                      platforms=None) -> SubjectEstimate:
     """Measure, identify and evaluate one subject: the point estimate, without intervals.

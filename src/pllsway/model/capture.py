@@ -19,6 +19,7 @@ import numpy as np
 
 from .._checks import check_fs, check_stimulus_axis
 from .._phase import phase_shift, phasor
+from .._threads import one_blas_thread
 from ..errors import PllswayInputError
 from .analytic import delay_corrected_phase_deg, hold_in_halfwidth_hz, residual_phase
 from .pll import PLLModel, simulate_batch
@@ -140,6 +141,7 @@ def phase_drift_hz(phase_error, fs: float, f_hz) -> np.ndarray:
 MAX_GRID_POINTS = 100_000
 
 
+@one_blas_thread
 def capture_map(model: PLLModel, freqs_hz, amplitudes, *, fs: float = 100.0,
                 duration_s: float = 60.0, tolerance_hz: float = 2e-3, block: int = 400,
                 progress=None) -> CaptureMap:

@@ -37,6 +37,7 @@ import numpy as np
 from scipy.linalg import solve_toeplitz
 
 from .._checks import as_signal, check_positive
+from .._threads import one_blas_thread
 from ..defaults import AR_METHODS, DEFAULT_MAX_AR_ORDER
 from ..errors import PllswayInputError
 
@@ -158,6 +159,7 @@ def _autocorrelation(d: np.ndarray, maxlag: int) -> np.ndarray:
     return np.fft.irfft(spec * np.conj(spec), nfft)[: maxlag + 1] / n
 
 
+@one_blas_thread
 def yule_walker(d, order: int) -> ARNoise:
     """Fit an AR model of a given order by the Yule-Walker equations.
 
@@ -228,6 +230,7 @@ def _check_record(d, order):
     return d, int(order)
 
 
+@one_blas_thread
 def burg(d, order: int) -> ARNoise:
     """Fit an AR model of a given order by Burg's method.
 
@@ -356,6 +359,7 @@ def _select_white(d, max_order: int) -> ARNoise:
     return _aic_best(d.size, tried)
 
 
+@one_blas_thread
 def fit_ar(d, order="aic", *, max_order: int = DEFAULT_MAX_AR_ORDER,
            method: str = "yule-walker") -> ARNoise:
     """Fit the AR noise model of eq. 4, choosing the order by default.

@@ -39,6 +39,7 @@ import numpy as np
 
 from .._checks import as_signal, check_band, check_fs, check_positive
 from .._phase import wrap
+from .._threads import one_blas_thread
 from ..defaults import DEFAULT_COP_BAND_HZ, DEFAULT_PLATFORM_BAND_HZ
 from ..errors import PllswayInputError
 
@@ -342,6 +343,7 @@ def _amplitude_and_snr(y, fs, freq, phase):
     return amp, float(phase), float(snr)
 
 
+@one_blas_thread
 def extract_sinusoid(
     y,
     fs,

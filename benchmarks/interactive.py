@@ -1,0 +1,352 @@
+"""What a user waits for: one subject's fit, its bootstrap, a report, the demo, BLAS under
+a competing load, one simulation against the loop-then-filter baseline, memory.
+
+Each case prints a row of the benchmark table (baseline, pllsway, ratio) and adds its
+target to `TARGETS`, which `python -m benchmarks` prints at the end with a status. The
+targets are those of the speed issue; absolute times are only indicative on shared
+machines, so each case also gives a ratio against a baseline timed in the same run.
+"""
+
+from __future__ import annotations
+
+import math
+import os
+import shutil
+import statistics
+import subprocess
+import sys
+import tempfile
+import time
+import tracemalloc
+from pathlib import Path
+
+import numpy as np
+
+FS = 100.0
+#: (target, measured text, ratio text, met?) of every case run.
+TARGETS: list = []
+
+
+def target(name: str, measured: str, ratio: str, met: bool | None) -> None:
+    """Record a target's outcome (met None: stated, not a pass/fail target)."""
+    TARGETS.append((name, measured, ratio, met))
+
+
+def print_targets() -> None:
+    """The targets table: each target, what was measured, its ratio and its status."""
+    print("\n| target | measured | ratio | status |\n|---|---|---|---|")
+    for name, measured, ratio, met in TARGETS:
+        status = "stated" if met is None else ("met" if met else "NOT met")
+        print(f"| {name} | {measured} | {ratio} | {status} |", flush=True)
+
+
+def _row(case, base_s, ours_s, size, note=""):
+    ratio = base_s / ours_s if ours_s > 0 else math.inf
+    print(f"| {case} | {base_s * 1e3:,.1f} ms | {ours_s * 1e3:,.2f} ms | {ratio:,.1f}x | "
+          f"{size} | {note} |", flush=True)
+    return ratio
+
+
+def _median(fn, repeat):
+    times = []
+    for _ in range(repeat):
+        t0 = time.perf_counter()
+        fn()
+        times.append(time.perf_counter() - t0)
+    return statistics.median(times)
+
+
+def demo_subject(index: int = 0):
+    """Demo subject S(index+1), synthesized as `pllsway demo` does (4 trials of 120 s)."""
+    from pllsway.io.spec_table import demo_spec_path, read_spec_table
+    from pllsway.study.synth import synthesize_subject
+
+    spec = read_spec_table(demo_spec_path())[index]
+    return synthesize_subject(spec, FS, seed=[7, index])[0]
+
+
+# ----------------------------------------------------------------- one subject
+
+def bench_subject_fit(repeat: int) -> float:
+    """Method paper and nls on demo S1, against one extraction of a 120 s trial (the unit
+    of work the fit repeats); returns the paper fit's time, s."""
+    from pllsway import extract_sinusoid
+    from pllsway.fit.subject import FitOptions, estimate_subject
+
+    data = demo_subject()
+    cop = data.trials[0].cop
+    extract_sinusoid(cop, FS, band=(0.25, 1.2))
+    unit = _median(lambda: extract_sinusoid(cop, FS, band=(0.25, 1.2)), repeat)
+    times = {}
+    for method in ("paper", "nls"):
+        opts = FitOptions(method=method)
+        estimate_subject(data, opts)  # compile and cache outside the timing
+        times[method] = _median(lambda: estimate_subject(data, opts), max(3, repeat // 3))
+    paper, extra = times["paper"], times["nls"] - times["paper"]
+    _row("one subject, method paper (demo S1, 4 trials)", unit, paper, "4 x 12000 samples",
+         f"baseline: one CoP extraction; the fit costs {paper / unit:.0f} of them")
+    _row("one subject, method nls (eq. 15), beyond paper", unit, extra, "4 x 12000 samples",
+         f"nls {times['nls'] * 1e3:.0f} ms in all")
+    target("one subject, method paper <= 50 ms", f"{paper * 1e3:.0f} ms",
+           f"{paper / unit:.0f} extractions", paper <= 0.050)
+    target("method nls <= 30 ms beyond paper", f"{extra * 1e3:.0f} ms",
+           f"{extra / unit:.0f} extractions", extra <= 0.030)
+    return paper
+
+
+def bench_bootstrap(replicates: int) -> None:
+    """`replicates` replicates of demo S1 with the eq.-15 fit, one core, scaled to 200."""
+    from pllsway.fit.pipeline import estimate_with_intervals
+    from pllsway.fit.subject import FitOptions, estimate_subject
+
+    data = demo_subject()
+    point_opts = FitOptions(method="nls")
+    estimate_subject(data, point_opts)
+    point = _median(lambda: estimate_subject(data, point_opts), 3)
+    opts = FitOptions(method="nls", replicates=replicates, seed=1)
+    t0 = time.perf_counter()
+    estimate_with_intervals(data, opts)
+    total = time.perf_counter() - t0
+    per = (total - point) / replicates
+    at_200 = point + 200 * per
+    _row(f"bootstrap, method nls, {replicates} replicates (demo S1)", point, per,
+         "4 trials", f"baseline: the point fit; per replicate {per * 1e3:.0f} ms; R = 200 "
+                     f"takes {at_200:.1f} s (scaled)")
+    target("bootstrap R = 200 of one subject <= 5 s (one core)", f"{at_200:.1f} s (scaled "
+           f"from R = {replicates})", f"{per / point:.2f} point fits a replicate",
+           at_200 <= 5.0)
+
+
+# ----------------------------------------------------------------- report, demo, --jobs
+
+def _demo_fit(root: Path) -> Path:
+    """The demo cohort synthesized and fitted into `root` (once per run)."""
+    from pllsway.app.run import run_cohort
+    from pllsway.fit.subject import FitOptions
+    from pllsway.io.cohort_folder import write_subject
+    from pllsway.io.spec_table import demo_spec_path, read_spec_table
+    from pllsway.study.synth import synthesize_subject
+
+    if not (root / "fit" / "table.csv").exists():
+        shutil.rmtree(root, ignore_errors=True)
+        for i, spec in enumerate(read_spec_table(demo_spec_path())):
+            write_subject(root / "cohort" / spec.subject,
+                          synthesize_subject(spec, FS, seed=[7, i])[0])
+        run_cohort(root / "cohort", root / "fit", FitOptions(), jobs=1)
+    return root
+
+
+def bench_jobs(root: Path) -> None:
+    """The demo cohort's fit with the default --jobs against --jobs 1."""
+    from pllsway.app.run import run_cohort
+    from pllsway.fit.subject import FitOptions
+
+    times = {}
+    for jobs in (1, None):
+        out = root / f"fit-jobs-{jobs}"
+        shutil.rmtree(out, ignore_errors=True)
+        t0 = time.perf_counter()
+        run_cohort(root / "cohort", out, FitOptions(), jobs=jobs)
+        times[jobs] = time.perf_counter() - t0
+    ratio = _row("demo cohort fit, default --jobs", times[1], times[None], "9 subjects",
+                 "baseline: --jobs 1")
+    target("default --jobs never slower than --jobs 1 (demo)", f"{times[None]:.1f} s "
+           f"against {times[1]:.1f} s", f"{ratio:.2f}x", times[None] <= 1.1 * times[1])
+
+
+def bench_report(root: Path) -> None:
+    """`build_report` on the demo fit as users get it, against every format drawn in one
+    process (what a report did before figures were drawn once)."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    from pllsway.app.report import build_report
+
+    fit = root / "fit"
+    t0 = time.perf_counter()
+    build_report(fit, formats=("png", "svg", "pdf"), jobs=1)
+    base = time.perf_counter() - t0
+    t0 = time.perf_counter()
+    build_report(fit)
+    ours = time.perf_counter() - t0
+    t0 = time.perf_counter()
+    build_report(fit, formats=())
+    bare = time.perf_counter() - t0
+    ratio = _row("report of the demo fit (9 subjects, 51 figures)", base, ours, "51 figures",
+                 f"baseline: PNG, SVG and PDF in one process; --formats none {bare:.1f} s")
+    target("pllsway report on the demo <= 3 s", f"{ours:.1f} s (PNG); {bare:.1f} s "
+           f"(--formats none)", f"{ratio:.1f}x every format", ours <= 3.0)
+
+
+def bench_demo() -> None:
+    """`pllsway demo` end to end in a fresh process, against the interpreter's start with
+    numpy and click."""
+    out = Path(tempfile.mkdtemp(prefix="pllsway-bench-demo-"))
+    try:
+        t0 = time.perf_counter()
+        subprocess.run([sys.executable, "-c", "import numpy, click"], check=True)
+        base = time.perf_counter() - t0
+        t0 = time.perf_counter()
+        subprocess.run([sys.executable, "-m", "pllsway.cli", "demo", "--out", str(out / "d")],
+                       check=True, capture_output=True)
+        ours = time.perf_counter() - t0
+    finally:
+        shutil.rmtree(out, ignore_errors=True)
+    print(f"| pllsway demo, end to end (fresh process) | {base * 1e3:,.0f} ms | "
+          f"{ours * 1e3:,.0f} ms | {ours / base:,.0f}x the baseline's time | 9 subjects | "
+          f"baseline: python -c 'import numpy, click' |", flush=True)
+    target("pllsway demo <= 8 s end to end", f"{ours:.1f} s", f"{ours / base:.0f}x an "
+           f"interpreter's start", ours <= 8.0)
+
+
+# ----------------------------------------------------------------- BLAS under load
+
+def bench_blas_under_load(calls: int) -> None:
+    """extract_sinusoid with two busy processes beside it: as the library runs it (one BLAS
+    thread) against the same computation with BLAS allowed two threads. Mean times: a
+    thread that waits for a busy core shows in the mean, not the median."""
+    from threadpoolctl import threadpool_limits
+
+    from pllsway import extract_sinusoid
+
+    rng = np.random.default_rng(4)
+    y = np.cos(2 * np.pi * 0.61 * np.arange(12000) / FS) + rng.normal(0, 1, 12000)
+    threaded = extract_sinusoid.__wrapped__  # the computation without its thread limit
+
+    def mean_time(fn):
+        t0 = time.perf_counter()
+        for _ in range(calls):
+            fn()
+        return (time.perf_counter() - t0) / calls
+
+    ours = lambda: extract_sinusoid(y, FS, band=(0.25, 1.2))  # noqa: E731
+    ours()
+    quiet = mean_time(ours)
+    busy = [subprocess.Popen([sys.executable, "-c", "while True: pass"]) for _ in range(2)]
+    try:
+        time.sleep(0.3)
+        loaded = mean_time(ours)
+        with threadpool_limits(limits=2, user_api="blas"):
+            base = mean_time(lambda: threaded(y, FS, band=(0.25, 1.2)))
+    finally:
+        for p in busy:
+            p.kill()
+    ratio = _row("extraction under a competing load (2 busy processes, mean)", base, loaded,
+                 f"{calls} calls", f"baseline: two BLAS threads; ours unloaded "
+                                   f"{quiet * 1e3:.2f} ms")
+    # the two busy processes share the cores with the benchmark: 3 runnable on 2 cores
+    # slow any computation by ~1.5x, so "immune" is within 2x of the unloaded time
+    target("library calls immune to BLAS threading under load", f"{loaded * 1e3:.2f} ms "
+           f"loaded, {quiet * 1e3:.2f} ms unloaded", f"{ratio:.1f}x two threads",
+           loaded <= 2 * quiet)
+
+
+# ----------------------------------------------------------------- one simulation
+
+def loop_then_sosfilt_pll(model, u, fs):
+    """The issue's baseline: a Python loop over samples for the delay, the phase detector,
+    the loop filter and the oscillator, then scipy.signal.sosfilt for the two 0.1 Hz
+    filters (x_F of omega, started in its steady state at omega_q; x_A of the rectified
+    delayed platform) and the output of eq. 24."""
+    from scipy.signal import sosfilt, sosfilt_zi
+
+    from pllsway.model.pll import smoothing_filter
+
+    n = len(u)
+    T = 1.0 / fs
+    w_q = 2 * math.pi * model.f_q_hz
+    D = model.tau_d_s * fs
+    c1 = model.tau_f_s / (model.tau_f_s + T)
+    c2 = T * model.A_f / (model.tau_f_s + T)
+    ph = model.phi_q_rad - w_q * T
+    xp = math.cos(ph)
+    xf, om = 0.0, w_q
+    omega, x_p, u_abs = [0.0] * n, [0.0] * n, [0.0] * n
+    for k in range(n):
+        pos = min(max(k - D, 0.0), n - 1.0)
+        k0 = int(math.floor(pos))
+        fr = pos - k0
+        ud = (1 - fr) * u[k0] + fr * u[min(k0 + 1, n - 1)]
+        base = ph + 0.5 * T * (om + w_q + c1 * xf)
+        beta = 0.5 * T * c2 * ud
+        p = base + beta * xp
+        for _ in range(6):
+            dn = -(p - base - beta * math.cos(p)) / (1 + beta * math.sin(p))
+            p += dn
+            if abs(beta) * dn * dn <= 2e-12:
+                break
+        xp = math.cos(p)
+        xf = c1 * xf + c2 * ud * xp
+        om = w_q + xf
+        ph = p
+        omega[k], x_p[k], u_abs[k] = om, xp, 0.5 * math.pi * abs(ud)
+    sos = smoothing_filter(fs)
+    x_F = sosfilt(sos, omega, zi=sosfilt_zi(sos) * w_q)[0]
+    x_A = sosfilt(sos, u_abs)
+    g1, g2, g3 = model.g
+    dw = x_F - w_q
+    return (model.A_q_mm + g1 * x_A + g2 * dw + g3 * x_A * dw) * np.asarray(x_p)
+
+
+def bench_one_simulation(model, repeat: int, check) -> None:
+    n = 12000
+    u = 1.2 * np.sin(2 * np.pi * 0.55 * np.arange(n) / FS)
+    model.simulate(u[:100], FS)
+    t0 = time.perf_counter()
+    ref = loop_then_sosfilt_pll(model, u.tolist(), FS)
+    base = time.perf_counter() - t0
+    ours = _median(lambda: model.simulate(u, FS), repeat)
+    cop = model.simulate(u, FS).cop
+    check(np.allclose(cop, ref, rtol=1e-9, atol=1e-9),
+          f"simulation (loop then sosfilt): max |diff| {np.max(np.abs(cop - ref)):.3g} mm")
+    ratio = _row("PLL simulation, against a loop then sosfilt", base, ours, f"N = {n}",
+                 "baseline: the loop for delay, detector, loop filter, oscillator; "
+                 "scipy.signal.sosfilt for the two filters")
+    target("one simulation >= 40x the loop-then-sosfilt baseline", f"{ours * 1e3:.2f} ms",
+           f"{ratio:.0f}x", ratio >= 40)
+
+
+# ----------------------------------------------------------------- memory
+
+def bench_memory(model) -> None:
+    """Peak memory (tracemalloc, numpy arrays included) of a capture map and of a
+    bootstrap, against the size of one record."""
+    from pllsway.fit.pipeline import estimate_with_intervals
+    from pllsway.fit.subject import FitOptions
+    from pllsway.model.capture import capture_map
+
+    record = 4000 * 8  # one 40 s simulation at 100 Hz, float64
+    F, A = np.linspace(0.3, 1.0, 41), np.linspace(0.2, 2.0, 10)
+    block = 100
+    tracemalloc.start()
+    capture_map(model, F, A, duration_s=40.0, block=block)
+    _, peak_map = tracemalloc.get_traced_memory()
+    tracemalloc.stop()
+    data = demo_subject()
+    tracemalloc.start()
+    estimate_with_intervals(data, FitOptions(method="nls", replicates=10, seed=2))
+    _, peak_boot = tracemalloc.get_traced_memory()
+    tracemalloc.stop()
+    per_case = peak_map / (block * record)
+    print(f"| memory: capture map 41 x 10, block {block} | | {peak_map / 1e6:.0f} MB | "
+          f"{per_case:.1f} records a case | {block} x 4000 samples a block | bootstrap of "
+          f"demo S1 (R = 10): {peak_boot / 1e6:.0f} MB, "
+          f"{peak_boot / (12000 * 8 * 4):.0f} trial records of its 4 |", flush=True)
+    target("capture map and bootstrap hold O(batch x record)", f"map {peak_map / 1e6:.0f} MB "
+           f"(block {block}); bootstrap {peak_boot / 1e6:.0f} MB", f"{per_case:.1f} records "
+           f"a case", None)
+
+
+def interactive_cases(repeat: int, quick: bool, model, check) -> None:
+    """Every case of this module, in the order of the issue's targets."""
+    bench_subject_fit(repeat)
+    bench_bootstrap(10 if quick else 40)
+    bench_one_simulation(model, repeat, check)
+    bench_blas_under_load(20 if quick else 100)
+    root = Path(os.environ.get("PLLSWAY_BENCH_CACHE",
+                               Path(tempfile.gettempdir()) / "pllsway-bench")) / "demo"
+    _demo_fit(root)
+    bench_jobs(root)
+    bench_report(root)
+    bench_demo()
+    bench_memory(model)
