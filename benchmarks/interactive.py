@@ -81,7 +81,7 @@ def bench_subject_fit(repeat: int) -> float:
     for method in ("paper", "nls"):
         opts = FitOptions(method=method)
         estimate_subject(data, opts)  # compile and cache outside the timing
-        times[method] = _median(lambda: estimate_subject(data, opts), max(3, repeat // 3))
+        times[method] = _median(lambda o=opts: estimate_subject(data, o), max(3, repeat // 3))
     paper, extra = times["paper"], times["nls"] - times["paper"]
     _row("one subject, method paper (demo S1, 4 trials)", unit, paper, "4 x 12000 samples",
          f"baseline: one CoP extraction; the fit costs {paper / unit:.0f} of them")

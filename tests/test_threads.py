@@ -8,8 +8,8 @@ from threadpoolctl import ThreadpoolController, threadpool_limits
 import pllsway.signal.sinusoids as sinusoids
 from pllsway import extract_sinusoid
 from pllsway.fit.subject import estimate_subject
-from pllsway.study.synth import synthesize_subject
 from pllsway.io.spec_table import demo_spec_path, read_spec_table
+from pllsway.study.synth import synthesize_subject
 
 
 def blas_threads():

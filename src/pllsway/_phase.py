@@ -15,8 +15,8 @@ and the circular mean and standard deviation of phases in deg.
 
 import numpy as np
 
-__all__ = ["wrap", "wrap_deg", "phase_shift", "phasor", "phasor_phase", "circular_mean_deg",
-           "circular_std_deg"]
+__all__ = ["wrap", "wrap_deg", "phase_shift", "phasor", "phasor_kernel", "phasor_phase",
+           "circular_mean_deg", "circular_std_deg"]
 
 
 def wrap(angle):
@@ -84,8 +84,17 @@ def phasor(y, fs: float, f_hz: float, *, demean: bool = True):
     y = np.asarray(y, dtype=float)
     if demean:
         y = y - y.mean(axis=-1, keepdims=True)
+    return np.sum(y * phasor_kernel(y.shape[-1], fs, f_hz), axis=-1)
+
+
+def phasor_kernel(n: int, fs: float, f_hz) -> np.ndarray:
+    """exp(-i 2 pi f k / fs) for k = 0..n-1 (shape (..., n) for an array of frequencies):
+    what `phasor` multiplies the record by. A caller that measures many records of one
+    length at one frequency (a fit by simulation) makes it once and sums ``(y - mean y) *
+    kernel`` itself: the same numbers as `phasor`, without a complex exponential of every
+    sample each time."""
     f = np.asarray(f_hz, dtype=float)[..., None]
-    return np.sum(y * np.exp(-2j * np.pi * f * np.arange(y.shape[-1]) / fs), axis=-1)
+    return np.exp(-2j * np.pi * f * np.arange(n) / fs)
 
 
 def phasor_phase(y, fs: float, f_hz: float) -> float:

@@ -23,7 +23,7 @@ from __future__ import annotations
 import numpy as np
 from scipy.optimize import least_squares
 
-from .._phase import phase_shift, phasor_phase, wrap
+from .._phase import phase_shift, phasor_kernel, phasor_phase, wrap
 from ..model.pll import PLLModel, simulate_batch
 
 __all__ = ["refine_by_simulation", "MIN_GAIN_DEG"]
@@ -35,7 +35,18 @@ MIN_GAIN_DEG = 0.05
 _MAX_NFEV = 60  # residual evaluations: each simulates every locked trial once
 
 
-def _model_phases(p, tau_f, phi_q, platforms, freqs, fs, amplitude=None):
+class _Trials:
+    """What the refinement measures again and again, made once: each locked trial's
+    platform without its mean (the simulation's input), its phase (rad) and the phasor
+    kernel at its frequency (`pllsway._phase.phasor_kernel`)."""
+
+    def __init__(self, platforms, freqs, fs):
+        self.inputs = [(u - np.mean(u))[None, :] for u in platforms]
+        self.platform_phase = [phasor_phase(u, fs, f) for u, f in zip(platforms, freqs)]
+        self.kernels = [phasor_kernel(len(u), fs, f) for u, f in zip(platforms, freqs)]
+
+
+def _model_phases(p, tau_f, phi_q, trials: _Trials, fs, amplitude=None):
     """Phase shift of each simulated trial: of the CoP when the amplitude model (A_q, g) is
     given (the data's phase is the CoP's: G, which follows the platform's envelope through
     the 0.1 Hz filters, weights the record's start and end differently), else of x_p."""
@@ -44,10 +55,11 @@ def _model_phases(p, tau_f, phi_q, platforms, freqs, fs, amplitude=None):
                      tau_f_s=tau_f, A_f=p["A_f"], g=g)
     signal = "cop" if amplitude is not None else "x_p"
     out = []
-    for u, f in zip(platforms, freqs):  # trials may differ in length: one at a time
-        y = getattr(simulate_batch(model, (u - np.mean(u))[None, :], fs, signals=(signal,)),
-                    signal)[0]
-        out.append(phase_shift(phasor_phase(y, fs, f), phasor_phase(u, fs, f)))
+    # trials may differ in length: one at a time
+    for u, kernel, phi_u in zip(trials.inputs, trials.kernels, trials.platform_phase):
+        y = getattr(simulate_batch(model, u, fs, signals=(signal,)), signal)[0]
+        psi = float(np.angle(np.sum((y - y.mean()) * kernel)))  # phasor_phase(y, fs, f)
+        out.append(phase_shift(psi, phi_u))
     return np.array(out)
 
 
@@ -83,8 +95,10 @@ def refine_by_simulation(problem, x0, *, tau_f, phi_q, platforms, freqs, fs, amp
         formula and of the simulation at both points (deg), whether it was kept, and the
         number of simulations of each trial.
     """
+    trials = _Trials(platforms, freqs, fs)
+
     def residuals(x):
-        pred = _model_phases(problem.params(x), tau_f, phi_q, platforms, freqs, fs, amplitude)
+        pred = _model_phases(problem.params(x), tau_f, phi_q, trials, fs, amplitude)
         return wrap(problem.theta - pred)
 
     def rms_deg(r):
