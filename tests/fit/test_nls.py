@@ -61,3 +61,26 @@ def test_nls_api_without_quiet_trial():
     assert abs(idn.tau_d_s - truth.tau_d_s) < 0.01 and idn.g is not None  # g from B_i
     ev = evaluate_model(idn.model, plats, meas)
     assert ev.E_theta_deg < 2.0
+
+
+@pytest.mark.parametrize("fixed", [{}, {"tau_d_s": 0.2}, {"A_f": 6.0}])
+def test_the_closed_form_jacobian_of_eq_15_equals_central_differences(fixed):
+    """The analytic Jacobian of the phase and penalty residuals equals a central difference
+    to 1e-6 (the differences err by ~1e-10; a wrong term errs by O(1)) at points inside the
+    hold-in range and beyond it
+    (|lambda| > 1, where the penalty rows take over), with and without fixed parameters."""
+    import numpy as np
+
+    from pllsway.fit.nls import _Problem
+
+    f = np.array([0.45, 0.55, 0.62, 0.70, 0.80])
+    A = np.array([1.0, 1.5, 1.0, 2.0, 1.0])
+    theta = np.array([0.3, -0.2, -0.9, -1.4, -2.0])
+    problem = _Problem(theta, f, A, NLSOptions(fixed=fixed))
+    for point in ({"tau_d_s": 0.25, "f_q_hz": 0.6, "A_f": 8.0},    # every |lambda| < 1
+                  {"tau_d_s": 0.1, "f_q_hz": 0.5, "A_f": 2.0}):    # some |lambda| > 1
+        x = np.array([np.log(point[k]) if k == "A_f" else point[k] for k in problem.free])
+        numeric = np.column_stack([
+            (problem.residuals(x + h) - problem.residuals(x - h)) / 2e-6
+            for h in np.eye(x.size) * 1e-6])
+        np.testing.assert_allclose(problem.jacobian(x), numeric, rtol=1e-6, atol=1e-6)

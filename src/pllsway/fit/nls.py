@@ -166,6 +166,26 @@ class _Problem:
         over = np.maximum(np.abs(lam) - 1.0, 0.0)
         return np.r_[wrap(self.theta - pred), _PENALTY * over]
 
+    def jacobian(self, x):
+        """d residuals / d x in closed form (rows as `residuals`, a column per free
+        parameter), from eq. 15 with lambda = 4 pi (f - F_q) / (A A_f):
+        d/d tau_d = omega; d/d F_q = -4 pi / (A A_f sqrt(1 - lambda^2)); d/d log A_f =
+        -lambda / sqrt(1 - lambda^2); zero where lambda is clipped, where the penalty's rows
+        take P sign(lambda) d lambda. Finite differences cost one residual evaluation per
+        parameter and were half of a fit's time."""
+        p = self.params(x)
+        lam = normalized_frequency(self.f, self.A, p["f_q_hz"], p["A_f"])
+        inside = np.abs(lam) < 1.0
+        with np.errstate(divide="ignore", invalid="ignore"):
+            slope = np.where(inside, 1.0 / np.sqrt(np.where(inside, 1.0 - lam * lam, 1.0)),
+                             0.0)  # d arcsin(clip(lambda)) / d lambda
+        d_lam = {"tau_d_s": np.zeros_like(lam), "f_q_hz": -4 * np.pi / (self.A * p["A_f"]),
+                 "A_f": -lam}  # d lambda / d (tau_d, F_q, log A_f)
+        over = np.where(np.abs(lam) > 1.0, _PENALTY * np.sign(lam), 0.0)
+        phase = [self.w if k == "tau_d_s" else slope * d_lam[k] for k in self.free]
+        penalty = [over * d_lam[k] for k in self.free]
+        return np.vstack([np.column_stack(phase), np.column_stack(penalty)])
+
     def starts(self, n_f):
         f = self.w / (2 * np.pi)
         f_lo, f_hi = self.bound_of("f_q_hz")
@@ -191,8 +211,9 @@ class _Problem:
 def _fit_phases(problem: _Problem, n_starts: int):
     best = None
     for x0 in problem.starts(n_starts):
-        sol = least_squares(problem.residuals, x0, bounds=(problem.lo, problem.hi),
-                            method="trf", x_scale="jac", max_nfev=400)
+        sol = least_squares(problem.residuals, x0, jac=problem.jacobian,
+                            bounds=(problem.lo, problem.hi), method="trf", x_scale="jac",
+                            max_nfev=400)
         if best is None or sol.cost < best.cost - 1e-12:
             best = sol
     return best
