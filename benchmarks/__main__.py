@@ -243,7 +243,7 @@ def make_cohort(folder: Path, subjects: int):
 
 
 def bench_cohort(subjects):
-    from pllsway.app.run import run_cohort
+    from pllsway.app.run import default_jobs, run_cohort
     from pllsway.fit.subject import FitOptions
 
     cache = Path(os.environ.get("PLLSWAY_BENCH_CACHE",
@@ -278,7 +278,8 @@ def bench_cohort(subjects):
     report(f"cohort fit + evaluation, {subjects} subjects x 4 trials", serial, ours,
            f"{subjects} subjects (generated in {gen:.0f} s)",
            f"baseline: 1 process, timed on {small} subjects and scaled; ours: "
-           f"{os.cpu_count()} processes, {ours:.1f} s; peak RSS {peak:.0f} MB (parent), "
+           f"{default_jobs(subjects, FitOptions())} process(es) (the default --jobs), "
+           f"{ours:.1f} s; peak RSS {peak:.0f} MB (parent), "
            f"{kids:.0f} MB (largest worker)")
 
 

@@ -220,25 +220,29 @@ def bench_blas_under_load(calls: int) -> None:
         return (time.perf_counter() - t0) / calls
 
     ours = lambda: extract_sinusoid(y, FS, band=(0.25, 1.2))  # noqa: E731
+    # a control without BLAS of about the same length: how much the load slows any work
+    control = lambda: [np.cumsum(np.sqrt(np.abs(y)) * 1.0001) for _ in range(40)]  # noqa: E731
     ours()
-    quiet = mean_time(ours)
+    quiet, quiet_control = mean_time(ours), mean_time(control)
     busy = [subprocess.Popen([sys.executable, "-c", "while True: pass"]) for _ in range(2)]
     try:
         time.sleep(0.3)
-        loaded = mean_time(ours)
+        loaded, loaded_control = mean_time(ours), mean_time(control)
         with threadpool_limits(limits=2, user_api="blas"):
             base = mean_time(lambda: threaded(y, FS, band=(0.25, 1.2)))
     finally:
         for p in busy:
             p.kill()
+    slowdown, share = loaded / quiet, loaded_control / quiet_control
     ratio = _row("extraction under a competing load (2 busy processes, mean)", base, loaded,
                  f"{calls} calls", f"baseline: two BLAS threads; ours unloaded "
-                                   f"{quiet * 1e3:.2f} ms")
-    # the two busy processes share the cores with the benchmark: 3 runnable on 2 cores
-    # slow any computation by ~1.5x, so "immune" is within 2x of the unloaded time
-    target("library calls immune to BLAS threading under load", f"{loaded * 1e3:.2f} ms "
-           f"loaded, {quiet * 1e3:.2f} ms unloaded", f"{ratio:.1f}x two threads",
-           loaded <= 2 * quiet)
+                                   f"{quiet * 1e3:.2f} ms; the load slows ours {slowdown:.1f}x "
+                                   f"and a computation without BLAS {share:.1f}x")
+    # immune: the load slows the library no more than it slows work that uses no BLAS
+    # (three runnable processes on two cores), with 30 % for the scheduler's noise
+    target("library calls immune to BLAS threading under load", f"slowed {slowdown:.1f}x "
+           f"by the load (work without BLAS: {share:.1f}x)", f"{ratio:.1f}x two threads",
+           slowdown <= 1.3 * share)
 
 
 # ----------------------------------------------------------------- one simulation

@@ -436,7 +436,7 @@ def test_the_default_pool_is_used_only_when_it_pays(monkeypatch):
     monkeypatch.setattr(run_module.os, "sched_getaffinity", lambda pid: {0, 1})
     t, start = run_module.SUBJECT_SECONDS["paper"], run_module.POOL_START_S
     paper = FitOptions()
-    edge = 2 * start / t  # 20 subjects
+    edge = 2 * start / t  # 75 subjects
     assert run_module.default_jobs(9, paper) == 1
     assert run_module.default_jobs(int(edge) - 1, paper) == 1
     assert run_module.default_jobs(int(edge) + 1, paper) == 2

@@ -270,9 +270,10 @@ def watch_parent(parent_pid: int) -> None:
 #: each worker), measured on the 2-core machine: ~3 s.
 POOL_START_S = 3.0
 #: Seconds one subject takes in one process, by method, without the bootstrap (demo
-#: subjects of 4 trials: paper ~0.3 s, nls with its refinement ~1 s); the bootstrap
-#: repeats the fit once per replicate.
-SUBJECT_SECONDS = {"paper": 0.3, "nls": 1.0}
+#: subjects of 4 trials, read, fitted and written: paper ~0.07 s, nls with its refinement
+#: ~0.45 s, measured by `make bench` on 2026-12-15); the bootstrap repeats the fit once per
+#: replicate.
+SUBJECT_SECONDS = {"paper": 0.08, "nls": 0.5}
 
 
 def default_jobs(n_subjects: int | None = None, options: FitOptions | None = None) -> int:
