@@ -658,8 +658,11 @@ def build_report(fit_dir, *, cohort=None, out=None, dpi: int = DEFAULT_DPI,
         page. Default PNG only (each figure drawn once: SVG and PDF draw it again and
         triple the time); empty for none (the report still embeds every figure).
     jobs : int, optional
-        Most processes that draw (default and limit `report_jobs`: one per core on Linux,
-        one when figures.pdf is asked for). The report is the same for any number.
+        Most processes that draw (default and limit `report_jobs`: one per core when that
+        pays, one when figures.pdf is asked for). The report is the same for any number.
+        The workers are spawned, so a script that calls this with more than one job must
+        do so under ``if __name__ == "__main__":``, as for any process pool (a notebook
+        need not).
 
     Returns
     -------
