@@ -83,10 +83,12 @@ def bench_subject_fit(repeat: int) -> float:
         estimate_subject(data, opts)  # compile and cache outside the timing
         times[method] = _median(lambda o=opts: estimate_subject(data, o), max(3, repeat // 3))
     paper, extra = times["paper"], times["nls"] - times["paper"]
-    _row("one subject, method paper (demo S1, 4 trials)", unit, paper, "4 x 12000 samples",
-         f"baseline: one CoP extraction; the fit costs {paper / unit:.0f} of them")
-    _row("one subject, method nls (eq. 15), beyond paper", unit, extra, "4 x 12000 samples",
-         f"nls {times['nls'] * 1e3:.0f} ms in all")
+    for case, t, note in (("one subject, method paper (demo S1, 4 trials)", paper, ""),
+                          ("one subject, method nls (eq. 15), beyond paper", extra,
+                           f"; nls {times['nls'] * 1e3:.0f} ms in all")):
+        print(f"| {case} | {unit * 1e3:,.1f} ms | {t * 1e3:,.1f} ms | {t / unit:,.0f} "
+              f"extractions | 4 x 12000 samples | baseline: one CoP extraction{note} |",
+              flush=True)
     target("one subject, method paper <= 50 ms", f"{paper * 1e3:.0f} ms",
            f"{paper / unit:.0f} extractions", paper <= 0.050)
     target("method nls <= 30 ms beyond paper", f"{extra * 1e3:.0f} ms",
@@ -138,20 +140,24 @@ def _demo_fit(root: Path) -> Path:
 
 def bench_jobs(root: Path) -> None:
     """The demo cohort's fit with the default --jobs against --jobs 1."""
-    from pllsway.app.run import run_cohort
+    from pllsway.app.run import default_jobs, run_cohort
     from pllsway.fit.subject import FitOptions
 
-    times = {}
-    for jobs in (1, None):
-        out = root / f"fit-jobs-{jobs}"
-        shutil.rmtree(out, ignore_errors=True)
-        t0 = time.perf_counter()
-        run_cohort(root / "cohort", out, FitOptions(), jobs=jobs)
-        times[jobs] = time.perf_counter() - t0
-    ratio = _row("demo cohort fit, default --jobs", times[1], times[None], "9 subjects",
-                 "baseline: --jobs 1")
-    target("default --jobs never slower than --jobs 1 (demo)", f"{times[None]:.1f} s "
-           f"against {times[1]:.1f} s", f"{ratio:.2f}x", times[None] <= 1.1 * times[1])
+    times = {1: [], None: []}
+    for _ in range(3):  # in turn, the fastest of three: runs of 0.7 s vary by 10 %
+        for jobs in (1, None):
+            out = root / f"fit-jobs-{jobs}"
+            shutil.rmtree(out, ignore_errors=True)
+            t0 = time.perf_counter()
+            run_cohort(root / "cohort", out, FitOptions(), jobs=jobs)
+            times[jobs].append(time.perf_counter() - t0)
+    base, ours = min(times[1]), min(times[None])
+    chosen = default_jobs(9, FitOptions())
+    ratio = _row("demo cohort fit, default --jobs", base, ours, "9 subjects",
+                 f"baseline: --jobs 1; the default chose {chosen} process(es)")
+    target("default --jobs never slower than --jobs 1 (demo)", f"{ours:.2f} s against "
+           f"{base:.2f} s ({chosen} process(es))", f"{ratio:.2f}x",
+           ours <= 1.1 * base)
 
 
 def bench_report(root: Path) -> None:
