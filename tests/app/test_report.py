@@ -288,3 +288,16 @@ def test_a_failed_report_leaves_the_earlier_figures(demo_fit, tmp_path, monkeypa
         report.build_report(tmp_path / "fit", dpi=60)  # the subject's figures are drawn
     assert {p.name: p.read_bytes() for p in figures.iterdir()} == before
     assert [p.name for p in (tmp_path / "fit").iterdir() if p.name.startswith(".")] == []
+
+
+def test_a_figure_only_written_is_pointed_to_where_it_is():
+    """A subject's Fig. 3 is written, not embedded: the report names its PNG, else its SVG,
+    else its page of figures.pdf (it named a NAME.pdf that no report writes)."""
+    from types import SimpleNamespace
+
+    from pllsway.app.report import _file_of
+
+    for formats, where in ((("png", "pdf"), "figures/S1_fig03.png"),
+                           (("svg", "pdf"), "figures/S1_fig03.svg"),
+                           (("pdf",), "a page of figures/figures.pdf")):
+        assert _file_of("S1_fig03", SimpleNamespace(formats=formats)) == where

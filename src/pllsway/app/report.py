@@ -47,6 +47,7 @@ from ..study.table import (
     warning_summary,
 )
 from .figstyle import DEFAULT_DPI, figure_bytes, figure_raster, png_bytes
+from .run import usable_cores
 from .workbench import read_fit
 
 __all__ = ["build_report", "FIGURE_FILES", "EMBED_DPI", "SUBJECT_EMBED_DPI", "REPORT_FORMATS",
@@ -321,8 +322,8 @@ def _subject_section(sf, figs: _Figures, common: dict) -> str:
         if figs.writes_files:
             figs.write_only(sf.plot_frequency(simulations=sims), f"{stem}_fig03_frequency")
             parts.append(f"<p class='note'>Fig. 3 of this subject (the model on each "
-                         f"trial's platform): {FIGURES_DIR}/{_esc(stem)}_fig03_frequency."
-                         f"{_file_format(figs.formats)}</p>")
+                         f"trial's platform): {_file_of(stem + '_fig03_frequency', figs)}"
+                         f"</p>")
     if sf.model is not None:
         from .plotting import plot_capture_map
 
@@ -388,11 +389,7 @@ def report_jobs(n_subjects: int, formats) -> int:
     formats : sequence of str
         The figure files asked for (`REPORT_FORMATS`).
     """
-    try:
-        cores = len(os.sched_getaffinity(0))
-    except AttributeError:  # pragma: no cover - not Linux
-        cores = os.cpu_count() or 1
-    jobs = max(1, min(cores, n_subjects + 1))
+    jobs = max(1, min(usable_cores(), n_subjects + 1))
     if "pdf" in formats or jobs == 1:
         return 1
     serial = (n_subjects + 1) * REPORT_SUBJECT_S
@@ -582,9 +579,13 @@ def _clear_figures(folder: Path) -> None:
             p.unlink()
 
 
-def _file_format(formats) -> str:
-    """The suffix to point a reader to: png, else svg, else pdf."""
-    return next(f for f in REPORT_FORMATS if f in formats)
+def _file_of(stem: str, figs: _Figures) -> str:
+    """Where a figure written but not embedded is, escaped: its PNG, else its SVG, else its
+    page of figures.pdf."""
+    for fmt in ("png", "svg"):
+        if fmt in figs.formats:
+            return f"{FIGURES_DIR}/{_esc(stem)}.{fmt}"
+    return f"a page of {FIGURES_DIR}/{FIGURES_PDF}"
 
 
 def _files_note(formats) -> str:

@@ -49,7 +49,7 @@ from ..io.outputs import RUN_MARKER, prepare_output_dir, write_csv, write_run_ma
 from ..study.table import table_row, table_with_summary, warning_counts
 
 __all__ = ["CohortRun", "run_cohort", "input_hashes", "default_jobs", "nothing_fitted",
-           "watch_parent"]
+           "watch_parent", "usable_cores"]
 
 
 
@@ -276,6 +276,14 @@ POOL_START_S = 3.0
 SUBJECT_SECONDS = {"paper": 0.08, "nls": 0.5}
 
 
+def usable_cores() -> int:
+    """Cores this process may run on (its CPU affinity where the system has one)."""
+    try:
+        return max(1, len(os.sched_getaffinity(0)))
+    except AttributeError:  # pragma: no cover - not Linux
+        return max(1, os.cpu_count() or 1)
+
+
 def default_jobs(n_subjects: int | None = None, options: FitOptions | None = None) -> int:
     """Worker processes used by default: every core the process may run on, when the
     work pays for starting them; else 1 (the 9-subject demo took 12.0 s in a pool of two
@@ -288,10 +296,7 @@ def default_jobs(n_subjects: int | None = None, options: FitOptions | None = Non
     options : FitOptions, optional
         Their options: the method and the bootstrap replicates set the work per subject.
     """
-    try:
-        cores = max(1, len(os.sched_getaffinity(0)))
-    except AttributeError:  # pragma: no cover - not Linux
-        cores = max(1, os.cpu_count() or 1)
+    cores = usable_cores()
     if n_subjects is None or cores == 1:
         return cores
     per_subject = SUBJECT_SECONDS.get(getattr(options, "method", "paper"), 1.0)
