@@ -41,7 +41,11 @@ class _Trials:
     kernel at its frequency (`pllsway._phase.phasor_kernel`)."""
 
     def __init__(self, platforms, freqs, fs):
-        self.inputs = [(u - np.mean(u))[None, :] for u in platforms]
+        inputs = [u - np.mean(u) for u in platforms]
+        # trials of one length are simulated together (a batch row equals the single run
+        # bit for bit): one call of the kernel instead of one a trial
+        self.batches = ([np.stack(inputs)] if len({u.size for u in inputs}) == 1
+                        else [u[None, :] for u in inputs])
         self.platform_phase = [phasor_phase(u, fs, f) for u, f in zip(platforms, freqs)]
         self.kernels = [phasor_kernel(len(u), fs, f) for u, f in zip(platforms, freqs)]
 
@@ -54,10 +58,10 @@ def _model_phases(p, tau_f, phi_q, trials: _Trials, fs, amplitude=None):
     model = PLLModel(tau_d_s=p["tau_d_s"], f_q_hz=p["f_q_hz"], A_q_mm=a_q, phi_q_rad=phi_q,
                      tau_f_s=tau_f, A_f=p["A_f"], g=g)
     signal = "cop" if amplitude is not None else "x_p"
+    rows = [y for U in trials.batches
+            for y in getattr(simulate_batch(model, U, fs, signals=(signal,)), signal)]
     out = []
-    # trials may differ in length: one at a time
-    for u, kernel, phi_u in zip(trials.inputs, trials.kernels, trials.platform_phase):
-        y = getattr(simulate_batch(model, u, fs, signals=(signal,)), signal)[0]
+    for y, kernel, phi_u in zip(rows, trials.kernels, trials.platform_phase):
         psi = float(np.angle(np.sum((y - y.mean()) * kernel)))  # phasor_phase(y, fs, f)
         out.append(phase_shift(psi, phi_u))
     return np.array(out)
