@@ -45,7 +45,9 @@ from .._threads import one_blas_thread
 from ..errors import PllswayInputError
 from ..parameters import PARAMETERS, interval_keys, parameter
 from ..signal.noise import fit_ar
+from ..signal.sinusoids import extract_sinusoid
 from .data import SubjectData, TrialData, toes_up
+from .quiet import residual_noise
 from .subject import CI_METHODS, SubjectEstimate, estimate_subject
 
 __all__ = ["BootstrapResult", "bootstrap_subject", "bootstrap_fit", "bootstrap_interval",
@@ -116,9 +118,8 @@ def trial_noises(data: SubjectData, measurements) -> list:
     return out
 
 
-def _replicate(data, fit, options, seed, r, noises):
+def _replicate(data, fit, options, seed, r, noises, model):
     rng = np.random.default_rng([int(seed), int(r)])
-    model = _simulated(fit.identification)
     fs = data.fs
     trials = []
     for t, noise in zip(data.trials, noises):
@@ -134,12 +135,20 @@ def _replicate(data, fit, options, seed, r, noises):
     return estimate_subject(replica, options, platforms=[m for m in fit.measurements])
 
 
-def _simulated(idn):
-    """The model replicates are drawn from: with `simulation_noise` where it has one."""
-    model, noise = idn.model, idn.simulation_noise
-    if noise is None:
+def _simulated(data, fit, options):
+    """The model replicates are drawn from. Method "paper" reports the paper's Yule-Walker
+    noise model and simulates the replicates' quiet records with Burg's model of the same
+    residual, which is right for drifting sway (`pllsway.signal.noise`); it is made here,
+    once a bootstrap, not in every fit that does not need it."""
+    idn = fit.identification
+    model = idn.model
+    if idn.method != "paper" or idn.noise.method == "burg" or data.quiet is None:
         return model
-    return replace(model, ar_coeffs=tuple(noise.coeffs), ar_sigma2_mm2=noise.sigma2)
+    quiet = np.asarray(data.quiet, float)
+    oscillator = extract_sinusoid(quiet, data.fs, at=model.f_q_hz)  # eq. 8-9, as the fit's
+    burg = residual_noise(quiet, oscillator, ar_order=options.ar_order,
+                          max_ar_order=options.max_ar_order, ar_method="burg")
+    return replace(model, ar_coeffs=tuple(burg.coeffs), ar_sigma2_mm2=burg.sigma2)
 
 
 def _summary(rep) -> dict:
@@ -229,9 +238,10 @@ def bootstrap_subject(data, fit, options, *, replicates: int = 200, level: float
     rows = []
     rng_range = range(replicates)
     noises = trial_noises(data, fit.measurements)
+    simulated = _simulated(data, fit, options)
     for r in (progress(rng_range) if progress else rng_range):
         try:
-            rows.append(_summary(_replicate(data, fit, options, seed, r, noises)))
+            rows.append(_summary(_replicate(data, fit, options, seed, r, noises, simulated)))
         except PllswayInputError:
             rows.append({})
     keys = (list(interval_keys()) + [k for k in rows[0] if k.startswith("theta_model")]

@@ -77,10 +77,6 @@ class Identification:
         Intermediate values (p1, p2, alpha_M, quiet-trial rho and SNR, ...).
     basis, basis_reason : dict
         What determined each parameter (`pllsway.fit.provenance.BASES`) and why, by key.
-    simulation_noise : ARNoise or None
-        The noise model the bootstrap draws replicates from, when it is not `noise`: method
-        "paper" keeps the paper's Yule-Walker model, and simulates with Burg's, which is
-        right for drifting sway (`pllsway.signal.noise`).
     """
 
     method: str
@@ -98,7 +94,6 @@ class Identification:
     details: dict = field(default_factory=dict)
     basis: dict = field(default_factory=dict)
     basis_reason: dict = field(default_factory=dict)
-    simulation_noise: ARNoise | None = None
 
     @property
     def model(self) -> PLLModel | None:
@@ -205,15 +200,11 @@ def _ripple_check(locked, tau_f, A_f, warnings, details):
 
 
 def _quiet_oscillator(quiet, fs, f_q, noise_order, warnings, details):
-    """A_q, phi_q at f_q (eq. 8-9), the AR model of the residual (eq. 3-4) and its Burg
-    estimate (what the bootstrap draws replicates from, `pllsway.signal.noise`)."""
+    """A_q, phi_q at f_q (eq. 8-9) and the AR model of the residual (eq. 3-4)."""
     s = qs_oscillator(quiet, fs, f_q, warnings, details)
     if s is None:
-        return None, None, None, None
-    noise = residual_noise(quiet, s, **noise_order)
-    burg = noise if noise.method == "burg" else residual_noise(
-        quiet, s, **{**noise_order, "ar_method": "burg"})
-    return s.amplitude, s.phase, noise, burg
+        return None, None, None
+    return s.amplitude, s.phase, residual_noise(quiet, s, **noise_order)
 
 
 @one_blas_thread
@@ -249,7 +240,6 @@ def identify_paper(trials: list[TrialMeasurement], quiet=None, fs=None, *,
                      "min_amplitude_mm": float(options.min_amplitude_mm)}
     locked = [t for t in trials if t.locked]
     out = undetermined()
-    sim_noise = None
     if quiet is not None and fs is None:
         raise PllswayInputError("fs is required with a quiet-standing record")
     if not locked:
@@ -278,7 +268,7 @@ def identify_paper(trials: list[TrialMeasurement], quiet=None, fs=None, *,
             warnings.append("no quiet-standing trial: A_q, phi_q, g and the noise model are "
                             "undetermined")
         else:
-            out["A_q_mm"], out["phi_q_rad"], out["noise"], sim_noise = _quiet_oscillator(
+            out["A_q_mm"], out["phi_q_rad"], out["noise"] = _quiet_oscillator(
                 np.asarray(quiet, float), fs, out["f_q_hz"],
                 {"ar_order": ar_order, "max_ar_order": max_ar_order, "ar_method": ar_method},
                 warnings, details)
@@ -289,4 +279,4 @@ def identify_paper(trials: list[TrialMeasurement], quiet=None, fs=None, *,
     basis, reasons = paper_basis(out, details, w / (2 * np.pi))
     return Identification("paper", n_trials=len(trials), n_locked=len(locked),
                           warnings=warnings, details=details, basis=basis,
-                          basis_reason=reasons, simulation_noise=sim_noise, **out)
+                          basis_reason=reasons, **out)
