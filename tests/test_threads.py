@@ -1,8 +1,9 @@
 """Library calls run with one BLAS thread, whatever the caller set, and give the setting
 back (pllsway._threads)."""
 
+import json
+
 import numpy as np
-import pytest
 from threadpoolctl import ThreadpoolController, threadpool_limits
 
 import pllsway.signal.sinusoids as sinusoids
@@ -13,10 +14,11 @@ from pllsway.study.synth import synthesize_subject
 
 
 def blas_threads():
+    """The largest thread count of the BLAS libraries loaded (numpy's wheels ship
+    OpenBLAS, scipy's its own: there is always one)."""
     info = [lib["num_threads"] for lib in ThreadpoolController().info()
             if lib["user_api"] == "blas"]
-    if not info:
-        pytest.skip("no BLAS library that threadpoolctl can see")
+    assert info, "threadpoolctl sees no BLAS library"
     return max(info)
 
 
@@ -46,3 +48,30 @@ def test_a_fit_gives_the_same_bytes_whatever_the_caller_s_thread_count():
         with threadpool_limits(limits=threads, user_api="blas"):
             fits.append(estimate_subject(data).to_dict())
     assert fits[0] == fits[1]
+
+
+def test_a_blas_library_loaded_after_the_first_call_is_limited_too():
+    """scipy's own OpenBLAS is loaded when scipy.linalg is first imported; a limit made
+    before that left it at its full thread count. In a fresh process: a limited call, then
+    scipy.linalg, then a limited call that sees every BLAS library at one thread."""
+    import subprocess
+    import sys
+
+    script = """
+import numpy as np
+from threadpoolctl import ThreadpoolController, threadpool_limits
+from pllsway._threads import one_blas_thread
+threadpool_limits(limits=2)
+@one_blas_thread
+def inside():
+    return [lib["num_threads"] for lib in ThreadpoolController().info()]
+inside()
+import scipy.linalg
+threadpool_limits(limits=2)
+import json
+print(json.dumps(inside()))
+"""
+    out = subprocess.run([sys.executable, "-c", script], capture_output=True, text=True,
+                         check=True).stdout
+    threads = json.loads(out)
+    assert threads and set(threads) == {1}  # numpy's and scipy's (here two), all limited

@@ -15,22 +15,26 @@ speed under load.
 from __future__ import annotations
 
 import functools
+import sys
 import threading
 
 __all__ = ["one_blas_thread"]
 
 _STATE = threading.local()
+#: (number of imported modules when it was made, the controller)
 _CONTROLLER: list = []
 
 
 def _controller():
-    """threadpoolctl's view of the loaded BLAS libraries, made once (~1 ms; a limit through
-    it then costs ~10 us) after pllsway's imports have loaded numpy's and scipy's."""
-    if not _CONTROLLER:
+    """threadpoolctl's view of the loaded BLAS libraries (~1 ms to make; a limit through it
+    then costs ~10 us). Made again when modules were imported since: scipy brings its own
+    OpenBLAS, loaded only when scipy.linalg or scipy.signal is first imported, which may
+    come after the first limited call."""
+    if not _CONTROLLER or _CONTROLLER[0][0] != len(sys.modules):
         from threadpoolctl import ThreadpoolController
 
-        _CONTROLLER.append(ThreadpoolController())
-    return _CONTROLLER[0]
+        _CONTROLLER[:] = [(len(sys.modules), ThreadpoolController())]
+    return _CONTROLLER[0][1]
 
 
 def one_blas_thread(func):
