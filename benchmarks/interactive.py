@@ -68,55 +68,76 @@ def demo_subject(index: int = 0):
 # ----------------------------------------------------------------- one subject
 
 def bench_subject_fit(repeat: int) -> float:
-    """Method paper and nls on demo S1, against one extraction of a 120 s trial (the unit
-    of work the fit repeats); returns the paper fit's time, s."""
+    """Method paper, nls with eq. 15 alone, and nls with the fit by simulation (the
+    full-model fit, on by default) on demo S1, against one extraction of a 120 s trial (the
+    unit of work the fit repeats); returns the paper fit's time, s."""
     from pllsway import extract_sinusoid
+    from pllsway.fit.nls import NLSOptions
     from pllsway.fit.subject import FitOptions, estimate_subject
 
     data = demo_subject()
     cop = data.trials[0].cop
     extract_sinusoid(cop, FS, band=(0.25, 1.2))
     unit = _median(lambda: extract_sinusoid(cop, FS, band=(0.25, 1.2)), repeat)
+    options = {"paper": FitOptions(method="paper"),
+               "eq15": FitOptions(method="nls", nls=NLSOptions(refine=False)),
+               "full": FitOptions(method="nls")}
     times = {}
-    for method in ("paper", "nls"):
-        opts = FitOptions(method=method)
+    for name, opts in options.items():
         estimate_subject(data, opts)  # compile and cache outside the timing
-        times[method] = _median(lambda o=opts: estimate_subject(data, o), max(3, repeat // 3))
-    paper, extra = times["paper"], times["nls"] - times["paper"]
+        times[name] = _median(lambda o=opts: estimate_subject(data, o), max(3, repeat // 3))
+    paper, extra, full = times["paper"], times["eq15"] - times["paper"], times["full"]
     for case, t, note in (("one subject, method paper (demo S1, 4 trials)", paper, ""),
                           ("one subject, method nls (eq. 15), beyond paper", extra,
-                           f"; nls {times['nls'] * 1e3:.0f} ms in all")):
+                           f"; nls (eq. 15) {times['eq15'] * 1e3:.0f} ms in all"),
+                          ("one subject, method nls with the fit by simulation", full, "")):
         print(f"| {case} | {unit * 1e3:,.1f} ms | {t * 1e3:,.1f} ms | {t / unit:,.0f} "
               f"extractions | 4 x 12000 samples | baseline: one CoP extraction{note} |",
               flush=True)
     target("one subject, method paper <= 50 ms", f"{paper * 1e3:.0f} ms",
            f"{paper / unit:.0f} extractions", paper <= 0.050)
-    target("method nls <= 30 ms beyond paper", f"{extra * 1e3:.0f} ms",
+    target("method nls (eq. 15) <= 30 ms beyond paper", f"{extra * 1e3:.0f} ms",
            f"{extra / unit:.0f} extractions", extra <= 0.030)
+    target("full-model fit (nls, fit by simulation) <= 1 s", f"{full * 1e3:.0f} ms",
+           f"{full / unit:.0f} extractions", full <= 1.0)
     return paper
 
 
-def bench_bootstrap(replicates: int) -> None:
-    """`replicates` replicates of demo S1 with the eq.-15 fit, one core, scaled to 200."""
+def _bootstrap_cost(opts_point, opts, replicates: int):
+    """(point fit, per replicate) of demo S1, s, one core."""
     from pllsway.fit.pipeline import estimate_with_intervals
-    from pllsway.fit.subject import FitOptions, estimate_subject
+    from pllsway.fit.subject import estimate_subject
 
     data = demo_subject()
-    point_opts = FitOptions(method="nls")
-    estimate_subject(data, point_opts)
-    point = _median(lambda: estimate_subject(data, point_opts), 3)
-    opts = FitOptions(method="nls", replicates=replicates, seed=1)
+    estimate_subject(data, opts_point)
+    point = _median(lambda: estimate_subject(data, opts_point), 3)
     t0 = time.perf_counter()
     estimate_with_intervals(data, opts)
-    total = time.perf_counter() - t0
-    per = (total - point) / replicates
-    at_200 = point + 200 * per
-    _row(f"bootstrap, method nls, {replicates} replicates (demo S1)", point, per,
-         "4 trials", f"baseline: the point fit; per replicate {per * 1e3:.0f} ms; R = 200 "
-                     f"takes {at_200:.1f} s (scaled)")
-    target("bootstrap R = 200 of one subject <= 5 s (one core)", f"{at_200:.1f} s (scaled "
-           f"from R = {replicates})", f"{per / point:.2f} point fits a replicate",
-           at_200 <= 5.0)
+    return point, (time.perf_counter() - t0 - point) / replicates
+
+
+def bench_bootstrap(replicates: int) -> None:
+    """`replicates` replicates of demo S1, one core, scaled to 200: with the eq.-15 fit (the
+    target) and with the full-model fit (stated)."""
+    from pllsway.fit.nls import NLSOptions
+    from pllsway.fit.subject import FitOptions
+
+    for label, nls in (("eq. 15", NLSOptions(refine=False)), ("full model", NLSOptions())):
+        point, per = _bootstrap_cost(FitOptions(method="nls", nls=nls),
+                                     FitOptions(method="nls", nls=nls, replicates=replicates,
+                                                seed=1), replicates)
+        at_200 = point + 200 * per
+        _row(f"bootstrap, method nls ({label}), {replicates} replicates (demo S1)", point,
+             per, "4 trials", f"baseline: the point fit; per replicate {per * 1e3:.0f} ms; "
+                              f"R = 200 takes {at_200:.1f} s (scaled)")
+        if label == "eq. 15":
+            target("bootstrap R = 200 of one subject <= 5 s (one core, eq. 15)",
+                   f"{at_200:.1f} s (scaled from R = {replicates})",
+                   f"{per / point:.2f} point fits a replicate", at_200 <= 5.0)
+        else:
+            target("bootstrap with the full-model fit: cost stated", f"{per * 1e3:.0f} ms a "
+                   f"replicate; R = 200 {at_200:.1f} s", f"{per / point:.2f} point fits",
+                   None)
 
 
 # ----------------------------------------------------------------- report, demo, --jobs

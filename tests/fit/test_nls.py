@@ -84,3 +84,64 @@ def test_the_closed_form_jacobian_of_eq_15_equals_central_differences(fixed):
             (problem.residuals(x + h) - problem.residuals(x - h)) / 2e-6
             for h in np.eye(x.size) * 1e-6])
         np.testing.assert_allclose(problem.jacobian(x), numeric, rtol=1e-6, atol=1e-6)
+
+
+def _designs(n, seed):
+    """Random locked designs of 3-7 trials (0.2-1.5 Hz, 1-40 mm, |lambda| < 0.95) with
+    eq.-15 phases plus 1-10 deg of noise; one in five with a parameter held fixed."""
+    import numpy as np
+
+    from pllsway.fit.nls import _predict, _Problem
+
+    rng = np.random.default_rng(seed)
+    while n:
+        f = rng.uniform(0.2, 1.5, rng.integers(3, 8))
+        A = rng.choice([2.0, 5.0, 10.0, 20.0], f.size) * rng.uniform(0.5, 2)
+        tau, f_q, a_f = rng.uniform(0, 0.6), rng.uniform(0.3, 1.0), rng.uniform(0.05, 3)
+        pred, lam = _predict(tau, f_q, a_f, f, A)
+        inside = np.abs(lam) < 0.95
+        if inside.sum() < 3:
+            continue
+        theta = np.angle(np.exp(1j * (pred[inside] + np.radians(
+            rng.choice([1.0, 5.0, 10.0]) * rng.standard_normal(inside.sum())))))
+        fixed = [{}, {}, {}, {}, {"tau_d_s": tau}, {"f_q_hz": f_q}, {"A_f": a_f}][
+            rng.integers(7) if rng.random() < 0.35 else 0]
+        n -= 1
+        yield _Problem(theta, f[inside], A[inside], NLSOptions(fixed=fixed))
+
+
+def test_the_search_finds_the_minimum_that_a_blind_grid_of_starts_finds():
+    """The eq.-15 fit (every start descended together, the best finished by least_squares)
+    ends at a cost no higher than the 36 starts of the blind grid each finished by
+    least_squares (the search before), on 60 random designs. Measured on 587 such designs:
+    one ended 0.4 % higher, five lower. The geometric starts alone (three least_squares
+    runs) come within the same cost on all but 4 of 587; here at most 2 of 60 may miss."""
+    from pllsway.fit.nls import _best_fit, _fit_phases
+
+    higher = geometric_higher = 0
+    for problem in _designs(60, seed=3):
+        grid = _best_fit(problem, problem.starts(9)).cost
+        limit = grid * (1 + 1e-6) + 1e-12  # least_squares stops at ftol = 1e-8
+        higher += _fit_phases(problem, 9).cost > limit
+        geometric_higher += _best_fit(problem, problem.geometric_starts()).cost > limit
+    assert higher <= 1
+    assert geometric_higher <= 2
+
+
+def test_a_geometric_start_is_the_truth_on_noise_free_phases():
+    """With a delay on the start grid (10 ms steps) and phases exactly of eq. 15, the
+    straight line A lambda = (4 pi / A_f)(f - F_q) holds exactly at that delay, so one start
+    is the truth (to round-off), fixed parameters or not."""
+    import numpy as np
+
+    from pllsway.fit.nls import _predict, _Problem
+
+    f = np.array([0.4, 0.55, 0.7, 0.85, 1.0])
+    A = np.array([10.0, 5.0, 20.0, 10.0, 20.0])
+    truth = {"tau_d_s": 0.23, "f_q_hz": 0.62, "A_f": 1.5}
+    theta, lam = _predict(*truth.values(), f, A)
+    assert np.all(np.abs(lam) < 1 / 1.1)  # the start's margin does not move it
+    for fixed in ({}, {"tau_d_s": 0.23}, {"f_q_hz": 0.62}, {"A_f": 1.5}):
+        problem = _Problem(np.angle(np.exp(1j * theta)), f, A, NLSOptions(fixed=fixed))
+        best = problem.geometric_starts()[0]
+        np.testing.assert_allclose(best, problem.x_of(truth), atol=1e-9)

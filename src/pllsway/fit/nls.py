@@ -6,7 +6,8 @@ depends on the platform amplitude too, A_q read off the quiet trial. Here:
 
 * tau_d, F_q and A_f are fitted jointly to the locked trials' phase shifts with the full
   eq. 15, theta_i = -asin(2 (omega_i - omega_q) / (A_i A_f)) - tau_d omega_i, on wrapped
-  residuals, within bounds, from a grid of starting points (the cost is multi-modal). The
+  residuals, within bounds, from many starting points (the cost is multi-modal: starts
+  from the geometry of eq. 15 and a blind grid, all descended together, `_fit_phases`). The
   phases are the continuous least-squares ones (`theta_ls_rad`): the lag phase of eq. 8
   moves in steps of 2 pi f / fs, which an optimiser sees as a staircase. A trial outside
   the model's hold-in range (|lambda| >= 1) adds a penalty, so the fit stays where every
@@ -53,6 +54,19 @@ _PENALTY = 10.0  # rad of residual per unit of |lambda| beyond 1
 #: determine it: 10 ms, 0.01 Hz, 10 % (twice the recovery targets of docs/trust.md)
 _SENSITIVITY_LIMITS = {"tau_d_s": 0.010, "f_q_hz": 0.010, "A_f": 0.10}
 _REFINE_ROUNDS = 2  # amplitude model, then phases by simulation; twice
+#: Delay grid step of the geometric starts, s: a phase moves by omega times it, 4 deg at
+#: 1.2 Hz, well inside the basin of a minimum of eq. 15 (which spans tens of degrees)
+_TAU_STEP_S = 0.01
+#: Local minima of the delay profile started from, best first: the cost along the delay
+#: has one minimum per 2 pi / omega of wrap; the three best hold the global one on every
+#: design compared with the blind grid (tests/fit/test_nls.py)
+_GEOMETRIC_KEEP = 3
+#: A start's loop gain is at least this times the smallest that holds every trial in range
+_START_MARGIN = 1.1
+#: Levenberg-Marquardt steps taken from every start together (`_descend`), and how many of
+#: the best distinct end points scipy's least_squares then finishes
+_DESCENT_STEPS = 30
+_POLISHED = 2
 _COND_LIMIT = 1e6  # Jacobian condition number above which parameters are called traded off
 # |correlation| of two estimates above which one is undetermined when the other is: 0.9
 # means 81 % of one's variance moves with the other
@@ -71,7 +85,9 @@ class NLSOptions:
     bounds : dict
         ``{key: (lo, hi)}`` replacing `DEFAULT_BOUNDS` entries.
     f_q_starts : int
-        Starting values of F_q spread over the trials' frequency range (+-0.2 Hz).
+        Starting values of F_q spread over the trials' frequency range (+-0.2 Hz), each
+        tried with two delays and two loop gains, besides the starts from the geometry of
+        eq. 15 (`_Problem.geometric_starts`).
     refine : bool
         After the steady-state fit, refit the phase parameters on simulations of the full
         model (ripple, the 0.1 Hz filters and transients included, `pllsway.fit.refine`),
@@ -160,33 +176,60 @@ class _Problem:
             p[k] = float(np.exp(v)) if k == "A_f" else float(v)
         return p
 
+    def columns(self, X):
+        """tau_d (s), F_q (Hz) and A_f of each row of free parameters `X` (S, n_free), as
+        (S, 1) columns (fixed ones repeated)."""
+        X = np.atleast_2d(np.asarray(X, float))
+        out = []
+        for k in PHASE_PARAMETERS:
+            if k in self.fixed:
+                out.append(np.full((len(X), 1), self.fixed[k]))
+            else:
+                v = X[:, self.free.index(k), None]
+                out.append(np.exp(v) if k == "A_f" else v)
+        return out
+
     def residuals(self, x):
-        p = self.params(x)
-        pred, lam = _predict(p["tau_d_s"], p["f_q_hz"], p["A_f"], self.f, self.A)
-        over = np.maximum(np.abs(lam) - 1.0, 0.0)
-        return np.r_[wrap(self.theta - pred), _PENALTY * over]
+        """Wrapped phase residuals (rad) and the hold-in penalty of one point."""
+        return self.residuals_many(x)[0]
+
+    def residuals_many(self, X):
+        """`residuals` of each row of `X` (S, n_free): (S, 2 n_trials)."""
+        tau, f_q, a_f = self.columns(X)
+        lam = normalized_frequency(self.f, self.A, f_q, a_f)
+        pred = -np.arcsin(np.clip(lam, -1.0, 1.0)) - tau * self.w  # _predict, per row
+        over = _PENALTY * np.maximum(np.abs(lam) - 1.0, 0.0)
+        return np.hstack([wrap(self.theta - pred), over])
 
     def jacobian(self, x):
-        """d residuals / d x in closed form (rows as `residuals`, a column per free
-        parameter), from eq. 15 with lambda = 4 pi (f - F_q) / (A A_f):
+        """d residuals / d x of one point (`jacobian_many`)."""
+        return self.jacobian_many(x)[0]
+
+    def jacobian_many(self, X):
+        """d residuals / d x in closed form, (S, 2 n_trials, n_free): rows as `residuals`,
+        a column per free parameter, from eq. 15 with lambda = 4 pi (f - F_q) / (A A_f):
         d/d tau_d = omega; d/d F_q = -4 pi / (A A_f sqrt(1 - lambda^2)); d/d log A_f =
         -lambda / sqrt(1 - lambda^2); zero where lambda is clipped, where the penalty's rows
         take P sign(lambda) d lambda. Finite differences cost one residual evaluation per
         parameter and were half of a fit's time."""
-        p = self.params(x)
-        lam = normalized_frequency(self.f, self.A, p["f_q_hz"], p["A_f"])
+        _, f_q, a_f = self.columns(X)
+        lam = normalized_frequency(self.f, self.A, f_q, a_f)
         inside = np.abs(lam) < 1.0
         with np.errstate(divide="ignore", invalid="ignore"):
             slope = np.where(inside, 1.0 / np.sqrt(np.where(inside, 1.0 - lam * lam, 1.0)),
                              0.0)  # d arcsin(clip(lambda)) / d lambda
-        d_lam = {"tau_d_s": np.zeros_like(lam), "f_q_hz": -4 * np.pi / (self.A * p["A_f"]),
+        d_lam = {"tau_d_s": np.zeros_like(lam), "f_q_hz": -4 * np.pi / (self.A * a_f),
                  "A_f": -lam}  # d lambda / d (tau_d, F_q, log A_f)
         over = np.where(np.abs(lam) > 1.0, _PENALTY * np.sign(lam), 0.0)
-        phase = [self.w if k == "tau_d_s" else slope * d_lam[k] for k in self.free]
+        phase = [np.broadcast_to(self.w, lam.shape) if k == "tau_d_s" else slope * d_lam[k]
+                 for k in self.free]
         penalty = [over * d_lam[k] for k in self.free]
-        return np.vstack([np.column_stack(phase), np.column_stack(penalty)])
+        return np.concatenate([np.stack(phase, axis=-1), np.stack(penalty, axis=-1)], axis=1)
 
     def starts(self, n_f):
+        """A blind grid of starting points: `n_f` values of F_q over the trials' range
+        (+-0.2 Hz), each with two delays and two loop gains above the smallest that holds
+        every trial in range."""
         f = self.w / (2 * np.pi)
         f_lo, f_hi = self.bound_of("f_q_hz")
         grid_f = np.linspace(max(f_lo, f.min() - 0.2), min(f_hi, f.max() + 0.2), max(1, n_f))
@@ -196,10 +239,84 @@ class _Problem:
             af_min = max(float(np.max(2 * dw / self.A)), 1e-2)
             for tau in (0.1, 0.3):
                 for mult in (1.5, 5.0):
-                    cand = {"tau_d_s": tau, "f_q_hz": fq, "A_f": af_min * mult}
-                    x = [np.log(cand[k]) if k == "A_f" else cand[k] for k in self.free]
-                    out.append(np.clip(x, self.lo + 1e-9, self.hi - 1e-9))
+                    out.append(self.x_of({"tau_d_s": tau, "f_q_hz": fq,
+                                          "A_f": af_min * mult}))
         return out
+
+    def x_of(self, values: dict):
+        """The free parameters of `values` (floats, or arrays of one length for many
+        points) in the problem's parametrisation (log A_f), just inside the bounds:
+        shape (n_free,), or (S, n_free) for arrays."""
+        x = [np.log(values[k]) if k == "A_f" else values[k] for k in self.free]
+        x = np.asarray(x, float).T if self.free else np.zeros((np.size(values["tau_d_s"]), 0))
+        return np.clip(x, self.lo + 1e-9, self.hi - 1e-9)
+
+    def geometric_starts(self, keep: int = _GEOMETRIC_KEEP):
+        """Starting points from the geometry of eq. 15, or [] where it gives none.
+
+        For a delay tau_d, eq. 15 says lambda_i = -sin(theta_i + tau_d omega_i), and by
+        eq. 29 A_i lambda_i = (4 pi / A_f)(f_i - F_q): a straight line in f_i whose slope
+        gives A_f and whose zero gives F_q. Over a grid of delays (`_TAU_STEP_S`) that line
+        is fitted by least squares (or with the fixed F_q or A_f), the eq.-15 cost of each
+        delay's parameters is computed, and the `keep` best local minima of that profile
+        are returned. A grid of delays is enough because, for a given delay, the other two
+        parameters follow in closed form; the delay's grid step moves a phase by at most
+        omega tau_step (4 deg at 1.2 Hz), well inside the basin of its minimum."""
+        taus = self._delay_grid()
+        # the nearest phase eq. 15 reaches is within +-pi/2: a trial beyond it wants the
+        # edge of the hold-in range, lambda = +-1
+        near = np.clip(wrap(self.theta + taus[:, None] * self.w), -np.pi / 2, np.pi / 2)
+        f, y = self.w / (2 * np.pi), self.A * -np.sin(near)
+        f_q, slope = self._line(f, y)
+        if f_q is None:
+            return []
+        with np.errstate(divide="ignore", invalid="ignore"):
+            a_f = np.where(slope > 0, 4 * np.pi / slope, np.nan)
+        lo_f, hi_f = self.bound_of("f_q_hz")
+        lo_a, hi_a = (np.exp(v) for v in self.bound_of("A_f")) if "A_f" in self.free else \
+            (self.fixed["A_f"],) * 2
+        f_q = np.clip(f_q, lo_f, hi_f)
+        # inside the hold-in range of every trial (|lambda| <= 1 / _START_MARGIN): from
+        # outside, the optimiser stops at the range's edge, where eq. 15 has a kink
+        holds = _START_MARGIN * np.max(4 * np.pi * np.abs(f - f_q[:, None]) / self.A, axis=1)
+        a_f = np.clip(np.fmax(a_f, holds), lo_a, hi_a)
+        X = self.x_of({"tau_d_s": taus, "f_q_hz": f_q, "A_f": a_f})
+        with np.errstate(invalid="ignore"):
+            cost = np.sum(self.residuals_many(X) ** 2, axis=1)
+        i = np.flatnonzero(np.isfinite(cost))
+        if not i.size:
+            return []
+        c = np.r_[np.inf, cost[i], np.inf]  # local minima of the profile, ends included
+        minima = i[(c[1:-1] <= c[:-2]) & (c[1:-1] <= c[2:])]
+        return list(X[minima[np.argsort(cost[minima], kind="stable")][:keep]])
+
+    def _delay_grid(self):
+        lo, hi = self.bound_of("tau_d_s")
+        if hi <= lo:
+            return np.array([lo])
+        return np.linspace(lo, hi, int(np.ceil((hi - lo) / _TAU_STEP_S)) + 1)
+
+    def _line(self, f, y):
+        """F_q and the slope 4 pi / A_f of y = slope (f - F_q), a row of y per delay, with
+        the parameters held fixed held; (None, None) where the trials cannot tell them
+        (one frequency with F_q and A_f both free, or F_q at every trial's frequency)."""
+        if "f_q_hz" not in self.free:
+            d = f - self.fixed["f_q_hz"]
+            if not np.any(d):
+                return None, None
+            slope = (y @ d) / (d @ d) if "A_f" in self.free else \
+                np.full(len(y), 4 * np.pi / self.fixed["A_f"])
+            return np.full(len(y), self.fixed["f_q_hz"]), slope
+        if "A_f" not in self.free:
+            slope = 4 * np.pi / self.fixed["A_f"]
+            return np.mean(f - y / slope, axis=1), np.full(len(y), slope)
+        d = f - f.mean()
+        if not np.any(d):
+            return None, None
+        slope = (y @ d) / (d @ d)
+        with np.errstate(divide="ignore", invalid="ignore"):
+            f_q = f.mean() - y.mean(axis=1) / slope
+        return f_q, slope
 
     def bound_of(self, key):
         if key in self.free:
@@ -209,8 +326,66 @@ class _Problem:
 
 
 def _fit_phases(problem: _Problem, n_starts: int):
+    """The least-squares solution of eq. 15 of lowest cost.
+
+    Every start (the geometric ones and the blind grid of `n_starts` values of F_q) is
+    descended at once by `_descend`; scipy's `least_squares` then finishes from the
+    `_POLISHED` best distinct end points, and the one of lowest cost is returned. A call of
+    `least_squares` costs ~0.4 ms an iteration on this 3-parameter problem, nearly all of
+    it bookkeeping, so 36 starts finished one by one took ~0.2 s a subject."""
+    starts = problem.geometric_starts() + problem.starts(n_starts)
+    X, cost = _descend(problem, np.array(starts))
+    order = np.argsort(cost, kind="stable")
+    chosen: list = []
+    for i in order:
+        if len(chosen) == _POLISHED:
+            break
+        if all(np.max(np.abs(X[i] - X[j])) > 1e-3 for j in chosen):
+            chosen.append(i)
+    return _best_fit(problem, [X[i] for i in chosen])
+
+
+def _descend(problem: _Problem, X, iterations: int = _DESCENT_STEPS):
+    """Levenberg-Marquardt steps from many starts at once, each start with its own damping,
+    the steps clipped to the bounds; a step is taken only where it lowers the cost.
+
+    Parameters
+    ----------
+    problem : _Problem
+    X : ndarray, shape (S, n_free)
+        The starting points.
+    iterations : int
+
+    Returns
+    -------
+    (ndarray, ndarray)
+        The end points (S, n_free) and their costs (sums of squared residuals).
+    """
+    X = X.copy()
+    r = problem.residuals_many(X)
+    cost = np.sum(r * r, axis=1)
+    mu = np.full(len(X), 1e-2)
+    eye = np.eye(X.shape[1])
+    for _ in range(iterations):
+        J = problem.jacobian_many(X)
+        JtJ = np.einsum("smi,smj->sij", J, J)
+        grad = np.einsum("smi,sm->si", J, r)
+        scale = np.einsum("sii->si", JtJ) + 1e-12
+        damped = JtJ + mu[:, None, None] * scale[:, :, None] * eye
+        step = np.linalg.solve(damped, -grad[..., None])[..., 0]
+        trial = np.clip(X + step, problem.lo, problem.hi)
+        r_new = problem.residuals_many(trial)
+        c_new = np.sum(r_new * r_new, axis=1)
+        better = c_new < cost
+        X[better], r[better], cost[better] = trial[better], r_new[better], c_new[better]
+        mu = np.clip(np.where(better, mu / 3, mu * 4), 1e-9, 1e9)
+    return X, cost
+
+
+def _best_fit(problem: _Problem, starts):
+    """The least-squares solution of lowest cost from `starts` (the first of equals)."""
     best = None
-    for x0 in problem.starts(n_starts):
+    for x0 in starts:
         sol = least_squares(problem.residuals, x0, jac=problem.jacobian,
                             bounds=(problem.lo, problem.hi), method="trf", x_scale="jac",
                             max_nfev=400)
