@@ -103,12 +103,17 @@ def bench_subject_fit(repeat: int) -> float:
     return paper
 
 
+#: Demo subject of the bootstrap case: S2, whose eq.-15 fit determines g (S1's does not, and
+#: a fit without g has no bootstrap)
+BOOTSTRAP_SUBJECT = 1
+
+
 def _bootstrap_cost(opts_point, opts, replicates: int):
-    """(point fit, per replicate) of demo S1, s, one core."""
+    """(point fit, per replicate) of demo S2, s, one core."""
     from pllsway.fit.pipeline import estimate_with_intervals
     from pllsway.fit.subject import estimate_subject
 
-    data = demo_subject()
+    data = demo_subject(BOOTSTRAP_SUBJECT)
     estimate_subject(data, opts_point)
     point = _median(lambda: estimate_subject(data, opts_point), 3)
     t0 = time.perf_counter()
@@ -117,7 +122,7 @@ def _bootstrap_cost(opts_point, opts, replicates: int):
 
 
 def bench_bootstrap(replicates: int) -> None:
-    """`replicates` replicates of demo S1, one core, scaled to 200: with the eq.-15 fit (the
+    """`replicates` replicates of demo S2, one core, scaled to 200: with the eq.-15 fit (the
     target) and with the full-model fit (stated)."""
     from pllsway.fit.nls import NLSOptions
     from pllsway.fit.subject import FitOptions
@@ -127,7 +132,7 @@ def bench_bootstrap(replicates: int) -> None:
                                      FitOptions(method="nls", nls=nls, replicates=replicates,
                                                 seed=1), replicates)
         at_200 = point + 200 * per
-        _row(f"bootstrap, method nls ({label}), {replicates} replicates (demo S1)", point,
+        _row(f"bootstrap, method nls ({label}), {replicates} replicates (demo S2)", point,
              per, "4 trials", f"baseline: the point fit; per replicate {per * 1e3:.0f} ms; "
                               f"R = 200 takes {at_200:.1f} s (scaled)")
         if label == "eq. 15":

@@ -8,3 +8,16 @@ from pllsway._phase import circular_mean_deg, circular_std_deg
 def test_circular_statistics():
     assert circular_mean_deg([170, -170]) == pytest.approx(180.0)  # not 0, as a mean would be
     assert circular_std_deg([10, 10, 10]) == pytest.approx(0.0, abs=1e-4)  # round-off
+
+
+def test_the_phase_shift_of_two_records_from_one_kernel_equals_two_phasors():
+    """ls_phase_shift makes one kernel for the record and the platform: the same bits as
+    phase_shift of two phasor_phase calls."""
+    import numpy as np
+
+    from pllsway._phase import ls_phase_shift, phase_shift, phasor_phase
+
+    rng = np.random.default_rng(5)
+    y, u = rng.standard_normal(12000), rng.standard_normal(12000)
+    assert ls_phase_shift(y, u, 100.0, 0.63) == phase_shift(phasor_phase(y, 100.0, 0.63),
+                                                            phasor_phase(u, 100.0, 0.63))

@@ -16,6 +16,7 @@ and the circular mean and standard deviation of phases in deg.
 import numpy as np
 
 __all__ = ["wrap", "wrap_deg", "phase_shift", "phasor", "phasor_kernel", "phasor_phase",
+           "ls_phase_shift",
            "circular_mean_deg", "circular_std_deg"]
 
 
@@ -100,6 +101,14 @@ def phasor_kernel(n: int, fs: float, f_hz) -> np.ndarray:
 def phasor_phase(y, fs: float, f_hz: float) -> float:
     """Phase (rad) of the least-squares sinusoid at `f_hz` in `y`, continuous in the data."""
     return float(np.angle(phasor(y, fs, f_hz)))
+
+
+def ls_phase_shift(y, platform, fs: float, f_hz: float) -> float:
+    """theta (rad) from the least-squares phasors of `y` and of the `platform` (one record
+    length) at `f_hz`: `phase_shift` of their phases, with one kernel for both (the same
+    numbers as two `phasor_phase` calls)."""
+    z = phasor(np.stack([np.asarray(y, float), np.asarray(platform, float)]), fs, f_hz)
+    return phase_shift(float(np.angle(z[0])), float(np.angle(z[1])))
 
 
 def circular_mean_deg(angles_deg) -> float:

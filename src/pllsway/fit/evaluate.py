@@ -18,7 +18,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from .._phase import phase_shift, phasor_phase, wrap
+from .._phase import ls_phase_shift, phase_shift, wrap
 from .._threads import one_blas_thread
 from ..model.pll import PLLModel
 from ..signal.sinusoids import DEFAULT_COP_BAND_HZ, extract_sinusoid
@@ -91,28 +91,33 @@ class Evaluation:
     lock_pct: float
 
 
-def _model_trial(model, platform, meas: TrialMeasurement, cop_band, lock, ss_fraction):
+def _model_trial(model, platform, meas: TrialMeasurement, cop_band, lock, ss_fraction,
+                 model_lock=True):
     fs = meas.fs
     r = model.simulate(np.asarray(platform, float) - np.mean(platform), fs)
     amplitude_known = model.g is not None
     y = r.cop if amplitude_known else r.x_p
     at = extract_sinusoid(y, fs, at=meas.f_platform_hz)
-    search = extract_sinusoid(y, fs, band=cop_band)
     start = int(round((1 - ss_fraction) * y.size))
     B = float(np.max(np.abs(r.cop[start:]))) if amplitude_known else float("nan")
+    f_model = rho = float("nan")
+    locked = False
+    if model_lock:
+        search = extract_sinusoid(y, fs, band=cop_band)
+        f_model, rho = search.freq, search.rho
+        locked = lock.is_locked(meas.f_platform_hz, f_model, rho, fs, y.size)
     return ModelTrial(
         name=meas.name, theta_model_rad=phase_shift(at.phase, meas.phi_platform_rad),
-        B_model_mm=B, f_model_hz=search.freq, rho_model=search.rho,
-        model_locked=lock.is_locked(meas.f_platform_hz, search.freq, search.rho, fs, y.size),
-        theta_model_ls_rad=phase_shift(phasor_phase(y, fs, meas.f_platform_hz),
-                                       phasor_phase(platform, fs, meas.f_platform_hz)),
+        B_model_mm=B, f_model_hz=f_model, rho_model=rho, model_locked=locked,
+        theta_model_ls_rad=ls_phase_shift(y, platform, fs, meas.f_platform_hz),
     )
 
 
 @one_blas_thread
 def evaluate_model(model: PLLModel, platforms, measurements: list[TrialMeasurement], *,
                    cop_band=DEFAULT_COP_BAND_HZ, lock: LockCriterion | None = None,
-                   steady_state_fraction: float = DEFAULT_STEADY_STATE_FRACTION) -> Evaluation:
+                   steady_state_fraction: float = DEFAULT_STEADY_STATE_FRACTION,
+                   model_lock: bool = True) -> Evaluation:
     """Drive `model` with each trial's platform signal and compare with the data.
 
     Parameters
@@ -129,13 +134,18 @@ def evaluate_model(model: PLLModel, platforms, measurements: list[TrialMeasureme
         Lock thresholds (default: the paper's).
     steady_state_fraction : float, optional
         Final fraction of each trial used for the peak amplitude B_pi.
+    model_lock : bool, optional
+        Test whether the model itself locks (its own frequency search in `cop_band`: the
+        model trials' f_model_hz, rho_model and model_locked). False leaves them NaN, NaN
+        and False and saves two thirds of the evaluation: a bootstrap replicate needs only
+        E_theta and E_a.
 
     Returns
     -------
     Evaluation
     """
     lock = lock or LockCriterion()
-    rows = [_model_trial(model, p, m, cop_band, lock, steady_state_fraction)
+    rows = [_model_trial(model, p, m, cop_band, lock, steady_state_fraction, model_lock)
             for p, m in zip(platforms, measurements, strict=True)]
     locked = [(m, r) for m, r in zip(measurements, rows) if m.locked]
     if locked:

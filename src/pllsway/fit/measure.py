@@ -20,7 +20,7 @@ from dataclasses import asdict, dataclass
 import numpy as np
 
 from .._checks import as_signal, check_fs
-from .._phase import phase_shift, phasor_phase
+from .._phase import ls_phase_shift, phase_shift
 from .._threads import one_blas_thread
 from ..errors import PllswayInputError
 from ..signal.sinusoids import (
@@ -148,6 +148,5 @@ def measure_trial(platform, cop, fs, *, name: str = "", cop_band=DEFAULT_COP_BAN
         A_platform=plat.amplitude, phi_platform_rad=plat.phase, rho_platform=plat.rho,
         f_cop_hz=search.freq, rho_max=search.rho, locked=locked, psi_cop_rad=at.phase,
         B_mm=at.amplitude, theta_rad=phase_shift(at.phase, plat.phase),
-        theta_ls_rad=phase_shift(phasor_phase(cop, fs, plat.freq),
-                                 phasor_phase(platform, fs, plat.freq)),
+        theta_ls_rad=ls_phase_shift(cop, platform, fs, plat.freq),
     )

@@ -417,6 +417,9 @@ def estimate_subject(data: SubjectData, options: FitOptions | None = None, *,
     platforms : list of TrialMeasurement, optional
         Earlier measurements of the same platform signals, whose platform sinusoids and lock
         decisions are re-used (a bootstrap replicate is conditional on the data's locks).
+        Such a replicate's evaluation leaves out the model's own lock test (f_model_hz,
+        rho_model and model_locked are NaN, NaN and False, `evaluate_model`): no interval
+        is computed from them.
 
     Returns
     -------
@@ -457,7 +460,8 @@ def estimate_subject(data: SubjectData, options: FitOptions | None = None, *,
     if model is not None:
         evaluation = evaluate_model(
             model, [t.platform for t in data.trials], measurements, cop_band=options.cop_band,
-            lock=options.lock, steady_state_fraction=options.steady_state_fraction)
+            lock=options.lock, steady_state_fraction=options.steady_state_fraction,
+            model_lock=platforms is None)  # a replicate's intervals need E_theta, E_a only
     adequacy = (_adequacy(idn, measurements, evaluation, options, noise)
                 if platforms is None else None)
     return SubjectEstimate(subject=data.subject, fs=data.fs, identification=idn,
