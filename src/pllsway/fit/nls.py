@@ -195,9 +195,7 @@ class _Problem:
 
     def residuals_many(self, X):
         """`residuals` of each row of `X` (S, n_free): (S, 2 n_trials)."""
-        tau, f_q, a_f = self.columns(X)
-        lam = normalized_frequency(self.f, self.A, f_q, a_f)
-        pred = -np.arcsin(np.clip(lam, -1.0, 1.0)) - tau * self.w  # _predict, per row
+        pred, lam = _predict(*self.columns(X), self.f, self.A)  # (S, n_trials) each
         over = _PENALTY * np.maximum(np.abs(lam) - 1.0, 0.0)
         return np.hstack([wrap(self.theta - pred), over])
 
