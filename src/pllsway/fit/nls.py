@@ -57,9 +57,9 @@ _REFINE_ROUNDS = 2  # amplitude model, then phases by simulation; twice
 #: Delay grid step of the geometric starts, s: a phase moves by omega times it, 4 deg at
 #: 1.2 Hz, well inside the basin of a minimum of eq. 15 (which spans tens of degrees)
 _TAU_STEP_S = 0.01
-#: Local minima of the delay profile started from, best first: the cost along the delay
-#: has one minimum per 2 pi / omega of wrap; the three best hold the global one on every
-#: design compared with the blind grid (tests/fit/test_nls.py)
+#: Local minima of the delay profile started from, best first (the cost along the delay
+#: has about one minimum per 2 pi / omega of wrap): alone, the three best reached the blind
+#: grid's minimum on 583 of 587 random designs; with the grid, on 586 (tests/fit/test_nls.py)
 _GEOMETRIC_KEEP = 3
 #: A start's loop gain is at least this times the smallest that holds every trial in range
 _START_MARGIN = 1.1
