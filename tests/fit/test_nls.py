@@ -145,3 +145,19 @@ def test_a_geometric_start_is_the_truth_on_noise_free_phases():
         problem = _Problem(np.angle(np.exp(1j * theta)), f, A, NLSOptions(fixed=fixed))
         best = problem.geometric_starts()[0]
         np.testing.assert_allclose(best, problem.x_of(truth), atol=1e-9)
+
+
+def test_without_the_noise_model_the_fit_is_the_same_and_has_no_noise():
+    """noise_model=False (a bootstrap replicate) leaves out only the quiet record's AR
+    noise model: every other field of the identification is the same number."""
+    from dataclasses import asdict
+
+    truth, trials = TRUTHS[1]
+    data = subject(truth, trials, noise_sd=0.3, seed=2)
+    meas = [measure_trial(t.platform, t.cop, data.fs) for t in data.trials]
+    kw = dict(options=NLSOptions(refine=False), platforms=[t.platform for t in data.trials])
+    full = identify_nls(meas, data.quiet, data.fs, **kw)
+    bare = identify_nls(meas, data.quiet, data.fs, noise_model=False, **kw)
+    assert full.noise is not None and bare.noise is None
+    assert {k: v for k, v in asdict(bare).items() if k != "noise"} == {
+        k: v for k, v in asdict(full).items() if k != "noise"}

@@ -509,8 +509,9 @@ def _partners(problem, sol, n_locked, lost: dict) -> dict:
     return out
 
 
-def _amplitudes(locked, quiet, fs, f_q, noise_order, warnings, details):
-    """A_q, phi_q, g and the noise model (see module docstring)."""
+def _amplitudes(locked, quiet, fs, f_q, noise_order, warnings, details, with_noise=True):
+    """A_q, phi_q, g and the noise model (see module docstring; the noise model only
+    `with_noise`: the refinement's rounds and a bootstrap replicate do not use it)."""
     out = {"A_q_mm": None, "phi_q_rad": None, "g": None, "noise": None}
     w_q = 2 * np.pi * f_q
     if quiet is not None:
@@ -520,7 +521,8 @@ def _amplitudes(locked, quiet, fs, f_q, noise_order, warnings, details):
             out["A_q_mm"], out["phi_q_rad"] = s.amplitude, s.phase
         # the noise without the record's own best oscillator near F_q, not the one at F_q:
         # a residual that keeps what an error in F_q misses makes the bootstrap over-cover
-        out["noise"] = residual_noise(q, oscillator_near(q, fs, f_q), **noise_order)
+        if with_noise:
+            out["noise"] = residual_noise(q, oscillator_near(q, fs, f_q), **noise_order)
     A = np.array([t.A_platform for t in locked])
     dw = np.array([t.omega for t in locked]) - w_q
     B = np.array([t.B_mm for t in locked])
@@ -547,7 +549,7 @@ def _amplitudes(locked, quiet, fs, f_q, noise_order, warnings, details):
 @one_blas_thread
 def identify_nls(trials, quiet=None, fs=None, *, options: NLSOptions | None = None,
                  platforms=None, ar_order="aic", max_ar_order: int = DEFAULT_MAX_AR_ORDER,
-                 ar_method: str = "burg") -> Identification:
+                 ar_method: str = "burg", noise_model: bool = True) -> Identification:
     """Fit tau_d, F_q, A_f (eq. 15) and the amplitude model by least squares.
 
     Parameters
@@ -568,6 +570,10 @@ def identify_nls(trials, quiet=None, fs=None, *, options: NLSOptions | None = No
     ar_method : {"burg", "yule-walker"}, optional
         Its estimator (Burg by default: right for drifting quiet standing,
         `pllsway.signal.noise`).
+    noise_model : bool, optional
+        Fit the AR noise model of the quiet record (default). False leaves the
+        identification's noise None, which saves an AR order search: a bootstrap
+        replicate has no use for it (no interval of it is computed).
 
     Returns
     -------
@@ -629,7 +635,7 @@ def identify_nls(trials, quiet=None, fs=None, *, options: NLSOptions | None = No
         x = sol.x
         for _ in range(_REFINE_ROUNDS):  # the amplitude model at the current phases, then
             start = _amplitudes(locked, quiet, fs, problem.params(x)["f_q_hz"],  # the phases
-                                noise_order, [], {})
+                                noise_order, [], {}, with_noise=False)
             amplitude = None if start["g"] is None else (start["A_q_mm"], start["g"])
             x, details["refine"] = refine_by_simulation(
                 problem, x, tau_f=tau_f, phi_q=start["phi_q_rad"] or 0.0, platforms=plats,
@@ -647,7 +653,7 @@ def identify_nls(trials, quiet=None, fs=None, *, options: NLSOptions | None = No
     out["tau_f_s"] = tau_f
     if out["f_q_hz"] is not None:
         out.update(_amplitudes(locked, quiet, fs, out["f_q_hz"], noise_order, warnings,
-                               details))
+                               details, with_noise=noise_model))
     if out["f_q_hz"] is not None and "f_q_hz" in bounds:  # phi_q and the noise stand
         out.update(A_q_mm=None, g=None)
         why = "undetermined: eq. 23 is written about F_q, which ended on a bound"

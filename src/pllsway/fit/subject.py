@@ -389,12 +389,13 @@ def _adequacy(idn, measurements, evaluation, options, noise) -> Adequacy:
                            noise=noise, bounds=bounds, fixed=fixed, seed=options.seed)
 
 
-def _identify(measurements, data, options) -> Identification:
+def _identify(measurements, data, options, replicate=False) -> Identification:
     noise = {"ar_order": options.ar_order, "max_ar_order": options.max_ar_order,
              "ar_method": options.ar_method}
-    if options.method == "nls":
+    if options.method == "nls":  # a replicate's noise model would go unused
         return identify_nls(measurements, data.quiet, data.fs, options=options.nls,
-                            platforms=[t.platform for t in data.trials], **noise)
+                            platforms=[t.platform for t in data.trials],
+                            noise_model=not replicate, **noise)
     return identify_paper(measurements, data.quiet, data.fs, options=options.paper, **noise)
 
 
@@ -418,8 +419,9 @@ def estimate_subject(data: SubjectData, options: FitOptions | None = None, *,
         Earlier measurements of the same platform signals, whose platform sinusoids and lock
         decisions are re-used (a bootstrap replicate is conditional on the data's locks).
         Such a replicate's evaluation leaves out the model's own lock test (f_model_hz,
-        rho_model and model_locked are NaN, NaN and False, `evaluate_model`): no interval
-        is computed from them.
+        rho_model and model_locked are NaN, NaN and False, `evaluate_model`), and with
+        method "nls" its identification has no noise model: no interval is computed from
+        them.
 
     Returns
     -------
@@ -454,7 +456,7 @@ def estimate_subject(data: SubjectData, options: FitOptions | None = None, *,
         notes.append("tilting platform with an unknown sign convention (subject.toml "
                      "tilt_convention): theta, and so tau_d, are defined only up to 180 deg; "
                      "the PLL model was made for a translating platform")
-    idn = _identify(measurements, data, options)
+    idn = _identify(measurements, data, options, replicate=platforms is not None)
     model = idn.model
     evaluation = None
     if model is not None:
