@@ -21,3 +21,20 @@ def test_the_phase_shift_of_two_records_from_one_kernel_equals_two_phasors():
     y, u = rng.standard_normal(12000), rng.standard_normal(12000)
     assert ls_phase_shift(y, u, 100.0, 0.63) == phase_shift(phasor_phase(y, 100.0, 0.63),
                                                             phasor_phase(u, 100.0, 0.63))
+
+
+def test_a_kept_kernel_is_the_exponential_and_cannot_be_changed():
+    """phasor_kernel keeps one frequency's kernel: the same bits as the exponential it
+    stands for, and read-only, so no caller can change what the next one gets."""
+    import numpy as np
+
+    from pllsway._phase import phasor_kernel
+
+    k = phasor_kernel(1000, 100.0, 0.37)
+    assert k is phasor_kernel(1000, 100.0, 0.37)
+    assert np.array_equal(k, np.exp(-2j * np.pi * np.asarray(0.37)[..., None]
+                                    * np.arange(1000) / 100.0))
+    with pytest.raises(ValueError):
+        k *= 2
+    rows = phasor_kernel(1000, 100.0, np.array([0.37, 0.5]))  # an array: made each time
+    assert rows.shape == (2, 1000) and np.array_equal(rows[0], k)

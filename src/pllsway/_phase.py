@@ -13,6 +13,8 @@ One home for three formulas the paper uses throughout:
 and the circular mean and standard deviation of phases in deg.
 """
 
+import functools
+
 import numpy as np
 
 __all__ = ["wrap", "wrap_deg", "phase_shift", "phasor", "phasor_kernel", "phasor_phase",
@@ -93,9 +95,23 @@ def phasor_kernel(n: int, fs: float, f_hz) -> np.ndarray:
     what `phasor` multiplies the record by. A caller that measures many records of one
     length at one frequency (a fit by simulation) makes it once and sums ``(y - mean y) *
     kernel`` itself: the same numbers as `phasor`, without a complex exponential of every
-    sample each time."""
+    sample each time. For one frequency the kernel is kept (`_KERNELS` of them, read-only):
+    a bootstrap measures the same trials' length and frequency in every replicate."""
+    if np.ndim(f_hz) == 0:
+        return _scalar_kernel(int(n), float(fs), float(f_hz))
     f = np.asarray(f_hz, dtype=float)[..., None]
     return np.exp(-2j * np.pi * f * np.arange(n) / fs)
+
+
+#: Kernels of one frequency kept by `phasor_kernel`: 64 of 12000 samples are 12 MB
+_KERNELS = 64
+
+
+@functools.lru_cache(maxsize=_KERNELS)
+def _scalar_kernel(n: int, fs: float, f_hz: float) -> np.ndarray:
+    out = np.exp(-2j * np.pi * np.asarray(f_hz, dtype=float)[..., None] * np.arange(n) / fs)
+    out.flags.writeable = False
+    return out
 
 
 def phasor_phase(y, fs: float, f_hz: float) -> float:
