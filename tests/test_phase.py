@@ -36,5 +36,7 @@ def test_a_kept_kernel_is_the_exponential_and_cannot_be_changed():
                                     * np.arange(1000) / 100.0))
     with pytest.raises(ValueError):
         k *= 2
+    long = 70000  # above _KEPT_SAMPLES: made each time, so the kept ones stay small
+    assert phasor_kernel(long, 100.0, 0.37) is not phasor_kernel(long, 100.0, 0.37)
     rows = phasor_kernel(1000, 100.0, np.array([0.37, 0.5]))  # an array: made each time
     assert rows.shape == (2, 1000) and np.array_equal(rows[0], k)

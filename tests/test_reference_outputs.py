@@ -7,9 +7,10 @@ the machine at hand, and the compiled kernel and BLAS order floating-point opera
 differently on another CPU, so its records differ in their last written digits and the fit
 carries that forward. How far it carries it depends on the quantity, so:
 
-* text, booleans, nulls, integers, keys and column order match exactly; a number written
-  inside a text (a reason, a warning) is not compared there: it restates a field that is
-  compared, and a change in its last printed digit would fail the text;
+* text, booleans, nulls, integers, keys, row lengths and column order match exactly; a
+  number written inside a free text (`TEXT_KEYS`: warnings, notes, reasons) is not compared
+  there: it restates a field that is compared, and a change in its last printed digit
+  would fail the text;
 * numbers match to a relative `RTOL` (1e-6): the largest difference measured between two
   CPUs (an Intel machine that wrote the files, and an AMD EPYC) outside the two kinds below
   was 1.7e-7 (S7's E_a_mm and AR coefficients), far below any printed precision;
@@ -45,6 +46,8 @@ P_FACTOR = 10.0
 #: hashes (sha256 of the cohort's CSV text, which differs in its last digits on another CPU;
 #: the signals themselves are compared through everything fitted from them).
 IGNORED_KEYS = {"pllsway_version", "inputs"}
+#: Texts whose numbers are masked: free text restating numbers compared elsewhere
+TEXT_KEYS = ("warnings", "notes", "reason", "basis_reason", "undetermined_reasons")
 _NUMBER = re.compile(r"[-+]?(\d+\.?\d*|\.\d+)([eE][-+]?\d+)?")
 
 
@@ -53,7 +56,7 @@ def _numbers_close(a, b, key) -> bool:
         lo = min(a, b)
         return max(a, b) <= P_FACTOR * lo if lo > 0 else a == b
     rtol = ILL_RTOL if key in ILL_CONDITIONED else RTOL
-    return bool(np.isclose(a, b, rtol=rtol, atol=1e-12))
+    return bool(np.isclose(a, b, rtol=rtol, atol=1e-12, equal_nan=True))
 
 
 def _close(a, b, where, key=None):
@@ -67,9 +70,11 @@ def _close(a, b, where, key=None):
         for i, (x, y) in enumerate(zip(a, b)):
             _close(x, y, f"{where}[{i}]", key)
     elif isinstance(a, float) or isinstance(b, float):
-        assert isinstance(b, (int, float)) and not isinstance(b, bool), where
+        assert not isinstance(a, bool) and not isinstance(b, bool), where
+        assert isinstance(a, (int, float)) and isinstance(b, (int, float)), where
         assert _numbers_close(a, b, key), f"{where}: {a!r} != {b!r}"
-    elif isinstance(a, str) and isinstance(b, str):
+    elif isinstance(a, str) and isinstance(b, str) and any(f".{t}" in where
+                                                           for t in TEXT_KEYS):
         assert _NUMBER.sub("#", a) == _NUMBER.sub("#", b), f"{where}: {a!r} != {b!r}"
     else:
         assert a == b, f"{where}: {a!r} != {b!r}"
@@ -92,6 +97,7 @@ def _compare(expected: Path, got: Path):
         rows_a, rows_b = list(csv.reader(a)), list(csv.reader(b))
     assert rows_a[0] == rows_b[0] and len(rows_a) == len(rows_b), expected
     for i, (ra, rb) in enumerate(zip(rows_a[1:], rows_b[1:])):
+        assert len(ra) == len(rb) == len(rows_a[0]), f"{expected}: row {i + 1} length"
         for key, x, y in zip(rows_a[0], ra, rb):
             _close(_cell(x), _cell(y), f"{expected}: row {i + 1}, {key}", key)
 
@@ -154,9 +160,9 @@ def test_the_comparison_fails_where_a_number_or_text_changed():
            {"E_a_mm": 1.0 + 1e-7, "lock_p": 5e-6, "aicc_pll": 10.05,
             "reason": "AICc 1.6 against 2"}, "same")
     for changed in ({"E_a_mm": 1.0 + 1e-5}, {"lock_p": 2e-5}, {"aicc_pll": 10.2},
-                    {"reason": "AICc 1.5 versus 2"}):
+                    {"reason": "AICc 1.5 versus 2"}, {"subject": "S2"}):
         with pytest.raises(AssertionError):
             _close({"E_a_mm": 1.0, "lock_p": 1e-6, "aicc_pll": 10.0,
-                    "reason": "AICc 1.5 against 2"},
+                    "reason": "AICc 1.5 against 2", "subject": "S1"},
                    {"E_a_mm": 1.0, "lock_p": 1e-6, "aicc_pll": 10.0,
-                    "reason": "AICc 1.5 against 2", **changed}, "changed")
+                    "reason": "AICc 1.5 against 2", "subject": "S1", **changed}, "changed")

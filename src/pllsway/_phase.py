@@ -95,16 +95,19 @@ def phasor_kernel(n: int, fs: float, f_hz) -> np.ndarray:
     what `phasor` multiplies the record by. A caller that measures many records of one
     length at one frequency (a fit by simulation) makes it once and sums ``(y - mean y) *
     kernel`` itself: the same numbers as `phasor`, without a complex exponential of every
-    sample each time. For one frequency the kernel is kept (`_KERNELS` of them, read-only):
-    a bootstrap measures the same trials' length and frequency in every replicate."""
-    if np.ndim(f_hz) == 0:
+    sample each time. For one frequency the kernel is kept (`_KERNELS` of them, read-only,
+    records up to `_KEPT_SAMPLES`): a bootstrap measures the same trials' length and
+    frequency in every replicate."""
+    if np.ndim(f_hz) == 0 and n <= _KEPT_SAMPLES:
         return _scalar_kernel(int(n), float(fs), float(f_hz))
     f = np.asarray(f_hz, dtype=float)[..., None]
     return np.exp(-2j * np.pi * f * np.arange(n) / fs)
 
 
-#: Kernels of one frequency kept by `phasor_kernel`: 64 of 12000 samples are 12 MB
+#: Kernels of one frequency kept by `phasor_kernel`, of records up to `_KEPT_SAMPLES` long:
+#: at most 64 MB (64 of 1 MB; a 120 s trial at 100 Hz is 0.2 MB)
 _KERNELS = 64
+_KEPT_SAMPLES = 65536
 
 
 @functools.lru_cache(maxsize=_KERNELS)
