@@ -100,6 +100,10 @@ def phasor_kernel(n: int, fs: float, f_hz) -> np.ndarray:
     frequency in every replicate."""
     if np.ndim(f_hz) == 0 and n <= _KEPT_SAMPLES:
         return _scalar_kernel(int(n), float(fs), float(f_hz))
+    return _exponential(n, fs, f_hz)
+
+
+def _exponential(n: int, fs: float, f_hz) -> np.ndarray:
     f = np.asarray(f_hz, dtype=float)[..., None]
     return np.exp(-2j * np.pi * f * np.arange(n) / fs)
 
@@ -112,7 +116,7 @@ _KEPT_SAMPLES = 65536
 
 @functools.lru_cache(maxsize=_KERNELS)
 def _scalar_kernel(n: int, fs: float, f_hz: float) -> np.ndarray:
-    out = np.exp(-2j * np.pi * np.asarray(f_hz, dtype=float)[..., None] * np.arange(n) / fs)
+    out = _exponential(n, fs, f_hz)
     out.flags.writeable = False
     return out
 
