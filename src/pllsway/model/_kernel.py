@@ -151,6 +151,29 @@ def _newton_usual(u, c, s, a, c2, T):
     return d + dn, cp, sp, usual
 
 
+@numba.njit(cache=CACHE, error_model="numpy", nogil=True, inline="always")
+def _newton_two(u, c, s, a, c2, T):
+    """`_newton_usual` with a second Newton step where the first does not suffice (the
+    loop gains of large A_f and small tau_f), for the loops over many cases: both steps
+    are computed for every case and the result chosen, so that there is no branch. One
+    case (`_run_one`) takes `_newton_usual`: the second step would lengthen its dependency
+    chain."""
+    beta = 0.5 * T * c2 * u
+    d = a + beta * c
+    c0, s0 = _series(c, s, d)
+    dn = ((a - d) + beta * c0) / (1.0 + beta * s0)
+    cp, sp = _short_series(c0, s0, dn)
+    d1 = d + dn
+    one = abs(beta) * dn * dn <= _NEWTON_TOL
+    dn2 = ((a - d1) + beta * cp) / (1.0 + beta * sp)  # `_newton`'s loop, once
+    cp2, sp2 = _short_series(cp, sp, dn2)
+    two = (abs(dn2) <= _NUDGE_MAX) & (abs(beta) * dn2 * dn2 <= _NEWTON_TOL)
+    usual = (abs(d) <= _SERIES_MAX) & (abs(dn) <= _NUDGE_MAX) & (one | two)
+    if one:
+        return d1, cp, sp, usual
+    return d1 + dn2, cp2, sp2, usual
+
+
 @numba.njit(cache=CACHE, error_model="numpy", nogil=True)
 def _newton(u, c, s, a, c2, T):
     """The oscillator's implicit trapezoid step: returns (d, cos, sin) with d = p - ph.
@@ -206,14 +229,14 @@ def _biquad(x, z0, z1, b0, b1, b2, a1, a2):
 
 
 @numba.njit(cache=CACHE, error_model="numpy", nogil=True, inline="always")
-def _delayed(uT, k, shift, b):
+def _delayed(U, k, shift, b):
     """u(k - shift) of case b by linear interpolation between the two samples around it,
     the first value held before k = 0."""
-    n = uT.shape[0]
+    n = U.shape[1]
     pos = min(max(k - shift, 0.0), n - 1.0)
-    k0 = int(math.floor(pos))
+    k0 = int(pos)  # pos >= 0: truncation is the floor
     fr = pos - k0
-    return (1.0 - fr) * uT[k0, b] + fr * uT[min(k0 + 1, n - 1), b]
+    return (1.0 - fr) * U[b, k0] + fr * U[b, min(k0 + 1, n - 1)]
 
 
 @numba.njit(cache=CACHE, error_model="numpy", nogil=True, inline="always")
@@ -260,7 +283,7 @@ def _start(par, b, T, ziF):
 
 
 @numba.njit(cache=CACHE, error_model="numpy", nogil=True)
-def _run_one(uT, T, par, co, ziF, out, rows):
+def _run_one(U, T, par, co, ziF, out, rows):
     """One case: the same arithmetic as `_run_block`, in two passes over the samples.
 
     The first carries the phase's recursion (delay, oscillator, loop filter), its state in
@@ -268,14 +291,14 @@ def _run_one(uT, T, par, co, ziF, out, rows):
     Apart, each loop is short enough for the processor to run ahead of its dependency
     chain (together they took a quarter longer).
     """
-    n = uT.shape[0]
+    n = U.shape[1]
     shift, w_q, A_q, g1, g2, g3 = par[0, 0], par[0, 1], par[0, 5], par[0, 6], par[0, 7], \
         par[0, 8]
     cot = (co[0], co[1], co[2], co[3], co[4], co[5], co[6], co[7], co[8], co[9])
     (c1, c2, ph, c, s, xf, a), (f0, f1, f2, f3, e0, e1, e2, e3) = _start(par, 0, T, ziF)
     kept = np.empty((3, n))  # u_delayed, omega, x_p for the second pass
     for k in range(n):
-        ud = _delayed(uT, k, shift, 0)
+        ud = _delayed(U, k, shift, 0)
         ph, c, s = _phase(k, ud, ph, c, s, a, c2, T)
         xf, om, a = _loop_filter(ud, c, xf, w_q, c1, c2, T)
         kept[0, k], kept[1, k], kept[2, k] = ud, om, c
@@ -300,7 +323,7 @@ def _keep(out, rows, k, b, i, value):
     """Write signal i (in the order of `SIGNALS`) of sample k, case b, where it is kept:
     to row rows[i] (-1: not kept)."""
     if rows[i] >= 0:
-        out[rows[i], k, b] = value
+        out[rows[i], b, k] = value
 
 
 #: Rows of a block's work array (`_run_block`), as offsets into it (row i starts at
@@ -333,11 +356,11 @@ def _block_start(w, par, T, ziF, b0, m):
 
 
 @numba.njit(cache=CACHE, error_model="numpy", nogil=True, inline="always")
-def _block_phase(w, uT, k, T, b0, m):
+def _block_phase(w, U, k, T, b0, m):
     """The delayed input and the oscillator's phase of sample k, for every case of a block:
     the usual case as one loop without branches (vectorised), the others after it."""
     for j in range(m):
-        w[_UD + j] = _delayed(uT, k, w[_SHIFT + j], b0 + j)
+        w[_UD + j] = _delayed(U, k, w[_SHIFT + j], b0 + j)
     if (k & _RESYNC) == 0:
         # one sample in 256, case by case: the same code as `_run_one` (a loop with a call
         # of `_newton` in a branch is not vectorised, so libm's cos and sin are the scalar
@@ -348,8 +371,8 @@ def _block_phase(w, uT, k, T, b0, m):
         return
     unusual = 0
     for j in range(m):
-        d, cp, sp, usual = _newton_usual(w[_UD + j], w[_COS + j], w[_SIN + j], w[_A + j],
-                                         w[_C2 + j], T)
+        d, cp, sp, usual = _newton_two(w[_UD + j], w[_COS + j], w[_SIN + j], w[_A + j],
+                                       w[_C2 + j], T)
         w[_D + j], w[_CP + j], w[_SP + j] = d, cp, sp
         w[_USUAL + j] = usual
         unusual += not usual
@@ -387,7 +410,7 @@ def _block_after(w, T, co, m):
 
 
 @numba.njit(cache=CACHE, error_model="numpy", nogil=True)
-def _run_block(uT, T, par, co, ziF, out, rows, b0, b1):
+def _run_block(U, T, par, co, ziF, out, rows, b0, b1):
     """Cases b0..b1-1 (at most `BLOCK`): samples outer, cases inner.
 
     The cases' state lives in one work array, a row per quantity and a column per case
@@ -396,7 +419,7 @@ def _run_block(uT, T, par, co, ziF, out, rows, b0, b1):
     gains) are then redone one by one with the general code. Every case sees the arithmetic
     of `_run_one` in the same order.
     """
-    n = uT.shape[0]
+    n = U.shape[1]
     m = b1 - b0
     cot = (co[0], co[1], co[2], co[3], co[4], co[5], co[6], co[7], co[8], co[9])
     # one flat array with rows at constant offsets, allocated here: the compiler then knows
@@ -404,24 +427,23 @@ def _run_block(uT, T, par, co, ziF, out, rows, b0, b1):
     w = np.empty(_ROWS * BLOCK)
     _block_start(w, par, T, ziF, b0, m)
     for k in range(n):
-        _block_phase(w, uT, k, T, b0, m)
+        _block_phase(w, U, k, T, b0, m)
         _block_after(w, T, cot, m)
         for i in range(10):
             if rows[i] >= 0:
                 src = _SIGNAL_ROWS[i]
-                dst = out[rows[i], k, b0:b1]  # contiguous: a vectorised copy
                 for j in range(m):
-                    dst[j] = w[src + j]
+                    out[rows[i], b0 + j, k] = w[src + j]
 
 
 @numba.njit(cache=CACHE, error_model="numpy", parallel=True, nogil=True)
-def _run_many(uT, T, par, co, ziF, out, rows, block):
-    B = uT.shape[1]
+def _run_many(U, T, par, co, ziF, out, rows, block):
+    B = U.shape[0]
     nblocks = (B + block - 1) // block
     for i in numba.prange(nblocks):
         b0 = i * block
         b1 = min(B, b0 + block)
-        _run_block(uT, T, par, co, ziF, out, rows, b0, b1)
+        _run_block(U, T, par, co, ziF, out, rows, b0, b1)
 
 
 def run_batch(U: np.ndarray, fs: float, par: np.ndarray, sos: np.ndarray, zi: np.ndarray,
@@ -445,21 +467,26 @@ def run_batch(U: np.ndarray, fs: float, par: np.ndarray, sos: np.ndarray, zi: np
     signals : sequence of str, optional
         Names (from `SIGNALS`) to keep; only those are written (memory traffic bounds large
         batches). Default: all.
+
+    Notes
+    -----
+    The kernel reads `U` and writes each signal in the (B, N) layout, a case's samples
+    contiguous: no transposed copy of the inputs, and C-contiguous rows for the caller.
     """
-    uT = np.ascontiguousarray(np.asarray(U, dtype=np.float64).T)
+    U = np.ascontiguousarray(U, dtype=np.float64)
     par = np.ascontiguousarray(par, dtype=np.float64)
     sos = np.asarray(sos, dtype=np.float64)
     if sos.shape != (2, 6) or np.any(sos[:, 3] != 1.0):
         raise ValueError(f"the kernel needs two normalised second-order sections, got {sos.shape}")
     co = np.ascontiguousarray(sos[:, [0, 1, 2, 4, 5]].ravel())  # b0 b1 b2 a1 a2, per section
     zi = np.ascontiguousarray(zi, dtype=np.float64)
-    n, B = uT.shape
+    B, n = U.shape
     keep = [name for name in SIGNALS if name in signals]
     rows = np.array([keep.index(name) if name in keep else -1 for name in SIGNALS])
-    out = np.empty((len(keep), n, B))
+    out = np.empty((len(keep), B, n))  # each signal (B, N), a case's samples contiguous
     if B == 1:
-        _run_one(uT, 1.0 / fs, par, co, zi, out, rows)
+        _run_one(U, 1.0 / fs, par, co, zi, out, rows)
     else:
         block = min(BLOCK, -(-B // numba.get_num_threads()))  # every thread gets work
-        _run_many(uT, 1.0 / fs, par, co, zi, out, rows, block)
-    return {name: out[i].T for i, name in enumerate(keep)}
+        _run_many(U, 1.0 / fs, par, co, zi, out, rows, block)
+    return {name: out[i] for i, name in enumerate(keep)}
