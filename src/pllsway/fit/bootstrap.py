@@ -118,19 +118,32 @@ def trial_noises(data: SubjectData, measurements) -> list:
     return out
 
 
-def _replicate(data, fit, options, seed, r, noises, model):
-    rng = np.random.default_rng([int(seed), int(r)])
-    fs = data.fs
-    trials = []
-    for t, noise in zip(data.trials, noises):
-        sim = model.simulate(t.platform - np.mean(t.platform), fs)
-        cop = sim.cop + noise.synthesize(sim.cop.size, rng)
-        trials.append(TrialData(name=t.name, platform=t.platform, cop=cop,
-                                platform_unit=t.platform_unit))
+def _noise_free(data, model) -> tuple:
+    """The model's noise-free CoP of each trial and of the quiet record (None without one),
+    mm: the same in every replicate, so simulated once a bootstrap."""
+    trials = [model.simulate(t.platform - np.mean(t.platform), data.fs).cop
+              for t in data.trials]
     quiet = None
     if data.quiet is not None:
-        quiet = model.simulate(np.zeros(data.quiet.size), fs, noise=True, seed=rng).cop
-    replica = SubjectData(subject=data.subject, fs=fs, quiet=quiet, trials=tuple(trials),
+        quiet = model.simulate(np.zeros(data.quiet.size), data.fs).cop
+    return trials, quiet
+
+
+def _replicate(data, fit, options, seed, r, noises, model, noise_free):
+    """Replicate r: the noise-free records plus noise drawn from the replicate's stream
+    (each trial's from its residual's AR model, in order, then the quiet record's from the
+    model's), fitted as the data were."""
+    rng = np.random.default_rng([int(seed), int(r)])
+    trial_cops, quiet_cop = noise_free
+    trials = []
+    for t, noise, cop in zip(data.trials, noises, trial_cops):
+        trials.append(TrialData(name=t.name, platform=t.platform,
+                                cop=cop + noise.synthesize(cop.size, rng),
+                                platform_unit=t.platform_unit))
+    quiet = None
+    if quiet_cop is not None:
+        quiet = quiet_cop + model.noise.synthesize(quiet_cop.size, rng)
+    replica = SubjectData(subject=data.subject, fs=data.fs, quiet=quiet, trials=tuple(trials),
                           metadata=dict(data.metadata), notes=())
     return estimate_subject(replica, options, platforms=[m for m in fit.measurements])
 
@@ -239,9 +252,11 @@ def bootstrap_subject(data, fit, options, *, replicates: int = 200, level: float
     rng_range = range(replicates)
     noises = trial_noises(data, fit.measurements)
     simulated = _simulated(data, fit, options)
+    noise_free = _noise_free(data, simulated)
     for r in (progress(rng_range) if progress else rng_range):
         try:
-            rows.append(_summary(_replicate(data, fit, options, seed, r, noises, simulated)))
+            rows.append(_summary(_replicate(data, fit, options, seed, r, noises, simulated,
+                                            noise_free)))
         except PllswayInputError:
             rows.append({})
     keys = (list(interval_keys()) + [k for k in rows[0] if k.startswith("theta_model")]
