@@ -42,6 +42,8 @@ import math
 import numba
 import numpy as np
 
+from .._jit import CACHE
+
 __all__ = ["run_batch", "BLOCK", "SIGNALS", "CACHE"]
 
 #: Most cases integrated together by one thread: enough for the vector loops (8 doubles a
@@ -57,24 +59,6 @@ SIGNALS = ("u_delayed", "x_d", "x_f", "omega", "phase", "x_p", "x_F", "x_A", "a"
 PARAMS = ("shift", "w_q", "phi_q", "tau_f", "A_f", "A_q", "g1", "g2", "g3")
 
 
-
-def _cache_probe(x):  # pragma: no cover - never called; numba locates a cache for it
-    return x
-
-
-def _cache_usable() -> bool:
-    """Whether numba can cache this module's functions on disk: it raises at decoration
-    ("cannot cache function ...: no locator available") when no folder it would use (the
-    package's __pycache__, NUMBA_CACHE_DIR, the user's cache) is writable."""
-    try:
-        numba.njit(cache=True)(_cache_probe)
-    except RuntimeError:
-        return False
-    return True
-
-
-#: True when the compiled kernel is cached on disk (see the module docstring).
-CACHE = _cache_usable()
 
 _RESYNC = 255  # (k & _RESYNC) == 0: cos/sin of the phase recomputed with libm
 _NEWTON_TOL = 2e-12  # |beta| dn^2: twice the error (rad) left by the last Newton step

@@ -159,6 +159,16 @@ def _dtft(y: np.ndarray, w: np.ndarray) -> np.ndarray:
     return out
 
 
+@functools.lru_cache(maxsize=16)
+def _step_phasors(dw: float, n: int) -> np.ndarray:
+    """exp(-i dw k), k < n, kept read-only: the refinement's candidate spacing dw depends
+    only on the record's length and rate and on the round, so every extraction of a cohort's
+    trials uses the same few (16 at most, 190 kB each for 120 s at 100 Hz)."""
+    r = _phasors(dw, n)[0]
+    r.setflags(write=False)
+    return r
+
+
 def _dtft_spaced(y: np.ndarray, w0: float, dw: float, count: int) -> np.ndarray:
     """DTFT at the equally spaced w0 + j dw, j < count, by a recurrence across frequencies.
 
@@ -166,7 +176,7 @@ def _dtft_spaced(y: np.ndarray, w0: float, dw: float, count: int) -> np.ndarray:
     exponentials of length N instead of one per frequency.
     """
     v = y * _phasors(w0, y.size)[0]
-    r = _phasors(dw, y.size)[0]
+    r = _step_phasors(float(dw), y.size)
     out = np.empty(count, dtype=complex)
     for j in range(count):
         out[j] = v.sum()
@@ -183,26 +193,19 @@ def _cos2_sums(w, rot, n: int, normalization: str) -> np.ndarray:
     return _cos2_sum(w, np.full(w.shape, n))[:, None] * np.ones((1, rot.shape[1]))
 
 
-def _peak(y, Y, rot, ex, beyond, ey_tail, normalization):
+def _peak(y, Y, rot, ex, n_lags, ey_tail, normalization):
     """Peak of rho(j) over the lags of each row: (rho_max, J).
 
     ``rot = exp(-i w j)`` (rows x lags), ``Y`` the DTFT of y at each row's w, ``ex`` from
-    `_cos2_sums`, ``beyond`` the lags past each row's range, ``ey_tail[j]`` =
-    sum_{k>=j} y(k)^2 (only ey_tail[0], the whole record, for "full").
+    `_cos2_sums`, ``n_lags`` the lags of each row, ``ey_tail[j]`` = sum_{k>=j} y(k)^2
+    (only ey_tail[0], the whole record, for "full"). rho(j) = Re[conj(rot) (Y - S_j)] /
+    sqrt(ey ex) with S_j the partial sum of y(k) rot(k) over k < j, clipped to [-1, 1];
+    the loop is compiled (`pllsway.signal._correlation`).
     """
-    L = rot.shape[1]
-    prefix = np.zeros(rot.shape, dtype=complex)
-    if L > 1:
-        np.cumsum(y[: L - 1] * rot[:, : L - 1], axis=1, out=prefix[:, 1:])
-    c = np.real(np.conj(rot) * (Y[:, None] - prefix))
-    ey = ey_tail[None, :L] if normalization == "overlap" else ey_tail[0]
-    den = np.sqrt(ey * ex)
-    with np.errstate(divide="ignore", invalid="ignore"):
-        rho = np.where(den > 0, c / den, 0.0)
-    rho = np.clip(rho, -1.0, 1.0)
-    rho[beyond] = -np.inf
-    J = np.argmax(rho, axis=1)
-    return rho[np.arange(rho.shape[0]), J], J
+    from ._correlation import peak_rows  # numba: imported on first extraction only
+
+    return peak_rows(y, np.ascontiguousarray(Y), rot, ex, np.asarray(n_lags, np.int64),
+                     ey_tail, normalization == "overlap")
 
 
 @functools.lru_cache(maxsize=4)
@@ -211,7 +214,7 @@ def _grid_tables(n: int, fs: float, kmin: int, kmax: int, lags: str,
     """Signal-independent parts of the correlation on DFT bins kmin..kmax, per block.
 
     Each block of neighbouring bins m (w = 2 pi m / N) holds the lag rotations
-    ``rot = exp(-i w j)``, the cos^2 sums of the normalisation and a mask of the lags beyond
+    ``rot = exp(-i w j)``, the cos^2 sums of the normalisation and the number of lags of
     each bin's period. They depend only on N, fs and the bins, so the trials of a cohort,
     which share a length, share them (read-only, cached; the first extraction of a length
     pays for them, ~1 ms for 120 s at 100 Hz).
@@ -227,17 +230,17 @@ def _grid_tables(n: int, fs: float, kmin: int, kmax: int, lags: str,
         w = 2 * np.pi * m / n
         rot = _phasors(w, int(L_m.max()))
         ex = _cos2_sums(w, rot, n, normalization)
-        beyond = np.arange(rot.shape[1])[None, :] >= L_m[:, None]
-        for arr in (rot, ex, beyond):
+        L_m = L_m.astype(np.int64)
+        for arr in (rot, ex, L_m):
             arr.setflags(write=False)
-        out.append((i, rot, ex, beyond))
+        out.append((i, rot, ex, L_m))
     return tuple(out)
 
 
 def _grid_correlation(y, ey_tail, Y, table, normalization):
     """Peak correlation (rho_max, J) of every DFT bin of the band, from `_grid_tables`."""
-    parts = [_peak(y, Y[i:i + rot.shape[0]], rot, ex, beyond, ey_tail, normalization)
-             for i, rot, ex, beyond in table]
+    parts = [_peak(y, Y[i:i + rot.shape[0]], rot, ex, L_m, ey_tail, normalization)
+             for i, rot, ex, L_m in table]
     return np.concatenate([p[0] for p in parts]), np.concatenate([p[1] for p in parts])
 
 
@@ -248,8 +251,7 @@ def _peak_correlation(y, w, Y, n_lags, ey_tail, normalization):
     sum_{k>=j} y(k)^2.
     """
     rot = _phasors(w, int(n_lags.max()))  # exp(-i w j)
-    beyond = np.arange(rot.shape[1])[None, :] >= n_lags[:, None]  # past this frequency's lags
-    return _peak(y, Y, rot, _cos2_sums(w, rot, y.size, normalization), beyond, ey_tail,
+    return _peak(y, Y, rot, _cos2_sums(w, rot, y.size, normalization), n_lags, ey_tail,
                  normalization)
 
 
@@ -326,7 +328,10 @@ def _search_frequency(y, fs, lo, hi, precision, lags, normalization, ey_tail):
 
 def _amplitude_and_snr(y, fs, freq, phase):
     """Least-squares amplitude (eq. 9) for the given frequency and phase, and the SNR."""
-    z = np.cos(2 * np.pi * freq * np.arange(y.size) / fs + phase)
+    # cos(w k + phase) as the real part of exp(i phase) exp(i w k), the latter from two
+    # short tables (`_phasors`): a third of numpy's cos of every sample, and more accurate
+    # at large k, where w k is a phase of thousands of radians
+    z = np.real(_phasors(2 * np.pi * freq / fs, y.size, sign=1.0)[0] * np.exp(1j * phase))
     zz = float(z @ z)
     amp = float(y @ z) / zz if zz > 0 else 0.0
     if amp < 0:  # keep A >= 0: a negative amplitude is a half-period phase shift
