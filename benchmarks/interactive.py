@@ -333,9 +333,10 @@ def bench_one_simulation(model, repeat: int, check) -> None:
     n = 12000
     u = 1.2 * np.sin(2 * np.pi * 0.55 * np.arange(n) / FS)
     model.simulate(u[:100], FS)
-    t0 = time.perf_counter()
     ref = loop_then_sosfilt_pll(model, u.tolist(), FS)
-    base = time.perf_counter() - t0
+    # the median of 5 runs: one run of a 25 ms Python loop moved the ratio by 10 % between
+    # runs on a shared machine (the first also pays scipy.signal's first call)
+    base = _median(lambda: loop_then_sosfilt_pll(model, u.tolist(), FS), 5)
     ours = _median(lambda: model.simulate(u, FS), repeat)
     cop = model.simulate(u, FS).cop
     check(np.allclose(cop, ref, rtol=1e-9, atol=1e-9),
