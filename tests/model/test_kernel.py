@@ -85,14 +85,18 @@ from pllsway.model.pll import PLLModel
 m = PLLModel(tau_d_s=0.2, f_q_hz=0.6, A_q_mm=0.5, phi_q_rad=0.0, tau_f_s=0.3, A_f=6.0,
              g=(1.0, 0.0, 0.0))
 cop = m.simulate(np.sin(2 * np.pi * 0.5 * np.arange(1000) / 100.0), 100.0).cop
-print(_kernel.CACHE, cop.tobytes().hex())
+from pllsway.signal.sinusoids import extract_sinusoid  # the other compiled loop
+
+s = extract_sinusoid(cop, 100.0, band=(0.25, 1.2))
+print(_kernel.CACHE, cop.tobytes().hex(), np.array([s.freq, s.rho]).tobytes().hex())
 '''
 
 
 def test_the_kernel_compiles_without_a_writable_cache_folder():
     """A read-only install with an unwritable HOME made numba raise at import ("cannot
-    cache function: no locator available"), so every fit failed; the kernel now compiles
-    in the process, uncached, and gives the cached kernel's bits."""
+    cache function: no locator available"), so every fit failed; the compiled loops (the
+    simulation and the extraction's peak) now compile in the process, uncached, and give
+    the cached loops' bits."""
     import subprocess
     import sys
 
@@ -100,11 +104,15 @@ def test_the_kernel_compiles_without_a_writable_cache_folder():
 
     from pllsway.model.pll import PLLModel
 
+    from pllsway.signal.sinusoids import extract_sinusoid
+
     r = subprocess.run([sys.executable, "-c", NO_CACHE_FOLDER], capture_output=True,
                        text=True, timeout=300)
     assert r.returncode == 0, r.stderr
-    cached, bits = r.stdout.split()
+    cached, bits, peak = r.stdout.split()
     m = PLLModel(tau_d_s=0.2, f_q_hz=0.6, A_q_mm=0.5, phi_q_rad=0.0, tau_f_s=0.3, A_f=6.0,
                  g=(1.0, 0.0, 0.0))
     here = m.simulate(np.sin(2 * np.pi * 0.5 * np.arange(1000) / 100.0), 100.0).cop
     assert cached == "False" and bits == here.tobytes().hex()
+    s = extract_sinusoid(here, 100.0, band=(0.25, 1.2))
+    assert peak == np.array([s.freq, s.rho]).tobytes().hex()
