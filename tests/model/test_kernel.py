@@ -103,7 +103,6 @@ def test_the_kernel_compiles_without_a_writable_cache_folder():
     import numpy as np
 
     from pllsway.model.pll import PLLModel
-
     from pllsway.signal.sinusoids import extract_sinusoid
 
     r = subprocess.run([sys.executable, "-c", NO_CACHE_FOLDER], capture_output=True,
