@@ -252,9 +252,11 @@ def bootstrap_subject(data, fit, options, *, replicates: int = 200, level: float
     rng_range = range(replicates)
     noises = trial_noises(data, fit.measurements)
     simulated = _simulated(data, fit, options)
-    noise_free = _noise_free(data, simulated)
+    noise_free = None
     for r in (progress(rng_range) if progress else rng_range):
         try:
+            if noise_free is None:  # in the try: a model that cannot be simulated fails
+                noise_free = _noise_free(data, simulated)  # each replicate, as it did
             rows.append(_summary(_replicate(data, fit, options, seed, r, noises, simulated,
                                             noise_free)))
         except PllswayInputError:

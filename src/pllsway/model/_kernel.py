@@ -31,8 +31,10 @@ a vector instruction rounds differently), so their results are bit-identical:
   per thread. The block's state is a structure of arrays, a row per quantity, so that each
   stage of a sample is a loop over the cases that the compiler turns into vector
   instructions (SIMD over the batch axis). The phase step's usual case (a step within
-  0.25 rad, one Newton step) is computed without a branch for every case; the few cases
-  that need another path are then redone one by one with the general code.
+  0.25 rad, one or two Newton steps) is computed without a branch for every case; the few
+  cases that need another path are then redone one by one with the general code. The
+  cosines of libm (the start, and every 256th sample) are taken case by case in loops the
+  compiler does not vectorise, so that no vector math library rounds them otherwise.
 """
 
 from __future__ import annotations
@@ -326,7 +328,10 @@ _SIGNAL_ROWS = (_UD, _OUT, _OUT + BLOCK, _OUT + 2 * BLOCK, _PH, _COS, _OUT + 3 *
 
 @numba.njit(cache=CACHE, error_model="numpy", nogil=True, inline="always")
 def _block_start(w, par, T, ziF, b0, m):
-    """Fill the work array of cases b0..b0+m-1 with their parameters and state at k = -1."""
+    """Fill the work array of cases b0..b0+m-1 with their parameters and state at k = -1.
+
+    A scalar loop (the reads of the 2-D `par` keep it from vectorising), so that the start
+    phase's cosine is libm's, as in `_run_one`."""
     for j in range(m):
         b = b0 + j
         w[_W_Q + j], w[_A_Q + j] = par[b, 1], par[b, 5]

@@ -5,7 +5,9 @@ lags of one period. As numpy array operations that took a dozen passes over a
 (frequencies x lags) block with its temporaries; this loop takes one pass, and each
 frequency only over its own lags. It computes what `sinusoids._peak` wrote as array
 operations, in the same order (no fastmath): the partial sums accumulate sample by sample
-as a cumulative sum does, and the products are the complex products written out.
+as a cumulative sum does, and the products are the complex products written out. numpy's
+complex product may use fused multiply-adds where this loop does not, so rho can differ in
+its last two bits (the lags chosen were the same on 1500 random extractions).
 Imported on first use: `import pllsway` does not import numba.
 """
 
@@ -51,6 +53,8 @@ def peak_rows(y, Y, rot, ex, n_lags, ey_tail, overlap):
         Its first lag.
     """
     rows = rot.shape[0]
+    if rows and np.max(n_lags) > rot.shape[1]:
+        raise ValueError("n_lags exceeds the lags of rot")
     rho_max = np.empty(rows)
     lag = np.zeros(rows, dtype=np.int64)
     for r in range(rows):
