@@ -18,7 +18,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from .._checks import check_fs, check_stimulus_axis
-from .._phase import phase_shift, phasor
+from .._phase import phase_shift, phasor_kernel
 from .._threads import one_blas_thread
 from ..errors import PllswayInputError
 from .analytic import delay_corrected_phase_deg, hold_in_halfwidth_hz, residual_phase
@@ -182,13 +182,19 @@ def capture_map(model: PLLModel, freqs_hz, amplitudes, *, fs: float = 100.0,
     half = slice(n // 2, None)
     chunks = [pts[k:k + block] for k in range(0, len(pts), block)]
     for chunk in (progress(chunks) if progress else chunks):
-        U = np.array([A[i] * np.sin(2 * np.pi * F[j] * t) for i, j in chunk])
+        # a chunk's sines and phasor kernels, once per frequency, not once per grid point
+        # (the same numbers: each row is made as it was, only not again per amplitude)
+        cols = sorted({j for _, j in chunk})
+        row = {j: c for c, j in enumerate(cols)}
+        sines = np.sin(2 * np.pi * F[cols][:, None] * t)
+        U = np.array([A[i] * sines[row[j]] for i, j in chunk])
         r = simulate_batch(model, U, fs, signals=("phase", "x_p"))
         f_rows = np.array([F[j] for _, j in chunk])
         err = r.phase[:, half] - 2 * np.pi * f_rows[:, None] * t[half]
         mf = f_rows + phase_drift_hz(err, fs, f_rows)
-        ph_x = np.angle(phasor(r.x_p[:, half], fs, f_rows, demean=False))
-        ph_u = np.angle(phasor(U[:, half], fs, f_rows, demean=False))
+        kernels = phasor_kernel(n - n // 2, fs, F[cols])[[row[j] for _, j in chunk]]
+        ph_x = np.angle(np.sum(r.x_p[:, half] * kernels, axis=-1))
+        ph_u = np.angle(np.sum(U[:, half] * kernels, axis=-1))
         for k, (i, j) in enumerate(chunk):
             mean_f[i, j] = mf[k]
             if abs(mf[k] - F[j]) < tolerance_hz:
