@@ -121,17 +121,26 @@ def _nudge(c, s, d):
 
 
 @numba.njit(cache=CACHE, error_model="numpy", nogil=True, inline="always")
-def _newton_usual(u, c, s, a, c2, T):
-    """The phase step's usual case, without a branch (so that many cases run as one vector
-    operation): the predictor, the series rotation and one Newton step. Returns (d, cos,
-    sin, usual): d = p - ph, and usual is False where the general `_newton` takes another
-    path (a step beyond 0.25 rad, a correction beyond 1e-3 rad, a second Newton step, or a
-    NaN), so that its result must be replaced by `_newton`'s."""
+def _first_step(u, c, s, a, c2, T):
+    """The predictor and one Newton step, as `_newton` takes them in the usual case (the
+    series rotations, no branch): returns (beta, d, dn, cos, sin), the predictor's step
+    d = p0 - ph, the correction dn and (cos, sin) of ph + d + dn."""
     beta = 0.5 * T * c2 * u
     d = a + beta * c  # predictor: p0 - ph
     c0, s0 = _series(c, s, d)
     dn = ((a - d) + beta * c0) / (1.0 + beta * s0)
     cp, sp = _short_series(c0, s0, dn)
+    return beta, d, dn, cp, sp
+
+
+@numba.njit(cache=CACHE, error_model="numpy", nogil=True, inline="always")
+def _newton_usual(u, c, s, a, c2, T):
+    """The phase step's usual case, without a branch (so that many cases run as one vector
+    operation): `_first_step`. Returns (d, cos, sin, usual): d = p - ph, and usual is False
+    where the general `_newton` takes another path (a step beyond 0.25 rad, a correction
+    beyond 1e-3 rad, a second Newton step, or a NaN), so that its result must be replaced
+    by `_newton`'s."""
+    beta, d, dn, cp, sp = _first_step(u, c, s, a, c2, T)
     usual = (abs(d) <= _SERIES_MAX) & (abs(dn) <= _NUDGE_MAX) & (
         abs(beta) * dn * dn <= _NEWTON_TOL)
     return d + dn, cp, sp, usual
@@ -144,11 +153,7 @@ def _newton_two(u, c, s, a, c2, T):
     are computed for every case and the result chosen, so that there is no branch. One
     case (`_run_one`) takes `_newton_usual`: the second step would lengthen its dependency
     chain."""
-    beta = 0.5 * T * c2 * u
-    d = a + beta * c
-    c0, s0 = _series(c, s, d)
-    dn = ((a - d) + beta * c0) / (1.0 + beta * s0)
-    cp, sp = _short_series(c0, s0, dn)
+    beta, d, dn, cp, sp = _first_step(u, c, s, a, c2, T)
     d1 = d + dn
     one = abs(beta) * dn * dn <= _NEWTON_TOL
     dn2 = ((a - d1) + beta * cp) / (1.0 + beta * sp)  # `_newton`'s loop, once
@@ -171,7 +176,7 @@ def _newton(u, c, s, a, c2, T):
     f(p) = p - base - beta cos p), and the steps stop once that is below 1e-12 rad. One
     usually suffices: the predictor is within |beta| omega T (~4e-5 rad) of the root,
     |beta| = T^2 A_f |u| / (2 (tau_f + T)) ~ 1e-3; large loop gains take two or three.
-    In the usual case the arithmetic is `_newton_usual`'s.
+    In the usual case the arithmetic is `_first_step`'s.
     """
     beta = 0.5 * T * c2 * u
     d = a + beta * c
