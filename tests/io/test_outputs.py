@@ -43,3 +43,26 @@ def test_text_from_inputs_cannot_split_a_csv_row_or_run_as_a_formula():
     assert text.count("\n") == 2 and '"a\rb"' in text
     rows = list(csv.reader(io.StringIO(text, newline="")))
     assert rows[1] == ["a\rb", "'\tx", "'\rcmd", "1.5"]
+
+
+def test_signal_csv_text_is_each_cell_formatted_as_a_table_cell():
+    """`array_csv_text` formats all cells at once when they are finite; the text must be
+    what `csv_text` (a cell at a time, through str.format and the csv module) writes for
+    the same rows, for extreme magnitudes, signed zero, subnormals, rounding ties and
+    non-finite cells (which take the cell-at-a-time path and are written empty)."""
+    import numpy as np
+
+    from pllsway.io.outputs import array_csv_text, csv_text
+
+    rng = np.random.default_rng(5)
+    special = [0.0, -0.0, 5e-324, 1e-300, 1.7976931348623157e308, 1e16, 123456789.5, 0.1,
+               1 / 3, -2.5e-7, 1e-5, 99999.99995, 999999999.5, 0.5, 2.5]
+    for fmt in ("{:.9g}", "{:.10g}", "{:.3f}", "{:.6e}"):
+        for trial in range(20):
+            cols = {f"c{j}": np.concatenate([rng.standard_normal(7) * 10.0 ** (30 - 3 * trial),
+                                             rng.permutation(special)]) for j in range(3)}
+            if trial == 19:
+                cols["c1"][[2, 4, 6]] = [np.nan, np.inf, -np.inf]
+            rows = [dict(zip(cols, r)) for r in np.column_stack(list(cols.values())).tolist()]
+            assert array_csv_text(cols, float_format=fmt) == csv_text(rows, list(cols),
+                                                                      float_format=fmt)

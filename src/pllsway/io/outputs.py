@@ -106,9 +106,20 @@ def array_csv_text(columns: dict, *, float_format: str = TABLE_FLOAT_FORMAT) -> 
     """
     names = list(columns)
     arr = np.column_stack([np.asarray(columns[c], float) for c in names])
-    lines = [csv_text([], names).rstrip("\n")]
+    head = csv_text([], names)
+    spec = _PERCENT_SPEC.fullmatch(float_format)
+    if spec and arr.size and np.isfinite(arr).all():
+        # one C-level %-format of every cell: the same text as str.format's spec (both
+        # are Python's float formatting), about three times faster than a cell at a time
+        row = ",".join(["%" + spec[1]] * arr.shape[1]) + "\n"
+        return head + (row * arr.shape[0]) % tuple(arr.ravel().tolist())
+    lines = [head.rstrip("\n")]
     lines += [",".join([_cell(v, float_format) for v in row]) for row in arr.tolist()]
     return "\n".join(lines) + "\n"
+
+
+#: A float format such as "{:.9g}" that has the same meaning as a %-format ("%.9g").
+_PERCENT_SPEC = re.compile(r"\{:(\.\d+[eEfFgG])\}")
 
 
 def write_csv(path, rows, columns) -> None:
