@@ -104,8 +104,8 @@ class TrialMeasurement:
 @one_blas_thread
 def measure_trial(platform, cop, fs, *, name: str = "", cop_band=DEFAULT_COP_BAND_HZ,
                   platform_band=DEFAULT_PLATFORM_BAND_HZ, lock: LockCriterion | None = None,
-                  precision: float = 1e-4, platform_sinusoid: Sinusoid | None = None
-                  ) -> TrialMeasurement:
+                  precision: float = 1e-4, platform_sinusoid: Sinusoid | None = None,
+                  cop_search: bool = True) -> TrialMeasurement:
     """Measure one sinusoidal trial as in the paper's Results A.
 
     Parameters
@@ -126,6 +126,11 @@ def measure_trial(platform, cop, fs, *, name: str = "", cop_band=DEFAULT_COP_BAN
         Frequency precision of the searches, Hz.
     platform_sinusoid : Sinusoid, optional
         The platform's extraction when already known (a bootstrap replicate re-uses it).
+    cop_search : bool, optional
+        Search the CoP band for its own frequency (default), which the lock decision needs.
+        False leaves f_cop_hz and rho_max NaN and locked False, for a caller that decides
+        locks itself (a bootstrap replicate keeps the data's) and saves about three
+        quarters of the CoP's measurement.
 
     Returns
     -------
@@ -140,13 +145,17 @@ def measure_trial(platform, cop, fs, *, name: str = "", cop_band=DEFAULT_COP_BAN
     lock = lock or LockCriterion()
     plat: Sinusoid = platform_sinusoid or extract_sinusoid(platform, fs, band=platform_band,
                                                            precision=precision)
-    search: Sinusoid = extract_sinusoid(cop, fs, band=cop_band, precision=precision)
+    f_cop = rho_max = float("nan")
+    locked = False
+    if cop_search:
+        search: Sinusoid = extract_sinusoid(cop, fs, band=cop_band, precision=precision)
+        f_cop, rho_max = search.freq, search.rho
+        locked = lock.is_locked(plat.freq, f_cop, rho_max, fs, cop.size)
     at = extract_sinusoid(cop, fs, at=plat.freq)
-    locked = lock.is_locked(plat.freq, search.freq, search.rho, fs, cop.size)
     return TrialMeasurement(
         name=name, fs=fs, n=int(cop.size), f_platform_hz=plat.freq,
         A_platform=plat.amplitude, phi_platform_rad=plat.phase, rho_platform=plat.rho,
-        f_cop_hz=search.freq, rho_max=search.rho, locked=locked, psi_cop_rad=at.phase,
+        f_cop_hz=f_cop, rho_max=rho_max, locked=locked, psi_cop_rad=at.phase,
         B_mm=at.amplitude, theta_rad=phase_shift(at.phase, plat.phase),
         theta_ls_rad=ls_phase_shift(cop, platform, fs, plat.freq),
     )

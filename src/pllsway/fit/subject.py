@@ -418,7 +418,8 @@ def estimate_subject(data: SubjectData, options: FitOptions | None = None, *,
     platforms : list of TrialMeasurement, optional
         Earlier measurements of the same platform signals, whose platform sinusoids and lock
         decisions are re-used (a bootstrap replicate is conditional on the data's locks).
-        Such a replicate's evaluation leaves out the model's own lock test (f_model_hz,
+        Such a replicate's CoP is not searched for its own frequency (its trials' f_cop_hz
+        and rho_max are NaN), its evaluation leaves out the model's own lock test (f_model_hz,
         rho_model and model_locked are NaN, NaN and False, `evaluate_model`), and with
         method "nls" its identification has no noise model: no interval is computed from
         them.
@@ -437,7 +438,8 @@ def estimate_subject(data: SubjectData, options: FitOptions | None = None, *,
     measurements: list[TrialMeasurement] = [
         measure_trial(t.platform, t.cop, data.fs, name=t.name, cop_band=options.cop_band,
                       platform_band=options.platform_band, lock=options.lock,
-                      precision=options.precision, platform_sinusoid=k)
+                      precision=options.precision, platform_sinusoid=k,
+                      cop_search=platforms is None)
         for t, k in zip(data.trials, known)
     ]
     noise = None
