@@ -161,3 +161,58 @@ def test_without_the_noise_model_the_fit_is_the_same_and_has_no_noise():
     assert full.noise is not None and bare.noise is None
     assert {k: v for k, v in asdict(bare).items() if k != "noise"} == {
         k: v for k, v in asdict(full).items() if k != "noise"}
+
+
+def _array_descent(problem, X, iterations=30):
+    """The descent of `nls._descend` as numpy array operations over every start (its form
+    before it was compiled): the reference its compiled twin is checked against."""
+    import numpy as np
+
+    X = X.copy()
+    r = problem.residuals_many(X)
+    cost = np.sum(r * r, axis=1)
+    mu = np.full(len(X), 1e-2)
+    for _ in range(iterations):
+        J = problem.jacobian_many(X)
+        JtJ = np.einsum("smi,smj->sij", J, J)
+        grad = np.einsum("smi,sm->si", J, r)
+        scale = np.einsum("sii->si", JtJ) + 1e-12
+        damped = JtJ + mu[:, None, None] * scale[:, :, None] * np.eye(X.shape[1])
+        step = np.linalg.solve(damped, -grad[..., None])[..., 0]
+        trial = np.clip(X + step, problem.lo, problem.hi)
+        r_new = problem.residuals_many(trial)
+        c_new = np.sum(r_new * r_new, axis=1)
+        better = c_new < cost
+        X[better], r[better], cost[better] = trial[better], r_new[better], c_new[better]
+        mu = np.clip(np.where(better, mu / 3, mu * 4), 1e-9, 1e9)
+    return X, cost
+
+
+def test_the_compiled_descent_is_the_twin_of_the_array_form_of_eq_15():
+    """`fit._descent` computes eq. 15's residuals and Jacobian as `_Problem` does, to
+    rounding (1e-13: the same formulas summed in another order, on values of a few rad and
+    Jacobian entries up to ~1e3), and takes each start through the same Levenberg-Marquardt
+    steps as the array form. Rounding can tip a step's accept-or-refuse comparison along a
+    near-tie and send a start elsewhere (measured: 2 of 13744 starts), so 1 % of end points
+    may differ by more than 1e-6; the rest agree to 1e-6 (measured: 99 % within 1e-8)."""
+    import numpy as np
+
+    from pllsway.fit._descent import eq15_residuals
+    from pllsway.fit.nls import _PENALTY, _descend
+
+    far = starts_seen = 0
+    for problem in _designs(40, seed=11):
+        starts = np.array(problem.geometric_starts() + problem.starts(6))
+        args, m2 = problem.compiled(), 2 * problem.theta.size
+        for x in starts:
+            r, J = np.empty(m2), np.empty((m2, len(problem.free)))
+            eq15_residuals(x, *args, _PENALTY, r, J)
+            np.testing.assert_allclose(r, problem.residuals(x), rtol=0, atol=1e-13)
+            np.testing.assert_allclose(J, problem.jacobian(x), rtol=1e-13, atol=1e-13)
+        (X, cost), (X_ref, cost_ref) = _descend(problem, starts), _array_descent(problem,
+                                                                                 starts)
+        close = np.max(np.abs(X - X_ref), axis=1) <= 1e-6
+        far += np.sum(~close)
+        starts_seen += len(starts)
+        np.testing.assert_allclose(cost[close], cost_ref[close], rtol=1e-9, atol=1e-15)
+    assert far <= 0.01 * starts_seen

@@ -316,6 +316,16 @@ class _Problem:
             f_q = f.mean() - y.mean(axis=1) / slope
         return f_q, slope
 
+    def compiled(self) -> tuple:
+        """The problem as `pllsway.fit._descent` takes it: theta (rad), f (Hz), A (mm),
+        where each of tau_d, F_q, A_f is among the free parameters (-1: fixed), and the
+        fixed values."""
+        free_at = np.array([self.free.index(k) if k in self.free else -1
+                            for k in PHASE_PARAMETERS], dtype=np.int64)
+        fixed = np.array([self.fixed.get(k, np.nan) for k in PHASE_PARAMETERS])
+        return (np.ascontiguousarray(self.theta, float), np.ascontiguousarray(self.f, float),
+                np.ascontiguousarray(self.A, float), free_at, fixed)
+
     def bound_of(self, key):
         if key in self.free:
             i = self.free.index(key)
@@ -347,6 +357,10 @@ def _descend(problem: _Problem, X, iterations: int = _DESCENT_STEPS):
     """Levenberg-Marquardt steps from many starts at once, each start with its own damping,
     the steps clipped to the bounds; a step is taken only where it lowers the cost.
 
+    A step solves (J'J + mu diag(J'J + 1e-12)) dx = -J'r; mu is divided by 3 after a step
+    taken and multiplied by 4 after one refused (within 1e-9..1e9), from 1e-2. The loop is
+    compiled (`pllsway.fit._descent`, the twin of `residuals_many` and `jacobian_many`).
+
     Parameters
     ----------
     problem : _Problem
@@ -359,25 +373,10 @@ def _descend(problem: _Problem, X, iterations: int = _DESCENT_STEPS):
     (ndarray, ndarray)
         The end points (S, n_free) and their costs (sums of squared residuals).
     """
-    X = X.copy()
-    r = problem.residuals_many(X)
-    cost = np.sum(r * r, axis=1)
-    mu = np.full(len(X), 1e-2)
-    eye = np.eye(X.shape[1])
-    for _ in range(iterations):
-        J = problem.jacobian_many(X)
-        JtJ = np.einsum("smi,smj->sij", J, J)
-        grad = np.einsum("smi,sm->si", J, r)
-        scale = np.einsum("sii->si", JtJ) + 1e-12
-        damped = JtJ + mu[:, None, None] * scale[:, :, None] * eye
-        step = np.linalg.solve(damped, -grad[..., None])[..., 0]
-        trial = np.clip(X + step, problem.lo, problem.hi)
-        r_new = problem.residuals_many(trial)
-        c_new = np.sum(r_new * r_new, axis=1)
-        better = c_new < cost
-        X[better], r[better], cost[better] = trial[better], r_new[better], c_new[better]
-        mu = np.clip(np.where(better, mu / 3, mu * 4), 1e-9, 1e9)
-    return X, cost
+    from ._descent import descend_starts  # numba: imported on first fit only
+
+    return descend_starts(np.ascontiguousarray(X, dtype=float), *problem.compiled(),
+                          problem.lo, problem.hi, _PENALTY, iterations)
 
 
 def _best_fit(problem: _Problem, starts):
