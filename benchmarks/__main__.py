@@ -206,9 +206,9 @@ def bench_batch(base_rate, cases):
     base = U.size / base_rate
     for label, signals in (("every signal", None), ("phase and x_p, as capture maps",
                                                     ("phase", "x_p"))):
-        t0 = time.perf_counter()
-        r = simulate_batch(models, U, FS, signals=signals)
-        ours = time.perf_counter() - t0
+        # the median of three runs, each allocating (and first touching) its outputs: the
+        # first after a large free took up to twice as long as the next (2026-12-19)
+        ours, r = timed(lambda s=signals: simulate_batch(models, U, FS, signals=s), 3)
         for b in (0, cases // 2, cases - 1):
             single = models[b].simulate(U[b], FS)
             name = "cop" if signals is None else "x_p"
