@@ -207,8 +207,16 @@ def bench_batch(base_rate, cases):
     for label, signals in (("every signal", None), ("phase and x_p, as capture maps",
                                                     ("phase", "x_p"))):
         # the median of three runs, each allocating (and first touching) its outputs: the
-        # first after a large free took up to twice as long as the next (2026-12-19)
-        ours, r = timed(lambda s=signals: simulate_batch(models, U, FS, signals=s), 3)
+        # first after a large free took up to twice as long as the next (2026-12-19); the
+        # previous run's outputs are freed first, so that the peak memory (which the cohort
+        # case reports for this process) is one run's
+        times, r = [], None
+        for _ in range(3):
+            r = None
+            t0 = time.perf_counter()
+            r = simulate_batch(models, U, FS, signals=signals)
+            times.append(time.perf_counter() - t0)
+        ours = statistics.median(times)
         for b in (0, cases // 2, cases - 1):
             single = models[b].simulate(U[b], FS)
             name = "cop" if signals is None else "x_p"
