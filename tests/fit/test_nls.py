@@ -204,7 +204,10 @@ def test_the_compiled_descent_is_the_twin_of_the_array_form_of_eq_15():
     for problem in _designs(40, seed=11):
         starts = np.array(problem.geometric_starts() + problem.starts(6))
         args, m2 = problem.compiled(), 2 * problem.theta.size
-        for x in starts:
+        beyond = starts.copy()  # a tenth of each loop gain: |lambda| > 1, the penalty rows
+        if "A_f" in problem.free:
+            beyond[:, problem.free.index("A_f")] -= np.log(10.0)
+        for x in np.vstack([starts, beyond]):
             r, J = np.empty(m2), np.empty((m2, len(problem.free)))
             eq15_residuals(x, *args, _PENALTY, r, J)
             np.testing.assert_allclose(r, problem.residuals(x), rtol=0, atol=1e-13)

@@ -90,7 +90,8 @@ def eq15_residuals(x, theta, f, A, free_at, fixed, penalty, r, J):
 @numba.njit(cache=CACHE, error_model="numpy", nogil=True)
 def _solve(a, b):
     """The solution of the small system a x = b (Gaussian elimination, partial pivoting;
-    `a` and `b` are overwritten)."""
+    `a` and `b` are overwritten). A singular `a` gives inf or NaN, where numpy raises; the
+    descent's damped matrices are never singular (a positive diagonal, mu >= 1e-9)."""
     n = b.size
     for c in range(n):
         p = c

@@ -52,9 +52,11 @@ class TrialMeasurement:
     rho_platform : float
         Platform's rho_max (about 0.99 with a start-up transient).
     f_cop_hz, rho_max : float
-        CoP frequency (Hz) and peak correlation from the CoP's own search.
+        CoP frequency (Hz) and peak correlation from the CoP's own search (NaN when
+        measured without it, ``measure_trial(cop_search=False)``).
     locked : bool
-        Paper's lock criterion.
+        Paper's lock criterion (False without the CoP's search; the fit then sets it: the
+        lock test's decision, or in a bootstrap replicate the data's).
     psi_cop_rad : float
         CoP phase at the platform frequency, rad.
     B_mm : float
