@@ -31,15 +31,10 @@ _TWO_PI = 2.0 * math.pi
 @numba.njit(cache=CACHE, error_model="numpy", nogil=True, inline="always")
 def _params(x, free_at, fixed):
     """(tau_d, F_q, A_f) of the free parameters `x` (log A_f) and the fixed ones."""
-    p = np.empty(3)
-    for k in range(3):
-        if free_at[k] < 0:
-            p[k] = fixed[k]
-        elif k == 2:
-            p[k] = math.exp(x[free_at[k]])
-        else:
-            p[k] = x[free_at[k]]
-    return p
+    tau = fixed[0] if free_at[0] < 0 else x[free_at[0]]
+    f_q = fixed[1] if free_at[1] < 0 else x[free_at[1]]
+    a_f = fixed[2] if free_at[2] < 0 else math.exp(x[free_at[2]])
+    return tau, f_q, a_f
 
 
 @numba.njit(cache=CACHE, error_model="numpy", nogil=True)
