@@ -283,8 +283,30 @@ def _stem(sid: str) -> str:
         return f"{safe}-{hashlib.sha256(sid.encode('utf-8')).hexdigest()[:8]}"
 
 
-def _subject_section(sf, figs: _Figures, common: dict) -> str:
-    """One subject's folded HTML; adds its model's F(t) by trial frequency to `common`."""
+def _frequency_runs(simulations) -> list:
+    """F(t) of each of `simulations` (`SubjectFit.simulate_trials`) with its platform
+    frequency, for the cohort's Fig. 3: only F(t) is kept, a whole simulation is ~1 MB."""
+    return [(f, SimpleNamespace(time=r.time, F=r.F)) for _, f, r in simulations]
+
+
+def _cohort_runs(fit) -> dict:
+    """`_frequency_runs` of every subject with a model and records that can be read, by
+    subject (the runs `_subject_section` keeps, computed apart from the drawing)."""
+    out = {}
+    for sid, sf in fit.subjects.items():
+        if sf.model is None or (sf.source is None and sf.data is None):
+            continue
+        try:
+            data = sf.read_data()
+        except PllswayInputError:
+            continue
+        out[sid] = _frequency_runs(sf.simulate_trials(data=data))
+    return out
+
+
+def _subject_section(sf, figs: _Figures, common: dict | None) -> str:
+    """One subject's folded HTML; adds its model's F(t) by trial frequency to `common`
+    (unless None)."""
     rec, sid = sf.record, sf.subject
     stem = _stem(sid)
     verdict = (rec.get("adequacy") or {}).get("verdict") or UNDETERMINED
@@ -315,8 +337,8 @@ def _subject_section(sf, figs: _Figures, common: dict) -> str:
                         f"Fig. 6: subject {sid}"))
     if data is not None and sf.model is not None:
         sims = sf.simulate_trials(data=data)
-        # keep only F(t) for the cohort's Fig. 3: a whole simulation is ~1 MB
-        common[sid] = [(f, SimpleNamespace(time=r.time, F=r.F)) for _, f, r in sims]
+        if common is not None:
+            common[sid] = _frequency_runs(sims)
         # written to figures/ and the PDF, not embedded: the cohort Fig. 3 shows the
         # subjects at their shared frequencies, and the report stays small
         if figs.writes_files:
@@ -344,30 +366,40 @@ def _subject_section(sf, figs: _Figures, common: dict) -> str:
 _WORKER: dict = {}
 
 
-def _start_worker(parent_pid: int, fit, folder: Path, dpi: int, formats) -> None:
+def _start_worker(parent_pid: int, fit_dir: Path, cohort, folder: Path, dpi: int,
+                  formats) -> None:
     """In a new worker process: exit when the parent is gone (`watch_parent`), draw with
-    Agg, keep the fit and a figure writer."""
+    Agg, read the fit (with `cohort` when given) and keep it and a figure writer.
+
+    The worker reads the fit folder itself rather than being handed the parent's fit: a
+    spawned process gets its arguments through a pipe, and an argument larger than the
+    pipe's buffer (a cohort's fit is ~0.1 MB) holds the parent until the child has imported
+    pllsway, so the workers would start one after the other.
+    """
     import matplotlib
 
     from .run import watch_parent
 
     watch_parent(parent_pid)
     matplotlib.use("Agg")
-    _WORKER.update(fit=fit, figs=_Figures(folder, dpi, formats))
+    fit = read_fit(fit_dir)
+    _WORKER.update(fit=fit if cohort is None else fit.with_cohort(cohort),
+                   figs=_Figures(folder, dpi, formats))
 
 
-def _worker_part(i: int) -> tuple:
-    """In a worker: part `i` of the report (`_report_part`)."""
-    return _report_part(_WORKER["fit"], _WORKER["figs"], i)
+def _worker_part(i: int) -> str:
+    """In a worker: part `i` of the report (`_report_part`), without the F(t) runs (the
+    parent computes its own for Fig. 3)."""
+    return _report_part(_WORKER["fit"], _WORKER["figs"], i, runs=False)[0]
 
 
-def _report_part(fit, figs, i: int) -> tuple:
-    """Subject `i`'s section and its F(t) runs, or for i = -1 the cohort figures after Fig. 3:
-    ``(html, {subject: runs})``."""
+def _report_part(fit, figs, i: int, runs: bool = True) -> tuple:
+    """Subject `i`'s section and (when `runs`) its F(t) runs, or for i = -1 the cohort
+    figures after Fig. 3: ``(html, {subject: runs})``."""
     if i < 0:
         return _cohort_figures(fit, figs), {}
-    common: dict = {}
-    return _subject_section(list(fit.subjects.values())[i], figs, common), common
+    common: dict | None = {} if runs else None
+    return _subject_section(list(fit.subjects.values())[i], figs, common), common or {}
 
 
 #: Seconds a pool of drawing processes costs to start (spawn, matplotlib and pllsway
@@ -396,22 +428,28 @@ def report_jobs(n_subjects: int, formats) -> int:
     return jobs if REPORT_POOL_START_S + serial / jobs < serial else 1
 
 
-def _pooled_parts(fit, figs, jobs: int) -> list:
-    """`_report_part` of every subject, then of the cohort (-1), in `jobs` processes.
+def _pooled_parts(fit, fit_dir: Path, cohort, figs, jobs: int) -> tuple:
+    """The HTML of every subject's part and of the cohort's (`_report_part`), drawn in
+    `jobs` processes, and the cohort's Fig. 3, drawn by this process meanwhile:
+    ``([subject html, ...], cohort html, fig3 html)``.
 
     The workers are spawned (a fork would copy whatever the caller's process holds: an
-    OpenMP runtime aborts a forked child) and each watches its parent.
+    OpenMP runtime aborts a forked child), each watches its parent and reads the fit
+    folder itself (`_start_worker`). While they start (~1.4 s each on the development
+    machine) and draw, this process simulates each subject's trials and draws Fig. 3.
     """
     import multiprocessing
     from concurrent.futures import ProcessPoolExecutor
 
     ctx = multiprocessing.get_context("spawn")
-    init = (os.getpid(), fit, figs.folder, figs.dpi, figs.formats)
+    init = (os.getpid(), fit_dir, cohort, figs.folder, figs.dpi, figs.formats)
     with ProcessPoolExecutor(jobs, mp_context=ctx, initializer=_start_worker,
                              initargs=init) as pool:
         # the cohort figures first: one long task, the subjects share the rest
-        out = list(pool.map(_worker_part, [-1, *range(len(fit.subjects))]))
-    return out[1:] + out[:1]
+        pending = pool.map(_worker_part, [-1, *range(len(fit.subjects))])
+        fig3 = _common_frequency_figure(_cohort_runs(fit), figs)
+        later, *sections = pending
+    return sections, later, fig3
 
 
 def _common_frequency_figure(common: dict, figs: _Figures) -> str:
@@ -603,16 +641,17 @@ def _runs(parts) -> dict:
     return {sid: runs for _, c in parts for sid, runs in c.items()}
 
 
-def _document(fit, fit_dir: Path, figs: _Figures, jobs: int = 1) -> tuple:
-    """The report's HTML lines (drawing every figure into `figs`) and the figures' PDF."""
+def _document(fit, fit_dir: Path, figs: _Figures, jobs: int = 1, cohort=None) -> tuple:
+    """The report's HTML lines (drawing every figure into `figs`) and the figures' PDF;
+    `cohort` is the cohort folder given to `build_report` (None: the run marker's)."""
     if jobs < 2:  # in the paper's order, as the pages of figures.pdf
         parts = [_report_part(fit, figs, i) for i in range(len(fit.subjects))]
+        sections = [h for h, _ in parts]
         fig3 = _common_frequency_figure(_runs(parts), figs)
         cohort_figs = fig3 + _cohort_figures(fit, figs)
     else:
-        *parts, (later, _) = _pooled_parts(fit, figs, jobs)
-        cohort_figs = _common_frequency_figure(_runs(parts), figs) + later
-    sections = [h for h, _ in parts]
+        sections, later, fig3 = _pooled_parts(fit, fit_dir, cohort, figs, jobs)
+        cohort_figs = fig3 + later
     doc = [f"<!DOCTYPE html><html><head><meta charset='utf-8'><title>pllsway report</title>"
            f"<style>{_STYLE}</style></head><body>",
            "<h1>PLL model of sway: cohort report</h1>",
@@ -688,7 +727,7 @@ def build_report(fit_dir, *, cohort=None, out=None, dpi: int = DEFAULT_DPI,
     # fails half-way leaves the earlier figures, not a mix
     stage = stage_folder(figdir)
     try:
-        doc, pdf = _document(fit, fit_dir, _Figures(stage, dpi, formats), jobs)
+        doc, pdf = _document(fit, fit_dir, _Figures(stage, dpi, formats), jobs, cohort)
         if pdf is not None:
             atomic_write_bytes(stage / FIGURES_PDF, pdf)
     except BaseException:
