@@ -32,8 +32,6 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 import numpy as np
-from scipy.optimize import least_squares
-from scipy.stats import chi2 as chi2_dist
 
 from .._phase import wrap
 from ..model.analytic import normalized_frequency
@@ -145,6 +143,14 @@ def _aicc(chi2, k, n, known_variance):
     return float(chi2 + 2 * k + 2 * k * (k + 1) / (n - k - 1))
 
 
+def _chi2_sf(x: float, dof: int) -> float:
+    """P(chi-square with `dof` degrees of freedom > `x`). scipy.stats is imported here, not
+    with the module: it takes ~0.3 s, which every process that draws a report would pay."""
+    from scipy.stats import chi2
+
+    return float(chi2.sf(x, dof))
+
+
 def _linear_fit(theta, w, weights):
     """theta = c - w tau by weighted least squares on wrapped residuals: (c, tau, chi^2)."""
     taus = np.arange(-2.0, 3.0, 0.002)
@@ -153,6 +159,8 @@ def _linear_fit(theta, w, weights):
     r = wrap(theta[None, :] - (c[:, None] - w[None, :] * taus[:, None]))
     i = int(np.argmin((r * r) @ weights))
     sw = np.sqrt(weights)
+    from scipy.optimize import least_squares  # slow to import: only when used
+
     sol = least_squares(lambda x: sw * wrap(theta - (x[0] - w * x[1])), [c[i], taus[i]])
     return float(wrap(sol.x[0])), float(sol.x[1]), float(2 * sol.cost)
 
@@ -272,7 +280,7 @@ def assess_adequacy(method, idn_values, locked, theta_model_rad, *, n_phase_para
     r_pll = wrap(theta - np.asarray(theta_model_rad, float))
     chi2_pll = float(r_pll ** 2 @ weights)
     aicc_pll = _aicc(chi2_pll, k, n, var is not None)
-    p_fit = (float(chi2_dist.sf(chi2_pll, n - k))
+    p_fit = (_chi2_sf(chi2_pll, n - k)
              if var is not None and np.isfinite(chi2_pll) else None)
     aicc_lin = _aicc(chi2_lin, 2, n, var is not None)
     preferred = None

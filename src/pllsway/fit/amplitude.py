@@ -22,7 +22,6 @@ Method "paper" keeps its own eq. 24-26 (`pllsway.fit.paper.gain_coefficients`), 
 from __future__ import annotations
 
 import numpy as np
-from scipy.optimize import lsq_linear
 
 from ..model.pll import amplitude_gain
 
@@ -91,6 +90,8 @@ def fit_amplitude_model(A, dw, B, warnings, *, A_q=None):
             f"model amplitudes are not given")
         return A_q, None
     lo, hi = _bounds(A, dw, B, A_q is None)
+    from scipy.optimize import lsq_linear  # slow to import: only when used
+
     sol = lsq_linear(D, target, bounds=(lo, hi))
     x = sol.x
     if np.any(sol.active_mask != 0):

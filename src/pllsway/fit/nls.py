@@ -28,7 +28,6 @@ from __future__ import annotations
 from dataclasses import dataclass, field
 
 import numpy as np
-from scipy.optimize import least_squares
 
 from .._phase import wrap
 from .._threads import one_blas_thread
@@ -381,6 +380,8 @@ def _descend(problem: _Problem, X, iterations: int = _DESCENT_STEPS):
 
 def _best_fit(problem: _Problem, starts):
     """The least-squares solution of lowest cost from `starts` (the first of equals)."""
+    from scipy.optimize import least_squares  # slow to import: only when used
+
     best = None
     for x0 in starts:
         sol = least_squares(problem.residuals, x0, jac=problem.jacobian,

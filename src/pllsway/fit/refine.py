@@ -21,7 +21,6 @@ is never worse than the steady-state fit.
 from __future__ import annotations
 
 import numpy as np
-from scipy.optimize import least_squares
 
 from .._phase import phase_shift, phasor_kernel, phasor_phase, wrap
 from ..model.pll import PLLModel, simulate_batch
@@ -109,6 +108,8 @@ def refine_by_simulation(problem, x0, *, tau_f, phi_q, platforms, freqs, fs, amp
         return float(np.degrees(np.sqrt(np.mean(r * r))))
 
     r0 = residuals(x0)
+    from scipy.optimize import least_squares  # slow to import: only when used
+
     sol = least_squares(residuals, x0, bounds=(problem.lo, problem.hi), method="trf",
                         x_scale="jac", diff_step=1e-4, max_nfev=_MAX_NFEV)
     before, after = rms_deg(r0), rms_deg(sol.fun)
