@@ -102,6 +102,27 @@ def test_by_default_each_figure_is_drawn_once_and_the_report_is_the_same_in_any_
     assert [a for a, _ in IMG.findall(one)] == [a for a, _ in IMG.findall(every)]
 
 
+def test_workers_started_ahead_draw_each_report_anew(demo_fit, tmp_path):
+    """`drawing_workers` started before a report draw it as one process does, and draw the
+    next report of the same folder from the folder's new fit (a worker keeps what it read
+    only for the report it read it for)."""
+    from pllsway.app import report
+
+    for name, sids in (("first", ("S1", "S2", "S3", "S4")), ("second", ("S5", "S6", "S7", "S8"))):
+        for sid in sids:
+            shutil.copytree(demo_fit / "cohort" / sid, tmp_path / name / sid)
+    assert report.report_jobs(4, ("png",)) == 2  # else the workers would not be used
+    fit = tmp_path / "fit"
+    with report.drawing_workers(2) as workers:
+        run_cli("fit", tmp_path / "first", "--out", fit)
+        first = report.build_report(fit, dpi=60, workers=workers).read_text()
+        assert subject_ids(first) == ["S1", "S2", "S3", "S4"]
+        run_cli("fit", tmp_path / "second", "--out", fit, "--force")
+        second = report.build_report(fit, dpi=60, workers=workers).read_text()
+    assert subject_ids(second) == ["S5", "S6", "S7", "S8"]
+    assert second == report.build_report(fit, dpi=60, jobs=1).read_text()
+
+
 def test_undetermined_values_read_one_way(reported):
     text = (reported / "fit" / "report.html").read_text()
     cells = re.findall(r"<td[^>]*>([^<]*)</td>", text)

@@ -50,8 +50,8 @@ from .figstyle import DEFAULT_DPI, figure_bytes, figure_raster, png_bytes
 from .run import usable_cores
 from .workbench import read_fit
 
-__all__ = ["build_report", "FIGURE_FILES", "EMBED_DPI", "SUBJECT_EMBED_DPI", "REPORT_FORMATS",
-           "DEFAULT_REPORT_FORMATS", "report_jobs"]
+__all__ = ["build_report", "drawing_workers", "FIGURE_FILES", "EMBED_DPI", "SUBJECT_EMBED_DPI",
+           "REPORT_FORMATS", "DEFAULT_REPORT_FORMATS", "report_jobs"]
 
 #: Cohort figure files written to figures/ (PNG and SVG); per subject also
 #: SUBJECT_fig01_extraction, _fig03_frequency, _fig05_phase, _fig06_amplitude, _capture_map.
@@ -362,35 +362,89 @@ def _subject_section(sf, figs: _Figures, common: dict | None) -> str:
     return "".join(parts + out) + "</details>"
 
 
-#: A drawing worker's fit and figure writer (set once per process by `_start_worker`).
+#: A drawing worker's report: its job (`_job`), fit and figure writer, set on its first part.
 _WORKER: dict = {}
 
 
-def _start_worker(parent_pid: int, fit_dir: Path, cohort, folder: Path, dpi: int,
-                  formats) -> None:
-    """In a new worker process: exit when the parent is gone (`watch_parent`), draw with
-    Agg, read the fit (with `cohort` when given) and keep it and a figure writer.
-
-    The worker reads the fit folder itself rather than being handed the parent's fit: a
-    spawned process gets its arguments through a pipe, and an argument larger than the
-    pipe's buffer (a cohort's fit is ~0.1 MB) holds the parent until the child has imported
-    pllsway, so the workers would start one after the other.
-    """
+def _start_worker(parent_pid: int) -> None:
+    """In a new drawing worker: exit when the parent is gone (`watch_parent`), draw with Agg,
+    and load now what every report needs (pyplot, the compiled simulation and the design of
+    its smoothing filter, ~1 s together) so that a pool started ahead of its report
+    (`drawing_workers`) is ready when the report comes."""
     import matplotlib
 
     from .run import watch_parent
 
     watch_parent(parent_pid)
     matplotlib.use("Agg")
-    fit = read_fit(fit_dir)
-    _WORKER.update(fit=fit if cohort is None else fit.with_cohort(cohort),
-                   figs=_Figures(folder, dpi, formats))
+    import matplotlib.pyplot  # noqa: F401
+
+    PLLModel(tau_d_s=0.2, f_q_hz=0.5, A_q_mm=1.0, phi_q_rad=0.0, tau_f_s=1.0, A_f=1.0,
+             g=None).simulate(np.zeros(100), 100.0)
 
 
-def _worker_part(i: int) -> str:
-    """In a worker: part `i` of the report (`_report_part`), without the F(t) runs (the
-    parent computes its own for Fig. 3)."""
+def _ready() -> None:
+    """A task that does nothing: one for each worker makes the pool start them all now."""
+
+
+def _job(fit_dir: Path, cohort, figs: _Figures) -> tuple:
+    """What a worker needs to draw parts of one report (small: it goes through a pipe),
+    with a token of its own: a worker reads the fit again for each report, even of the same
+    folder (it may have been fitted again in between)."""
+    import uuid
+
+    return (uuid.uuid4().hex, Path(fit_dir), None if cohort is None else Path(cohort),
+            figs.folder, figs.dpi, figs.formats)
+
+
+def _worker_part(job: tuple, i: int) -> str:
+    """In a worker: part `i` of the report `job` (`_report_part`), without the F(t) runs (the
+    parent computes its own for Fig. 3).
+
+    The worker reads the fit folder itself, once a report, rather than being handed the
+    parent's fit: a spawned process gets its arguments through a pipe, and an argument
+    larger than the pipe's buffer (a cohort's fit is ~0.1 MB) holds the parent until the
+    child has imported pllsway, so the workers would start one after the other.
+    """
+    if _WORKER.get("job") != job:
+        _, fit_dir, cohort, folder, dpi, formats = job
+        fit = read_fit(fit_dir)
+        _WORKER.update(job=job, fit=fit if cohort is None else fit.with_cohort(cohort),
+                       figs=_Figures(folder, dpi, formats))
     return _report_part(_WORKER["fit"], _WORKER["figs"], i, runs=False)[0]
+
+
+def drawing_workers(jobs: int):
+    """Start `jobs` processes that draw reports, now, for `build_report(workers=...)`.
+
+    A worker takes ~2 s to start (Python, matplotlib and pllsway imported, the compiled
+    simulation loaded). Started before other work (as ``pllsway demo`` starts them before
+    it synthesises and fits its cohort), that time is spent on an idle core instead of
+    being waited for. Close the pool when done (``with drawing_workers(2) as w: ...``).
+
+    The workers are spawned (a fork would copy whatever the caller's process holds: an
+    OpenMP runtime aborts a forked child) and each exits when its parent is gone. A script
+    that calls this must do so under ``if __name__ == "__main__":``, as for any process
+    pool (a notebook need not).
+
+    Parameters
+    ----------
+    jobs : int
+        Processes (``report_jobs`` gives the default of a report).
+
+    Returns
+    -------
+    concurrent.futures.ProcessPoolExecutor
+    """
+    import multiprocessing
+    from concurrent.futures import ProcessPoolExecutor
+
+    _check_jobs(jobs)
+    pool = ProcessPoolExecutor(jobs, mp_context=multiprocessing.get_context("spawn"),
+                               initializer=_start_worker, initargs=(os.getpid(),))
+    for _ in range(jobs):  # the pool starts a worker for each task that finds none idle
+        pool.submit(_ready)
+    return pool
 
 
 def _report_part(fit, figs, i: int, runs: bool = True) -> tuple:
@@ -428,27 +482,20 @@ def report_jobs(n_subjects: int, formats) -> int:
     return jobs if REPORT_POOL_START_S + serial / jobs < serial else 1
 
 
-def _pooled_parts(fit, fit_dir: Path, cohort, figs, jobs: int) -> tuple:
-    """The HTML of every subject's part and of the cohort's (`_report_part`), drawn in
-    `jobs` processes, and the cohort's Fig. 3, drawn by this process meanwhile:
-    ``([subject html, ...], cohort html, fig3 html)``.
-
-    The workers are spawned (a fork would copy whatever the caller's process holds: an
-    OpenMP runtime aborts a forked child), each watches its parent and reads the fit
-    folder itself (`_start_worker`). While they start (~1.4 s each on the development
-    machine) and draw, this process simulates each subject's trials and draws Fig. 3.
-    """
-    import multiprocessing
-    from concurrent.futures import ProcessPoolExecutor
-
-    ctx = multiprocessing.get_context("spawn")
-    init = (os.getpid(), fit_dir, cohort, figs.folder, figs.dpi, figs.formats)
-    with ProcessPoolExecutor(jobs, mp_context=ctx, initializer=_start_worker,
-                             initargs=init) as pool:
-        # the cohort figures first: one long task, the subjects share the rest
-        pending = pool.map(_worker_part, [-1, *range(len(fit.subjects))])
+def _pooled_parts(fit, job: tuple, figs, workers) -> tuple:
+    """The HTML of every subject's part and of the cohort's (`_report_part`), drawn by
+    `workers` (`drawing_workers`), and the cohort's Fig. 3, drawn by this process
+    meanwhile from its own simulations of each subject's trials:
+    ``([subject html, ...], cohort html, fig3 html)``."""
+    # the cohort figures first: one long task, the subjects share the rest
+    futures = [workers.submit(_worker_part, job, i) for i in [-1, *range(len(fit.subjects))]]
+    try:
         fig3 = _common_frequency_figure(_cohort_runs(fit), figs)
-        later, *sections = pending
+        later, *sections = [f.result() for f in futures]
+    except BaseException:
+        for f in futures:  # the report is abandoned: draw nothing more of it
+            f.cancel()
+        raise
     return sections, later, fig3
 
 
@@ -641,16 +688,18 @@ def _runs(parts) -> dict:
     return {sid: runs for _, c in parts for sid, runs in c.items()}
 
 
-def _document(fit, fit_dir: Path, figs: _Figures, jobs: int = 1, cohort=None) -> tuple:
-    """The report's HTML lines (drawing every figure into `figs`) and the figures' PDF;
-    `cohort` is the cohort folder given to `build_report` (None: the run marker's)."""
-    if jobs < 2:  # in the paper's order, as the pages of figures.pdf
+def _document(fit, fit_dir: Path, figs: _Figures, workers=None, cohort=None) -> tuple:
+    """The report's HTML lines (drawing every figure into `figs`, with `workers` when
+    given) and the figures' PDF; `cohort` is the cohort folder given to `build_report`
+    (None: the run marker's)."""
+    if workers is None:  # in the paper's order, as the pages of figures.pdf
         parts = [_report_part(fit, figs, i) for i in range(len(fit.subjects))]
         sections = [h for h, _ in parts]
         fig3 = _common_frequency_figure(_runs(parts), figs)
         cohort_figs = fig3 + _cohort_figures(fit, figs)
     else:
-        sections, later, fig3 = _pooled_parts(fit, fit_dir, cohort, figs, jobs)
+        sections, later, fig3 = _pooled_parts(fit, _job(fit_dir, cohort, figs), figs,
+                                              workers)
         cohort_figs = fig3 + later
     doc = [f"<!DOCTYPE html><html><head><meta charset='utf-8'><title>pllsway report</title>"
            f"<style>{_STYLE}</style></head><body>",
@@ -668,6 +717,12 @@ def _document(fit, fit_dir: Path, figs: _Figures, jobs: int = 1, cohort=None) ->
     return doc, figs.pdf()
 
 
+def _check_jobs(jobs) -> None:
+    if not isinstance(jobs, int) or isinstance(jobs, bool) or jobs < 1:
+        raise PllswayInputError(f"jobs={jobs!r} must be a whole number >= 1",
+                                parameter="jobs")
+
+
 def _check_formats(formats) -> tuple:
     if isinstance(formats, str):
         formats = [formats]
@@ -680,7 +735,8 @@ def _check_formats(formats) -> tuple:
 
 
 def build_report(fit_dir, *, cohort=None, out=None, dpi: int = DEFAULT_DPI,
-                 formats=DEFAULT_REPORT_FORMATS, jobs: int | None = None) -> Path:
+                 formats=DEFAULT_REPORT_FORMATS, jobs: int | None = None,
+                 workers=None) -> Path:
     """Write fit_dir/report.html and the figure files in fit_dir/figures.
 
     Parameters
@@ -703,6 +759,10 @@ def build_report(fit_dir, *, cohort=None, out=None, dpi: int = DEFAULT_DPI,
         The workers are spawned, so a script that calls this with more than one job must
         do so under ``if __name__ == "__main__":``, as for any process pool (a notebook
         need not).
+    workers : concurrent.futures.ProcessPoolExecutor, optional
+        Drawing processes started ahead (`drawing_workers`), used instead of starting
+        new ones when the report is drawn by more than one process (`jobs`); they are left
+        running for the caller to close.
 
     Returns
     -------
@@ -713,9 +773,8 @@ def build_report(fit_dir, *, cohort=None, out=None, dpi: int = DEFAULT_DPI,
         raise PllswayInputError(f"dpi={dpi!r} must be a whole number from 50 to 1200",
                                 parameter="dpi")
     formats = _check_formats(formats)
-    if jobs is not None and (not isinstance(jobs, int) or isinstance(jobs, bool) or jobs < 1):
-        raise PllswayInputError(f"jobs={jobs!r} must be a whole number >= 1",
-                                parameter="jobs")
+    if jobs is not None:
+        _check_jobs(jobs)
     fit_dir = Path(fit_dir)
     fit = read_fit(fit_dir)
     pooled = report_jobs(len(fit.subjects), formats)
@@ -726,8 +785,13 @@ def build_report(fit_dir, *, cohort=None, out=None, dpi: int = DEFAULT_DPI,
     # the figures are drawn into a sibling folder and moved in at the end: a report that
     # fails half-way leaves the earlier figures, not a mix
     stage = stage_folder(figdir)
+    figs = _Figures(stage, dpi, formats)
     try:
-        doc, pdf = _document(fit, fit_dir, _Figures(stage, dpi, formats), jobs, cohort)
+        if jobs < 2 or workers is not None:
+            doc, pdf = _document(fit, fit_dir, figs, workers if jobs > 1 else None, cohort)
+        else:
+            with drawing_workers(jobs) as own:
+                doc, pdf = _document(fit, fit_dir, figs, own, cohort)
         if pdf is not None:
             atomic_write_bytes(stage / FIGURES_PDF, pdf)
     except BaseException:

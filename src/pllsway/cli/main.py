@@ -243,20 +243,36 @@ def demo(out, seed, report, force):
     t0 = time.perf_counter()
     prepare_output_dir(out, force=force)
     write_run_marker(out, "demo")
-    run_synth(read_spec_table(demo_spec_path()), out / "cohort", seed=seed, fs=100.0,
-              force=True)
-    run = run_fit(out / "cohort", out / "fit", FitOptions(), force=True, command="demo")
-    click.echo("Table I of the demo cohort (method 'paper'):")
-    click.echo(run.format_table())
-    for line in run.warning_summary(f"{out / 'fit'}/SUBJECT/model.json"):
-        click.echo(line, err=True)
-    if report:
-        use_file_backend()
-        from ..app.report import build_report  # matplotlib: only when a report is asked for
+    specs = read_spec_table(demo_spec_path())
+    with _drawing_workers(report, len(specs)) as workers:
+        run_synth(specs, out / "cohort", seed=seed, fs=100.0, force=True)
+        run = run_fit(out / "cohort", out / "fit", FitOptions(), force=True, command="demo")
+        click.echo("Table I of the demo cohort (method 'paper'):")
+        click.echo(run.format_table())
+        for line in run.warning_summary(f"{out / 'fit'}/SUBJECT/model.json"):
+            click.echo(line, err=True)
+        if report:
+            from ..app.report import build_report
 
-        click.echo(f"report: {build_report(out / 'fit', cohort=out / 'cohort')}")
+            path = build_report(out / "fit", cohort=out / "cohort", workers=workers)
+            click.echo(f"report: {path}")
     click.echo(f"outputs in {out / 'fit'}; {time.perf_counter() - t0:.1f} s")
     _report_failures(run)
+
+
+def _drawing_workers(report: bool, n_subjects: int):
+    """The report's drawing processes, started now when a report of `n_subjects` is to be
+    drawn by more than one (they start while the cohort is synthesised and fitted, on the
+    cores that work leaves idle); else a context that gives None."""
+    from contextlib import nullcontext
+
+    if not report:
+        return nullcontext()
+    use_file_backend()
+    from ..app.report import DEFAULT_REPORT_FORMATS, drawing_workers, report_jobs
+
+    jobs = report_jobs(n_subjects, DEFAULT_REPORT_FORMATS)
+    return drawing_workers(jobs) if jobs > 1 else nullcontext()
 
 
 @main.command()
