@@ -271,6 +271,36 @@ def test_pool_workers_die_with_their_parent(demo_fit, tmp_path, sig):
         proc.kill()
 
 
+_WORKER_SCRIPT = """
+import os, sys
+from concurrent.futures import ProcessPoolExecutor
+import multiprocessing
+from pllsway.app.run import start_worker
+
+def task(i):
+    sys.stdout.write(f"from worker {i}\\n")  # buffered: stdout is a pipe
+    return i * i
+
+if __name__ == "__main__":
+    ctx = multiprocessing.get_context("spawn")
+    with ProcessPoolExecutor(2, mp_context=ctx, initializer=start_worker,
+                             initargs=(os.getpid(),)) as pool:
+        print(list(pool.map(task, range(6))), flush=True)
+"""
+
+
+def test_pool_workers_end_without_teardown_but_lose_no_result_or_output(tmp_path):
+    """`start_worker` ends a worker without Python's teardown when the pool closes: every
+    result has come back, and what a worker wrote to its buffered stdout is flushed."""
+    script = tmp_path / "pool.py"
+    script.write_text(_WORKER_SCRIPT)
+    out = subprocess.run([sys.executable, str(script)], capture_output=True, text=True,
+                         timeout=120, check=True).stdout
+    assert "[0, 1, 4, 9, 16, 25]" in out
+    assert sorted(line for line in out.splitlines() if line.startswith("from worker")) == [
+        f"from worker {i}" for i in range(6)]
+
+
 def test_resume_refuses_a_run_that_read_the_records_otherwise(demo_fit, tmp_path):
     """--resume after changing --max-gap reused the old results (exit 0) where a fresh run
     would differ: how the records are read is recorded and compared."""

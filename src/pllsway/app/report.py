@@ -367,15 +367,15 @@ _WORKER: dict = {}
 
 
 def _start_worker(parent_pid: int) -> None:
-    """In a new drawing worker: exit when the parent is gone (`watch_parent`), draw with Agg,
+    """In a new drawing worker: exit when the parent is gone (`start_worker`), draw with Agg,
     and load now what every report needs (pyplot, the compiled simulation and the design of
     its smoothing filter, ~1 s together) so that a pool started ahead of its report
     (`drawing_workers`) is ready when the report comes."""
     import matplotlib
 
-    from .run import watch_parent
+    from .run import start_worker
 
-    watch_parent(parent_pid)
+    start_worker(parent_pid)
     matplotlib.use("Agg")
     import matplotlib.pyplot  # noqa: F401
 
@@ -398,8 +398,8 @@ def _job(fit_dir: Path, cohort, figs: _Figures) -> tuple:
 
 
 def _worker_part(job: tuple, i: int) -> str:
-    """In a worker: part `i` of the report `job` (`_report_part`), without the F(t) runs (the
-    parent computes its own for Fig. 3).
+    """In a worker: part `i` of the report `job` (`_report_part`), without the F(t) runs
+    (the Fig. 3 part simulates its own).
 
     The worker reads the fit folder itself, once a report, rather than being handed the
     parent's fit: a spawned process gets its arguments through a pipe, and an argument
@@ -447,11 +447,19 @@ def drawing_workers(jobs: int):
     return pool
 
 
+#: The parts of a report besides its subjects' (0, 1, ...): the cohort figures after Fig. 3,
+#: and the cohort's Fig. 3 (`_report_part`).
+_COHORT_PART, _FIG3_PART = -1, -2
+
+
 def _report_part(fit, figs, i: int, runs: bool = True) -> tuple:
-    """Subject `i`'s section and (when `runs`) its F(t) runs, or for i = -1 the cohort
-    figures after Fig. 3: ``(html, {subject: runs})``."""
-    if i < 0:
+    """Subject `i`'s section and (when `runs`) its F(t) runs, or the cohort figures after
+    Fig. 3 (`_COHORT_PART`), or Fig. 3 from each subject's simulations (`_FIG3_PART`):
+    ``(html, {subject: runs})``."""
+    if i == _COHORT_PART:
         return _cohort_figures(fit, figs), {}
+    if i == _FIG3_PART:
+        return _common_frequency_figure(_cohort_runs(fit), figs), {}
     common: dict | None = {} if runs else None
     return _subject_section(list(fit.subjects.values())[i], figs, common), common or {}
 
@@ -482,16 +490,19 @@ def report_jobs(n_subjects: int, formats) -> int:
     return jobs if REPORT_POOL_START_S + serial / jobs < serial else 1
 
 
-def _pooled_parts(fit, job: tuple, figs, workers) -> tuple:
-    """The HTML of every subject's part and of the cohort's (`_report_part`), drawn by
-    `workers` (`drawing_workers`), and the cohort's Fig. 3, drawn by this process
-    meanwhile from its own simulations of each subject's trials:
-    ``([subject html, ...], cohort html, fig3 html)``."""
-    # the cohort figures first: one long task, the subjects share the rest
-    futures = [workers.submit(_worker_part, job, i) for i in [-1, *range(len(fit.subjects))]]
+def _pooled_parts(fit, job: tuple, workers) -> tuple:
+    """The HTML of every subject's part, of the cohort figures after Fig. 3, and of Fig. 3
+    (`_report_part`), drawn by `workers` (`drawing_workers`):
+    ``([subject html, ...], cohort html, fig3 html)``.
+
+    Fig. 3 is drawn from simulations of its own, a part like the others: drawn here, it
+    would load the compiled simulation into this process too (~1 s) while the workers do.
+    """
+    # the long parts first; the subjects share the rest
+    parts = [_COHORT_PART, _FIG3_PART, *range(len(fit.subjects))]
+    futures = [workers.submit(_worker_part, job, i) for i in parts]
     try:
-        fig3 = _common_frequency_figure(_cohort_runs(fit), figs)
-        later, *sections = [f.result() for f in futures]
+        later, fig3, *sections = [f.result() for f in futures]
     except BaseException:
         for f in futures:  # the report is abandoned: draw nothing more of it
             f.cancel()
@@ -698,8 +709,7 @@ def _document(fit, fit_dir: Path, figs: _Figures, workers=None, cohort=None) -> 
         fig3 = _common_frequency_figure(_runs(parts), figs)
         cohort_figs = fig3 + _cohort_figures(fit, figs)
     else:
-        sections, later, fig3 = _pooled_parts(fit, _job(fit_dir, cohort, figs), figs,
-                                              workers)
+        sections, later, fig3 = _pooled_parts(fit, _job(fit_dir, cohort, figs), workers)
         cohort_figs = fig3 + later
     doc = [f"<!DOCTYPE html><html><head><meta charset='utf-8'><title>pllsway report</title>"
            f"<style>{_STYLE}</style></head><body>",

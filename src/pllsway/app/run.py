@@ -17,6 +17,7 @@ import hashlib
 import json
 import os
 import shutil
+import sys
 from dataclasses import dataclass, field, replace
 from datetime import datetime, timezone
 from pathlib import Path
@@ -49,7 +50,7 @@ from ..io.outputs import RUN_MARKER, prepare_output_dir, write_csv, write_run_ma
 from ..study.table import table_row, table_with_summary, warning_counts
 
 __all__ = ["CohortRun", "run_cohort", "input_hashes", "default_jobs", "nothing_fitted",
-           "watch_parent", "usable_cores"]
+           "watch_parent", "start_worker", "usable_cores"]
 
 
 
@@ -244,7 +245,7 @@ def _run_tasks(tasks, jobs, scheduler, progress):
     # each watches its parent and exits when the parent is gone (killed, or stopped by a
     # signal), so no worker goes on writing into --out after the run has ended
     ctx = multiprocessing.get_context("spawn")
-    with ProcessPoolExecutor(max_workers=jobs, mp_context=ctx, initializer=watch_parent,
+    with ProcessPoolExecutor(max_workers=jobs, mp_context=ctx, initializer=start_worker,
                              initargs=(os.getpid(),)) as pool:
         return list(wrap(pool.map(_fit_one, tasks)))
 
@@ -264,6 +265,30 @@ def watch_parent(parent_pid: int) -> None:
         os._exit(1)
 
     threading.Thread(target=watch, name="pllsway-parent-watch", daemon=True).start()
+
+
+def start_worker(parent_pid: int) -> None:
+    """In a new pool worker: exit when the parent is gone (`watch_parent`), and end without
+    Python's teardown when the pool closes.
+
+    A worker has sent every result before it exits (multiprocessing joins its queues
+    first); what is left is freeing what numba, scipy and matplotlib hold, ~0.3-0.5 s that
+    the pool's parent would wait for. The exit hook is registered after those libraries'
+    own, so it runs first (standard streams are flushed, then the process ends).
+    """
+    import atexit
+
+    watch_parent(parent_pid)
+    atexit.register(_exit_now)
+
+
+def _exit_now() -> None:
+    for stream in (sys.stdout, sys.stderr):
+        try:
+            stream.flush()
+        except (AttributeError, OSError, ValueError):  # closed or missing
+            pass
+    os._exit(0)
 
 
 #: Seconds a process pool costs to start (spawn, imports, the compiled kernel loaded in
