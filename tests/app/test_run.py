@@ -290,8 +290,9 @@ if __name__ == "__main__":
 
 
 def test_pool_workers_end_without_teardown_but_lose_no_result_or_output(tmp_path):
-    """`start_worker` ends a worker without Python's teardown when the pool closes: every
-    result has come back, and what a worker wrote to its buffered stdout is flushed."""
+    """`start_worker` ends a worker without Python's teardown when the pool closes, after
+    multiprocessing has sent its results and flushed its streams: every result comes back,
+    and nothing a worker wrote to its buffered stdout is lost."""
     script = tmp_path / "pool.py"
     script.write_text(_WORKER_SCRIPT)
     out = subprocess.run([sys.executable, str(script)], capture_output=True, text=True,

@@ -271,10 +271,11 @@ def start_worker(parent_pid: int) -> None:
     """In a new pool worker: exit when the parent is gone (`watch_parent`), and end without
     Python's teardown when the pool closes.
 
-    A worker has sent every result before it exits (multiprocessing joins its queues
-    first); what is left is freeing what numba, scipy and matplotlib hold, ~0.3-0.5 s that
-    the pool's parent would wait for. The exit hook is registered after those libraries'
-    own, so it runs first (standard streams are flushed, then the process ends).
+    A worker has sent every result before it exits (multiprocessing joins its queues and
+    flushes its standard streams first); what is left is freeing what numba, scipy and
+    matplotlib hold, ~0.3-0.5 s that the pool's parent would wait for. The exit hook is
+    registered after those libraries' own, so it runs first (it flushes the standard
+    streams once more, then ends the process).
     """
     import atexit
 
