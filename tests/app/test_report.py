@@ -102,25 +102,119 @@ def test_by_default_each_figure_is_drawn_once_and_the_report_is_the_same_in_any_
     assert [a for a, _ in IMG.findall(one)] == [a for a, _ in IMG.findall(every)]
 
 
-def test_workers_started_ahead_draw_each_report_anew(demo_fit, tmp_path):
-    """`drawing_workers` started before a report draw it as one process does, and draw the
-    next report of the same folder from the folder's new fit (a worker keeps what it read
-    only for the report it read it for)."""
+def test_workers_started_ahead_draw_each_report_anew(demo_fit, tmp_path, monkeypatch):
+    """`drawing_workers` started before a report draw it as one process does, from a
+    relative path given after the working directory changed, and draw the next report of
+    the same folder from the folder's new fit (a worker keeps what it read only for the
+    report it read it for)."""
     from pllsway.app import report
 
+    if report.report_jobs(4, ("png",)) < 2:
+        pytest.skip("one usable core: a report of 4 subjects is drawn in one process")
     for name, sids in (("first", ("S1", "S2", "S3", "S4")), ("second", ("S5", "S6", "S7", "S8"))):
         for sid in sids:
             shutil.copytree(demo_fit / "cohort" / sid, tmp_path / name / sid)
-    assert report.report_jobs(4, ("png",)) == 2  # else the workers would not be used
-    fit = tmp_path / "fit"
     with report.drawing_workers(2) as workers:
-        run_cli("fit", tmp_path / "first", "--out", fit)
-        first = report.build_report(fit, dpi=60, workers=workers).read_text()
+        monkeypatch.chdir(tmp_path)  # the workers keep the directory they started in
+        run_cli("fit", "first", "--out", "fit")
+        first = report.build_report("fit", dpi=60, workers=workers).read_text()
         assert subject_ids(first) == ["S1", "S2", "S3", "S4"]
-        run_cli("fit", tmp_path / "second", "--out", fit, "--force")
-        second = report.build_report(fit, dpi=60, workers=workers).read_text()
+        run_cli("fit", "second", "--out", "fit", "--force")
+        second = report.build_report("fit", dpi=60, workers=workers).read_text()
     assert subject_ids(second) == ["S5", "S6", "S7", "S8"]
-    assert second == report.build_report(fit, dpi=60, jobs=1).read_text()
+    assert second == report.build_report("fit", dpi=60, jobs=1).read_text()
+
+
+def test_a_pool_started_ahead_that_broke_is_replaced(demo_fit, tmp_path):
+    """A worker that dies before the report (here one that exits; in use, one interrupted
+    while it started) breaks its pool: the report is drawn by a new one, the same."""
+    from concurrent.futures.process import BrokenProcessPool
+
+    from pllsway.app import report
+
+    if report.report_jobs(4, ("png",)) < 2:
+        pytest.skip("one usable core: a report of 4 subjects is drawn in one process")
+    for sid in ("S1", "S2", "S3", "S4"):
+        shutil.copytree(demo_fit / "cohort" / sid, tmp_path / "cohort" / sid)
+    run_cli("fit", tmp_path / "cohort", "--out", tmp_path / "fit")
+    with report.drawing_workers(2) as workers:
+        with pytest.raises(BrokenProcessPool):
+            workers.submit(os._exit, 1).result()
+        pooled = report.build_report(tmp_path / "fit", dpi=60, workers=workers).read_text()
+    assert subject_ids(pooled) == ["S1", "S2", "S3", "S4"]
+    assert pooled == report.build_report(tmp_path / "fit", dpi=60, jobs=1).read_text()
+
+
+def test_an_abandoned_report_leaves_nothing_drawing_behind_it(demo_fit, tmp_path):
+    """A report abandoned while workers draw (here an alarm in the parent) waits for the
+    parts being drawn: nothing is written into its stage folder after it is removed, and
+    the earlier figures stay as they were."""
+    import signal
+    import time
+
+    from pllsway.app import report
+
+    if report.report_jobs(9, ("png",)) < 2:
+        pytest.skip("one usable core: the report is drawn in one process")
+    fit = tmp_path / "fit"
+    shutil.copytree(demo_fit / "fit", fit)
+    figures = fit / "figures"
+    before = sorted(p.name for p in figures.iterdir()) if figures.exists() else []
+
+    class Abandoned(Exception):
+        pass
+
+    def alarm(signum, frame):
+        raise Abandoned
+
+    with report.drawing_workers(2) as workers:
+        workers.submit(int).result()  # started
+        time.sleep(3)  # and warm
+        old = signal.signal(signal.SIGALRM, alarm)
+        signal.setitimer(signal.ITIMER_REAL, 1.5)  # a few parts in, many left
+        try:
+            with pytest.raises(Abandoned):
+                report.build_report(fit, cohort=demo_fit / "cohort", dpi=60, workers=workers)
+        finally:
+            signal.setitimer(signal.ITIMER_REAL, 0)
+            signal.signal(signal.SIGALRM, old)
+        time.sleep(3)  # what a worker still drawing would have written by now
+        stage = fit / f".{figures.name}.pllsway-new"
+        assert not stage.exists(), sorted(p.name for p in stage.iterdir())
+    assert (sorted(p.name for p in figures.iterdir()) if figures.exists() else []) == before
+
+
+@pytest.mark.parametrize("moment", ["synthesis", "report"])
+def test_ctrl_c_ends_the_demo_with_one_line(tmp_path, moment):
+    """Ctrl-C in a terminal reaches the demo and its drawing workers (one process group),
+    while the workers start and wait (the demo synthesises its cohort) or while they draw:
+    exit 130, "interrupted", no worker's traceback, no stage folder left."""
+    import signal
+    import sys
+    import time
+
+    out = tmp_path / "d"
+    proc = subprocess.Popen([sys.executable, "-m", "pllsway.cli", "demo", "--out", str(out)],
+                            stdout=subprocess.DEVNULL, stderr=subprocess.PIPE,
+                            start_new_session=True,
+                            preexec_fn=lambda: signal.signal(signal.SIGINT, signal.SIG_DFL))
+    try:
+        # the first subject written: the parent's compiled simulation is loaded (a Ctrl-C
+        # that lands while numba loads it is lost in a ctypes callback)
+        sign = out / ("cohort/S1" if moment == "synthesis" else "fit/table.csv")
+        deadline = time.time() + 120
+        while not sign.exists() and time.time() < deadline:
+            time.sleep(0.02)
+        assert sign.exists(), f"the demo did not reach its {moment}"
+        time.sleep(0.3 if moment == "synthesis" else 1.0)
+        os.killpg(proc.pid, signal.SIGINT)
+        _, err = proc.communicate(timeout=120)
+    finally:
+        if proc.poll() is None:
+            os.killpg(proc.pid, signal.SIGKILL)
+    assert proc.returncode == 130, err.decode()
+    assert b"interrupted" in err and b"Traceback" not in err, err.decode()
+    assert not list(out.glob("**/.*pllsway-new"))
 
 
 def test_undetermined_values_read_one_way(reported):

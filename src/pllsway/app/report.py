@@ -13,11 +13,13 @@ warnings, metadata) is HTML-escaped.
 from __future__ import annotations
 
 import base64
+import contextlib
 import html
 import io
 import os
 import re
 import shutil
+from concurrent.futures import wait
 from pathlib import Path
 from types import SimpleNamespace
 
@@ -371,11 +373,18 @@ def _start_worker(parent_pid: int) -> None:
     and load now what every report needs (pyplot, the compiled simulation and the design of
     its smoothing filter, ~1 s together) so that a pool started ahead of its report
     (`drawing_workers`) is ready when the report comes."""
+    import signal
+
     import matplotlib
 
     from .run import start_worker
 
     start_worker(parent_pid)
+    # Ctrl-C in a terminal reaches the whole process group. The parent says "interrupted"
+    # and abandons the report (`_pooled_parts`); a worker finishes the part it draws and
+    # ends when the pool closes, without a traceback of its own (and without breaking the
+    # pool, whose futures Python 3.11 then leaves pending when some were cancelled)
+    signal.signal(signal.SIGINT, signal.SIG_IGN)
     matplotlib.use("Agg")
     import matplotlib.pyplot  # noqa: F401
 
@@ -390,11 +399,14 @@ def _ready() -> None:
 def _job(fit_dir: Path, cohort, figs: _Figures) -> tuple:
     """What a worker needs to draw parts of one report (small: it goes through a pipe),
     with a token of its own: a worker reads the fit again for each report, even of the same
-    folder (it may have been fitted again in between)."""
+    folder (it may have been fitted again in between). It carries this process's working
+    directory, which the worker takes (`_worker_part`): a worker started ahead is still in
+    the directory it started in, and relative paths (the arguments, the cohort folder the
+    fit's run marker names) must mean there what they mean here."""
     import uuid
 
-    return (uuid.uuid4().hex, Path(fit_dir), None if cohort is None else Path(cohort),
-            figs.folder, figs.dpi, figs.formats)
+    return (uuid.uuid4().hex, os.getcwd(), Path(fit_dir), cohort, figs.folder, figs.dpi,
+            figs.formats)
 
 
 def _worker_part(job: tuple, i: int) -> str:
@@ -407,11 +419,24 @@ def _worker_part(job: tuple, i: int) -> str:
     child has imported pllsway, so the workers would start one after the other.
     """
     if _WORKER.get("job") != job:
-        _, fit_dir, cohort, folder, dpi, formats = job
+        _, cwd, fit_dir, cohort, folder, dpi, formats = job
+        os.chdir(cwd)
         fit = read_fit(fit_dir)
         _WORKER.update(job=job, fit=fit if cohort is None else fit.with_cohort(cohort),
                        figs=_Figures(folder, dpi, formats))
     return _report_part(_WORKER["fit"], _WORKER["figs"], i, runs=False)[0]
+
+
+def _usable(workers) -> bool:
+    """Whether a pool started ahead can still draw: False when it broke (a worker that
+    failed to start, or that was interrupted while it started)."""
+    from concurrent.futures.process import BrokenProcessPool
+
+    try:
+        workers.submit(_ready).result()
+    except BrokenProcessPool:
+        return False
+    return True
 
 
 def drawing_workers(jobs: int):
@@ -442,10 +467,35 @@ def drawing_workers(jobs: int):
     _check_jobs(jobs)
     pool = ProcessPoolExecutor(jobs, mp_context=multiprocessing.get_context("spawn"),
                                initializer=_start_worker, initargs=(os.getpid(),))
-    for _ in range(jobs):  # the pool starts a worker for each task that finds none idle
-        pool.submit(_ready)
+    with _sigint_ignored():  # inherited: a worker interrupted while it imports would break
+        for _ in range(jobs):  # the pool starts a worker for each task that finds none idle
+            pool.submit(_ready)
     return pool
 
+
+@contextlib.contextmanager
+def _sigint_ignored():
+    """SIGINT ignored while processes are spawned (from the main thread only; elsewhere
+    Python cannot set a handler): a spawned Python keeps an ignored SIGINT ignored, so that
+    a Ctrl-C meant for the parent does not end a worker during its imports (a traceback
+    each, and a broken pool) before `_start_worker` ignores it."""
+    import signal
+    import threading
+
+    if threading.current_thread() is not threading.main_thread():
+        yield
+        return
+    old = signal.signal(signal.SIGINT, signal.SIG_IGN)
+    try:
+        yield
+    finally:
+        signal.signal(signal.SIGINT, old)
+
+
+#: Seconds an abandoned report waits for the parts its workers are drawing (a part takes
+#: 1-2 s; the limit is for a pool broken meanwhile, whose futures Python 3.11 may leave
+#: pending for ever once some were cancelled).
+_ABANDON_WAIT_S = 60.0
 
 #: The parts of a report besides its subjects' (0, 1, ...): the cohort figures after Fig. 3,
 #: and the cohort's Fig. 3 (`_report_part`).
@@ -504,8 +554,10 @@ def _pooled_parts(fit, job: tuple, workers) -> tuple:
     try:
         later, fig3, *sections = [f.result() for f in futures]
     except BaseException:
-        for f in futures:  # the report is abandoned: draw nothing more of it
-            f.cancel()
+        # the report is abandoned: no part that has not started is drawn, and the parts
+        # being drawn (the pool hands a worker its next part ahead) are waited for, so that
+        # none writes into the stage folder after it is removed
+        wait([f for f in futures if not f.cancel()], timeout=_ABANDON_WAIT_S)
         raise
     return sections, later, fig3
 
@@ -772,7 +824,8 @@ def build_report(fit_dir, *, cohort=None, out=None, dpi: int = DEFAULT_DPI,
     workers : concurrent.futures.ProcessPoolExecutor, optional
         Drawing processes started ahead (`drawing_workers`), used instead of starting
         new ones when the report is drawn by more than one process (`jobs`); they are left
-        running for the caller to close.
+        running for the caller to close. A pool that broke before the report (a worker
+        that failed to start or was interrupted) is replaced by a new one.
 
     Returns
     -------
@@ -796,6 +849,8 @@ def build_report(fit_dir, *, cohort=None, out=None, dpi: int = DEFAULT_DPI,
     # fails half-way leaves the earlier figures, not a mix
     stage = stage_folder(figdir)
     figs = _Figures(stage, dpi, formats)
+    if jobs > 1 and workers is not None and not _usable(workers):
+        workers = None  # a new pool draws it
     try:
         if jobs < 2 or workers is not None:
             doc, pdf = _document(fit, fit_dir, figs, workers if jobs > 1 else None, cohort)

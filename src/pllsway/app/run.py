@@ -273,9 +273,10 @@ def start_worker(parent_pid: int) -> None:
 
     A worker has sent every result before it exits (multiprocessing joins its queues and
     flushes its standard streams first); what is left is freeing what numba, scipy and
-    matplotlib hold, ~0.3-0.5 s that the pool's parent would wait for. The exit hook is
-    registered after those libraries' own, so it runs first (it flushes the standard
-    streams once more, then ends the process).
+    matplotlib hold, ~0.3-0.5 s that the pool's parent would wait for. Exit hooks run
+    last-registered first: those of libraries a task imports later (numba's only set
+    flags) run before this one, which flushes the standard streams once more and ends the
+    process before the interpreter frees its modules.
     """
     import atexit
 
