@@ -168,8 +168,7 @@ def test_an_abandoned_report_leaves_nothing_drawing_behind_it(demo_fit, tmp_path
         raise Abandoned
 
     with report.drawing_workers(2) as workers:
-        workers.submit(int).result()  # started
-        time.sleep(3)  # and warm
+        workers.submit(int).result()  # started and warm (the initializer ran)
         old = signal.signal(signal.SIGALRM, alarm)
         signal.setitimer(signal.ITIMER_REAL, 1.5)  # a few parts in, many left
         try:
