@@ -109,8 +109,7 @@ def test_workers_started_ahead_draw_each_report_anew(demo_fit, tmp_path, monkeyp
     report it read it for)."""
     from pllsway.app import report
 
-    if report.report_jobs(4, ("png",)) < 2:
-        pytest.skip("one usable core: a report of 4 subjects is drawn in one process")
+    monkeypatch.setattr(report, "usable_cores", lambda: 2)  # drawn by 2 even on one core
     for name, sids in (("first", ("S1", "S2", "S3", "S4")), ("second", ("S5", "S6", "S7", "S8"))):
         for sid in sids:
             shutil.copytree(demo_fit / "cohort" / sid, tmp_path / name / sid)
@@ -125,15 +124,14 @@ def test_workers_started_ahead_draw_each_report_anew(demo_fit, tmp_path, monkeyp
     assert second == report.build_report("fit", dpi=60, jobs=1).read_text()
 
 
-def test_a_pool_started_ahead_that_broke_is_replaced(demo_fit, tmp_path):
+def test_a_pool_started_ahead_that_broke_is_replaced(demo_fit, tmp_path, monkeypatch):
     """A worker that dies before the report (here one that exits; in use, one interrupted
     while it started) breaks its pool: the report is drawn by a new one, the same."""
     from concurrent.futures.process import BrokenProcessPool
 
     from pllsway.app import report
 
-    if report.report_jobs(4, ("png",)) < 2:
-        pytest.skip("one usable core: a report of 4 subjects is drawn in one process")
+    monkeypatch.setattr(report, "usable_cores", lambda: 2)  # drawn by 2 even on one core
     for sid in ("S1", "S2", "S3", "S4"):
         shutil.copytree(demo_fit / "cohort" / sid, tmp_path / "cohort" / sid)
     run_cli("fit", tmp_path / "cohort", "--out", tmp_path / "fit")
@@ -145,7 +143,8 @@ def test_a_pool_started_ahead_that_broke_is_replaced(demo_fit, tmp_path):
     assert pooled == report.build_report(tmp_path / "fit", dpi=60, jobs=1).read_text()
 
 
-def test_an_abandoned_report_leaves_nothing_drawing_behind_it(demo_fit, tmp_path):
+def test_an_abandoned_report_leaves_nothing_drawing_behind_it(demo_fit, tmp_path,
+                                                             monkeypatch):
     """A report abandoned while workers draw (here an alarm in the parent) waits for the
     parts being drawn: nothing is written into its stage folder after it is removed, and
     the earlier figures stay as they were."""
@@ -154,8 +153,7 @@ def test_an_abandoned_report_leaves_nothing_drawing_behind_it(demo_fit, tmp_path
 
     from pllsway.app import report
 
-    if report.report_jobs(9, ("png",)) < 2:
-        pytest.skip("one usable core: the report is drawn in one process")
+    monkeypatch.setattr(report, "usable_cores", lambda: 2)  # drawn by 2 even on one core
     fit = tmp_path / "fit"
     shutil.copytree(demo_fit / "fit", fit)
     figures = fit / "figures"
