@@ -448,9 +448,10 @@ def drawing_workers(jobs: int):
     being waited for. Close the pool when done (``with drawing_workers(2) as w: ...``).
 
     The workers are spawned (a fork would copy whatever the caller's process holds: an
-    OpenMP runtime aborts a forked child) and each exits when its parent is gone. A script
-    that calls this must do so under ``if __name__ == "__main__":``, as for any process
-    pool (a notebook need not).
+    OpenMP runtime aborts a forked child) and each exits when its parent is gone. They
+    ignore SIGINT: Ctrl-C is the parent's, which abandons its report and closes the pool. A
+    script that calls this must do so under ``if __name__ == "__main__":``, as for any
+    process pool (a notebook need not).
 
     Parameters
     ----------
@@ -475,14 +476,16 @@ def drawing_workers(jobs: int):
 
 @contextlib.contextmanager
 def _sigint_ignored():
-    """SIGINT ignored while processes are spawned (from the main thread only; elsewhere
+    """SIGINT ignored while processes are spawned (from the main thread only: elsewhere
     Python cannot set a handler): a spawned Python keeps an ignored SIGINT ignored, so that
     a Ctrl-C meant for the parent does not end a worker during its imports (a traceback
     each, and a broken pool) before `_start_worker` ignores it."""
     import signal
     import threading
 
-    if threading.current_thread() is not threading.main_thread():
+    # a handler set outside Python (getsignal gives None) could not be restored: left alone
+    if (threading.current_thread() is not threading.main_thread()
+            or signal.getsignal(signal.SIGINT) is None):
         yield
         return
     old = signal.signal(signal.SIGINT, signal.SIG_IGN)
