@@ -102,11 +102,15 @@ def test_by_default_each_figure_is_drawn_once_and_the_report_is_the_same_in_any_
     assert [a for a, _ in IMG.findall(one)] == [a for a, _ in IMG.findall(every)]
 
 
-def test_workers_started_ahead_draw_each_report_anew(demo_fit, tmp_path, monkeypatch):
+def test_workers_started_ahead_draw_each_report_anew_or_are_replaced(demo_fit, tmp_path,
+                                                                   monkeypatch):
     """`drawing_workers` started before a report draw it as one process does, from a
     relative path given after the working directory changed, and draw the next report of
     the same folder from the folder's new fit (a worker keeps what it read only for the
-    report it read it for)."""
+    report it read it for). A pool that broke before a report (here a worker that exits; in
+    use, one interrupted while it started) is replaced by a new one."""
+    from concurrent.futures.process import BrokenProcessPool
+
     from pllsway.app import report
 
     monkeypatch.setattr(report, "usable_cores", lambda: 2)  # drawn by 2 even on one core
@@ -120,27 +124,12 @@ def test_workers_started_ahead_draw_each_report_anew(demo_fit, tmp_path, monkeyp
         assert subject_ids(first) == ["S1", "S2", "S3", "S4"]
         run_cli("fit", "second", "--out", "fit", "--force")
         second = report.build_report("fit", dpi=60, workers=workers).read_text()
-    assert subject_ids(second) == ["S5", "S6", "S7", "S8"]
-    assert second == report.build_report("fit", dpi=60, jobs=1).read_text()
-
-
-def test_a_pool_started_ahead_that_broke_is_replaced(demo_fit, tmp_path, monkeypatch):
-    """A worker that dies before the report (here one that exits; in use, one interrupted
-    while it started) breaks its pool: the report is drawn by a new one, the same."""
-    from concurrent.futures.process import BrokenProcessPool
-
-    from pllsway.app import report
-
-    monkeypatch.setattr(report, "usable_cores", lambda: 2)  # drawn by 2 even on one core
-    for sid in ("S1", "S2", "S3", "S4"):
-        shutil.copytree(demo_fit / "cohort" / sid, tmp_path / "cohort" / sid)
-    run_cli("fit", tmp_path / "cohort", "--out", tmp_path / "fit")
-    with report.drawing_workers(2) as workers:
         with pytest.raises(BrokenProcessPool):
             workers.submit(os._exit, 1).result()
-        pooled = report.build_report(tmp_path / "fit", dpi=60, workers=workers).read_text()
-    assert subject_ids(pooled) == ["S1", "S2", "S3", "S4"]
-    assert pooled == report.build_report(tmp_path / "fit", dpi=60, jobs=1).read_text()
+        again = report.build_report("fit", dpi=60, workers=workers).read_text()
+    assert subject_ids(second) == ["S5", "S6", "S7", "S8"]
+    serial = report.build_report("fit", dpi=60, jobs=1).read_text()
+    assert second == serial and again == serial
 
 
 def test_an_abandoned_report_leaves_nothing_drawing_behind_it(demo_fit, tmp_path,
