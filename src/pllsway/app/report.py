@@ -852,14 +852,13 @@ def build_report(fit_dir, *, cohort=None, out=None, dpi: int = DEFAULT_DPI,
     # fails half-way leaves the earlier figures, not a mix
     stage = stage_folder(figdir)
     figs = _Figures(stage, dpi, formats)
-    if jobs > 1 and workers is not None and not _usable(workers):
-        workers = None  # a new pool draws it
     try:
-        if jobs < 2 or workers is not None:
-            doc, pdf = _document(fit, fit_dir, figs, workers if jobs > 1 else None, cohort)
-        else:
-            with drawing_workers(jobs) as own:
-                doc, pdf = _document(fit, fit_dir, figs, own, cohort)
+        with contextlib.ExitStack() as stack:
+            if jobs < 2:
+                workers = None  # drawn in this process
+            elif workers is None or not _usable(workers):  # none given, or one that broke
+                workers = stack.enter_context(drawing_workers(jobs))
+            doc, pdf = _document(fit, fit_dir, figs, workers, cohort)
         if pdf is not None:
             atomic_write_bytes(stage / FIGURES_PDF, pdf)
     except BaseException:

@@ -145,7 +145,8 @@ def _aicc(chi2, k, n, known_variance):
 
 def _chi2_sf(x: float, dof: int) -> float:
     """P(chi-square with `dof` degrees of freedom > `x`). scipy.stats is imported here, not
-    with the module: it takes ~0.3 s, which every process that draws a report would pay."""
+    with the module: it takes ~0.3 s, which a process that only reads a fit (the parent of
+    a pooled report) would pay."""
     from scipy.stats import chi2
 
     return float(chi2.sf(x, dof))
