@@ -5,7 +5,7 @@ VENV := .venv
 BIN := $(VENV)/bin
 STAMP := $(VENV)/.installed
 
-.PHONY: demo test venv clean lint bench docs
+.PHONY: demo test test-all test-slow venv clean lint bench docs
 
 $(STAMP): pyproject.toml
 	$(PYTHON) -m venv $(VENV)
@@ -18,15 +18,29 @@ venv: $(STAMP)
 demo: $(STAMP)
 	$(BIN)/pllsway demo --out demo-output
 
+# `make test`: every test but those marked slow (the statistical checks and the pools under
+# signals, minutes each), a line of dots per file; `make test-all`: those too (`make test`,
+# then `make test-slow`).
 test: $(STAMP)
-	$(BIN)/python -m pytest -q src tests
+	$(BIN)/python -m pytest -m "not slow" src tests
+
+test-slow: $(STAMP)
+	$(BIN)/python -m pytest -m slow src tests
+
+test-all: test test-slow
 
 bench: $(STAMP)
 	$(BIN)/python -m benchmarks
 
+# ruff (style, imports, mccabe complexity <= 12), radon (no function above rank C: its
+# count includes the boolean operators that mccabe's leaves out) and mypy on the numerical
+# core (the files of [tool.mypy] in pyproject.toml).
 lint: $(STAMP)
-	$(BIN)/python -m pip install --quiet ruff
-	$(BIN)/ruff check src tests
+	$(BIN)/python -m pip install --quiet -e '.[lint]'
+	$(BIN)/ruff check src tests benchmarks
+	@out=$$($(BIN)/radon cc --min D --show-complexity src); \
+	  if [ -n "$$out" ]; then echo "functions above rank C (radon):"; echo "$$out"; exit 1; fi
+	$(BIN)/mypy
 
 clean:
 	rm -rf $(VENV) demo-output .pytest_cache

@@ -14,11 +14,44 @@ from pllsway.io import datasets
 #: Public lab recordings (C3D force plates, Santos & Duarte quiet standing, tilt recordings),
 #: kept outside the repository in ../shared/data, which stands in for their public origins:
 #: the tests fetch them through `pllsway.datasets` (hash-checked) into a temporary cache.
-DATA = Path(__file__).resolve().parents[1].parent / "shared" / "data"
-if DATA.is_dir():
-    os.environ.setdefault(datasets.ORIGIN_ENV, str(DATA))
+ROOT = Path(__file__).resolve().parents[1]
+#: Set (to anything but "" or "0") where the data must be there: CI (.ci/run). Their tests
+#: then fail instead of being skipped.
+REQUIRE_DATA_ENV = "PLLSWAY_REQUIRE_DATA"
+
+
+def _git_common_root(root: Path) -> Path | None:
+    """The folder of the main checkout when `root` is a git worktree of it (else `root`)."""
+    import subprocess
+
+    try:
+        common = subprocess.run(["git", "-C", str(root), "rev-parse", "--git-common-dir"],
+                                capture_output=True, text=True, timeout=10, check=True)
+    except (OSError, subprocess.SubprocessError):
+        return None
+    return (root / common.stdout.strip()).resolve().parent
+
+
+def data_origin() -> Path | None:
+    """The local origin of the public data sets: `datasets.ORIGIN_ENV` when set, else
+    ``shared/data`` beside the repository, or beside the main checkout of a git worktree."""
+    if os.environ.get(datasets.ORIGIN_ENV):
+        return Path(os.environ[datasets.ORIGIN_ENV])
+    for root in (ROOT, _git_common_root(ROOT)):
+        if root is not None and (root.parent / "shared" / "data").is_dir():
+            return root.parent / "shared" / "data"
+    return None
+
+
+DATA = data_origin()
+if DATA is not None:
+    os.environ[datasets.ORIGIN_ENV] = str(DATA)
 os.environ.setdefault(datasets.CACHE_ENV, tempfile.mkdtemp(prefix="pllsway-datasets-"))
-HAVE_DATA = Path(os.environ.get(datasets.ORIGIN_ENV, "/nonexistent")).is_dir()
+HAVE_DATA = DATA is not None and DATA.is_dir()
+if not HAVE_DATA and os.environ.get(REQUIRE_DATA_ENV, "") not in ("", "0"):
+    raise pytest.UsageError(
+        f"{REQUIRE_DATA_ENV} is set but the public data sets' local origin is missing "
+        f"({DATA or 'no ' + datasets.ORIGIN_ENV + ' and no shared/data beside ' + str(ROOT)})")
 needs_data = pytest.mark.skipif(not HAVE_DATA, reason="no local origin of the public data "
                                 "sets (../shared/data or PLLSWAY_DATASETS_ORIGIN)")
 

@@ -19,7 +19,7 @@ def _sha256(path):
 
 @needs_data
 def test_every_registered_file_is_at_the_origin_with_its_hash():
-    origin = DATA if DATA.is_dir() else None
+    origin = DATA
     for name in datasets.DATASETS:
         for file, (sha, size, url) in datasets.files(name).items():
             src = origin / name / file
