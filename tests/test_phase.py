@@ -40,3 +40,24 @@ def test_a_kept_kernel_is_the_exponential_and_cannot_be_changed():
     assert phasor_kernel(long, 100.0, 0.37) is not phasor_kernel(long, 100.0, 0.37)
     rows = phasor_kernel(1000, 100.0, np.array([0.37, 0.5]))  # an array: made each time
     assert rows.shape == (2, 1000) and np.array_equal(rows[0], k)
+
+
+def test_both_wraps_keep_half_a_turn_positive_as_the_conventions_page_says():
+    """docs/conventions.md: phases are wrapped to (-pi, pi] and (-180, 180]: half a turn
+    either way is +pi (+180), and an angle next to the boundary keeps its side."""
+    import numpy as np
+
+    from pllsway._phase import wrap, wrap_deg
+
+    turns = np.array([-3.0, -1.0, 1.0, 3.0])  # odd multiples of half a turn
+    assert np.all(wrap(turns * np.pi) == np.pi)
+    assert np.all(wrap_deg(turns * 180.0) == 180.0)
+    eps = 1e-9
+    assert wrap_deg(180.0 + eps) == pytest.approx(-180.0 + eps, abs=1e-12)
+    assert wrap_deg(-180.0 + eps) == pytest.approx(-180.0 + eps, abs=1e-12)
+    assert wrap(np.pi + eps) == pytest.approx(-np.pi + eps, abs=1e-12)
+    # about a centre: (centre - 180, centre + 180]
+    assert wrap_deg(-175.0, 5.0) == 185.0 and wrap_deg(186.0, 5.0) == pytest.approx(-174.0)
+    # the two agree everywhere
+    x = np.linspace(-1000, 1000, 20001)
+    assert np.allclose(np.degrees(wrap(np.radians(x))), wrap_deg(x), atol=1e-9)

@@ -2,7 +2,8 @@
 
 One home for three formulas the paper uses throughout:
 
-* `wrap`: an angle in rad to (-pi, pi]; `wrap_deg` one in deg to [-180, 180) about a centre;
+* `wrap`: an angle in rad to (-pi, pi]; `wrap_deg` one in deg to (-180, 180] about a centre
+  (one convention, docs/conventions.md);
 * `phase_shift`: theta = psi_cop - phi_platform - pi/2, wrapped (the PLL's convention: a
   multiplier phase detector locks in quadrature, so with no delay the response to
   A sin(omega t) is cos(omega t) and theta = 0; docs/conventions.md);
@@ -18,7 +19,7 @@ import functools
 import numpy as np
 
 __all__ = ["wrap", "wrap_deg", "phase_shift", "phasor", "phasor_kernel", "phasor_phase",
-           "ls_phase_shift",
+           "ls_phase_shift", "ls_sinusoid",
            "circular_mean_deg", "circular_std_deg"]
 
 
@@ -35,14 +36,19 @@ def wrap(angle):
 
 
 def wrap_deg(angle_deg, centre=0.0):
-    """Wrap an angle in deg to [centre - 180, centre + 180) (array in, array out).
+    """Wrap an angle in deg to (centre - 180, centre + 180] (array in, array out).
+
+    The same convention as `wrap`: half a turn from the centre is +180, not -180.
 
     Examples
     --------
     >>> float(wrap_deg(270.0))
     -90.0
+    >>> float(wrap_deg(-180.0))
+    180.0
     """
-    return centre + (np.asarray(angle_deg, dtype=float) - centre + 180) % 360 - 180
+    out = centre + (np.asarray(angle_deg, dtype=float) - centre + 180) % 360 - 180
+    return np.where(out <= centre - 180, out + 360, out)[()]  # a scalar for a scalar
 
 
 def phase_shift(psi_cop, phi_platform):
@@ -132,6 +138,26 @@ def ls_phase_shift(y, platform, fs: float, f_hz: float) -> float:
     numbers as two `phasor_phase` calls)."""
     z = phasor(np.stack([np.asarray(y, float), np.asarray(platform, float)]), fs, f_hz)
     return phase_shift(float(np.angle(z[0])), float(np.angle(z[1])))
+
+
+def ls_sinusoid(y, fs: float, f_hz: float) -> np.ndarray:
+    """The least-squares sinusoid a cos(omega k / fs) + b sin(omega k / fs) of `y` at
+    `f_hz`, fitted exactly (a regression on both; `phasor` is its closed form over whole
+    cycles), mm if `y` is: what a record minus its oscillation at a known frequency leaves
+    is ``y - ls_sinusoid(y, fs, f_hz)``.
+
+    Examples
+    --------
+    >>> fs, k = 100.0, np.arange(1234)  # not whole cycles
+    >>> y = 2 * np.cos(2 * np.pi * 0.37 * k / fs + 0.3)
+    >>> bool(np.allclose(ls_sinusoid(y, fs, 0.37), y))
+    True
+    """
+    y = np.asarray(y, dtype=float)
+    k = np.arange(y.size) * (2 * np.pi * f_hz / fs)
+    basis = np.column_stack([np.cos(k), np.sin(k)])
+    coef, *_ = np.linalg.lstsq(basis, y, rcond=None)
+    return basis @ coef
 
 
 def circular_mean_deg(angles_deg) -> float:

@@ -464,9 +464,54 @@ def test_cli_message_maps_only_parameters_it_knows():
     assert cli_message(PllswayInputError("cop_band=(1, 0.5) bad", parameter="cop_band")) == \
         "--cop-band (1, 0.5) bad"
     assert cli_message(PllswayInputError("x=1 bad", parameter="x")) == "x=1 bad"
-    # a message about a file keeps its file
+    # a message about a file keeps its file and field, and is said in flags too
     err = PllswayInputError("bad", source="a.csv", field="cop_mm", parameter="cop_band")
-    assert cli_message(err) == "a.csv: field 'cop_mm': bad"
+    assert cli_message(err) == "a.csv: field 'cop_mm': --cop-band: bad"
+    err = PllswayInputError("no time column: pass `time_col` or `fs`", source="a.csv")
+    assert cli_message(err) == "a.csv: no time column: pass --time-col or --fs"
+    # a name with no flag keeps its backticks; a message naming its flag is not prefixed
+    assert cli_message(PllswayInputError("pass `platforms`")) == "pass `platforms`"
+    err = PllswayInputError("the files disagree; say which with `tilt_convention`",
+                            parameter="tilt_convention")
+    assert cli_message(err) == "the files disagree; say which with --tilt-sign"
+
+
+def test_every_parameter_a_library_message_names_has_a_flag():
+    """Messages of layers 0-6 (string literals, docstrings aside) name parameters, never
+    flags: a flag would be wrong in a notebook, and the command line says each parameter
+    it maps (`FLAGS`) as its flag. A whole command shown to the user ("pllsway report
+    --formats png") names its flags as a command does. Every name in backticks is one
+    that FLAGS maps, so that no message reaches the command line in the API's words."""
+    import ast
+    import re
+    from pathlib import Path
+
+    from pllsway.cli.options import FLAGS
+
+    src = Path(__file__).resolve().parents[2] / "src" / "pllsway"
+    flag = re.compile(r"(?<![\w-])--[a-z]")
+    command = re.compile(r"pllsway [a-z-]+( [^\s()]+)*")
+    named = re.compile(r"`([A-Za-z_][A-Za-z0-9_]*)`")
+    flags, unknown = [], []
+    for path in sorted(src.rglob("*.py")):
+        if path.relative_to(src).parts[0] == "cli":
+            continue
+        tree = ast.parse(path.read_text(encoding="utf-8"))
+        docstrings = {id(node.body[0].value) for node in ast.walk(tree)
+                      if isinstance(node, (ast.Module, ast.ClassDef, ast.FunctionDef,
+                                           ast.AsyncFunctionDef))
+                      and node.body and isinstance(node.body[0], ast.Expr)
+                      and isinstance(node.body[0].value, ast.Constant)}
+        for node in ast.walk(tree):
+            if (not isinstance(node, ast.Constant) or not isinstance(node.value, str)
+                    or id(node) in docstrings):
+                continue
+            where = f"{path.relative_to(src)}:{node.lineno}"
+            if flag.search(command.sub("", node.value)):
+                flags.append(f"{where}: {node.value!r}")
+            unknown += [f"{where}: {n}" for n in named.findall(node.value) if n not in FLAGS]
+    assert not flags, "flags in library messages:\n" + "\n".join(flags)
+    assert not unknown, "parameters without a flag in FLAGS:\n" + "\n".join(unknown)
 
 
 @pytest.mark.parametrize("flag, value", [("--max-gap", "nan"), ("--rho-threshold", "nan"),

@@ -29,7 +29,7 @@ def test_c3d_round_trip_and_antialiased_resampling(tmp_path, kind):
 def test_c3d_needs_the_anterior_axis_and_rejects_truncation(tmp_path):
     f = tmp_path / "plate.c3d"
     write_c3d(f)
-    with pytest.raises(PllswayInputError, match="pass --ap-axis"):
+    with pytest.raises(PllswayInputError, match="pass `ap_axis`"):
         read_c3d(f, C3DOptions())
     cut = tmp_path / "cut.c3d"
     cut.write_bytes(f.read_bytes()[:1500])

@@ -47,7 +47,7 @@ def test_tilt_platform_stays_in_degrees(tmp_path):
     ({"cop_col": "cop", "cop_unit": "cm", "time_col": "t"},
      "unit unknown: the header 't' names none"),
     ({"cop_col": "missing", "cop_unit": "mm", "fs": 100.0}, "no column 'missing'"),
-    ({"cop_col": "cop", "cop_unit": "mm"}, "no time column: pass --time-col or --fs"),
+    ({"cop_col": "cop", "cop_unit": "mm"}, "no time column: pass `time_col` or `fs`"),
 ])
 def test_delimited_refuses_to_guess(tmp_path, opts, match):
     f = tmp_path / "a.csv"

@@ -82,8 +82,8 @@ def _delimited(path: Path, opt: DelimitedOptions) -> FileDescription:
                 rate, duration = 1.0 / dt, float(ok.sum() / (1.0 / dt))
                 notes.append(f"rate from the time column {col!r} ({unit})")
     if rate is None:
-        notes.append("no column names a time unit (s or ms): pass --time-col and "
-                     "--time-unit, or --fs")
+        notes.append("no column names a time unit (s or ms): pass `time_col` and "
+                     "`time_unit`, or `fs`")
     return FileDescription(str(path), "csv", fields, rate, duration, notes)
 
 
@@ -98,7 +98,7 @@ def _c3d(path: Path) -> FileDescription:
              f"{punit[0] if punit and punit[0] else '? (not stated)'}"]
     types = c["plate_types"]
     notes.append(f"force plates: {len(types)} (types {', '.join(map(str, types)) or '-'}); "
-                 f"choose one with --plate and its anterior axis with --ap-axis")
+                 f"choose one with `plate` and its anterior axis with `ap_axis`")
     n = c["analog_frames"]
     return FileDescription(str(path), "c3d", fields, rate, n / rate if rate else None, notes)
 
@@ -107,8 +107,8 @@ def _mat(path: Path) -> FileDescription:
     fields = [{"name": name, "unit": "?", "detail": f"{cls} {shape}"}
               for name, shape, cls in mat_variables(path)]
     return FileDescription(str(path), "mat", fields, None, None,
-                           ["MATLAB files state no units: pass --cop-unit and --platform-unit "
-                            "(default mm), and --fs or --fs-var"])
+                           ["MATLAB files state no units: pass `cop_unit` and `platform_unit` "
+                            "(default mm), and `fs` or `fs_var`"])
 
 
 def describe_file(path, *, fmt: str = "auto",

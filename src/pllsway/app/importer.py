@@ -103,15 +103,15 @@ def _name_frequency(name: str, pattern: str | None, scale: float = 1.0):
     try:
         m = re.search(pattern, name, re.IGNORECASE)
     except re.error as exc:
-        raise PllswayInputError(f"--name-hz {pattern!r} is not a regular expression ({exc})"
-                                ) from None
+        raise PllswayInputError(f"name_hz {pattern!r} is not a regular expression ({exc})",
+                                parameter="name_hz") from None
     if not m:
         return None
     try:
         return float(m.group(1).replace("p", ".")) * scale
     except (ValueError, IndexError):
-        raise PllswayInputError(f"--name-hz {pattern!r}: the pattern needs one numeric "
-                                f"group") from None
+        raise PllswayInputError(f"name_hz {pattern!r}: the pattern needs one numeric "
+                                f"group", parameter="name_hz") from None
 
 
 def _parts(rec: Recording, mode, label: str):
@@ -127,8 +127,8 @@ def _parts(rec: Recording, mode, label: str):
     if isinstance(mode, tuple):
         a, b = (int(round(x * rec.fs)) for x in mode)
         if b > n:
-            raise PllswayInputError(f"--segment end {mode[1]:g} s is past the end of the record "
-                                    f"({n / rec.fs:g} s)", source=rec.source)
+            raise PllswayInputError(f"`segment` end {mode[1]:g} s is past the end of the "
+                                    f"record ({n / rec.fs:g} s)", source=rec.source)
         quiet = (0, a) if a >= DEFAULT_MIN_QUIET_S * rec.fs else None
         return quiet, (a, b), {"rule": f"manual {mode[0]:g}:{mode[1]:g} s"}
     seg = segment_recording(rec.platform, rec.fs)
@@ -196,7 +196,7 @@ def _check_collected(got: _Collected, folder: Path) -> float:
                                 f"subject needs one unit")
     if not got.trials:
         raise PllswayInputError("no file has a moving platform: nothing to fit as a trial "
-                                "(check --platform-col / --segment)", source=folder)
+                                "(check `platform_col` / `segment`)", source=folder)
     rates = {round(fs, 6) for _, fs, _ in got.quiet_whole + got.quiet_pre}
     rates |= {round(v["fs_hz"], 6) for v in got.parts.values()}
     if len(rates) > 1:
@@ -210,7 +210,7 @@ def _tilt_convention(options: ImportOptions, got: _Collected, report: ImportRepo
     stated = {v.get("tilt_convention") for v in got.parts.values()} - {None}
     if len(stated) > 1 and not options.tilt_convention:
         raise PllswayInputError(f"the files state different tilt conventions "
-                                f"{sorted(stated)}; say which holds with --tilt-sign",
+                                f"{sorted(stated)}; say which holds with `tilt_convention`",
                                 parameter="tilt_convention")
     conv = options.tilt_convention or (stated.pop() if stated else None)
     if conv is None:
@@ -299,10 +299,10 @@ def import_subject(files, subject: str, cohort, options: ImportOptions | None = 
                    force: bool = False) -> ImportReport:
     """Read `files` of one subject and write `cohort/subject/` (see module docstring)."""
     options = options or ImportOptions()
-    check_subject_id(subject, field="--subject")
+    check_subject_id(subject, field=None, parameter="subject")
     folder = Path(cohort) / subject
     if folder.exists() and any(folder.iterdir()) and not force:
-        raise PllswayInputError("subject folder exists; pass --force to replace it",
+        raise PllswayInputError("subject folder exists; pass `force` to replace it",
                                 source=folder)
     data, report = _gather(files, subject, options, folder)
     _write_swapped(folder, replace(data, metadata={}, notes=()), data.metadata)

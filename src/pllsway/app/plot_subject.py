@@ -10,7 +10,7 @@ import matplotlib.pyplot as plt
 import numpy as np
 
 from .._phase import wrap_deg
-from ..model.analytic import hold_in_halfwidth_hz
+from ..model.analytic import edge_lock_phase, hold_in_halfwidth_hz
 from ..model.pll import amplitude_gain
 from .figstyle import COLORS, SERIES_COLORS, corner_note, empty_panel, new_axes, unit_label
 from .trial_table import (
@@ -226,8 +226,8 @@ def _eq15_deg(d):
     """theta(f, A) of eq. 15 with the delay, deg; outside the hold-in range eq. 15 has no
     solution, and the edge value asin(+-1) is continued (drawn dashed: no lock there)."""
     def theta(f, A):
-        lam = np.clip((f - d["f_q_hz"]) / hold_in_halfwidth_hz(A, d["A_f"]), -1, 1)
-        th = wrap_deg(np.degrees(-np.arcsin(lam) - 2 * np.pi * f * d["tau_d_s"]))
+        rad, _ = edge_lock_phase(f, A, d["f_q_hz"], d["A_f"], d["tau_d_s"])
+        th = wrap_deg(np.degrees(rad))
         th[1:][np.abs(np.diff(th)) > 180] = np.nan  # no line across the wrap
         return th
     return theta

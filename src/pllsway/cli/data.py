@@ -6,7 +6,7 @@ from pathlib import Path
 
 import click
 
-from .options import build_import_options, handle_errors, reader_options
+from .options import build_import_options, handle_errors, reader_options, say_flags
 
 __all__ = ["info_cmd", "datasets_group"]
 
@@ -20,7 +20,8 @@ def info_cmd(file, **kw):
     from ..app.describe import describe_file
 
     opt = build_import_options(kw, name_hz="")
-    click.echo(describe_file(file, fmt=opt.fmt, delimited=opt.delimited).to_text())
+    text = describe_file(file, fmt=opt.fmt, delimited=opt.delimited).to_text()
+    click.echo(say_flags(text))
 
 
 @click.group("datasets")

@@ -9,6 +9,7 @@ from __future__ import annotations
 import functools
 import math
 import os
+import re
 import sys
 import traceback
 from pathlib import Path
@@ -31,7 +32,8 @@ from ..errors import (
     environment_problem,
 )
 
-#: Library parameters and the flags that set them.
+#: Library parameters and the flags that set them: the one table from which every message
+#: of the library is said in the command line's words (`cli_message`, `say_flags`).
 FLAGS = {
     "cop_band": "--cop-band", "ar_order": "--ar-order", "ar_method": "--ar-method",
     "lock_test": "--lock-test",
@@ -42,8 +44,23 @@ FLAGS = {
     "tilt_convention": "--tilt-sign", "out": "--out", "dpi": "--dpi",
     "rho_threshold": "--rho-threshold", "max_gap_s": "--max-gap", "encoding": "--encoding",
     "skiprows": "--skiprows", "amplitudes": "--amplitudes", "freqs_hz": "--freqs",
-    "formats": "--formats",
+    "formats": "--formats", "force": "--force", "drop_bad_trials": "--drop-bad-trials",
+    "subject": "--subject", "segment": "--segment", "name_hz": "--name-hz",
+    "tilt_sign": "--tilt-sign", "sep": "--sep", "time_col": "--time-col",
+    "time_unit": "--time-unit", "cop_col": "--cop-col", "platform_col": "--platform-col",
+    "cop_unit": "--cop-unit", "platform_unit": "--platform-unit", "fs": "--fs",
+    "fs_var": "--fs-var", "plate": "--plate", "ap_axis": "--ap-axis",
+    "platform_channel": "--platform-channel", "platform_marker": "--platform-marker",
 }
+
+#: A parameter named in a library message: its name in backticks (``pass `time_col` ``).
+_NAMED = re.compile(r"`([A-Za-z_][A-Za-z0-9_]*)`")
+
+
+def say_flags(text: str) -> str:
+    """`text` with every parameter it names in backticks said as its flag (`FLAGS`);
+    a name with no flag keeps its backticks."""
+    return _NAMED.sub(lambda m: FLAGS.get(m.group(1), m.group(0)), text)
 
 
 class _Finite(click.ParamType):
@@ -124,14 +141,19 @@ class OneLineGroup(click.Group):
 
 
 def cli_message(exc: PllswayInputError) -> str:
-    """The error's message, with the parameter it names said as the flag that sets it."""
+    """The error's message in the command line's words: the parameter it is about
+    (``exc.parameter``) and every parameter it names in backticks said as the flags that set
+    them (`FLAGS`); the file and field it names are kept."""
+    problem = say_flags(exc.problem)
     flag = FLAGS.get(exc.parameter) if exc.parameter else None
-    if flag is None or exc.source:
-        return str(exc)
-    for prefix in (f"{exc.parameter}=", f"{exc.parameter} "):
-        if exc.problem.startswith(prefix):
-            return f"{flag} {exc.problem[len(prefix):]}"
-    return f"{flag}: {exc.problem}"
+    if flag is not None and flag not in problem:
+        for prefix in (f"{exc.parameter}=", f"{exc.parameter} "):
+            if problem.startswith(prefix):
+                problem = f"{flag} {problem[len(prefix):]}"
+                break
+        else:
+            problem = f"{flag}: {problem}"
+    return str(PllswayInputError(problem, source=exc.source, field=exc.field))
 
 
 EXIT_BAD_INPUT = 2

@@ -34,7 +34,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from .._phase import wrap
-from ..model.analytic import normalized_frequency
+from ..model.analytic import edge_lock_phase
 from .nls import DEFAULT_BOUNDS
 
 __all__ = ["Adequacy", "assess_adequacy", "phase_variances", "CHANCE_DRAWS",
@@ -166,14 +166,16 @@ def _linear_fit(theta, w, weights):
     return float(wrap(sol.x[0])), float(sol.x[1]), float(2 * sol.cost)
 
 
-def _paper_statistic(phases, w, lam):
+def _paper_statistic(phases, f, A, f_q, a_f):
     """The paper chain's mean cos(residual) for rows of phases (-1 where it gives no model:
-    p1 >= 0 in eq. 22, or a negative delay)."""
+    p1 >= 0 in eq. 22, or a negative delay); f (Hz) and A of the trials, F_q and A_f of the
+    chain (the design's, the same for every row)."""
+    w = 2 * np.pi * f
     tau = -(phases @ w) / (w @ w)
     d = phases + w[None, :] * tau[:, None]
     wc = w - w.mean()
     p1 = (d @ wc) / (wc @ wc)
-    pred = -np.arcsin(np.clip(lam, -1, 1))[None, :] - w[None, :] * tau[:, None]
+    pred, _ = edge_lock_phase(f[None, :], A[None, :], f_q, a_f, tau[:, None])
     fit = np.mean(np.cos(phases - pred), axis=1)
     return np.where((p1 < 0) & (tau >= 0), fit, -1.0)  # the chain gives no model otherwise
 
@@ -194,9 +196,9 @@ def _nls_grid(f, A, bounds: dict, fixed: dict):
             axes[key] = np.linspace(lo, hi, _GRID)
     tau, fq, af = (g.ravel() for g in np.meshgrid(axes["tau_d_s"], axes["f_q_hz"],
                                                   axes["A_f"], indexing="ij"))
-    lam = normalized_frequency(f[None, :], A[None, :], fq[:, None], af[:, None])
-    ok = np.all(np.abs(lam) <= 1, axis=1)
-    return -np.arcsin(lam[ok]) - tau[ok, None] * (2 * np.pi * f[None, :])
+    theta, lam = edge_lock_phase(f[None, :], A[None, :], fq[:, None], af[:, None],
+                                 tau[:, None])
+    return theta[np.all(np.abs(lam) <= 1, axis=1)]
 
 
 def _grid_statistic(phases, grid):
@@ -216,6 +218,95 @@ def _chance(theta, statistic, rng):
     null = statistic(draws)
     p = float((1 + np.sum(null >= observed - 1e-12)) / (CHANCE_DRAWS + 1))
     return float(np.arccos(np.clip(observed, -1.0, 1.0))), p
+
+
+def _not_judgeable(idn_values, theta_model_rad, n: int, k: int) -> str | None:
+    """Why a model cannot be judged (the verdict "undetermined"), or None."""
+    if any(idn_values.get(x) is None for x in ("tau_d_s", "f_q_hz", "A_f")):
+        return "no model: a phase parameter is undetermined"
+    if theta_model_rad is None:
+        return "no model to simulate: the delay, F_q or A_f is not positive"
+    if n < _MIN_LOCKED:
+        return f"{n} locked trial(s): at least {_MIN_LOCKED} are needed to judge the model"
+    if n - k < 1:
+        return (f"{n} locked trial(s) for {k} phase parameter(s): no degree of freedom to "
+                f"judge the model by (at least {k + 1} locked trials are needed)")
+    return None
+
+
+def _chance_test(method, idn_values, locked, bounds, fixed, seed):
+    """The phases fitted and the chance test of the method's fit of eq. 15 (module
+    docstring): (theta, rad; circular residual, rad; p_chance), or None when no point
+    within the bounds locks every trial (method "nls": nothing to fit)."""
+    f = np.array([m.f_platform_hz for m in locked])
+    A = np.array([m.A_platform for m in locked])
+    rng = np.random.default_rng([int(seed), 11])
+    if method == "paper":
+        theta = np.array([m.theta_rad for m in locked])
+        f_q, a_f = idn_values["f_q_hz"], idn_values["A_f"]
+        return theta, *_chance(theta, lambda ph: _paper_statistic(ph, f, A, f_q, a_f), rng)
+    theta = np.array([m.theta_ls_rad if np.isfinite(m.theta_ls_rad) else m.theta_rad
+                      for m in locked])
+    grid = _nls_grid(f, A, {**DEFAULT_BOUNDS, **(bounds or {})}, fixed or {})
+    if grid.shape[0] == 0:
+        return None
+    return theta, *_chance(theta, lambda ph: _grid_statistic(ph, grid), rng)
+
+
+def _preferred(aicc_pll, aicc_lin) -> str | None:
+    """The model with the lower AICc by more than `AICC_MARGIN`, else None."""
+    if aicc_pll is None or aicc_lin is None:
+        return None
+    if aicc_lin - aicc_pll > AICC_MARGIN:
+        return "pll"
+    if aicc_pll - aicc_lin > AICC_MARGIN:
+        return "linear"
+    return None
+
+
+def _linear_comparison(theta, locked, theta_model_rad, k: int, noise) -> dict:
+    """The PLL's phase fit against the linear model's, by AICc (module docstring): the
+    `Adequacy` fields aicc_pll, aicc_linear, preferred, p_fit, linear_tau_s and
+    linear_phase_deg."""
+    n = len(locked)
+    w = 2 * np.pi * np.array([m.f_platform_hz for m in locked])
+    var = phase_variances(noise, locked)
+    weights = np.ones(n) if var is None else 1.0 / var
+    c, tau, chi2_lin = _linear_fit(theta, w, weights)
+    r_pll = wrap(theta - np.asarray(theta_model_rad, float))
+    chi2_pll = float(r_pll ** 2 @ weights)
+    aicc_pll = _aicc(chi2_pll, k, n, var is not None)
+    aicc_lin = _aicc(chi2_lin, 2, n, var is not None)
+    p_fit = (_chi2_sf(chi2_pll, n - k)
+             if var is not None and np.isfinite(chi2_pll) else None)
+    return dict(aicc_pll=aicc_pll, aicc_linear=aicc_lin,
+                preferred=_preferred(aicc_pll, aicc_lin), p_fit=p_fit, linear_tau_s=tau,
+                linear_phase_deg=float(np.degrees(c)))
+
+
+def _verdict(p: float, stat: float, comparison: dict) -> Adequacy:
+    """The verdict from p_chance, the circular residual (rad) and `_linear_comparison`."""
+    common = dict(p_chance=p, statistic_deg=float(np.degrees(stat)), **comparison)
+    aicc_pll, aicc_lin = comparison["aicc_pll"], comparison["aicc_linear"]
+    preferred = comparison["preferred"]
+    if p >= ADEQUACY_ALPHA:
+        return Adequacy("inadequate", reason=(
+            f"the phases fit the model no better than random phases do (p_chance = {p:.3g}, "
+            f"circular residual {np.degrees(stat):.3g} deg)"), **common)
+    if preferred == "linear":
+        return Adequacy("inadequate", reason=(
+            f"a linear system (delay {comparison['linear_tau_s']:.3g} s, constant phase "
+            f"{comparison['linear_phase_deg']:.3g} deg) explains the phases better (AICc "
+            f"{aicc_lin:.4g} against {aicc_pll:.4g})"), **common)
+    if preferred == "pll":
+        than = "better than a linear system"
+    elif aicc_pll is not None and aicc_lin is not None:
+        than = "no worse than a linear system"
+    else:
+        than = "too few trials to compare it with a linear system"
+    return Adequacy("adequate", reason=(
+        f"the phases fit the model better than chance (p_chance = {p:.3g}) and {than}"
+        + (f" (AICc {aicc_pll:.4g} against {aicc_lin:.4g})" if preferred else "")), **common)
 
 
 def assess_adequacy(method, idn_values, locked, theta_model_rad, *, n_phase_parameters,
@@ -245,67 +336,14 @@ def assess_adequacy(method, idn_values, locked, theta_model_rad, *, n_phase_para
     -------
     Adequacy
     """
-    n, k = len(locked), int(n_phase_parameters)
-    if any(idn_values.get(x) is None for x in ("tau_d_s", "f_q_hz", "A_f")):
-        return Adequacy("undetermined", reason="no model: a phase parameter is undetermined")
-    if theta_model_rad is None:
+    k = int(n_phase_parameters)
+    why = _not_judgeable(idn_values, theta_model_rad, len(locked), k)
+    if why is not None:
+        return Adequacy("undetermined", reason=why)
+    chance = _chance_test(method, idn_values, locked, bounds, fixed, seed)
+    if chance is None:
         return Adequacy("undetermined", reason=(
-            "no model to simulate: the delay, F_q or A_f is not positive"))
-    if n < _MIN_LOCKED:
-        return Adequacy("undetermined", reason=(
-            f"{n} locked trial(s): at least {_MIN_LOCKED} are needed to judge the model"))
-    if n - k < 1:
-        return Adequacy("undetermined", reason=(
-            f"{n} locked trial(s) for {k} phase parameter(s): no degree of freedom to judge "
-            f"the model by (at least {k + 1} locked trials are needed)"))
-    f = np.array([m.f_platform_hz for m in locked])
-    A = np.array([m.A_platform for m in locked])
-    w = 2 * np.pi * f
-    rng = np.random.default_rng([int(seed), 11])
-    if method == "paper":
-        theta = np.array([m.theta_rad for m in locked])
-        lam = normalized_frequency(f, A, idn_values["f_q_hz"], idn_values["A_f"])
-        stat, p = _chance(theta, lambda ph: _paper_statistic(ph, w, lam), rng)
-    else:
-        theta = np.array([m.theta_ls_rad if np.isfinite(m.theta_ls_rad) else m.theta_rad
-                          for m in locked])
-        grid = _nls_grid(f, A, {**DEFAULT_BOUNDS, **(bounds or {})}, fixed or {})
-        if grid.shape[0] == 0:
-            return Adequacy("undetermined", reason=(
-                "no point within the bounds locks every trial: the chance test has nothing "
-                "to fit"))
-        stat, p = _chance(theta, lambda ph: _grid_statistic(ph, grid), rng)
-    var = phase_variances(noise, locked)
-    weights = np.ones(n) if var is None else 1.0 / var
-    c, tau, chi2_lin = _linear_fit(theta, w, weights)
-    r_pll = wrap(theta - np.asarray(theta_model_rad, float))
-    chi2_pll = float(r_pll ** 2 @ weights)
-    aicc_pll = _aicc(chi2_pll, k, n, var is not None)
-    p_fit = (_chi2_sf(chi2_pll, n - k)
-             if var is not None and np.isfinite(chi2_pll) else None)
-    aicc_lin = _aicc(chi2_lin, 2, n, var is not None)
-    preferred = None
-    if aicc_pll is not None and aicc_lin is not None:
-        if aicc_lin - aicc_pll > AICC_MARGIN:
-            preferred = "pll"
-        elif aicc_pll - aicc_lin > AICC_MARGIN:
-            preferred = "linear"
-    common = dict(p_chance=p, aicc_pll=aicc_pll, aicc_linear=aicc_lin, preferred=preferred,
-                  p_fit=p_fit,
-                  statistic_deg=float(np.degrees(stat)), linear_tau_s=tau,
-                  linear_phase_deg=float(np.degrees(c)))
-    if p >= ADEQUACY_ALPHA:
-        return Adequacy("inadequate", reason=(
-            f"the phases fit the model no better than random phases do (p_chance = {p:.3g}, "
-            f"circular residual {np.degrees(stat):.3g} deg)"), **common)
-    if preferred == "linear":
-        return Adequacy("inadequate", reason=(
-            f"a linear system (delay {tau:.3g} s, constant phase {np.degrees(c):.3g} deg) "
-            f"explains the phases better (AICc {aicc_lin:.4g} against {aicc_pll:.4g})"),
-            **common)
-    return Adequacy("adequate", reason=(
-        f"the phases fit the model better than chance (p_chance = {p:.3g}) and "
-        + ("better than a linear system" if preferred == "pll" else
-           "no worse than a linear system" if aicc_pll is not None and aicc_lin is not None
-           else "too few trials to compare it with a linear system")
-        + (f" (AICc {aicc_pll:.4g} against {aicc_lin:.4g})" if preferred else "")), **common)
+            "no point within the bounds locks every trial: the chance test has nothing "
+            "to fit"))
+    theta, stat, p = chance
+    return _verdict(p, stat, _linear_comparison(theta, locked, theta_model_rad, k, noise))

@@ -40,7 +40,7 @@ from statistics import NormalDist
 
 import numpy as np
 
-from .._phase import circular_mean_deg, wrap_deg
+from .._phase import circular_mean_deg, ls_sinusoid, wrap_deg
 from .._threads import one_blas_thread
 from ..errors import PllswayInputError
 from ..parameters import PARAMETERS, interval_keys, parameter
@@ -111,10 +111,8 @@ def trial_noises(data: SubjectData, measurements) -> list:
     out = []
     for t, m in zip(data.trials, measurements, strict=True):
         y = np.asarray(t.cop, float) - np.mean(t.cop)
-        k = np.arange(y.size) * (2 * np.pi * m.f_platform_hz / data.fs)
-        basis = np.column_stack([np.cos(k), np.sin(k)])
-        coef, *_ = np.linalg.lstsq(basis, y, rcond=None)
-        out.append(fit_ar(y - basis @ coef, "aic", method="burg"))
+        out.append(fit_ar(y - ls_sinusoid(y, data.fs, m.f_platform_hz), "aic",
+                          method="burg"))
     return out
 
 
@@ -211,6 +209,67 @@ def _levels(ok, est, alpha, method):
     return nd.cdf(2 * z0 - z), nd.cdf(2 * z0 + z)
 
 
+def _simulatable(fit) -> bool:
+    """Whether replicates can be simulated from the fit: a model with g, A_q and noise."""
+    model = fit.identification.model
+    return model is not None and model.g is not None and model.noise is not None
+
+
+def _check_bootstrap(fit, method: str, level: float, replicates: int) -> None:
+    """PllswayInputError naming the parameter when the bootstrap cannot run as asked."""
+    if not _simulatable(fit):
+        raise PllswayInputError("the bootstrap needs a fitted model with amplitude and noise "
+                                "(g, A_q and the AR model determined)")
+    if method not in CI_METHODS:
+        raise PllswayInputError(f"method={method!r} must be one of {CI_METHODS}",
+                                parameter="ci_method")
+    if not 0 < level < 1:
+        raise PllswayInputError(f"{level=} must lie in (0, 1)", parameter="level")
+    if replicates < 2:
+        raise PllswayInputError(f"{replicates=} must be >= 2", parameter="replicates")
+
+
+def _replicate_rows(data, fit, options, seed: int, indices: range, progress) -> list:
+    """`_summary` of replicates `indices` ({} for one that failed: the model could not be
+    simulated, or the replicate could not be fitted)."""
+    rows = []
+    noises = trial_noises(data, fit.measurements)
+    simulated = _simulated(data, fit, options)
+    noise_free = None
+    for r in (progress(indices) if progress else indices):
+        try:
+            if noise_free is None:  # in the try: a model that cannot be simulated fails
+                noise_free = _noise_free(data, simulated)  # each replicate, as it did
+            rows.append(_summary(_replicate(data, fit, options, seed, r, noises, simulated,
+                                            noise_free)))
+        except PllswayInputError:
+            rows.append({})
+    return rows
+
+
+def _replicate_values(rows, key: str, estimate) -> tuple[np.ndarray, float | None]:
+    """The replicates' finite values of `key` and the estimate to compare them with; a
+    trial's model phase (deg) is circular: both are centred on the replicates' circular
+    mean before percentiles are taken."""
+    vals = np.array([row.get(key) if row.get(key) is not None else np.nan for row in rows],
+                    float)
+    ok = vals[np.isfinite(vals)]
+    if not key.startswith("theta_model") or not ok.size:
+        return ok, estimate
+    c = circular_mean_deg(ok)
+    return wrap_deg(ok, c), None if estimate is None else float(wrap_deg(estimate, c))
+
+
+def _measured_keys(fit) -> set:
+    """The parameters the data measure, whose interval defects are flagged: not E_theta,
+    E_a (a replicate made by the model fits it better than the data, so their intervals sit
+    below the estimate by design), nor what the design or the user fixed (no width to
+    expect)."""
+    basis = fit.identification.basis
+    return {k for k in interval_keys() if parameter(k).kind == "model"
+            and basis.get(k) not in ("design", "fixed")}
+
+
 def bootstrap_subject(data, fit, options, *, replicates: int = 200, level: float = 0.95,
                       seed: int = 0, progress=None,
                       method: str = "percentile") -> BootstrapResult:
@@ -236,57 +295,27 @@ def bootstrap_subject(data, fit, options, *, replicates: int = 200, level: float
         Percentile intervals (default) or bias-corrected percentile intervals.
     """
     data = toes_up(data)  # the tilt convention the fit worked in
-    model = fit.identification.model
-    if model is None or model.g is None or model.noise is None:
-        raise PllswayInputError("the bootstrap needs a fitted model with amplitude and noise "
-                                "(g, A_q and the AR model determined)")
-    if method not in CI_METHODS:
-        raise PllswayInputError(f"method={method!r} must be one of {CI_METHODS}",
-                                parameter="ci_method")
-    if not 0 < level < 1:
-        raise PllswayInputError(f"{level=} must lie in (0, 1)", parameter="level")
-    if replicates < 2:
-        raise PllswayInputError(f"{replicates=} must be >= 2", parameter="replicates")
+    _check_bootstrap(fit, method, level, replicates)
+    noisy = fit.identification.model.noise.sigma2 > 0
     t0 = time.perf_counter()
-    rows = []
-    rng_range = range(replicates)
-    noises = trial_noises(data, fit.measurements)
-    simulated = _simulated(data, fit, options)
-    noise_free = None
-    for r in (progress(rng_range) if progress else rng_range):
-        try:
-            if noise_free is None:  # in the try: a model that cannot be simulated fails
-                noise_free = _noise_free(data, simulated)  # each replicate, as it did
-            rows.append(_summary(_replicate(data, fit, options, seed, r, noises, simulated,
-                                            noise_free)))
-        except PllswayInputError:
-            rows.append({})
+    rows = _replicate_rows(data, fit, options, seed, range(replicates), progress)
     keys = (list(interval_keys()) + [k for k in rows[0] if k.startswith("theta_model")]
             if rows else [])
     estimate = _summary(fit)
-    # the parameters the data measure: not E_theta, E_a (a replicate made by the model fits
-    # it better than the data, so their intervals sit below the estimate by design), nor
-    # what the design or the user fixed (no width to expect)
-    measured = {k for k in interval_keys() if parameter(k).kind == "model"
-                and fit.identification.basis.get(k) not in ("design", "fixed")}
-    intervals, failures, flags, values = {}, {}, {}, {}
+    measured = _measured_keys(fit)
+    intervals: dict = {}
+    failures: dict = {}
+    flags: dict = {}
+    values: dict = {}
     for k in keys:
-        vals = np.array([row.get(k) if row.get(k) is not None else np.nan for row in rows],
-                        float)
-        ok = vals[np.isfinite(vals)]
+        ok, est = _replicate_values(rows, k, estimate.get(k))
         failures[k] = int(replicates - ok.size)
-        est = estimate.get(k)
-        if k.startswith("theta_model") and ok.size:
-            # circular: centre on the circular mean before taking percentiles
-            c = circular_mean_deg(ok)
-            ok = wrap_deg(ok, c)
-            est = None if est is None else float(wrap_deg(est, c))
         if ok.size < max(10, replicates // 2):
             intervals[k] = None
             continue
         values[k] = ok
         intervals[k] = bootstrap_interval(ok, est, level, method)
-        why = interval_defect(intervals[k], est, model.noise.sigma2 > 0, method)
+        why = interval_defect(intervals[k], est, noisy, method)
         if why and k in measured:
             flags[k] = why
     return BootstrapResult(level=level, replicates=replicates, intervals=intervals,
@@ -331,8 +360,7 @@ def bootstrap_fit(data: SubjectData, fit: SubjectEstimate, *, progress=None) -> 
     options = fit.options
     if not options.replicates:
         return fit
-    model = fit.identification.model
-    if model is None or model.g is None or model.noise is None:
+    if not _simulatable(fit):
         return replace(fit, notes=fit.notes + [
             "no confidence intervals: the bootstrap needs a model with g, A_q and a noise "
             "model, which this fit did not determine"])

@@ -32,7 +32,7 @@ import numpy as np
 from .._phase import wrap
 from .._threads import one_blas_thread
 from ..errors import PllswayInputError
-from ..model.analytic import normalized_frequency
+from ..model.analytic import edge_lock_phase, normalized_frequency
 from ..model.pll import limits_text, within_limits
 from ..signal.noise import DEFAULT_MAX_AR_ORDER
 from .amplitude import check_gain_domain, fit_amplitude_model
@@ -142,14 +142,13 @@ class NLSOptions:
 
 
 def _predict(tau_d, f_q, A_f, f, A):
-    """Model phase (rad) and lambda of each trial (eq. 15 plus the delay, eq. 29).
+    """Model phase (rad) and lambda of each trial: `pllsway.model.analytic.edge_lock_phase`.
 
     Unlike `pllsway.model.analytic.lock_phase` (NaN outside the hold-in range), lambda is
-    clipped to [-1, 1]: the optimiser needs finite residuals, and the penalty on |lambda| > 1
-    pulls it back inside.
+    held at the range's edge: the optimiser needs finite residuals, and the penalty on
+    |lambda| > 1 pulls it back inside.
     """
-    lam = normalized_frequency(f, A, f_q, A_f)
-    return -np.arcsin(np.clip(lam, -1.0, 1.0)) - tau_d * (2 * np.pi * f), lam
+    return edge_lock_phase(f, A, f_q, A_f, tau_d)
 
 
 class _Problem:
@@ -194,7 +193,8 @@ class _Problem:
 
     def residuals_many(self, X):
         """`residuals` of each row of `X` (S, n_free): (S, 2 n_trials)."""
-        pred, lam = _predict(*self.columns(X), self.f, self.A)  # (S, n_trials) each
+        tau_d, f_q, a_f = self.columns(X)
+        pred, lam = _predict(tau_d, f_q, a_f, self.f, self.A)  # (S, n_trials) each
         over = _PENALTY * np.maximum(np.abs(lam) - 1.0, 0.0)
         return np.hstack([wrap(self.theta - pred), over])
 
@@ -244,8 +244,9 @@ class _Problem:
         """The free parameters of `values` (floats, or arrays of one length for many
         points) in the problem's parametrisation (log A_f), just inside the bounds:
         shape (n_free,), or (S, n_free) for arrays."""
-        x = [np.log(values[k]) if k == "A_f" else values[k] for k in self.free]
-        x = np.asarray(x, float).T if self.free else np.zeros((np.size(values["tau_d_s"]), 0))
+        rows = [np.log(values[k]) if k == "A_f" else values[k] for k in self.free]
+        x = (np.asarray(rows, float).T if self.free
+             else np.zeros((np.size(values["tau_d_s"]), 0)))
         return np.clip(x, self.lo + 1e-9, self.hi - 1e-9)
 
     def geometric_starts(self, keep: int = _GEOMETRIC_KEEP):
@@ -374,7 +375,8 @@ def _descend(problem: _Problem, X, iterations: int = _DESCENT_STEPS):
     """
     from ._descent import descend_starts  # numba: imported on first fit only
 
-    return descend_starts(np.ascontiguousarray(X, dtype=float), *problem.compiled(),
+    theta, f, A, free_at, fixed = problem.compiled()
+    return descend_starts(np.ascontiguousarray(X, dtype=float), theta, f, A, free_at, fixed,
                           problem.lo, problem.hi, _PENALTY, iterations)
 
 
@@ -392,18 +394,25 @@ def _best_fit(problem: _Problem, starts):
     return best
 
 
-def _identifiability(problem, sol, n_locked, warnings, details, on_bounds=False):
-    """Rank and condition of the Jacobian; warnings for what the data do not determine
-    (the sensitivity only at an optimum inside the bounds: on a bound it means nothing)."""
+def _identifiability(problem, sol, n_locked, on_bounds=False) -> tuple[list, list, dict]:
+    """Rank and condition of the Jacobian, and what the data do not determine (the
+    sensitivity only at an optimum inside the bounds: on a bound it means nothing).
+
+    Returns
+    -------
+    (list of str, list of str, dict)
+        The parameters that trade off, the warnings, and the details for model.json.
+    """
     J = sol.jac[:n_locked]  # phase residuals only (the penalty is zero at a valid optimum)
     s = np.linalg.svd(J, compute_uv=False) if J.size else np.array([])
     n_free = len(problem.free)
     rank = int(np.sum(s > s.max() * 1e-8)) if s.size else 0
     cond = float(s.max() / s.min()) if s.size and s.min() > 0 else float("inf")
     rms = float(np.degrees(np.sqrt(np.mean(sol.fun[:n_locked] ** 2))))
-    details.update(n_free=n_free, dof=n_locked - n_free, jacobian_rank=rank,
+    details = dict(n_free=n_free, dof=n_locked - n_free, jacobian_rank=rank,
                    jacobian_cond=cond, cost=float(sol.cost), rms_phase_residual_deg=rms)
-    traded = []
+    warnings: list[str] = []
+    traded: list[str] = []
     if rank < n_free or cond > _COND_LIMIT:
         _, _, vt = np.linalg.svd(J)
         weak = vt[-1]
@@ -413,33 +422,36 @@ def _identifiability(problem, sol, n_locked, warnings, details, on_bounds=False)
             f"{n_free} (condition {cond:.3g}); the data do not pin them down separately. "
             f"Trials that spread lambda over -1..1 at two or more amplitudes would.")
     elif not on_bounds:
-        _sensitivity(problem, J, warnings, details)
+        more_warnings, more_details = _sensitivity(problem, J)
+        warnings += more_warnings
+        details.update(more_details)
     if not traded and n_locked == n_free:
         warnings.append(
             f"{n_locked} locked trials for {n_free} phase parameters: no degree of freedom is "
             f"left to judge the fit by; its RMS phase residual is {rms:.3g} deg (a model that "
             f"explains the phases passes through them, near 0 deg); the bootstrap intervals "
             f"(ci) give its uncertainty")
-    return traded
+    return traded, warnings, details
 
 
-def _sensitivity(problem, J, warnings, details):
-    """How far a 1 deg phase error moves each free parameter; a warning naming the ones that
-    trade off when that exceeds `_SENSITIVITY_LIMITS` (the model itself is only good to about
-    1 deg: ripple, phase resolution)."""
+def _sensitivity(problem, J) -> tuple[list, dict]:
+    """How far a 1 deg phase error moves each free parameter, and a warning naming the ones
+    that trade off when that exceeds `_SENSITIVITY_LIMITS` (the model itself is only good
+    to about 1 deg: ripple, phase resolution): (warnings, details)."""
     est = _covariance(J)
     if est is None:
-        return
+        return [], {}
     cov, sd = est
     per_deg = sd * np.radians(1.0)  # s, Hz, and relative for A_f (fitted as log A_f)
-    details["sensitivity_per_deg"] = {k: float(v) for k, v in zip(problem.free, per_deg)}
+    moves_per_deg = {k: float(v) for k, v in zip(problem.free, per_deg)}
+    details: dict = {"sensitivity_per_deg": moves_per_deg}
     weak = [k for k, v in zip(problem.free, per_deg) if v > _SENSITIVITY_LIMITS[k]]
     if not weak:
-        return
+        return [], details
     details["weakly_determined"] = weak
     unit = {"tau_d_s": lambda v: f"{v * 1e3:.0f} ms", "f_q_hz": lambda v: f"{v:.3f} Hz",
             "A_f": lambda v: f"{100 * v:.0f} %"}
-    moves = " and ".join(f"{k} by {unit[k](details['sensitivity_per_deg'][k])}" for k in weak)
+    moves = " and ".join(f"{k} by {unit[k](moves_per_deg[k])}" for k in weak)
     who = f"the phases determine {', '.join(weak)} poorly on this design"
     if len(sd) > 1:
         corr = cov / np.outer(sd, sd)
@@ -449,8 +461,8 @@ def _sensitivity(problem, J, warnings, details):
         if r > _PARTNER_CORRELATION:
             who = (f"{problem.free[i]} and {problem.free[j]} trade off on this design "
                    f"(correlation {corr[i, j]:.3f})")
-    warnings.append(f"{who}: a 1 deg error in the phases moves {moves}; trials that spread "
-                    f"lambda over -1..1 at two or more amplitudes separate them")
+    return [f"{who}: a 1 deg error in the phases moves {moves}; trials that spread "
+            f"lambda over -1..1 at two or more amplitudes separate them"], details
 
 
 def _at_bounds(problem, x) -> dict:
@@ -464,12 +476,11 @@ def _at_bounds(problem, x) -> dict:
     return out
 
 
-def _bound_warnings(problem, x, bounds: dict, warnings):
+def _bound_warnings(problem, x, bounds: dict) -> list:
     """One warning per parameter of `bounds` (`_at_bounds`), with its value at `x`."""
     values = problem.params(x)
-    for k, side in bounds.items():
-        warnings.append(f"{k} ends on its {side} bound ({values[k]:.4g}): undetermined by "
-                        f"the data (bounds {k}=LO:HI move it if the bound is wrong)")
+    return [f"{k} ends on its {side} bound ({values[k]:.4g}): undetermined by the data "
+            f"(bounds {k}=LO:HI move it if the bound is wrong)" for k, side in bounds.items()]
 
 
 def _covariance(J):
@@ -492,7 +503,7 @@ def _partners(problem, sol, n_locked, lost: dict) -> dict:
     undetermined with F_q; otherwise a parameter goes with an undetermined one when their
     correlation at the optimum exceeds `_PARTNER_CORRELATION` in magnitude.
     """
-    out = {}
+    out: dict = {}
     est = _covariance(sol.jac[:n_locked])
     corr = None if est is None else est[0] / np.outer(est[1], est[1])
     for key, why in lost.items():
@@ -509,33 +520,139 @@ def _partners(problem, sol, n_locked, lost: dict) -> dict:
     return out
 
 
-def _amplitudes(locked, quiet, fs, f_q, noise_order, warnings, details, with_noise=True):
+@dataclass(frozen=True)
+class _PhaseFit:
+    """The steady-state fit of eq. 15 (`_steady_state_fit`).
+
+    ``x`` holds the free parameters in the problem's parametrisation (log A_f), ``params``
+    every phase parameter by key; ``at_bounds`` {key: side}; ``undetermined`` the keys the
+    data do not determine (traded off, or with a partner that is), with ``reasons``.
+    """
+
+    x: np.ndarray
+    params: dict
+    at_bounds: dict
+    undetermined: list
+    reasons: dict
+    warnings: list
+    details: dict
+
+
+def _steady_state_fit(problem: _Problem, n_starts: int, n_locked: int) -> _PhaseFit:
+    """Fit eq. 15 (`_fit_phases`) and say what it determines: rank and condition, bounds,
+    partners in a trade-off (nothing to fit when every phase parameter is fixed)."""
+    if not problem.free:
+        return _PhaseFit(np.zeros(0), dict(problem.fixed), {}, [], {}, [], {})
+    sol = _fit_phases(problem, n_starts)
+    bounds = _at_bounds(problem, sol.x)
+    traded, warnings, details = _identifiability(problem, sol, n_locked, bool(bounds))
+    warnings += _bound_warnings(problem, sol.x, bounds)
+    lost = {k: "the data do not pin down separately" for k in traded}
+    lost.update({k: f"ended on its {side} bound" for k, side in bounds.items()})
+    partners = _partners(problem, sol, n_locked, lost)
+    warnings += [f"{k} {why}" for k, why in partners.items()]
+    reasons = {**{k: "undetermined: it trades off with the other phase parameters (Jacobian "
+                     "rank or condition)" for k in traded}, **partners}
+    return _PhaseFit(sol.x, problem.params(sol.x), bounds, traded + list(partners), reasons,
+                     warnings, details)
+
+
+def _filter_time_constant(options: NLSOptions, w) -> tuple[float, str]:
+    """tau_f (s) and where it came from: the user's value, or eq. 17 at the lowest locked
+    platform frequency (the steady-state phases do not determine it)."""
+    if "tau_f_s" in options.fixed:
+        return float(options.fixed["tau_f_s"]), "fixed by the user"
+    return (float(np.max(1 / (2 * w))),
+            "eq. 17 (the steady-state phase does not depend on tau_f)")
+
+
+@dataclass(frozen=True)
+class _Subject:
+    """What the amplitude model and the refinement read of a subject: its locked trials,
+    their platform signals (None when not given), the quiet record and the sampling rate,
+    and the AR noise options (`identify_nls`'s ar_order, max_ar_order, ar_method)."""
+
+    locked: list
+    platforms: list | None
+    quiet: np.ndarray | None
+    fs: float | None
+    noise_order: dict
+
+
+def _refinement(problem: _Problem, phases: _PhaseFit, subject: _Subject,
+                tau_f: float) -> tuple[dict, dict, list, dict]:
+    """The steady-state fit refined by simulations of the full model (`refine_by_simulation`,
+    `_REFINE_ROUNDS` rounds of the amplitude model at the current phases, then the phases).
+
+    Returns
+    -------
+    (dict, dict, list of str, dict)
+        The phase parameters, the bounds the simulated fit ran onto (which the formula's did
+        not), the warnings and the details (``refine``).
+    """
+    x = phases.x
+    record: dict = {}
+    amplitude = None
+    platforms = subject.platforms or []
+    for _ in range(_REFINE_ROUNDS):
+        start, _, _ = _amplitudes(subject, problem.params(x)["f_q_hz"], with_noise=False)
+        amplitude = None if start["g"] is None else (start["A_q_mm"], start["g"])
+        x, record = refine_by_simulation(
+            problem, x, tau_f=tau_f, phi_q=start["phi_q_rad"] or 0.0, platforms=platforms,
+            freqs=[t.f_platform_hz for t in subject.locked], fs=subject.fs,
+            amplitude=amplitude)
+    record["signal"] = "cop" if amplitude else "x_p"
+    moved = _at_bounds(problem, x)  # the simulated fit ran onto a bound the formula's did not
+    return problem.params(x), moved, _bound_warnings(problem, x, moved), {"refine": record}
+
+
+def _refine_if_determined(problem, phases: _PhaseFit, subject: _Subject, tau_f: float,
+                          refine: bool) -> tuple[dict, dict, list, dict]:
+    """`_refinement` where the options ask for it and the steady-state fit determines every
+    free parameter; else the steady-state parameters, with the reason (same returns)."""
+    if not refine or not problem.free:
+        return phases.params, {}, [], {}
+    if phases.undetermined or phases.at_bounds:
+        lost = list(phases.at_bounds) + phases.undetermined
+        return phases.params, {}, [f"refinement by simulation skipped: {', '.join(lost)} not "
+                                   f"determined by the steady-state fit"], {}
+    if subject.platforms is None or subject.fs is None:
+        return phases.params, {}, [], {
+            "refine_skipped": "no platform signals given (platforms, fs)"}
+    return _refinement(problem, phases, subject, tau_f)
+
+
+def _amplitudes(subject: _Subject, f_q, with_noise=True) -> tuple[dict, list, dict]:
     """A_q, phi_q, g and the noise model (see module docstring; the noise model only
-    `with_noise`: the refinement's rounds and a bootstrap replicate do not use it)."""
-    out = {"A_q_mm": None, "phi_q_rad": None, "g": None, "noise": None}
+    `with_noise`: the refinement's rounds and a bootstrap replicate do not use it), with the
+    warnings and the details: (values, warnings, details)."""
+    out: dict = {"A_q_mm": None, "phi_q_rad": None, "g": None, "noise": None}
+    warnings: list[str] = []
+    details: dict = {}
+    locked, fs = subject.locked, subject.fs
     w_q = 2 * np.pi * f_q
-    if quiet is not None:
-        q = np.asarray(quiet, float)
+    if subject.quiet is not None:
+        q = np.asarray(subject.quiet, float)
         s = qs_oscillator(q, fs, f_q, warnings, details)
         if s is not None:
             out["A_q_mm"], out["phi_q_rad"] = s.amplitude, s.phase
         # the noise without the record's own best oscillator near F_q, not the one at F_q:
         # a residual that keeps what an error in F_q misses makes the bootstrap over-cover
         if with_noise:
-            out["noise"] = residual_noise(q, oscillator_near(q, fs, f_q), **noise_order)
+            out["noise"] = residual_noise(q, oscillator_near(q, fs, f_q),
+                                          **subject.noise_order)
     A = np.array([t.A_platform for t in locked])
     dw = np.array([t.omega for t in locked]) - w_q
     B = np.array([t.B_mm for t in locked])
     if len(locked) >= 4:
         tried: list = []
         a_q, g = fit_amplitude_model(A, dw, B, tried)
+        warnings.extend(tried)
         if g is not None:
             details["A_q_source"] = "trial amplitudes (eq. 23 intercept)"
-            warnings.extend(tried)
             out["A_q_mm"], out["g"] = a_q, g
             check_gain_domain(g, a_q, w_q, locked, warnings)
-            return out
-        warnings.extend(tried)
+            return out, warnings, details
         if out["A_q_mm"] is not None:
             warnings.append("A_q is taken from the quiet trial instead")
     if out["A_q_mm"] is not None:
@@ -543,7 +660,51 @@ def _amplitudes(locked, quiet, fs, f_q, noise_order, warnings, details, with_noi
         _, out["g"] = fit_amplitude_model(A, dw, B, warnings, A_q=out["A_q_mm"])
         if out["g"] is not None:
             check_gain_domain(out["g"], out["A_q_mm"], w_q, locked, warnings)
-    return out
+    return out, warnings, details
+
+
+def _locked_phases(locked) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Platform frequency (Hz), phase shift (the continuous least-squares one where it is
+    finite, rad) and platform amplitude of each locked trial."""
+    f = np.array([t.f_platform_hz for t in locked])
+    theta = np.array([t.theta_ls_rad if np.isfinite(t.theta_ls_rad) else t.theta_rad
+                      for t in locked])
+    return f, theta, np.array([t.A_platform for t in locked])
+
+
+def _too_few_trials(n_trials: int, n_locked: int, problem: _Problem,
+                    options: NLSOptions) -> Identification:
+    """The identification of a subject with fewer locked trials than free parameters."""
+    details = {"nls": options.to_dict()}
+    empty = undetermined()
+    n_free = len(problem.free)
+    basis, reasons = nls_basis(empty, details, options.fixed)
+    return Identification(
+        "nls", n_trials=n_trials, n_locked=n_locked, warnings=[
+            f"{n_locked} locked trial(s) for {n_free} free phase parameters "
+            f"({', '.join(problem.free)}): under-determined; fix some (`fixed`) or add trials"],
+        details=details, basis=basis, basis_reason=reasons, **empty)
+
+
+def _amplitude_model(subject: _Subject, f_q, f_q_on_bound: bool,
+                     with_noise: bool) -> tuple[dict, list, dict, dict]:
+    """`_amplitudes` at the fitted F_q (None: nothing to fit). Eq. 23 is written about F_q,
+    so A_q and g are undetermined when F_q ended on a bound (phi_q and the noise stand).
+
+    Returns
+    -------
+    (dict, list of str, dict, dict)
+        The values, the warnings, the details and the undetermined reasons they add.
+    """
+    if f_q is None:
+        return {}, [], {}, {}
+    values, warnings, details = _amplitudes(subject, f_q, with_noise=with_noise)
+    if not f_q_on_bound:
+        return values, warnings, details, {}
+    why = "undetermined: eq. 23 is written about F_q, which ended on a bound"
+    values.update(A_q_mm=None, g=None)
+    return values, warnings + [f"A_q_mm and g {why}"], details, dict.fromkeys(("A_q_mm", "g"),
+                                                                             why)
 
 
 @one_blas_thread
@@ -581,85 +742,34 @@ def identify_nls(trials, quiet=None, fs=None, *, options: NLSOptions | None = No
         method "nls"; undetermined parameters are None with warnings.
     """
     options = options or NLSOptions()
-    warnings: list[str] = []
-    details: dict = {"nls": options.to_dict()}
     locked = [t for t in trials if t.locked]
-    empty = undetermined()
-    f = np.array([t.f_platform_hz for t in locked])
-    w = 2 * np.pi * f
-    theta = np.array([t.theta_ls_rad if np.isfinite(t.theta_ls_rad) else t.theta_rad
-                      for t in locked])
-    A = np.array([t.A_platform for t in locked])
+    f, theta, A = _locked_phases(locked)
     problem = _Problem(theta, f, A, options)
-    n_free = len(problem.free)
-    if len(locked) < max(n_free, 1):
-        warnings.append(
-            f"{len(locked)} locked trial(s) for {n_free} free phase parameters "
-            f"({', '.join(problem.free)}): under-determined; fix some (--fix) or add trials")
-        basis, reasons = nls_basis(empty, details, options.fixed)
-        return Identification("nls", n_trials=len(trials), n_locked=len(locked),
-                              warnings=warnings, details=details, basis=basis,
-                              basis_reason=reasons, **empty)
-    sol = _fit_phases(problem, options.f_q_starts) if n_free else None
-    p = problem.params(sol.x) if n_free else dict(problem.fixed)
-    bounds = _at_bounds(problem, sol.x) if n_free else {}
-    traded = (_identifiability(problem, sol, len(locked), warnings, details, bool(bounds))
-              if n_free else [])
-    if n_free:
-        _bound_warnings(problem, sol.x, bounds, warnings)
-    lost = {k: "the data do not pin down separately" for k in traded}
-    lost.update({k: f"ended on its {side} bound" for k, side in bounds.items()})
-    partners = _partners(problem, sol, len(locked), lost) if n_free else {}
-    for k, why in partners.items():
-        warnings.append(f"{k} {why}")
-    details["at_bounds"] = bounds
-    details["undetermined_reasons"] = {
-        **{k: "undetermined: it trades off with the other phase parameters (Jacobian rank "
-              "or condition)" for k in traded}, **partners}
-    traded = traded + list(partners)
-    if "tau_f_s" in options.fixed:
-        tau_f = float(options.fixed["tau_f_s"])
-        details["tau_f_source"] = "fixed by the user"
-    else:
-        tau_f = float(np.max(1 / (2 * w)))  # eq. 17: not identifiable from phases
-        details["tau_f_source"] = "eq. 17 (the steady-state phase does not depend on tau_f)"
-    noise_order = {"ar_order": ar_order, "max_ar_order": max_ar_order, "ar_method": ar_method}
-    if options.refine and n_free and (traded or bounds):
-        warnings.append(f"refinement by simulation skipped: {', '.join(list(bounds) + traded)} "
-                        f"not determined by the steady-state fit")
-    elif options.refine and n_free and (platforms is None or fs is None):
-        details["refine_skipped"] = "no platform signals given (platforms, fs)"
-    elif options.refine and n_free:
-        plats = [np.asarray(u, float) for u, t in zip(platforms, trials, strict=True)
-                 if t.locked]
-        x = sol.x
-        for _ in range(_REFINE_ROUNDS):  # the amplitude model at the current phases, then
-            start = _amplitudes(locked, quiet, fs, problem.params(x)["f_q_hz"],  # the phases
-                                noise_order, [], {}, with_noise=False)
-            amplitude = None if start["g"] is None else (start["A_q_mm"], start["g"])
-            x, details["refine"] = refine_by_simulation(
-                problem, x, tau_f=tau_f, phi_q=start["phi_q_rad"] or 0.0, platforms=plats,
-                freqs=[t.f_platform_hz for t in locked], fs=fs, amplitude=amplitude)
-        details["refine"]["signal"] = "cop" if amplitude else "x_p"
-        p = problem.params(x)
-        moved = _at_bounds(problem, x)  # the simulated fit ran onto a bound the formula's
-        _bound_warnings(problem, x, moved, warnings)  # did not: flagged as such
-        bounds.update(moved)
-        details["at_bounds"] = bounds
+    if len(locked) < max(len(problem.free), 1):
+        return _too_few_trials(len(trials), len(locked), problem, options)
+    phases = _steady_state_fit(problem, options.f_q_starts, len(locked))
+    tau_f, tau_f_source = _filter_time_constant(options, 2 * np.pi * f)
+    plats = None if platforms is None else [
+        np.asarray(u, float) for u, t in zip(platforms, trials, strict=True) if t.locked]
+    subject = _Subject(locked, plats, quiet, fs, {"ar_order": ar_order,
+                                                  "max_ar_order": max_ar_order,
+                                                  "ar_method": ar_method})
+    p, moved, refine_warnings, refine_details = _refine_if_determined(
+        problem, phases, subject, tau_f, options.refine)
+    bounds = {**phases.at_bounds, **moved}
     _, lam = _predict(p["tau_d_s"], p["f_q_hz"], p["A_f"], f, A)
-    details["lambda_range"] = [float(lam.min()), float(lam.max())]
-    out = dict(empty)
-    out.update({k: (None if k in traded else float(p[k])) for k in PHASE_PARAMETERS})
+    out = dict(undetermined())
+    out.update({k: (None if k in phases.undetermined else float(p[k]))
+                for k in PHASE_PARAMETERS})
     out["tau_f_s"] = tau_f
-    if out["f_q_hz"] is not None:
-        out.update(_amplitudes(locked, quiet, fs, out["f_q_hz"], noise_order, warnings,
-                               details, with_noise=noise_model))
-    if out["f_q_hz"] is not None and "f_q_hz" in bounds:  # phi_q and the noise stand
-        out.update(A_q_mm=None, g=None)
-        why = "undetermined: eq. 23 is written about F_q, which ended on a bound"
-        details["undetermined_reasons"].update(dict.fromkeys(("A_q_mm", "g"), why))
-        warnings.append(f"A_q_mm and g {why}")
+    amp, amp_warnings, amp_details, amp_reasons = _amplitude_model(
+        subject, out["f_q_hz"], "f_q_hz" in bounds, noise_model)
+    out.update(amp)
+    details = {"nls": options.to_dict(), **phases.details, "at_bounds": bounds,
+               "undetermined_reasons": {**phases.reasons, **amp_reasons},
+               "tau_f_source": tau_f_source, **refine_details,
+               "lambda_range": [float(lam.min()), float(lam.max())], **amp_details}
     basis, reasons = nls_basis(out, details, options.fixed)
     return Identification("nls", n_trials=len(trials), n_locked=len(locked),
-                          warnings=warnings, details=details, basis=basis,
-                          basis_reason=reasons, **out)
+                          warnings=phases.warnings + refine_warnings + amp_warnings,
+                          details=details, basis=basis, basis_reason=reasons, **out)

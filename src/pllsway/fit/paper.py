@@ -102,17 +102,17 @@ class Identification:
         g may be None (amplitude undetermined): the model's phase is still defined.
         A missing A_q (no quiet trial) is taken as 0 for simulation only when g is None.
         """
-        core = (self.tau_d_s, self.f_q_hz, self.tau_f_s, self.A_f)
-        if any(v is None for v in core):
+        tau_d, f_q, tau_f, a_f = self.tau_d_s, self.f_q_hz, self.tau_f_s, self.A_f
+        if tau_d is None or f_q is None or tau_f is None or a_f is None:
             return None
-        if self.tau_d_s < 0 or self.A_f <= 0 or self.f_q_hz <= 0:
+        if tau_d < 0 or a_f <= 0 or f_q <= 0:
             return None
         noise = self.noise
         return PLLModel(
-            tau_d_s=self.tau_d_s, f_q_hz=self.f_q_hz,
+            tau_d_s=tau_d, f_q_hz=f_q,
             A_q_mm=self.A_q_mm if self.A_q_mm is not None else 0.0,
             phi_q_rad=self.phi_q_rad if self.phi_q_rad is not None else 0.0,
-            tau_f_s=self.tau_f_s, A_f=self.A_f,
+            tau_f_s=tau_f, A_f=a_f,
             g=self.g if self.A_q_mm is not None else None,
             ar_coeffs=noise.coeffs if noise else (),
             ar_sigma2_mm2=noise.sigma2 if noise else 0.0,

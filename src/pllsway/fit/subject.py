@@ -12,6 +12,7 @@ are `pllsway.io`'s.
 from __future__ import annotations
 
 from dataclasses import dataclass, field, replace
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
@@ -32,6 +33,9 @@ from .nls import NLSOptions, identify_nls
 from .paper import Identification, PaperOptions, identify_paper
 from .plausibility import flag_values, flag_warnings
 from .quiet import residual_noise
+
+if TYPE_CHECKING:  # bootstrap imports this module
+    from .bootstrap import BootstrapResult
 
 __all__ = ["FitOptions", "SubjectEstimate", "estimate_subject", "METHODS", "CI_METHODS",
            "TRIAL_COLUMNS", "trial_columns"]
@@ -237,7 +241,7 @@ class SubjectEstimate:
     options: FitOptions
     platform_unit: str = "mm"
     notes: list = field(default_factory=list)
-    ci: object = None
+    ci: BootstrapResult | None = None
     adequacy: Adequacy | None = None
     tilt_convention: str | None = None
 
@@ -287,7 +291,7 @@ class SubjectEstimate:
         """Contents of model.json (docs/conventions.md: the documented keys first)."""
         idn = self.identification
         noise = idn.noise
-        values = {p.kind: {} for p in PARAMETERS}
+        values: dict[str, dict[str, Any]] = {p.kind: {} for p in PARAMETERS}
         for p in PARAMETERS:
             values[p.kind][p.key] = self._value(p.key)
         noise_keys = (noise.to_dict() if noise is not None else
@@ -452,7 +456,7 @@ def estimate_subject(data: SubjectData, options: FitOptions | None = None, *,
     lo, hi = options.cop_band
     notes = list(data.notes) + [
         f"trial {m.name}: the platform frequency {m.f_platform_hz:.4g} Hz lies outside the "
-        f"CoP search band {lo:g}-{hi:g} Hz, so it cannot lock; widen --cop-band"
+        f"CoP search band {lo:g}-{hi:g} Hz, so it cannot lock; widen `cop_band`"
         for m in measurements if not lo <= m.f_platform_hz <= hi]
     if data.tilt_convention == "unknown":
         notes.append("tilting platform with an unknown sign convention (subject.toml "

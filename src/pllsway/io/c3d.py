@@ -213,7 +213,7 @@ def _platform_signal(c3d, opt: C3DOptions, path, fs_out):
         unit = opt.platform_unit or str(params["POINT"]["UNITS"]["value"][0]).strip()
         rate = float(np.ravel(params["POINT"]["RATE"]["value"])[0])
     if unit not in (*LENGTH_TO_MM, "deg"):
-        raise PllswayInputError(f"platform unit {unit!r} unknown; pass --platform-unit",
+        raise PllswayInputError(f"platform unit {unit!r} unknown; pass `platform_unit`",
                                 source=path, field="platform")
     x = _resample(x, rate, fs_out)
     if unit == "deg":
@@ -264,13 +264,14 @@ def _read_c3d_here(path: Path, options: C3DOptions) -> Recording:
     plate = options.plate
     if plate is None:
         if used > 1:
-            raise PllswayInputError(f"the file has {used} force plates: pass --plate (1-{used})",
-                                    source=path)
+            raise PllswayInputError(f"the file has {used} force plates: pass `plate` "
+                                    f"(1-{used})", source=path)
         plate = 1
     if not 1 <= plate <= used:
-        raise PllswayInputError(f"--plate {plate} but the file has {used} plate(s)", source=path)
+        raise PllswayInputError(f"`plate` {plate} but the file has {used} plate(s)",
+                                source=path)
     if options.ap_axis not in _AXES:
-        raise PllswayInputError("pass --ap-axis (x, -x, y or -y): which plate axis points "
+        raise PllswayInputError("pass `ap_axis` (x, -x, y or -y): which plate axis points "
                                 "anterior", source=path)
     cop, _, _ = plate_cop(c3d, plate - 1, path, options.min_force_n)
     axis, sign = _AXES[options.ap_axis]
@@ -287,8 +288,8 @@ def _read_c3d_here(path: Path, options: C3DOptions) -> Recording:
     ap = _resample(sign * cop[axis] * LENGTH_TO_MM[punit], rate, options.fs_out)
     platform = unit = None
     if options.platform_channel and options.platform_marker:
-        raise PllswayInputError("--platform-channel and --platform-marker conflict: give one",
-                                source=path)
+        raise PllswayInputError("`platform_channel` and `platform_marker` conflict: give "
+                                "one", source=path)
     if options.platform_channel or options.platform_marker:
         platform, unit = _platform_signal(c3d, options, path, options.fs_out)
         n = min(platform.size, ap.size)

@@ -69,7 +69,8 @@ def _column_values(df, col, path, fs_hint, max_gap_s):
         if max_gap_s <= 0 or fs_hint is None:
             raise PllswayInputError(
                 f"{int(undefined.sum())} empty, NaN or Inf value(s), the first at line {k + 2} "
-                f"(--max-gap S interpolates gaps up to S seconds)", source=path, field=col)
+                f"(`max_gap_s` interpolates gaps up to that many seconds)", source=path,
+                field=col)
         values, _ = interpolate_gaps(values, fs_hint, max_gap_s, source=path, field_name=col)
     return values
 
@@ -293,7 +294,7 @@ def read_subject(folder, *, max_gap_s: float = 0.0, lowest_hz: float | None = No
         except PllswayInputError as exc:
             if not drop_bad_trials:
                 raise
-            notes.append(f"trial file {p.name} dropped (--drop-bad-trials): {exc.problem}")
+            notes.append(f"trial file {p.name} dropped (`drop_bad_trials`): {exc.problem}")
     if not trials:
         raise PllswayInputError("every trial file was dropped", source=folder)
     toml = folder / "subject.toml"

@@ -79,7 +79,7 @@ def _column(df: pd.DataFrame, spec: str, path, role: str) -> str:
         return cols[int(spec)]
     raise PllswayInputError(
         f"no column {spec!r} (the header has: {', '.join(map(str, cols))}); "
-        f"check the separator and --skiprows", source=path, field=role)
+        f"check the separator and `skiprows`", source=path, field=role)
 
 
 def _numeric(df, col, path) -> np.ndarray:
@@ -118,14 +118,14 @@ def read_table(path: Path, opt: DelimitedOptions, *, header_only: bool = False
         raise PllswayInputError("file is empty", source=path) from None
     except (pd.errors.ParserError, UnicodeDecodeError, ValueError, csv.Error) as exc:
         first = first_line(exc)
-        raise PllswayInputError(f"cannot parse ({first}); check --sep, --skiprows and "
-                                f"--encoding", source=path) from None
+        raise PllswayInputError(f"cannot parse ({first}); check `sep`, `skiprows` and "
+                                f"`encoding`", source=path) from None
 
 
 def _sampling(df, opt, path):
     if opt.time_col is None:
         if opt.fs is None:
-            raise PllswayInputError("no time column: pass --time-col or --fs", source=path)
+            raise PllswayInputError("no time column: pass `time_col` or `fs`", source=path)
         return float(opt.fs), {"time": None}
     col = _column(df, opt.time_col, path, "time")
     unit = resolve_unit(opt.time_unit, col, tuple(TIME_TO_S), source=path, field_name=str(col))
@@ -172,7 +172,7 @@ def read_delimited(path, options: DelimitedOptions) -> Recording:
     df = read_table(path, options)
     options = _cohort_format(df, options)
     if options.cop_col is None:
-        raise PllswayInputError("the CoP column is not named: pass --cop-col (the AP axis)",
+        raise PllswayInputError("the CoP column is not named: pass `cop_col` (the AP axis)",
                                 source=path)
     _check_named_once(path, options)
     if len(df) < 2:

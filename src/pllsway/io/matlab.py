@@ -177,7 +177,7 @@ def read_mat(path, options: MatOptions) -> list[Recording]:
         fs = float(value.ravel()[0])
     if fs is None:
         raise PllswayInputError(f"no sampling rate: the file has no {options.fs_var!r}; pass "
-                                f"--fs", source=path, field=options.fs_var)
+                                f"`fs`", source=path, field=options.fs_var)
     check_fs(fs, source=path, field=options.fs_var)
     reader = f"matlab {'v7.3 (h5py)' if is_h5 else 'v5 (scipy.io)'}"
     recs = []

@@ -140,7 +140,8 @@ _FORMULA_STARTS = ("=", "+", "-", "@", "\t", "\r")
 _SUBJECT_ID = re.compile(r"^[A-Za-z0-9_=+@-][A-Za-z0-9_.=+@-]*$")
 
 
-def check_subject_id(subject: str, *, source=None, field="subject") -> str:
+def check_subject_id(subject: str, *, source=None, field="subject",
+                     parameter: str | None = None) -> str:
     """A subject id that is a plain folder name: no path separator, no '..', no leading dot.
 
     Formula characters (= + - @) are allowed in the name; they are neutralised in CSV.
@@ -149,7 +150,8 @@ def check_subject_id(subject: str, *, source=None, field="subject") -> str:
     if not _SUBJECT_ID.match(s) or ".." in s or len(s) > 100:
         raise PllswayInputError(
             f"subject id {s!r} must be a plain name (letters, digits, _ . - = + @; no path "
-            f"separators or '..'; at most 100 characters)", source=source, field=field)
+            f"separators or '..'; at most 100 characters)", source=source, field=field,
+            parameter=parameter)
     return s
 
 
@@ -196,7 +198,7 @@ def prepare_output_dir(path, *, force: bool = False) -> Path:
         raise PllswayInputError("output path exists and is not a folder", source=path)
     if path.is_dir() and any(path.iterdir()) and not (path / RUN_MARKER).exists() and not force:
         raise PllswayInputError(
-            "output folder exists and holds other files; choose another --out or pass --force",
+            "output folder exists and holds other files; choose another `out` or pass `force`",
             source=path)
     path.mkdir(parents=True, exist_ok=True)
     return path

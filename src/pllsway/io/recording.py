@@ -112,7 +112,7 @@ def interpolate_gaps(x: np.ndarray, fs: float, max_gap_s: float, *, source, fiel
         k = int(starts[np.argmax(stops - starts)])
         raise PllswayInputError(
             f"{int(bad.sum())} undefined sample(s); the longest gap is {longest / fs:.3g} s "
-            f"from {k / fs:.3f} s (allowed: {max_gap_s:g} s; see --max-gap)",
+            f"from {k / fs:.3f} s (allowed: {max_gap_s:g} s; see `max_gap_s`)",
             source=source, field=field_name)
     idx = np.arange(x.size)
     x[bad] = np.interp(idx[bad], idx[~bad], x[~bad])

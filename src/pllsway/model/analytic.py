@@ -17,7 +17,7 @@ import numpy as np
 from .._phase import wrap_deg
 
 __all__ = ["normalized_frequency", "hold_in_halfwidth_hz", "lock_phase", "residual_phase",
-           "delay_corrected_phase_deg"]
+           "edge_lock_phase", "delay_corrected_phase_deg"]
 
 
 def normalized_frequency(f_hz, A, f_q_hz, A_f):
@@ -66,11 +66,36 @@ def lock_phase(f_hz, A, f_q_hz, A_f, tau_d_s=0.0):
     return residual_phase(f_hz, A, f_q_hz, A_f) - tau_d_s * 2 * np.pi * np.asarray(f_hz)
 
 
+def edge_lock_phase(f_hz, A, f_q_hz, A_f, tau_d_s=0.0):
+    """Eq. 15 plus the delay with lambda held at the edge of the hold-in range, and lambda.
+
+    Inside the hold-in range this is `lock_phase`; outside it, where eq. 15 has no solution,
+    the edge value -asin(+-1) is continued, so that a fit sees finite residuals (and a plot
+    a line, drawn as no lock). The arguments broadcast against each other.
+
+    Returns
+    -------
+    theta : ndarray
+        -asin(clip(lambda, -1, 1)) - tau_d omega, rad.
+    lam : ndarray
+        Lambda of eq. 29, not clipped (|lambda| > 1: no lock).
+
+    Examples
+    --------
+    >>> theta, lam = edge_lock_phase(1.0, 1.0, 0.6, 2.0)  # lambda = 2.5: out of range
+    >>> float(lam) > 1 and bool(np.isclose(theta, -np.pi / 2))
+    True
+    """
+    lam = normalized_frequency(f_hz, A, f_q_hz, A_f)
+    f = np.asarray(f_hz, dtype=float)
+    return -np.arcsin(np.clip(lam, -1.0, 1.0)) - tau_d_s * (2 * np.pi * f), lam
+
+
 def delay_corrected_phase_deg(theta_deg, f_hz, tau_d_s):
     """A measured phase shift with the delay taken out, theta + omega tau_d, deg.
 
     This is what eq. 15 calls the PLL's own phase, -asin(lambda): positive below F_q,
-    negative above (observations C and D). Wrapped to [-180, 180).
+    negative above (observations C and D). Wrapped to (-180, 180].
 
     Examples
     --------

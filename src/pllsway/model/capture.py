@@ -34,7 +34,7 @@ DEFAULT_SPAN_HZ = 0.6
 LOWEST_HZ = 0.05
 
 
-def default_freq_range(f_q_hz: float, trial_freqs=()) -> tuple:
+def default_freq_range(f_q_hz: float, trial_freqs=()) -> tuple[float, float]:
     """Frequency axis limits of a capture map, Hz: F_q +- 0.6 Hz (not below 0.05 Hz),
     widened to hold every trial frequency with 0.05 Hz to spare."""
     lo, hi = max(LOWEST_HZ, f_q_hz - DEFAULT_SPAN_HZ), f_q_hz + DEFAULT_SPAN_HZ
@@ -56,7 +56,8 @@ def capture_grid(f_q_hz: float, *, trial_freqs=(), trial_amplitudes=(), n_freqs:
     """
     a = np.asarray(trial_amplitudes, float)
     a_hi = max(max_amplitude, 1.1 * float(a.max())) if a.size else max_amplitude
-    return (np.linspace(*default_freq_range(f_q_hz, trial_freqs), n_freqs),
+    lo, hi = default_freq_range(f_q_hz, trial_freqs)
+    return (np.linspace(lo, hi, n_freqs),
             np.linspace(0.1, a_hi, n_amplitudes))
 
 
@@ -190,10 +191,10 @@ def capture_map(model: PLLModel, freqs_hz, amplitudes, *, fs: float = 100.0,
         U = np.array([A[i] * sines[row[j]] for i, j in chunk])
         r = simulate_batch(model, U, fs, signals=("phase", "x_p"))
         f_rows = np.array([F[j] for _, j in chunk])
-        err = r.phase[:, half] - 2 * np.pi * f_rows[:, None] * t[half]
+        err = r.kept("phase")[:, half] - 2 * np.pi * f_rows[:, None] * t[half]
         mf = f_rows + phase_drift_hz(err, fs, f_rows)
         kernels = phasor_kernel(n - n // 2, fs, F[cols])[[row[j] for _, j in chunk]]
-        ph_x = np.angle(np.sum(r.x_p[:, half] * kernels, axis=-1))
+        ph_x = np.angle(np.sum(r.kept("x_p")[:, half] * kernels, axis=-1))
         ph_u = np.angle(np.sum(U[:, half] * kernels, axis=-1))
         for k, (i, j) in enumerate(chunk):
             mean_f[i, j] = mf[k]
@@ -273,7 +274,8 @@ def paper_claims(model: PLLModel, *, progress=None) -> tuple:
     claims : list of dict
         `check_claims` of that map.
     """
-    F = np.linspace(*default_freq_range(model.f_q_hz), CLAIMS_N_FREQS)
+    lo, hi = default_freq_range(model.f_q_hz)
+    F = np.linspace(lo, hi, CLAIMS_N_FREQS)
     cmap = capture_map(model, F, np.asarray(CLAIMS_AMPLITUDES), duration_s=CLAIMS_DURATION_S,
                        progress=progress)
     return cmap, check_claims(cmap)

@@ -68,7 +68,7 @@ def dual_frequency_response(model: PLLModel, *, fs: float = 100.0, f1: float = 0
     t = np.arange(int(round(duration_s * fs))) / fs
     u1 = amplitude * np.cos(2 * np.pi * f1 * t)
     u2 = amplitude * np.cos(2 * np.pi * f2 * t)
-    psd, freqs = {}, None
+    psd, freqs = {}, np.array([])
     for u, label in ((u1, f"{f1:g} Hz"), (u2, f"{f2:g} Hz"), (u1 + u2, "dual")):
         freqs, psd[label] = welch(model.simulate(u, fs).cop, fs, window="hamming",
                                   nperseg=4096)

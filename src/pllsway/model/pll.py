@@ -258,10 +258,18 @@ class BatchResult:
     x_d: np.ndarray | None = None
     x_f: np.ndarray | None = None
 
+    def kept(self, name: str) -> np.ndarray:
+        """The signal `name`, shape (B, N); ValueError when it was not kept (``signals``)."""
+        value = getattr(self, name)
+        if value is None:
+            raise ValueError(f"signal {name!r} was not kept: simulate_batch(signals=...) "
+                             f"must name it")
+        return value
+
     @property
     def F(self) -> np.ndarray:
         """Smoothed frequency x_F / 2 pi, Hz."""
-        return self.x_F / (2 * np.pi)
+        return self.kept("x_F") / (2 * np.pi)
 
 
 def _parameters(models, fs: float) -> np.ndarray:
@@ -415,7 +423,7 @@ class PLLModel:
         n = u.size
         t = np.arange(n) / fs
         r = simulate_batch(self, u[None, :], fs)
-        cop = r.cop[0]
+        cop = r.kept("cop")[0]
         d = None
         if noise:
             model = self.noise
@@ -424,10 +432,9 @@ class PLLModel:
             rng = seed if isinstance(seed, np.random.Generator) else np.random.default_rng(seed)
             d = model.synthesize(n, rng)
             cop = cop + d
-        return SimulationResult(fs=fs, time=t, u=u, u_delayed=r.u_delayed[0], x_d=r.x_d[0],
-                                x_f=r.x_f[0], omega=r.omega[0], phase=r.phase[0],
-                                x_p=r.x_p[0], x_F=r.x_F[0], x_A=r.x_A[0], a=r.a[0], cop=cop,
-                                noise=d)
+        row = {k: r.kept(k)[0] for k in ("u_delayed", "x_d", "x_f", "omega", "phase", "x_p",
+                                         "x_F", "x_A", "a")}
+        return SimulationResult(fs=fs, time=t, u=u, cop=cop, noise=d, **row)
 
     def to_dict(self) -> dict:
         """The model's keys of model.json (plain floats; g a list or None)."""
