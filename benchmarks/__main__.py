@@ -286,7 +286,7 @@ def bench_cohort(subjects):
     report(f"cohort fit + evaluation, {subjects} subjects x 4 trials", serial, ours,
            f"{subjects} subjects (generated in {gen:.0f} s)",
            f"baseline: 1 process, timed on {small} subjects and scaled; ours: "
-           f"{default_jobs(subjects, FitOptions())} process(es) (the default --jobs), "
+           f"{default_jobs(subjects)} process(es) (the default --jobs), "
            f"{ours:.1f} s; peak RSS {peak:.0f} MB (parent), "
            f"{kids:.0f} MB (largest worker)")
 

@@ -178,7 +178,7 @@ def bench_jobs(root: Path) -> None:
             run_cohort(root / "cohort", out, FitOptions(), jobs=jobs)
             times[jobs].append(time.perf_counter() - t0)
     base, ours = min(times[1]), min(times[None])
-    chosen = default_jobs(9, FitOptions())
+    chosen = default_jobs(9)
     ratio = _row("demo cohort fit, default --jobs", base, ours, "9 subjects",
                  f"baseline: --jobs 1; the default chose {chosen} process(es)")
     target("default --jobs never slower than --jobs 1 (demo)", f"{ours:.2f} s against "

@@ -2,10 +2,8 @@
 of the package, so that the command line can show them without importing the numerical
 code (``pllsway --help`` imports this module, click and nothing heavy).
 
-The modules that use them import them from here (and name them in their ``__all__``):
-`pllsway.signal.sinusoids`, `pllsway.signal.noise`, `pllsway.fit.lock`,
-`pllsway.fit.subject`, `pllsway.fit.quiet`, `pllsway.fit.data`, `pllsway.app.importer`,
-`pllsway.app.report`.
+Every module that uses one imports it from here, and only from here: no other module
+offers them again.
 """
 
 from __future__ import annotations

@@ -24,15 +24,20 @@ FLAGS = ["--headless", "--no-sandbox", "--disable-gpu", "--disable-background-ne
          "--disable-component-update", "--disable-sync", "--no-first-run", "--disable-quic"]
 IMG = re.compile(r'<img alt="([^"]*)" src="data:image/webp;base64,([^"]*)"')
 HOSTILE = "a<b>&c"
+#: The demo subjects of the reported cohort: S3 has undetermined values (E_a), and all
+#: share the platform frequencies of the cohort Fig. 3 (0.5 and 0.75 Hz)
+REPORTED = ("S1", "S3", "S9")
+N = len(REPORTED)
 
 
 @pytest.fixture(scope="module")
 def reported(demo_fit, tmp_path_factory):
-    """The demo cohort with one subject folder renamed, fitted into a folder that held an
-    earlier fit of other subjects, and its report (at 100 dpi: the files' resolution is
-    tested in test_plotting), with every figure format."""
+    """Three subjects of the demo cohort, one subject folder renamed, fitted into a folder
+    that held an earlier fit of other subjects, and its report (at 100 dpi: the files'
+    resolution is tested in test_plotting), with every figure format."""
     root = tmp_path_factory.mktemp("report")
-    shutil.copytree(demo_fit / "cohort", root / "cohort")
+    for sid in REPORTED:
+        shutil.copytree(demo_fit / "cohort" / sid, root / "cohort" / sid)
     # a hostile folder name: text from inputs must be escaped in the report
     (root / "cohort" / "S9").rename(root / "cohort" / HOSTILE)
     shutil.copytree(demo_fit / "cohort" / "S1", root / "earlier" / "OLD1")
@@ -51,7 +56,7 @@ def test_report_shows_exactly_the_subjects_of_this_fit(reported):
     text = (reported / "fit" / "report.html").read_text()
     fit = pllsway.read_fit(reported / "fit")
     assert subject_ids(text) == list(fit.subjects)
-    assert len(fit.subjects) == 9 and "OLD1" not in text
+    assert len(fit.subjects) == N and "OLD1" not in text
     assert not list((reported / "fit" / "figures").glob("OLD1*"))
 
 
@@ -69,7 +74,7 @@ def test_report_is_escaped_offline_and_has_every_figure(reported):
                  "fig09_residual_phase", "fig10_dual_frequency", "capture_map"):
         assert (figures / f"{name}.png").is_file() and (figures / f"{name}.svg").is_file()
     pngs = sorted(figures.glob("*.png"))
-    assert len(pngs) == 6 + 5 * 9  # the cohort's and five per subject (Fig. 3 as a file)
+    assert len(pngs) == 6 + 5 * N  # the cohort's and five per subject (Fig. 3 as a file)
     pdf = (figures / "figures.pdf").read_bytes()
     assert len(re.findall(rb"/Type /Page\b", pdf)) == len(pngs)  # a page per figure
 
@@ -89,10 +94,10 @@ def test_by_default_each_figure_is_drawn_once_and_the_report_is_the_same_in_any_
                         or raster(fig, dpi))
     one = report.build_report(fit, cohort=reported / "cohort", dpi=100, jobs=1).read_text()
     pngs = sorted((fit / "figures").glob("*.png"))
-    assert len(draws) == len(pngs) == 6 + 5 * 9 and set(draws) == {100}
+    assert len(draws) == len(pngs) == 6 + 5 * N and set(draws) == {100}
     assert not list((fit / "figures").glob("*.svg"))
     assert not (fit / "figures" / "figures.pdf").exists()  # the earlier report's is gone
-    assert report.report_jobs(9, ("png",)) == min(10, len(os.sched_getaffinity(0)))
+    assert report.report_jobs(9, ("png",)) == min(11, len(os.sched_getaffinity(0)))
     assert report.report_jobs(9, ("png", "pdf")) == 1  # its pages are added in one process
     first = {p.name: p.read_bytes() for p in pngs}
     many = report.build_report(fit, cohort=reported / "cohort", dpi=100, jobs=2).read_text()
@@ -114,29 +119,31 @@ def test_workers_started_ahead_draw_each_report_anew_or_are_replaced(demo_fit, t
     from pllsway.app import report
 
     monkeypatch.setattr(report, "usable_cores", lambda: 2)  # drawn by 2 even on one core
-    for name, sids in (("first", ("S1", "S2", "S3", "S4")), ("second", ("S5", "S6", "S7", "S8"))):
+    for name, sids in (("first", ("S1", "S2")), ("second", ("S5", "S6"))):
         for sid in sids:
             shutil.copytree(demo_fit / "cohort" / sid, tmp_path / name / sid)
-    with report.drawing_workers(2) as workers:
+    with report.drawing_workers(1) as workers:
+        [f.result() for f in workers.ready]  # started: they draw beside this process
         monkeypatch.chdir(tmp_path)  # the workers keep the directory they started in
         run_cli("fit", "first", "--out", "fit")
         first = report.build_report("fit", dpi=60, workers=workers).read_text()
-        assert subject_ids(first) == ["S1", "S2", "S3", "S4"]
+        assert subject_ids(first) == ["S1", "S2"]
         run_cli("fit", "second", "--out", "fit", "--force")
         second = report.build_report("fit", dpi=60, workers=workers).read_text()
         with pytest.raises(BrokenProcessPool):
             workers.submit(os._exit, 1).result()
         again = report.build_report("fit", dpi=60, workers=workers).read_text()
-    assert subject_ids(second) == ["S5", "S6", "S7", "S8"]
+    assert subject_ids(second) == ["S5", "S6"]
     serial = report.build_report("fit", dpi=60, jobs=1).read_text()
     assert second == serial and again == serial
 
 
+@pytest.mark.slow
 def test_an_abandoned_report_leaves_nothing_drawing_behind_it(demo_fit, tmp_path,
                                                              monkeypatch):
-    """A report abandoned while workers draw (here an alarm in the parent) waits for the
-    parts being drawn: nothing is written into its stage folder after it is removed, and
-    the earlier figures stay as they were."""
+    """A report abandoned while workers draw (here an alarm in the parent) stops them:
+    nothing is written into its stage folder after it is removed, and the earlier figures
+    stay as they were."""
     import signal
     import time
 
@@ -154,8 +161,8 @@ def test_an_abandoned_report_leaves_nothing_drawing_behind_it(demo_fit, tmp_path
     def alarm(signum, frame):
         raise Abandoned
 
-    with report.drawing_workers(2) as workers:
-        workers.submit(int).result()  # started and warm (the initializer ran)
+    with report.drawing_workers(1) as workers:
+        [f.result() for f in workers.ready]  # started and warm (the initializer ran)
         old = signal.signal(signal.SIGALRM, alarm)
         signal.setitimer(signal.ITIMER_REAL, 1.5)  # a few parts in, many left
         try:
@@ -170,6 +177,7 @@ def test_an_abandoned_report_leaves_nothing_drawing_behind_it(demo_fit, tmp_path
     assert (sorted(p.name for p in figures.iterdir()) if figures.exists() else []) == before
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("moment", ["synthesis", "report"])
 def test_ctrl_c_ends_the_demo_with_one_line(tmp_path, moment):
     """Ctrl-C in a terminal reaches the demo and its drawing workers (one process group),

@@ -146,8 +146,12 @@ def test_a_serial_run_shows_the_bootstrap_progress(demo_fit, tmp_path, monkeypat
 
 
 def test_bootstrap_runs_are_byte_identical(demo_fit, tmp_path):
-    args = ["fit", str(demo_fit / "cohort"), "--method", "nls", "--ci", "--replicates", "4",
-            "--seed", "3"]
+    import shutil
+
+    cohort = tmp_path / "cohort"
+    for s in ("S1", "S4"):  # two subjects whose full-model fit determines g: intervals
+        shutil.copytree(demo_fit / "cohort" / s, cohort / s)
+    args = ["fit", str(cohort), "--method", "nls", "--ci", "--replicates", "4", "--seed", "3"]
     for name in ("a", "b"):
         r = CliRunner().invoke(main, [*args, "--out", str(tmp_path / name)])
         assert r.exit_code == 0, r.output
@@ -234,6 +238,7 @@ def _alive(pid):
         return False
 
 
+@pytest.mark.slow
 @pytest.mark.skipif(not sys.platform.startswith("linux"), reason="reads /proc")
 @pytest.mark.parametrize("sig", [signal.SIGKILL, signal.SIGTERM])
 def test_pool_workers_die_with_their_parent(demo_fit, tmp_path, sig):
@@ -247,7 +252,7 @@ def test_pool_workers_die_with_their_parent(demo_fit, tmp_path, sig):
         shutil.copytree(demo_fit / "cohort" / s, cohort / s)
     out = tmp_path / "out"
     proc = subprocess.Popen([sys.executable, "-m", "pllsway.cli", "fit", str(cohort), "-o",
-                             str(out), "--ci", "--replicates", "400", "--jobs", "2"],
+                             str(out), "--ci", "--replicates", "400", "--jobs", "3"],
                             stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
     try:
         deadline = time.time() + 90
@@ -269,37 +274,6 @@ def test_pool_workers_die_with_their_parent(demo_fit, tmp_path, sig):
         assert json.loads((out / "pllsway-run.json").read_text())["status"] == "running"
     finally:
         proc.kill()
-
-
-_WORKER_SCRIPT = """
-import os, sys
-from concurrent.futures import ProcessPoolExecutor
-import multiprocessing
-from pllsway.app.run import start_worker
-
-def task(i):
-    sys.stdout.write(f"from worker {i}\\n")  # buffered: stdout is a pipe
-    return i * i
-
-if __name__ == "__main__":
-    ctx = multiprocessing.get_context("spawn")
-    with ProcessPoolExecutor(2, mp_context=ctx, initializer=start_worker,
-                             initargs=(os.getpid(),)) as pool:
-        print(list(pool.map(task, range(6))), flush=True)
-"""
-
-
-def test_pool_workers_end_without_teardown_but_lose_no_result_or_output(tmp_path):
-    """`start_worker` ends a worker without Python's teardown when the pool closes, after
-    multiprocessing has sent its results and flushed its streams: every result comes back,
-    and nothing a worker wrote to its buffered stdout is lost."""
-    script = tmp_path / "pool.py"
-    script.write_text(_WORKER_SCRIPT)
-    out = subprocess.run([sys.executable, str(script)], capture_output=True, text=True,
-                         timeout=120, check=True).stdout
-    assert "[0, 1, 4, 9, 16, 25]" in out
-    assert sorted(line for line in out.splitlines() if line.startswith("from worker")) == [
-        f"from worker {i}" for i in range(6)]
 
 
 def test_resume_refuses_a_run_that_read_the_records_otherwise(demo_fit, tmp_path):
@@ -396,11 +370,16 @@ def test_a_run_owns_its_output_folder_while_it_writes(demo_fit, tmp_path):
     assert not (out / ".pllsway.lock").exists()
 
 
-def test_a_failed_rerun_leaves_the_earlier_results_as_they_were(demo_fit, tmp_path):
+def test_a_failed_rerun_leaves_the_earlier_results_as_they_were(demo_fit, tmp_path,
+                                                                monkeypatch):
     """A rerun over good results that fails (no subject can be fitted, or the scheduler
     cannot be reached) used to delete S1/ and leave a "running" marker beside the old
     table.csv; a first run that fails into an empty folder left the marker behind."""
     import shutil
+
+    from pllsway.app import run as run_module
+
+    monkeypatch.setattr(run_module, "DASK_CONNECT_TIMEOUT_S", 1.0)  # no scheduler there
 
     cohort, bad = tmp_path / "cohort", tmp_path / "bad"
     for s in ("S1", "S2"):
@@ -456,20 +435,12 @@ def test_a_bug_in_every_subject_is_exit_1_not_bad_input(demo_fit, tmp_path, monk
         "ZeroDivisionError: a bug) (set PLLSWAY_DEBUG=1 for the traceback)"]
 
 
-def test_the_default_pool_is_used_only_when_it_pays(monkeypatch):
-    """The default --jobs started a pool for the 9-subject demo (12.0 s against 7.7 s in
-    one process). On two cores, with a pool costing POOL_START_S and a paper-method
-    subject SUBJECT_SECONDS["paper"]: serial n t against start + n t / 2, so the pool pays
-    from n > 2 start / t subjects, and for any two subjects with a bootstrap."""
+def test_the_default_is_every_core_and_at_most_one_process_a_subject(monkeypatch):
+    """No estimate of a pool's cost: the workers take subjects only once they have started
+    (tests/app/test_workers.py), so the default is every core, one process a subject."""
     from pllsway.app import run as run_module
-    from pllsway.fit.subject import FitOptions
 
-    monkeypatch.setattr(run_module.os, "sched_getaffinity", lambda pid: {0, 1})
-    t, start = run_module.SUBJECT_SECONDS["paper"], run_module.POOL_START_S
-    paper = FitOptions()
-    edge = 2 * start / t  # 75 subjects
-    assert run_module.default_jobs(9, paper) == 1
-    assert run_module.default_jobs(int(edge) - 1, paper) == 1
-    assert run_module.default_jobs(int(edge) + 1, paper) == 2
-    assert run_module.default_jobs(2, FitOptions(replicates=200)) == 2
-    assert run_module.default_jobs() == 2  # nothing known of the work: every core
+    monkeypatch.setattr(run_module, "usable_cores", lambda: 4)
+    assert run_module.default_jobs(9) == 4
+    assert run_module.default_jobs(2) == 2 and run_module.default_jobs(1) == 1
+    assert run_module.default_jobs() == 4  # nothing known of the work: every core

@@ -82,10 +82,13 @@ def test_lists_take_commas_or_a_range():
 
 
 def test_the_examples_on_the_demo_files_run_as_written(demo_fit, tmp_path, monkeypatch):
+    import shutil
+
     monkeypatch.chdir(tmp_path)
+    for sid in ("S1", "S2"):  # the examples' cohort: two demo subjects (a report is slow)
+        shutil.copytree(demo_fit / "cohort" / sid, tmp_path / "cohort" / sid)
     (tmp_path / "demo-output").mkdir()
-    (tmp_path / "demo-output" / "cohort").symlink_to(demo_fit / "cohort")
-    (tmp_path / "cohort").symlink_to(demo_fit / "cohort")
+    (tmp_path / "demo-output" / "cohort").symlink_to(tmp_path / "cohort")
     for line in (EXAMPLES["fit"][0], EXAMPLES["design"][0], EXAMPLES["capture-map"][0],
                  EXAMPLES["datasets"][0], EXAMPLES["report"][0]):
         r = CliRunner().invoke(main, shlex.split(line)[1:])

@@ -117,7 +117,9 @@ def test_simulate_drives_a_fitted_model(demo_fit, tmp_path):
 
 
 def test_demo_prints_nine_subjects_with_mean_and_std(tmp_path):
-    r = run("demo", "--out", tmp_path / "demo")
+    # the demo's report (with the workers it starts ahead) is tested where the demo is
+    # interrupted (tests/app/test_report.py) and by `make demo`
+    r = run("demo", "--out", tmp_path / "demo", "--no-report")
     assert r.exit_code == 0, r.output
     table = read_csv(tmp_path / "demo" / "fit" / "table.csv")
     assert [row["subject"] for row in table] == [f"S{i}" for i in range(1, 10)] + ["mean", "std",

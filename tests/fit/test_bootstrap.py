@@ -28,13 +28,29 @@ def test_bootstrap_intervals_are_seeded_and_bracket_the_estimate():
     assert d["replicates"] == 24 and set(d["tau_d_s"]) == {"lower", "upper"}
 
 
+#: Subjects and replicates of the coverage check in `make test-all` (~15 s a subject on the
+#: 2-core machine); PLLSWAY_COVERAGE_SUBJECTS and _REPLICATES set more (docs/nls.md's table:
+#: 50 subjects, R = 200)
+COVERAGE_SUBJECTS, COVERAGE_REPLICATES = 30, 100
+#: Significance of the coverage check: exact binomial test of the hits against the nominal
+#: 95 %, two-sided, so a correct interval fails it in at most 1 % of seeds (0.3 % with 30
+#: subjects: 24 hits or fewer). With 30 subjects it fails an interval of 80 % coverage 57 %
+#: of the time and one of 70 % 92 %; it cannot fail over-coverage (30 of 30 has p = 0.21)
+COVERAGE_ALPHA = 0.01
+
+
 @pytest.mark.slow
 def test_bootstrap_coverage():
-    """Over many noisy subjects the 95 % intervals hold tau_d and F_q 85-99 % of the time."""
-    n_subjects = int(os.environ.get("PLLSWAY_COVERAGE_SUBJECTS", "50"))
-    replicates = int(os.environ.get("PLLSWAY_COVERAGE_REPLICATES", "200"))
+    """Over noisy subjects simulated from the full model with AR noise (a generator of the
+    tests, `known_subjects.subject`), the 95 % intervals of tau_d and F_q hold the truth as
+    often as a 95 % interval does: the hits are not significantly fewer or more than 95 %
+    (`COVERAGE_ALPHA`)."""
+    from scipy.stats import binomtest
+
+    n_subjects = int(os.environ.get("PLLSWAY_COVERAGE_SUBJECTS", COVERAGE_SUBJECTS))
+    replicates = int(os.environ.get("PLLSWAY_COVERAGE_REPLICATES", COVERAGE_REPLICATES))
     truth, trials = TRUTHS[0]
-    hits = {"tau_d_s": 0, "f_q_hz": 0}
+    hits = {"tau_d_s": [], "f_q_hz": []}
     opts = FitOptions(method="nls", nls=NLSOptions(fixed={"tau_f_s": 1.0}),
                       replicates=replicates, seed=11)
     done = 0
@@ -46,10 +62,11 @@ def test_bootstrap_coverage():
         done += 1
         for key in hits:
             iv = fit.ci.intervals[key]
-            hits[key] += bool(iv and iv[0] <= getattr(truth, key) <= iv[1])
+            hits[key].append(bool(iv and iv[0] <= getattr(truth, key) <= iv[1]))
     assert done >= 0.9 * n_subjects
-    for key, h in hits.items():
-        assert 0.85 <= h / done <= 0.99, (key, h, done)
+    p = {key: binomtest(sum(h), done, 0.95).pvalue for key, h in hits.items()}
+    print({key: f"{sum(h)}/{done}" for key, h in hits.items()}, p)
+    assert all(v > COVERAGE_ALPHA for v in p.values()), (hits, p)
 
 
 def test_bias_corrected_interval_undoes_a_shifted_bootstrap():

@@ -11,7 +11,9 @@ from pllsway.errors import PllswayInputError
 
 from conftest import dataset, needs_data
 
-C3D_CASES = 80
+#: C3D cases of `make test`, and of the slow run (`make test-all`): each is parsed in a child
+#: process (~0.3 s), so the full count takes half a minute
+C3D_CASES, C3D_CASES_SLOW = 20, 80
 MAT_CASES = 40  # per format: v5, v5 compressed, v7.3
 CSV_CASES = 300
 
@@ -24,13 +26,15 @@ def flipped(data: bytes, rng, n_bytes: int) -> bytes:
 
 
 @needs_data
-def test_byte_flipped_c3d_files_never_crash_the_reader(tmp_path):
+@pytest.mark.parametrize("n_cases", [C3D_CASES, pytest.param(C3D_CASES_SLOW,
+                                                             marks=pytest.mark.slow)])
+def test_byte_flipped_c3d_files_never_crash_the_reader(tmp_path, n_cases):
     from pllsway.io.c3d import C3DOptions, read_c3d
 
     rng = np.random.default_rng(2010)
     samples = sorted(dataset("c3d-forceplate-samples").glob("*.c3d"))
     outcomes = {"read": 0, "refused": 0, "crashed": 0}
-    for k in range(C3D_CASES):
+    for k in range(n_cases):
         src = samples[k % len(samples)]
         case = tmp_path / f"case{k}.c3d"
         case.write_bytes(flipped(src.read_bytes(), rng, 4))
@@ -41,7 +45,7 @@ def test_byte_flipped_c3d_files_never_crash_the_reader(tmp_path):
             assert str(case) in str(exc)  # names the file
             assert "\n" not in str(exc)
             outcomes["refused" if "crashed" not in str(exc) else "crashed"] += 1
-    assert sum(outcomes.values()) == C3D_CASES
+    assert sum(outcomes.values()) == n_cases
     assert outcomes["read"] + outcomes["refused"] > 0
 
 

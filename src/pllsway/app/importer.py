@@ -22,9 +22,9 @@ from dataclasses import dataclass, field, replace
 from pathlib import Path
 
 from .._version import __version__
-from ..defaults import DEFAULT_NAME_HZ
+from ..defaults import DEFAULT_NAME_HZ, TILT_CONVENTIONS
 from ..errors import PllswayInputError
-from ..fit.data import TILT_CONVENTIONS, SubjectData, TrialData
+from ..fit.data import SubjectData, TrialData
 from ..io.c3d import C3DOptions, read_c3d
 from ..io.cohort_folder import write_subject
 from ..io.delimited import DelimitedOptions, read_delimited
@@ -35,8 +35,7 @@ from ..io.recording import Recording, interpolate_gaps
 from ..signal.segment import DEFAULT_MIN_QUIET_S, segment_recording
 
 __all__ = ["ImportOptions", "ImportReport", "import_subject", "import_recording",
-           "detect_format",
-           "DEFAULT_NAME_HZ", "read_recordings"]
+           "detect_format", "read_recordings"]
 
 _SAFE = re.compile(r"[^A-Za-z0-9_.-]+")
 

@@ -14,12 +14,12 @@ from __future__ import annotations
 
 import base64
 import contextlib
+import functools
 import html
 import io
 import os
 import re
 import shutil
-from concurrent.futures import wait
 from pathlib import Path
 from types import SimpleNamespace
 
@@ -49,11 +49,11 @@ from ..study.table import (
     warning_summary,
 )
 from .figstyle import DEFAULT_DPI, figure_bytes, figure_raster, png_bytes
-from .run import usable_cores
 from .workbench import read_fit
+from .workers import WorkerPool, check_jobs, share_tasks, usable_cores
 
 __all__ = ["build_report", "drawing_workers", "FIGURE_FILES", "EMBED_DPI", "SUBJECT_EMBED_DPI",
-           "REPORT_FORMATS", "DEFAULT_REPORT_FORMATS", "report_jobs"]
+           "report_jobs"]
 
 #: Cohort figure files written to figures/ (PNG and SVG); per subject also
 #: SUBJECT_fig01_extraction, _fig03_frequency, _fig05_phase, _fig06_amplitude, _capture_map.
@@ -368,23 +368,12 @@ def _subject_section(sf, figs: _Figures, common: dict | None) -> str:
 _WORKER: dict = {}
 
 
-def _start_worker(parent_pid: int) -> None:
-    """In a new drawing worker: exit when the parent is gone (`start_worker`), draw with Agg,
-    and load now what every report needs (pyplot, the compiled simulation and the design of
-    its smoothing filter, ~1 s together) so that a pool started ahead of its report
-    (`drawing_workers`) is ready when the report comes."""
-    import signal
-
+def warm_drawing() -> None:
+    """In a new drawing worker: draw with Agg, and load now what every report needs (pyplot,
+    the compiled simulation and the design of its smoothing filter, ~1 s together), so that
+    workers started ahead of their report (`drawing_workers`) are ready when it comes."""
     import matplotlib
 
-    from .run import start_worker
-
-    start_worker(parent_pid)
-    # Ctrl-C in a terminal reaches the whole process group. The parent says "interrupted"
-    # and abandons the report (`_pooled_parts`); a worker finishes the part it draws and
-    # ends when the pool closes, without a traceback of its own (and without breaking the
-    # pool, whose futures Python 3.11 then leaves pending when some were cancelled)
-    signal.signal(signal.SIGINT, signal.SIG_IGN)
     matplotlib.use("Agg")
     import matplotlib.pyplot  # noqa: F401
 
@@ -392,21 +381,13 @@ def _start_worker(parent_pid: int) -> None:
              g=None).simulate(np.zeros(100), 100.0)
 
 
-def _ready() -> None:
-    """A task that does nothing: one for each worker makes the pool start them all now."""
-
-
 def _job(fit_dir: Path, cohort, figs: _Figures) -> tuple:
     """What a worker needs to draw parts of one report (small: it goes through a pipe),
     with a token of its own: a worker reads the fit again for each report, even of the same
-    folder (it may have been fitted again in between). It carries this process's working
-    directory, which the worker takes (`_worker_part`): a worker started ahead is still in
-    the directory it started in, and relative paths (the arguments, the cohort folder the
-    fit's run marker names) must mean there what they mean here."""
+    folder (it may have been fitted again in between)."""
     import uuid
 
-    return (uuid.uuid4().hex, os.getcwd(), Path(fit_dir), cohort, figs.folder, figs.dpi,
-            figs.formats)
+    return (uuid.uuid4().hex, Path(fit_dir), cohort, figs.folder, figs.dpi, figs.formats)
 
 
 def _worker_part(job: tuple, i: int) -> str:
@@ -419,86 +400,33 @@ def _worker_part(job: tuple, i: int) -> str:
     child has imported pllsway, so the workers would start one after the other.
     """
     if _WORKER.get("job") != job:
-        _, cwd, fit_dir, cohort, folder, dpi, formats = job
-        os.chdir(cwd)
+        _, fit_dir, cohort, folder, dpi, formats = job
         fit = read_fit(fit_dir)
         _WORKER.update(job=job, fit=fit if cohort is None else fit.with_cohort(cohort),
                        figs=_Figures(folder, dpi, formats))
     return _report_part(_WORKER["fit"], _WORKER["figs"], i, runs=False)[0]
 
 
-def _usable(workers) -> bool:
-    """Whether a pool started ahead can still draw: False when it broke (a worker that
-    failed to start, or that was interrupted while it started)."""
-    from concurrent.futures.process import BrokenProcessPool
-
-    try:
-        workers.submit(_ready).result()
-    except BrokenProcessPool:
-        return False
-    return True
-
-
-def drawing_workers(jobs: int):
-    """Start `jobs` processes that draw reports, now, for `build_report(workers=...)`.
+def drawing_workers(workers: int) -> WorkerPool:
+    """Start `workers` processes that draw reports, now, for ``build_report(workers=...)``.
 
     A worker takes ~2 s to start (Python, matplotlib and pllsway imported, the compiled
-    simulation loaded). Started before other work (as ``pllsway demo`` starts them before
-    it synthesises and fits its cohort), that time is spent on an idle core instead of
-    being waited for. Close the pool when done (``with drawing_workers(2) as w: ...``).
-
-    The workers are spawned (a fork would copy whatever the caller's process holds: an
-    OpenMP runtime aborts a forked child) and each exits when its parent is gone. They
-    ignore SIGINT: Ctrl-C is the parent's, which abandons its report and closes the pool. A
-    script that calls this must do so under ``if __name__ == "__main__":``, as for any
-    process pool (a notebook need not).
+    simulation loaded: `warm_drawing`). Started before other work (as ``pllsway demo``
+    starts them before it synthesises and fits its cohort), that time is spent on an idle
+    core instead of being waited for; the report is drawn by them and this process together
+    (`pllsway.app.workers`). End them when done (``with drawing_workers(1) as w: ...``).
 
     Parameters
     ----------
-    jobs : int
-        Processes (``report_jobs`` gives the default of a report).
+    workers : int
+        Processes beside this one (a report of ``report_jobs`` processes uses one fewer).
 
     Returns
     -------
-    concurrent.futures.ProcessPoolExecutor
+    pllsway.app.workers.WorkerPool
     """
-    import multiprocessing
-    from concurrent.futures import ProcessPoolExecutor
+    return WorkerPool(workers, warm=warm_drawing)
 
-    _check_jobs(jobs)
-    pool = ProcessPoolExecutor(jobs, mp_context=multiprocessing.get_context("spawn"),
-                               initializer=_start_worker, initargs=(os.getpid(),))
-    with _sigint_ignored():  # inherited: a worker interrupted while it imports would break
-        for _ in range(jobs):  # the pool starts a worker for each task that finds none idle
-            pool.submit(_ready)
-    return pool
-
-
-@contextlib.contextmanager
-def _sigint_ignored():
-    """SIGINT ignored while processes are spawned (from the main thread only: elsewhere
-    Python cannot set a handler): a spawned Python keeps an ignored SIGINT ignored, so that
-    a Ctrl-C meant for the parent does not end a worker during its imports (a traceback
-    each, and a broken pool) before `_start_worker` ignores it."""
-    import signal
-    import threading
-
-    # a handler set outside Python (getsignal gives None) could not be restored: left alone
-    if (threading.current_thread() is not threading.main_thread()
-            or signal.getsignal(signal.SIGINT) is None):
-        yield
-        return
-    old = signal.signal(signal.SIGINT, signal.SIG_IGN)
-    try:
-        yield
-    finally:
-        signal.signal(signal.SIGINT, old)
-
-
-#: Seconds an abandoned report waits for the parts its workers are drawing (a part takes
-#: 1-2 s; the limit is for a pool broken meanwhile, whose futures Python 3.11 may leave
-#: pending for ever once some were cancelled).
-_ABANDON_WAIT_S = 60.0
 
 #: The parts of a report besides its subjects' (0, 1, ...): the cohort figures after Fig. 3,
 #: and the cohort's Fig. 3 (`_report_part`).
@@ -517,17 +445,11 @@ def _report_part(fit, figs, i: int, runs: bool = True) -> tuple:
     return _subject_section(list(fit.subjects.values())[i], figs, common), common or {}
 
 
-#: Seconds a pool of drawing processes costs to start (spawn, matplotlib and pllsway
-#: imported, the compiled kernel loaded), and seconds one subject's figures take, on the
-#: 2-core development machine: a pool pays from about four subjects.
-REPORT_POOL_START_S = 2.5
-REPORT_SUBJECT_S = 1.2
-
-
 def report_jobs(n_subjects: int, formats) -> int:
-    """Processes that draw a report by default: every core (up to one per subject and one
-    for the cohort figures) when that pays for starting them; 1 when figures.pdf is asked
-    for (its pages are added in order, in one process) or the report is small.
+    """Processes that draw a report by default: every core, up to one a part (a subject's,
+    Fig. 3 and the cohort's other figures); 1 when figures.pdf is asked for (its pages are
+    added in order, in one process). The workers take parts only once they have started
+    (`pllsway.app.workers`), so a report too small to pay for them is drawn here.
 
     Parameters
     ----------
@@ -536,33 +458,28 @@ def report_jobs(n_subjects: int, formats) -> int:
     formats : sequence of str
         The figure files asked for (`REPORT_FORMATS`).
     """
-    jobs = max(1, min(usable_cores(), n_subjects + 1))
-    if "pdf" in formats or jobs == 1:
-        return 1
-    serial = (n_subjects + 1) * REPORT_SUBJECT_S
-    return jobs if REPORT_POOL_START_S + serial / jobs < serial else 1
+    return 1 if "pdf" in formats else max(1, min(usable_cores(), n_subjects + 2))
 
 
-def _pooled_parts(fit, job: tuple, workers) -> tuple:
+def _pooled_parts(fit, job: tuple, figs: _Figures, workers: WorkerPool) -> tuple:
     """The HTML of every subject's part, of the cohort figures after Fig. 3, and of Fig. 3
-    (`_report_part`), drawn by `workers` (`drawing_workers`):
+    (`_report_part`), drawn here and by `workers`:
     ``([subject html, ...], cohort html, fig3 html)``.
 
-    Fig. 3 is drawn from simulations of its own, a part like the others: drawn here, it
-    would load the compiled simulation into this process too (~1 s) while the workers do.
+    Fig. 3 is drawn from simulations of its own, a part like the others. The workers take
+    parts from the front (the long cohort parts first), this process from the back.
     """
-    # the long parts first; the subjects share the rest
     parts = [_COHORT_PART, _FIG3_PART, *range(len(fit.subjects))]
-    futures = [workers.submit(_worker_part, job, i) for i in parts]
-    try:
-        later, fig3, *sections = [f.result() for f in futures]
-    except BaseException:
-        # the report is abandoned: no part that has not started is drawn, and the parts
-        # being drawn (the pool hands a worker its next part ahead) are waited for, so that
-        # none writes into the stage folder after it is removed
-        wait([f for f in futures if not f.cancel()], timeout=_ABANDON_WAIT_S)
-        raise
+    here = functools.partial(_drawn_here, fit, figs)
+    there = functools.partial(_worker_part, job)
+    html = dict(share_tasks(parts, here, there, workers))
+    later, fig3, *sections = [html[k] for k in range(len(parts))]
     return sections, later, fig3
+
+
+def _drawn_here(fit, figs: _Figures, i: int) -> str:
+    """Part `i` drawn in this process, as a worker draws it (`_worker_part`)."""
+    return _report_part(fit, figs, i, runs=False)[0]
 
 
 def _common_frequency_figure(common: dict, figs: _Figures) -> str:
@@ -764,7 +681,7 @@ def _document(fit, fit_dir: Path, figs: _Figures, workers=None, cohort=None) -> 
         fig3 = _common_frequency_figure(_runs(parts), figs)
         cohort_figs = fig3 + _cohort_figures(fit, figs)
     else:
-        sections, later, fig3 = _pooled_parts(fit, _job(fit_dir, cohort, figs), workers)
+        sections, later, fig3 = _pooled_parts(fit, _job(fit_dir, cohort, figs), figs, workers)
         cohort_figs = fig3 + later
     doc = [f"<!DOCTYPE html><html><head><meta charset='utf-8'><title>pllsway report</title>"
            f"<style>{_STYLE}</style></head><body>",
@@ -780,12 +697,6 @@ def _document(fit, fit_dir: Path, figs: _Figures, workers=None, cohort=None) -> 
            "<h2>Cohort figures</h2>", cohort_figs, _observations(fit),
            f"<h2>Subjects ({len(sections)})</h2>", *sections, _SELF_CHECK, "</body></html>"]
     return doc, figs.pdf()
-
-
-def _check_jobs(jobs) -> None:
-    if not isinstance(jobs, int) or isinstance(jobs, bool) or jobs < 1:
-        raise PllswayInputError(f"jobs={jobs!r} must be a whole number >= 1",
-                                parameter="jobs")
 
 
 def _check_formats(formats) -> tuple:
@@ -819,16 +730,16 @@ def build_report(fit_dir, *, cohort=None, out=None, dpi: int = DEFAULT_DPI,
         page. Default PNG only (each figure drawn once: SVG and PDF draw it again and
         triple the time); empty for none (the report still embeds every figure).
     jobs : int, optional
-        Most processes that draw (default and limit `report_jobs`: one per core when that
-        pays, one when figures.pdf is asked for). The report is the same for any number.
-        The workers are spawned, so a script that calls this with more than one job must
-        do so under ``if __name__ == "__main__":``, as for any process pool (a notebook
-        need not).
-    workers : concurrent.futures.ProcessPoolExecutor, optional
+        Most processes that draw, this one included (default and limit `report_jobs`:
+        every core up to one a part, one when figures.pdf is asked for). The report is the
+        same for any number. The workers are spawned, so a script that calls this with more
+        than one job must do so under ``if __name__ == "__main__":``, as for any process
+        pool (a notebook need not).
+    workers : pllsway.app.workers.WorkerPool, optional
         Drawing processes started ahead (`drawing_workers`), used instead of starting
         new ones when the report is drawn by more than one process (`jobs`); they are left
-        running for the caller to close. A pool that broke before the report (a worker
-        that failed to start or was interrupted) is replaced by a new one.
+        running for the caller to end. A pool that broke (a worker that died) draws
+        nothing: this process draws its parts.
 
     Returns
     -------
@@ -840,7 +751,7 @@ def build_report(fit_dir, *, cohort=None, out=None, dpi: int = DEFAULT_DPI,
                                 parameter="dpi")
     formats = _check_formats(formats)
     if jobs is not None:
-        _check_jobs(jobs)
+        check_jobs(jobs)
     fit_dir = Path(fit_dir)
     fit = read_fit(fit_dir)
     pooled = report_jobs(len(fit.subjects), formats)
@@ -856,8 +767,8 @@ def build_report(fit_dir, *, cohort=None, out=None, dpi: int = DEFAULT_DPI,
         with contextlib.ExitStack() as stack:
             if jobs < 2:
                 workers = None  # drawn in this process
-            elif workers is None or not _usable(workers):  # none given, or one that broke
-                workers = stack.enter_context(drawing_workers(jobs))
+            elif workers is None:
+                workers = stack.enter_context(drawing_workers(jobs - 1))
             doc, pdf = _document(fit, fit_dir, figs, workers, cohort)
         if pdf is not None:
             atomic_write_bytes(stage / FIGURES_PDF, pdf)

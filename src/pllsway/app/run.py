@@ -13,11 +13,10 @@
 
 from __future__ import annotations
 
+import contextlib
 import hashlib
 import json
-import os
 import shutil
-import sys
 from dataclasses import dataclass, field, replace
 from datetime import datetime, timezone
 from pathlib import Path
@@ -48,9 +47,9 @@ from ..io.fit_folder import (
 from ..io.input_files import check_folder, check_input_file, read_json
 from ..io.outputs import RUN_MARKER, prepare_output_dir, write_csv, write_run_marker
 from ..study.table import table_row, table_with_summary, warning_counts
+from .workers import WorkerPool, share_tasks, usable_cores
 
-__all__ = ["CohortRun", "run_cohort", "input_hashes", "default_jobs", "nothing_fitted",
-           "watch_parent", "start_worker", "usable_cores"]
+__all__ = ["CohortRun", "run_cohort", "input_hashes", "default_jobs", "nothing_fitted"]
 
 
 
@@ -219,118 +218,53 @@ def _dask_client(client_class, scheduler: str):
                             parameter="scheduler")
 
 
-def _run_tasks(tasks, jobs, scheduler, progress):
-    """Results of `_fit_one` for every task, in task order (serial, process pool or Dask)."""
+def _run_tasks(tasks, jobs, scheduler, progress, workers=None):
+    """Results of `_fit_one` for every task, in task order: here, here and in a pool of
+    workers (`pllsway.app.workers.share_tasks`: `workers` when given, else ``jobs - 1``
+    processes of its own), or on a Dask cluster."""
     wrap = progress or (lambda items: items)
     if scheduler:
-        try:
-            from distributed import Client, as_completed
-        except ImportError:
-            raise PllswayInputError(f"scheduler={scheduler!r} needs the 'distributed' "
-                                    f"package (pip install distributed)",
-                                    parameter="scheduler") from None
-        client = _dask_client(Client, scheduler)
-        with client:
-            futures = client.map(_fit_one, tasks, pure=False)
-            for _ in wrap(as_completed(futures)):
-                pass
-            return client.gather(futures)
-    if jobs <= 1 or len(tasks) <= 1:
-        # in this process the bootstrap can show its own bar (workers' bars would interleave)
+        return _run_on_dask(tasks, scheduler, wrap)
+    if workers is None and (jobs <= 1 or len(tasks) <= 1):
+        # in this process alone the bootstrap can show its own bar (workers' would interleave)
         return [_fit_one(replace(t, replicate_bar=progress is not None)) for t in wrap(tasks)]
-    import multiprocessing
-    from concurrent.futures import ProcessPoolExecutor
-
-    # spawned workers: no state inherited from the parent (threads, numba's thread pool);
-    # each watches its parent and exits when the parent is gone (killed, or stopped by a
-    # signal), so no worker goes on writing into --out after the run has ended
-    ctx = multiprocessing.get_context("spawn")
-    with ProcessPoolExecutor(max_workers=jobs, mp_context=ctx, initializer=start_worker,
-                             initargs=(os.getpid(),)) as pool:
-        return list(wrap(pool.map(_fit_one, tasks)))
+    results: dict = {}
+    with contextlib.ExitStack() as stack:
+        if workers is None:
+            workers = stack.enter_context(WorkerPool(min(jobs, len(tasks)) - 1))
+        for i, res in wrap(share_tasks(tasks, _fit_one, pool=workers)):
+            results[i] = res
+    return [results[i] for i in range(len(tasks))]
 
 
-#: How often a worker checks that its parent is alive, s.
-PARENT_POLL_S = 0.5
-
-
-def watch_parent(parent_pid: int) -> None:
-    """In a worker: exit at once when the parent process is no longer its parent."""
-    import threading
-    import time
-
-    def watch():
-        while os.getppid() == parent_pid:
-            time.sleep(PARENT_POLL_S)
-        os._exit(1)
-
-    threading.Thread(target=watch, name="pllsway-parent-watch", daemon=True).start()
-
-
-def start_worker(parent_pid: int) -> None:
-    """In a new pool worker: exit when the parent is gone (`watch_parent`), and end without
-    Python's teardown when the pool closes.
-
-    A worker has sent every result before it exits (multiprocessing joins its queues and
-    flushes its standard streams first); what is left is freeing what numba, scipy and
-    matplotlib hold, ~0.3-0.5 s that the pool's parent would wait for. Exit hooks run
-    last-registered first: those of libraries a task imports later (numba's only set
-    flags) run before this one, which flushes the standard streams once more and ends the
-    process before the interpreter frees its modules.
-    """
-    import atexit
-
-    watch_parent(parent_pid)
-    atexit.register(_exit_now)
-
-
-def _exit_now() -> None:
-    for stream in (sys.stdout, sys.stderr):
-        try:
-            stream.flush()
-        except (AttributeError, OSError, ValueError):  # closed or missing
-            pass
-    os._exit(0)
-
-
-#: Seconds a process pool costs to start (spawn, imports, the compiled kernel loaded in
-#: each worker), measured on the 2-core machine: ~3 s.
-POOL_START_S = 3.0
-#: Seconds one subject takes in one process, by method, without the bootstrap (demo
-#: subjects of 4 trials, read, fitted and written: paper ~0.07 s, nls with its refinement
-#: ~0.45 s, measured by `make bench` on 2026-12-15); the bootstrap repeats the fit once per
-#: replicate.
-SUBJECT_SECONDS = {"paper": 0.08, "nls": 0.5}
-
-
-def usable_cores() -> int:
-    """Cores this process may run on (its CPU affinity where the system has one)."""
+def _run_on_dask(tasks, scheduler: str, wrap):
     try:
-        return max(1, len(os.sched_getaffinity(0)))
-    except AttributeError:  # pragma: no cover - not Linux
-        return max(1, os.cpu_count() or 1)
+        from distributed import Client, as_completed
+    except ImportError:
+        raise PllswayInputError(f"scheduler={scheduler!r} needs the 'distributed' "
+                                f"package (pip install distributed)",
+                                parameter="scheduler") from None
+    client = _dask_client(Client, scheduler)
+    with client:
+        futures = client.map(_fit_one, tasks, pure=False)
+        for _ in wrap(as_completed(futures)):
+            pass
+        return client.gather(futures)
 
 
-def default_jobs(n_subjects: int | None = None, options: FitOptions | None = None) -> int:
-    """Worker processes used by default: every core the process may run on, when the
-    work pays for starting them; else 1 (the 9-subject demo took 12.0 s in a pool of two
-    and 7.7 s in one process).
+def default_jobs(n_subjects: int | None = None) -> int:
+    """Processes that fit by default: every core this process may run on (`usable_cores`),
+    at most one a subject. The pool's workers only take subjects once they have started
+    (`pllsway.app.workers`), so a cohort too small to pay for them is fitted here, about as
+    fast as with one process.
 
     Parameters
     ----------
     n_subjects : int, optional
         Subjects to fit (None: every core).
-    options : FitOptions, optional
-        Their options: the method and the bootstrap replicates set the work per subject.
     """
     cores = usable_cores()
-    if n_subjects is None or cores == 1:
-        return cores
-    per_subject = SUBJECT_SECONDS.get(getattr(options, "method", "paper"), 1.0)
-    per_subject *= 1 + getattr(options, "replicates", 0)
-    serial = n_subjects * per_subject
-    pooled = POOL_START_S + serial / min(cores, n_subjects)
-    return cores if pooled < serial else 1
+    return cores if n_subjects is None else max(1, min(cores, n_subjects))
 
 
 def _claim_output(out: Path, resume: bool, read_options) -> None:
@@ -375,23 +309,27 @@ def nothing_fitted(failures: list, cohort) -> None:
 
 def run_cohort(cohort, out, options: FitOptions, *, force=False, resume=False,
                max_gap_s=0.0, drop_bad_trials=False, progress=None, command="fit",
-               jobs: int | None = None, scheduler: str | None = None) -> CohortRun:
+               jobs: int | None = None, scheduler: str | None = None,
+               workers=None) -> CohortRun:
     """Fit every subject of `cohort` into `out` (see the module docstring).
 
     Parameters
     ----------
     jobs : int, optional
-        Worker processes (default: every core when the work pays for starting them,
-        `default_jobs`). 1 fits in this process.
+        Processes that fit, this one included (default `default_jobs`: every core, at most
+        one a subject); 1 fits in this process alone. The others are workers that take
+        subjects once they have started (`pllsway.app.workers`).
     scheduler : str, optional
         Address of a Dask scheduler; the subjects then run on its cluster. The results are
         the same files, byte for byte, however the work is spread.
+    workers : pllsway.app.workers.WorkerPool, optional
+        Workers started ahead, used instead of `jobs` (and left running).
     """
     cohort, out = Path(cohort), Path(out)
     if jobs is not None and int(jobs) < 1:
         raise PllswayInputError(f"jobs={jobs} must be >= 1", parameter="jobs")
     subjects = read_cohort(cohort)
-    jobs = default_jobs(len(subjects), options) if jobs is None else int(jobs)
+    jobs = default_jobs(len(subjects)) if jobs is None else int(jobs)
     check_subject_names(f.name for f in subjects)
     existed = out.exists()
     created = not existed or out.is_dir() and not any(out.iterdir())  # nothing to keep
@@ -399,7 +337,7 @@ def run_cohort(cohort, out, options: FitOptions, *, force=False, resume=False,
     check_fit_output(out, cohort, force=force)
     prepare_output_dir(out, force=True)
     args = (cohort, subjects, options, resume, read_options, progress, command, jobs,
-            scheduler)
+            scheduler, workers)
     failed_first_run = False
     try:
         with output_lock(out):  # what follows (clean-up included) happens only to our run
@@ -436,7 +374,7 @@ def _run_or_rerun(out: Path, args) -> CohortRun:
 
 
 def _run_locked(out, cohort, subjects, options, resume, read_options, progress, command,
-                jobs, scheduler) -> CohortRun:
+                jobs, scheduler, workers) -> CohortRun:
     """`run_cohort` once it holds the lock on `out`."""
     max_gap_s, drop_bad_trials = read_options["max_gap_s"], read_options["drop_bad_trials"]
     _claim_output(out, resume, read_options)
@@ -446,7 +384,7 @@ def _run_locked(out, cohort, subjects, options, resume, read_options, progress, 
                      started_utc=started, status="running")
     tasks = [_Task(str(f), str(out), options, resume, float(max_gap_s), bool(drop_bad_trials))
              for f in subjects]
-    run, rows = _collect(_run_tasks(tasks, jobs, scheduler, progress))
+    run, rows = _collect(_run_tasks(tasks, jobs, scheduler, progress, workers))
     if not rows:
         nothing_fitted(run.failures, cohort)
     run.rows = table_with_summary(rows)

@@ -29,6 +29,7 @@ import numpy as np
 
 from .._checks import check_fs
 from .._threads import one_blas_thread
+from ..defaults import DEFAULT_PLATFORM_BAND_HZ
 from ..errors import PllswayInputError
 from ..fit.bootstrap import interval_remarks
 from ..fit.data import SubjectData
@@ -59,7 +60,7 @@ from ..io.input_files import parse_json, read_input_text, read_json
 from ..io.outputs import RUN_MARKER, csv_text, prepare_output_dir, write_run_marker
 from ..model.pll import PLLModel
 from ..parameters import PARAMETERS
-from ..signal.sinusoids import DEFAULT_PLATFORM_BAND_HZ, extract_sinusoid
+from ..signal.sinusoids import extract_sinusoid
 from ..study.table import (
     SUMMARY_ROWS,
     format_table,
@@ -110,7 +111,7 @@ class Cohort:
 
     def read(self, subject: str, *, lowest_hz: float | None = None,
              highest_hz: float | None = None) -> SubjectData:
-        """One subject's records (`pllsway.io.read_subject`).
+        """One subject's records (`pllsway.io.cohort_folder.read_subject`).
 
         Parameters
         ----------
@@ -689,7 +690,7 @@ def _fit_all_in_memory(items, options, cohort, progress):
 def fit_cohort(cohort, method: str = "paper", *, out=None, options: FitOptions | None = None,
                jobs: int | None = 1, scheduler: str | None = None, force: bool = False,
                resume: bool = False, max_gap_s: float = 0.0, drop_bad_trials: bool = False,
-               progress=None, command: str = "fit", **kwargs) -> CohortFit:
+               progress=None, command: str = "fit", workers=None, **kwargs) -> CohortFit:
     """Fit every subject of a cohort: Table I, every trial, every subject's model.
 
     Parameters
@@ -707,11 +708,13 @@ def fit_cohort(cohort, method: str = "paper", *, out=None, options: FitOptions |
     options : FitOptions, optional
         Every option at once (then `method` and `kwargs` are not used).
     jobs : int or None
-        Worker processes with `out` (None: every core when the work pays for starting
-        them, `pllsway.app.run.default_jobs`); without `out` subjects are
-        fitted in this process, one after another.
+        Processes that fit with `out`, this one included (None: every core, at most one a
+        subject, `pllsway.app.run.default_jobs`); without `out` subjects are fitted in this
+        process, one after another.
     scheduler : str, optional
         A Dask scheduler's address (with `out`).
+    workers : pllsway.app.workers.WorkerPool, optional
+        Workers started ahead, used instead of `jobs` (with `out`).
     force, resume : bool
         With `out`: write into a folder that holds other files; skip subjects whose
         outputs are current.
@@ -745,7 +748,8 @@ def fit_cohort(cohort, method: str = "paper", *, out=None, options: FitOptions |
                                     "without out= and save the result", parameter="out")
         run = run_cohort(cohort, out, options, force=force, resume=resume,
                          max_gap_s=max_gap_s, drop_bad_trials=drop_bad_trials,
-                         progress=progress, command=command, jobs=jobs, scheduler=scheduler)
+                         progress=progress, command=command, jobs=jobs, scheduler=scheduler,
+                         workers=workers)
         fit = read_fit(out)
         return replace(fit, failures=list(run.failures), resumed=list(run.resumed))
     if isinstance(cohort, (str, Path)):

@@ -90,14 +90,15 @@ def _ar_order(text: str):
 
 def run_fit(cohort: Path, out: Path, options: FitOptions, *, force: bool, command: str,
             resume: bool = False, max_gap: float = 0.0, drop_bad_trials: bool = False,
-            jobs: int | None = None, scheduler: str | None = None):
+            jobs: int | None = None, scheduler: str | None = None, workers=None):
     """Fit every subject of `cohort` into `out`: a `pllsway.app.workbench.CohortFit`."""
     from ..app.workbench import fit_cohort
 
     return fit_cohort(cohort, out=out, options=options, force=force, resume=resume,
                       max_gap_s=max_gap,
                       drop_bad_trials=drop_bad_trials, jobs=jobs, scheduler=scheduler,
-                      progress=lambda items: progress(items, "fitting"), command=command)
+                      progress=lambda items: progress(items, "fitting"), command=command,
+                      workers=workers)
 
 
 def _report_failures(run):
@@ -246,7 +247,8 @@ def demo(out, seed, report, force):
     specs = read_spec_table(demo_spec_path())
     with _drawing_workers(report, len(specs)) as workers:
         run_synth(specs, out / "cohort", seed=seed, fs=100.0, force=True)
-        run = run_fit(out / "cohort", out / "fit", FitOptions(), force=True, command="demo")
+        run = run_fit(out / "cohort", out / "fit", FitOptions(), force=True, command="demo",
+                      workers=workers)
         click.echo("Table I of the demo cohort (method 'paper'):")
         click.echo(run.format_table())
         for line in run.warning_summary(f"{out / 'fit'}/SUBJECT/model.json"):
@@ -261,18 +263,20 @@ def demo(out, seed, report, force):
 
 
 def _drawing_workers(report: bool, n_subjects: int):
-    """The report's drawing processes, started now when a report of `n_subjects` is to be
-    drawn by more than one (they start while the cohort is synthesised and fitted, on the
-    cores that work leaves idle); else a context that gives None."""
+    """The demo's workers, started now when its report of `n_subjects` is to be drawn by
+    more than one process: they start while the cohort is synthesised, on the cores that
+    work leaves idle, then fit and draw beside this process; else a context that gives
+    None."""
     from contextlib import nullcontext
 
     if not report:
         return nullcontext()
     use_file_backend()
-    from ..app.report import DEFAULT_REPORT_FORMATS, drawing_workers, report_jobs
+    from ..app.report import drawing_workers, report_jobs
+    from ..defaults import DEFAULT_REPORT_FORMATS
 
     jobs = report_jobs(n_subjects, DEFAULT_REPORT_FORMATS)
-    return drawing_workers(jobs) if jobs > 1 else nullcontext()
+    return drawing_workers(jobs - 1) if jobs > 1 else nullcontext()
 
 
 @main.command()

@@ -320,8 +320,9 @@ gap_option = click.option("--max-gap", type=FINITE, default=0.0, show_default=Tr
                           help="Interpolate runs of empty/NaN samples up to this many "
                                "seconds (default: refuse them).")
 jobs_option = click.option("--jobs", type=int, default=None,
-                           help="Worker processes (default: every core when the work pays "
-                                "for starting them, else 1; 1: in this process).")
+                           help="Processes that fit, this one included (default: every "
+                                "core, at most one a subject; workers take subjects once "
+                                "started; 1: in this process alone).")
 scheduler_option = click.option("--scheduler", default=None, metavar="ADDRESS",
                                 help="Run the subjects on a Dask cluster (tcp://host:port).")
 drop_option = click.option("--drop-bad-trials", is_flag=True,

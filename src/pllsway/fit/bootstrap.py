@@ -42,13 +42,14 @@ import numpy as np
 
 from .._phase import circular_mean_deg, ls_sinusoid, wrap_deg
 from .._threads import one_blas_thread
+from ..defaults import CI_METHODS
 from ..errors import PllswayInputError
 from ..parameters import PARAMETERS, interval_keys, parameter
 from ..signal.noise import fit_ar
 from ..signal.sinusoids import extract_sinusoid
 from .data import SubjectData, TrialData, toes_up
 from .quiet import residual_noise
-from .subject import CI_METHODS, SubjectEstimate, estimate_subject
+from .subject import SubjectEstimate, estimate_subject
 
 __all__ = ["BootstrapResult", "bootstrap_subject", "bootstrap_fit", "bootstrap_interval",
            "interval_defect", "trial_noises", "interval_remarks"]

@@ -13,8 +13,7 @@ import numpy as np
 from ..defaults import TILT_CONVENTIONS
 from ..errors import PllswayInputError
 
-__all__ = ["TrialData", "SubjectData", "PLATFORM_UNITS", "TILT_CONVENTIONS", "phase_reference",
-           "toes_up"]
+__all__ = ["TrialData", "SubjectData", "PLATFORM_UNITS", "phase_reference", "toes_up"]
 
 #: Platform units: translation in mm, tilt in deg (docs/conventions.md).
 PLATFORM_UNITS = ("mm", "deg")

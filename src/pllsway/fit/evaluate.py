@@ -20,8 +20,9 @@ import numpy as np
 
 from .._phase import ls_phase_shift, phase_shift, wrap
 from .._threads import one_blas_thread
+from ..defaults import DEFAULT_COP_BAND_HZ
 from ..model.pll import PLLModel
-from ..signal.sinusoids import DEFAULT_COP_BAND_HZ, extract_sinusoid
+from ..signal.sinusoids import extract_sinusoid
 from .lock import LockCriterion
 from .measure import TrialMeasurement
 

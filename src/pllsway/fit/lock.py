@@ -38,7 +38,7 @@ from ..errors import PllswayInputError
 from ..signal.noise import ARNoise
 
 __all__ = ["LockCriterion", "lock_pvalue", "lock_decisions", "amplitude_at",
-           "DEFAULT_RHO_THRESHOLD", "DEFAULT_SURROGATES", "LOCK_TESTS"]
+           "DEFAULT_SURROGATES"]
 
 
 @dataclass(frozen=True)

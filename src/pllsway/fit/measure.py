@@ -22,13 +22,9 @@ import numpy as np
 from .._checks import as_signal, check_fs
 from .._phase import ls_phase_shift, phase_shift
 from .._threads import one_blas_thread
+from ..defaults import DEFAULT_COP_BAND_HZ, DEFAULT_PLATFORM_BAND_HZ
 from ..errors import PllswayInputError
-from ..signal.sinusoids import (
-    DEFAULT_COP_BAND_HZ,
-    DEFAULT_PLATFORM_BAND_HZ,
-    Sinusoid,
-    extract_sinusoid,
-)
+from ..signal.sinusoids import Sinusoid, extract_sinusoid
 from .lock import LockCriterion
 
 __all__ = ["TrialMeasurement", "measure_trial"]

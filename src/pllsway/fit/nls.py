@@ -31,10 +31,10 @@ import numpy as np
 
 from .._phase import wrap
 from .._threads import one_blas_thread
+from ..defaults import DEFAULT_MAX_AR_ORDER
 from ..errors import PllswayInputError
 from ..model.analytic import edge_lock_phase, normalized_frequency
 from ..model.pll import limits_text, within_limits
-from ..signal.noise import DEFAULT_MAX_AR_ORDER
 from .amplitude import check_gain_domain, fit_amplitude_model
 from .paper import Identification, undetermined
 from .provenance import nls_basis

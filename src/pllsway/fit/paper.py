@@ -26,10 +26,11 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from .._threads import one_blas_thread
+from ..defaults import DEFAULT_MAX_AR_ORDER
 from ..errors import PllswayInputError
 from ..model.pll import PLLModel
 from ..parameters import model_keys
-from ..signal.noise import DEFAULT_MAX_AR_ORDER, ARNoise
+from ..signal.noise import ARNoise
 from .amplitude import check_gain_domain
 from .measure import TrialMeasurement
 from .provenance import paper_basis

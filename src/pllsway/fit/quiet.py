@@ -20,13 +20,13 @@ import numpy as np
 
 from .._checks import as_signal, check_band, check_fs
 from .._threads import one_blas_thread
-from ..defaults import DEFAULT_QUIET_BAND_HZ
-from ..signal.noise import DEFAULT_MAX_AR_ORDER, ARNoise, fit_ar
+from ..defaults import DEFAULT_MAX_AR_ORDER, DEFAULT_QUIET_BAND_HZ
+from ..signal.noise import ARNoise, fit_ar
 from ..signal.sinusoids import Sinusoid, extract_sinusoid, lowest_resolvable_hz
 from ..signal.spectrum import STIMULUS_BAND_HZ, psd_peaks
 
 __all__ = ["QuietAnalysis", "analyse_quiet", "qs_oscillator", "oscillator_near",
-           "residual_noise", "DEFAULT_QUIET_BAND_HZ"]
+           "residual_noise"]
 
 
 @dataclass(frozen=True)

@@ -18,16 +18,23 @@ import numpy as np
 
 from .._threads import one_blas_thread
 from .._version import __version__
-from ..defaults import CI_METHODS, METHODS
+from ..defaults import (
+    CI_METHODS,
+    DEFAULT_COP_BAND_HZ,
+    DEFAULT_MAX_AR_ORDER,
+    DEFAULT_PLATFORM_BAND_HZ,
+    LOCK_TESTS,
+    METHODS,
+)
 from ..errors import PllswayInputError
 from ..model.analytic import normalized_frequency
 from ..parameters import PARAMETERS, parameter
-from ..signal.noise import DEFAULT_MAX_AR_ORDER, check_ar_method, check_ar_order
-from ..signal.sinusoids import DEFAULT_COP_BAND_HZ, DEFAULT_PLATFORM_BAND_HZ, Sinusoid
+from ..signal.noise import check_ar_method, check_ar_order
+from ..signal.sinusoids import Sinusoid
 from .adequacy import Adequacy, assess_adequacy
 from .data import SubjectData, phase_reference, toes_up
 from .evaluate import DEFAULT_STEADY_STATE_FRACTION, Evaluation, evaluate_model
-from .lock import LOCK_TESTS, LockCriterion, lock_decisions
+from .lock import LockCriterion, lock_decisions
 from .measure import TrialMeasurement, measure_trial
 from .nls import NLSOptions, identify_nls
 from .paper import Identification, PaperOptions, identify_paper
@@ -37,8 +44,8 @@ from .quiet import residual_noise
 if TYPE_CHECKING:  # bootstrap imports this module
     from .bootstrap import BootstrapResult
 
-__all__ = ["FitOptions", "SubjectEstimate", "estimate_subject", "METHODS", "CI_METHODS",
-           "TRIAL_COLUMNS", "trial_columns"]
+__all__ = ["FitOptions", "SubjectEstimate", "estimate_subject", "TRIAL_COLUMNS",
+           "trial_columns"]
 
 #: Columns of trials.csv (docs/conventions.md), for a translating platform.
 TRIAL_COLUMNS = ("trial", "f_platform_hz", "A_platform_mm", "phi_platform_rad", "f_cop_hz",
@@ -173,7 +180,7 @@ class FitOptions:
 
     @property
     def frequency_range(self) -> dict:
-        """The lowest and highest search frequencies, Hz, as `pllsway.io.read_subject`
+        """The lowest and highest search frequencies, Hz, as `pllsway.io.cohort_folder.read_subject`
         takes them (``lowest_hz``, ``highest_hz``): a record must last long enough for the
         lowest and be sampled fast enough for the highest."""
         return {"lowest_hz": float(self.cop_band[0]),
@@ -229,7 +236,7 @@ class SubjectEstimate:
         Whether the model explains the subject (`pllsway.fit.adequacy`); None in a
         bootstrap replicate, which is not assessed.
     tilt_convention : str or None
-        Sign of a tilting platform's angle (`pllsway.fit.data.TILT_CONVENTIONS`); None for
+        Sign of a tilting platform's angle (`pllsway.defaults.TILT_CONVENTIONS`); None for
         a translating platform.
     """
 

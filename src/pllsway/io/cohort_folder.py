@@ -19,8 +19,9 @@ import numpy as np
 import pandas as pd
 
 from .._checks import check_positive
+from ..defaults import TILT_CONVENTIONS
 from ..errors import PllswayInputError, first_line
-from ..fit.data import TILT_CONVENTIONS, SubjectData, TrialData
+from ..fit.data import SubjectData, TrialData
 from ..signal.sinusoids import MIN_CYCLES, lowest_resolvable_hz
 from .atomic import atomic_write_text
 from .input_files import (

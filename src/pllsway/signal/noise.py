@@ -42,7 +42,7 @@ from ..defaults import AR_METHODS, DEFAULT_MAX_AR_ORDER
 from ..errors import PllswayInputError
 
 __all__ = ["ARNoise", "fit_ar", "yule_walker", "burg", "ljung_box", "check_ar_order",
-           "check_ar_method", "AR_METHODS", "DEFAULT_MAX_AR_ORDER", "WHITENESS_ALPHA"]
+           "check_ar_method", "WHITENESS_ALPHA"]
 
 #: Ljung-Box p-value at or above which the innovations count as white (order selection of
 #: "burg"): the conventional 5 % level.

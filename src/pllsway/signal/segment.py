@@ -26,8 +26,9 @@ from dataclasses import dataclass
 import numpy as np
 
 from .._checks import as_signal, check_fs
+from ..defaults import DEFAULT_PLATFORM_BAND_HZ
 from ..errors import PllswayInputError
-from .sinusoids import DEFAULT_PLATFORM_BAND_HZ, extract_sinusoid
+from .sinusoids import extract_sinusoid
 
 __all__ = ["Segmentation", "segment_recording", "DEFAULT_STILL_AMPLITUDE"]
 

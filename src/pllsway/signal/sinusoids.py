@@ -40,11 +40,10 @@ import numpy as np
 from .._checks import as_signal, check_band, check_fs, check_positive
 from .._phase import wrap
 from .._threads import one_blas_thread
-from ..defaults import DEFAULT_COP_BAND_HZ, DEFAULT_PLATFORM_BAND_HZ
+from ..defaults import DEFAULT_COP_BAND_HZ
 from ..errors import PllswayInputError
 
-__all__ = ["Sinusoid", "extract_sinusoid", "DEFAULT_COP_BAND_HZ", "DEFAULT_PLATFORM_BAND_HZ",
-           "MIN_CYCLES", "lowest_resolvable_hz"]
+__all__ = ["Sinusoid", "extract_sinusoid", "MIN_CYCLES", "lowest_resolvable_hz"]
 
 #: Fewest cycles of a frequency a record must hold for it to be searched or measured: the
 #: lags span one period, and a lag with little overlap would correlate perfectly by accident.

@@ -1,0 +1,307 @@
+"""The package's one worker pool: processes that share a list of tasks with this one.
+
+A cohort fit (`pllsway.app.run`) and a report (`pllsway.app.report`) are lists of
+independent tasks (a subject; a part of the report). `share_tasks` runs them in this process
+and in a pool of worker processes at once: this process takes tasks from the end of the list
+from the start, and the pool takes tasks from the front only once a worker is ready to run
+one. A pool that is slow to start (each worker imports pllsway, scipy, numba) therefore never
+holds up the run: work this process could have done alone is never waiting for a worker, so
+the default needs no estimate of what a worker costs to start or a task to run on some
+machine, and a run is about as fast as a serial one when the pool does not pay. A worker
+that dies (killed, out of memory) breaks the pool: the tasks it had are run here instead.
+
+The pool is the standard library's `concurrent.futures.ProcessPoolExecutor`, with spawned
+workers (a forked child would inherit the caller's threads, and an OpenMP runtime aborts a
+forked child). loky (joblib's executor) would add the ability to kill workers and survive a
+broken pool, which this module needs in a few lines (`WorkerPool.end`); joblib's `Parallel` hides
+the futures that sharing the tasks with this process needs. Every worker (`start_worker`):
+
+* exits when its parent is gone (the parent killed, or stopped by a signal): no worker goes
+  on writing into an output folder after its run has ended;
+* ignores SIGINT: Ctrl-C in a terminal reaches the whole process group, and is the parent's
+  to handle (it abandons the run, `end_pool` stops the workers, one line is printed);
+* flushes its standard streams after each task, so that stopping an idle worker loses none
+  of its output;
+* runs each task in the parent's working directory at the time the tasks were given, so
+  that relative paths mean the same in a pool started ahead of its work.
+
+Results are the same, byte for byte, whichever process computes them: every task runs in
+one BLAS thread (`pllsway._threads`), and results come back in task order.
+"""
+
+from __future__ import annotations
+
+import contextlib
+import os
+import queue
+import signal
+import sys
+import threading
+from concurrent.futures import FIRST_COMPLETED, wait
+from concurrent.futures.process import BrokenProcessPool
+
+from ..errors import PllswayInputError
+
+__all__ = ["usable_cores", "WorkerPool", "share_tasks", "start_worker", "watch_parent",
+           "check_jobs", "PARENT_POLL_S"]
+
+#: How often a worker checks that its parent is alive, s.
+PARENT_POLL_S = 0.5
+
+
+def usable_cores() -> int:
+    """Cores this process may run on (its CPU affinity where the system has one)."""
+    try:
+        return max(1, len(os.sched_getaffinity(0)))
+    except AttributeError:  # pragma: no cover - not Linux
+        return max(1, os.cpu_count() or 1)
+
+
+def watch_parent(parent_pid: int) -> None:
+    """In a worker: exit at once when the parent process is no longer its parent."""
+    import time
+
+    def watch():
+        while os.getppid() == parent_pid:
+            time.sleep(PARENT_POLL_S)
+        os._exit(1)
+
+    threading.Thread(target=watch, name="pllsway-parent-watch", daemon=True).start()
+
+
+def start_worker(parent_pid: int, warm=None) -> None:
+    """The initializer of every worker (module docstring): watch the parent, ignore SIGINT,
+    then call `warm` (a module-level function, or None) to load what its tasks need."""
+    watch_parent(parent_pid)
+    signal.signal(signal.SIGINT, signal.SIG_IGN)
+    if warm is not None:
+        warm()
+
+
+def _ready() -> None:
+    """A task that does nothing: its end says that a worker has started."""
+
+
+def _flush() -> None:
+    for stream in (sys.stdout, sys.stderr):
+        try:
+            stream.flush()
+        except (AttributeError, OSError, ValueError):  # closed or missing
+            pass
+
+
+def _run(task, item, cwd: str):
+    """In a worker: `task(item)` in the parent's working directory `cwd`, then flush."""
+    if os.getcwd() != cwd:
+        os.chdir(cwd)
+    try:
+        return task(item)
+    finally:
+        _flush()
+
+
+def check_jobs(jobs) -> int:
+    """`jobs` when it is a whole number >= 1, else PllswayInputError naming it."""
+    if not isinstance(jobs, int) or isinstance(jobs, bool) or jobs < 1:
+        raise PllswayInputError(f"jobs={jobs!r} must be a whole number >= 1",
+                                parameter="jobs")
+    return jobs
+
+
+class WorkerPool:
+    """Worker processes started now (module docstring), for `share_tasks`.
+
+    Parameters
+    ----------
+    workers : int
+        Processes (a run of ``jobs`` processes uses ``jobs - 1`` workers beside this one).
+    warm : callable, optional
+        A module-level function each worker calls when it starts, to import and compile what
+        its tasks need while this process does other work.
+
+    Use it as a context manager (``with WorkerPool(1) as pool: ...``), or call `end`. A
+    script that starts one must do so under ``if __name__ == "__main__":``, as for any
+    process pool (a notebook need not).
+    """
+
+    def __init__(self, workers: int, warm=None):
+        import multiprocessing
+        from concurrent.futures import ProcessPoolExecutor
+
+        self.workers = check_jobs(workers)
+        self.executor = ProcessPoolExecutor(
+            workers, mp_context=multiprocessing.get_context("spawn"),
+            initializer=start_worker, initargs=(os.getpid(), warm))
+        # a Ctrl-C meant for this process must not end a worker while it starts (a
+        # traceback, and a broken pool): a spawned Python keeps an ignored SIGINT ignored
+        # until `start_worker` ignores it itself
+        with _sigint_ignored():
+            #: one no-op task a worker: each spawns a worker, and its end says one is ready
+            self.ready = [self.executor.submit(_ready) for _ in range(workers)]
+
+    def submit(self, fn, *args):
+        """`concurrent.futures.Executor.submit` of the pool."""
+        return self.executor.submit(fn, *args)
+
+    def end(self) -> None:
+        """Stop the workers now, whatever they do, and wait until they are gone.
+
+        After `share_tasks` the workers are idle (every result is in, every output
+        flushed); a run abandoned half-way stops workers in the middle of a task, so that
+        none writes anything after the run has cleaned up. No teardown of the libraries
+        they loaded is waited for.
+        """
+        processes = list((getattr(self.executor, "_processes", None) or {}).values())
+        terminate = getattr(self.executor, "terminate_workers", None)  # Python >= 3.14
+        if terminate is not None:
+            terminate()
+        for p in processes:  # before 3.14 the standard library has no public way
+            p.terminate()
+        for p in processes:
+            p.join(10)
+        self.executor.shutdown(wait=False)
+
+    def __enter__(self):
+        return self
+
+    def __exit__(self, *exc) -> None:
+        self.end()
+
+
+@contextlib.contextmanager
+def _sigint_ignored():
+    """SIGINT ignored while processes are spawned (from the main thread only, where Python
+    can set a handler; a handler set outside Python, which could not be restored, is left
+    alone)."""
+    old = signal.getsignal(signal.SIGINT)
+    if threading.current_thread() is not threading.main_thread() or old is None:
+        yield
+        return
+    signal.signal(signal.SIGINT, signal.SIG_IGN)
+    try:
+        yield
+    finally:
+        signal.signal(signal.SIGINT, old)
+
+
+class _Shared:
+    """The tasks not taken yet (the pool takes them from the front, this process from the
+    back), how many the pool holds, and the pool's results in the order they came."""
+
+    def __init__(self, n: int):
+        self.lock = threading.Lock()
+        self.front, self.back = 0, n
+        self.in_pool = 0
+        self.results: queue.Queue = queue.Queue()
+        self.stop = threading.Event()
+
+    def take_front(self):
+        with self.lock:
+            if self.stop.is_set() or self.front >= self.back:
+                return None
+            self.front += 1
+            self.in_pool += 1
+            return self.front - 1
+
+    def take_back(self):
+        with self.lock:
+            if self.front >= self.back:
+                return None
+            self.back -= 1
+            return self.back
+
+    def give_back(self, i: int, future) -> None:
+        """The pool's result of task `i` (its future; None: the pool broke first)."""
+        self.results.put((i, future))
+        with self.lock:
+            self.in_pool -= 1
+
+    def pool_idle(self) -> bool:
+        with self.lock:
+            return self.in_pool == 0
+
+    def received(self, block: bool) -> list:
+        """The results there are (waiting for the first when `block`)."""
+        out = [self.results.get()] if block else []
+        while True:
+            try:
+                out.append(self.results.get_nowait())
+            except queue.Empty:
+                return out
+
+
+def _feed(pool: WorkerPool, shared: _Shared, task, items, cwd: str) -> None:
+    """The pool's side of `share_tasks` (a thread of this process): a task to each worker
+    that is ready, one at a time; once the pool broke (a worker died), its tasks go back to
+    this process and it is given no more."""
+    pending = set(pool.ready)
+    given: dict = {}
+    broken = False
+    while pending:
+        done, pending = wait(pending, return_when=FIRST_COMPLETED)
+        for f in done:
+            broken = broken or isinstance(f.exception(), BrokenProcessPool)
+            if f in given:
+                shared.give_back(given.pop(f), None if broken else f)
+            j = None if broken else shared.take_front()
+            if j is None:
+                continue
+            try:
+                g = pool.submit(_run, task, items[j], cwd)
+            except (BrokenProcessPool, RuntimeError):  # broken, or ended
+                broken = True
+                shared.give_back(j, None)
+                continue
+            given[g] = j
+            pending.add(g)
+
+
+def share_tasks(items, here, there=None, pool: WorkerPool | None = None):
+    """Run a task for every item, in this process and in `pool` at once (module docstring).
+
+    Parameters
+    ----------
+    items : sequence
+        The tasks' arguments (picklable, for the pool).
+    here : callable
+        Runs one item in this process.
+    there : callable, optional
+        Runs one item in a worker (a module-level function; default `here`).
+    pool : WorkerPool, optional
+        None runs every item here, in order.
+
+    Yields
+    ------
+    (int, object)
+        Each item's index and result, in the order they finish (a task's exception is raised
+        here when its result comes). Abandoned half-way (an exception, Ctrl-C), the pool's
+        workers are stopped (`WorkerPool.end`) before the exception goes on.
+    """
+    if pool is None:
+        for i, item in enumerate(items):
+            yield i, here(item)
+        return
+    shared = _Shared(len(items))
+    threading.Thread(target=_feed, name="pllsway-feeder", daemon=True,
+                     args=(pool, shared, there or here, items, os.getcwd())).start()
+    redo: list = []
+    try:
+        while True:
+            i = redo.pop() if redo else shared.take_back()
+            if i is not None:
+                yield i, here(items[i])
+            idle = shared.pool_idle()  # before the results: none comes after it
+            results = shared.received(block=False)
+            if i is None and not results:
+                if idle:
+                    return
+                results = shared.received(block=True)
+            for j, f in results:
+                if f is None:
+                    redo.append(j)
+                else:
+                    yield j, f.result()
+    except BaseException:
+        shared.stop.set()
+        pool.end()
+        raise

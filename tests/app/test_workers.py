@@ -1,0 +1,110 @@
+"""The package's worker pool (`pllsway.app.workers`): tasks shared between this process and
+workers that take them only once they have started; results in task order from either; a
+pool that breaks or is abandoned leaves no task undone and no worker behind; a stopped
+worker loses none of its output."""
+
+import os
+import subprocess
+import sys
+import time
+
+import pytest
+
+from pllsway.app.workers import WorkerPool, share_tasks
+from pllsway.errors import PllswayInputError
+
+
+def _square(x):
+    time.sleep(0.02)
+    return x * x, os.getpid()
+
+
+def _slow_start():
+    time.sleep(30)
+
+
+def _boom(x):
+    raise ZeroDivisionError(f"task {x}")
+
+
+def test_every_task_runs_once_and_the_results_come_in_task_order_from_either_process():
+    with WorkerPool(1) as pool:
+        [f.result() for f in pool.ready]  # started: else this process may do all the work
+        got = dict(share_tasks(list(range(60)), _square, pool=pool))
+        assert sorted(got) == list(range(60))
+        assert [got[i][0] for i in range(60)] == [i * i for i in range(60)]
+        assert {pid for _, pid in got.values()} == {os.getpid(), *pool.executor._processes}
+        again = dict(share_tasks([2, 3], _square, pool=pool))  # the pool serves the next
+        assert [again[i][0] for i in range(2)] == [4, 9]
+
+
+def test_a_pool_that_has_not_started_never_holds_the_work_up():
+    """A worker that takes 30 s to start: three quick tasks are done here at once, and the
+    pool is not waited for (the default needs no estimate of what a worker costs)."""
+    t0 = time.perf_counter()
+    with WorkerPool(1, warm=_slow_start) as pool:
+        got = dict(share_tasks([1, 2, 3], _square, pool=pool))
+    assert time.perf_counter() - t0 < 10  # not 30 s: neither the tasks nor the end wait
+    assert {pid for _, pid in got.values()} == {os.getpid()}
+    assert [got[i][0] for i in range(3)] == [1, 4, 9]
+
+
+def test_the_tasks_of_a_broken_pool_are_done_here():
+    from concurrent.futures.process import BrokenProcessPool
+
+    with WorkerPool(1) as pool:
+        with pytest.raises(BrokenProcessPool):
+            pool.submit(os._exit, 1).result()  # a worker dies (killed, out of memory)
+        got = dict(share_tasks(list(range(5)), _square, pool=pool))
+    assert [got[i][0] for i in range(5)] == [0, 1, 4, 9, 16]
+    assert {pid for _, pid in got.values()} == {os.getpid()}
+
+
+def test_an_abandoned_run_stops_its_workers_and_says_why():
+    """A task that fails here ends the run: its exception goes on, and the worker that was
+    still at work is gone (nothing it was doing can write after the run cleaned up)."""
+    with WorkerPool(1) as pool:
+        [f.result() for f in pool.ready]
+        processes = list(pool.executor._processes.values())
+        with pytest.raises(ZeroDivisionError, match="task"):
+            for _ in share_tasks(list(range(40)), _boom, there=_square, pool=pool):
+                pass
+        assert processes and not any(p.is_alive() for p in processes)
+
+
+def test_jobs_must_be_a_whole_number_of_at_least_one():
+    for bad in (0, -1, 1.5, True, "2"):
+        with pytest.raises(PllswayInputError, match="jobs="):
+            WorkerPool(bad)
+
+
+_SCRIPT = """
+import os, sys, time
+from pllsway.app.workers import WorkerPool, share_tasks
+
+def task(i):
+    time.sleep(0.05)
+    sys.stdout.write(f"from {os.getpid()} {i}\\n")  # buffered: stdout is a pipe
+    return i * i
+
+if __name__ == "__main__":
+    with WorkerPool(1) as pool:
+        [f.result() for f in pool.ready]
+        print(sorted(dict(share_tasks(list(range(12)), task, pool=pool)).values()),
+              os.getpid(), flush=True)
+"""
+
+
+def test_a_stopped_worker_loses_no_result_and_none_of_its_output(tmp_path):
+    """Workers are stopped at the end without Python's teardown (nothing waits for it);
+    each flushes its standard streams after every task, so every line a worker wrote to its
+    buffered stdout arrives, and every result."""
+    script = tmp_path / "pool.py"
+    script.write_text(_SCRIPT)
+    out = subprocess.run([sys.executable, str(script)], capture_output=True, text=True,
+                         timeout=120, check=True).stdout.splitlines()
+    results, parent = out[-1].rsplit(" ", 1)
+    assert results == str([i * i for i in range(12)])
+    lines = sorted((int(ln.split()[2]), ln.split()[1]) for ln in out[:-1])
+    assert [i for i, _ in lines] == list(range(12))
+    assert {pid for _, pid in lines} - {parent}, "no task ran in the worker"
