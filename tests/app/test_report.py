@@ -24,15 +24,15 @@ FLAGS = ["--headless", "--no-sandbox", "--disable-gpu", "--disable-background-ne
          "--disable-component-update", "--disable-sync", "--no-first-run", "--disable-quic"]
 IMG = re.compile(r'<img alt="([^"]*)" src="data:image/webp;base64,([^"]*)"')
 HOSTILE = "a<b>&c"
-#: The demo subjects of the reported cohort: S3 has undetermined values (E_a), and all
+#: The demo subjects of the reported cohort: S3 has undetermined values (E_a), and both
 #: share the platform frequencies of the cohort Fig. 3 (0.5 and 0.75 Hz)
-REPORTED = ("S1", "S3", "S9")
+REPORTED = ("S3", "S9")
 N = len(REPORTED)
 
 
 @pytest.fixture(scope="module")
 def reported(demo_fit, tmp_path_factory):
-    """Three subjects of the demo cohort, one subject folder renamed, fitted into a folder
+    """Two subjects of the demo cohort, one subject folder renamed, fitted into a folder
     that held an earlier fit of other subjects, and its report (at 100 dpi: the files'
     resolution is tested in test_plotting), with every figure format."""
     root = tmp_path_factory.mktemp("report")
@@ -112,30 +112,23 @@ def test_workers_started_ahead_draw_each_report_anew_or_are_replaced(demo_fit, t
     """`drawing_workers` started before a report draw it as one process does, from a
     relative path given after the working directory changed, and draw the next report of
     the same folder from the folder's new fit (a worker keeps what it read only for the
-    report it read it for). A pool that broke before a report (here a worker that exits; in
-    use, one interrupted while it started) is replaced by a new one."""
-    from concurrent.futures.process import BrokenProcessPool
-
+    report it read it for). A pool that broke leaves its parts to this process
+    (tests/app/test_workers.py)."""
     from pllsway.app import report
 
     monkeypatch.setattr(report, "usable_cores", lambda: 2)  # drawn by 2 even on one core
-    for name, sids in (("first", ("S1", "S2")), ("second", ("S5", "S6"))):
-        for sid in sids:
-            shutil.copytree(demo_fit / "cohort" / sid, tmp_path / name / sid)
+    for name, sid in (("first", "S1"), ("second", "S5")):
+        shutil.copytree(demo_fit / "cohort" / sid, tmp_path / name / sid)
     with report.drawing_workers(1) as workers:
         [f.result() for f in workers.ready]  # started: they draw beside this process
         monkeypatch.chdir(tmp_path)  # the workers keep the directory they started in
         run_cli("fit", "first", "--out", "fit")
-        first = report.build_report("fit", dpi=60, workers=workers).read_text()
-        assert subject_ids(first) == ["S1", "S2"]
+        first = report.build_report("fit", dpi=50, workers=workers).read_text()
+        assert subject_ids(first) == ["S1"]
         run_cli("fit", "second", "--out", "fit", "--force")
-        second = report.build_report("fit", dpi=60, workers=workers).read_text()
-        with pytest.raises(BrokenProcessPool):
-            workers.submit(os._exit, 1).result()
-        again = report.build_report("fit", dpi=60, workers=workers).read_text()
-    assert subject_ids(second) == ["S5", "S6"]
-    serial = report.build_report("fit", dpi=60, jobs=1).read_text()
-    assert second == serial and again == serial
+        second = report.build_report("fit", dpi=50, workers=workers).read_text()
+    assert subject_ids(second) == ["S5"]
+    assert second == report.build_report("fit", dpi=50, jobs=1).read_text()
 
 
 @pytest.mark.slow

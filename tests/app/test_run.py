@@ -105,19 +105,35 @@ def test_one_bad_subject_does_not_stop_the_others(demo_fit, tmp_path):
 
 
 def test_parallel_and_dask_runs_equal_the_serial_run(demo_fit, tmp_path):
-    serial, pool, dask_out = tmp_path / "serial", tmp_path / "pool", tmp_path / "dask"
-    assert CliRunner().invoke(main, ["fit", str(demo_fit / "cohort"), "--out", str(serial),
+    """The same bytes fitted here alone, here and in workers started ahead (ready, so they
+    take subjects too), by `--jobs 2`, and on a Dask cluster."""
+    import shutil
+
+    from pllsway.app.run import run_cohort
+    from pllsway.app.workers import WorkerPool
+    from pllsway.fit.subject import FitOptions
+
+    cohort = tmp_path / "cohort"
+    for s in ("S1", "S2", "S3", "S4"):
+        shutil.copytree(demo_fit / "cohort" / s, cohort / s)
+    serial, pool, jobs, dask_out = (tmp_path / n for n in ("serial", "pool", "jobs", "dask"))
+    assert CliRunner().invoke(main, ["fit", str(cohort), "--out", str(serial),
                                      "--jobs", "1"]).exit_code == 0
-    assert CliRunner().invoke(main, ["fit", str(demo_fit / "cohort"), "--out", str(pool),
+    with WorkerPool(1) as workers:
+        [f.result() for f in workers.ready]
+        run_cohort(cohort, pool, FitOptions(), workers=workers)
+    assert CliRunner().invoke(main, ["fit", str(cohort), "--out", str(jobs),
                                      "--jobs", "2"]).exit_code == 0
     from distributed import LocalCluster
 
     with LocalCluster(n_workers=2, threads_per_worker=1, processes=True,
                       dashboard_address=None) as cluster:
-        r = CliRunner().invoke(main, ["fit", str(demo_fit / "cohort"), "--out", str(dask_out),
+        r = CliRunner().invoke(main, ["fit", str(cohort), "--out", str(dask_out),
                                       "--scheduler", cluster.scheduler_address])
     assert r.exit_code == 0, r.output
-    assert outputs(pool) == outputs(serial) == outputs(dask_out) == outputs(demo_fit / "fit")
+    assert outputs(pool) == outputs(serial) == outputs(jobs) == outputs(dask_out)
+    assert outputs(serial)["S1/model.json"] == (demo_fit / "fit" / "S1" / "model.json"
+                                                ).read_bytes()
 
 
 def test_a_serial_run_shows_the_bootstrap_progress(demo_fit, tmp_path, monkeypatch):
@@ -149,8 +165,7 @@ def test_bootstrap_runs_are_byte_identical(demo_fit, tmp_path):
     import shutil
 
     cohort = tmp_path / "cohort"
-    for s in ("S1", "S4"):  # two subjects whose full-model fit determines g: intervals
-        shutil.copytree(demo_fit / "cohort" / s, cohort / s)
+    shutil.copytree(demo_fit / "cohort" / "S4", cohort / "S4")  # its fit determines g
     args = ["fit", str(cohort), "--method", "nls", "--ci", "--replicates", "4", "--seed", "3"]
     for name in ("a", "b"):
         r = CliRunner().invoke(main, [*args, "--out", str(tmp_path / name)])

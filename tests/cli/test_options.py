@@ -8,6 +8,9 @@ import sys
 
 import numpy as np
 import pytest
+from click.testing import CliRunner
+
+from pllsway.cli import main
 
 from lab_files import write_c3d, write_mat_v5
 
@@ -353,22 +356,40 @@ CORPUS = {
 }
 
 
+def _check_refused(tmp_path, case, code, stderr):
+    """Exit 2, one line naming what is wrong, no traceback, nothing written."""
+    lines = stderr.strip().splitlines()
+    assert code == 2, (code, stderr)
+    assert len(lines) == 1, stderr
+    assert "Traceback" not in stderr
+    return lines[0]
+
+
 @pytest.mark.parametrize("case", sorted(CORPUS))
 def test_malformed_input(tmp_path, case):
+    """Every case of the corpus, in this process (the command's own error handling, as a
+    process runs it: `test_malformed_input_in_a_process` runs some as processes)."""
     args, name, must_not_exist = CORPUS[case](tmp_path)
     before = sorted(p.relative_to(tmp_path) for p in tmp_path.rglob("*"))
-    proc = subprocess.run([sys.executable, "-m", "pllsway.cli", *map(str, args)],
-                          capture_output=True, text=True)
-    lines = proc.stderr.strip().splitlines()
-    assert proc.returncode == 2, (proc.returncode, proc.stderr)
-    assert len(lines) == 1, proc.stderr
-    assert name in lines[0], lines[0]
-    assert "Traceback" not in proc.stderr
+    r = CliRunner().invoke(main, [str(a) for a in args])
+    line = _check_refused(tmp_path, case, r.exit_code, r.stderr)
+    assert name in line, line
     after = sorted(p.relative_to(tmp_path) for p in tmp_path.rglob("*"))
     assert after == before, "something was written"
     if case != "output folder holds other files":
         assert not must_not_exist.exists()
-    CORPUS_MESSAGES[case] = lines[0].replace(str(tmp_path), "<tmp>")
+    CORPUS_MESSAGES[case] = line.replace(str(tmp_path), "<tmp>")
+
+
+@pytest.mark.parametrize("case", ["truncated C3D", "truncated MAT", "latin-1 subject.toml",
+                                  "subject id escapes"])
+def test_malformed_input_in_a_process(tmp_path, case):
+    """Some cases as the user runs them, a process of their own: the same one line on
+    stderr and exit status 2 (the parsers of C3D and MAT v7.3 run in a child process)."""
+    args, name, _ = CORPUS[case](tmp_path)
+    proc = subprocess.run([sys.executable, "-m", "pllsway.cli", *map(str, args)],
+                          capture_output=True, text=True)
+    assert name in _check_refused(tmp_path, case, proc.returncode, proc.stderr)
 
 
 CORPUS_MESSAGES: dict = {}

@@ -14,7 +14,8 @@ from conftest import dataset, needs_data
 #: C3D cases of `make test`, and of the slow run (`make test-all`): each is parsed in a child
 #: process (~0.3 s), so the full count takes half a minute
 C3D_CASES, C3D_CASES_SLOW = 20, 80
-MAT_CASES = 40  # per format: v5, v5 compressed, v7.3
+#: MAT cases per format (v5, v5 compressed, v7.3), in `make test` and in the slow run
+MAT_CASES, MAT_CASES_SLOW = 12, 40
 CSV_CASES = 300
 
 
@@ -69,7 +70,9 @@ def _mat_samples(tmp_path) -> dict:
     return out
 
 
-def test_byte_flipped_mat_files_never_crash_the_reader(tmp_path):
+@pytest.mark.parametrize("n_cases", [MAT_CASES, pytest.param(MAT_CASES_SLOW,
+                                                             marks=pytest.mark.slow)])
+def test_byte_flipped_mat_files_never_crash_the_reader(tmp_path, n_cases):
     """scipy.io used to raise zlib.error, IndexError and others on a corrupt file, h5py
     RuntimeError and KeyError (exit 1); each is now one line naming the file."""
     from pllsway.io.matlab import MatOptions, mat_variables, read_mat
@@ -78,7 +81,7 @@ def test_byte_flipped_mat_files_never_crash_the_reader(tmp_path):
     outcomes = {}
     for fmt, src in _mat_samples(tmp_path).items():
         data = src.read_bytes()
-        for k in range(MAT_CASES):
+        for k in range(n_cases):
             case = tmp_path / f"case_{fmt}_{k}.mat"
             # half the cases flip bytes of the first kB: headers, variable tags, superblock
             head = data[:1024] if k % 2 else b""

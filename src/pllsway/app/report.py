@@ -49,6 +49,7 @@ from ..study.table import (
     warning_summary,
 )
 from .figstyle import DEFAULT_DPI, figure_bytes, figure_raster, png_bytes
+from .run import warm_fitting
 from .workbench import read_fit
 from .workers import WorkerPool, check_jobs, share_tasks, usable_cores
 
@@ -407,7 +408,13 @@ def _worker_part(job: tuple, i: int) -> str:
     return _report_part(_WORKER["fit"], _WORKER["figs"], i, runs=False)[0]
 
 
-def drawing_workers(workers: int) -> WorkerPool:
+def warm_fitting_and_drawing() -> None:
+    """`warm_fitting`, then `warm_drawing`: a worker that fits a cohort, then draws it."""
+    warm_fitting()
+    warm_drawing()
+
+
+def drawing_workers(workers: int, *, fitting: bool = False) -> WorkerPool:
     """Start `workers` processes that draw reports, now, for ``build_report(workers=...)``.
 
     A worker takes ~2 s to start (Python, matplotlib and pllsway imported, the compiled
@@ -420,12 +427,15 @@ def drawing_workers(workers: int) -> WorkerPool:
     ----------
     workers : int
         Processes beside this one (a report of ``report_jobs`` processes uses one fewer).
+    fitting : bool, optional
+        They fit the cohort first (``run_cohort(..., workers=...)``): each is ready only
+        once it has loaded what a fit needs too (`pllsway.app.run.warm_fitting`).
 
     Returns
     -------
     pllsway.app.workers.WorkerPool
     """
-    return WorkerPool(workers, warm=warm_drawing)
+    return WorkerPool(workers, warm=warm_fitting_and_drawing if fitting else warm_drawing)
 
 
 #: The parts of a report besides its subjects' (0, 1, ...): the cohort figures after Fig. 3,

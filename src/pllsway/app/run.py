@@ -49,7 +49,8 @@ from ..io.outputs import RUN_MARKER, prepare_output_dir, write_csv, write_run_ma
 from ..study.table import table_row, table_with_summary, warning_counts
 from .workers import WorkerPool, share_tasks, usable_cores
 
-__all__ = ["CohortRun", "run_cohort", "input_hashes", "default_jobs", "nothing_fitted"]
+__all__ = ["CohortRun", "run_cohort", "input_hashes", "default_jobs", "nothing_fitted",
+           "warm_fitting"]
 
 
 
@@ -218,6 +219,23 @@ def _dask_client(client_class, scheduler: str):
                             parameter="scheduler")
 
 
+def warm_fitting() -> None:
+    """In a new worker: import and load what a subject's fit runs (scipy's optimisers, the
+    compiled extraction, simulation and eq.-15 descent), by fitting a short synthetic
+    subject both ways, so that a worker says it is ready (`pllsway.app.workers`) only when
+    its first subject costs what the others do (a cold first subject took ~2 s, which the
+    run then waited for)."""
+    from dataclasses import replace as with_
+
+    from ..io.spec_table import demo_spec_path, read_spec_table
+    from ..study.synth import synthesize_subject
+
+    spec = with_(read_spec_table(demo_spec_path())[0], quiet_s=20.0, trial_s=20.0)
+    data, _ = synthesize_subject(spec, 50.0, seed=0)
+    for method in ("paper", "nls"):
+        estimate_with_intervals(data, FitOptions(method=method))
+
+
 def _run_tasks(tasks, jobs, scheduler, progress, workers=None):
     """Results of `_fit_one` for every task, in task order: here, here and in a pool of
     workers (`pllsway.app.workers.share_tasks`: `workers` when given, else ``jobs - 1``
@@ -231,7 +249,8 @@ def _run_tasks(tasks, jobs, scheduler, progress, workers=None):
     results: dict = {}
     with contextlib.ExitStack() as stack:
         if workers is None:
-            workers = stack.enter_context(WorkerPool(min(jobs, len(tasks)) - 1))
+            workers = stack.enter_context(WorkerPool(min(jobs, len(tasks)) - 1,
+                                                     warm=warm_fitting))
         for i, res in wrap(share_tasks(tasks, _fit_one, pool=workers)):
             results[i] = res
     return [results[i] for i in range(len(tasks))]

@@ -276,7 +276,7 @@ def _drawing_workers(report: bool, n_subjects: int):
     from ..defaults import DEFAULT_REPORT_FORMATS
 
     jobs = report_jobs(n_subjects, DEFAULT_REPORT_FORMATS)
-    return drawing_workers(jobs - 1) if jobs > 1 else nullcontext()
+    return drawing_workers(jobs - 1, fitting=True) if jobs > 1 else nullcontext()
 
 
 @main.command()
