@@ -120,7 +120,7 @@ def test_workers_started_ahead_draw_each_report_anew_or_are_replaced(demo_fit, t
     for name, sid in (("first", "S1"), ("second", "S5")):
         shutil.copytree(demo_fit / "cohort" / sid, tmp_path / name / sid)
     with report.drawing_workers(1) as workers:
-        [f.result() for f in workers.ready]  # started: they draw beside this process
+        assert workers.wait_started(120)  # started: they draw beside this process
         monkeypatch.chdir(tmp_path)  # the workers keep the directory they started in
         run_cli("fit", "first", "--out", "fit")
         first = report.build_report("fit", dpi=50, workers=workers).read_text()
@@ -155,7 +155,7 @@ def test_an_abandoned_report_leaves_nothing_drawing_behind_it(demo_fit, tmp_path
         raise Abandoned
 
     with report.drawing_workers(1) as workers:
-        [f.result() for f in workers.ready]  # started and warm (the initializer ran)
+        assert workers.wait_started(120)  # started and warm (the initializer ran)
         old = signal.signal(signal.SIGALRM, alarm)
         signal.setitimer(signal.ITIMER_REAL, 1.5)  # a few parts in, many left
         try:

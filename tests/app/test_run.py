@@ -120,7 +120,7 @@ def test_parallel_and_dask_runs_equal_the_serial_run(demo_fit, tmp_path):
     assert CliRunner().invoke(main, ["fit", str(cohort), "--out", str(serial),
                                      "--jobs", "1"]).exit_code == 0
     with WorkerPool(1) as workers:
-        [f.result() for f in workers.ready]
+        assert workers.wait_started(120)
         run_cohort(cohort, pool, FitOptions(), workers=workers)
     assert CliRunner().invoke(main, ["fit", str(cohort), "--out", str(jobs),
                                      "--jobs", "2"]).exit_code == 0

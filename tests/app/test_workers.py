@@ -23,13 +23,27 @@ def _slow_start():
     time.sleep(30)
 
 
+def _second_is_slow():
+    """The first worker to start is quick, the others take 6 s (a flag file says which)."""
+    flag = os.environ["PLLSWAY_TEST_FLAG"]
+    try:
+        os.close(os.open(flag, os.O_CREAT | os.O_EXCL))
+    except FileExistsError:
+        time.sleep(6)
+
+
+def _half_second(x):
+    time.sleep(0.5)
+    return os.getpid()
+
+
 def _boom(x):
     raise ZeroDivisionError(f"task {x}")
 
 
 def test_every_task_runs_once_and_the_results_come_in_task_order_from_either_process():
     with WorkerPool(1) as pool:
-        [f.result() for f in pool.ready]  # started: else this process may do all the work
+        assert pool.wait_started(120)  # started: else this process may do all the work
         got = dict(share_tasks(list(range(60)), _square, pool=pool))
         assert sorted(got) == list(range(60))
         assert [got[i][0] for i in range(60)] == [i * i for i in range(60)]
@@ -49,6 +63,27 @@ def test_a_pool_that_has_not_started_never_holds_the_work_up():
     assert [got[i][0] for i in range(3)] == [1, 4, 9]
 
 
+def test_a_task_goes_only_to_a_worker_that_is_free(tmp_path, monkeypatch):
+    """Three workers, one quick to start and two 6 s slow: tasks wait neither behind the
+    quick one nor for the slow ones (a worker is given a task when it is free, not when some
+    worker has started). Four tasks of 0.5 s: this process and the quick worker do two each
+    (about 1 s), where three handed to the pool as it started queued behind the quick one
+    (1.5 s, and this process idle)."""
+    monkeypatch.setenv("PLLSWAY_TEST_FLAG", str(tmp_path / "flag"))
+    with WorkerPool(3, warm=_second_is_slow) as pool:
+        deadline = time.time() + 60
+        while pool.free.empty() and time.time() < deadline:  # the quick one has started
+            time.sleep(0.05)
+        t0 = time.perf_counter()
+        results = share_tasks(list(range(4)), _half_second, pool=pool)
+        assert len(results) == 4  # a progress bar knows the total
+        pids = [pid for _, pid in results]
+        elapsed = time.perf_counter() - t0
+    assert sorted(pids.count(p) for p in set(pids)) == [2, 2], pids
+    assert os.getpid() in pids
+    assert elapsed < 1.45  # 1 s of work on each side; queued, it took 1.5 s
+
+
 def test_the_tasks_of_a_broken_pool_are_done_here():
     from concurrent.futures.process import BrokenProcessPool
 
@@ -64,7 +99,7 @@ def test_an_abandoned_run_stops_its_workers_and_says_why():
     """A task that fails here ends the run: its exception goes on, and the worker that was
     still at work is gone (nothing it was doing can write after the run cleaned up)."""
     with WorkerPool(1) as pool:
-        [f.result() for f in pool.ready]
+        assert pool.wait_started(120)
         processes = list(pool.executor._processes.values())
         with pytest.raises(ZeroDivisionError, match="task"):
             for _ in share_tasks(list(range(40)), _boom, there=_square, pool=pool):
@@ -89,7 +124,7 @@ def task(i):
 
 if __name__ == "__main__":
     with WorkerPool(1) as pool:
-        [f.result() for f in pool.ready]
+        assert pool.wait_started(120)
         print(sorted(dict(share_tasks(list(range(12)), task, pool=pool)).values()),
               os.getpid(), flush=True)
 """

@@ -488,7 +488,9 @@ def _pooled_parts(fit, job: tuple, figs: _Figures, workers: WorkerPool) -> tuple
 
 
 def _drawn_here(fit, figs: _Figures, i: int) -> str:
-    """Part `i` drawn in this process, as a worker draws it (`_worker_part`)."""
+    """Part `i` drawn in this process, as a worker draws it (`_worker_part`); with this
+    process's matplotlib settings, where a worker has those of the matplotlibrc file (a
+    notebook that changed rcParams may see its parts drawn its way)."""
     return _report_part(fit, figs, i, runs=False)[0]
 
 

@@ -349,6 +349,8 @@ def run_cohort(cohort, out, options: FitOptions, *, force=False, resume=False,
         raise PllswayInputError(f"jobs={jobs} must be >= 1", parameter="jobs")
     subjects = read_cohort(cohort)
     jobs = default_jobs(len(subjects)) if jobs is None else int(jobs)
+    if workers is not None:  # the processes that fit: this one and the workers given
+        jobs = workers.workers + 1
     check_subject_names(f.name for f in subjects)
     existed = out.exists()
     created = not existed or out.is_dir() and not any(out.iterdir())  # nothing to keep

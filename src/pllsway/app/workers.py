@@ -3,12 +3,17 @@
 A cohort fit (`pllsway.app.run`) and a report (`pllsway.app.report`) are lists of
 independent tasks (a subject; a part of the report). `share_tasks` runs them in this process
 and in a pool of worker processes at once: this process takes tasks from the end of the list
-from the start, and the pool takes tasks from the front only once a worker is ready to run
-one. A pool that is slow to start (each worker imports pllsway, scipy, numba) therefore never
+from the start, and the pool takes tasks from the front, one at a time for each worker that
+is free: started and warmed (it says so itself), or done with its last task. A pool that is
+slow to start (each worker imports pllsway, scipy, numba) therefore never
 holds up the run: work this process could have done alone is never waiting for a worker, so
 the default needs no estimate of what a worker costs to start or a task to run on some
-machine, and a run is about as fast as a serial one when the pool does not pay. A worker
-that dies (killed, out of memory) breaks the pool: the tasks it had are run here instead.
+machine, and a run is about as fast as a serial one when the pool does not pay (on the
+2-core machine the nine-subject demo fit took 1.1-1.25 times as long: the worker's start-up
+beside this process). A worker that dies (killed, out of memory) breaks the pool: the tasks
+it had, and the rest, are run here instead (a task that killed its worker by a fault of its
+own would then end this process too; the C parsers run isolated for that reason,
+`pllsway.io.isolation`).
 
 The pool is the standard library's `concurrent.futures.ProcessPoolExecutor`, with spawned
 workers (a forked child would inherit the caller's threads, and an OpenMP runtime aborts a
@@ -32,12 +37,12 @@ one BLAS thread (`pllsway._threads`), and results come back in task order.
 from __future__ import annotations
 
 import contextlib
+import functools
 import os
 import queue
 import signal
 import sys
 import threading
-from concurrent.futures import FIRST_COMPLETED, wait
 from concurrent.futures.process import BrokenProcessPool
 
 from ..errors import PllswayInputError
@@ -69,17 +74,20 @@ def watch_parent(parent_pid: int) -> None:
     threading.Thread(target=watch, name="pllsway-parent-watch", daemon=True).start()
 
 
-def start_worker(parent_pid: int, warm=None) -> None:
+def start_worker(parent_pid: int, warm=None, ready=None) -> None:
     """The initializer of every worker (module docstring): watch the parent, ignore SIGINT,
-    then call `warm` (a module-level function, or None) to load what its tasks need."""
+    call `warm` (a module-level function, or None) to load what its tasks need, then say
+    on `ready` (a queue, or None) that this worker is free to take a task."""
     watch_parent(parent_pid)
     signal.signal(signal.SIGINT, signal.SIG_IGN)
     if warm is not None:
         warm()
+    if ready is not None:
+        ready.put(os.getpid())
 
 
 def _ready() -> None:
-    """A task that does nothing: its end says that a worker has started."""
+    """A task that does nothing: submitting one makes the executor spawn a worker."""
 
 
 def _flush() -> None:
@@ -119,9 +127,10 @@ class WorkerPool:
         A module-level function each worker calls when it starts, to import and compile what
         its tasks need while this process does other work.
 
-    Use it as a context manager (``with WorkerPool(1) as pool: ...``), or call `end`. A
-    script that starts one must do so under ``if __name__ == "__main__":``, as for any
-    process pool (a notebook need not).
+    A worker is given a task only when it is free: once it has started and warmed (it says
+    so itself), and again each time its task is done. Use the pool as a context manager
+    (``with WorkerPool(1) as pool: ...``), or call `end`. A script that starts one must do
+    so under ``if __name__ == "__main__":``, as for any process pool (a notebook need not).
     """
 
     def __init__(self, workers: int, warm=None):
@@ -129,19 +138,44 @@ class WorkerPool:
         from concurrent.futures import ProcessPoolExecutor
 
         self.workers = check_jobs(workers)
-        self.executor = ProcessPoolExecutor(
-            workers, mp_context=multiprocessing.get_context("spawn"),
-            initializer=start_worker, initargs=(os.getpid(), warm))
+        ctx = multiprocessing.get_context("spawn")
+        self._says_started = ctx.SimpleQueue()
+        #: a token for each worker that is free (None once the pool broke or ended)
+        self.free: queue.Queue = queue.Queue()
+        self._started = 0
+        self._all_started = threading.Event()
+        self.executor = ProcessPoolExecutor(workers, mp_context=ctx, initializer=start_worker,
+                                            initargs=(os.getpid(), warm, self._says_started))
+        threading.Thread(target=self._watch_ready, name="pllsway-ready", daemon=True).start()
         # a Ctrl-C meant for this process must not end a worker while it starts (a
         # traceback, and a broken pool): a spawned Python keeps an ignored SIGINT ignored
         # until `start_worker` ignores it itself
         with _sigint_ignored():
-            #: one no-op task a worker: each spawns a worker, and its end says one is ready
-            self.ready = [self.executor.submit(_ready) for _ in range(workers)]
+            for _ in range(workers):  # a no-op task each: the executor spawns a worker each
+                self.executor.submit(_ready)
+
+    def _watch_ready(self) -> None:
+        """A thread of this process: a token in `free` for each worker that says it started."""
+        while True:
+            pid = self._says_started.get()
+            if pid is None:
+                return
+            self.free.put(pid)
+            self._started += 1
+            if self._started == self.workers:
+                self._all_started.set()
+
+    def wait_started(self, timeout: float | None = None) -> bool:
+        """Wait until every worker has started and warmed; False when `timeout` (s) ran out."""
+        return self._all_started.wait(timeout)
 
     def submit(self, fn, *args):
         """`concurrent.futures.Executor.submit` of the pool."""
         return self.executor.submit(fn, *args)
+
+    def stop_giving(self) -> None:
+        """No more tasks for this pool (it broke, or ends): wakes whoever waits for a worker."""
+        self.free.put(None)
 
     def end(self) -> None:
         """Stop the workers now, whatever they do, and wait until they are gone.
@@ -151,6 +185,7 @@ class WorkerPool:
         none writes anything after the run has cleaned up. No teardown of the libraries
         they loaded is waited for.
         """
+        self.stop_giving()
         processes = list((getattr(self.executor, "_processes", None) or {}).values())
         terminate = getattr(self.executor, "terminate_workers", None)  # Python >= 3.14
         if terminate is not None:
@@ -160,6 +195,7 @@ class WorkerPool:
         for p in processes:
             p.join(10)
         self.executor.shutdown(wait=False)
+        self._says_started.put(None)  # ends `_watch_ready`
 
     def __enter__(self):
         return self
@@ -231,32 +267,52 @@ class _Shared:
 
 
 def _feed(pool: WorkerPool, shared: _Shared, task, items, cwd: str) -> None:
-    """The pool's side of `share_tasks` (a thread of this process): a task to each worker
-    that is ready, one at a time; once the pool broke (a worker died), its tasks go back to
-    this process and it is given no more."""
-    pending = set(pool.ready)
-    given: dict = {}
-    broken = False
-    while pending:
-        done, pending = wait(pending, return_when=FIRST_COMPLETED)
-        for f in done:
-            broken = broken or isinstance(f.exception(), BrokenProcessPool)
-            if f in given:
-                shared.give_back(given.pop(f), None if broken else f)
-            j = None if broken else shared.take_front()
-            if j is None:
-                continue
-            try:
-                g = pool.submit(_run, task, items[j], cwd)
-            except (BrokenProcessPool, RuntimeError):  # broken, or ended
-                broken = True
-                shared.give_back(j, None)
-                continue
-            given[g] = j
-            pending.add(g)
+    """The pool's side of `share_tasks` (a thread of this process): the next task to each
+    worker that is free, until none is left or the pool cannot take more."""
+    while True:
+        token = pool.free.get()
+        if token is None:  # broken or ended: say so to any other feeder too
+            pool.stop_giving()
+            return
+        j = shared.take_front()
+        if j is None:
+            pool.free.put(token)  # the worker is still free, for the next run
+            return
+        try:
+            f = pool.submit(_run, task, items[j], cwd)
+        except (BrokenProcessPool, RuntimeError):  # broken, or ended
+            pool.stop_giving()
+            shared.give_back(j, None)
+            return
+        f.add_done_callback(functools.partial(_done, pool, shared, j, token))
 
 
-def share_tasks(items, here, there=None, pool: WorkerPool | None = None):
+def _done(pool: WorkerPool, shared: _Shared, j: int, token, f) -> None:
+    """A worker's task `j` ended: its result goes to this process and the worker is free
+    again; when the worker died (the pool broke) task `j` goes back to this process."""
+    if isinstance(f.exception(), BrokenProcessPool):
+        pool.stop_giving()
+        shared.give_back(j, None)
+        return
+    shared.give_back(j, f)
+    pool.free.put(token)
+
+
+class _Results:
+    """What `share_tasks` gives: an iterable of (index, result) with a length (a progress
+    bar shows its total)."""
+
+    def __init__(self, results, n: int):
+        self._results, self._n = results, n
+
+    def __iter__(self):
+        return self._results
+
+    def __len__(self) -> int:
+        return self._n
+
+
+def share_tasks(items, here, there=None, pool: WorkerPool | None = None) -> _Results:
     """Run a task for every item, in this process and in `pool` at once (module docstring).
 
     Parameters
@@ -270,13 +326,20 @@ def share_tasks(items, here, there=None, pool: WorkerPool | None = None):
     pool : WorkerPool, optional
         None runs every item here, in order.
 
-    Yields
-    ------
-    (int, object)
-        Each item's index and result, in the order they finish (a task's exception is raised
-        here when its result comes). Abandoned half-way (an exception, Ctrl-C), the pool's
-        workers are stopped (`WorkerPool.end`) before the exception goes on.
+    Returns
+    -------
+    iterable of (int, object)
+        Each item's index and result, in the order they finish, as the iteration goes (a
+        task's exception is raised here when its result comes); its length is the number of
+        items. Abandoned half-way (an exception, Ctrl-C, or the iteration closed early), the
+        pool's workers are stopped (`WorkerPool.end`) before the exception goes on, so no
+        task runs after. A task whose worker died is run here.
     """
+    return _Results(_shared_run(items, here, there, pool), len(items))
+
+
+def _shared_run(items, here, there, pool):
+    """The generator of `share_tasks`."""
     if pool is None:
         for i, item in enumerate(items):
             yield i, here(item)
