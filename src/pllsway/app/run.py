@@ -246,13 +246,11 @@ def _run_tasks(tasks, jobs, scheduler, progress, workers=None):
     if workers is None and (jobs <= 1 or len(tasks) <= 1):
         # in this process alone the bootstrap can show its own bar (workers' would interleave)
         return [_fit_one(replace(t, replicate_bar=progress is not None)) for t in wrap(tasks)]
-    results: dict = {}
     with contextlib.ExitStack() as stack:
         if workers is None:
             workers = stack.enter_context(WorkerPool(min(jobs, len(tasks)) - 1,
                                                      warm=warm_fitting))
-        for i, res in wrap(share_tasks(tasks, _fit_one, pool=workers)):
-            results[i] = res
+        results = dict(wrap(share_tasks(tasks, _fit_one, pool=workers)))
     return [results[i] for i in range(len(tasks))]
 
 

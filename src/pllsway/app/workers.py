@@ -186,11 +186,9 @@ class WorkerPool:
         they loaded is waited for.
         """
         self.stop_giving()
+        # the standard library has no public way before Python 3.14 (terminate_workers)
         processes = list((getattr(self.executor, "_processes", None) or {}).values())
-        terminate = getattr(self.executor, "terminate_workers", None)  # Python >= 3.14
-        if terminate is not None:
-            terminate()
-        for p in processes:  # before 3.14 the standard library has no public way
+        for p in processes:
             p.terminate()
         for p in processes:
             p.join(10)

@@ -46,7 +46,7 @@ FLAGS = {
     "skiprows": "--skiprows", "amplitudes": "--amplitudes", "freqs_hz": "--freqs",
     "formats": "--formats", "force": "--force", "drop_bad_trials": "--drop-bad-trials",
     "subject": "--subject", "segment": "--segment", "name_hz": "--name-hz",
-    "tilt_sign": "--tilt-sign", "sep": "--sep", "time_col": "--time-col",
+    "sep": "--sep", "time_col": "--time-col",
     "time_unit": "--time-unit", "cop_col": "--cop-col", "platform_col": "--platform-col",
     "cop_unit": "--cop-unit", "platform_unit": "--platform-unit", "fs": "--fs",
     "fs_var": "--fs-var", "plate": "--plate", "ap_axis": "--ap-axis",
