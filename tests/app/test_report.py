@@ -387,7 +387,8 @@ def test_a_failed_report_leaves_the_earlier_figures(demo_fit, tmp_path, monkeypa
 
     monkeypatch.setattr(report, "_cohort_figures", broken)
     with pytest.raises(RuntimeError):
-        report.build_report(tmp_path / "fit", dpi=60)  # the subject's figures are drawn
+        # in this process (the patch is this process's): the subject's figures are drawn
+        report.build_report(tmp_path / "fit", dpi=60, jobs=1)
     assert {p.name: p.read_bytes() for p in figures.iterdir()} == before
     assert [p.name for p in (tmp_path / "fit").iterdir() if p.name.startswith(".")] == []
 
