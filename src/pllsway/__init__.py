@@ -21,8 +21,9 @@ from .errors import PllswayInputError
 
 #: Public names, by the module that holds them (imported when first used).
 _LAZY = {
-    "app.workbench": ("read_cohort", "fit_cohort", "fit_subject", "read_fit", "fit_options",
-                      "Cohort", "CohortFit", "SubjectFit"),
+    "app.fitting": ("fit_cohort", "fit_subject", "fit_options"),
+    "app.results": ("read_fit", "CohortFit", "SubjectFit"),
+    "io.cohort": ("read_cohort", "Cohort"),
     "app.importer": ("import_recording", "ImportOptions", "ImportReport"),
     "fit.bootstrap": ("BootstrapResult", "bootstrap_fit"),
     "fit.data": ("SubjectData", "TrialData"),

@@ -172,7 +172,7 @@ def test_the_command_line_starts_without_the_numerical_libraries():
 
     probe = ("import sys\nfrom pllsway.cli.main import main\n"
              "print(' '.join(m for m in ('scipy', 'pandas', 'matplotlib', 'numba', 'h5py', "
-             "'ezc3d', 'tqdm', 'pllsway.fit', 'pllsway.app.workbench') if m in sys.modules))")
+             "'ezc3d', 'tqdm', 'pllsway.fit', 'pllsway.app.fitting') if m in sys.modules))")
     r = subprocess.run([sys.executable, "-c", probe], capture_output=True, text=True,
                        timeout=60)
     assert r.returncode == 0, r.stderr

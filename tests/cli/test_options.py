@@ -502,7 +502,9 @@ def test_every_parameter_a_library_message_names_has_a_flag():
     flags: a flag would be wrong in a notebook, and the command line says each parameter
     it maps (`FLAGS`) as its flag. A whole command shown to the user ("pllsway report
     --formats png") names its flags as a command does. Every name in backticks is one
-    that FLAGS maps, so that no message reaches the command line in the API's words."""
+    that FLAGS maps, so that no message reaches the command line in the API's words.
+    The description of the options (pllsway/options.py) holds their flags as data: it is
+    where FLAGS takes them from."""
     import ast
     import re
     from pathlib import Path
@@ -515,7 +517,7 @@ def test_every_parameter_a_library_message_names_has_a_flag():
     named = re.compile(r"`([A-Za-z_][A-Za-z0-9_]*)`")
     flags, unknown = [], []
     for path in sorted(src.rglob("*.py")):
-        if path.relative_to(src).parts[0] == "cli":
+        if path.relative_to(src).parts[0] in ("cli", "options.py"):
             continue
         tree = ast.parse(path.read_text(encoding="utf-8"))
         docstrings = {id(node.body[0].value) for node in ast.walk(tree)

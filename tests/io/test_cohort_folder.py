@@ -7,7 +7,7 @@ import numpy as np
 import pytest
 
 from pllsway.errors import PllswayInputError
-from pllsway.io.cohort_folder import read_cohort, read_subject, write_subject
+from pllsway.io.cohort_folder import read_subject, subject_folders, write_subject
 
 FS = 50.0
 
@@ -64,9 +64,9 @@ def test_the_cohort_lists_its_subject_folders_and_nothing_beside_them(tmp_path):
     for s in ("S2", "S1"):
         _subject(tmp_path / s)
     (tmp_path / "README.txt").write_text("notes")
-    assert [p.name for p in read_cohort(tmp_path)] == ["S1", "S2"]
+    assert [p.name for p in subject_folders(tmp_path)] == ["S1", "S2"]
     with pytest.raises(PllswayInputError, match="no subject folder"):
-        read_cohort(tmp_path / "S1" / ".." / "S1")  # a subject folder is not a cohort
+        subject_folders(tmp_path / "S1" / ".." / "S1")  # a subject folder is not a cohort
 
 
 @pytest.mark.parametrize("damage, field, message", [

@@ -1,7 +1,7 @@
 """`pllsway report DIR`: one self-contained report.html for a fitted cohort.
 
 The report shows exactly the subjects of the fit in DIR (those table.csv lists, read with
-`pllsway.app.workbench.read_fit`). Everything is embedded (figures as compressed WebP,
+`pllsway.app.results.read_fit`). Everything is embedded (figures as compressed WebP,
 styles inline): the file opens offline and can be shared alone; each subject's detail is
 folded. Beside it, figures/ holds every figure at full quality in the formats asked for
 (`REPORT_FORMATS`: PNG at `DEFAULT_DPI`, SVG, and figures.pdf with all of them, a page
@@ -49,8 +49,8 @@ from ..study.table import (
     warning_summary,
 )
 from .figstyle import DEFAULT_DPI, figure_bytes, figure_raster, png_bytes
+from .results import read_fit
 from .run import warm_fitting
-from .workbench import read_fit
 from .workers import WorkerPool, check_jobs, share_tasks, usable_cores
 
 __all__ = ["build_report", "drawing_workers", "FIGURE_FILES", "EMBED_DPI", "SUBJECT_EMBED_DPI",

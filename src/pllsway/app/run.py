@@ -31,7 +31,7 @@ from ..errors import (
 )
 from ..fit.pipeline import estimate_with_intervals
 from ..fit.subject import FitOptions
-from ..io.cohort_folder import read_cohort, read_subject
+from ..io.cohort_folder import read_subject, subject_folders
 from ..io.fit_files import write_subject_fit, write_table
 from ..io.fit_folder import (
     ERRORS_FILE,
@@ -345,7 +345,7 @@ def run_cohort(cohort, out, options: FitOptions, *, force=False, resume=False,
     cohort, out = Path(cohort), Path(out)
     if jobs is not None and int(jobs) < 1:
         raise PllswayInputError(f"jobs={jobs} must be >= 1", parameter="jobs")
-    subjects = read_cohort(cohort)
+    subjects = subject_folders(cohort)
     jobs = default_jobs(len(subjects)) if jobs is None else int(jobs)
     if workers is not None:  # the processes that fit: this one and the workers given
         jobs = workers.workers + 1

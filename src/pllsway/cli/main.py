@@ -91,8 +91,8 @@ def _ar_order(text: str):
 def run_fit(cohort: Path, out: Path, options: FitOptions, *, force: bool, command: str,
             resume: bool = False, max_gap: float = 0.0, drop_bad_trials: bool = False,
             jobs: int | None = None, scheduler: str | None = None, workers=None):
-    """Fit every subject of `cohort` into `out`: a `pllsway.app.workbench.CohortFit`."""
-    from ..app.workbench import fit_cohort
+    """Fit every subject of `cohort` into `out`: a `pllsway.app.results.CohortFit`."""
+    from ..app.fitting import fit_cohort
 
     return fit_cohort(cohort, out=out, options=options, force=force, resume=resume,
                       max_gap_s=max_gap,

@@ -31,18 +31,16 @@ from ..errors import (
     PllswayInternalError,
     environment_problem,
 )
+from ..options import FIT_OPTIONS
 
 #: Library parameters and the flags that set them: the one table from which every message
-#: of the library is said in the command line's words (`cli_message`, `say_flags`).
-FLAGS = {
-    "cop_band": "--cop-band", "ar_order": "--ar-order", "ar_method": "--ar-method",
-    "lock_test": "--lock-test",
-    "lock_alpha": "--lock-alpha", "surrogates": "--lock-surrogates",
-    "replicates": "--replicates", "level": "--level", "ci_method": "--ci-method",
-    "method": "--method", "fixed": "--fix", "bounds": "--bound", "jobs": "--jobs",
-    "scheduler": "--scheduler", "fmt": "--format", "seed": "--seed",
+#: of the library is said in the command line's words (`cli_message`, `say_flags`). The
+#: options of a fit come from their description (`pllsway.options.FIT_OPTIONS`); the rest
+#: are the readers', the commands' and the Python API's other arguments.
+FLAGS = {o.name: o.flag for o in FIT_OPTIONS if o.flag} | {
+    "jobs": "--jobs", "scheduler": "--scheduler", "fmt": "--format",
     "tilt_convention": "--tilt-sign", "out": "--out", "dpi": "--dpi",
-    "rho_threshold": "--rho-threshold", "max_gap_s": "--max-gap", "encoding": "--encoding",
+    "max_gap_s": "--max-gap", "encoding": "--encoding",
     "skiprows": "--skiprows", "amplitudes": "--amplitudes", "freqs_hz": "--freqs",
     "formats": "--formats", "force": "--force", "drop_bad_trials": "--drop-bad-trials",
     "subject": "--subject", "segment": "--segment", "name_hz": "--name-hz",

@@ -28,6 +28,7 @@ from ..defaults import (
 )
 from ..errors import PllswayInputError
 from ..model.analytic import normalized_frequency
+from ..options import FIT_OPTIONS
 from ..parameters import PARAMETERS, parameter
 from ..signal.noise import check_ar_method, check_ar_order
 from ..signal.sinusoids import Sinusoid
@@ -187,25 +188,28 @@ class FitOptions:
                 "highest_hz": float(max(self.cop_band[1], self.platform_band[1]))}
 
     def to_dict(self) -> dict:
-        """Plain dictionary for model.json."""
-        return {
-            "method": self.method,
-            "cop_band_hz": [float(x) for x in self.cop_band],
-            "platform_band_hz": [float(x) for x in self.platform_band],
-            "lock_rho_threshold": float(self.lock.rho_threshold),
-            "lock_freq_tolerance_factor": float(self.lock.freq_tolerance_factor),
-            "theta_m_rad": float(self.paper.theta_m_rad),
-            "min_amplitude_mm": float(self.paper.min_amplitude_mm),
-            "ar_order": self.ar_order,
-            "max_ar_order": int(self.max_ar_order), "ar_method": self.ar_method,
-            "precision_hz": float(self.precision),
-            "steady_state_fraction": float(self.steady_state_fraction),
-            "lock_test": self.lock_test, "lock_alpha": float(self.lock_alpha),
-            "lock_null": "exact" if not self.surrogates else "surrogates",
-            "lock_surrogates": int(self.surrogates), "seed": int(self.seed),
-            "nls": self.nls.to_dict(), "bootstrap_replicates": int(self.replicates),
-            "ci_level": float(self.level), "ci_method": self.ci_method,
-        }
+        """Plain dictionary for model.json: every option of `pllsway.options.FIT_OPTIONS`
+        under its key, in its order; the null distribution of lock_p (``lock_null``) before
+        the surrogates, and the options of "nls" as `NLSOptions.to_dict` gives them."""
+        out: dict = {}
+        for o in FIT_OPTIONS:
+            if o.part == "nls":
+                out.setdefault("nls", self.nls.to_dict())
+                continue
+            if o.name == "surrogates":
+                out["lock_null"] = "exact" if not self.surrogates else "surrogates"
+            out[o.key] = _recorded(getattr(getattr(self, o.part) if o.part else self, o.name),
+                                   o.kind)
+        return out
+
+
+def _recorded(value, kind: str):
+    """An option's value as model.json writes it (`pllsway.options.Option.kind`)."""
+    if kind == "band":
+        return [float(x) for x in value]
+    if kind in ("float", "int") or (kind == "str" and value is not None):
+        return {"float": float, "int": int, "str": str}[kind](value)
+    return value
 
 
 def _none_or_float(x):

@@ -34,7 +34,7 @@ from .input_files import (
 from .outputs import SIGNAL_FLOAT_FORMAT, array_csv_text
 from .recording import UNIFORM_TOLERANCE, fs_from_time, interpolate_gaps
 
-__all__ = ["read_cohort", "read_subject", "read_signal_csv", "read_platform_csv",
+__all__ = ["subject_folders", "read_subject", "read_signal_csv", "read_platform_csv",
            "write_subject", "UNIFORM_TOLERANCE"]
 
 def _check_header(header, columns, path):
@@ -311,7 +311,7 @@ def read_subject(folder, *, max_gap_s: float = 0.0, lowest_hz: float | None = No
                        trials=tuple(trials), metadata=meta, notes=tuple(notes))
 
 
-def read_cohort(folder) -> list[Path]:
+def subject_folders(folder) -> list[Path]:
     """List the subject folders of a cohort (sorted by name).
 
     Links among them that lead nowhere or back to themselves are listed too, so that

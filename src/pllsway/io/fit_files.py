@@ -10,16 +10,17 @@ from __future__ import annotations
 import json
 from pathlib import Path
 
+from .._checks import check_fs
 from ..errors import PllswayInputError
 from ..model.pll import PLLModel
 from ..study.table import MARK_COLUMNS, table_columns
 from .atomic import atomic_write_text
-from .input_files import read_json
+from .input_files import parse_json, read_input_text, read_json
 from .outputs import csv_text, json_text
 
 __all__ = ["write_subject_fit", "write_table", "read_table", "read_model_json", "TABLE_FILE",
            "MODEL_FILE", "TRIALS_FILE", "subject_fit_texts", "table_text", "write_fit_texts",
-           "parse_trials", "parse_table"]
+           "parse_trials", "parse_table", "read_subject_fit_texts"]
 
 #: Table I of a cohort fit.
 TABLE_FILE = "table.csv"
@@ -32,8 +33,9 @@ TRIALS_FILE = "trials.csv"
 def subject_fit_texts(fit, inputs: dict | None = None) -> dict:
     """The text of ``model.json`` and ``trials.csv`` of one `SubjectEstimate`, by file name.
 
-    These are the bytes a fit writes (`write_subject_fit`); the workbench's results are
-    read from the same text, so what a script sees is what the files hold.
+    These are the bytes a fit writes (`write_subject_fit`); the results of the Python API
+    (`pllsway.app.results`) are read from the same text, so what a script sees is what the
+    files hold.
     """
     model = fit.to_dict()
     if inputs is not None:
@@ -140,3 +142,34 @@ def read_model_json(path) -> tuple[dict, PLLModel]:
         raise PllswayInputError("is not a model (a JSON object)", source=path)
     return d, PLLModel.from_dict(d, source=str(path))
 
+
+
+def read_subject_fit_texts(folder) -> dict:
+    """The text of a subject's model.json and trials.csv, by file name, checked.
+
+    Parameters
+    ----------
+    folder : path-like
+        A subject's folder in the output of a fit.
+
+    Raises
+    ------
+    PllswayInputError
+        Naming the file, when one is missing, unreadable, not a JSON object, not a model
+        (`PLLModel.check_record`) or a table that cannot be parsed.
+    """
+    folder = Path(folder)
+    texts = {name: read_input_text(folder / name) for name in (MODEL_FILE, TRIALS_FILE)}
+    record = parse_json(texts[MODEL_FILE], source=folder / MODEL_FILE)
+    if not isinstance(record, dict):
+        raise PllswayInputError("not a pllsway fit (not a JSON object)",
+                                source=folder / MODEL_FILE)
+    PLLModel.check_record(record, source=str(folder / MODEL_FILE))
+    if record.get("fs_hz") is not None:  # the figures simulate at this rate
+        check_fs(record["fs_hz"], source=folder / MODEL_FILE, field="fs_hz")
+    try:
+        parse_trials(texts[TRIALS_FILE])
+    except ValueError as exc:
+        raise PllswayInputError(f"not a pllsway fit ({exc})",
+                                source=folder / TRIALS_FILE) from None
+    return texts

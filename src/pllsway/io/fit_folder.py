@@ -10,17 +10,21 @@ anyway (``force``), and then leaves those files alone.
 from __future__ import annotations
 
 import contextlib
+import csv
 import shutil
+from dataclasses import dataclass, field
 from pathlib import Path
 
 from ..errors import PllswayInputError
-from .fit_files import MODEL_FILE, TABLE_FILE, TRIALS_FILE
+from ..study.table import SUMMARY_ROWS
+from .fit_files import MODEL_FILE, TABLE_FILE, TRIALS_FILE, parse_table
+from .input_files import read_input_text, read_json
 from .outputs import RUN_MARKER
 
 __all__ = ["ERRORS_FILE", "REPORT_FILE", "FIGURES_DIR", "FIGURES_PDF", "RESERVED_NAMES",
            "foreign_entries", "clear_fit_outputs", "check_fit_output", "check_subject_names",
            "figures_folder", "LOCK_FILE", "output_lock", "has_fit_outputs", "stage_folder",
-           "swap_in"]
+           "swap_in", "FitFolder", "read_fit_folder"]
 
 #: Subjects that could not be fitted, with the reason.
 ERRORS_FILE = "errors.csv"
@@ -237,3 +241,75 @@ def swap_in(stage, out) -> None:
             os.replace(p, dest)
     stage.rmdir()
 
+
+
+@dataclass(frozen=True)
+class FitFolder:
+    """What the output folder of a fit holds at the top, read (`read_fit_folder`).
+
+    Attributes
+    ----------
+    path : Path
+    table_text : str
+        The text of table.csv.
+    subjects : list of str
+        The subject ids of table.csv, in its order (each has a folder of that name).
+    failures : list of dict
+        errors.csv's rows: ``{"subject", "kind", "error"}``.
+    run : dict
+        The run marker (empty when it is missing or unreadable: provenance only).
+    cohort : Path or None
+        The cohort folder the run marker names, when it exists here.
+    read_options : dict
+        How the run read its records: `read_subject`'s ``max_gap_s`` and
+        ``drop_bad_trials``, when the run marker says.
+    """
+
+    path: Path
+    table_text: str
+    subjects: list
+    failures: list = field(default_factory=list)
+    run: dict = field(default_factory=dict)
+    cohort: Path | None = None
+    read_options: dict = field(default_factory=dict)
+
+
+def read_fit_folder(out) -> FitFolder:
+    """Read the top of a fit's output folder: table.csv, errors.csv and the run marker.
+
+    Raises
+    ------
+    PllswayInputError
+        When there is no table.csv (not the output of a fit) or it cannot be read.
+    """
+    out = Path(out)
+    if not (out / TABLE_FILE).is_file():
+        raise PllswayInputError("no table.csv: not the output folder of a pllsway fit",
+                                source=out)
+    table_txt = read_input_text(out / TABLE_FILE)
+    names = [s for s in parse_table(table_txt)["subject"] if s not in SUMMARY_ROWS]
+    run = _run_marker(out)
+    c = run.get("cohort")
+    r = run.get("read_options")
+    read = {k: r[k] for k in ("max_gap_s", "drop_bad_trials") if k in r} \
+        if isinstance(r, dict) else {}
+    failures = []
+    if (out / ERRORS_FILE).is_file():
+        with open(out / ERRORS_FILE, newline="", encoding="utf-8") as fh:
+            failures = [dict(row) for row in csv.DictReader(fh)]
+    return FitFolder(path=out, table_text=table_txt,
+                     subjects=[n[1:] if n.startswith("'") else n for n in names],
+                     failures=failures, run=run,
+                     cohort=Path(c) if isinstance(c, str) and Path(c).is_dir() else None,
+                     read_options=read)
+
+
+def _run_marker(out: Path) -> dict:
+    """The run marker's contents; {} when it is missing or unreadable (provenance only)."""
+    if not (out / RUN_MARKER).is_file():
+        return {}
+    try:
+        run = read_json(out / RUN_MARKER)
+    except PllswayInputError:
+        return {}
+    return run if isinstance(run, dict) else {}

@@ -1,8 +1,9 @@
-"""The workbench API: a fit in memory equals the files the command line writes, and reads
-back equal; results show themselves; options are checked by name."""
+"""The Python API (app.fitting, app.results): a fit in memory equals the files the command
+line writes, and reads back equal; results show themselves; options are checked by name."""
 
 import filecmp
 import json
+from dataclasses import fields
 
 import matplotlib
 import numpy as np
@@ -10,7 +11,11 @@ import pandas as pd
 import pytest
 
 import pllsway
-from pllsway.app.workbench import OPTION_NAMES, _option_fields
+from pllsway.fit.lock import LockCriterion
+from pllsway.fit.nls import NLSOptions
+from pllsway.fit.paper import PaperOptions
+from pllsway.fit.subject import FitOptions
+from pllsway.options import OPTION_NAMES
 
 matplotlib.use("Agg")
 
@@ -124,7 +129,10 @@ def test_options_by_name_are_checked():
     o = pllsway.fit_options("nls", replicates=40, refine=False, rho_threshold=0.3)
     assert (o.replicates, o.nls.refine, o.lock.rho_threshold) == (40, False, 0.3)
     # every option a FitOptions has (and its parts) can be set by name, and no other
-    assert set(OPTION_NAMES) == _option_fields()
+    names = {f.name for f in fields(FitOptions)} - {"method", "lock", "paper", "nls"}
+    for cls in (LockCriterion, PaperOptions, NLSOptions):
+        names |= {f.name for f in fields(cls)}
+    assert set(OPTION_NAMES) == names
 
 
 def test_fit_in_memory_subjects_and_failures(demo_fit, tmp_path):

@@ -1,20 +1,15 @@
-"""The researcher's workbench: the whole pipeline from Python, with results that show themselves.
-
-A script or a notebook reads a cohort (`read_cohort`), fits it (`fit_cohort`), looks at the
-results (`CohortFit.table`, `.trials`, `.subjects`, `.summary()`, the plots of each
-`SubjectFit`), saves them (`CohortFit.save`: exactly the files ``pllsway fit`` writes) and
-reads them back (`read_fit`). The command line is a thin layer over these functions.
+"""The results of a fit that show themselves: `SubjectFit` and `CohortFit`, and `read_fit`.
 
 What a result holds is what its files hold: a `SubjectFit` is built from the text of its
 model.json and trials.csv, and `CohortFit` from that of table.csv, so a fit saved and read
-back compares equal to the one in memory, and ``save`` writes the same bytes as the command
-line. The in-memory fit also keeps the estimate itself (`SubjectFit.estimate`), which a
-fit read from files does not have.
+back compares equal to the one in memory, and `CohortFit.save` writes the same bytes as
+``pllsway fit``. The in-memory fit also keeps the estimate itself (`SubjectFit.estimate`),
+which a fit read from files does not have. The fits are made by `pllsway.app.fitting`.
 
 Examples
 --------
 >>> import pllsway
->>> fit = pllsway.fit_cohort("demo-output/cohort")          # doctest: +SKIP
+>>> fit = pllsway.read_fit("demo-output/fit")                 # doctest: +SKIP
 >>> fit.table[["tau_d_s", "f_q_hz", "A_f"]]                  # doctest: +SKIP
 >>> fit.subjects["S1"].plot_phase()                           # doctest: +SKIP
 """
@@ -22,23 +17,15 @@ Examples
 from __future__ import annotations
 
 import json
-from dataclasses import dataclass, field, fields, replace
+from dataclasses import dataclass, field, replace
 from pathlib import Path
 
 import numpy as np
 
-from .._checks import check_fs
-from .._threads import one_blas_thread
 from ..defaults import DEFAULT_PLATFORM_BAND_HZ
 from ..errors import PllswayInputError
 from ..fit.bootstrap import interval_remarks
 from ..fit.data import SubjectData
-from ..fit.lock import LockCriterion
-from ..fit.nls import NLSOptions
-from ..fit.paper import PaperOptions
-from ..fit.pipeline import estimate_with_intervals
-from ..fit.subject import FitOptions
-from ..io.cohort_folder import read_cohort as list_subject_folders
 from ..io.cohort_folder import read_subject
 from ..io.fit_files import (
     MODEL_FILE,
@@ -46,6 +33,7 @@ from ..io.fit_files import (
     TRIALS_FILE,
     parse_table,
     parse_trials,
+    read_subject_fit_texts,
     subject_fit_texts,
     table_text,
     write_fit_texts,
@@ -55,9 +43,9 @@ from ..io.fit_folder import (
     check_fit_output,
     clear_fit_outputs,
     output_lock,
+    read_fit_folder,
 )
-from ..io.input_files import parse_json, read_input_text, read_json
-from ..io.outputs import RUN_MARKER, csv_text, prepare_output_dir, write_run_marker
+from ..io.outputs import csv_text, prepare_output_dir, write_run_marker
 from ..model.pll import PLLModel
 from ..parameters import PARAMETERS
 from ..signal.sinusoids import extract_sinusoid
@@ -70,153 +58,9 @@ from ..study.table import (
     warning_counts,
     warning_summary,
 )
-from .run import input_hashes, nothing_fitted
 
-__all__ = ["Cohort", "SubjectFit", "CohortFit", "read_cohort", "fit_cohort", "fit_subject",
-           "read_fit", "fit_options", "OPTION_NAMES"]
+__all__ = ["SubjectFit", "CohortFit", "read_fit"]
 
-
-@dataclass(frozen=True)
-class Cohort:
-    """A cohort folder: one folder per subject (docs/input-format.md).
-
-    Subjects are read when asked for (``cohort["S1"]``, iteration), so a large cohort
-    never sits in memory whole.
-
-    Attributes
-    ----------
-    path : Path
-        The cohort folder.
-    folders : tuple of Path
-        Its subject folders, sorted by name.
-    max_gap_s : float
-        Runs of undefined samples up to this length are interpolated when a subject is
-        read, s (0: refused).
-    drop_bad_trials : bool
-        Leave out a trial file that fails validation, with a note.
-    """
-
-    path: Path
-    folders: tuple
-    max_gap_s: float = 0.0
-    drop_bad_trials: bool = False
-
-    @property
-    def subjects(self) -> list:
-        """The subject ids (folder names)."""
-        return [f.name for f in self.folders]
-
-    def __len__(self) -> int:
-        return len(self.folders)
-
-    def read(self, subject: str, *, lowest_hz: float | None = None,
-             highest_hz: float | None = None) -> SubjectData:
-        """One subject's records (`pllsway.io.cohort_folder.read_subject`).
-
-        Parameters
-        ----------
-        subject : str
-            Its folder name.
-        lowest_hz : float, optional
-            Lowest CoP search frequency, Hz (trials too short for it are refused).
-        highest_hz : float, optional
-            Highest search frequency, Hz (trials sampled below twice it are refused).
-        """
-        names = self.subjects
-        if subject not in names:
-            raise PllswayInputError(f"no subject {subject!r} (there are {', '.join(names)})",
-                                    source=self.path, parameter="subject")
-        return read_subject(self.path / subject, max_gap_s=self.max_gap_s,
-                            lowest_hz=lowest_hz, highest_hz=highest_hz,
-                            drop_bad_trials=self.drop_bad_trials)
-
-    def __getitem__(self, subject: str) -> SubjectData:
-        return self.read(subject)
-
-    def __iter__(self):
-        return (self.read(s) for s in self.subjects)
-
-    def __repr__(self) -> str:
-        shown = ", ".join(self.subjects[:6]) + (", ..." if len(self) > 6 else "")
-        return f"Cohort({str(self.path)!r}, {len(self)} subjects: {shown})"
-
-
-def read_cohort(path, *, max_gap_s: float = 0.0, drop_bad_trials: bool = False) -> Cohort:
-    """Open a cohort folder (its subjects are read on use).
-
-    Parameters
-    ----------
-    path : path-like
-        The cohort folder: one folder per subject with quiet.csv, trial_<name>.csv files
-        and an optional subject.toml.
-    max_gap_s : float, optional
-        Interpolate runs of undefined samples up to this length, s (default 0: refuse
-        them, since an interpolated stretch is not data).
-    drop_bad_trials : bool, optional
-        Leave out a trial file that fails validation, with a note, instead of failing the
-        subject.
-
-    Returns
-    -------
-    Cohort
-    """
-    folder = Path(path)
-    return Cohort(path=folder, folders=tuple(list_subject_folders(folder)),
-                  max_gap_s=float(max_gap_s), drop_bad_trials=bool(drop_bad_trials))
-
-
-# ---------------------------------------------------------------------------- options
-
-#: Keyword options of `fit_cohort` and `fit_subject`, by the field of `FitOptions` (or of
-#: its parts) they set. Every other keyword is refused with the list of these.
-OPTION_NAMES = {
-    "cop_band": "cop band, Hz (lo, hi)", "platform_band": "platform band, Hz (lo, hi)",
-    "rho_threshold": "lock: rho_max threshold", "freq_tolerance_factor": "lock: frequency "
-    "tolerance factor", "lock_test": "'paper' or 'pvalue'", "lock_alpha": "lock p-value "
-    "threshold", "surrogates": "surrogate records per trial (0: exact null)",
-    "ar_order": "AR order or 'aic'", "max_ar_order": "bound of the AIC search",
-    "ar_method": "'yule-walker' or 'burg'", "precision": "frequency precision, Hz",
-    "steady_state_fraction": "final fraction of a trial for the model amplitude",
-    "replicates": "bootstrap replicates (0: no intervals)", "level": "interval coverage",
-    "ci_method": "'percentile' or 'bc'", "seed": "seed of surrogates and bootstrap",
-    "fixed": "nls: {key: value} held fixed", "bounds": "nls: {key: (lo, hi)}",
-    "refine": "nls: refit on simulations of the full model", "f_q_starts": "nls: starting "
-    "values of F_q", "theta_m_rad": "paper: "
-    "theta_m of eq. 19, rad", "min_amplitude_mm": "paper: smallest A in eq. 17-18, mm",
-}
-_LOCK = {"rho_threshold", "freq_tolerance_factor"}
-_PAPER = {"theta_m_rad", "min_amplitude_mm"}
-_NLS = {"fixed", "bounds", "refine", "f_q_starts"}
-
-
-def fit_options(method: str = "paper", **options) -> FitOptions:
-    """`FitOptions` from flat keywords (`OPTION_NAMES`), e.g. ``fit_options("nls",
-    replicates=200, cop_band=(0.3, 1.2))``.
-
-    Raises
-    ------
-    PllswayInputError
-        For a keyword that is no option, naming it and listing those there are.
-
-    Examples
-    --------
-    >>> fit_options("nls", replicates=40, refine=False).nls.refine
-    False
-    """
-    unknown = sorted(set(options) - set(OPTION_NAMES))
-    if unknown:
-        raise PllswayInputError(f"unknown option {unknown[0]!r}; the options are "
-                                f"{', '.join(OPTION_NAMES)}", parameter=unknown[0])
-    parts = {"lock": (LockCriterion, _LOCK), "paper": (PaperOptions, _PAPER),
-             "nls": (NLSOptions, _NLS)}
-    built = {name: cls(**{k: options.pop(k) for k in keys & set(options)})
-             for name, (cls, keys) in parts.items()}
-    if "cop_band" in options:
-        options["cop_band"] = tuple(options["cop_band"])
-    return FitOptions(method=method, **built, **options)
-
-
-# ---------------------------------------------------------------------------- results
 
 def _render(v, fmt="{:.4g}") -> str:
     """A value for a summary (`pllsway.study.table.format_value`)."""
@@ -270,21 +114,7 @@ class SubjectFit:
     @classmethod
     def read(cls, folder, *, source=None) -> "SubjectFit":
         """A fit from a subject's output folder (model.json and trials.csv)."""
-        folder = Path(folder)
-        texts = {}
-        for name in (MODEL_FILE, TRIALS_FILE):
-            texts[name] = read_input_text(folder / name)
-        record = parse_json(texts[MODEL_FILE], source=folder / MODEL_FILE)
-        if not isinstance(record, dict):
-            raise PllswayInputError("not a pllsway fit (not a JSON object)",
-                                    source=folder / MODEL_FILE)
-        PLLModel.check_record(record, source=str(folder / MODEL_FILE))
-        if record.get("fs_hz") is not None:  # the figures simulate at this rate
-            check_fs(record["fs_hz"], source=folder / MODEL_FILE, field="fs_hz")
-        try:
-            return cls.from_texts(texts, source=source)
-        except ValueError as exc:
-            raise PllswayInputError(f"not a pllsway fit ({exc})", source=folder) from None
+        return cls.from_texts(read_subject_fit_texts(folder), source=source)
 
     def __eq__(self, other) -> bool:
         if not isinstance(other, SubjectFit):
@@ -514,6 +344,15 @@ class CohortFit:
 
     __hash__ = None
 
+    @classmethod
+    def from_subjects(cls, subject_fits: list, failures: list = (), cohort=None,
+                      resumed=()) -> "CohortFit":
+        """The cohort's fit of its subjects' fits: Table I with its summary rows built from
+        their model.json (`pllsway.study.table`)."""
+        rows = table_with_summary([table_row(f.record) for f in subject_fits])
+        return cls(subjects={f.subject: f for f in subject_fits}, table_text=table_text(rows),
+                   failures=list(failures), cohort=cohort, resumed=list(resumed))
+
     def with_cohort(self, cohort) -> "CohortFit":
         """This fit with its subjects' records read from `cohort` (a cohort folder), for the
         figures that need them (`SubjectFit.plot_extraction`)."""
@@ -610,157 +449,6 @@ class CohortFit:
                          failed=[f["subject"] for f in self.failures])
 
 
-def _cohort_fit(subject_fits: list, failures: list, cohort=None, resumed=()) -> CohortFit:
-    rows = table_with_summary([table_row(f.record) for f in subject_fits])
-    return CohortFit(subjects={f.subject: f for f in subject_fits}, table_text=table_text(rows),
-                     failures=list(failures), cohort=cohort, resumed=list(resumed))
-
-
-# ---------------------------------------------------------------------------- fitting
-
-def _subjects_of(cohort):
-    """(the subjects: SubjectData or subject folders, the Cohort or None)."""
-    if isinstance(cohort, Cohort):
-        return list(cohort.folders), cohort
-    items = [cohort] if isinstance(cohort, SubjectData) else list(cohort)
-    if not items or not all(isinstance(x, SubjectData) for x in items):
-        raise PllswayInputError("cohort must be a cohort folder, a Cohort, or SubjectData "
-                                "objects", parameter="cohort")
-    return items, None
-
-
-@one_blas_thread
-def _fit_in_memory(item, options: FitOptions, cohort: Cohort | None, progress=None):
-    """SubjectFit of a SubjectData or of a subject folder of `cohort`, in one BLAS thread
-    as a cohort run fits (so the numbers are the same bytes as ``pllsway fit``'s)."""
-    return _fit_here(item, options, cohort, progress)
-
-
-def _fit_here(item, options: FitOptions, cohort: Cohort | None, progress=None):
-    if isinstance(item, SubjectData):
-        return SubjectFit.from_estimate(estimate_with_intervals(item, options,
-                                                                progress=progress), data=item)
-    data = read_subject(item, max_gap_s=cohort.max_gap_s,
-                        drop_bad_trials=cohort.drop_bad_trials, **options.frequency_range)
-    return SubjectFit.from_estimate(estimate_with_intervals(data, options, progress=progress),
-                                    inputs=input_hashes(item), source=item, data=data)
-
-
-def fit_subject(subject, method: str = "paper", *, options: FitOptions | None = None,
-                progress=None, **kwargs) -> SubjectFit:
-    """Fit one subject: its trials measured, its model identified and evaluated.
-
-    Parameters
-    ----------
-    subject : SubjectData or path-like
-        The subject's records, or its folder in a cohort.
-    method : {"paper", "nls"}
-        "paper": eq. 17-26 as published; "nls": a joint fit of eq. 15, refined on
-        simulations of the full model.
-    options : FitOptions, optional
-        Every option at once (then `method` and `kwargs` are not used).
-    progress : callable, optional
-        Wraps the bootstrap's replicates (a progress bar, e.g. ``tqdm``).
-    **kwargs
-        Options by name (`OPTION_NAMES`), e.g. ``replicates=200`` for intervals.
-
-    Returns
-    -------
-    SubjectFit
-    """
-    options = options or fit_options(method, **kwargs)
-    if isinstance(subject, SubjectData):
-        return _fit_in_memory(subject, options, None, progress)
-    folder = Path(subject)
-    return _fit_in_memory(folder, options, Cohort(folder.parent, (folder,)), progress)
-
-
-def _fit_all_in_memory(items, options, cohort, progress):
-    fits, failures = [], []
-    wrap = progress or (lambda x: x)
-    for item in wrap(items):
-        name = item.subject if isinstance(item, SubjectData) else Path(item).name
-        try:
-            fits.append(_fit_in_memory(item, options, cohort))
-        except PllswayInputError as exc:
-            failures.append({"subject": name, "kind": "input", "error": str(exc)})
-    return fits, failures
-
-
-def fit_cohort(cohort, method: str = "paper", *, out=None, options: FitOptions | None = None,
-               jobs: int | None = 1, scheduler: str | None = None, force: bool = False,
-               resume: bool = False, max_gap_s: float = 0.0, drop_bad_trials: bool = False,
-               progress=None, command: str = "fit", workers=None, **kwargs) -> CohortFit:
-    """Fit every subject of a cohort: Table I, every trial, every subject's model.
-
-    Parameters
-    ----------
-    cohort : path-like, Cohort, SubjectData or list of SubjectData
-        A cohort folder (`read_cohort`), or subjects already in memory (from
-        `pllsway.study.synth.synthesize_subject`, or read and edited).
-    method : {"paper", "nls"}
-        "paper": eq. 17-26 as published; "nls": a joint fit of eq. 15, refined on
-        simulations of the full model, that says what the design does not determine.
-    out : path-like, optional
-        Write the fit there as it goes (one subject at a time, atomically; the files of
-        ``pllsway fit``) and return it read back. Without `out` the fit stays in memory;
-        `CohortFit.save` writes the same files later.
-    options : FitOptions, optional
-        Every option at once (then `method` and `kwargs` are not used).
-    jobs : int or None
-        Processes that fit with `out`, this one included (None: every core, at most one a
-        subject, `pllsway.app.run.default_jobs`); without `out` subjects are fitted in this
-        process, one after another.
-    scheduler : str, optional
-        A Dask scheduler's address (with `out`).
-    workers : pllsway.app.workers.WorkerPool, optional
-        Workers started ahead, used instead of `jobs` (with `out`).
-    force, resume : bool
-        With `out`: write into a folder that holds other files; skip subjects whose
-        outputs are current.
-    max_gap_s : float
-        Interpolate runs of undefined samples up to this length, s (default 0: refuse).
-    drop_bad_trials : bool
-        Leave out a trial file that fails validation, with a note.
-    progress : callable, optional
-        Wraps the iterable of subjects (a progress bar, e.g. ``tqdm``).
-    **kwargs
-        Options by name (`OPTION_NAMES`), e.g. ``replicates=200``, ``cop_band=(0.3, 1.2)``.
-
-    Returns
-    -------
-    CohortFit
-
-    Raises
-    ------
-    PllswayInputError
-        For a bad option, a cohort that cannot be read, or when no subject could be fitted.
-        A subject whose input is bad fails alone: it is listed in ``failures``.
-    """
-    options = options or fit_options(method, **kwargs)
-    if out is not None:
-        from .run import run_cohort
-
-        if isinstance(cohort, Cohort):
-            cohort = cohort.path
-        if not isinstance(cohort, (str, Path)):
-            raise PllswayInputError("out= needs a cohort folder; fit subjects in memory "
-                                    "without out= and save the result", parameter="out")
-        run = run_cohort(cohort, out, options, force=force, resume=resume,
-                         max_gap_s=max_gap_s, drop_bad_trials=drop_bad_trials,
-                         progress=progress, command=command, jobs=jobs, scheduler=scheduler,
-                         workers=workers)
-        fit = read_fit(out)
-        return replace(fit, failures=list(run.failures), resumed=list(run.resumed))
-    if isinstance(cohort, (str, Path)):
-        cohort = read_cohort(cohort, max_gap_s=max_gap_s, drop_bad_trials=drop_bad_trials)
-    items, opened = _subjects_of(cohort)
-    fits, failures = _fit_all_in_memory(items, options, opened, progress)
-    if not fits:
-        nothing_fitted(failures, opened.path if opened else None)
-    return _cohort_fit(fits, failures, opened.path if opened else None)
-
-
 def read_fit(out) -> CohortFit:
     """Read the output folder of ``pllsway fit`` (or of `CohortFit.save`) back.
 
@@ -775,47 +463,12 @@ def read_fit(out) -> CohortFit:
         Equal to the fit that wrote the folder; its subjects know their cohort folder
         when the run marker names one that exists (for `SubjectFit.plot_extraction`).
     """
-    out = Path(out)
-    if not (out / TABLE_FILE).is_file():
-        raise PllswayInputError("no table.csv: not the output folder of a pllsway fit",
-                                source=out)
-    table_txt = read_input_text(out / TABLE_FILE)
-    run = {}
-    if (out / RUN_MARKER).is_file():
-        try:
-            run = read_json(out / RUN_MARKER)
-        except PllswayInputError:
-            run = {}
-    c = run.get("cohort") if isinstance(run, dict) else None
-    cohort = Path(c) if isinstance(c, str) and Path(c).is_dir() else None
-    names = [s for s in parse_table(table_txt)["subject"] if s not in SUMMARY_ROWS]
+    folder = read_fit_folder(out)
+    cohort = folder.cohort
     subjects = {}
-    for sid in (n[1:] if n.startswith("'") else n for n in names):
+    for sid in folder.subjects:
         src = cohort / sid if cohort is not None and (cohort / sid).is_dir() else None
-        subjects[sid] = replace(SubjectFit.read(out / sid, source=src),
-                                read_options=_read_options(run))
-    failures = []
-    if (out / ERRORS_FILE).is_file():
-        import csv
-
-        with open(out / ERRORS_FILE, newline="", encoding="utf-8") as fh:
-            failures = [dict(r) for r in csv.DictReader(fh)]
-    return CohortFit(subjects=subjects, table_text=table_txt, failures=failures,
-                     cohort=cohort, run=run if isinstance(run, dict) else {})
-
-
-def _read_options(run) -> dict:
-    """How the run read its records (`read_subject`'s max_gap_s, drop_bad_trials), from
-    its run marker, so that figures read them again the same way."""
-    r = run.get("read_options") if isinstance(run, dict) else None
-    if not isinstance(r, dict):
-        return {}
-    return {k: r[k] for k in ("max_gap_s", "drop_bad_trials") if k in r}
-
-
-def _option_fields() -> set:
-    """Every field name `fit_options` can set (checked by a test against OPTION_NAMES)."""
-    names = {f.name for f in fields(FitOptions)} - {"method", "lock", "paper", "nls"}
-    for cls in (LockCriterion, PaperOptions, NLSOptions):
-        names |= {f.name for f in fields(cls)}
-    return names
+        subjects[sid] = replace(SubjectFit.read(folder.path / sid, source=src),
+                                read_options=folder.read_options)
+    return CohortFit(subjects=subjects, table_text=folder.table_text,
+                     failures=folder.failures, cohort=cohort, run=folder.run)

@@ -1,0 +1,206 @@
+"""Fitting from Python: `fit_subject`, `fit_cohort` and the options by name (`fit_options`).
+
+A script or a notebook reads a cohort (`pllsway.read_cohort`), fits it (`fit_cohort`),
+looks at the results (`pllsway.app.results.CohortFit`: ``.table``, ``.trials``,
+``.subjects``, ``.summary()``, the plots of each `SubjectFit`), saves them (`CohortFit.save`:
+exactly the files ``pllsway fit`` writes) and reads them back (`pllsway.read_fit`). The
+command line is a thin layer over these functions.
+
+Examples
+--------
+>>> import pllsway
+>>> fit = pllsway.fit_cohort("demo-output/cohort")          # doctest: +SKIP
+>>> fit.table[["tau_d_s", "f_q_hz", "A_f"]]                  # doctest: +SKIP
+>>> fit.subjects["S1"].plot_phase()                           # doctest: +SKIP
+"""
+
+from __future__ import annotations
+
+from dataclasses import replace
+from pathlib import Path
+
+from .._threads import one_blas_thread
+from ..errors import PllswayInputError
+from ..fit.data import SubjectData
+from ..fit.lock import LockCriterion
+from ..fit.nls import NLSOptions
+from ..fit.paper import PaperOptions
+from ..fit.pipeline import estimate_with_intervals
+from ..fit.subject import FitOptions
+from ..io.cohort import Cohort, read_cohort
+from ..io.cohort_folder import read_subject
+from ..options import OPTION_NAMES, options_of
+from .results import CohortFit, SubjectFit, read_fit
+from .run import input_hashes, nothing_fitted
+
+__all__ = ["fit_options", "fit_subject", "fit_cohort"]
+
+
+def fit_options(method: str = "paper", **options) -> FitOptions:
+    """`FitOptions` from flat keywords (`OPTION_NAMES`), e.g. ``fit_options("nls",
+    replicates=200, cop_band=(0.3, 1.2))``.
+
+    Raises
+    ------
+    PllswayInputError
+        For a keyword that is no option, naming it and listing those there are.
+
+    Examples
+    --------
+    >>> fit_options("nls", replicates=40, refine=False).nls.refine
+    False
+    """
+    unknown = sorted(set(options) - set(OPTION_NAMES))
+    if unknown:
+        raise PllswayInputError(f"unknown option {unknown[0]!r}; the options are "
+                                f"{', '.join(OPTION_NAMES)}", parameter=unknown[0])
+    parts = {"lock": LockCriterion, "paper": PaperOptions, "nls": NLSOptions}
+    built = {part: cls(**{o.name: options.pop(o.name) for o in options_of(part)
+                          if o.name in options})
+             for part, cls in parts.items()}
+    if "cop_band" in options:
+        options["cop_band"] = tuple(options["cop_band"])
+    return FitOptions(method=method, **built, **options)
+
+
+def _subjects_of(cohort):
+    """(the subjects: SubjectData or subject folders, the Cohort or None)."""
+    if isinstance(cohort, Cohort):
+        return list(cohort.folders), cohort
+    items = [cohort] if isinstance(cohort, SubjectData) else list(cohort)
+    if not items or not all(isinstance(x, SubjectData) for x in items):
+        raise PllswayInputError("cohort must be a cohort folder, a Cohort, or SubjectData "
+                                "objects", parameter="cohort")
+    return items, None
+
+
+@one_blas_thread
+def _fit_in_memory(item, options: FitOptions, cohort: Cohort | None, progress=None):
+    """SubjectFit of a SubjectData or of a subject folder of `cohort`, in one BLAS thread
+    as a cohort run fits (so the numbers are the same bytes as ``pllsway fit``'s)."""
+    return _fit_here(item, options, cohort, progress)
+
+
+def _fit_here(item, options: FitOptions, cohort: Cohort | None, progress=None):
+    if isinstance(item, SubjectData):
+        return SubjectFit.from_estimate(estimate_with_intervals(item, options,
+                                                                progress=progress), data=item)
+    data = read_subject(item, max_gap_s=cohort.max_gap_s,
+                        drop_bad_trials=cohort.drop_bad_trials, **options.frequency_range)
+    return SubjectFit.from_estimate(estimate_with_intervals(data, options, progress=progress),
+                                    inputs=input_hashes(item), source=item, data=data)
+
+
+def fit_subject(subject, method: str = "paper", *, options: FitOptions | None = None,
+                progress=None, **kwargs) -> SubjectFit:
+    """Fit one subject: its trials measured, its model identified and evaluated.
+
+    Parameters
+    ----------
+    subject : SubjectData or path-like
+        The subject's records, or its folder in a cohort.
+    method : {"paper", "nls"}
+        "paper": eq. 17-26 as published; "nls": a joint fit of eq. 15, refined on
+        simulations of the full model.
+    options : FitOptions, optional
+        Every option at once (then `method` and `kwargs` are not used).
+    progress : callable, optional
+        Wraps the bootstrap's replicates (a progress bar, e.g. ``tqdm``).
+    **kwargs
+        Options by name (`OPTION_NAMES`), e.g. ``replicates=200`` for intervals.
+
+    Returns
+    -------
+    SubjectFit
+    """
+    options = options or fit_options(method, **kwargs)
+    if isinstance(subject, SubjectData):
+        return _fit_in_memory(subject, options, None, progress)
+    folder = Path(subject)
+    return _fit_in_memory(folder, options, Cohort(folder.parent, (folder,)), progress)
+
+
+def _fit_all_in_memory(items, options, cohort, progress):
+    fits, failures = [], []
+    wrap = progress or (lambda x: x)
+    for item in wrap(items):
+        name = item.subject if isinstance(item, SubjectData) else Path(item).name
+        try:
+            fits.append(_fit_in_memory(item, options, cohort))
+        except PllswayInputError as exc:
+            failures.append({"subject": name, "kind": "input", "error": str(exc)})
+    return fits, failures
+
+
+def fit_cohort(cohort, method: str = "paper", *, out=None, options: FitOptions | None = None,
+               jobs: int | None = 1, scheduler: str | None = None, force: bool = False,
+               resume: bool = False, max_gap_s: float = 0.0, drop_bad_trials: bool = False,
+               progress=None, command: str = "fit", workers=None, **kwargs) -> CohortFit:
+    """Fit every subject of a cohort: Table I, every trial, every subject's model.
+
+    Parameters
+    ----------
+    cohort : path-like, Cohort, SubjectData or list of SubjectData
+        A cohort folder (`read_cohort`), or subjects already in memory (from
+        `pllsway.study.synth.synthesize_subject`, or read and edited).
+    method : {"paper", "nls"}
+        "paper": eq. 17-26 as published; "nls": a joint fit of eq. 15, refined on
+        simulations of the full model, that says what the design does not determine.
+    out : path-like, optional
+        Write the fit there as it goes (one subject at a time, atomically; the files of
+        ``pllsway fit``) and return it read back. Without `out` the fit stays in memory;
+        `CohortFit.save` writes the same files later.
+    options : FitOptions, optional
+        Every option at once (then `method` and `kwargs` are not used).
+    jobs : int or None
+        Processes that fit with `out`, this one included (None: every core, at most one a
+        subject, `pllsway.app.run.default_jobs`); without `out` subjects are fitted in this
+        process, one after another.
+    scheduler : str, optional
+        A Dask scheduler's address (with `out`).
+    workers : pllsway.app.workers.WorkerPool, optional
+        Workers started ahead, used instead of `jobs` (with `out`).
+    force, resume : bool
+        With `out`: write into a folder that holds other files; skip subjects whose
+        outputs are current.
+    max_gap_s : float
+        Interpolate runs of undefined samples up to this length, s (default 0: refuse).
+    drop_bad_trials : bool
+        Leave out a trial file that fails validation, with a note.
+    progress : callable, optional
+        Wraps the iterable of subjects (a progress bar, e.g. ``tqdm``).
+    **kwargs
+        Options by name (`OPTION_NAMES`), e.g. ``replicates=200``, ``cop_band=(0.3, 1.2)``.
+
+    Returns
+    -------
+    CohortFit
+
+    Raises
+    ------
+    PllswayInputError
+        For a bad option, a cohort that cannot be read, or when no subject could be fitted.
+        A subject whose input is bad fails alone: it is listed in ``failures``.
+    """
+    options = options or fit_options(method, **kwargs)
+    if out is not None:
+        from .run import run_cohort
+
+        if isinstance(cohort, Cohort):
+            cohort = cohort.path
+        if not isinstance(cohort, (str, Path)):
+            raise PllswayInputError("out= needs a cohort folder; fit subjects in memory "
+                                    "without out= and save the result", parameter="out")
+        run = run_cohort(cohort, out, options, force=force, resume=resume,
+                         max_gap_s=max_gap_s, drop_bad_trials=drop_bad_trials,
+                         progress=progress, command=command, jobs=jobs, scheduler=scheduler,
+                         workers=workers)
+        fit = read_fit(out)
+        return replace(fit, failures=list(run.failures), resumed=list(run.resumed))
+    if isinstance(cohort, (str, Path)):
+        cohort = read_cohort(cohort, max_gap_s=max_gap_s, drop_bad_trials=drop_bad_trials)
+    items, opened = _subjects_of(cohort)
+    fits, failures = _fit_all_in_memory(items, options, opened, progress)
+    if not fits:
+        nothing_fitted(failures, opened.path if opened else None)
+    return CohortFit.from_subjects(fits, failures, opened.path if opened else None)

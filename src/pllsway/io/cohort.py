@@ -1,0 +1,105 @@
+"""A cohort folder, opened: its subjects listed, each read when asked for.
+
+`read_cohort` opens the folder (`pllsway.io.cohort_folder` reads and writes its files; the
+format is docs/input-format.md); a `Cohort` is what `pllsway.fit_cohort` takes.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from pathlib import Path
+
+from ..errors import PllswayInputError
+from ..fit.data import SubjectData
+from .cohort_folder import read_subject, subject_folders
+
+__all__ = ["Cohort", "read_cohort"]
+
+
+@dataclass(frozen=True)
+class Cohort:
+    """A cohort folder: one folder per subject (docs/input-format.md).
+
+    Subjects are read when asked for (``cohort["S1"]``, iteration), so a large cohort
+    never sits in memory whole.
+
+    Attributes
+    ----------
+    path : Path
+        The cohort folder.
+    folders : tuple of Path
+        Its subject folders, sorted by name.
+    max_gap_s : float
+        Runs of undefined samples up to this length are interpolated when a subject is
+        read, s (0: refused).
+    drop_bad_trials : bool
+        Leave out a trial file that fails validation, with a note.
+    """
+
+    path: Path
+    folders: tuple
+    max_gap_s: float = 0.0
+    drop_bad_trials: bool = False
+
+    @property
+    def subjects(self) -> list:
+        """The subject ids (folder names)."""
+        return [f.name for f in self.folders]
+
+    def __len__(self) -> int:
+        return len(self.folders)
+
+    def read(self, subject: str, *, lowest_hz: float | None = None,
+             highest_hz: float | None = None) -> SubjectData:
+        """One subject's records (`pllsway.io.cohort_folder.read_subject`).
+
+        Parameters
+        ----------
+        subject : str
+            Its folder name.
+        lowest_hz : float, optional
+            Lowest CoP search frequency, Hz (trials too short for it are refused).
+        highest_hz : float, optional
+            Highest search frequency, Hz (trials sampled below twice it are refused).
+        """
+        names = self.subjects
+        if subject not in names:
+            raise PllswayInputError(f"no subject {subject!r} (there are {', '.join(names)})",
+                                    source=self.path, parameter="subject")
+        return read_subject(self.path / subject, max_gap_s=self.max_gap_s,
+                            lowest_hz=lowest_hz, highest_hz=highest_hz,
+                            drop_bad_trials=self.drop_bad_trials)
+
+    def __getitem__(self, subject: str) -> SubjectData:
+        return self.read(subject)
+
+    def __iter__(self):
+        return (self.read(s) for s in self.subjects)
+
+    def __repr__(self) -> str:
+        shown = ", ".join(self.subjects[:6]) + (", ..." if len(self) > 6 else "")
+        return f"Cohort({str(self.path)!r}, {len(self)} subjects: {shown})"
+
+
+def read_cohort(path, *, max_gap_s: float = 0.0, drop_bad_trials: bool = False) -> Cohort:
+    """Open a cohort folder (its subjects are read on use).
+
+    Parameters
+    ----------
+    path : path-like
+        The cohort folder: one folder per subject with quiet.csv, trial_<name>.csv files
+        and an optional subject.toml.
+    max_gap_s : float, optional
+        Interpolate runs of undefined samples up to this length, s (default 0: refuse
+        them, since an interpolated stretch is not data).
+    drop_bad_trials : bool, optional
+        Leave out a trial file that fails validation, with a note, instead of failing the
+        subject.
+
+    Returns
+    -------
+    Cohort
+    """
+    folder = Path(path)
+    return Cohort(path=folder, folders=tuple(subject_folders(folder)),
+                  max_gap_s=float(max_gap_s), drop_bad_trials=bool(drop_bad_trials))
