@@ -39,9 +39,9 @@ def subject(truth, trials, noise_sd=0.0, seed=0):
     rng = np.random.default_rng(seed)
     plats = [platform(f, A) for f, A in trials]
     if noise_sd:
-        noise = ARNoise(coeffs=(-0.9,), sigma2=noise_sd ** 2 * (1 - 0.81))
+        noise = ARNoise(coeffs=(-0.9,), sigma2_mm2=noise_sd ** 2 * (1 - 0.81))
         m = PLLModel(**{**truth.to_dict(), "ar_coeffs": noise.coeffs,
-                        "ar_sigma2_mm2": noise.sigma2})
+                        "ar_sigma2_mm2": noise.sigma2_mm2})
         cops = [m.simulate(u, FS, noise=True, seed=rng).cop for u in plats]
         quiet = m.simulate(np.zeros(6000), FS, noise=True, seed=rng).cop
     else:

@@ -65,7 +65,7 @@ def test_ar_fit_raises_only_the_documented_error(d, order):
         m = yule_walker(d, order)
     except PllswayInputError:
         return
-    assert m.order == order and m.sigma2 >= 0 and np.all(np.isfinite(m.coeffs))
+    assert m.order == order and m.sigma2_mm2 >= 0 and np.all(np.isfinite(m.coeffs))
     # biased autocorrelation keeps the Toeplitz system positive definite: a stable filter
     # (poles inside the unit circle, up to round-off for near-deterministic input)
     poles = np.roots(np.r_[1.0, m.coeffs])
@@ -79,4 +79,4 @@ def test_aic_fit_raises_only_the_documented_error(d):
         m = fit_ar(d, max_order=6)
     except PllswayInputError:
         return
-    assert m.order in range(1, 7) and m.sigma2 >= 0
+    assert m.order in range(1, 7) and m.sigma2_mm2 >= 0

@@ -47,7 +47,7 @@ def test_import_csv_writes_a_fittable_subject(tmp_path):
     meta = tomllib.loads((sub / "subject.toml").read_text())
     part = meta["parts"]["trial_run_0.5Hz"]
     assert part["file"].endswith("run_0.5Hz.csv") and part["cop_unit"] == "cm"
-    assert part["segmentation"]["freq_hz"] == pytest.approx(0.5, abs=1e-3)
+    assert part["segmentation"]["f_hz"] == pytest.approx(0.5, abs=1e-3)
     with open(sub / "trial_run_0.5Hz.csv") as fh:
         rows = list(csv.DictReader(fh))
     assert list(rows[0]) == ["time_s", "platform_mm", "cop_mm"]

@@ -80,7 +80,7 @@ def test_a_linear_system_is_preferred_to_the_pll(noise_free_subject):
     model_phase = lock_phase(np.array([t.f_platform_hz for t in trials]),
                              np.array([t.A_platform for t in trials]), idn.f_q_hz, idn.A_f,
                              idn.tau_d_s)
-    noise = ARNoise(coeffs=(), sigma2=1e-5)  # phase sd near 0.02 rad over 12000 samples
+    noise = ARNoise(coeffs=(), sigma2_mm2=1e-5)  # phase sd near 0.02 rad over 12000 samples
     a = assess_adequacy("nls", {k: getattr(idn, k) for k in NLS}, trials, model_phase,
                         n_phase_parameters=3, noise=noise, bounds=DEFAULT_BOUNDS, fixed={})
     assert a.preferred == "linear" and a.verdict == "inadequate"
@@ -101,7 +101,7 @@ def test_phase_variance_is_that_of_a_least_squares_phase():
         y = B * np.cos(2 * np.pi * f * t) + rng.normal(0, np.sqrt(s2), n)
         phases.append(measure_trial(u, y, fs).theta_ls_rad)
     m = measure_trial(u, B * np.cos(2 * np.pi * f * t), fs)
-    predicted = phase_variances(ARNoise(coeffs=(), sigma2=s2), [m])[0]
+    predicted = phase_variances(ARNoise(coeffs=(), sigma2_mm2=s2), [m])[0]
     # 300 draws: the sample variance is within 20 % of the truth (chi^2, 2.5 sd of 8 %)
     assert np.var(phases) == pytest.approx(predicted, rel=0.2)
 

@@ -10,7 +10,7 @@ FS = 100.0
 
 
 def test_lock_pvalues_are_uniform_under_the_null_and_small_for_a_response():
-    noise = ARNoise(coeffs=(-1.6, 0.65), sigma2=0.05)
+    noise = ARNoise(coeffs=(-1.6, 0.65), sigma2_mm2=0.05)
     rng = np.random.default_rng(0)
     quiet_model = noise  # the subject's own noise, known here
     ps = [lock_pvalue(noise.synthesize(3000, rng), FS, 0.55, quiet_model, n_surrogates=99,
@@ -23,7 +23,7 @@ def test_lock_pvalues_are_uniform_under_the_null_and_small_for_a_response():
 
 
 def test_exact_lock_pvalue_is_the_limit_of_the_surrogates():
-    noise = ARNoise(coeffs=(-1.6, 0.65), sigma2=0.05)
+    noise = ARNoise(coeffs=(-1.6, 0.65), sigma2_mm2=0.05)
     rng = np.random.default_rng(3)
     t = np.arange(3000) / FS
     for amp in (0.0, 0.01, 0.02, 0.04):
@@ -35,7 +35,7 @@ def test_exact_lock_pvalue_is_the_limit_of_the_surrogates():
 
 
 def test_exact_lock_pvalues_are_uniform_under_the_null():
-    noise = ARNoise(coeffs=(-1.9, 0.95), sigma2=0.02)  # a resonant sway spectrum near 0.5 Hz
+    noise = ARNoise(coeffs=(-1.9, 0.95), sigma2_mm2=0.02)  # a resonant sway spectrum near 0.5 Hz
     rng = np.random.default_rng(4)
     ps = [lock_pvalue(noise.synthesize(4000, rng), FS, 0.5, noise) for _ in range(300)]
     # continuous p-values: a KS test at 1 % against U(0, 1)
@@ -50,7 +50,7 @@ def test_the_null_covariance_is_the_toeplitz_quadratic_form():
 
     from pllsway.fit.lock import _null_covariance
 
-    noise = ARNoise(coeffs=(-1.6, 0.7), sigma2=0.01)
+    noise = ARNoise(coeffs=(-1.6, 0.7), sigma2_mm2=0.01)
     for n, f in ((300, 0.5), (301, 0.7137), (257, 2.0)):
         c = np.exp(-2j * np.pi * f / 100.0 * np.arange(n))
         c -= c.mean()

@@ -24,7 +24,7 @@ def test_recovers_known_ar2():
     m = yule_walker(d, 2)
     # standard error of YW coefficients ~ sqrt((1 - a2^2) / N) = 0.0016 here; 5 sigma
     assert m.coeffs == pytest.approx(A_TRUE, abs=0.01)
-    assert m.sigma2 == pytest.approx(SIGMA2, rel=0.02)
+    assert m.sigma2_mm2 == pytest.approx(SIGMA2, rel=0.02)
 
 
 def test_agrees_with_statsmodels():
@@ -34,7 +34,7 @@ def test_agrees_with_statsmodels():
         phi, sigma = sm_yule_walker(d, order=order, method="mle", result_object=False)
         # same estimator (biased autocovariance): equal to round-off; paper sign a = -phi
         np.testing.assert_allclose(ours.coeffs, -phi, atol=1e-10)
-        assert ours.sigma2 == pytest.approx(sigma ** 2, rel=1e-9)
+        assert ours.sigma2_mm2 == pytest.approx(sigma ** 2, rel=1e-9)
 
 
 def test_aic_order_is_the_argmin_of_akaikes_criterion():
@@ -50,7 +50,7 @@ def test_aic_order_is_the_argmin_of_akaikes_criterion():
 
 
 def test_synthesis_is_seeded_and_has_the_model_variance():
-    m = ARNoise(coeffs=A_TRUE, sigma2=SIGMA2)
+    m = ARNoise(coeffs=A_TRUE, sigma2_mm2=SIGMA2)
     a = m.synthesize(100_000, np.random.default_rng(1))
     b = m.synthesize(100_000, np.random.default_rng(1))
     np.testing.assert_array_equal(a, b)
@@ -62,7 +62,7 @@ def test_synthesis_is_seeded_and_has_the_model_variance():
 
 
 def test_refit_of_synthesised_noise_gives_the_model_back():
-    m = ARNoise(coeffs=A_TRUE, sigma2=SIGMA2)
+    m = ARNoise(coeffs=A_TRUE, sigma2_mm2=SIGMA2)
     d = m.synthesize(200_000, np.random.default_rng(2))
     assert yule_walker(d, 2).coeffs == pytest.approx(A_TRUE, abs=0.01)
 
@@ -81,7 +81,7 @@ def test_bad_input(d, order, match):
 def test_autocovariance_agrees_with_statsmodels(coeffs):
     from statsmodels.tsa.arima_process import arma_acovf
 
-    model = ARNoise(coeffs=coeffs, sigma2=0.3)
+    model = ARNoise(coeffs=coeffs, sigma2_mm2=0.3)
     ref = arma_acovf(np.r_[1.0, coeffs], [1.0], nobs=2000, sigma2=0.3)
     # both exact; the tolerance is rounding relative to the variance
     np.testing.assert_allclose(model.autocovariance(2000), ref, rtol=0, atol=1e-9 * ref[0])
@@ -116,16 +116,16 @@ def test_burg_recovers_drift_noise_where_yule_walker_does_not(seed):
     a, d = _drift(seed)
     m = fit_ar(d, method="burg")
     # 60 s of drift: the innovation variance within 5 % (its sampling sd is ~2 %)
-    assert m.sigma2 == pytest.approx(1.0, rel=0.05)
+    assert m.sigma2_mm2 == pytest.approx(1.0, rel=0.05)
     assert m.order <= 8  # whiteness comes at a low order, not at the bound (12)
     # the spectrum above 1 Hz within 15 %: 60 s hold only a few cycles of the resonance,
     # whose skirt below 1 Hz no estimator pins down from them
     w = 2 * np.pi * np.linspace(1.0, 10.0, 50) / 100
     _, h_true = freqz([1], [1, *a], worN=w)
     _, h_fit = freqz([1], [1, *m.coeffs], worN=w)
-    np.testing.assert_allclose(m.sigma2 * abs(h_fit) ** 2, abs(h_true) ** 2, rtol=0.15)
+    np.testing.assert_allclose(m.sigma2_mm2 * abs(h_fit) ** 2, abs(h_true) ** 2, rtol=0.15)
     # the paper's estimator on the same record: the variance is many times too large
-    assert fit_ar(d).sigma2 > 3.0
+    assert fit_ar(d).sigma2_mm2 > 3.0
 
 
 @pytest.mark.parametrize("seed", range(3))
@@ -134,13 +134,13 @@ def test_burg_spectrum_of_a_long_drift_record_is_within_a_few_per_cent(seed):
 
     a, d = _drift(seed, n=60000)  # 600 s
     m = fit_ar(d, method="burg")
-    assert m.sigma2 == pytest.approx(1.0, rel=0.02)  # sampling sd ~0.6 %
+    assert m.sigma2_mm2 == pytest.approx(1.0, rel=0.02)  # sampling sd ~0.6 %
     w = 2 * np.pi * np.linspace(0.5, 10.0, 100) / 100
     _, h_true = freqz([1], [1, *a], worN=w)
     _, h_fit = freqz([1], [1, *m.coeffs], worN=w)
     # 600 s: within 8 % above 0.5 Hz (nearer the resonance, poles this close to the unit
     # circle make the spectrum's skirt sensitive to the fourth decimal of the coefficients)
-    np.testing.assert_allclose(m.sigma2 * abs(h_fit) ** 2, abs(h_true) ** 2, rtol=0.08)
+    np.testing.assert_allclose(m.sigma2_mm2 * abs(h_fit) ** 2, abs(h_true) ** 2, rtol=0.08)
 
 
 def test_ljung_box_agrees_with_statsmodels():

@@ -13,7 +13,7 @@ def test_segmentation_finds_still_and_moving_parts():
     _, platform, _ = standing_signals(n, f_platform=0.5, A=1.5)
     platform[int(90 * FS):] += 0.8  # the platform stops off its rest position
     seg = segment_recording(platform, FS)
-    assert seg.freq_hz == pytest.approx(0.5, abs=1e-3)
+    assert seg.f_hz == pytest.approx(0.5, abs=1e-3)
     assert seg.amplitude == pytest.approx(1.5, rel=0.02)
     # onset and offset within one period (2 s) of the truth
     assert abs(seg.onset_s - 30.0) < 2.0 and abs(seg.offset_s - 90.0) < 2.0

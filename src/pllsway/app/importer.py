@@ -178,7 +178,7 @@ def _collect(rec: Recording, path: Path, label: str, options, report, got: _Coll
                                     platform_unit=rec.platform_unit))
         got.parts[f"trial_{name}"] = {**info, "samples": list(t)}
         claimed = _name_frequency(path.name, options.name_hz, options.name_hz_scale)
-        measured = seg.get("freq_hz")
+        measured = seg.get("f_hz")
         report.trials.append((name, measured, claimed))
         if claimed and measured and abs(measured - claimed) > 0.05 * claimed:
             report.warnings.append(

@@ -122,7 +122,7 @@ def phase_variances(noise, measurements) -> np.ndarray | None:
     out = []
     for m in measurements:
         z = np.exp(-1j * 2 * np.pi * m.f_platform_hz / m.fs * np.arange(noise.order + 1))
-        spectrum = noise.sigma2 / abs(np.r_[1.0, noise.coeffs] @ z) ** 2
+        spectrum = noise.sigma2_mm2 / abs(np.r_[1.0, noise.coeffs] @ z) ** 2
         out.append(2.0 * spectrum / (m.n * max(m.B_mm, 1e-12) ** 2))
     return np.array(out)
 

@@ -160,7 +160,7 @@ def _simulated(data, fit, options):
     oscillator = extract_sinusoid(quiet, data.fs, at=model.f_q_hz)  # eq. 8-9, as the fit's
     burg = residual_noise(quiet, oscillator, ar_order=options.ar_order,
                           max_ar_order=options.max_ar_order, ar_method="burg")
-    return replace(model, ar_coeffs=tuple(burg.coeffs), ar_sigma2_mm2=burg.sigma2)
+    return replace(model, ar_coeffs=tuple(burg.coeffs), ar_sigma2_mm2=burg.sigma2_mm2)
 
 
 def _summary(rep) -> dict:
@@ -297,7 +297,7 @@ def bootstrap_subject(data, fit, options, *, replicates: int = 200, level: float
     """
     data = toes_up(data)  # the tilt convention the fit worked in
     _check_bootstrap(fit, method, level, replicates)
-    noisy = fit.identification.model.noise.sigma2 > 0
+    noisy = fit.identification.model.noise.sigma2_mm2 > 0
     t0 = time.perf_counter()
     rows = _replicate_rows(data, fit, options, seed, range(replicates), progress)
     keys = (list(interval_keys()) + [k for k in rows[0] if k.startswith("theta_model")]

@@ -599,7 +599,7 @@ def _refinement(problem: _Problem, phases: _PhaseFit, subject: _Subject,
         amplitude = None if start["g"] is None else (start["A_q_mm"], start["g"])
         x, record = refine_by_simulation(
             problem, x, tau_f=tau_f, phi_q=start["phi_q_rad"] or 0.0, platforms=platforms,
-            freqs=[t.f_platform_hz for t in subject.locked], fs=subject.fs,
+            freqs_hz=[t.f_platform_hz for t in subject.locked], fs=subject.fs,
             amplitude=amplitude)
     record["signal"] = "cop" if amplitude else "x_p"
     moved = _at_bounds(problem, x)  # the simulated fit ran onto a bound the formula's did not

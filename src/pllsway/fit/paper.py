@@ -116,7 +116,7 @@ class Identification:
             tau_f_s=tau_f, A_f=a_f,
             g=self.g if self.A_q_mm is not None else None,
             ar_coeffs=noise.coeffs if noise else (),
-            ar_sigma2_mm2=noise.sigma2 if noise else 0.0,
+            ar_sigma2_mm2=noise.sigma2_mm2 if noise else 0.0,
         )
 
 

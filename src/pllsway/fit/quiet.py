@@ -197,5 +197,5 @@ def analyse_quiet(y, fs, *, band=DEFAULT_QUIET_BAND_HZ, ar_order="aic",
         f_q_hz=s.freq, A_q_mm=s.amplitude, phi_q_rad=s.phase, rho=s.rho, snr_db=s.snr_db,
         at_band_edge=edge, distinctness=_distinctness(y - y.mean(), fs, (lo, hi), s.rho),
         ar_order=noise.order, ar_coeffs=[float(a) for a in noise.coeffs],
-        ar_sigma2_mm2=float(noise.sigma2), psd_peaks_hz=[float(p) for p in peaks],
+        ar_sigma2_mm2=float(noise.sigma2_mm2), psd_peaks_hz=[float(p) for p in peaks],
         band_hz=[lo, hi], fs_hz=fs, duration_s=y.size / fs)

@@ -39,14 +39,14 @@ class _Trials:
     platform without its mean (the simulation's input), its phase (rad) and the phasor
     kernel at its frequency (`pllsway._phase.phasor_kernel`)."""
 
-    def __init__(self, platforms, freqs, fs):
+    def __init__(self, platforms, freqs_hz, fs):
         inputs = [u - np.mean(u) for u in platforms]
         # trials of one length are simulated together (a batch row equals the single run
         # bit for bit): one call of the kernel instead of one a trial
         self.batches = ([np.stack(inputs)] if len({u.size for u in inputs}) == 1
                         else [u[None, :] for u in inputs])
-        self.platform_phase = [phasor_phase(u, fs, f) for u, f in zip(platforms, freqs)]
-        self.kernels = [phasor_kernel(len(u), fs, f) for u, f in zip(platforms, freqs)]
+        self.platform_phase = [phasor_phase(u, fs, f) for u, f in zip(platforms, freqs_hz)]
+        self.kernels = [phasor_kernel(len(u), fs, f) for u, f in zip(platforms, freqs_hz)]
 
 
 def _model_phases(p, tau_f, phi_q, trials: _Trials, fs, amplitude=None):
@@ -66,7 +66,7 @@ def _model_phases(p, tau_f, phi_q, trials: _Trials, fs, amplitude=None):
     return np.array(out)
 
 
-def refine_by_simulation(problem, x0, *, tau_f, phi_q, platforms, freqs, fs, amplitude=None):
+def refine_by_simulation(problem, x0, *, tau_f, phi_q, platforms, freqs_hz, fs, amplitude=None):
     """Refit the free phase parameters of an "nls" problem on full simulations.
 
     Parameters
@@ -82,7 +82,7 @@ def refine_by_simulation(problem, x0, *, tau_f, phi_q, platforms, freqs, fs, amp
         at the start of a trial is not known; it only shapes the start-up transient).
     platforms : list of ndarray
         The locked trials' platform signals, in the order of the problem's phases.
-    freqs : array_like
+    freqs_hz : array_like
         Their platform frequencies, Hz.
     fs : float
         Sampling rate, Hz.
@@ -98,7 +98,7 @@ def refine_by_simulation(problem, x0, *, tau_f, phi_q, platforms, freqs, fs, amp
         formula and of the simulation at both points (deg), whether it was kept, and the
         number of simulations of each trial.
     """
-    trials = _Trials(platforms, freqs, fs)
+    trials = _Trials(platforms, freqs_hz, fs)
 
     def residuals(x):
         pred = _model_phases(problem.params(x), tau_f, phi_q, trials, fs, amplitude)

@@ -47,7 +47,7 @@ def _trials(text: str, path, row: int) -> tuple:
         try:
             f, a = item.split("@")
             freq = f if f in ("psd1", "psd2") else float(f)
-            out.append(TrialSpec(freq=freq, amplitude_mm=float(a)))
+            out.append(TrialSpec(f_hz=freq, amplitude_mm=float(a)))
         except ValueError:
             raise PllswayInputError(
                 f"row {row}: trial {item!r} must be FREQ@AMPLITUDE (FREQ in Hz, psd1 or psd2)",

@@ -381,7 +381,7 @@ class PLLModel:
         """The AR noise model, or None when the model has none."""
         if not self.ar_coeffs and self.ar_sigma2_mm2 == 0:
             return None
-        return ARNoise(coeffs=self.ar_coeffs, sigma2=self.ar_sigma2_mm2)
+        return ARNoise(coeffs=self.ar_coeffs, sigma2_mm2=self.ar_sigma2_mm2)
 
     def amplitude(self, x_A, x_F):
         """Amplitude gain a = G(x_A, x_F) of eq. 23, mm (x_A mm, x_F rad/s)."""

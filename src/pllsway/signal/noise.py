@@ -69,20 +69,20 @@ _BURN_IN = 2000
 
 @dataclass(frozen=True)
 class ARNoise:
-    """An AR(n) noise model d(k) = v(k) - sum a_i d(k-i), v white with variance sigma2.
+    """An AR(n) noise model d(k) = v(k) - sum a_i d(k-i), v white with variance sigma2_mm2.
 
     Attributes
     ----------
     coeffs : tuple of float
         a_1..a_n in the paper's sign convention (eq. 4).
-    sigma2 : float
+    sigma2_mm2 : float
         Variance of the driving white noise v, unit^2 (mm^2 for CoP).
     method : str
         The estimator that gave it (`AR_METHODS`), recorded in model.json.
     """
 
     coeffs: tuple
-    sigma2: float
+    sigma2_mm2: float
     method: str = "yule-walker"
 
     @property
@@ -93,7 +93,7 @@ class ARNoise:
     def variance(self) -> float:
         """Stationary variance of d, unit^2, from the impulse response of the filter."""
         h = _lfilter([1.0], np.r_[1.0, self.coeffs], np.r_[1.0, np.zeros(20000)])
-        return float(self.sigma2 * np.sum(h * h))
+        return float(self.sigma2_mm2 * np.sum(h * h))
 
     def autocovariance(self, nlags: int) -> np.ndarray:
         """Exact autocovariance r(0..nlags-1) of the stationary process, unit^2.
@@ -105,12 +105,12 @@ class ARNoise:
         p, a = self.order, np.asarray(self.coeffs, float)
         nlags = int(nlags)
         if p == 0:
-            return np.r_[self.sigma2, np.zeros(max(0, nlags - 1))][:nlags]
+            return np.r_[self.sigma2_mm2, np.zeros(max(0, nlags - 1))][:nlags]
         M = np.eye(p + 1)
         for tau in range(p + 1):
             for i in range(1, p + 1):
                 M[tau, abs(tau - i)] += a[i - 1]
-        r0 = np.linalg.solve(M, np.r_[self.sigma2, np.zeros(p)])
+        r0 = np.linalg.solve(M, np.r_[self.sigma2_mm2, np.zeros(p)])
         if nlags <= p + 1:
             return r0[:nlags]
         den = np.r_[1.0, a]
@@ -136,13 +136,13 @@ class ARNoise:
             raise PllswayInputError(f"rng={rng!r} must be a numpy.random.Generator")
         burn = max(_BURN_IN, 20 * self.order)
         size = int(n) + burn if count is None else (int(count), int(n) + burn)
-        v = rng.normal(0.0, np.sqrt(self.sigma2), size=size)
+        v = rng.normal(0.0, np.sqrt(self.sigma2_mm2), size=size)
         return _lfilter([1.0], np.r_[1.0, self.coeffs], v, axis=-1)[..., burn:]
 
     def to_dict(self) -> dict:
         """model.json's noise keys ``ar_coeffs``, ``ar_sigma2_mm2`` (floats), ``ar_method``."""
         return {"ar_coeffs": [float(a) for a in self.coeffs],
-                "ar_sigma2_mm2": float(self.sigma2), "ar_method": self.method}
+                "ar_sigma2_mm2": float(self.sigma2_mm2), "ar_method": self.method}
 
     def innovations(self, d) -> np.ndarray:
         """The white noise v(k) that gives the record `d` (mean removed), after n samples."""
@@ -198,7 +198,7 @@ def _yule_walker_orders(d, max_order: int):
     for n in range(1, max_order + 1):
         phi = solve_toeplitz(r[:n], r[1:n + 1])  # d(k) = sum phi_i d(k-i) + v(k)
         sigma2 = float(r[0] - phi @ r[1:n + 1])
-        yield ARNoise(coeffs=tuple(float(-p) for p in phi), sigma2=max(sigma2, 0.0))
+        yield ARNoise(coeffs=tuple(float(-p) for p in phi), sigma2_mm2=max(sigma2, 0.0))
 
 
 def check_ar_order(order, name: str = "ar_order"):
@@ -260,7 +260,7 @@ def burg(d, order: int) -> ARNoise:
     >>> r, w = 0.995, 2 * np.pi * 0.05 / 100
     >>> a = (-2 * r * np.cos(w), r * r)
     >>> d = lfilter([1], [1, *a], np.random.default_rng(1).normal(size=6000))
-    >>> round(burg(d, 2).sigma2, 1), round(yule_walker(d, 2).sigma2, 1)
+    >>> round(burg(d, 2).sigma2_mm2, 1), round(yule_walker(d, 2).sigma2_mm2, 1)
     (1.0, 606.6)
     """
     *_, model = _burg_orders(d, order)
@@ -284,7 +284,7 @@ def _burg_orders(d, max_order: int):
         a = ext + k * ext[::-1]
         energy *= 1.0 - k * k
         f, b = (f + k * b)[1:], (b + k * f)[:-1]
-        yield ARNoise(coeffs=tuple(float(x) for x in a[1:]), sigma2=float(energy),
+        yield ARNoise(coeffs=tuple(float(x) for x in a[1:]), sigma2_mm2=float(energy),
                       method="burg")
 
 
@@ -337,9 +337,9 @@ def _aic_best(n_samples: int, models) -> ARNoise:
     """Of `models` (orders 1, 2, ... in turn) the one that minimises N ln(sigma^2) + 2 n."""
     best, best_aic = None, np.inf
     for model in models:
-        if model.sigma2 <= 0:
+        if model.sigma2_mm2 <= 0:
             break
-        aic = n_samples * np.log(model.sigma2) + 2 * model.order
+        aic = n_samples * np.log(model.sigma2_mm2) + 2 * model.order
         if aic < best_aic:
             best, best_aic = model, aic
     if best is None:
@@ -353,7 +353,7 @@ def _select_white(d, max_order: int) -> ARNoise:
     tried = []
     for model in _burg_orders(d, max_order):
         tried.append(model)
-        if model.sigma2 > 0 and ljung_box(model.innovations(d), lags,
+        if model.sigma2_mm2 > 0 and ljung_box(model.innovations(d), lags,
                                           model.order) >= WHITENESS_ALPHA:
             return model
     return _aic_best(d.size, tried)

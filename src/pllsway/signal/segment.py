@@ -48,7 +48,7 @@ class Segmentation:
         Quiet-standing part, or None.
     trial : (int, int) or None
         Sinusoidal part without transients, or None when the platform does not move.
-    freq_hz : float or None
+    f_hz : float or None
         Stimulus frequency measured on the platform, Hz.
     amplitude : float or None
         Plateau amplitude of the platform, its unit.
@@ -60,7 +60,7 @@ class Segmentation:
 
     quiet: tuple | None
     trial: tuple | None
-    freq_hz: float | None
+    f_hz: float | None
     amplitude: float | None
     onset_s: float | None
     offset_s: float | None

@@ -254,10 +254,10 @@ def _peak_correlation(y, w, Y, n_lags, ey_tail, normalization):
                  normalization)
 
 
-def _lag_count(freqs, fs, n, lags):
+def _lag_count(freqs_hz, fs, n, lags):
     if lags == "period":
-        return np.minimum(np.ceil(fs / freqs).astype(int), n)
-    return np.full(freqs.shape, n)
+        return np.minimum(np.ceil(fs / freqs_hz).astype(int), n)
+    return np.full(freqs_hz.shape, n)
 
 
 def _evaluate(y, fs, freqs, Y, ey_tail, lags, normalization):
@@ -325,12 +325,12 @@ def _search_frequency(y, fs, lo, hi, precision, lags, normalization, ey_tail):
     return float(f_best), float(rho_best), int(lag_best)
 
 
-def _amplitude_and_snr(y, fs, freq, phase):
+def _amplitude_and_snr(y, fs, f_hz, phase):
     """Least-squares amplitude (eq. 9) for the given frequency and phase, and the SNR."""
     # cos(w k + phase) as the real part of exp(i phase) exp(i w k), the latter from two
     # short tables (`_phasors`): a third of numpy's cos of every sample, and more accurate
     # at large k, where w k is a phase of thousands of radians
-    z = np.real(_phasors(2 * np.pi * freq / fs, y.size, sign=1.0)[0] * np.exp(1j * phase))
+    z = np.real(_phasors(2 * np.pi * f_hz / fs, y.size, sign=1.0)[0] * np.exp(1j * phase))
     zz = float(z @ z)
     amp = float(y @ z) / zz if zz > 0 else 0.0
     if amp < 0:  # keep A >= 0: a negative amplitude is a half-period phase shift

@@ -35,13 +35,13 @@ class TrialSpec:
 
     Attributes
     ----------
-    freq : float or str
+    f_hz : float or str
         Platform frequency, Hz, or ``"psd1"`` / ``"psd2"`` (a quiet-standing PSD peak).
     amplitude_mm : float
         Platform amplitude, mm.
     """
 
-    freq: float | str
+    f_hz: float | str
     amplitude_mm: float
 
 
@@ -120,21 +120,21 @@ def design_noise(sd_mm: float, peaks_hz, fs: float, *, radius=0.998,
     for f, r in zip(peaks_hz, radii):
         w = 2 * np.pi * float(f) / fs
         den = np.convolve(den, [1.0, -2 * r * np.cos(w), r ** 2])
-    unit = ARNoise(coeffs=tuple(den[1:]), sigma2=1.0)
-    return ARNoise(coeffs=unit.coeffs, sigma2=sd_mm ** 2 / unit.variance())
+    unit = ARNoise(coeffs=tuple(den[1:]), sigma2_mm2=1.0)
+    return ARNoise(coeffs=unit.coeffs, sigma2_mm2=sd_mm ** 2 / unit.variance())
 
 
-def platform_signal(freq_hz: float, amplitude_mm: float, n: int, fs: float,
+def platform_signal(f_hz: float, amplitude_mm: float, n: int, fs: float,
                     ramp_s: float = 2.0) -> np.ndarray:
     """A sin(2 pi f t) with a raised-cosine start-up ramp over `ramp_s` seconds, mm."""
     t = np.arange(n) / fs
     env = np.where(t < ramp_s, 0.5 * (1 - np.cos(np.pi * t / max(ramp_s, 1e-12))), 1.0)
-    return amplitude_mm * env * np.sin(2 * np.pi * freq_hz * t)
+    return amplitude_mm * env * np.sin(2 * np.pi * f_hz * t)
 
 
 def _with_noise(model: PLLModel, noise: ARNoise) -> PLLModel:
     d = model.to_dict()
-    d.update(ar_coeffs=list(noise.coeffs), ar_sigma2_mm2=noise.sigma2)
+    d.update(ar_coeffs=list(noise.coeffs), ar_sigma2_mm2=noise.sigma2_mm2)
     return PLLModel(**d)
 
 
@@ -165,7 +165,7 @@ def synthesize_subject(spec: SubjectSpec, fs: float, seed) -> tuple[SubjectData,
     peaks = None
     trials, realised = [], []
     for i, ts in enumerate(spec.trials, start=1):
-        f = ts.freq
+        f = ts.f_hz
         if isinstance(f, str):
             if peaks is None:
                 peaks, _ = psd_peaks(quiet, fs, n_peaks=2)
@@ -179,7 +179,7 @@ def synthesize_subject(spec: SubjectSpec, fs: float, seed) -> tuple[SubjectData,
         cop = model.simulate(u, fs, noise=True, seed=rng).cop
         trials.append(TrialData(name=str(i), platform=u, cop=cop))
         realised.append({"trial": str(i), "f_hz": float(f), "A_mm": float(ts.amplitude_mm),
-                         "spec": str(ts.freq)})
+                         "spec": str(ts.f_hz)})
     truth = {k: v for k, v in model.to_dict().items()}
     truth["trials"] = realised
     data = SubjectData(subject=spec.subject, fs=fs, quiet=quiet, trials=tuple(trials),
