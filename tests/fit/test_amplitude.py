@@ -17,8 +17,7 @@ def _design(A, f, f_q=0.62):
 
 def test_a_well_spread_design_gives_the_coefficients_back():
     A, dw, B = _design([1.2, 0.6, 1.0, 1.5, 0.5], [0.4, 0.5, 0.7, 0.85, 0.62])
-    warnings = []
-    a_q, g = fit_amplitude_model(A, dw, B, warnings)
+    a_q, g, warnings = fit_amplitude_model(A, dw, B)
     assert warnings == []
     # noise-free B: least squares is exact (to the solver's tolerance, 1e-6 relative)
     assert a_q == pytest.approx(A_Q, rel=1e-6) and g == pytest.approx(G, rel=1e-6)
@@ -27,8 +26,7 @@ def test_a_well_spread_design_gives_the_coefficients_back():
 def test_collinear_amplitude_and_frequency_are_undetermined():
     # A rises in step with omega - omega_q: the columns A and dw are nearly parallel
     A, dw, B = _design([0.5, 0.75, 1.0, 1.25], [0.52, 0.57, 0.62, 0.67])
-    warnings = []
-    a_q, g = fit_amplitude_model(A, dw, B + [0.05, -0.05, 0.05, -0.05], warnings)
+    a_q, g, warnings = fit_amplitude_model(A, dw, B + [0.05, -0.05, 0.05, -0.05])
     assert g is None and "condition number" in warnings[0]
 
 
@@ -37,8 +35,7 @@ def test_noisy_amplitudes_never_give_an_unphysical_model(seed):
     rng = np.random.default_rng(seed)
     A, dw, B = _design([0.8, 1.0, 1.2, 1.1], rng.uniform(0.5, 0.75, 4))
     B = B * (1 + rng.normal(0, 0.3, 4))
-    warnings = []
-    a_q, g = fit_amplitude_model(A, dw, np.abs(B), warnings)
+    a_q, g, warnings = fit_amplitude_model(A, dw, np.abs(B))
     if g is None:
         return
     assert 0 <= a_q <= A_Q_MAX_MM

@@ -50,7 +50,7 @@ def _bounds(A, dw, B, with_intercept: bool):
     return lo, hi
 
 
-def fit_amplitude_model(A, dw, B, warnings, *, A_q=None):
+def fit_amplitude_model(A, dw, B, *, A_q=None):
     """A_q and g of eq. 23 by bounded least squares, or (A_q, None) when undetermined.
 
     Parameters
@@ -61,15 +61,18 @@ def fit_amplitude_model(A, dw, B, warnings, *, A_q=None):
         omega_i - omega_q, rad/s.
     B : array_like
         Measured CoP amplitudes, mm.
-    warnings : list of str
-        Gets a warning when the model is undetermined or a bound is active.
     A_q : float, optional
         QS oscillator amplitude from elsewhere (the quiet trial), mm; None fits it as the
         intercept.
 
     Returns
     -------
-    (float or None, tuple of 3 float or None)
+    A_q : float or None
+        The fitted intercept, or `A_q` as given.
+    g : tuple of 3 float or None
+        None when undetermined.
+    warnings : list of str
+        Why g is undetermined, or that a bound is active.
     """
     A, dw, B = (np.asarray(x, float) for x in (A, dw, B))
     cols = [A, dw, A * dw]
@@ -79,32 +82,31 @@ def fit_amplitude_model(A, dw, B, warnings, *, A_q=None):
     target = B if A_q is None else B - A_q
     norms = np.linalg.norm(D, axis=0)
     if D.shape[0] < D.shape[1] or np.any(norms == 0):
-        warnings.append(f"g undetermined: eq. 23 has {D.shape[1]} coefficients for "
-                        f"{D.shape[0]} locked trial(s)")
-        return A_q, None
+        return A_q, None, [f"g undetermined: eq. 23 has {D.shape[1]} coefficients for "
+                           f"{D.shape[0]} locked trial(s)"]
     cond = float(np.linalg.cond(D / norms))
     if not cond <= AMPLITUDE_COND_LIMIT:
-        warnings.append(
+        return A_q, None, [
             f"g undetermined: the trials' amplitudes and frequencies do not separate the "
             f"terms of eq. 23 (condition number {cond:.3g} > {AMPLITUDE_COND_LIMIT:g}); "
-            f"model amplitudes are not given")
-        return A_q, None
+            f"model amplitudes are not given"]
     lo, hi = _bounds(A, dw, B, A_q is None)
     from scipy.optimize import lsq_linear  # slow to import: only when used
 
     sol = lsq_linear(D, target, bounds=(lo, hi))
     x = sol.x
+    warnings = []
     if np.any(sol.active_mask != 0):
         warnings.append("the amplitude model (eq. 23) ends on a bound of its physical range "
                         "(A_q >= 0, or a term swinging G by more than "
                         f"{TERM_LIMIT:g} x the largest B): its amplitudes are uncertain")
     if A_q is None:
-        return float(x[0]), tuple(float(c) for c in x[1:])
-    return A_q, tuple(float(c) for c in x)
+        return float(x[0]), tuple(float(c) for c in x[1:]), warnings
+    return A_q, tuple(float(c) for c in x), warnings
 
 
-def check_gain_domain(g, A_q, w_q, trials, warnings):
-    """Warn when G (eq. 23) is negative at a corner of the trials' (A, omega) box.
+def check_gain_domain(g, A_q, w_q, trials) -> list:
+    """The warning when G (eq. 23) is negative at a corner of the trials' (A, omega) box.
 
     Parameters
     ----------
@@ -114,16 +116,20 @@ def check_gain_domain(g, A_q, w_q, trials, warnings):
     w_q : float
         rad/s.
     trials : list of TrialMeasurement
-    warnings : list of str
+
+    Returns
+    -------
+    list of str
+        The warning, or none.
     """
     A = np.array([t.A_platform for t in trials])
     w = np.array([t.omega for t in trials])
     corners = [(a, x) for a in (A.min(), A.max()) for x in (w.min(), w.max())]
     vals = [float(amplitude_gain(A_q, g, a, x - w_q)) for a, x in corners]
     worst = int(np.argmin(vals))
-    if vals[worst] < 0:
-        a, x = corners[worst]
-        warnings.append(
-            f"amplitude gain G (eq. 23) is negative ({vals[worst]:.3g} mm) inside the trials' "
+    if vals[worst] >= 0:
+        return []
+    a, x = corners[worst]
+    return [f"amplitude gain G (eq. 23) is negative ({vals[worst]:.3g} mm) inside the trials' "
             f"domain, at A = {a:.3g} mm, f = {x / (2 * np.pi):.3g} Hz: the model's phase "
-            f"flips by 180 deg there")
+            f"flips by 180 deg there"]

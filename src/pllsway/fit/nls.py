@@ -633,7 +633,7 @@ def _amplitudes(subject: _Subject, f_q, with_noise=True) -> tuple[dict, list, di
     w_q = 2 * np.pi * f_q
     if subject.quiet is not None:
         q = np.asarray(subject.quiet, float)
-        s = qs_oscillator(q, fs, f_q, warnings, details)
+        s, warnings, details = qs_oscillator(q, fs, f_q)
         if s is not None:
             out["A_q_mm"], out["phi_q_rad"] = s.amplitude, s.phase
         # the noise without the record's own best oscillator near F_q, not the one at F_q:
@@ -645,21 +645,20 @@ def _amplitudes(subject: _Subject, f_q, with_noise=True) -> tuple[dict, list, di
     dw = np.array([t.omega for t in locked]) - w_q
     B = np.array([t.B_mm for t in locked])
     if len(locked) >= 4:
-        tried: list = []
-        a_q, g = fit_amplitude_model(A, dw, B, tried)
-        warnings.extend(tried)
+        a_q, g, tried = fit_amplitude_model(A, dw, B)
+        warnings += tried
         if g is not None:
             details["A_q_source"] = "trial amplitudes (eq. 23 intercept)"
             out["A_q_mm"], out["g"] = a_q, g
-            check_gain_domain(g, a_q, w_q, locked, warnings)
-            return out, warnings, details
+            return out, warnings + check_gain_domain(g, a_q, w_q, locked), details
         if out["A_q_mm"] is not None:
             warnings.append("A_q is taken from the quiet trial instead")
     if out["A_q_mm"] is not None:
         details["A_q_source"] = "quiet trial at F_q (eq. 8-9)"
-        _, out["g"] = fit_amplitude_model(A, dw, B, warnings, A_q=out["A_q_mm"])
+        _, out["g"], tried = fit_amplitude_model(A, dw, B, A_q=out["A_q_mm"])
+        warnings += tried
         if out["g"] is not None:
-            check_gain_domain(out["g"], out["A_q_mm"], w_q, locked, warnings)
+            warnings += check_gain_domain(out["g"], out["A_q_mm"], w_q, locked)
     return out, warnings, details
 
 

@@ -130,31 +130,29 @@ def _delay(theta, w):
     return float(-(theta @ w) / (w @ w))
 
 
-def _residual_line(theta, w, tau_d, warnings, details):
-    """omega_q = -p2 / p1 from the residual-phase line (eq. 22), or None."""
+def _residual_line(theta, w, tau_d) -> tuple[float | None, list, dict]:
+    """omega_q = -p2 / p1 from the residual-phase line (eq. 22), or None: (omega_q in rad/s,
+    the warnings, the details p1_s and p2_rad)."""
     if np.unique(np.round(w, 9)).size < 2:
-        warnings.append(
+        return None, [
             f"F_q undetermined: the residual-phase line (eq. 22) needs locked trials at two "
             f"or more frequencies, got {w.size} locked trial(s) at "
-            f"{np.unique(np.round(w, 9)).size} frequency")
-        return None
+            f"{np.unique(np.round(w, 9)).size} frequency"], {}
     dtheta = theta + w * tau_d
     p1, p2 = np.polyfit(w, dtheta, 1)
-    details.update(p1_s=float(p1), p2_rad=float(p2))
+    details = {"p1_s": float(p1), "p2_rad": float(p2)}
     if p1 >= 0:
-        warnings.append(
+        return None, [
             f"non-physical residual-phase slope p1 = {p1:.4g} s >= 0 (eq. 22): the PLL "
-            f"predicts a phase that falls with frequency; F_q undetermined")
-        return None
+            f"predicts a phase that falls with frequency; F_q undetermined"], details
     w_q = -p2 / p1
     if w_q <= 0:
-        warnings.append(f"residual-phase line crosses zero at omega = {w_q:.4g} rad/s <= 0: "
-                        f"F_q undetermined")
-        return None
-    return float(w_q)
+        return None, [f"residual-phase line crosses zero at omega = {w_q:.4g} rad/s <= 0: "
+                      f"F_q undetermined"], details
+    return float(w_q), [], details
 
 
-def gain_coefficients(locked, A_q, w_q, warnings):
+def gain_coefficients(locked, A_q, w_q) -> tuple[tuple | None, list]:
     """g of eq. 24-26 by least squares, or None when under-determined.
 
     Parameters
@@ -165,12 +163,12 @@ def gain_coefficients(locked, A_q, w_q, warnings):
         QS oscillator amplitude, mm.
     w_q : float
         QS oscillator angular frequency, rad/s.
-    warnings : list of str
-        Gets a warning when D (eq. 24) has rank below 3.
 
     Returns
     -------
-    tuple of 3 float or None
+    g : tuple of 3 float or None
+    warnings : list of str
+        Why g is undetermined: D (eq. 24) has rank below 3.
     """
     A = np.array([t.A_platform for t in locked])
     dw = np.array([t.omega for t in locked]) - w_q
@@ -178,34 +176,35 @@ def gain_coefficients(locked, A_q, w_q, warnings):
     b = np.array([t.B_mm for t in locked]) - A_q
     rank = int(np.linalg.matrix_rank(D)) if D.size else 0
     if rank < 3:
-        warnings.append(
+        return None, [
             f"g undetermined: eq. 24-26 need 3 independent locked trials, the matrix D has "
-            f"rank {rank} ({len(locked)} locked trial(s)); model amplitudes are not given")
-        return None
+            f"rank {rank} ({len(locked)} locked trial(s)); model amplitudes are not given"]
     g, *_ = np.linalg.lstsq(D, b, rcond=None)
-    return tuple(float(x) for x in g)
+    return tuple(float(x) for x in g), []
 
 
-def _ripple_check(locked, tau_f, A_f, warnings, details):
-    """Warn when the 2 omega ripple modulates the oscillator phase by more than 1 rad."""
+def _ripple_check(locked, tau_f, A_f) -> tuple[list, dict]:
+    """The warning when the 2 omega ripple modulates the oscillator phase by more than 1 rad,
+    and the largest modulation (details ``max_ripple_phase_rad``)."""
     worst = 0.0
     for t in locked:
         two_w = 2 * t.omega
         worst = max(worst, (t.A_platform * A_f / 2) / abs(1 + 1j * two_w * tau_f) / two_w)
-    details["max_ripple_phase_rad"] = float(worst)
-    if worst > 1.0:
-        warnings.append(
-            f"large loop gain: the 2 omega ripple modulates the oscillator phase by up to "
+    details = {"max_ripple_phase_rad": float(worst)}
+    if worst <= 1.0:
+        return [], details
+    return [f"large loop gain: the 2 omega ripple modulates the oscillator phase by up to "
             f"{worst:.2g} rad (A_f = {A_f:.3g}); the model's CoP is far from a sinusoid and "
-            f"may not lock on its own trials")
+            f"may not lock on its own trials"], details
 
 
-def _quiet_oscillator(quiet, fs, f_q, noise_order, warnings, details):
-    """A_q, phi_q at f_q (eq. 8-9) and the AR model of the residual (eq. 3-4)."""
-    s = qs_oscillator(quiet, fs, f_q, warnings, details)
+def _quiet_oscillator(quiet, fs, f_q, noise_order) -> tuple[tuple, list, dict]:
+    """A_q, phi_q at f_q (eq. 8-9) and the AR model of the residual (eq. 3-4), or three
+    None: ((A_q, phi_q, noise), the warnings, the details)."""
+    s, warnings, details = qs_oscillator(quiet, fs, f_q)
     if s is None:
-        return None, None, None
-    return s.amplitude, s.phase, residual_noise(quiet, s, **noise_order)
+        return (None, None, None), warnings, details
+    return (s.amplitude, s.phase, residual_noise(quiet, s, **noise_order)), warnings, details
 
 
 @one_blas_thread
@@ -256,7 +255,9 @@ def identify_paper(trials: list[TrialMeasurement], quiet=None, fs=None, *,
     if out["tau_d_s"] < 0:
         warnings.append(f"negative delay tau_d = {out['tau_d_s']:.3g} s: the response leads "
                         f"the platform on average; not a physical propagation delay")
-    w_q = _residual_line(theta, w, out["tau_d_s"], warnings, details)
+    w_q, said, found = _residual_line(theta, w, out["tau_d_s"])
+    warnings += said
+    details.update(found)
     if w_q is not None:
         out["f_q_hz"] = w_q / (2 * np.pi)
         A = np.maximum([t.A_platform for t in locked], options.min_amplitude_mm)
@@ -264,19 +265,23 @@ def identify_paper(trials: list[TrialMeasurement], quiet=None, fs=None, *,
         details["alpha_M"] = alpha_m
         if alpha_m > 0:
             out["A_f"] = 2 * alpha_m / np.sin(options.theta_m_rad)
-            _ripple_check(locked, out["tau_f_s"], out["A_f"], warnings, details)
+            said, found = _ripple_check(locked, out["tau_f_s"], out["A_f"])
+            warnings += said
+            details.update(found)
         if quiet is None:
             warnings.append("no quiet-standing trial: A_q, phi_q, g and the noise model are "
                             "undetermined")
         else:
-            out["A_q_mm"], out["phi_q_rad"], out["noise"] = _quiet_oscillator(
+            (out["A_q_mm"], out["phi_q_rad"], out["noise"]), said, found = _quiet_oscillator(
                 np.asarray(quiet, float), fs, out["f_q_hz"],
-                {"ar_order": ar_order, "max_ar_order": max_ar_order, "ar_method": ar_method},
-                warnings, details)
+                {"ar_order": ar_order, "max_ar_order": max_ar_order, "ar_method": ar_method})
+            warnings += said
+            details.update(found)
         if out["A_q_mm"] is not None:
-            out["g"] = gain_coefficients(locked, out["A_q_mm"], w_q, warnings)
+            out["g"], said = gain_coefficients(locked, out["A_q_mm"], w_q)
+            warnings += said
             if out["g"] is not None:
-                check_gain_domain(out["g"], out["A_q_mm"], w_q, trials, warnings)
+                warnings += check_gain_domain(out["g"], out["A_q_mm"], w_q, trials)
     basis, reasons = paper_basis(out, details, w / (2 * np.pi))
     return Identification("paper", n_trials=len(trials), n_locked=len(locked),
                           warnings=warnings, details=details, basis=basis,

@@ -78,7 +78,7 @@ class QuietAnalysis:
         return asdict(self)
 
 
-def qs_oscillator(quiet, fs, f_q_hz, warnings, details) -> Sinusoid | None:
+def qs_oscillator(quiet, fs, f_q_hz) -> tuple[Sinusoid | None, list, dict]:
     """The QS oscillator of the quiet trial at F_q: A_q and phi_q by eq. 8-9.
 
     Parameters
@@ -89,25 +89,23 @@ def qs_oscillator(quiet, fs, f_q_hz, warnings, details) -> Sinusoid | None:
         Sampling rate, Hz.
     f_q_hz : float
         Oscillator frequency, Hz.
-    warnings : list of str
-        Gets a warning when the record cannot resolve `f_q_hz` (two cycles at least).
-    details : dict
-        Gets ``quiet_rho`` and ``quiet_snr_db``.
 
     Returns
     -------
-    Sinusoid or None
+    oscillator : Sinusoid or None
         None when `f_q_hz` lies outside [2 fs / N, fs / 2].
+    warnings : list of str
+        Why there is none: the record cannot resolve `f_q_hz` (two cycles at least).
+    details : dict
+        ``quiet_rho`` and ``quiet_snr_db`` of the oscillator.
     """
     f_min = lowest_resolvable_hz(quiet.size, fs)
     if not f_min <= f_q_hz <= fs / 2:
-        warnings.append(f"F_q = {f_q_hz:.4g} Hz is outside what the quiet trial can resolve "
-                        f"([{f_min:.3g}, {fs / 2:g}] Hz): A_q, phi_q, g and the noise model are "
-                        f"undetermined")
-        return None
+        return None, [f"F_q = {f_q_hz:.4g} Hz is outside what the quiet trial can resolve "
+                      f"([{f_min:.3g}, {fs / 2:g}] Hz): A_q, phi_q, g and the noise model are "
+                      f"undetermined"], {}
     s = extract_sinusoid(quiet, fs, at=f_q_hz)
-    details.update(quiet_rho=s.rho, quiet_snr_db=s.snr_db)
-    return s
+    return s, [], {"quiet_rho": s.rho, "quiet_snr_db": s.snr_db}
 
 
 def oscillator_near(quiet, fs, f_q_hz) -> Sinusoid:
