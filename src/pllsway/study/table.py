@@ -17,6 +17,8 @@ each column's mean averages.
 
 from __future__ import annotations
 
+from typing import Any
+
 import numpy as np
 
 from ..parameters import parameter, table_interval_keys, table_keys
@@ -82,7 +84,7 @@ def table_row(d: dict) -> dict:
     row = {"subject": d["subject"], **{k: val(k) for k in table_keys()}}
     basis = d.get("basis") or {}
     row["design_determined"] = " ".join(k for k in table_keys() if basis.get(k) == "design")
-    row["adequate"] = _ADEQUATE.get((d.get("adequacy") or {}).get("verdict"), "")
+    row["adequate"] = _ADEQUATE.get(str((d.get("adequacy") or {}).get("verdict")), "")
     row["flagged"] = " ".join(k for k in table_keys() if k in (d.get("flagged") or {}))
     ci = d.get("ci")
     if ci:
@@ -117,7 +119,9 @@ def table_with_summary(rows: list[dict]) -> list[dict]:
     (0.25, 2)
     """
     rows = list(rows)
-    mean, std, count = ({"subject": label} for label in SUMMARY_ROWS)
+    mean: dict[str, Any] = {"subject": SUMMARY_ROWS[0]}
+    std: dict[str, Any] = {"subject": SUMMARY_ROWS[1]}
+    count: dict[str, Any] = {"subject": SUMMARY_ROWS[2]}
     for col in table_keys():
         vals = np.array([r.get(col, np.nan) if col not in r.get("flagged", "").split()
                          else np.nan for r in rows], dtype=float)
