@@ -62,6 +62,13 @@ class FileDescription:
         return "\n".join(lines + [f"  note: {n}" for n in self.notes])
 
 
+def _column_detail(cells, v, ok) -> str:
+    """What a column holds: its range of numbers, an example of its text, or nothing."""
+    if ok.any():
+        return f"{ok.sum()} numbers, {np.nanmin(v):.6g} to {np.nanmax(v):.6g}"
+    return f"text, e.g. {cells.iloc[0]!r}" if len(cells) else "no values (a header only)"
+
+
 def _delimited(path: Path, opt: DelimitedOptions) -> FileDescription:
     import pandas as pd
 
@@ -71,8 +78,7 @@ def _delimited(path: Path, opt: DelimitedOptions) -> FileDescription:
         v = pd.to_numeric(df[col], errors="coerce").to_numpy(float)
         unit = unit_from_header(col) or "?"
         ok = np.isfinite(v)
-        detail = (f"{ok.sum()} numbers, {np.nanmin(v):.6g} to {np.nanmax(v):.6g}"
-                  if ok.any() else f"text, e.g. {df[col].iloc[0]!r}")
+        detail = _column_detail(df[col], v, ok)
         if ok.any() and (~ok).sum():
             detail += f", {(~ok).sum()} empty or not numeric"
         fields.append({"name": str(col), "unit": unit, "detail": detail})

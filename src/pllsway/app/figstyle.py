@@ -129,7 +129,7 @@ def write_figure(fig, stem, *, dpi: int = DEFAULT_DPI, formats=("png", "svg")) -
     """Write `fig` as stem.png (at `dpi`) and stem.svg, atomically; returns the paths."""
     paths = []
     for fmt in formats:
-        path = Path(stem).with_suffix("." + fmt)
+        path = Path(f"{stem}.{fmt}")  # not with_suffix: a stem may hold a dot ("S1_0.5Hz")
         atomic_write_bytes(path, figure_bytes(fig, fmt, dpi=dpi))
         paths.append(path)
     return paths

@@ -83,13 +83,13 @@ def plot_smoothed_frequency(results, ax=None, title: str | None = None):
 def _envelope(ax, t, y, color, bins: int = 200):
     """A long record as the band between its minimum and maximum in `bins` time bins (what
     a line of every sample would show at this size, in far fewer points)."""
-    n = (y.size // bins) * bins
-    if n < bins:
+    if y.size < 2 * bins:
         ax.plot(t, y, lw=0.4, color=color)
         return
-    shape = (bins, n // bins)
-    tb = t[:n].reshape(shape).mean(axis=1)
-    ax.fill_between(tb, y[:n].reshape(shape).min(axis=1), y[:n].reshape(shape).max(axis=1),
+    # bins of nearly equal size that cover every sample, the last ones included
+    starts = np.linspace(0, y.size, bins + 1).astype(int)[:-1]
+    tb = np.add.reduceat(t, starts) / np.diff(np.r_[starts, y.size])
+    ax.fill_between(tb, np.minimum.reduceat(y, starts), np.maximum.reduceat(y, starts),
                     color=color, lw=0)
 
 

@@ -11,6 +11,8 @@ from __future__ import annotations
 import numpy as np
 import pandas as pd
 
+from ..errors import PllswayInputError
+
 __all__ = ["trials_frame", "locked_mask", "amplitude_column", "platform_unit",
            "platform_amplitude", "frequency_groups", "source_label", "model_parameters",
            "FREQUENCY_TOL_HZ"]
@@ -46,7 +48,11 @@ def locked_mask(df) -> np.ndarray:
 def amplitude_column(trials) -> str:
     """The platform-amplitude column of trials.csv: ``A_platform_mm`` or ``A_platform_deg``
     (with both, the first; `platform_unit` per row tells them apart)."""
-    return next(c for c in trials_frame(trials).columns if c.startswith("A_platform_"))
+    columns = [c for c in trials_frame(trials).columns if c.startswith("A_platform_")]
+    if not columns:
+        raise PllswayInputError("the trials table has no platform amplitude column "
+                                "(A_platform_mm or A_platform_deg)", parameter="trials")
+    return columns[0]
 
 
 def platform_unit(trials) -> np.ndarray:
@@ -94,10 +100,11 @@ def frequency_groups(f_hz, tol_hz: float = FREQUENCY_TOL_HZ) -> np.ndarray:
 def source_label(trials) -> str:
     """"subject S1, method paper" as far as `trials` tells."""
     parts = []
-    sid = getattr(trials, "subject", None)
-    if sid is None and isinstance(trials, pd.DataFrame) and "subject" in trials.columns:
-        ids = trials["subject"].unique()
+    if isinstance(trials, pd.DataFrame):  # its attribute "subject" would be the column
+        ids = trials["subject"].unique() if "subject" in trials.columns else ()
         sid = ids[0] if len(ids) == 1 else None
+    else:
+        sid = getattr(trials, "subject", None)
     if sid is not None:
         parts.append(f"subject {sid}")
     method = getattr(trials, "method", None)
