@@ -62,11 +62,11 @@ def check_positive(value, name: str, *, allow_zero: bool = False) -> float:
     try:
         v = float(value)
     except (TypeError, ValueError):
-        raise PllswayInputError(f"{name}={value!r} must be a number") from None
+        raise PllswayInputError(f"{name}={value!r} must be a number", parameter=name) from None
     ok = np.isfinite(v) and (v >= 0 if allow_zero else v > 0)
     if not ok:
         rel = ">= 0" if allow_zero else "> 0"
-        raise PllswayInputError(f"{name}={value!r} must be finite and {rel}")
+        raise PllswayInputError(f"{name}={value!r} must be finite and {rel}", parameter=name)
     return v
 
 
@@ -82,6 +82,8 @@ def check_fs(fs, *, source=None, field: str | None = None) -> float:
         them the message is about the argument ``fs``.
     """
     named = {"source": source, "field": field} if source else {"parameter": "fs"}
+    if isinstance(fs, (bool, str, bytes)):  # float() would take True as 1 Hz, "100" as 100
+        raise PllswayInputError(f"sampling rate {fs!r} is not a number", **named)
     try:
         v = float(fs)
     except (TypeError, ValueError):
@@ -111,10 +113,17 @@ def check_stimulus_axis(values, name: str, *, kind: str) -> np.ndarray:
     """Stimulus amplitudes or frequencies as a 1-D float array: finite, > 0, at most
     `MAX_STIMULUS_AMPLITUDE` (kind "amplitude", mm or deg) or `MAX_STIMULUS_HZ` (kind
     "frequency", Hz), and no more than `MAX_AXIS_VALUES` of them."""
-    arr = np.atleast_1d(np.asarray(values, dtype=float))
     limit = MAX_STIMULUS_AMPLITUDE if kind == "amplitude" else MAX_STIMULUS_HZ
     unit = "mm or deg" if kind == "amplitude" else "Hz"
-    if arr.ndim != 1 or arr.size > MAX_AXIS_VALUES:
+    try:
+        arr = np.atleast_1d(np.asarray(values, dtype=float))
+    except (TypeError, ValueError):
+        raise PllswayInputError(f"{name} must be numbers in {unit}, got {values!r}",
+                                parameter=name) from None
+    if arr.ndim != 1:
+        raise PllswayInputError(f"{name} must be a list of values, got shape {arr.shape}",
+                                parameter=name)
+    if arr.size > MAX_AXIS_VALUES:
         raise PllswayInputError(f"{name} must be at most {MAX_AXIS_VALUES} values, got "
                                 f"{arr.size}", parameter=name)
     if not np.all(np.isfinite(arr)) or np.any(arr <= 0) or np.any(arr > limit):

@@ -41,6 +41,7 @@ from ..io.fit_files import (
 from ..io.fit_folder import (
     ERRORS_FILE,
     check_fit_output,
+    check_subject_names,
     clear_fit_outputs,
     output_lock,
     read_fit_folder,
@@ -349,6 +350,7 @@ class CohortFit:
                       resumed=()) -> "CohortFit":
         """The cohort's fit of its subjects' fits: Table I with its summary rows built from
         their model.json (`pllsway.study.table`)."""
+        check_subject_names(f.subject for f in subject_fits)
         rows = table_with_summary([table_row(f.record) for f in subject_fits])
         return cls(subjects={f.subject: f for f in subject_fits}, table_text=table_text(rows),
                    failures=list(failures), cohort=cohort, resumed=list(resumed))

@@ -142,6 +142,7 @@ def residual_noise(quiet, oscillator: Sinusoid | None, *, ar_order="aic",
     ar_method : {"yule-walker", "burg"}, optional
         The estimator (`pllsway.signal.noise.fit_ar`).
     """
+    quiet = as_signal(quiet, "quiet")  # before the mean, which would spread a NaN everywhere
     residual = quiet - quiet.mean()
     if oscillator is not None:
         residual = residual - oscillator.waveform()

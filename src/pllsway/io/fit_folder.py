@@ -99,11 +99,17 @@ def clear_fit_outputs(out) -> None:
 
 
 def check_subject_names(names) -> None:
-    """Refuse subjects whose folder in a fit would be one of the fit's own files."""
-    bad = sorted(set(map(str, names)) & set(RESERVED_NAMES))
+    """Refuse subjects whose folder in a fit would be one of the fit's own files, or whose
+    row in table.csv would read as one of its summary rows (mean, std, n)."""
+    names = set(map(str, names))
+    bad = sorted(names & set(RESERVED_NAMES))
     if bad:
         raise PllswayInputError(f"subject folder(s) {', '.join(bad)}: these names are the "
                                 f"output folder's own files; rename the subject")
+    bad = sorted(names & set(SUMMARY_ROWS))
+    if bad:
+        raise PllswayInputError(f"subject(s) {', '.join(bad)}: these names are Table I's "
+                                f"summary rows ({', '.join(SUMMARY_ROWS)}); rename the subject")
 
 
 def figures_folder(out) -> Path:

@@ -32,7 +32,8 @@ __all__ = ["read_spec_table", "demo_spec_path", "SPEC_COLUMNS"]
 _MODEL_COLUMNS = tuple(c for k in model_keys() for c in (("g1", "g2", "g3") if k == "g"
                                                            else (k,)))
 SPEC_COLUMNS = (("subject", "label") + _MODEL_COLUMNS
-                + ("noise_sd_mm", "noise_peaks_hz", "noise_peak_radius", "trials"))
+                + ("noise_sd_mm", "noise_peaks_hz", "noise_peak_radius", "noise_drift_pole",
+                   "trials"))
 _NUMERIC = _MODEL_COLUMNS + ("noise_sd_mm", "noise_drift_pole")
 
 

@@ -7,7 +7,7 @@ fitted model's hold-in range instead.
 
 from __future__ import annotations
 
-from .._checks import check_stimulus_axis
+from .._checks import check_positive, check_stimulus_axis
 from ..model.analytic import hold_in_halfwidth_hz
 from ..signal.spectrum import STIMULUS_BAND_HZ
 
@@ -29,6 +29,8 @@ def suggest_stimuli(f_q_hz: float, A_f: float, *, amplitudes=(0.5, 1.5),
     list of dict
         ``{"f_hz", "amplitude", "lambda"}`` rows, by amplitude then frequency.
     """
+    check_positive(f_q_hz, "f_q_hz")
+    check_positive(A_f, "A_f")  # A_f = 0: no hold-in range, and lambda of eq. 29 is 0/0
     amplitudes = check_stimulus_axis(amplitudes, "amplitudes", kind="amplitude")
     lo, hi = band
     out = []
