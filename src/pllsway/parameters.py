@@ -32,7 +32,8 @@ class Parameter:
     symbol : str
         The paper's symbol.
     unit : str
-        Unit ("mm" reads "deg" for a tilting platform where `per_platform_unit`).
+        Unit, for a translating platform (A_f's "rad/s per mm" reads "rad/s per deg" for a
+        tilting platform).
     description : str
         What it is, in a few words.
     header : str

@@ -25,11 +25,8 @@ from types import SimpleNamespace
 
 import numpy as np
 
-from .._phase import circular_mean_deg, circular_std_deg
-from .._version import __version__
 from ..defaults import DEFAULT_REPORT_FORMATS, REPORT_FORMATS
 from ..errors import PllswayInputError
-from ..fit.bootstrap import interval_remarks
 from ..io.atomic import atomic_write_bytes, atomic_write_text
 from ..io.fit_files import TABLE_FILE, read_table
 from ..io.fit_folder import FIGURES_DIR, FIGURES_PDF, REPORT_FILE, figures_folder, stage_folder
@@ -37,18 +34,20 @@ from ..io.outputs import check_subject_id
 from ..model.capture import paper_claims
 from ..model.dual import dual_frequency_response
 from ..model.pll import PLLModel
-from ..parameters import PARAMETERS
-from ..study.stats import observation_tests
 from ..study.table import (
     UNDETERMINED,
-    format_value,
-    marks,
-    table_cells,
-    table_footnotes,
-    warning_counts,
-    warning_summary,
 )
 from .figstyle import DEFAULT_DPI, figure_bytes, figure_raster, png_bytes
+from .report_html import (
+    SUBJECT_KEYS,
+    escape,
+    html_table,
+    intervals_html,
+    marked_values,
+    page,
+    trust_html,
+    warnings_html,
+)
 from .results import read_fit
 from .run import warm_fitting
 from .workers import WorkerPool, check_jobs, share_tasks, usable_cores
@@ -74,25 +73,6 @@ FIGURE_FILES = {
 EMBED_DPI = 80
 SUBJECT_EMBED_DPI = 64
 _EMBED_COLOURS = 32
-
-_STYLE = """body{font-family:sans-serif;max-width:1100px;margin:2em auto;color:#222}
-table{border-collapse:collapse;font-size:13px}td,th{border:1px solid #ccc;padding:3px 6px;
-text-align:right}th{background:#eee}img{max-width:100%;border:1px solid #ddd;margin:4px 0}
-.warn{color:#a40}.pass{color:#070}.fail{color:#a00}section{margin-top:2em}
-.note{font-size:12px;color:#555;margin:2px 0}td.t{text-align:left}
-figure{display:inline-block;width:48%;margin:0.5%;vertical-align:top}
-figure.wide{width:98%}figcaption{font-size:12px;color:#555}
-details{border-top:1px solid #ccc;padding:4px 0}
-summary{cursor:pointer;font-weight:bold}"""
-
-# After loading, the page records whether every figure decoded (a check for tests and for
-# anyone who opens the page with the developer tools): body[data-figures] = "N ok" or the
-# number that failed.
-_SELF_CHECK = ("<script>window.addEventListener('load',function(){var im=document.images,"
-               "bad=0;for(var i=0;i<im.length;i++){if(!im[i].naturalWidth){bad++;}}"
-               "document.body.setAttribute('data-figures',bad?('broken '+bad):(im.length+' ok'"
-               "));});</script>")
-
 
 class _Figures:
     """Draws each figure once, writes it to figures/ in the chosen `formats` (PNG from that
@@ -179,100 +159,6 @@ def _compressed_webp(image) -> bytes:
     return buf.getvalue()
 
 
-def _esc(v) -> str:
-    return html.escape(str(v))
-
-
-def _table(rows: list, columns) -> str:
-    head = "".join(f"<th>{_esc(c)}</th>" for c in columns)
-    body = []
-    for r in rows:
-        cells = []
-        for c in columns:
-            v = r.get(c, "")
-            text = format_value(v, "{:.3g}") if v is None or isinstance(v, float) else str(v)
-            left = ' class="t"' if len(text) > 12 else ""
-            cells.append(f"<td{left}>{_esc(text)}</td>")
-        body.append("<tr>" + "".join(cells) + "</tr>")
-    return f"<table><tr>{head}</tr>{''.join(body)}</table>"
-
-
-def _table_i(rows: list) -> str:
-    """Table I with its marks (design, flagged), each subject's adequacy and the footnotes."""
-    head, body = table_cells(rows)
-    th = "".join(f"<th>{_esc(h)}</th>" for h in head)
-    tr = []
-    for cells in body:
-        css = {"yes": ' class="pass"', "no": ' class="fail"'}.get(cells[-1], "")
-        tds = "".join(f"<td>{_esc(c)}</td>" for c in cells[:-1])
-        tr.append(f"<tr>{tds}<td{css}>{_esc(cells[-1])}</td></tr>")
-    notes = "".join(f"<p class='note'>{_esc(n)}</p>" for n in table_footnotes(rows))
-    return f"<table><tr>{th}</tr>{''.join(tr)}</table>{notes}"
-
-
-#: A subject's summary row: Table I's model parameters, the trial counts, Table I's measures.
-_SUBJECT_KEYS = (tuple(p.key for p in PARAMETERS if p.in_table and p.kind == "model")
-                 + ("n_trials", "n_locked")
-                 + tuple(p.key for p in PARAMETERS if p.in_table and p.kind != "model"))
-
-
-def _marked(record: dict) -> dict:
-    """A subject's values as text, with the marks of Table I on design and flagged ones."""
-    design = [k for k, b in (record.get("basis") or {}).items() if b == "design"]
-    flagged = record.get("flagged") or {}
-    out = {}
-    for k in _SUBJECT_KEYS:
-        v = record.get(k)
-        out[k] = format_value(v, "{:.3g}") + (marks(k, design, flagged)
-                                              if isinstance(v, float) else "")
-    return out
-
-
-def _trust(record: dict) -> str:
-    """A subject's adequacy verdict and what determined each parameter (provenance)."""
-    a = record.get("adequacy") or {}
-    verdict = a.get("verdict") or UNDETERMINED
-    css = {"adequate": "pass", "inadequate": "fail"}.get(verdict, "warn")
-    nums = ", ".join(f"{k} {a[k]:.3g}" for k in ("p_chance", "aicc_pll", "aicc_linear")
-                     if isinstance(a.get(k), (int, float)))
-    out = [f'<p class="{css}">adequacy: {_esc(verdict)} '
-           f'({_esc(a.get("reason", ""))}{"; " + nums if nums else ""})</p>']
-    if record.get("platform_unit") == "deg":
-        out.append(f'<p class="warn">phase reference: {_esc(record.get("phase_reference"))}'
-                   f'</p>')
-    basis, reasons = record.get("basis") or {}, record.get("basis_reason") or {}
-    flagged = record.get("flagged") or {}
-    rows = [{"parameter": k, "determined by": v or UNDETERMINED, "why": reasons.get(k, ""),
-             "flag": (flagged.get(k) or {}).get("kind", "")} for k, v in basis.items()]
-    return "".join(out) + _table(rows, ("parameter", "determined by", "why", "flag"))
-
-
-def _intervals(record: dict) -> str:
-    """The bootstrap intervals, each with its estimate and, where it needs one, a remark."""
-    ci = record.get("ci")
-    if not ci:
-        return ""
-    remarks = interval_remarks(record)
-    rows = []
-    for k, v in ci.items():
-        if isinstance(v, dict) and "lower" in v:
-            rows.append({"quantity": k, "estimate": record.get(k, ""), "lower": v["lower"],
-                         "upper": v["upper"], "remark": remarks.get(k, "")})
-    flagged = sum(bool(r["remark"]) for r in rows)
-    level = ci.get("level")
-    level = f"{level:.0%}" if isinstance(level, (int, float)) else "?"
-    return (f"<p>{_esc(level)} bootstrap intervals ({_esc(ci.get('replicates', '?'))} "
-            f"replicates, {_esc(ci.get('method', 'percentile'))}){'; ' if flagged else ''}"
-            f"{'<span class=warn>' + str(flagged) + ' flagged</span>' if flagged else ''}:"
-            f"</p>" + _table(rows, ("quantity", "estimate", "lower", "upper", "remark")))
-
-
-def _warnings(lines, none="no warnings") -> str:
-    if not lines:
-        return f"<p class='note'>{none}</p>"
-    return "<ul>" + "".join(f'<li class="warn">{_esc(w)}</li>' for w in lines) + "</ul>"
-
-
 def _stem(sid: str) -> str:
     """A file-name stem for a subject's figures: its id when that is a plain name, else
     the id with every other character replaced and a hash of it (no path can be built
@@ -314,12 +200,12 @@ def _subject_section(sf, figs: _Figures, common: dict | None) -> str:
     stem = _stem(sid)
     verdict = (rec.get("adequacy") or {}).get("verdict") or UNDETERMINED
     n_warn = len(sf.warnings)
-    head = (f"Subject {_esc(sid)}: {_esc(rec.get('n_locked', '?'))} of "
-            f"{_esc(rec.get('n_trials', '?'))} trials locked; adequacy {_esc(verdict)}; "
+    head = (f"Subject {escape(sid)}: {escape(rec.get('n_locked', '?'))} of "
+            f"{escape(rec.get('n_trials', '?'))} trials locked; adequacy {escape(verdict)}; "
             f"{n_warn} warning(s)")
-    parts = [f'<details id="subject-{_esc(sid)}"><summary>{head}</summary>',
-             _table([_marked(rec)], _SUBJECT_KEYS), _trust(rec), _intervals(rec),
-             "<h4>Warnings</h4>", _warnings(sf.warnings)]
+    parts = [f'<details id="subject-{escape(sid)}"><summary>{head}</summary>',
+             html_table([marked_values(rec)], SUBJECT_KEYS), trust_html(rec), intervals_html(rec),
+             "<h4>Warnings</h4>", warnings_html(sf.warnings)]
     out = []
     data = None
 
@@ -357,7 +243,7 @@ def _subject_section(sf, figs: _Figures, common: dict | None) -> str:
                             f"{stem}_capture_map",
                             f"Capture map of subject {sid}'s model, with the measured trials"))
     if unread is not None:
-        parts.append(f"<p class='warn'>the records could not be read again ({_esc(unread)}): "
+        parts.append(f"<p class='warn'>the records could not be read again ({escape(unread)}): "
                      f"no Fig. 1 and Fig. 3</p>")
     elif data is None:
         parts.append("<p class='note'>the cohort folder is not known or not found: Fig. 1 "
@@ -531,9 +417,9 @@ def _claims_html(model: PLLModel, sid: str, trials, figs: _Figures) -> str:
     cmap, claims = paper_claims(model)
     out = [figs.add(plot_capture_map(cmap, trials=trials, who=f"subject {sid}"), "capture_map",
                     f"Capture map: subject {sid} (the grid the claims are decided on)")]
-    out.append(f"<h3>The paper's observations A-D on subject {_esc(sid)}'s model</h3><ul>"
-               + "".join(f'<li class="{"pass" if c["passed"] else "fail"}">{_esc(c["claim"])}: '
-                         f'{"pass" if c["passed"] else "fail"} ({_esc(c["detail"])})</li>'
+    out.append(f"<h3>The paper's observations A-D on subject {escape(sid)}'s model</h3><ul>"
+               + "".join(f'<li class="{"pass" if c["passed"] else "fail"}">{escape(c["claim"])}: '
+                         f'{"pass" if c["passed"] else "fail"} ({escape(c["detail"])})</li>'
                          for c in claims) + "</ul>")
     return "".join(out)
 
@@ -569,84 +455,6 @@ def _cohort_figures(fit, figs: _Figures) -> str:
     return "".join(out)
 
 
-def _observations(fit) -> str:
-    """The paper's observations C and D tested on the cohort's locked trials."""
-    from .trial_table import locked_mask, platform_amplitude
-
-    df = fit.trials
-    if not len(df):
-        return ""
-    df = df[locked_mask(df)]
-    amp = platform_amplitude(df)  # each trial in its own unit (mm or deg)
-    rows = [{"subject": r["subject"], "f_platform_hz": r["f_platform_hz"],
-             "A_platform": a, "theta_deg": r["theta_deg"], "locked": True}
-            for (_, r), a in zip(df.iterrows(), amp)]
-    out = observation_tests(rows, {sid: sf.record for sid, sf in fit.subjects.items()})
-    c, d = out["C"], out["D"]
-
-    def line(name, text, p):
-        css = "warn" if p is None else ("pass" if p < 0.05 else "fail")
-        shown = "not testable" if p is None else f"p = {p:.3g}"
-        return f'<li class="{css}">{name}: {_esc(text)} ({shown})</li>'
-
-    return ("<h3>Observations C and D on the cohort's locked trials</h3><ul>"
-            + line("C", f"the residual phase has the sign of F_q - f in {c['agree']} of "
-                        f"{c['n']} trials (one-sided binomial test)", c["p"])
-            + line("D", f"its magnitude against the platform amplitude within "
-                        f"{d['groups']} frequency group(s), {d['n']} trials: Kendall tau "
-                        + format_value(d["tau"], "{:.2f}") + " (one-sided, Stouffer)", d["p"])
-            + "</ul><p class='note'>With the paper's method tau_d is fitted to the same "
-              "phases, so C is lenient (docs/trust.md).</p>")
-
-
-def _phase_stats(fit) -> str:
-    from .plotting import frequency_groups, locked_mask
-
-    df = fit.trials
-    if not len(df):
-        return "<p class='note'>no trials</p>"
-    locked = df[locked_mask(df)]
-    rows = []
-    groups = frequency_groups(locked["f_platform_hz"])
-    for g in sorted(set(groups[np.isfinite(groups)])):
-        th = locked["theta_deg"].to_numpy(float)[groups == g]
-        rows.append({"f_platform_hz": f"{g:.3g}", "n": str(len(th)),  # deg to 0.1
-                     "circular_mean_deg": f"{circular_mean_deg(th):.1f}",
-                     "circular_std_deg": f"{abs(circular_std_deg(th)):.1f}"})
-    if not rows:
-        return "<p class='note'>no locked trial</p>"
-    return _table(rows, ("f_platform_hz", "n", "circular_mean_deg", "circular_std_deg"))
-
-
-def _provenance(fit) -> str:
-    """What ran: the run marker's command, cohort, times, status and options."""
-    run = fit.run or {}
-    methods = sorted({sf.method for sf in fit.subjects.values()})
-    items = [("pllsway", __version__), ("method", ", ".join(methods) or UNDETERMINED),
-             ("command", run.get("command")), ("cohort", run.get("cohort")),
-             ("started (UTC)", run.get("started_utc")),
-             ("finished (UTC)", run.get("finished_utc")), ("status", run.get("status")),
-             ("subjects fitted", len(fit.subjects)), ("subjects failed", len(fit.failures))]
-    rows = "".join(f"<tr><th>{_esc(k)}</th><td class='t'>{_esc(format_value(v))}</td></tr>"
-                   for k, v in items if v is not None)
-    status = run.get("status")
-    warn = ("" if status in (None, "finished") else
-            f"<p class='fail'>the run marker says '{_esc(status)}': the fit did not finish; "
-            f"these results may be incomplete</p>")
-    return f"<table>{rows}</table>{warn}"
-
-
-def _cohort_warnings(fit) -> str:
-    counts = {sid: warning_counts(sf.record) for sid, sf in fit.subjects.items()}
-    lines = warning_summary(counts, where="each subject's section below")
-    out = [_warnings(lines, "no subject has a warning")]
-    if fit.failures:
-        out.append(f"<p class='fail'>{len(fit.failures)} subject(s) could not be fitted "
-                   f"(errors.csv):</p>"
-                   + _table(fit.failures, ("subject", "kind", "error")))
-    return "".join(out)
-
-
 #: The names of the figure files a report writes (stems of FIGURE_FILES, SUBJECT_figNN_...,
 #: SUBJECT_capture_map, figures.pdf): only these are replaced.
 _OWN_FIGURE = re.compile(r"^(.+_)?(fig\d\d_[a-z_]+|capture_map)\.(png|svg)$|^figures\.pdf$")
@@ -664,18 +472,8 @@ def _file_of(stem: str, figs: _Figures) -> str:
     page of figures.pdf."""
     for fmt in ("png", "svg"):
         if fmt in figs.formats:
-            return f"{FIGURES_DIR}/{_esc(stem)}.{fmt}"
+            return f"{FIGURES_DIR}/{escape(stem)}.{fmt}"
     return f"a page of {FIGURES_DIR}/{FIGURES_PDF}"
-
-
-def _files_note(formats) -> str:
-    """Where the figures are at full quality (the report's formats)."""
-    names = [f.upper() for f in formats if f != "pdf"]
-    where = ([f"{FIGURES_DIR}/ ({', '.join(names)})"] if names else []) + (
-        [f"{FIGURES_DIR}/{FIGURES_PDF}"] if "pdf" in formats else [])
-    if not where:
-        return "Figure files were not asked for (pllsway report --formats)."
-    return f"Figures at full quality: {' and '.join(where)}."
 
 
 def _runs(parts) -> dict:
@@ -695,19 +493,8 @@ def _document(fit, fit_dir: Path, figs: _Figures, workers=None, cohort=None) -> 
     else:
         sections, later, fig3 = _pooled_parts(fit, _job(fit_dir, cohort, figs), figs, workers)
         cohort_figs = fig3 + later
-    doc = [f"<!DOCTYPE html><html><head><meta charset='utf-8'><title>pllsway report</title>"
-           f"<style>{_STYLE}</style></head><body>",
-           "<h1>PLL model of sway: cohort report</h1>",
-           "<p>Conventions: theta = psi_cop - phi_platform - 90 deg (negative: the CoP lags), "
-           "A_f in rad/s per platform unit; Schilling &amp; Robinson, IEEE TNSRE 18(3), "
-           f"2010. Undetermined values read 'undetermined'. {_files_note(figs.formats)}"
-           "</p>",
-           "<h2>Provenance</h2>", _provenance(fit),
-           "<h2>Warnings</h2>", _cohort_warnings(fit),
-           "<h2>Table I</h2>", _table_i(read_table(fit_dir / TABLE_FILE)),
-           "<h2>Phase shifts by frequency (circular statistics)</h2>", _phase_stats(fit),
-           "<h2>Cohort figures</h2>", cohort_figs, _observations(fit),
-           f"<h2>Subjects ({len(sections)})</h2>", *sections, _SELF_CHECK, "</body></html>"]
+    doc = page(fit, table_rows=read_table(fit_dir / TABLE_FILE), cohort_figures=cohort_figs,
+               sections=sections, formats=figs.formats)
     return doc, figs.pdf()
 
 
