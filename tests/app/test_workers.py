@@ -7,6 +7,7 @@ import os
 import subprocess
 import sys
 import time
+from multiprocessing.connection import wait
 
 import pytest
 
@@ -95,6 +96,16 @@ def test_the_tasks_of_a_broken_pool_are_done_here():
     assert {pid for _, pid in got.values()} == {os.getpid()}
 
 
+def _ended(process) -> bool:
+    """Whether a worker process has exited: its sentinel is ready, or closed once reaped.
+    (is_alive() can read a process that the executor's own thread is reaping at that very
+    moment as alive: waitpid fails for the second caller.)"""
+    try:
+        return bool(wait([process.sentinel], timeout=0))
+    except ValueError:  # closed: joined and released
+        return True
+
+
 def test_an_abandoned_run_stops_its_workers_and_says_why():
     """A task that fails here ends the run: its exception goes on, and the worker that was
     still at work is gone (nothing it was doing can write after the run cleaned up)."""
@@ -104,7 +115,7 @@ def test_an_abandoned_run_stops_its_workers_and_says_why():
         with pytest.raises(ZeroDivisionError, match="task"):
             for _ in share_tasks(list(range(40)), _boom, there=_square, pool=pool):
                 pass
-        assert processes and not any(p.is_alive() for p in processes)
+        assert processes and all(_ended(p) for p in processes)
 
 
 def test_jobs_must_be_a_whole_number_of_at_least_one():
