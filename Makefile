@@ -33,8 +33,8 @@ bench: $(STAMP)
 	$(BIN)/python -m benchmarks
 
 # ruff (style, imports, mccabe complexity <= 12), radon (no function above rank C: its
-# count includes the boolean operators that mccabe's leaves out) and mypy on the numerical
-# core (the files of [tool.mypy] in pyproject.toml).
+# count includes the boolean operators that mccabe's leaves out) and mypy on the whole
+# package ([tool.mypy] in pyproject.toml).
 lint: $(STAMP)
 	$(BIN)/python -m pip install --quiet -e '.[lint]'
 	$(BIN)/ruff check src tests benchmarks

@@ -15,6 +15,7 @@ __all__ = ["PllswayInputError", "PllswayEnvironmentError", "PllswayInternalError
            "environment_problem", "ENVIRONMENT_ERRNOS", "first_line"]
 
 import errno
+import os
 
 #: OSError numbers that are the machine's problem, not the input's nor pllsway's: a full
 #: disk or quota, a file too large for the file system or its limit, too many open files,
@@ -55,7 +56,7 @@ class PllswayInputError(ValueError):
     ----------
     message : str
         What is wrong and what would be accepted.
-    source : str, optional
+    source : str or path-like, optional
         The file (or other origin) the bad value came from, prefixed to the message.
     field : str, optional
         The column or key of `source` that holds the bad value.
@@ -65,8 +66,8 @@ class PllswayInputError(ValueError):
         line maps it to ``--cop-band``).
     """
 
-    def __init__(self, message: str, *, source: str | None = None, field: str | None = None,
-                 parameter: str | None = None):
+    def __init__(self, message: str, *, source: str | os.PathLike | None = None,
+                 field: str | None = None, parameter: str | None = None):
         self.source = source
         self.field = field
         self.parameter = parameter

@@ -107,6 +107,10 @@ def test_fig8_on_one_given_axes_never_mixes_mm_and_deg():
     unit = ax.get_ylabel().split("/")[-1].rstrip(")")
     expect = {"deg": [0.2, 0.3], "mm": [0.5, 0.6, 0.7]}[unit]
     np.testing.assert_array_equal(data.get_xdata(), expect)  # one unit's trials only
+    other = {"deg": "mm", "mm": "deg"}[unit]
+    left_out = {"deg": 2, "mm": 3}[other]
+    notes = [t.get_text() for t in ax.texts]
+    assert any(n.startswith(f"{left_out} locked trial(s) in {other} not drawn") for n in notes)
 
 
 def test_fig8_of_unlocked_trials_says_why():

@@ -14,6 +14,7 @@ from __future__ import annotations
 
 import io
 from pathlib import Path
+from typing import Any
 
 import matplotlib as mpl
 import matplotlib.pyplot as plt
@@ -37,7 +38,7 @@ SERIES_COLORS = ("#0072B2", "#D55E00", "#009E73", "#CC79A7", "#E69F00", "#56B4E9
 PHASE_CMAP = "twilight"
 
 #: Where the model does not lock: hatched light grey (matplotlib facecolor and hatch).
-NO_LOCK = {"facecolor": "#d9d9d9", "hatch": "////", "edgecolor": "#8c8c8c"}
+NO_LOCK: dict[str, Any] = {"facecolor": "#d9d9d9", "hatch": "////", "edgecolor": "#8c8c8c"}
 
 #: Resolution of PNG files, dots per inch: 300, what journals ask of line art's raster copy.
 DEFAULT_DPI = 300
@@ -59,9 +60,11 @@ def empty_panel(ax, title: str, reason: str):
     return ax.figure
 
 
-def corner_note(ax, text: str):
-    """A small note in the lower left corner of `ax` (what is missing from the figure)."""
-    ax.text(0.02, 0.02, text, transform=ax.transAxes, fontsize=7, color="0.3", va="bottom")
+def corner_note(ax, text: str, *, top: bool = False):
+    """A small note in the lower (or upper) left corner of `ax`: what is missing from the
+    figure."""
+    ax.text(0.02, 0.98 if top else 0.02, text, transform=ax.transAxes, fontsize=7,
+            color="0.3", va="top" if top else "bottom")
 
 
 def unit_label(unit: str | None) -> str:

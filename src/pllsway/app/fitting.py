@@ -85,6 +85,7 @@ def _fit_here(item, options: FitOptions, cohort: Cohort | None, progress=None):
     if isinstance(item, SubjectData):
         return SubjectFit.from_estimate(estimate_with_intervals(item, options,
                                                                 progress=progress), data=item)
+    cohort = cohort or Cohort(Path(item).parent, (Path(item),))  # a folder read as it is
     data = read_subject(item, max_gap_s=cohort.max_gap_s,
                         drop_bad_trials=cohort.drop_bad_trials, **options.frequency_range)
     return SubjectFit.from_estimate(estimate_with_intervals(data, options, progress=progress),

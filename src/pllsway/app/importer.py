@@ -20,6 +20,7 @@ import re
 import shutil
 from dataclasses import dataclass, field, replace
 from pathlib import Path
+from typing import Any
 
 from .._version import __version__
 from ..defaults import DEFAULT_NAME_HZ, TILT_CONVENTIONS
@@ -175,7 +176,7 @@ def _collect(rec: Recording, path: Path, label: str, options, report, got: _Coll
         plat = _clean(rec.platform, rec, "platform", options.max_gap_s, report.warnings)
         got.units.add(rec.platform_unit)
         got.trials.append(TrialData(name=name, platform=plat[t[0]:t[1]], cop=cop[t[0]:t[1]],
-                                    platform_unit=rec.platform_unit))
+                                    platform_unit=str(rec.platform_unit)))
         got.parts[f"trial_{name}"] = {**info, "samples": list(t)}
         claimed = _name_frequency(path.name, options.name_hz, options.name_hz_scale)
         measured = seg.get("f_hz")
@@ -252,7 +253,7 @@ def _gather(files, subject: str, options: ImportOptions, folder: Path):
     else:
         report.warnings.append("no quiet-standing part found: A_q, phi_q, g and the noise "
                                "model will be undetermined")
-    meta = {"subject": subject, "importer": f"pllsway {__version__} import"}
+    meta: dict[str, Any] = {"subject": subject, "importer": f"pllsway {__version__} import"}
     if got.units == {"deg"}:
         meta["tilt_convention"] = _tilt_convention(options, got, report)
     if options.condition:

@@ -58,13 +58,17 @@ def _by_unit(trials, ax, title, draw):
         fig, ax = new_axes(ax)
         if not units:
             return empty_panel(ax, title, "no locked trial: nothing the model describes")
-        fig.stats = draw(ax, df[platform_unit(df) == units[0]], units[0])
+        stats = draw(ax, df[platform_unit(df) == units[0]], units[0])
+        left_out = int((platform_unit(df) != units[0]).sum())
+        if left_out:  # one axis holds one unit: say what is not on it
+            corner_note(ax, f"{left_out} locked trial(s) in {', '.join(units[1:])} not drawn "
+                            f"on this axis (without ax=, a panel per unit)", top=True)
+        fig.stats = stats
         return fig
     fig, axes = plt.subplots(1, len(units), figsize=(6.4 * len(units), 4.0),
                              layout="constrained")
-    fig.stats = {}
-    for a, unit in zip(axes, units):
-        fig.stats[unit] = draw(a, df[platform_unit(df) == unit], unit)
+    stats = {unit: draw(a, df[platform_unit(df) == unit], unit) for a, unit in zip(axes, units)}
+    fig.stats = stats  # type: ignore[attr-defined]
     return fig
 
 
@@ -120,7 +124,7 @@ def _draw_residual(ax, df, unit, taus):
     A = platform_amplitude(df)
     groups = frequency_groups(df["f_platform_hz"])
     ok = np.isfinite(res) & np.isfinite(A)
-    stats = {}
+    stats: dict = {}
     if not ok.any():
         empty_panel(ax, "Fig. 9: residual phase", "no locked trial with a determined tau_d")
         return stats

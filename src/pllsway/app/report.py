@@ -130,7 +130,7 @@ class _Figures:
 
     def pdf(self) -> bytes | None:
         """The PDF of every figure added, a page each (closes it); None when not asked."""
-        if self._pdf is None:
+        if self._pdf is None or self._pdf_buf is None:
             return None
         self._pdf.close()
         return self._pdf_buf.getvalue()

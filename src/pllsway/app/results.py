@@ -17,8 +17,10 @@ Examples
 from __future__ import annotations
 
 import json
+from collections.abc import Iterable
 from dataclasses import dataclass, field, replace
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 
@@ -92,7 +94,7 @@ class SubjectFit:
     """
 
     record: dict
-    trials: object
+    trials: Any
     texts: dict = field(repr=False)
     estimate: object = field(default=None, repr=False)
     source: Path | None = None
@@ -122,7 +124,7 @@ class SubjectFit:
             return NotImplemented
         return self.record == other.record and self.trials.equals(other.trials)
 
-    __hash__ = None
+    __hash__ = None  # type: ignore[assignment]  # equal by content, so not hashable
 
     @property
     def subject(self) -> str:
@@ -343,10 +345,10 @@ class CohortFit:
         return (self.subjects == other.subjects and self.failures == other.failures
                 and self._full_table.equals(other._full_table))
 
-    __hash__ = None
+    __hash__ = None  # type: ignore[assignment]  # equal by content, so not hashable
 
     @classmethod
-    def from_subjects(cls, subject_fits: list, failures: list = (), cohort=None,
+    def from_subjects(cls, subject_fits: list, failures: Iterable = (), cohort=None,
                       resumed=()) -> "CohortFit":
         """The cohort's fit of its subjects' fits: Table I with its summary rows built from
         their model.json (`pllsway.study.table`)."""

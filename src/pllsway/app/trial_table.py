@@ -83,7 +83,8 @@ def frequency_groups(f_hz, tol_hz: float = FREQUENCY_TOL_HZ) -> np.ndarray:
     f = np.asarray(f_hz, float)
     out = np.full(f.size, np.nan)
     order = np.argsort(f)
-    groups, cur = [], []
+    groups: list[list[int]] = []
+    cur: list[int] = []
     for i in order:
         if np.isfinite(f[i]) and cur and f[i] - f[cur[-1]] >= tol_hz:
             groups.append(cur)
@@ -101,7 +102,7 @@ def source_label(trials) -> str:
     """"subject S1, method paper" as far as `trials` tells."""
     parts = []
     if isinstance(trials, pd.DataFrame):  # its attribute "subject" would be the column
-        ids = trials["subject"].unique() if "subject" in trials.columns else ()
+        ids = list(trials["subject"].unique()) if "subject" in trials.columns else []
         sid = ids[0] if len(ids) == 1 else None
     else:
         sid = getattr(trials, "subject", None)

@@ -242,8 +242,8 @@ def number_list(text: str, flag: str) -> tuple:
 
     try:
         if ":" in text:
-            lo, hi, n = text.split(":")
-            n = int(n)
+            lo, hi, count = text.split(":")
+            n = int(count)
             if not (float(lo) < float(hi) and 2 <= n <= MAX_AXIS_VALUES):
                 raise ValueError
             return tuple(round(float(x), 12) for x in np.linspace(float(lo), float(hi), n))

@@ -204,7 +204,7 @@ def _platform_signal(c3d, opt: C3DOptions, path, fs_out):
         x = np.asarray(c3d["data"]["analogs"])[0, k].astype(float)
         rate = float(np.ravel(params["ANALOG"]["RATE"]["value"])[0])
     else:
-        label, _, axis = opt.platform_marker.partition(":")
+        label, _, axis = str(opt.platform_marker).partition(":")
         labels = [str(s).strip() for s in params["POINT"]["LABELS"]["value"]]
         if label not in labels or axis not in ("x", "y", "z"):
             raise PllswayInputError(f"marker {opt.platform_marker!r} not found (LABEL:AXIS)",

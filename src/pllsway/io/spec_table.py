@@ -79,8 +79,8 @@ def read_spec_table(path) -> list[SubjectSpec]:
             raise PllswayInputError(f"row {i}: non-numeric value {r[bad]!r}", source=path,
                                     field=bad) from None
         try:
-            model = PLLModel(**{k: num[k] for k in model_keys() if k != "g"},
-                             g=(num["g1"], num["g2"], num["g3"]))
+            values: dict = {k: num[k] for k in model_keys() if k != "g"}
+            model = PLLModel(**values, g=(num["g1"], num["g2"], num["g3"]))
         except PllswayInputError as exc:
             raise PllswayInputError(f"row {i}: {exc.problem}", source=path,
                                     field=exc.field) from None
