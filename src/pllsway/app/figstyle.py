@@ -60,11 +60,9 @@ def empty_panel(ax, title: str, reason: str):
     return ax.figure
 
 
-def corner_note(ax, text: str, *, top: bool = False):
-    """A small note in the lower (or upper) left corner of `ax`: what is missing from the
-    figure."""
-    ax.text(0.02, 0.98 if top else 0.02, text, transform=ax.transAxes, fontsize=7,
-            color="0.3", va="top" if top else "bottom")
+def corner_note(ax, text: str):
+    """A small note in the lower left corner of `ax` (what is missing from the figure)."""
+    ax.text(0.02, 0.02, text, transform=ax.transAxes, fontsize=7, color="0.3", va="bottom")
 
 
 def unit_label(unit: str | None) -> str:

@@ -60,9 +60,11 @@ def _by_unit(trials, ax, title, draw):
             return empty_panel(ax, title, "no locked trial: nothing the model describes")
         stats = draw(ax, df[platform_unit(df) == units[0]], units[0])
         left_out = int((platform_unit(df) != units[0]).sum())
-        if left_out:  # one axis holds one unit: say what is not on it
-            corner_note(ax, f"{left_out} locked trial(s) in {', '.join(units[1:])} not drawn "
-                            f"on this axis (without ax=, a panel per unit)", top=True)
+        if left_out:  # one axis holds one unit: say, under the title, what is not on it
+            ax.set_title(ax.get_title(), pad=14)
+            ax.text(0.5, 1.01, f"{left_out} locked trial(s) in {', '.join(units[1:])} not "
+                    f"drawn on this axis (without ax=, a panel per unit)",
+                    transform=ax.transAxes, ha="center", va="bottom", fontsize=7, color="0.3")
         fig.stats = stats
         return fig
     fig, axes = plt.subplots(1, len(units), figsize=(6.4 * len(units), 4.0),
