@@ -157,3 +157,12 @@ def test_fig9_without_a_delay_says_why():
     ax = fig.axes[0]
     assert fig.empty_reason == "no locked trial with a determined tau_d"
     assert not ax.lines and fig.stats == {}
+
+
+def test_a_line_through_equal_gains_says_its_r2_is_undefined():
+    # B/A the same at every frequency: ss_tot = 0 and r^2 = 1 - 0/0
+    fig, ax = plt.subplots()
+    plot_gain(trials([0.5, 0.6, 0.7], [1.0, 1.0, 1.0]), ax=ax)
+    labels = [line.get_label() for line in ax.lines]
+    assert any("r$^2$ undefined" in lab for lab in labels)
+    assert not any("nan" in lab for lab in labels)

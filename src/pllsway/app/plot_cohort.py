@@ -45,8 +45,13 @@ def _scatter_with_lines(ax, x, y_data, y_model):
             xs = np.linspace(np.min(x[ok]), np.max(x[ok]), 2)
             ax.plot(xs, slope * xs + icpt, color=color, lw=1.2,
                     ls="-" if marker == "o" else "--",
-                    label=f"{label} least-squares line, r$^2$ = {r2:.2f}")
+                    label=f"{label} least-squares line, {_r2_text(r2)}")
     return stats
+
+
+def _r2_text(r2: float) -> str:
+    """r^2 of a line for a legend; undefined (0/0) when the values do not vary at all."""
+    return f"r$^2$ = {r2:.2f}" if np.isfinite(r2) else "r$^2$ undefined (no spread)"
 
 
 def _by_unit(trials, ax, title, draw):
@@ -142,7 +147,7 @@ def _draw_residual(ax, df, unit, taus):
         if np.isfinite(slope) and sel.sum() >= 3:
             xs = np.linspace(A[sel].min(), A[sel].max(), 2)
             ax.plot(xs, slope * xs + icpt, color=color, lw=1.0,
-                    label=f"{f0:g} Hz line, r$^2$ = {r2:.2f}")
+                    label=f"{f0:g} Hz line, {_r2_text(r2)}")
     lone = ok & ~np.isin(groups, shared)
     if lone.any():
         ax.plot(A[lone], res[lone], ".", color="0.5", ls="none",
