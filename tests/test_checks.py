@@ -61,7 +61,7 @@ def test_as_signal_names_the_count_and_first_non_finite_sample(bad):
 # -- check_positive
 
 
-@pytest.mark.parametrize("value", [1, 2.5, "2.5", np.float32(3.0), 5e-324])
+@pytest.mark.parametrize("value", [1, 2.5, np.float32(3.0), np.int64(4), 5e-324])
 def test_check_positive_accepts_finite_positive_numbers(value):
     assert check_positive(value, "precision") == float(value)
 
@@ -72,7 +72,7 @@ def test_check_positive_refuses_zero_negative_and_non_finite(value):
         check_positive(value, "precision")
 
 
-@pytest.mark.parametrize("value", [None, "abc", [1.0, 2.0]])
+@pytest.mark.parametrize("value", [None, "abc", [1.0, 2.0], "2.5", True, np.True_])
 def test_check_positive_refuses_what_is_not_a_number(value):
     with pytest.raises(PllswayInputError, match=r"^at=.* must be a number$"):
         check_positive(value, "at")
@@ -97,7 +97,7 @@ def test_check_fs_accepts_rates_up_to_the_limit(fs):
     assert check_fs(fs) == float(fs)
 
 
-@pytest.mark.parametrize("fs", ["250", True, b"100"])
+@pytest.mark.parametrize("fs", ["250", True, np.True_, b"100"])
 def test_check_fs_refuses_text_and_bools_that_float_would_take(fs):
     with pytest.raises(PllswayInputError, match="is not a number"):
         check_fs(fs)

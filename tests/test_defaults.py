@@ -29,6 +29,10 @@ def test_the_fit_command_shows_the_library_default(o):
     assert (tuple(shown) if isinstance(value, tuple) else shown) == value
 
 
+def test_the_refinement_is_on_by_default_in_both():
+    assert FitOptions().nls.refine is True and _flag_defaults()["--refine"].default is True
+
+
 def test_the_method_dependent_defaults_are_chosen_by_the_method():
     paper, nls = FitOptions(method="paper"), FitOptions(method="nls")
     assert (paper.lock_test, paper.ar_method) == ("paper", "yule-walker")  # as published

@@ -1,7 +1,9 @@
 """The one description of a fit's options: the keywords, the fields, model.json's keys and
 the flags of ``pllsway fit`` all come from `pllsway.options.FIT_OPTIONS`."""
 
+import json
 from dataclasses import fields
+from pathlib import Path
 
 from pllsway.cli.main import fit as fit_command
 from pllsway.cli.options import FLAGS
@@ -18,6 +20,11 @@ def test_each_option_is_a_field_of_its_part():
 
 def test_model_json_records_every_option_under_its_key_in_order():
     d = FitOptions(method="nls", surrogates=50, replicates=40).to_dict()
+    # the published order: the options of a model.json written before the table existed
+    golden = Path(__file__).parent / "golden" / "nls20" / "S1" / "model.json"
+    published = json.loads(golden.read_text(encoding="utf-8"))["options"]
+    assert list(d) == list(published)
+    assert list(d["nls"]) == list(published["nls"])
     top = [o.key for o in FIT_OPTIONS if o.part != "nls"]
     # the derived entry lock_null stands before the surrogates, the nls part is nested
     assert [k for k in d if k not in ("lock_null", "nls")] == top

@@ -58,7 +58,10 @@ def as_signal(x, name: str, *, min_length: int = 2) -> np.ndarray:
 
 
 def check_positive(value, name: str, *, allow_zero: bool = False) -> float:
-    """Return `value` as float if it is finite and > 0 (or >= 0), else raise."""
+    """Return `value` as float if it is a finite number > 0 (or >= 0), else raise (text and
+    booleans, which float() would take, are no numbers)."""
+    if isinstance(value, (bool, np.bool_, str, bytes)):
+        raise PllswayInputError(f"{name}={value!r} must be a number", parameter=name)
     try:
         v = float(value)
     except (TypeError, ValueError):
@@ -82,7 +85,7 @@ def check_fs(fs, *, source=None, field: str | None = None) -> float:
         them the message is about the argument ``fs``.
     """
     named = {"source": source, "field": field} if source else {"parameter": "fs"}
-    if isinstance(fs, (bool, str, bytes)):  # float() would take True as 1 Hz, "100" as 100
+    if isinstance(fs, (bool, np.bool_, str, bytes)):  # float() takes True as 1, "100" as 100
         raise PllswayInputError(f"sampling rate {fs!r} is not a number", **named)
     try:
         v = float(fs)

@@ -1,7 +1,9 @@
 """The options of a fit, described once: from this table derive the Python keywords of
-`pllsway.fit_cohort` and `pllsway.fit_subject` (`OPTION_NAMES`), the fields of
-`pllsway.fit.subject.FitOptions` and of its parts, the keys under which model.json records
-them (``options``), and the flags of ``pllsway fit`` that set them.
+`pllsway.fit_cohort` and `pllsway.fit_subject` (`OPTION_NAMES`), the keys under which
+model.json records them (``options``, `pllsway.fit.subject.FitOptions.to_dict`) and the
+flags of ``pllsway fit`` that set them (`pllsway.cli.options.FLAGS`). The fields of
+`FitOptions` and of its parts are declared there, with their defaults and checks; a test
+holds them and this table to the same names.
 
 One option, one name: ``rho_threshold`` is the keyword, the field of
 `pllsway.fit.lock.LockCriterion`, the flag ``--rho-threshold`` and model.json's

@@ -231,3 +231,10 @@ def test_a_fit_may_hold_undetermined_and_implausible_values(demo_fit, tmp_path):
     path.write_text(json.dumps(d))
     fit = read_fit(out)
     assert fit.subjects["S1"].record["tau_d_s"] == -0.002 and fit.subjects["S1"].model is None
+
+
+def test_a_subject_named_like_a_summary_row_is_refused_before_any_fit():
+    # an empty SubjectData would fail its fit: the refusal comes first, naming the row
+    named = pllsway.SubjectData(subject="std", fs=100.0, quiet=None, trials=())
+    with pytest.raises(pllsway.PllswayInputError, match="Table I's summary rows"):
+        pllsway.fit_cohort([named])

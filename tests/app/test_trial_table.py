@@ -129,3 +129,10 @@ def test_model_parameters_from_a_dict_a_model_or_the_fit():
     assert set(got) == {"tau_d_s", "f_q_hz", "A_f", "A_q_mm", "g"}
     assert (got["tau_d_s"], got["f_q_hz"], got["A_f"], got["A_q_mm"]) == (0.2, 0.6, 4.0, 0.5)
     assert tuple(got["g"]) == (1.0, 0.2, 0.0)
+
+
+def test_source_label_of_a_frame_reads_its_method_column_too():
+    df = pd.DataFrame({"subject": ["s", "s"], "method": ["nls", "nls"]})
+    assert source_label(df) == "subject s, method nls"
+    mixed = pd.DataFrame({"subject": ["a", "b"], "method": ["nls", "paper"]})
+    assert source_label(mixed) == ""  # neither names one subject or one method

@@ -30,6 +30,7 @@ from ..fit.subject import FitOptions
 from ..io.cohort import Cohort, read_cohort
 from ..io.cohort_folder import read_subject
 from ..options import OPTION_NAMES, options_of
+from ..study.table import check_table_subjects
 from .results import CohortFit, SubjectFit, read_fit
 from .run import input_hashes, nothing_fitted
 
@@ -201,6 +202,8 @@ def fit_cohort(cohort, method: str = "paper", *, out=None, options: FitOptions |
     if isinstance(cohort, (str, Path)):
         cohort = read_cohort(cohort, max_gap_s=max_gap_s, drop_bad_trials=drop_bad_trials)
     items, opened = _subjects_of(cohort)
+    check_table_subjects(x.subject if isinstance(x, SubjectData) else Path(x).name
+                         for x in items)  # before any is fitted
     fits, failures = _fit_all_in_memory(items, options, opened, progress)
     if not fits:
         nothing_fitted(failures, opened.path if opened else None)

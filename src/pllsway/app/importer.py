@@ -144,12 +144,22 @@ def _trial_name(label: str, used: set) -> str:
     return name
 
 
-def _clean(x, rec, role, max_gap_s, warnings):
+def _platform_unit(rec: Recording, path: Path) -> str:
+    """The unit of a recording's platform channel (every reader gives one with the channel;
+    refused rather than guessed if not)."""
+    if rec.platform_unit is None:
+        raise PllswayInputError("the platform channel has no unit (pass `platform_unit`)",
+                                source=path, field="platform")
+    return rec.platform_unit
+
+
+def _clean(x, rec, role, max_gap_s) -> tuple:
+    """The signal with its short gaps interpolated, and the warnings that says so."""
     filled, count = interpolate_gaps(x, rec.fs, max_gap_s, source=rec.source, field_name=role)
-    if count:
-        warnings.append(f"{rec.source}: {count} undefined {role} sample(s) interpolated "
-                        f"(gaps <= {max_gap_s:g} s)")
-    return filled
+    if not count:
+        return filled, []
+    return filled, [f"{rec.source}: {count} undefined {role} sample(s) interpolated "
+                    f"(gaps <= {max_gap_s:g} s)"]
 
 
 @dataclass
@@ -169,14 +179,16 @@ def _collect(rec: Recording, path: Path, label: str, options, report, got: _Coll
         q, t, seg = _parts(rec, options.segment, label)
     except PllswayInputError as exc:  # the segmentation knows the signal, not its file
         raise exc.with_source(path) from None
-    cop = _clean(rec.cop_mm, rec, "cop", options.max_gap_s, report.warnings)
+    cop, said = _clean(rec.cop_mm, rec, "cop", options.max_gap_s)
+    report.warnings.extend(said)
     info = {"file": str(path), "fs_hz": rec.fs, **rec.provenance, "segmentation": seg}
     if t is not None:
         name = _trial_name(label, got.used)
-        plat = _clean(rec.platform, rec, "platform", options.max_gap_s, report.warnings)
+        plat, said = _clean(rec.platform, rec, "platform", options.max_gap_s)
+        report.warnings.extend(said)
         got.units.add(rec.platform_unit)
         got.trials.append(TrialData(name=name, platform=plat[t[0]:t[1]], cop=cop[t[0]:t[1]],
-                                    platform_unit=str(rec.platform_unit)))
+                                    platform_unit=_platform_unit(rec, path)))
         got.parts[f"trial_{name}"] = {**info, "samples": list(t)}
         claimed = _name_frequency(path.name, options.name_hz, options.name_hz_scale)
         measured = seg.get("f_hz")

@@ -82,8 +82,8 @@ def _table_i(rows: list) -> str:
 
 #: A subject's summary row: Table I's model parameters, the trial counts, Table I's measures.
 SUBJECT_KEYS = (tuple(p.key for p in PARAMETERS if p.in_table and p.kind == "model")
-                 + ("n_trials", "n_locked")
-                 + tuple(p.key for p in PARAMETERS if p.in_table and p.kind != "model"))
+                + ("n_trials", "n_locked")
+                + tuple(p.key for p in PARAMETERS if p.in_table and p.kind != "model"))
 
 
 def marked_values(record: dict) -> dict:
@@ -174,7 +174,7 @@ def _observations(fit) -> str:
 
 
 def _phase_stats(fit) -> str:
-    from .plotting import frequency_groups, locked_mask
+    from .trial_table import frequency_groups, locked_mask
 
     df = fit.trials
     if not len(df):

@@ -43,7 +43,6 @@ from ..io.fit_files import (
 from ..io.fit_folder import (
     ERRORS_FILE,
     check_fit_output,
-    check_subject_names,
     clear_fit_outputs,
     output_lock,
     read_fit_folder,
@@ -54,6 +53,7 @@ from ..parameters import PARAMETERS
 from ..signal.sinusoids import extract_sinusoid
 from ..study.table import (
     SUMMARY_ROWS,
+    check_table_subjects,
     format_table,
     format_value,
     table_row,
@@ -352,7 +352,7 @@ class CohortFit:
                       resumed=()) -> "CohortFit":
         """The cohort's fit of its subjects' fits: Table I with its summary rows built from
         their model.json (`pllsway.study.table`)."""
-        check_subject_names(f.subject for f in subject_fits)
+        check_table_subjects(f.subject for f in subject_fits)
         rows = table_with_summary([table_row(f.record) for f in subject_fits])
         return cls(subjects={f.subject: f for f in subject_fits}, table_text=table_text(rows),
                    failures=list(failures), cohort=cohort, resumed=list(resumed))

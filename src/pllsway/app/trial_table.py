@@ -98,17 +98,21 @@ def frequency_groups(f_hz, tol_hz: float = FREQUENCY_TOL_HZ) -> np.ndarray:
     return out
 
 
+def _only_value(trials, name: str):
+    """`trials`' attribute `name`, or, for a DataFrame, the one value of its column `name`
+    (a DataFrame's attribute of that name would be the column itself); else None."""
+    if not isinstance(trials, pd.DataFrame):
+        return getattr(trials, name, None)
+    values = list(trials[name].unique()) if name in trials.columns else []
+    return values[0] if len(values) == 1 else None
+
+
 def source_label(trials) -> str:
     """"subject S1, method paper" as far as `trials` tells."""
     parts = []
-    if isinstance(trials, pd.DataFrame):  # its attribute "subject" would be the column
-        ids = list(trials["subject"].unique()) if "subject" in trials.columns else []
-        sid = ids[0] if len(ids) == 1 else None
-    else:
-        sid = getattr(trials, "subject", None)
+    sid, method = (_only_value(trials, c) for c in ("subject", "method"))
     if sid is not None:
         parts.append(f"subject {sid}")
-    method = getattr(trials, "method", None)
     if method is not None:
         parts.append(f"method {method}")
     return ", ".join(parts)

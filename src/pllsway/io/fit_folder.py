@@ -16,7 +16,7 @@ from dataclasses import dataclass, field
 from pathlib import Path
 
 from ..errors import PllswayInputError
-from ..study.table import SUMMARY_ROWS
+from ..study.table import SUMMARY_ROWS, check_table_subjects
 from .fit_files import MODEL_FILE, TABLE_FILE, TRIALS_FILE, parse_table
 from .input_files import read_input_text, read_json
 from .outputs import RUN_MARKER
@@ -106,10 +106,7 @@ def check_subject_names(names) -> None:
     if bad:
         raise PllswayInputError(f"subject folder(s) {', '.join(bad)}: these names are the "
                                 f"output folder's own files; rename the subject")
-    bad = sorted(names & set(SUMMARY_ROWS))
-    if bad:
-        raise PllswayInputError(f"subject(s) {', '.join(bad)}: these names are Table I's "
-                                f"summary rows ({', '.join(SUMMARY_ROWS)}); rename the subject")
+    check_table_subjects(names)
 
 
 def figures_folder(out) -> Path:

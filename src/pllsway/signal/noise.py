@@ -76,7 +76,8 @@ class ARNoise:
     coeffs : tuple of float
         a_1..a_n in the paper's sign convention (eq. 4).
     sigma2_mm2 : float
-        Variance of the driving white noise v, unit^2 (mm^2 for CoP).
+        Variance of the driving white noise v, mm^2 (the sway it models is CoP in mm; a
+        signal in another unit gives that unit squared).
     method : str
         The estimator that gave it (`AR_METHODS`), recorded in model.json.
     """
@@ -99,7 +100,7 @@ class ARNoise:
         """Exact autocovariance r(0..nlags-1) of the stationary process, unit^2.
 
         r(0..n) solve the Yule-Walker equations read backwards, r(tau) + sum_i a_i
-        r(|tau - i|) = sigma2 [tau = 0] for tau = 0..n; beyond, r(tau) = -sum_i a_i
+        r(|tau - i|) = sigma2_mm2 [tau = 0] for tau = 0..n; beyond, r(tau) = -sum_i a_i
         r(tau - i), run as the all-pole filter's free response.
         """
         p, a = self.order, np.asarray(self.coeffs, float)

@@ -21,12 +21,13 @@ from typing import Any
 
 import numpy as np
 
+from ..errors import PllswayInputError
 from ..parameters import parameter, table_interval_keys, table_keys
 
-__all__ = ["TABLE_COLUMNS", "MARK_COLUMNS", "SUMMARY_ROWS", "table_row", "table_with_summary",
-           "table_columns", "cohort_table", "format_table", "DESIGN_MARK", "FLAG_MARK",
-           "table_footnotes", "table_cells", "marks", "warning_counts", "warning_summary",
-           "UNDETERMINED", "format_value"]
+__all__ = ["TABLE_COLUMNS", "MARK_COLUMNS", "SUMMARY_ROWS", "check_table_subjects", "table_row",
+           "table_with_summary", "table_columns", "cohort_table", "format_table",
+           "DESIGN_MARK", "FLAG_MARK", "table_footnotes", "table_cells", "marks",
+           "warning_counts", "warning_summary", "UNDETERMINED", "format_value"]
 
 #: How an undetermined value (null in model.json, an empty cell in CSV) reads wherever
 #: pllsway shows it to a person: tables, summaries and the report.
@@ -62,6 +63,14 @@ MARK_COLUMNS = ("design_determined", "adequate", "flagged")
 SUMMARY_ROWS = ("mean", "std", "n")
 
 _ADEQUATE = {"adequate": "yes", "inadequate": "no"}
+
+
+def check_table_subjects(names) -> None:
+    """Refuse subjects whose row of Table I would read as one of its summary rows."""
+    bad = sorted(set(map(str, names)) & set(SUMMARY_ROWS))
+    if bad:
+        raise PllswayInputError(f"subject(s) {', '.join(bad)}: these names are Table I's "
+                                f"summary rows ({', '.join(SUMMARY_ROWS)}); rename the subject")
 
 
 def table_row(d: dict) -> dict:
