@@ -32,7 +32,7 @@ from ..io.cohort_folder import read_subject
 from ..options import OPTION_NAMES, options_of
 from ..study.table import check_table_subjects
 from .results import CohortFit, SubjectFit, read_fit
-from .run import input_hashes, nothing_fitted
+from .run import input_hashes, nothing_fitted, run_cohort
 
 __all__ = ["fit_options", "fit_subject", "fit_cohort"]
 
@@ -75,20 +75,22 @@ def _subjects_of(cohort):
     return items, None
 
 
+def _name(item) -> str:
+    """The subject id of a SubjectData or of a subject folder."""
+    return item.subject if isinstance(item, SubjectData) else Path(item).name
+
+
 @one_blas_thread
-def _fit_in_memory(item, options: FitOptions, cohort: Cohort | None, progress=None):
-    """SubjectFit of a SubjectData or of a subject folder of `cohort`, in one BLAS thread
-    as a cohort run fits (so the numbers are the same bytes as ``pllsway fit``'s)."""
-    return _fit_here(item, options, cohort, progress)
-
-
-def _fit_here(item, options: FitOptions, cohort: Cohort | None, progress=None):
+def _fit_in_memory(item, options: FitOptions, cohort: Cohort | None = None, progress=None):
+    """SubjectFit of a SubjectData or of a subject folder (read as `cohort` reads its
+    subjects; None: with the defaults), in one BLAS thread as a cohort run fits (so the
+    numbers are the same bytes as ``pllsway fit``'s)."""
     if isinstance(item, SubjectData):
         return SubjectFit.from_estimate(estimate_with_intervals(item, options,
                                                                 progress=progress), data=item)
-    cohort = cohort or Cohort(Path(item).parent, (Path(item),))  # a folder read as it is
-    data = read_subject(item, max_gap_s=cohort.max_gap_s,
-                        drop_bad_trials=cohort.drop_bad_trials, **options.frequency_range)
+    read: dict = ({} if cohort is None else
+                  {"max_gap_s": cohort.max_gap_s, "drop_bad_trials": cohort.drop_bad_trials})
+    data = read_subject(item, **read, **options.frequency_range)
     return SubjectFit.from_estimate(estimate_with_intervals(data, options, progress=progress),
                                     inputs=input_hashes(item), source=item, data=data)
 
@@ -116,21 +118,18 @@ def fit_subject(subject, method: str = "paper", *, options: FitOptions | None = 
     SubjectFit
     """
     options = options or fit_options(method, **kwargs)
-    if isinstance(subject, SubjectData):
-        return _fit_in_memory(subject, options, None, progress)
-    folder = Path(subject)
-    return _fit_in_memory(folder, options, Cohort(folder.parent, (folder,)), progress)
+    return _fit_in_memory(subject if isinstance(subject, SubjectData) else Path(subject),
+                          options, progress=progress)
 
 
 def _fit_all_in_memory(items, options, cohort, progress):
     fits, failures = [], []
     wrap = progress or (lambda x: x)
     for item in wrap(items):
-        name = item.subject if isinstance(item, SubjectData) else Path(item).name
         try:
             fits.append(_fit_in_memory(item, options, cohort))
         except PllswayInputError as exc:
-            failures.append({"subject": name, "kind": "input", "error": str(exc)})
+            failures.append({"subject": _name(item), "kind": "input", "error": str(exc)})
     return fits, failures
 
 
@@ -186,8 +185,6 @@ def fit_cohort(cohort, method: str = "paper", *, out=None, options: FitOptions |
     """
     options = options or fit_options(method, **kwargs)
     if out is not None:
-        from .run import run_cohort
-
         if isinstance(cohort, Cohort):
             cohort = cohort.path
         if not isinstance(cohort, (str, Path)):
@@ -202,8 +199,7 @@ def fit_cohort(cohort, method: str = "paper", *, out=None, options: FitOptions |
     if isinstance(cohort, (str, Path)):
         cohort = read_cohort(cohort, max_gap_s=max_gap_s, drop_bad_trials=drop_bad_trials)
     items, opened = _subjects_of(cohort)
-    check_table_subjects(x.subject if isinstance(x, SubjectData) else Path(x).name
-                         for x in items)  # before any is fitted
+    check_table_subjects(_name(x) for x in items)  # before any is fitted
     fits, failures = _fit_all_in_memory(items, options, opened, progress)
     if not fits:
         nothing_fitted(failures, opened.path if opened else None)

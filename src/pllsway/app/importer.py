@@ -186,9 +186,10 @@ def _collect(rec: Recording, path: Path, label: str, options, report, got: _Coll
         name = _trial_name(label, got.used)
         plat, said = _clean(rec.platform, rec, "platform", options.max_gap_s)
         report.warnings.extend(said)
-        got.units.add(rec.platform_unit)
+        unit = _platform_unit(rec, path)
+        got.units.add(unit)
         got.trials.append(TrialData(name=name, platform=plat[t[0]:t[1]], cop=cop[t[0]:t[1]],
-                                    platform_unit=_platform_unit(rec, path)))
+                                    platform_unit=unit))
         got.parts[f"trial_{name}"] = {**info, "samples": list(t)}
         claimed = _name_frequency(path.name, options.name_hz, options.name_hz_scale)
         measured = seg.get("f_hz")

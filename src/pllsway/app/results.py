@@ -65,11 +65,6 @@ from ..study.table import (
 __all__ = ["SubjectFit", "CohortFit", "read_fit"]
 
 
-def _render(v, fmt="{:.4g}") -> str:
-    """A value for a summary (`pllsway.study.table.format_value`)."""
-    return format_value(v, fmt)
-
-
 @dataclass(frozen=True, eq=False)
 class SubjectFit:
     """One subject's fit, as its files hold it: model.json (`record`) and trials.csv.
@@ -176,14 +171,14 @@ class SubjectFit:
             if not p.in_table:
                 continue
             iv = ivs.get(p.key)
-            ci = f"[{_render(iv[0])}, {_render(iv[1])}]" if iv else ""
+            ci = f"[{format_value(iv[0])}, {format_value(iv[1])}]" if iv else ""
             flag = (flagged.get(p.key) or {}).get("kind", "")
-            lines.append(f"{p.key:<14}{_render(d.get(p.key)):>14}  "
+            lines.append(f"{p.key:<14}{format_value(d.get(p.key)):>14}  "
                          f"{p.unit.replace('mm', unit) if p.key == 'A_f' else p.unit:<14}"
                          f"{basis.get(p.key) or '':<8}{ci}  {flag}".rstrip())
         lines += [f"interval of {k}: {why}" for k, why in interval_remarks(d).items()]
         ad = d.get("adequacy") or {}
-        lines.append(f"adequacy: {_render(ad.get('verdict'))} ({ad.get('reason', '')})")
+        lines.append(f"adequacy: {format_value(ad.get('verdict'))} ({ad.get('reason', '')})")
         lines += [f"warning: {w}" for w in self.warnings]
         return "\n".join(lines)
 

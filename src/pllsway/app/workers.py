@@ -24,14 +24,15 @@ the futures that sharing the tasks with this process needs. Every worker (`start
 * exits when its parent is gone (the parent killed, or stopped by a signal): no worker goes
   on writing into an output folder after its run has ended;
 * ignores SIGINT: Ctrl-C in a terminal reaches the whole process group, and is the parent's
-  to handle (it abandons the run, `end_pool` stops the workers, one line is printed);
+  to handle (it abandons the run, `WorkerPool.end` stops the workers, one line is printed);
 * flushes its standard streams after each task, so that stopping an idle worker loses none
   of its output;
 * runs each task in the parent's working directory at the time the tasks were given, so
   that relative paths mean the same in a pool started ahead of its work.
 
 Results are the same, byte for byte, whichever process computes them: every task runs in
-one BLAS thread (`pllsway._threads`), and results come back in task order.
+one BLAS thread (`pllsway._threads`). They come back as they finish, each with its task's
+index, and the callers put them in task order.
 """
 
 from __future__ import annotations

@@ -143,7 +143,6 @@ def read_model_json(path) -> tuple[dict, PLLModel]:
     return d, PLLModel.from_dict(d, source=str(path))
 
 
-
 def read_subject_fit_texts(folder) -> dict:
     """The text of a subject's model.json and trials.csv, by file name, checked.
 

@@ -245,7 +245,6 @@ def swap_in(stage, out) -> None:
     stage.rmdir()
 
 
-
 @dataclass(frozen=True)
 class FitFolder:
     """What the output folder of a fit holds at the top, read (`read_fit_folder`).
