@@ -2,6 +2,7 @@
 
     python -m benchmarks.trust recovery                       (noise-free, ~1 min)
     python -m benchmarks.trust coverage [--subjects 50] [--replicates 100] [--jobs 2]
+                                        [--amplitude model|measured]
 
 The generator is written here, not taken from `pllsway.study.synth`: the full model
 (`PLLModel.simulate`: ripple, the 0.1 Hz filters and the start-up transient) driven by a
@@ -17,7 +18,10 @@ white noise, made with scipy.signal.lfilter. The designs:
 `recovery` prints, per design and method, the largest error over six noise-free subjects
 (targets: tau_d within 5 ms, F_q within 0.01 Hz, A_f within 10 %). `coverage` fits noisy
 "spread" subjects with bootstrap intervals and prints how often the 95 % percentile and
-bias-corrected intervals hold the truth (target 90-98 %). docs/trust.md has the numbers.
+bias-corrected intervals hold the truth (target 90-98 %). ``--amplitude measured`` drops
+each fit's amplitude model (g) before the bootstrap, so the replicates take the path of a
+subject whose eq. 23 is undetermined (constant amplitudes, the trials' measured B).
+docs/trust.md has the numbers.
 """
 
 from __future__ import annotations
@@ -25,16 +29,17 @@ from __future__ import annotations
 import argparse
 import time
 from concurrent.futures import ProcessPoolExecutor
+from dataclasses import replace
 
 import numpy as np
 from scipy.signal import lfilter
 
 from pllsway import PLLModel
-from pllsway.fit.bootstrap import bootstrap_interval
+from pllsway.fit.bootstrap import bootstrap_fit, bootstrap_interval
 from pllsway.fit.data import SubjectData, TrialData
 from pllsway.fit.nls import NLSOptions
 from pllsway.fit.pipeline import estimate_with_intervals
-from pllsway.fit.subject import FitOptions
+from pllsway.fit.subject import FitOptions, estimate_subject
 
 FS = 100.0
 KEYS = ("tau_d_s", "f_q_hz", "A_f")
@@ -109,17 +114,27 @@ def recovery():
                   f"{determined} of {len(TRUTHS)} | {dt:.2f} |", flush=True)
 
 
+def without_amplitude_model(fit):
+    """`fit` as if its eq. 23 were undetermined (g None): the bootstrap's measured-amplitude
+    path."""
+    return replace(fit, identification=replace(fit.identification, g=None))
+
+
 def _coverage_one(args):
     from threadpoolctl import threadpool_limits
 
-    i, replicates = args
+    i, replicates, amplitude = args
     rng = np.random.default_rng([2026, i])
     tau, f_q, A_f = rng.uniform(0.15, 0.35), rng.uniform(0.5, 0.9), rng.uniform(4.0, 16.0)
     trials = design("spread", f_q, A_f)
     truth = truth_model(tau, f_q, A_f, trials, A_q=rng.uniform(0.3, 1.5))
+    data = make_subject(truth, trials, rng, name=f"C{i}")
+    options = FitOptions(method="nls", replicates=replicates, seed=i)
     with threadpool_limits(1):
-        fit = estimate_with_intervals(make_subject(truth, trials, rng, name=f"C{i}"),
-                          FitOptions(method="nls", replicates=replicates, seed=i))
+        if amplitude == "model":
+            fit = estimate_with_intervals(data, options)
+        else:
+            fit = bootstrap_fit(data, without_amplitude_model(estimate_subject(data, options)))
     if fit.ci is None:
         return None
     out = {"n_locked": fit.identification.n_locked, "flags": len(fit.ci.flags)}
@@ -134,12 +149,14 @@ def _coverage_one(args):
     return out
 
 
-def coverage(subjects, replicates, jobs):
+def coverage(subjects, replicates, jobs, amplitude="model"):
     t0 = time.perf_counter()
     with ProcessPoolExecutor(jobs) as pool:
-        rows = [r for r in pool.map(_coverage_one, [(i, replicates) for i in range(subjects)])
+        rows = [r for r in pool.map(_coverage_one, [(i, replicates, amplitude)
+                                                    for i in range(subjects)])
                 if r is not None]
-    print(f"{len(rows)} of {subjects} subjects with intervals (R = {replicates}), "
+    print(f"amplitude {amplitude}: "
+          f"{len(rows)} of {subjects} subjects with intervals (R = {replicates}), "
           f"locked trials {min(r['n_locked'] for r in rows)}-"
           f"{max(r['n_locked'] for r in rows)}, {sum(r['flags'] for r in rows)} flagged "
           f"intervals; {time.perf_counter() - t0:.0f} s")
@@ -160,11 +177,12 @@ def main(argv=None):
     ap.add_argument("--subjects", type=int, default=50)
     ap.add_argument("--replicates", type=int, default=100)
     ap.add_argument("--jobs", type=int, default=2)
+    ap.add_argument("--amplitude", choices=("model", "measured"), default="model")
     a = ap.parse_args(argv)
     if a.what == "recovery":
         recovery()
     else:
-        coverage(a.subjects, a.replicates, a.jobs)
+        coverage(a.subjects, a.replicates, a.jobs, a.amplitude)
 
 
 if __name__ == "__main__":

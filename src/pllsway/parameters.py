@@ -78,7 +78,7 @@ PARAMETERS = (
     Parameter("phi_q_rad", "phi_q", "rad", "QS oscillator phase", in_table=False,
               interval=False, table_interval=False),
     # tau_f follows from the stimulus design (eq. 17): its interval has no width worth a column
-    Parameter("tau_f_s", "T_f", "s", "loop-filter time constant", "T_f s", "{:.2f}",
+    Parameter("tau_f_s", "T_f", "s", "loop-filter time constant", "tau_f s", "{:.2f}",
               table_interval=False, plausible=(0.05, 2.0)),
     Parameter("A_f", "A_f", "rad/s per mm", "loop-filter gain", "A_f", "{:.1f}",
               plausible=(1.0, 70.0)),

@@ -58,11 +58,15 @@ def test_table_has_one_row_per_subject_and_the_summary_apart(memory_fit, demo_fi
     s = memory_fit.summary()
     assert list(s.index) == ["mean", "std", "n"]
     # the mean row is the mean over the subjects neither undetermined nor flagged
-    keep = [sid for sid in t.index if "tau_d_s" not in t.loc[sid, "flagged"].split()]
-    assert s.loc["mean", "tau_d_s"] == pytest.approx(t.loc[keep, "tau_d_s"].mean(), rel=1e-9)
-    # table.csv's numbers, as pandas reads the file itself
+    # flagged values are masked, so a column's mean is Table I's mean row
+    for col in ("tau_d_s", "E_theta_deg"):
+        assert s.loc["mean", col] == pytest.approx(t[col].mean(), rel=1e-9), col
+    # the values as fitted are table.csv's numbers, as pandas reads the file itself
     raw = pd.read_csv(demo_fit / "fit" / "table.csv").set_index("subject")
-    np.testing.assert_allclose(t["A_f"], raw.loc[t.index, "A_f"], rtol=0)
+    kept = memory_fit.to_frame(flagged="keep")
+    np.testing.assert_allclose(kept["A_f"], raw.loc[t.index, "A_f"], rtol=0)
+    flagged = [sid for sid in t.index if "A_f" in t.loc[sid, "flagged"]]
+    assert t.loc[flagged, "A_f"].isna().all()
 
 
 def test_trials_of_every_subject_in_one_frame(memory_fit):

@@ -217,14 +217,22 @@ def test_the_table_has_the_subjects_and_the_summary_the_rest():
     fit = _cohort()
     t = fit.table
     assert list(t.index) == ["S1", "S2", "S3"] and t.index.name == "subject"
-    assert list(t["tau_d_s"]) == [0.2, 0.3, 0.7] and math.isnan(t.loc["S2", "A_q_mm"])
-    assert list(t["flagged"]) == ["", "", "tau_d_s"]
-    assert list(t["design_determined"]) == ["f_q_hz"] * 3
+    # S3's flagged tau_d is masked, so that a mean over the column is Table I's mean row
+    assert list(t["tau_d_s"][:2]) == [0.2, 0.3] and math.isnan(t.loc["S3", "tau_d_s"])
+    assert math.isnan(t.loc["S2", "A_q_mm"])
+    assert list(t["flagged"]) == [[], [], ["tau_d_s"]]
+    assert list(t["design_determined"]) == [["f_q_hz"]] * 3
+    raw = fit.to_frame(flagged="keep")
+    assert list(raw["tau_d_s"]) == [0.2, 0.3, 0.7]
+    assert str(t["adequate"].dtype) == "boolean"
+    with pytest.raises(PllswayInputError, match="flagged"):
+        fit.to_frame(flagged="drop")
     s = fit.summary()
     assert list(s.index) == ["mean", "std", "n"]
     # the flagged 0.7 is left out: the mean and sample std of 0.2 and 0.3, over n = 2
     # (table.csv's 10 significant digits)
     assert s.loc["mean", "tau_d_s"] == pytest.approx(0.25, rel=5e-10)
+    assert t["tau_d_s"].mean() == pytest.approx(s.loc["mean", "tau_d_s"], rel=5e-10)
     assert s.loc["std", "tau_d_s"] == pytest.approx(np.std([0.2, 0.3], ddof=1), rel=5e-10)
     assert s.loc["n", "tau_d_s"] == 2 and s.loc["n", "A_q_mm"] == 2  # S2's is undetermined
     assert s.loc["n", "f_q_hz"] == 3

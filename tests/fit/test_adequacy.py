@@ -39,11 +39,15 @@ def cohort_fits():
 def test_model_generated_subjects_are_adequate(cohort_fits):
     _, fits = cohort_fits
     verdicts = [f.adequacy.verdict for f in fits]
-    # each has 4-5 locked trials and phase noise of a few degrees: all should pass; one
-    # miss in nine is allowed for the 5 % test level
-    assert verdicts.count("adequate") >= 8, verdicts
+    # each has 4-5 locked trials and phase noise of a few degrees. A PLL is rejected at the
+    # test's 5 % level: one miss in nine is allowed (P(two or more) = 7 %). With 4 locked
+    # trials and 3 phase parameters one degree of freedom is left to estimate the phases'
+    # scatter, so the linear system often cannot be ruled out: "indistinguishable", whose
+    # values are kept; the subjects with 5 trials are told apart.
+    assert verdicts.count("inadequate") <= 1, verdicts
+    assert verdicts.count("adequate") >= 5, verdicts
     assert all(f.adequacy.p_chance < ADEQUACY_ALPHA for f in fits
-               if f.adequacy.verdict == "adequate")
+               if f.adequacy.verdict in ("adequate", "indistinguishable"))
 
 
 def test_phases_shuffled_between_trials_are_not_adequate(cohort_fits):

@@ -106,3 +106,29 @@ def test_degenerate_intervals_are_flagged_with_their_reason():
     assert interval_defect((0.3529, 0.3529), 0.3529, noisy=False) is None  # no noise: exact
     assert "excludes the estimate 6.16" in interval_defect((6.489, 6.490), 6.16, noisy=True)
     assert interval_defect((0.2, 0.3), 0.25, noisy=True) is None
+
+
+def test_a_model_without_amplitude_still_gets_intervals_for_its_phase_parameters():
+    """With g of eq. 23 undetermined (often so with 4-5 locked trials) the replicates are
+    simulated at the trials' measured amplitudes: tau_d, F_q and A_f get intervals around
+    their estimates; E_a, undetermined in the data, gets none."""
+    from dataclasses import replace
+
+    from pllsway.fit.bootstrap import bootstrap_fit
+    from pllsway.fit.subject import estimate_subject
+
+    truth, trials = TRUTHS[0]
+    data = subject(truth, trials, noise_sd=1.0, seed=3)
+    fit = estimate_subject(data, FitOptions(method="nls", replicates=24, seed=5))
+    # as the fit of a subject whose eq. 23 is undetermined: no g, so no model amplitude
+    fit = replace(fit, identification=replace(fit.identification, g=None),
+                  evaluation=replace(fit.evaluation, E_a_mm=None))
+    out = bootstrap_fit(data, fit)
+    assert out.ci is not None, out.notes
+    for key in ("tau_d_s", "f_q_hz", "A_f"):
+        lo, hi = out.ci.intervals[key]
+        est = getattr(fit.identification, key)
+        # the interval brackets the estimate (a few % of slack: percentile intervals of 24
+        # replicates need not hold it exactly) and has a width
+        assert lo < hi and lo <= est * 1.05 and est * 0.95 <= hi, key
+    assert out.ci.intervals["E_a_mm"] is None

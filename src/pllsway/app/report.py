@@ -36,6 +36,7 @@ from ..model.dual import dual_frequency_response
 from ..model.pll import PLLModel
 from ..study.table import (
     UNDETERMINED,
+    with_verdicts,
 )
 from .figstyle import DEFAULT_DPI, figure_bytes, figure_raster, png_bytes
 from .report_html import (
@@ -493,7 +494,9 @@ def _document(fit, fit_dir: Path, figs: _Figures, workers=None, cohort=None) -> 
     else:
         sections, later, fig3 = _pooled_parts(fit, _job(fit_dir, cohort, figs), figs, workers)
         cohort_figs = fig3 + later
-    doc = page(fit, table_rows=read_table(fit_dir / TABLE_FILE), cohort_figures=cohort_figs,
+    rows = with_verdicts(read_table(fit_dir / TABLE_FILE),
+                         {sid: f.record for sid, f in fit.subjects.items()})
+    doc = page(fit, table_rows=rows, cohort_figures=cohort_figs,
                sections=sections, formats=figs.formats)
     return doc, figs.pdf()
 

@@ -103,7 +103,7 @@ def trust_html(record: dict) -> str:
     a = record.get("adequacy") or {}
     verdict = a.get("verdict") or UNDETERMINED
     css = {"adequate": "pass", "inadequate": "fail"}.get(verdict, "warn")
-    nums = ", ".join(f"{k} {a[k]:.3g}" for k in ("p_chance", "aicc_pll", "aicc_linear")
+    nums = ", ".join(f"{k} {a[k]:.3g}" for k in ("p_chance", "p_pll", "p_linear")
                      if isinstance(a.get(k), (int, float)))
     out = [f'<p class="{css}">adequacy: {escape(verdict)} '
            f'({escape(a.get("reason", ""))}{"; " + nums if nums else ""})</p>']

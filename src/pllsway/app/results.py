@@ -60,6 +60,7 @@ from ..study.table import (
     table_with_summary,
     warning_counts,
     warning_summary,
+    with_verdicts,
 )
 
 __all__ = ["SubjectFit", "CohortFit", "read_fit"]
@@ -369,11 +370,51 @@ class CohortFit:
 
     @property
     def table(self):
+        """Table I as a DataFrame, safe to average: `to_frame` with flagged values masked.
+
+        ``fit.table["tau_d_s"].mean()`` is Table I's mean row; ``fit.to_frame(flagged=
+        "keep")`` has the values as fitted.
+        """
+        return self.to_frame()
+
+    def to_frame(self, *, flagged: str = "mask"):
         """Table I as a DataFrame: one row per subject (index ``subject``), the parameters
-        with their units in the column names (A_f: rad/s per mm, or per deg for a tilting
-        platform), then the marks and the interval columns."""
+        (A_f in rad/s per mm, or per deg for a tilting platform: model.json's A_f_unit),
+        the marks, the adequacy verdict, then the interval columns.
+
+        Parameters
+        ----------
+        flagged : {"mask", "keep"}, optional
+            "mask" (default): a flagged value (model.json's ``flagged``: on a bound, trading
+            off, out of range, or of a model not kept by its adequacy verdict) and its
+            interval are NaN, so a mean over a column is Table I's mean row; "keep": the
+            values as fitted.
+
+        Returns
+        -------
+        pandas.DataFrame
+            The value columns; ``flagged`` and ``design_determined`` as lists of keys;
+            ``adequate`` a nullable boolean (True adequate, False inadequate, <NA>
+            indistinguishable or undetermined); ``adequacy`` the verdict itself.
+        """
+        if flagged not in ("mask", "keep"):
+            raise PllswayInputError(f"{flagged=} must be 'mask' or 'keep'",
+                                    parameter="flagged")
+        import pandas as pd
+
         df = self._full_table
-        return df[~df["subject"].isin(SUMMARY_ROWS)].set_index("subject")
+        df = df[~df["subject"].isin(SUMMARY_ROWS)].set_index("subject")
+        for col in ("flagged", "design_determined"):
+            df[col] = [str(v).split() if isinstance(v, str) else [] for v in df[col]]
+        df["adequate"] = pd.array([{"yes": True, "no": False}.get(v) for v in df["adequate"]],
+                                  dtype="boolean")
+        df["adequacy"] = [(self.subjects[sid].record.get("adequacy") or {}).get("verdict")
+                          if sid in self.subjects else None for sid in df.index]
+        if flagged == "mask":
+            for sid, keys in df["flagged"].items():
+                cols = [c for k in keys for c in (k, f"{k}_lo", f"{k}_hi") if c in df]
+                df.loc[sid, cols] = np.nan
+        return df
 
     def summary(self):
         """Table I's mean, std and n rows (flagged and undetermined values left out)."""
@@ -401,7 +442,8 @@ class CohortFit:
 
     def format_table(self) -> str:
         """Table I as text, with marks and footnotes (as ``pllsway fit`` prints it)."""
-        return format_table(self._full_table.to_dict("records"))
+        return format_table(with_verdicts(self._full_table.to_dict("records"),
+                                          {s: f.record for s, f in self.subjects.items()}))
 
     def __str__(self) -> str:
         return self.format_table()

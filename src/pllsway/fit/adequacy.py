@@ -15,16 +15,32 @@ to, eq. 15 plus the delay):
   p_chance; with as many phase parameters as locked trials every set of phases fits, and
   the question has no answer.
 * Linear alternative. A linear time-invariant system has theta_i = c - omega_i tau (a delay
-  and a constant phase; its phase does not depend on the amplitude, the PLL's does). Both
-  are compared by AICc on the phase residuals, each trial weighted by its phase variance
-  2 S(omega_i) / (N_i B_i^2), S the noise spectrum of the quiet record at the trial's
-  frequency (the variance of a least-squares phase at a known frequency); without a noise
-  model the variance is estimated (one more parameter for each model). A difference of more
-  than 2 names the preferred model (`AICC_MARGIN`).
+  and a constant phase; its phase does not depend on the amplitude, the PLL's does). The two
+  are compared by a test calibrated by simulation (`pllsway.fit.model_comparison`): the
+  ratio of their weighted residual sums of squares, each trial weighted by its phase
+  variance 2 S(omega_i) / (N_i B_i^2), S the noise spectrum of the quiet record at the
+  trial's frequency (the variance of a least-squares phase at a known frequency), is
+  simulated under each fitted model. ``p_pll`` small: the PLL is rejected; ``p_linear``
+  small: the linear system is rejected. AICc of both fits is reported too, but does not
+  decide: on 4-8 trials its small-sample penalty outweighs the misfit (30 for the PLL's
+  three parameters against 10 for the linear model's two at n = 5), and it called most
+  subjects simulated by the PLL inadequate.
 
-The verdict: "adequate" when p_chance < `ADEQUACY_ALPHA` and the linear model is not
-preferred; "inadequate" when p_chance >= ADEQUACY_ALPHA or the linear model is preferred;
-"undetermined" when there is no model, fewer than 3 locked trials, or no degree of freedom.
+The verdict, at level `ADEQUACY_ALPHA`:
+
+* "inadequate": p_chance >= ADEQUACY_ALPHA, or the PLL is rejected (p_pll < ADEQUACY_ALPHA);
+* "adequate": p_chance < ADEQUACY_ALPHA and the linear system is rejected, the PLL not;
+* "indistinguishable": better than chance, but neither model is rejected: on this design a
+  delay plus a constant phase explains the phases as well as the PLL. The values stay in the
+  cohort's means (nothing says they are wrong), and the verdict says the design did not show
+  that the subject is a PLL (trials at two or more amplitudes across the hold-in range do);
+* "undetermined": no model, fewer than 3 locked trials, or no degree of freedom.
+
+What the verdict checks is the phases' shape, not the values: "adequate" does not mean that
+the parameters are right (a design can fit a PLL with a wrong F_q and A_f that trade off,
+which the flags say), and it says nothing of the amplitudes. Its error rates, measured on
+simulated subjects (docs/trust.md): on subjects of the full PLL model "inadequate" in about
+the test's level; on phase-scrambled ones "adequate" rarely.
 """
 
 from __future__ import annotations
@@ -35,10 +51,11 @@ import numpy as np
 
 from .._phase import wrap
 from ..model.analytic import edge_lock_phase
+from .model_comparison import compare_phase_models
 from .nls import DEFAULT_BOUNDS
 
 __all__ = ["Adequacy", "assess_adequacy", "phase_variances", "CHANCE_DRAWS",
-           "ADEQUACY_ALPHA", "AICC_MARGIN", "VERDICTS"]
+           "ADEQUACY_ALPHA", "VERDICTS", "KEPT_VERDICTS"]
 
 #: Sets of uniform phases in the chance test: p_chance resolves 1 / 200.
 CHANCE_DRAWS = 199
@@ -46,11 +63,10 @@ CHANCE_DRAWS = 199
 #: p_chance below which the phases are explained better than chance (the usual 5 %).
 ADEQUACY_ALPHA = 0.05
 
-#: AICc difference above which one model is preferred (Burnham & Anderson 2002: below 2,
-#: "substantial support" for both).
-AICC_MARGIN = 2.0
+VERDICTS = ("adequate", "indistinguishable", "inadequate", "undetermined")
 
-VERDICTS = ("adequate", "inadequate", "undetermined")
+#: Verdicts whose model's values stay in the cohort's means (`pllsway.fit.plausibility`).
+KEPT_VERDICTS = ("adequate", "indistinguishable")
 
 _GRID = 31  # points per free parameter of the nls chance grid (about 1/30 of each range)
 _MIN_LOCKED = 3
@@ -62,13 +78,14 @@ class Adequacy:
 
     Attributes
     ----------
-    verdict : {"adequate", "inadequate", "undetermined"}
+    verdict : {"adequate", "indistinguishable", "inadequate", "undetermined"}
     p_chance : float or None
         p-value of the phase fit under phases unrelated to the model.
     aicc_pll, aicc_linear : float or None
-        AICc of the PLL's and the linear model's phase fits (None: too few trials).
+        AICc of the PLL's and the linear model's phase fits (None: too few trials); reported,
+        not used by the verdict (module docstring).
     preferred : {"pll", "linear"} or None
-        The model with the lower AICc by more than `AICC_MARGIN`, else None.
+        The model the calibrated comparison keeps when it rejects the other, else None.
     reason : str
         One sentence.
     statistic_deg : float or None
@@ -78,6 +95,9 @@ class Adequacy:
         n - k degrees of freedom (None without known phase variances).
     linear_tau_s, linear_phase_deg : float or None
         The linear model's delay (s) and constant phase (deg).
+    p_pll, p_linear : float or None
+        p-values of the calibrated comparison (`pllsway.fit.model_comparison`): small
+        p_pll rejects the PLL, small p_linear the linear system.
     """
 
     verdict: str
@@ -90,6 +110,8 @@ class Adequacy:
     p_fit: float | None = None
     linear_tau_s: float | None = None
     linear_phase_deg: float | None = None
+    p_pll: float | None = None
+    p_linear: float | None = None
 
     def to_dict(self) -> dict:
         """model.json's ``adequacy`` entry (plain floats)."""
@@ -100,7 +122,8 @@ class Adequacy:
                 "statistic_deg": f(self.statistic_deg), "chance_draws": CHANCE_DRAWS,
                 "p_fit": f(self.p_fit),
                 "linear_tau_s": f(self.linear_tau_s),
-                "linear_phase_deg": f(self.linear_phase_deg)}
+                "linear_phase_deg": f(self.linear_phase_deg),
+                "p_pll": f(self.p_pll), "p_linear": f(self.p_linear)}
 
 
 def phase_variances(noise, measurements) -> np.ndarray | None:
@@ -150,20 +173,6 @@ def _chi2_sf(x: float, dof: int) -> float:
     from scipy.stats import chi2
 
     return float(chi2.sf(x, dof))
-
-
-def _linear_fit(theta, w, weights):
-    """theta = c - w tau by weighted least squares on wrapped residuals: (c, tau, chi^2)."""
-    taus = np.arange(-2.0, 3.0, 0.002)
-    z = np.exp(1j * (theta[None, :] + w[None, :] * taus[:, None]))
-    c = np.angle(z @ weights)
-    r = wrap(theta[None, :] - (c[:, None] - w[None, :] * taus[:, None]))
-    i = int(np.argmin((r * r) @ weights))
-    sw = np.sqrt(weights)
-    from scipy.optimize import least_squares  # slow to import: only when used
-
-    sol = least_squares(lambda x: sw * wrap(theta - (x[0] - w * x[1])), [c[i], taus[i]])
-    return float(wrap(sol.x[0])), float(sol.x[1]), float(2 * sol.cost)
 
 
 def _paper_statistic(phases, f, A, f_q, a_f):
@@ -253,60 +262,51 @@ def _chance_test(method, idn_values, locked, bounds, fixed, seed):
     return theta, *_chance(theta, lambda ph: _grid_statistic(ph, grid), rng)
 
 
-def _preferred(aicc_pll, aicc_lin) -> str | None:
-    """The model with the lower AICc by more than `AICC_MARGIN`, else None."""
-    if aicc_pll is None or aicc_lin is None:
-        return None
-    if aicc_lin - aicc_pll > AICC_MARGIN:
-        return "pll"
-    if aicc_pll - aicc_lin > AICC_MARGIN:
-        return "linear"
-    return None
-
-
-def _linear_comparison(theta, locked, theta_model_rad, k: int, noise) -> dict:
-    """The PLL's phase fit against the linear model's, by AICc (module docstring): the
-    `Adequacy` fields aicc_pll, aicc_linear, preferred, p_fit, linear_tau_s and
+def _linear_comparison(theta, locked, theta_model_rad, k: int, noise, bounds: dict,
+                       fixed: dict, seed) -> dict:
+    """The PLL's phase fit against the linear model's (module docstring): the `Adequacy`
+    fields p_pll, p_linear, preferred, aicc_pll, aicc_linear, p_fit, linear_tau_s and
     linear_phase_deg."""
     n = len(locked)
-    w = 2 * np.pi * np.array([m.f_platform_hz for m in locked])
+    f = np.array([m.f_platform_hz for m in locked])
+    A = np.array([m.A_platform for m in locked])
     var = phase_variances(noise, locked)
+    test = compare_phase_models(theta, f, A, var, bounds=bounds, fixed=fixed, seed=seed)
     weights = np.ones(n) if var is None else 1.0 / var
-    c, tau, chi2_lin = _linear_fit(theta, w, weights)
-    r_pll = wrap(theta - np.asarray(theta_model_rad, float))
-    chi2_pll = float(r_pll ** 2 @ weights)
-    aicc_pll = _aicc(chi2_pll, k, n, var is not None)
-    aicc_lin = _aicc(chi2_lin, 2, n, var is not None)
-    p_fit = (_chi2_sf(chi2_pll, n - k)
-             if var is not None and np.isfinite(chi2_pll) else None)
-    return dict(aicc_pll=aicc_pll, aicc_linear=aicc_lin,
-                preferred=_preferred(aicc_pll, aicc_lin), p_fit=p_fit, linear_tau_s=tau,
-                linear_phase_deg=float(np.degrees(c)))
+    chi2_pll = float(wrap(theta - np.asarray(theta_model_rad, float)) ** 2 @ weights)
+    preferred = ("linear" if test.p_pll < ADEQUACY_ALPHA else
+                 "pll" if test.p_linear < ADEQUACY_ALPHA else None)
+    return dict(p_pll=test.p_pll, p_linear=test.p_linear, preferred=preferred,
+                aicc_pll=_aicc(chi2_pll, k, n, var is not None),
+                aicc_linear=_aicc(test.rss_linear, 2, n, var is not None),
+                p_fit=(_chi2_sf(chi2_pll, n - k)
+                       if var is not None and np.isfinite(chi2_pll) else None),
+                linear_tau_s=test.linear_tau_s, linear_phase_deg=test.linear_phase_deg)
 
 
 def _verdict(p: float, stat: float, comparison: dict) -> Adequacy:
     """The verdict from p_chance, the circular residual (rad) and `_linear_comparison`."""
     common = dict(p_chance=p, statistic_deg=float(np.degrees(stat)), **comparison)
-    aicc_pll, aicc_lin = comparison["aicc_pll"], comparison["aicc_linear"]
-    preferred = comparison["preferred"]
+    linear = (f"a linear system (delay {comparison['linear_tau_s']:.3g} s, constant phase "
+              f"{comparison['linear_phase_deg']:.3g} deg)")
+    p_pll, p_lin = comparison["p_pll"], comparison["p_linear"]
     if p >= ADEQUACY_ALPHA:
         return Adequacy("inadequate", reason=(
             f"the phases fit the model no better than random phases do (p_chance = {p:.3g}, "
             f"circular residual {np.degrees(stat):.3g} deg)"), **common)
-    if preferred == "linear":
+    if comparison["preferred"] == "linear":
         return Adequacy("inadequate", reason=(
-            f"a linear system (delay {comparison['linear_tau_s']:.3g} s, constant phase "
-            f"{comparison['linear_phase_deg']:.3g} deg) explains the phases better (AICc "
-            f"{aicc_lin:.4g} against {aicc_pll:.4g})"), **common)
-    if preferred == "pll":
-        than = "better than a linear system"
-    elif aicc_pll is not None and aicc_lin is not None:
-        than = "no worse than a linear system"
-    else:
-        than = "too few trials to compare it with a linear system"
-    return Adequacy("adequate", reason=(
-        f"the phases fit the model better than chance (p_chance = {p:.3g}) and {than}"
-        + (f" (AICc {aicc_pll:.4g} against {aicc_lin:.4g})" if preferred else "")), **common)
+            f"{linear} explains the phases better than the PLL's phases would let it "
+            f"(p_pll = {p_pll:.3g})"), **common)
+    if comparison["preferred"] == "pll":
+        return Adequacy("adequate", reason=(
+            f"the phases fit the model better than chance (p_chance = {p:.3g}) and better "
+            f"than {linear} could (p_linear = {p_lin:.3g})"), **common)
+    return Adequacy("indistinguishable", reason=(
+        f"the phases fit the model better than chance (p_chance = {p:.3g}), but on this "
+        f"design {linear} explains them as well (p_pll = {p_pll:.3g}, p_linear = "
+        f"{p_lin:.3g}): the values stand, but the design does not show that the subject is "
+        f"a PLL (trials at two or more amplitudes across the hold-in range would)"), **common)
 
 
 def assess_adequacy(method, idn_values, locked, theta_model_rad, *, n_phase_parameters,
@@ -346,4 +346,8 @@ def assess_adequacy(method, idn_values, locked, theta_model_rad, *, n_phase_para
             "no point within the bounds locks every trial: the chance test has nothing "
             "to fit"))
     theta, stat, p = chance
-    return _verdict(p, stat, _linear_comparison(theta, locked, theta_model_rad, k, noise))
+    bounds = {**DEFAULT_BOUNDS, **(bounds or {})}
+    if method == "paper":  # the chain fits tau_d; F_q and A_f follow from the design
+        fixed = {"f_q_hz": idn_values["f_q_hz"], "A_f": idn_values["A_f"]}
+    return _verdict(p, stat, _linear_comparison(theta, locked, theta_model_rad, k, noise,
+                                                bounds, fixed or {}, seed))

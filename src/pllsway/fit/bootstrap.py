@@ -12,6 +12,13 @@ quantity over the replicates is reported (default 95 %, R = 200, seeded: replica
 the random stream (seed, r)). Replicates keep the data's lock decisions (the intervals are
 conditional on which trials locked).
 
+A subject whose amplitude model (g of eq. 23) is undetermined still gets intervals for what
+its phases determine (tau_d, F_q, A_f, tau_f): with 4-5 locked trials eq. 23 is often
+ill-conditioned, but the phase dynamics are not, and the replicates need the amplitude model
+only to synthesise amplitudes. Each trial is then simulated with the fitted phase dynamics
+at a constant amplitude, its measured B (a locked trial) or A_q (an unlocked one). A
+quantity undetermined in the data (g here, E_a without a model amplitude) gets no interval.
+
 ``method="bc"`` gives bias-corrected percentile intervals instead (Efron 1981): with
 z0 = Phi^-1(share of replicates below the estimate), the interval runs between the
 quantiles Phi(2 z0 -+ z_(1+level)/2). When the replicates centre on the estimate (z0 = 0)
@@ -117,14 +124,28 @@ def trial_noises(data: SubjectData, measurements) -> list:
     return out
 
 
-def _noise_free(data, model) -> tuple:
+def _trial_models(model, measurements) -> list:
+    """The model that simulates each trial: the fitted one, or, when its amplitude model
+    (g of eq. 23) is undetermined, the fitted phase dynamics with a constant amplitude, the
+    trial's measured B for a locked trial (g = 0 makes the output A_q x_p) and A_q for an
+    unlocked one. The replicates' phases are the model's either way; only their amplitudes
+    are then the data's rather than eq. 23's."""
+    if model.g is not None:
+        return [model] * len(measurements)
+    return [replace(model, g=(0.0, 0.0, 0.0),
+                    A_q_mm=float(m.B_mm) if m.locked and np.isfinite(m.B_mm) and m.B_mm > 0
+                    else model.A_q_mm) for m in measurements]
+
+
+def _noise_free(data, model, measurements) -> tuple:
     """The model's noise-free CoP of each trial and of the quiet record (None without one),
-    mm: the same in every replicate, so simulated once a bootstrap."""
-    trials = [model.simulate(t.platform - np.mean(t.platform), data.fs).cop
-              for t in data.trials]
+    mm: the same in every replicate, so simulated once a bootstrap (`_trial_models`)."""
+    trials = [m.simulate(t.platform - np.mean(t.platform), data.fs).cop
+              for m, t in zip(_trial_models(model, measurements), data.trials, strict=True)]
     quiet = None
-    if data.quiet is not None:
-        quiet = model.simulate(np.zeros(data.quiet.size), data.fs).cop
+    if data.quiet is not None:  # no platform: x_A = 0 and no frequency change, G = A_q
+        still = model if model.g is not None else replace(model, g=(0.0, 0.0, 0.0))
+        quiet = still.simulate(np.zeros(data.quiet.size), data.fs).cop
     return trials, quiet
 
 
@@ -211,16 +232,17 @@ def _levels(ok, est, alpha, method):
 
 
 def _simulatable(fit) -> bool:
-    """Whether replicates can be simulated from the fit: a model with g, A_q and noise."""
+    """Whether replicates can be simulated from the fit: a model (its phase dynamics
+    determined) with a noise model; g may be undetermined (`_trial_models`)."""
     model = fit.identification.model
-    return model is not None and model.g is not None and model.noise is not None
+    return model is not None and model.noise is not None
 
 
 def _check_bootstrap(fit, method: str, level: float, replicates: int) -> None:
     """PllswayInputError naming the parameter when the bootstrap cannot run as asked."""
     if not _simulatable(fit):
-        raise PllswayInputError("the bootstrap needs a fitted model with amplitude and noise "
-                                "(g, A_q and the AR model determined)")
+        raise PllswayInputError("the bootstrap needs a fitted model (tau_d_s, f_q_hz, A_f "
+                                "and tau_f_s determined) with a noise model (ar_coeffs)")
     if method not in CI_METHODS:
         raise PllswayInputError(f"method={method!r} must be one of {CI_METHODS}",
                                 parameter="ci_method")
@@ -240,7 +262,7 @@ def _replicate_rows(data, fit, options, seed: int, indices: range, progress) -> 
     for r in (progress(indices) if progress else indices):
         try:
             if noise_free is None:  # in the try: a model that cannot be simulated fails
-                noise_free = _noise_free(data, simulated)  # each replicate, as it did
+                noise_free = _noise_free(data, simulated, fit.measurements)
             rows.append(_summary(_replicate(data, fit, options, seed, r, noises, simulated,
                                             noise_free)))
         except PllswayInputError:
@@ -311,7 +333,8 @@ def bootstrap_subject(data, fit, options, *, replicates: int = 200, level: float
     for k in keys:
         ok, est = _replicate_values(rows, k, estimate.get(k))
         failures[k] = int(replicates - ok.size)
-        if ok.size < max(10, replicates // 2):
+        if ok.size < max(10, replicates // 2) or estimate.get(k) is None:
+            # an interval around an undetermined value would say the data determine it
             intervals[k] = None
             continue
         values[k] = ok
@@ -363,8 +386,9 @@ def bootstrap_fit(data: SubjectData, fit: SubjectEstimate, *, progress=None) -> 
         return fit
     if not _simulatable(fit):
         return replace(fit, notes=fit.notes + [
-            "no confidence intervals: the bootstrap needs a model with g, A_q and a noise "
-            "model, which this fit did not determine"])
+            "no confidence intervals: the bootstrap simulates the fitted model with its noise "
+            "model, and this fit determined no model (tau_d_s, f_q_hz or A_f undetermined) "
+            "or no noise model"])
     ci = bootstrap_subject(data, fit, options, replicates=options.replicates,
                            level=options.level, seed=options.seed, progress=progress,
                            method=options.ci_method)

@@ -429,8 +429,8 @@ def _identifiability(problem, sol, n_locked, on_bounds=False) -> tuple[list, lis
         warnings.append(
             f"{n_locked} locked trials for {n_free} phase parameters: no degree of freedom is "
             f"left to judge the fit by; its RMS phase residual is {rms:.3g} deg (a model that "
-            f"explains the phases passes through them, near 0 deg); the bootstrap intervals "
-            f"(ci) give its uncertainty")
+            f"explains the phases passes through them, near 0 deg), so it says nothing of the "
+            f"fit's uncertainty")
     return traded, warnings, details
 
 

@@ -4,8 +4,9 @@ A model parameter of Table I (`pllsway.parameters`, ``in_table`` and kind "model
 flagged when the fit ended on a bound, when the design determines it poorly (a 1 deg phase
 error moves it beyond the limits of `pllsway.fit.nls`: it trades off with another), when it
 lies outside its plausible range (`pllsway.parameters.plausible_range`), or when the
-subject's model is not "adequate"
-(`pllsway.fit.adequacy`). A flagged value is marked wherever it is shown and is left out of
+subject's model is "inadequate" or could not be judged ("undetermined", `pllsway.fit.adequacy`;
+a model the design cannot tell from a linear system, "indistinguishable", keeps its values,
+with a warning). A flagged value is marked wherever it is shown and is left out of
 the cohort's mean and standard deviation (`pllsway.study.table`). Values whose basis is the
 design are marked too, but they are what the method defines, so they stay in the mean.
 """
@@ -13,11 +14,16 @@ design are marked too, but they are what the method defines, so they stay in the
 from __future__ import annotations
 
 from ..parameters import PARAMETERS, parameter, plausible_range
+from .adequacy import KEPT_VERDICTS
 
-__all__ = ["flag_values", "FLAG_KINDS", "flag_warnings"]
+__all__ = ["flag_values", "flag_fit_measures", "FLAG_KINDS", "flag_warnings"]
 
-#: Kinds of flag, in model.json's ``flagged`` entries.
-FLAG_KINDS = ("bound", "tradeoff", "range", "adequacy")
+#: Kinds of flag, in model.json's ``flagged`` entries: the model parameters' (`flag_values`),
+#: then those of the fit measures E_theta and E_a only (`flag_fit_measures`).
+FLAG_KINDS = ("bound", "tradeoff", "range", "adequacy", "dof", "interval")
+
+#: The fit measures of Table I, with the model parameters their error is an error of.
+FIT_MEASURES = ("E_theta_deg", "E_a_mm")
 
 
 def _flagged_keys():
@@ -69,16 +75,76 @@ def flag_values(values: dict, basis: dict, verdict: str | None,
             out[key] = {"kind": "range", "reason": (
                 f"{key} = {v:.4g} {unit} lies outside the plausible range "
                 f"{rng[0]:g}-{rng[1]:g} {unit} (docs/trust.md)")}
-        elif verdict is not None and verdict != "adequate":
+        elif verdict is not None and verdict not in KEPT_VERDICTS:
             out[key] = {"kind": "adequacy", "reason": (
                 f"{key}: the model's adequacy is {verdict}, so its parameters are not shown "
                 f"to describe this subject")}
     return out
 
 
+def flag_fit_measures(values: dict, verdict: str | None, dof: dict, intervals: dict,
+                      phase_basis: dict) -> dict:
+    """Flags of a subject's fit measures E_theta and E_a (eq. 27-28), as `flag_values`'.
+
+    A fit measure is the error of a model, so it is only worth averaging where the model is:
+    it is flagged (first that applies) when the model is not kept by its adequacy verdict
+    ("adequacy"), when every free phase parameter of the model sits on a bound ("bound": the
+    data did not fit the model whose error it is), when the fit left no residual degree of
+    freedom ("dof": as many parameters as locked trials, so the model passes through the data
+    and the error is 0 by construction), or when its bootstrap interval excludes it
+    ("interval": the replicates, simulated from the model, miss by less than the data do, a
+    lack of fit the model's noise does not explain).
+
+    Parameters
+    ----------
+    values : dict
+        ``E_theta_deg``, ``E_a_mm`` (None: undetermined, never flagged).
+    verdict : str or None
+        The adequacy verdict (None: not assessed).
+    dof : dict
+        Residual degrees of freedom of each measure's fit (locked trials minus the phase
+        parameters for E_theta, minus the amplitude coefficients of eq. 23 for E_a).
+    intervals : dict
+        Bootstrap intervals ``(lower, upper)`` by key (missing or None: none).
+    phase_basis : dict
+        Basis of the model's phase parameters tau_d_s, f_q_hz, A_f.
+
+    Examples
+    --------
+    >>> flag_fit_measures({"E_theta_deg": 0.0}, "undetermined", {"E_theta_deg": 0}, {},
+    ...                   {"tau_d_s": "data"})["E_theta_deg"]["kind"]
+    'adequacy'
+    """
+    fitted = [b for b in phase_basis.values() if b in ("data", "bound")]
+    all_bound = bool(fitted) and all(b == "bound" for b in fitted)
+    out = {}
+    for key in FIT_MEASURES:
+        v = values.get(key)
+        if v is None:
+            continue
+        iv = intervals.get(key)
+        if verdict is not None and verdict not in KEPT_VERDICTS:
+            why = (f"the model's adequacy is {verdict}: the error of a model not shown to "
+                   f"describe the subject", "adequacy")
+        elif all_bound:
+            why = ("every fitted phase parameter of the model is on a bound: the error of a "
+                   "model the data did not fit", "bound")
+        elif dof.get(key) is not None and dof[key] <= 0:
+            why = (f"{dof[key]} residual degrees of freedom: the model has as many parameters "
+                   f"as locked trials, so it passes through them", "dof")
+        elif iv is not None and not iv[0] <= v <= iv[1]:
+            why = (f"its bootstrap interval [{iv[0]:.4g}, {iv[1]:.4g}] excludes it: the data "
+                   f"miss the model by more than the model's own noise explains", "interval")
+        else:
+            continue
+        out[key] = {"kind": why[1], "reason": f"{key} = {v:.4g}: {why[0]}"}
+    return out
+
+
 def flag_warnings(flags: dict, adequacy=None) -> list:
     """Warnings of the flags: one per value flagged for its range or a bound, naming the
-    parameter, and one for the adequacy (its verdict, its reason and the keys it flags)."""
+    parameter, and one for an adequacy other than "adequate" (its verdict, its reason and
+    the keys it flags)."""
     out = [f"{f['reason']}: flagged, left out of the cohort mean"
            for f in flags.values() if f["kind"] != "adequacy"]
     if adequacy is not None and adequacy.verdict != "adequate":

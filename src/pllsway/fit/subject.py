@@ -37,9 +37,9 @@ from .data import SubjectData, phase_reference, toes_up
 from .evaluate import DEFAULT_STEADY_STATE_FRACTION, Evaluation, evaluate_model
 from .lock import LockCriterion, lock_decisions
 from .measure import TrialMeasurement, measure_trial
-from .nls import NLSOptions, identify_nls
+from .nls import PHASE_PARAMETERS, NLSOptions, identify_nls
 from .paper import Identification, PaperOptions, identify_paper
-from .plausibility import flag_values, flag_warnings
+from .plausibility import FIT_MEASURES, flag_fit_measures, flag_values, flag_warnings
 from .quiet import residual_noise
 
 if TYPE_CHECKING:  # bootstrap imports this module
@@ -269,12 +269,21 @@ class SubjectEstimate:
 
     @property
     def flags(self) -> dict:
-        """Flagged Table I parameters (`pllsway.fit.plausibility.flag_values`)."""
+        """Flagged Table I values: the model parameters
+        (`pllsway.fit.plausibility.flag_values`), then the fit measures E_theta and E_a
+        (`pllsway.fit.plausibility.flag_fit_measures`)."""
         values = {k: self._value(k) for k in self.identification.basis}
-        return flag_values(values, self.basis,
-                           self.adequacy.verdict if self.adequacy else None,
-                           self.platform_unit,
-                           weak=self.identification.details.get("weakly_determined", ()))
+        verdict = self.adequacy.verdict if self.adequacy else None
+        out = flag_values(values, self.basis, verdict, self.platform_unit,
+                          weak=self.identification.details.get("weakly_determined", ()))
+        n = self.identification.n_locked
+        k_amplitude = 3 + (self.basis.get("A_q_mm") == "data")  # g, and A_q when fitted
+        intervals = self.ci.intervals if self.ci is not None else {}
+        out.update(flag_fit_measures(
+            {k: self._value(k) for k in FIT_MEASURES}, verdict,
+            {"E_theta_deg": n - n_phase_parameters(self.options), "E_a_mm": n - k_amplitude},
+            intervals, {k: self.basis.get(k) for k in PHASE_PARAMETERS}))
+        return out
 
     @property
     def trial_columns(self) -> tuple:
@@ -393,15 +402,22 @@ def _adequacy(idn, measurements, evaluation, options, noise) -> Adequacy:
         attr = "theta_model_rad" if options.method == "paper" else "theta_model_ls_rad"
         theta_model = [getattr(r, attr) for m, r in zip(measurements, evaluation.trials)
                        if m.locked]
-    values = {k: getattr(idn, k) for k in ("tau_d_s", "f_q_hz", "A_f")}
-    if options.method == "paper":
-        k, bounds, fixed = 1, None, None
-    else:
+    values = {k: getattr(idn, k) for k in PHASE_PARAMETERS}
+    bounds = fixed = None
+    if options.method == "nls":
         fixed = {k: v for k, v in options.nls.fixed.items() if k in values}
         bounds = {k: options.nls.bound(k) for k in values}
-        k = len(values) - len(fixed)
-    return assess_adequacy(options.method, values, locked, theta_model, n_phase_parameters=k,
+    return assess_adequacy(options.method, values, locked, theta_model,
+                           n_phase_parameters=n_phase_parameters(options),
                            noise=noise, bounds=bounds, fixed=fixed, seed=options.seed)
+
+
+def n_phase_parameters(options: FitOptions) -> int:
+    """How many parameters the locked trials' phases determine: method "paper" fits tau_d
+    only (F_q and A_f follow from the design), "nls" the free ones of tau_d, F_q and A_f."""
+    if options.method == "paper":
+        return 1
+    return len(PHASE_PARAMETERS) - sum(k in options.nls.fixed for k in PHASE_PARAMETERS)
 
 
 def _identify(measurements, data, options, replicate=False) -> Identification:

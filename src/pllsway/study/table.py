@@ -27,11 +27,19 @@ from ..parameters import parameter, table_interval_keys, table_keys
 __all__ = ["TABLE_COLUMNS", "MARK_COLUMNS", "SUMMARY_ROWS", "check_table_subjects", "table_row",
            "table_with_summary", "table_columns", "cohort_table", "format_table",
            "DESIGN_MARK", "FLAG_MARK", "table_footnotes", "table_cells", "marks",
-           "warning_counts", "warning_summary", "UNDETERMINED", "format_value"]
+           "warning_counts", "warning_summary", "UNDETERMINED", "UNDETERMINED_CELL",
+           "VERDICT_CELLS", "format_value", "with_verdicts"]
 
 #: How an undetermined value (null in model.json, an empty cell in CSV) reads wherever
 #: pllsway shows it to a person: tables, summaries and the report.
 UNDETERMINED = "undetermined"
+
+#: How an undetermined value reads in a cell of the printed Table I (with a footnote).
+UNDETERMINED_CELL = "-"
+
+#: The printed Table I's ``adequate`` cell of each adequacy verdict (`pllsway.fit.adequacy`).
+VERDICT_CELLS = {"adequate": "yes", "inadequate": "no", "indistinguishable": "~",
+                 "undetermined": UNDETERMINED_CELL}
 
 
 def format_value(v, fmt: str = "{:.4g}") -> str:
@@ -93,7 +101,9 @@ def table_row(d: dict) -> dict:
     row = {"subject": d["subject"], **{k: val(k) for k in table_keys()}}
     basis = d.get("basis") or {}
     row["design_determined"] = " ".join(k for k in table_keys() if basis.get(k) == "design")
-    row["adequate"] = _ADEQUATE.get(str((d.get("adequacy") or {}).get("verdict")), "")
+    verdict = (d.get("adequacy") or {}).get("verdict")
+    row["adequate"] = _ADEQUATE.get(str(verdict), "")
+    row["adequacy"] = verdict  # the printed table's mark; table.csv keeps yes / no / empty
     row["flagged"] = " ".join(k for k in table_keys() if k in (d.get("flagged") or {}))
     ci = d.get("ci")
     if ci:
@@ -152,15 +162,33 @@ def cohort_table(fits) -> list[dict]:
 
 def table_footnotes(rows) -> list:
     """The footnotes that the marks used in `rows` need, one line each."""
+    subjects = [r for r in rows if r["subject"] not in SUMMARY_ROWS]
     notes = []
     if any(r.get("design_determined") for r in rows):
         notes.append(f"{DESIGN_MARK} follows from the stimulus design (the trials' frequencies "
                      f"and amplitudes) alone, not from the subject (docs/trust.md)")
     if any(r.get("flagged") for r in rows):
         notes.append(f"{FLAG_MARK} flagged: on a bound of the fit, trading off with another "
-                     f"parameter on this design, outside its plausible range, or of a model not "
-                     f"adequate for the subject; left out of mean and std (model.json: flagged)")
+                     f"parameter on this design, outside its plausible range, of a model that "
+                     f"is inadequate or undetermined, or (E_theta, E_a) the error of a fit "
+                     f"with no residual degree of freedom or outside its interval; left out of "
+                     f"mean and std (model.json: flagged)")
+    if any(_undetermined(r.get(k)) for r in rows for k in table_keys()):
+        notes.append(f"{UNDETERMINED_CELL} undetermined: the data do not determine it "
+                     f"(model.json: null, and its basis_reason says why)")
+    notes.append("A_f in rad/s per unit of platform motion (mm, or deg for a tilt: "
+                 "model.json's A_f_unit)")
+    if subjects:
+        notes.append("adequate (docs/trust.md): yes = the phases fit the PLL better than chance "
+                     "and better than a linear system (delay plus constant phase); ~ = better "
+                     "than chance, but on this design no better than the linear system "
+                     "(values kept); no = inadequate (values flagged); - = not judged (too few "
+                     "locked trials). It tests the phases' shape, not that the values are right")
     return notes
+
+
+def _undetermined(v) -> bool:
+    return v is None or (isinstance(v, float) and not np.isfinite(v))
 
 
 def marks(key: str, design_keys, flagged_keys) -> str:
@@ -172,7 +200,7 @@ def marks(key: str, design_keys, flagged_keys) -> str:
 def _cell(r, col, fmt):
     v = r.get(col)
     if v is None or not np.isfinite(v):
-        return UNDETERMINED
+        return UNDETERMINED_CELL
     if r["subject"] == "n":
         return f"{int(v)}"
     cell = fmt.format(v)
@@ -189,9 +217,25 @@ def table_cells(rows) -> tuple[list, list]:
     params = [parameter(col) for col in TABLE_COLUMNS[1:]]
     head = ["subject"] + [p.header for p in params] + ["adequate"]
     body = [[str(r["subject"])] + [_cell(r, p.key, p.fmt) for p in params]
-            + [r.get("adequate") or UNDETERMINED if r["subject"] not in SUMMARY_ROWS else ""]
+            + [_adequate_cell(r) if r["subject"] not in SUMMARY_ROWS else ""]
             for r in rows]
     return head, body
+
+
+def with_verdicts(rows, records: dict) -> list:
+    """`rows` read from table.csv (whose ``adequate`` is only yes / no / empty), each with
+    its subject's adequacy verdict from `records` (model.json contents by subject)."""
+    return [{**r, "adequacy": (records[r["subject"]].get("adequacy") or {}).get("verdict")}
+            if r["subject"] in records else r for r in rows]
+
+
+def _adequate_cell(r) -> str:
+    """`VERDICT_CELLS` of the row's verdict (a row read from table.csv has only yes / no /
+    empty: empty is then "~ or -", which the file does not tell apart)."""
+    verdict = r.get("adequacy")
+    if verdict in VERDICT_CELLS:
+        return VERDICT_CELLS[verdict]
+    return {"yes": "yes", "no": "no"}.get(r.get("adequate") or "", UNDETERMINED_CELL)
 
 
 def format_table(rows) -> str:
@@ -235,7 +279,10 @@ def warning_summary(counts: dict, where: str = "model.json") -> list:
         for k, n in c["flags"].items():
             kinds[k] = kinds.get(k, 0) + n
     words = {"bound": "on a bound", "tradeoff": "trading off on the design",
-             "range": "outside the plausible range", "adequacy": "of a model not adequate"}
+             "range": "outside the plausible range",
+             "adequacy": "of a model inadequate or undetermined",
+             "dof": "errors of a fit with no residual degree of freedom",
+             "interval": "errors outside their interval"}
     lines = [f"warnings: {len(warned)} of {len(counts)} subject(s) have warnings; adequacy: "
              + ", ".join(f"{n} {v or 'not assessed'}" for v, n in sorted(
                  verdicts.items(), key=lambda kv: str(kv[0])))]
