@@ -126,3 +126,14 @@ def test_capture_map_of_one_amplitude_shows_its_row(amplitudes):
                       mean_freq_hz=np.tile(F, (a.size, 1)), f_q_hz=F_Q, A_f=10.0, tau_d_s=0.0)
     ax = plot_capture_map(cmap).axes[0]
     assert ax.get_ylim() == (1.0, 3.0)  # half the amplitude either side
+
+
+def test_trials_off_the_map_are_not_counted_as_drawn():
+    """A trial at 3.9 deg on a 1-3 grid is not on the map: the legend counts the trials it
+    draws and says how many it left off."""
+    tr = pd.DataFrame({"f_platform_hz": [0.4, 0.6, 0.6], "A_platform_mm": [1.0, 2.5, 3.9],
+                       "locked": [True, True, True]})
+    ax = plot_capture_map(capture(), trials=tr).axes[0]
+    labels = [t.get_text() for t in ax.get_legend().get_texts()]
+    assert "trial, locked (2)" in labels
+    assert "1 trial(s) off the map's grid, not drawn" in labels

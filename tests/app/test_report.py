@@ -404,3 +404,32 @@ def test_a_figure_only_written_is_pointed_to_where_it_is():
                            (("svg", "pdf"), "figures/S1_fig03.svg"),
                            (("pdf",), "a page of figures/figures.pdf")):
         assert _file_of("S1_fig03", SimpleNamespace(formats=formats)) == where
+
+
+def test_a_moved_fit_finds_its_records_and_a_report_without_them_is_refused(demo_fit,
+                                                                           tmp_path):
+    """The run marker names the cohort relative to the fit folder: the fit and its cohort
+    moved together, read from another working folder, still give Fig. 1 (the marker's
+    absolute path is gone). Records that cannot be found stop the report with exit 2 and
+    one line, unless --skip-missing-records."""
+    first = tmp_path / "lab"
+    shutil.copytree(demo_fit / "cohort" / "S1", first / "cohort" / "S1")
+    shutil.copytree(demo_fit / "cohort" / "S2", first / "cohort" / "S2")
+    run_cli("fit", first / "cohort", "-o", first / "fit")
+    moved = tmp_path / "moved"
+    first.rename(moved)
+    elsewhere = tmp_path / "elsewhere"
+    elsewhere.mkdir()
+    cwd = os.getcwd()
+    os.chdir(elsewhere)
+    try:
+        run_cli("report", moved / "fit", "--dpi", 60, "--formats", "png")
+        assert (moved / "fit" / "figures" / "S1_fig01_extraction.png").is_file()
+        shutil.rmtree(moved / "cohort" / "S2")
+        r = CliRunner().invoke(main, ["report", str(moved / "fit"), "--dpi", "60"])
+        assert r.exit_code == 2, r.output
+        assert "S2" in r.output and "--skip-missing-records" in r.output
+        assert len(r.output.strip().splitlines()) == 1
+        run_cli("report", moved / "fit", "--dpi", 60, "--skip-missing-records")
+    finally:
+        os.chdir(cwd)

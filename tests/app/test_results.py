@@ -382,3 +382,29 @@ def test_a_fit_read_back_keeps_the_run_s_read_options(saved):
     back = read_fit(saved)
     assert all(f.read_options == {"max_gap_s": 0.25, "drop_bad_trials": True}
                for f in back.subjects.values())
+
+
+def test_cohort_figures_leave_out_the_models_their_verdicts_reject():
+    """Fig. 7 and 8 of a fit draw no model value of an inadequate subject and say so; Fig. 9
+    leaves out the trials of a subject whose tau_d is flagged."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    from pllsway.app.plotting import plot_gain, plot_phase_vs_lambda, plot_residual_phase
+
+    fits = [_fit("S1"), _fit("S2", adequacy={"verdict": "inadequate", "reason": "r"},
+                             flagged={"tau_d_s": {"kind": "adequacy", "reason": "r"}})]
+    for f in fits:  # model values and lambda at each locked trial
+        f.trials["theta_model_deg"] = [-42.0, -93.0, np.nan]
+        f.trials["B_mm"] = [1.2, 1.0, np.nan]
+        f.trials["B_model_mm"] = [1.0, 1.1, np.nan]
+        f.trials["lambda"] = [-0.4, 0.4, np.nan]
+    fit = CohortFit.from_subjects(fits)
+    fig7 = plot_phase_vs_lambda(fit)
+    fig8 = plot_gain(fit)
+    fig9 = plot_residual_phase(fit)
+    for fig in (fig7, fig8):
+        assert "S2" in fig.left_out and "inadequate" in fig.left_out
+        labels = [t.get_text() for t in fig.axes[0].get_legend().get_texts()]
+        assert "PLL model (2 locked trials)" in labels, labels  # S1's two, not S2's
+    assert "S2" in fig9.left_out

@@ -1,7 +1,11 @@
 """The cohort's figures: Fig. 7 (phase against lambda), Fig. 8 (gain), Fig. 9 (residual
 phase against amplitude), drawn from every subject's locked trials.
 
-The conventions every figure follows are in `pllsway.app.plotting`.
+The conventions every figure follows are in `pllsway.app.plotting`. Given a fit
+(`CohortFit`), a figure uses what `pllsway.study.inclusion` allows: the model's values (and
+lambda, which needs its F_q and A_f) only of subjects whose model is kept by its adequacy
+verdict, tau_d only where it is not flagged; the figure says under its title what it left
+out (``fig.left_out`` holds the line).
 """
 
 from __future__ import annotations
@@ -10,6 +14,7 @@ import matplotlib.pyplot as plt
 import numpy as np
 
 from ..model.analytic import delay_corrected_phase_deg
+from ..study.inclusion import left_out_text, model_trials
 from ..study.stats import linear_fit
 from .figstyle import COLORS, SERIES_COLORS, corner_note, empty_panel, new_axes, unit_label
 from .trial_table import (
@@ -54,9 +59,33 @@ def _r2_text(r2: float) -> str:
     return f"r$^2$ = {r2:.2f}" if np.isfinite(r2) else "r$^2$ undefined (no spread)"
 
 
-def _by_unit(trials, ax, title, draw):
-    """One panel per platform unit of the locked trials (`draw(ax, df, unit)` fills it)."""
+def _cohort_trials(trials):
+    """The trials of `trials` (`trials_frame`), with the model's columns blanked for the
+    subjects of a fit whose model is not kept, and the line that says so."""
     df = trials_frame(trials)
+    subjects = getattr(trials, "subjects", None)
+    if not isinstance(subjects, dict) or not len(df):
+        return df, ""
+    df, dropped = model_trials(df, {sid: sf.record for sid, sf in subjects.items()})
+    return df, left_out_text(dropped)
+
+
+def _say_left_out(fig, ax, text: str):
+    """The line of what a cohort figure left out, under its title (where it hides no data),
+    and as ``fig.left_out``."""
+    fig.left_out = text
+    if text:
+        ax.set_title(ax.get_title(), pad=14)
+        ax.text(0.5, 1.01, text, transform=ax.transAxes, ha="center", va="bottom",
+                fontsize=6.5, color="0.3", wrap=True)
+
+
+def _by_unit(trials, ax, title, draw, left_out=None):
+    """One panel per platform unit of the locked trials (`draw(ax, df, unit)` fills it);
+    `left_out` says what the figure left out (None: the model values `_cohort_trials`
+    blanks, for a figure that draws them)."""
+    df, dropped = _cohort_trials(trials)
+    dropped = dropped if left_out is None else left_out
     df = df[locked_mask(df)] if len(df) else df
     units = sorted(set(platform_unit(df))) if len(df) else []
     if ax is not None or len(units) <= 1:
@@ -64,18 +93,21 @@ def _by_unit(trials, ax, title, draw):
         if not units:
             return empty_panel(ax, title, "no locked trial: nothing the model describes")
         stats = draw(ax, df[platform_unit(df) == units[0]], units[0])
-        left_out = int((platform_unit(df) != units[0]).sum())
-        if left_out:  # one axis holds one unit: say, under the title, what is not on it
-            ax.set_title(ax.get_title(), pad=14)
-            ax.text(0.5, 1.01, f"{left_out} locked trial(s) in {', '.join(units[1:])} not "
-                    f"drawn on this axis (without ax=, a panel per unit)",
-                    transform=ax.transAxes, ha="center", va="bottom", fontsize=7, color="0.3")
+        other = int((platform_unit(df) != units[0]).sum())
+        if other:  # one axis holds one unit: say, under the title, what is not on it
+            dropped = "; ".join(t for t in (
+                f"{other} locked trial(s) in {', '.join(units[1:])} not drawn on this axis "
+                f"(without ax=, a panel per unit)", dropped) if t)
+        _say_left_out(fig, ax, dropped)
         fig.stats = stats
         return fig
     fig, axes = plt.subplots(1, len(units), figsize=(6.4 * len(units), 4.0),
                              layout="constrained")
     stats = {unit: draw(a, df[platform_unit(df) == unit], unit) for a, unit in zip(axes, units)}
     fig.stats = stats  # type: ignore[attr-defined]
+    fig.left_out = dropped  # type: ignore[attr-defined]
+    if dropped:
+        fig.suptitle(dropped, fontsize=7, color="0.3")
     return fig
 
 
@@ -88,7 +120,7 @@ def plot_phase_vs_lambda(trials, ax=None):
     """
     title = "Fig. 7: phase shift against normalised frequency"
     fig, ax = new_axes(ax)
-    df = trials_frame(trials)
+    df, dropped = _cohort_trials(trials)
     df = df[locked_mask(df)] if len(df) else df
     lam = df["lambda"].to_numpy(float) if len(df) else np.array([])
     if not np.isfinite(lam).any():
@@ -102,6 +134,8 @@ def plot_phase_vs_lambda(trials, ax=None):
                          f"rule (eq. 18-19)")
     ax.set(xlabel=r"normalised frequency $\lambda$ (eq. 29, dimensionless)",
            ylabel=r"phase shift $\theta$ (deg)", title=title)
+    _say_left_out(fig, ax, dropped.replace("model values", "lambda and model values")
+                  if dropped else "")
     ax.legend(fontsize=7, loc="best")
     return fig
 
@@ -176,7 +210,10 @@ def plot_residual_phase(trials, tau_d_by_subject: dict | None = None, ax=None):
         table = getattr(trials, "table", None)
         if table is None:
             raise TypeError("tau_d_by_subject is needed unless trials is a CohortFit")
-        tau_d_by_subject = table["tau_d_s"].to_dict()
+        tau_d_by_subject = table["tau_d_s"].to_dict()  # flagged values masked
     taus = {k: (np.nan if v is None else v) for k, v in tau_d_by_subject.items()}
+    missing = sorted(str(k) for k, v in taus.items() if not np.isfinite(v))
+    note = (f"trials of {len(missing)} subject(s) left out, their tau_d undetermined or "
+            f"flagged ({', '.join(missing)})" if missing else "")
     return _by_unit(trials, ax, "Fig. 9: residual phase",
-                    lambda a, df, unit: _draw_residual(a, df, unit, taus))
+                    lambda a, df, unit: _draw_residual(a, df, unit, taus), left_out=note)

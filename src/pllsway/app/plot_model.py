@@ -88,14 +88,20 @@ def plot_capture_map(cmap, ax=None, trials=None, unit: str | None = None,
                  f"(F_q = {cmap.f_q_hz:.3g} Hz)")
     if trials is not None and len(trials):
         amp = platform_amplitude(trials)
+        f = trials["f_platform_hz"].to_numpy(float)
         locked = locked_mask(trials)
+        # only the trials on the map count in its legend; the others are said below it
+        on_map = ((f >= F.min()) & (f <= F.max()) & (amp >= a_lim[0]) & (amp <= a_lim[1]))
         halo = [patheffects.withStroke(linewidth=3.5, foreground="white")]
-        for mask, face, label in ((locked, "k", "trial, locked"),
-                                  (~locked, "none", "trial, not locked")):
+        for mask, face, label in ((locked & on_map, "k", "trial, locked"),
+                                  (~locked & on_map, "none", "trial, not locked")):
             if mask.any():  # a white halo: the markers show on dark and light phases alike
-                ax.plot(trials.loc[mask, "f_platform_hz"], amp[mask], "o",
+                ax.plot(f[mask], amp[mask], "o",
                         mfc=face, mec="k", mew=1.5, ms=7, ls="none", path_effects=halo,
                         label=f"{label} ({int(mask.sum())})", zorder=3)
+        off = int(np.sum(~on_map))
+        if off:  # a legend entry without a marker
+            ax.plot([], [], " ", label=f"{off} trial(s) off the map's grid, not drawn")
     slips = int(np.sum(~cmap.locked & cmap.hold_in()))
     if slips:  # below the axes, where it hides nothing (tests/model/test_capture.py)
         ax.annotate(f"{slips} grid point(s) inside the hold-in edges do not lock: the simulated\n"

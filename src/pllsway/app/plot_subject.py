@@ -12,6 +12,7 @@ import numpy as np
 from .._phase import wrap_deg
 from ..model.analytic import edge_lock_phase, hold_in_halfwidth_hz
 from ..model.pll import amplitude_gain
+from ..study.inclusion import model_kept
 from .figstyle import COLORS, SERIES_COLORS, corner_note, empty_panel, new_axes, unit_label
 from .trial_table import (
     locked_mask,
@@ -257,6 +258,13 @@ def _data_and_model(trials, model, ax, *, title, data_col, model_col, ylabel, eq
     else:
         corner_note(ax, f"no {equation} curve: {', '.join(needs)} not all determined")
     ax.set(xlabel="platform frequency (Hz)", ylabel=ylabel, title=title)
+    record = getattr(trials, "record", None)
+    if model is None and isinstance(record, dict) and not model_kept(record):
+        verdict = (record.get("adequacy") or {}).get("verdict") or "not assessed"
+        ax.set_title(title, pad=14)
+        ax.text(0.5, 1.01, f"the model's adequacy is {verdict}: drawn for comparison, not "
+                f"shown to describe the subject (left out of the cohort's analyses)",
+                transform=ax.transAxes, ha="center", va="bottom", fontsize=7, color="C3")
     ax.legend(fontsize=7, loc="best")
     return fig
 

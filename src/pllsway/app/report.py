@@ -34,6 +34,7 @@ from ..io.outputs import check_subject_id
 from ..model.capture import paper_claims
 from ..model.dual import dual_frequency_response
 from ..model.pll import PLLModel
+from ..study.inclusion import model_kept
 from ..study.table import (
     UNDETERMINED,
     with_verdicts,
@@ -337,7 +338,7 @@ def _report_part(fit, figs, i: int, runs: bool = True) -> tuple:
     if i == _COHORT_PART:
         return _cohort_figures(fit, figs), {}
     if i == _FIG3_PART:
-        return _common_frequency_figure(_cohort_runs(fit), figs), {}
+        return _common_frequency_figure(_cohort_runs(fit), figs, fit), {}
     common: dict | None = {} if runs else None
     return _subject_section(list(fit.subjects.values())[i], figs, common), common or {}
 
@@ -381,23 +382,30 @@ def _drawn_here(fit, figs: _Figures, i: int) -> str:
     return _report_part(fit, figs, i, runs=False)[0]
 
 
-def _common_frequency_figure(common: dict, figs: _Figures) -> str:
+def _common_frequency_figure(common: dict, figs: _Figures, fit) -> str:
     """Fig. 3 as in the paper: F(t) of every subject's model at the platform frequencies
-    that two or more subjects share (up to three, the most shared first)."""
+    that two or more subjects share (up to three, the most shared first); only the models
+    their adequacy verdict keeps (`pllsway.study.inclusion`)."""
     import matplotlib.pyplot as plt
 
     from .plotting import frequency_groups, plot_smoothed_frequency
 
+    not_kept = sorted(sid for sid in common if not model_kept(fit.subjects[sid].record))
+    common = {sid: runs for sid, runs in common.items() if sid not in not_kept}
+    why = (f" ({len(common)} of {len(fit.subjects)} subjects have a model that their "
+           f"adequacy verdict keeps and records that could be read"
+           + (f"; models not kept: {', '.join(not_kept)}" if not_kept else "") + ")")
     items = [(sid, f, r) for sid, runs in common.items() for f, r in runs]
     if not items:
-        return "<p class='note'>Fig. 3: no subject has a model and its records</p>"
+        return f"<p class='note'>Fig. 3 (cohort): no model to draw{escape(why)}</p>"
     groups = frequency_groups([f for _, f, _ in items])
     subjects_at = {g: {items[i][0] for i in np.flatnonzero(groups == g)} for g in set(groups)}
     shared = sorted((g for g, s in subjects_at.items() if len(s) >= 2),
                     key=lambda g: (-len(subjects_at[g]), g))[:3]
     if not shared:
-        return ("<p class='note'>Fig. 3 (cohort): no platform frequency is shared by two "
-                "subjects; each subject's own Fig. 3 is in its section</p>")
+        return (f"<p class='note'>Fig. 3 (cohort): no platform frequency is shared by two "
+                f"subjects with a model{escape(why)}; each subject's own Fig. 3 is in its "
+                f"section</p>")
     fig, axes = plt.subplots(1, len(shared), figsize=(5.2 * len(shared), 3.8),
                              layout="constrained", sharey=True, squeeze=False)
     for ax, g in zip(axes[0], sorted(shared)):
@@ -408,7 +416,9 @@ def _common_frequency_figure(common: dict, figs: _Figures) -> str:
     left_out = sorted(set(common) - set().union(*(subjects_at[g] for g in shared)))
     caption = (f"Fig. 3: smoothed PLL frequency of each subject's model at "
                f"{', '.join(f'{g:g}' for g in sorted(shared))} Hz (dashed: the platform)"
-               + (f"; not at these frequencies: {', '.join(left_out)}" if left_out else ""))
+               + (f"; not at these frequencies: {', '.join(left_out)}" if left_out else "")
+               + (f"; models not kept by their adequacy verdict: {', '.join(not_kept)}"
+                  if not_kept else ""))
     return figs.add(fig, "fig03_common_frequencies", caption, wide=len(shared) > 1)
 
 
@@ -431,27 +441,30 @@ def _cohort_figures(fit, figs: _Figures) -> str:
 
     method = ", ".join(sorted({sf.method for sf in fit.subjects.values()}))
     n = len(fit.subjects)
-    caption = lambda key: f"{FIGURE_FILES[key]}: {n} subjects, method {method}"  # noqa: E731
-    out = [figs.add(plot_phase_vs_lambda(fit), "fig07_phase_vs_lambda",
-                    caption("fig07_phase_vs_lambda"))]
-    out.append(figs.add(plot_gain(fit), "fig08_gain", caption("fig08_gain")))
-    taus = {sid: sf.record.get("tau_d_s") for sid, sf in fit.subjects.items()}
-    out.append(figs.add(plot_residual_phase(fit, taus), "fig09_residual_phase",
-                        caption("fig09_residual_phase")))
-    usable = sorted((sf for sf in fit.subjects.values() if sf.model is not None
-                     and sf.model.g is not None),  # adequate models first
+
+    def add(fig, key):
+        note = getattr(fig, "left_out", "")
+        return figs.add(fig, key, f"{FIGURE_FILES[key]}: {n} subjects, method {method}"
+                        + (f"; {note}" if note else ""))
+
+    out = [add(plot_phase_vs_lambda(fit), "fig07_phase_vs_lambda"),
+           add(plot_gain(fit), "fig08_gain"), add(plot_residual_phase(fit), "fig09_residual_phase")]
+    kept = [sf for sf in fit.subjects.values() if model_kept(sf.record)]
+    usable = sorted((sf for sf in kept if sf.model is not None and sf.model.g is not None),
                     key=lambda sf: (sf.record.get("adequacy") or {}).get("verdict")
-                    != "adequate")
+                    != "adequate")  # adequate models first, then indistinguishable ones
     if not usable:
         return "".join(out) + ("<p class='note'>Fig. 10 and the capture map: no subject has "
-                               "a complete model</p>")
+                               "a complete model (g of eq. 23 determined) that its adequacy "
+                               "verdict keeps</p>")
     sf = usable[0]
     unit = sf.record.get("platform_unit") or "mm"
     verdict = (sf.record.get("adequacy") or {}).get("verdict") or UNDETERMINED
     out.append(figs.add(plot_dual_frequency(dual_frequency_response(sf.model), unit=unit),
                         "fig10_dual_frequency",
                         f"Fig. 10: subject {sf.subject}'s model (adequacy {verdict}; the "
-                        f"first adequate subject when there is one)"))
+                        f"first adequate subject with a complete model, else the first "
+                        f"indistinguishable one; models not kept are never used)"))
     out.append(_claims_html(sf.model, sf.subject, sf.trials, figs))
     return "".join(out)
 
@@ -489,7 +502,7 @@ def _document(fit, fit_dir: Path, figs: _Figures, workers=None, cohort=None) -> 
     if workers is None:  # in the paper's order, as the pages of figures.pdf
         parts = [_report_part(fit, figs, i) for i in range(len(fit.subjects))]
         sections = [h for h, _ in parts]
-        fig3 = _common_frequency_figure(_runs(parts), figs)
+        fig3 = _common_frequency_figure(_runs(parts), figs, fit)
         cohort_figs = fig3 + _cohort_figures(fit, figs)
     else:
         sections, later, fig3 = _pooled_parts(fit, _job(fit_dir, cohort, figs), figs, workers)
@@ -512,9 +525,32 @@ def _check_formats(formats) -> tuple:
     return formats
 
 
+def _check_records(fit, missing_records: str) -> None:
+    """PllswayInputError when the records the fit was made from are not found (the cohort
+    folder the run marker names, or a subject's folder in it), unless `missing_records`
+    is "skip": the report then goes on without Fig. 1 and Fig. 3 and says so."""
+    if missing_records not in ("fail", "skip"):
+        raise PllswayInputError(f"{missing_records=} must be 'fail' or 'skip'",
+                                parameter="missing_records")
+    named = fit.run.get("cohort")
+    if missing_records == "skip" or not named:  # a fit made in memory names no records
+        return
+    if fit.cohort is None:
+        what = f"the cohort folder the fit was made from ({named}) is not found"
+    else:
+        gone = [sid for sid, sf in fit.subjects.items() if sf.source is None]
+        if not gone:
+            return
+        what = (f"subject folder(s) {', '.join(gone[:5])}{' ...' if len(gone) > 5 else ''} "
+                f"are not in the cohort folder {fit.cohort}")
+    raise PllswayInputError(
+        f"{what}: Fig. 1 and Fig. 3 need the records. Give the folder (`cohort`), or ask "
+        f"for a report without them (`missing_records`)", parameter="cohort")
+
+
 def build_report(fit_dir, *, cohort=None, out=None, dpi: int = DEFAULT_DPI,
                  formats=DEFAULT_REPORT_FORMATS, jobs: int | None = None,
-                 workers=None) -> Path:
+                 workers=None, missing_records: str = "fail") -> Path:
     """Write fit_dir/report.html and the figure files in fit_dir/figures.
 
     Parameters
@@ -542,6 +578,11 @@ def build_report(fit_dir, *, cohort=None, out=None, dpi: int = DEFAULT_DPI,
         new ones when the report is drawn by more than one process (`jobs`); they are left
         running for the caller to end. A pool that broke (a worker that died) draws
         nothing: this process draws its parts.
+    missing_records : {"fail", "skip"}, optional
+        What to do when the records the fit names (its cohort folder, a subject's folder)
+        are not found: "fail" (default; a report without its Fig. 1 and Fig. 3 should not
+        pass unnoticed) raises PllswayInputError, "skip" writes the report without them and
+        says so in it.
 
     Returns
     -------
@@ -560,6 +601,7 @@ def build_report(fit_dir, *, cohort=None, out=None, dpi: int = DEFAULT_DPI,
     jobs = pooled if jobs is None else min(jobs, pooled)
     if cohort is not None:
         fit = fit.with_cohort(cohort)
+    _check_records(fit, missing_records)
     figdir = figures_folder(fit_dir)
     # the figures are drawn into a sibling folder and moved in at the end: a report that
     # fails half-way leaves the earlier figures, not a mix

@@ -16,6 +16,7 @@ from .._version import __version__
 from ..fit.bootstrap import interval_remarks
 from ..io.fit_folder import FIGURES_DIR, FIGURES_PDF
 from ..parameters import PARAMETERS
+from ..study.inclusion import usable_records
 from ..study.stats import observation_tests
 from ..study.table import (
     UNDETERMINED,
@@ -155,7 +156,11 @@ def _observations(fit) -> str:
     rows = [{"subject": r["subject"], "f_platform_hz": r["f_platform_hz"],
              "A_platform": a, "theta_deg": r["theta_deg"], "locked": True}
             for (_, r), a in zip(df.iterrows(), amp)]
-    out = observation_tests(rows, {sid: sf.record for sid, sf in fit.subjects.items()})
+    # tau_d and F_q where the rule of pllsway.study.inclusion lets a cohort analysis use them
+    usable = usable_records({sid: sf.record for sid, sf in fit.subjects.items()},
+                            ("tau_d_s", "f_q_hz"))
+    out = observation_tests(rows, usable)
+    left = sorted(sid for sid, r in usable.items() if None in r.values())
     c, d = out["C"], out["D"]
 
     def line(name, text, p):
@@ -170,7 +175,9 @@ def _observations(fit) -> str:
                         f"{d['groups']} frequency group(s), {d['n']} trials: Kendall tau "
                         + format_value(d["tau"], "{:.2f}") + " (one-sided, Stouffer)", d["p"])
             + "</ul><p class='note'>With the paper's method tau_d is fitted to the same "
-              "phases, so C is lenient (docs/trust.md).</p>")
+              "phases, so C is lenient (docs/trust.md)."
+            + (f" Trials of {len(left)} subject(s) left out, their tau_d or F_q undetermined "
+               f"or flagged ({escape(', '.join(left))})." if left else "") + "</p>")
 
 
 def _phase_stats(fit) -> str:

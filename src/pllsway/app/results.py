@@ -44,6 +44,7 @@ from ..io.fit_folder import (
     ERRORS_FILE,
     check_fit_output,
     clear_fit_outputs,
+    cohort_fields,
     output_lock,
     read_fit_folder,
 )
@@ -484,7 +485,7 @@ class CohortFit:
         elif errors.exists():
             errors.unlink()
         first = next(iter(self.subjects.values()))
-        write_run_marker(out, "fit", cohort=str(self.cohort) if self.cohort else None,
+        write_run_marker(out, "fit", **cohort_fields(self.cohort, out),
                          options=first.record.get("options"), status="finished",
                          subjects=list(self.subjects),
                          failed=[f["subject"] for f in self.failures])

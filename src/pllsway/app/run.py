@@ -39,6 +39,7 @@ from ..io.fit_folder import (
     check_fit_output,
     check_subject_names,
     clear_fit_outputs,
+    cohort_fields,
     has_fit_outputs,
     output_lock,
     stage_folder,
@@ -399,7 +400,8 @@ def _run_locked(out, cohort, subjects, options, resume, read_options, progress, 
     _claim_output(out, resume, read_options)
     started = datetime.now(timezone.utc).isoformat(timespec="seconds")
     # the marker first: an interrupted run leaves a folder that pllsway may write again
-    write_run_marker(out, command, cohort=str(cohort), read_options=read_options,
+    # the stage, when there is one, is a sibling of the final folder: the same relative path
+    write_run_marker(out, command, **cohort_fields(cohort, out), read_options=read_options,
                      started_utc=started, status="running")
     tasks = [_Task(str(f), str(out), options, resume, float(max_gap_s), bool(drop_bad_trials))
              for f in subjects]
@@ -414,7 +416,7 @@ def _run_locked(out, cohort, subjects, options, resume, read_options, progress, 
     elif errors.exists():
         errors.unlink()
     write_run_marker(
-        out, command, cohort=str(cohort), options=options.to_dict(),
+        out, command, **cohort_fields(cohort, out), options=options.to_dict(),
         read_options=read_options, started_utc=started,
         finished_utc=datetime.now(timezone.utc).isoformat(timespec="seconds"),
         status="finished", jobs=jobs, scheduler=scheduler,

@@ -74,14 +74,23 @@ def capture_cmd(model_path, out, freqs, amps, dpi):
 @click.argument("fit_dir", type=click.Path(path_type=Path))
 @click.option("--cohort", type=click.Path(path_type=Path), default=None,
               help="The cohort folder (default: the one the fit recorded).")
+@click.option("--skip-missing-records", is_flag=True, default=False,
+              help="Write the report without Fig. 1 and Fig. 3 when the records (the "
+                   "cohort folder or a subject's folder) are not found, instead of exiting "
+                   "with status 2.")
 @dpi_option
 @formats_option
 @handle_errors
-def report_cmd(fit_dir, cohort, dpi, formats):
-    """Write FIT_DIR/report.html: Table I, the paper's figures, every subject."""
+def report_cmd(fit_dir, cohort, skip_missing_records, dpi, formats):
+    """Write FIT_DIR/report.html: Table I, the paper's figures, every subject.
+
+    The records the fit was made from are found through the fit folder's run marker (from
+    the fit folder, then at the absolute path), or given by --cohort.
+    """
     formats = format_list(formats)
     use_file_backend()
     from ..app.report import build_report
 
-    path = build_report(fit_dir, cohort=cohort, dpi=dpi, formats=formats)
+    path = build_report(fit_dir, cohort=cohort, dpi=dpi, formats=formats,
+                        missing_records="skip" if skip_missing_records else "fail")
     click.echo(f"wrote {path}")

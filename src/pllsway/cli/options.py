@@ -49,6 +49,7 @@ FLAGS = {o.name: o.flag for o in FIT_OPTIONS if o.flag} | {
     "cop_unit": "--cop-unit", "platform_unit": "--platform-unit", "fs": "--fs",
     "fs_var": "--fs-var", "plate": "--plate", "ap_axis": "--ap-axis",
     "platform_channel": "--platform-channel", "platform_marker": "--platform-marker",
+    "cohort": "--cohort", "missing_records": "--skip-missing-records",
 }
 
 #: A parameter named in a library message: its name in backticks (``pass `time_col` ``).

@@ -11,6 +11,7 @@ from __future__ import annotations
 
 import contextlib
 import csv
+import os
 import shutil
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -24,7 +25,7 @@ from .outputs import RUN_MARKER
 __all__ = ["ERRORS_FILE", "REPORT_FILE", "FIGURES_DIR", "FIGURES_PDF", "RESERVED_NAMES",
            "foreign_entries", "clear_fit_outputs", "check_fit_output", "check_subject_names",
            "figures_folder", "LOCK_FILE", "output_lock", "has_fit_outputs", "stage_folder",
-           "swap_in", "FitFolder", "read_fit_folder"]
+           "swap_in", "FitFolder", "read_fit_folder", "cohort_fields", "recorded_cohort"]
 
 #: Subjects that could not be fitted, with the reason.
 ERRORS_FILE = "errors.csv"
@@ -291,7 +292,6 @@ def read_fit_folder(out) -> FitFolder:
     table_txt = read_input_text(out / TABLE_FILE)
     names = [s for s in parse_table(table_txt)["subject"] if s not in SUMMARY_ROWS]
     run = _run_marker(out)
-    c = run.get("cohort")
     r = run.get("read_options")
     read = {k: r[k] for k in ("max_gap_s", "drop_bad_trials") if k in r} \
         if isinstance(r, dict) else {}
@@ -301,9 +301,34 @@ def read_fit_folder(out) -> FitFolder:
             failures = [dict(row) for row in csv.DictReader(fh)]
     return FitFolder(path=out, table_text=table_txt,
                      subjects=[n[1:] if n.startswith("'") else n for n in names],
-                     failures=failures, run=run,
-                     cohort=Path(c) if isinstance(c, str) and Path(c).is_dir() else None,
+                     failures=failures, run=run, cohort=recorded_cohort(out, run),
                      read_options=read)
+
+
+def cohort_fields(cohort, out) -> dict:
+    """The run marker's fields that name the cohort folder: ``cohort``, its absolute path,
+    and ``cohort_from_fit``, the path from the fit folder `out`, so that a fit folder moved
+    with its cohort (or read from another working folder) still finds it."""
+    if cohort is None:
+        return {"cohort": None}
+    cohort = Path(cohort).absolute()
+    try:
+        rel = os.path.relpath(cohort, Path(out).absolute())
+    except ValueError:  # another drive (Windows): no relative path
+        rel = None
+    return {"cohort": str(cohort), "cohort_from_fit": rel}
+
+
+def recorded_cohort(out, run: dict) -> Path | None:
+    """The cohort folder the run marker names, found from the fit folder `out` (its
+    ``cohort_from_fit``), else at its absolute path; None when neither is a folder."""
+    for key, base in (("cohort_from_fit", Path(out)), ("cohort", None)):
+        c = run.get(key)
+        if isinstance(c, str) and c:
+            p = Path(c) if base is None else Path(os.path.normpath(base / c))
+            if p.is_dir():
+                return p
+    return None
 
 
 def _run_marker(out: Path) -> dict:
