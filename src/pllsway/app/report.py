@@ -382,26 +382,42 @@ def _drawn_here(fit, figs: _Figures, i: int) -> str:
     return _report_part(fit, figs, i, runs=False)[0]
 
 
+def _kept_runs(common: dict, fit) -> tuple:
+    """The runs of the subjects whose model the adequacy verdict keeps, the others' ids and
+    the sentence that says how many are drawn."""
+    not_kept = sorted(sid for sid in common if not model_kept(fit.subjects[sid].record))
+    kept = {sid: runs for sid, runs in common.items() if sid not in not_kept}
+    why = (f" ({len(kept)} of {len(fit.subjects)} subjects have a model that their "
+           f"adequacy verdict keeps and records that could be read"
+           + (f"; models not kept: {', '.join(not_kept)}" if not_kept else "") + ")")
+    return kept, not_kept, why
+
+
+def _shared_frequencies(items) -> tuple:
+    """The frequency group of each run, and up to three groups that two or more subjects
+    share, the most shared first."""
+    from .plotting import frequency_groups
+
+    groups = frequency_groups([f for _, f, _ in items])
+    subjects_at = {g: {items[i][0] for i in np.flatnonzero(groups == g)} for g in set(groups)}
+    shared = sorted((g for g, s in subjects_at.items() if len(s) >= 2),
+                    key=lambda g: (-len(subjects_at[g]), g))[:3]
+    return groups, shared, set().union(*(subjects_at[g] for g in shared))
+
+
 def _common_frequency_figure(common: dict, figs: _Figures, fit) -> str:
     """Fig. 3 as in the paper: F(t) of every subject's model at the platform frequencies
     that two or more subjects share (up to three, the most shared first); only the models
     their adequacy verdict keeps (`pllsway.study.inclusion`)."""
     import matplotlib.pyplot as plt
 
-    from .plotting import frequency_groups, plot_smoothed_frequency
+    from .plotting import plot_smoothed_frequency
 
-    not_kept = sorted(sid for sid in common if not model_kept(fit.subjects[sid].record))
-    common = {sid: runs for sid, runs in common.items() if sid not in not_kept}
-    why = (f" ({len(common)} of {len(fit.subjects)} subjects have a model that their "
-           f"adequacy verdict keeps and records that could be read"
-           + (f"; models not kept: {', '.join(not_kept)}" if not_kept else "") + ")")
+    common, not_kept, why = _kept_runs(common, fit)
     items = [(sid, f, r) for sid, runs in common.items() for f, r in runs]
     if not items:
         return f"<p class='note'>Fig. 3 (cohort): no model to draw{escape(why)}</p>"
-    groups = frequency_groups([f for _, f, _ in items])
-    subjects_at = {g: {items[i][0] for i in np.flatnonzero(groups == g)} for g in set(groups)}
-    shared = sorted((g for g, s in subjects_at.items() if len(s) >= 2),
-                    key=lambda g: (-len(subjects_at[g]), g))[:3]
+    groups, shared, drawn = _shared_frequencies(items)
     if not shared:
         return (f"<p class='note'>Fig. 3 (cohort): no platform frequency is shared by two "
                 f"subjects with a model{escape(why)}; each subject's own Fig. 3 is in its "
@@ -413,7 +429,7 @@ def _common_frequency_figure(common: dict, figs: _Figures, fit) -> str:
         plot_smoothed_frequency([(f"subject {sid}", r) for sid, r in runs], ax=ax,
                                 title=f"Fig. 3: every model at {g:g} Hz")
         ax.axhline(g, color="k", lw=0.8, ls="--")
-    left_out = sorted(set(common) - set().union(*(subjects_at[g] for g in shared)))
+    left_out = sorted(set(common) - drawn)
     caption = (f"Fig. 3: smoothed PLL frequency of each subject's model at "
                f"{', '.join(f'{g:g}' for g in sorted(shared))} Hz (dashed: the platform)"
                + (f"; not at these frequencies: {', '.join(left_out)}" if left_out else "")
