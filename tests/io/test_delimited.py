@@ -4,7 +4,7 @@ import numpy as np
 import pytest
 
 from pllsway import PllswayInputError
-from pllsway.io.delimited import DelimitedOptions, read_delimited
+from pllsway.io.delimited import DelimitedOptions, read_delimited, read_table
 
 from conftest import dataset, needs_data
 from lab_files import FS, standing_signals
@@ -112,3 +112,22 @@ def test_a_column_chosen_by_name_that_the_header_names_twice_is_refused(tmp_path
     second = read_delimited(f, DelimitedOptions(time_col="time_s", platform_col="plat_mm",
                                                 cop_col="3", cop_unit="mm"))
     np.testing.assert_array_equal(second.cop_mm, np.zeros(t.size))
+
+
+def test_a_header_after_a_path_line_is_pointed_to(tmp_path):
+    """A file that starts with the path it was saved at (the public tilt study's, from
+    Windows) and then a tab-separated header: the reader names the header line and the
+    option, instead of reading two bogus columns."""
+    p = tmp_path / "s001.brute"
+    rows = "\r\n".join(f"{10 * i}\t{0.01 * i:.3f}\t{0.1 * i:.3f}" for i in range(20))
+    p.write_text("C:\\Users\\lab\\Desktop\\Posture oscillation\\s001.brute\r\n"
+                 "temps (en ms)\tAngle(degre)\tBarycentre x (mm)\r\n" + rows + "\r\n")
+    with pytest.raises(PllswayInputError, match=r"line 2 looks like the header .*"
+                                                r"`skiprows` 1"):
+        read_table(p, DelimitedOptions())
+    df = read_table(p, DelimitedOptions(skiprows=1))
+    assert list(df.columns) == ["temps (en ms)", "Angle(degre)", "Barycentre x (mm)"]
+    # a file whose first line is its header is read as before
+    q = tmp_path / "plain.csv"
+    q.write_text("time_s,cop_mm\n" + "\n".join(f"{0.01 * i},{i}" for i in range(5)) + "\n")
+    assert list(read_table(q, DelimitedOptions()).columns) == ["time_s", "cop_mm"]

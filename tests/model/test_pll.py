@@ -167,6 +167,16 @@ def test_from_dict_names_a_missing_key():
         PLLModel.from_dict(d, source="model.json")
 
 
+def test_from_dict_says_which_parameter_the_fit_left_undetermined():
+    """A model.json whose F_q is null (undetermined by the fit) is no model: the message
+    names the parameter and what to do, not a type."""
+    d = {**MODEL.to_dict(), "f_q_hz": None, "A_f": None}
+    with pytest.raises(PllswayInputError, match="field 'f_q_hz': undetermined") as err:
+        PLLModel.from_dict(d, source="model.json")
+    assert "f_q_hz, A_f" in str(err.value) and "`fixed`" in str(err.value)
+    assert "NoneType" not in str(err.value)
+
+
 def test_batch_keeps_only_the_signals_asked_for():
     from pllsway.model.pll import simulate_batch
 

@@ -18,7 +18,7 @@ from ..errors import PllswayInputError, first_line
 from .input_files import check_input_file
 from .recording import LENGTH_TO_MM, TIME_TO_S, Recording, fs_from_time, resolve_unit, to_mm
 
-__all__ = ["DelimitedOptions", "read_delimited", "read_table"]
+__all__ = ["DelimitedOptions", "read_delimited", "read_table", "header_line_hint"]
 
 
 @dataclass(frozen=True)
@@ -104,11 +104,56 @@ def _separator(opt: DelimitedOptions) -> dict:
     return {"sep": sep, "engine": "python"} if len(sep) > 1 else {"sep": sep}
 
 
+def _fields(line: str, sep: str | None) -> list:
+    if sep is None or sep == "whitespace":
+        for cand in ("\t", ";", ","):
+            if cand in line:
+                return line.split(cand)
+        return line.split()
+    return line.split(sep)
+
+
+def _is_number(cell: str) -> bool:
+    try:
+        float(cell.strip())
+    except ValueError:
+        return False
+    return True
+
+
+def header_line_hint(path: Path, opt: DelimitedOptions) -> str | None:
+    """When the lines skipped by `opt.skiprows` are not enough, the line that looks like the
+    header: a line of text with more fields than the one before it, followed by a line of
+    numbers (a file that starts with its own path or a title, as some lab software writes),
+    as a sentence naming `skiprows`; else None."""
+    try:
+        with open(path, encoding=opt.encoding, errors="replace", newline="") as fh:
+            lines = [fh.readline().rstrip("\r\n") for _ in range(opt.skiprows + 12)]
+    except OSError:
+        return None
+    lines = lines[opt.skiprows:]
+    for k in range(1, len(lines) - 1):
+        head, data = _fields(lines[k], opt.sep), _fields(lines[k + 1], opt.sep)
+        if (len(head) > len(_fields(lines[0], opt.sep)) and len(head) >= 2
+                and len(data) == len(head) and not any(map(_is_number, head))
+                and all(map(_is_number, data))):
+            line = opt.skiprows + k + 1
+            return (f"line {line} looks like the header ({len(head)} names, then numbers; "
+                    f"line {opt.skiprows + 1} has {len(_fields(lines[0], opt.sep))} field(s)): "
+                    f"pass `skiprows` {line - 1}")
+    return None
+
+
 def read_table(path: Path, opt: DelimitedOptions, *, header_only: bool = False
                ) -> pd.DataFrame:
     """The whole table of a delimited file as pandas reads it (separator detected when
     `opt.sep` is None), or one clear PllswayInputError. `header_only`: the header line
-    as the one row of a table without column names (names as written, duplicates kept)."""
+    as the one row of a table without column names (names as written, duplicates kept).
+    A file whose header is not the first line read is refused with the line that looks
+    like it (`header_line_hint`)."""
+    hint = header_line_hint(path, opt)
+    if hint is not None:
+        raise PllswayInputError(hint, source=path)
     kwargs = _separator(opt)
     if header_only:
         kwargs.update(header=None, nrows=1, dtype=str)

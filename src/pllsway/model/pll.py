@@ -462,6 +462,12 @@ class PLLModel:
             kwargs[key] = d[key]
         kwargs["ar_coeffs"] = d.get("ar_coeffs", [])
         kwargs["ar_sigma2_mm2"] = d.get("ar_sigma2_mm2", 0.0)
+        missing = [k for k, v in kwargs.items() if v is None and k != "g"]
+        if missing:
+            raise PllswayInputError(
+                f"undetermined (null): the fit did not determine {', '.join(missing)}, so "
+                f"there is no model to simulate. Fix it in the fit (`fixed`), or use a model "
+                f"that has it", source=source, field=missing[0])
         for key, value in kwargs.items():
             if key in ("g", "ar_coeffs"):
                 if value is None and key == "g":
