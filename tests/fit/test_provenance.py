@@ -62,3 +62,28 @@ def test_nls_basis_fixed_bound_and_partners():
     assert idn.A_f is None and idn.basis["A_f"] is None
     assert "trades off with f_q_hz" in idn.basis_reason["A_f"]
     assert idn.A_q_mm is None and idn.g is None and idn.model is None
+
+
+def test_an_undetermined_value_never_gets_the_reason_of_how_it_would_be_computed():
+    """F_q undetermined (no locked trial): its reason says so, not "eq. 22 crosses zero at
+    ... = nan Hz"; the fit's own reason wins where it gave one."""
+    from pllsway.fit.provenance import nls_basis, paper_basis
+
+    values = {"tau_d_s": None, "f_q_hz": None, "A_f": None, "A_q_mm": 1.0, "phi_q_rad": 0.1,
+              "tau_f_s": 0.2, "g": None}
+    basis, why = paper_basis(values, {}, [])
+    assert basis["f_q_hz"] is None and "crosses zero" not in why["f_q_hz"]
+    assert "nan" not in " ".join(why.values())
+    basis, why = nls_basis(values, {"undetermined_reasons": {"g": "eq. 23 is singular"}}, {})
+    assert basis["tau_d_s"] is None and "fitted" not in why["tau_d_s"]
+    assert why["g"] == "eq. 23 is singular"
+
+
+def test_the_quiet_sinusoid_at_an_f_q_on_a_bound_is_not_the_quiet_record_s():
+    from pllsway.fit.provenance import nls_basis
+
+    values = {"tau_d_s": 0.2, "f_q_hz": 1.5, "A_f": 8.0, "A_q_mm": None, "phi_q_rad": 0.1,
+              "tau_f_s": 0.2, "g": None}
+    basis, why = nls_basis(values, {"at_bounds": {"f_q_hz": "upper"}}, {})
+    assert basis["f_q_hz"] == "bound" and basis["phi_q_rad"] == "bound"
+    assert "bound" in why["phi_q_rad"]

@@ -130,3 +130,16 @@ def test_a_bad_trial_can_be_dropped_with_a_note(tmp_path):
     data = read_subject(tmp_path / "S1", drop_bad_trials=True)
     assert [tr.name for tr in data.trials] == ["a"]
     assert any("trial_b.csv dropped (`drop_bad_trials`)" in n for n in data.notes)
+
+
+def test_what_the_import_warned_about_stays_with_the_subject(tmp_path):
+    """subject.toml's warnings (written by `pllsway import`, e.g. a file named 0.2 Hz whose
+    platform moves at 0.4 Hz) become the subject's notes, so its fit's warnings carry them;
+    a warnings field that is not a list of text is refused by name."""
+    _subject(tmp_path / "S1")
+    said = "s002-yf-f2.brute: the name says 0.2 Hz but the platform moves at 0.1 Hz"
+    (tmp_path / "S1" / "subject.toml").write_text(f'warnings = ["{said}"]\n')
+    assert read_subject(tmp_path / "S1").notes == (f"import: {said}",)
+    (tmp_path / "S1" / "subject.toml").write_text("warnings = 5\n")
+    with pytest.raises(PllswayInputError, match="field 'warnings': must be a list of text"):
+        read_subject(tmp_path / "S1")

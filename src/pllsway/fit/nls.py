@@ -613,7 +613,7 @@ def _refine_if_determined(problem, phases: _PhaseFit, subject: _Subject, tau_f: 
     if not refine or not problem.free:
         return phases.params, {}, [], {}
     if phases.undetermined or phases.at_bounds:
-        lost = list(phases.at_bounds) + phases.undetermined
+        lost = list(dict.fromkeys(list(phases.at_bounds) + list(phases.undetermined)))
         return phases.params, {}, [f"refinement by simulation skipped: {', '.join(lost)} not "
                                    f"determined by the steady-state fit"], {}
     if subject.platforms is None or subject.fs is None:
@@ -702,6 +702,7 @@ def _amplitude_model(subject: _Subject, f_q, f_q_on_bound: bool,
         return values, warnings, details, {}
     why = "undetermined: eq. 23 is written about F_q, which ended on a bound"
     values.update(A_q_mm=None, g=None)
+    details.pop("A_q_source", None)  # no A_q, from the quiet trial or eq. 23
     return values, warnings + [f"A_q_mm and g {why}"], details, dict.fromkeys(("A_q_mm", "g"),
                                                                              why)
 

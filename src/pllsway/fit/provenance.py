@@ -50,11 +50,14 @@ def design_identity_hz(f_hz) -> float:
     return float(np.sum(f * f) / np.sum(f))
 
 
-def _undetermined(values: dict, reasons: dict, basis: dict) -> None:
+def _undetermined(values: dict, reasons: dict, basis: dict, why=None) -> None:
+    """Basis None for the undetermined values, whose reason is `why`'s (the fit's own) or a
+    pointer to the warnings: never the sentence of how it would have been computed."""
+    why = why or {}
     for key in model_keys():
         if values.get(key) is None:
             basis[key] = None
-            reasons.setdefault(key, "undetermined: see the warnings")
+            reasons[key] = why.get(key, "undetermined: see the warnings")
 
 
 def paper_basis(values: dict, details: dict, locked_f_hz) -> tuple[dict, dict]:
@@ -134,7 +137,11 @@ def nls_basis(values: dict, details: dict, fixed: dict) -> tuple[dict, dict]:
     for key in fixed:
         basis[key] = "fixed"
         reasons[key] = f"held at {float(fixed[key]):.4g} by the user"
-    for key, why in details.get("undetermined_reasons", {}).items():
-        reasons[key] = why
-    _undetermined(values, reasons, basis)
+    if basis.get("f_q_hz") == "bound":  # the quiet sinusoid at an F_q the data did not give
+        for key in ("A_q_mm", "phi_q_rad"):
+            if basis.get(key) == "quiet":
+                basis[key] = "bound"
+                reasons[key] = ("eq. 8-9: the quiet-standing trial's sinusoid at F_q, which "
+                                "ended on a bound: not determined by the data")
+    _undetermined(values, reasons, basis, details.get("undetermined_reasons"))
     return basis, reasons

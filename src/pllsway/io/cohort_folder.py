@@ -307,6 +307,12 @@ def read_subject(folder, *, max_gap_s: float = 0.0, lowest_hz: float | None = No
         raise PllswayInputError(f"tilt_convention {conv!r} must be one of "
                                 f"{', '.join(TILT_CONVENTIONS)}", source=toml,
                                 field="tilt_convention")
+    said = meta.get("warnings", [])
+    if not (isinstance(said, list) and all(isinstance(w, str) for w in said)):
+        raise PllswayInputError("must be a list of text (what the import warned about)",
+                                source=toml, field="warnings")
+    # what the import warned about stays with the subject: its fit's warnings carry it
+    notes = [f"import: {w}" for w in said] + notes
     return SubjectData(subject=folder.name, fs=_same_fs(rates, folder), quiet=quiet,
                        trials=tuple(trials), metadata=meta, notes=tuple(notes))
 
