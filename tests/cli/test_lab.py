@@ -128,7 +128,8 @@ def test_import_needs_its_subject_and_out():
 def _rows(stdout):
     """The table `quiet` prints: its header's first word, then the cells of each row."""
     lines = stdout.splitlines()
-    return lines[0].split()[0], [ln.split() for ln in lines[1:]]
+    end = next(i for i, ln in enumerate(lines) if ln.startswith("edge: "))  # the notes
+    return lines[0].split()[0], [ln.split() for ln in lines[1:end]]
 
 
 def test_quiet_prints_a_row_per_file_and_writes_json(lab, tmp_path):
@@ -150,8 +151,9 @@ def test_quiet_prints_a_row_per_file_and_writes_json(lab, tmp_path):
     w = res["walk_0.5hz.csv"]
     assert w["f_q_hz"] == pytest.approx(0.6, abs=1 / 15)
     assert w["A_q_mm"] == pytest.approx(0.8, abs=0.15)
-    # the printed row is the JSON's numbers, rounded
+    # the printed row is the JSON's numbers, rounded; the columns are explained under it
     assert float(rows[0][1]) == pytest.approx(q["f_q_hz"], abs=5e-4)
+    assert "edge: yes when F_q lies within one DFT bin" in r.stdout and "dist: " in r.stdout
     assert float(rows[0][2]) == pytest.approx(q["A_q_mm"], abs=5e-3)
 
 
@@ -217,8 +219,9 @@ def test_design_with_a_model_spreads_trials_over_the_hold_in_range(lab, amplitud
     r = invoke("design", lab / "q.csv", "--model", lab / "model.json", *extra)
     assert r.exit_code == 0, r.output
     lines = r.stdout.splitlines()
-    assert lines[1] == "suggested trials (lambda spread over -0.75..0.75 at each amplitude):"
-    assert lines[2].split() == ["f", "Hz", "A", "lambda"]
+    assert lines[1] == ("suggested trials (lambda spread over -0.75..0.75 at each amplitude; "
+                        "A in mm of platform motion):")
+    assert lines[2].split() == ["f", "Hz", "A", "mm", "lambda"]
     got = [tuple(float(x) for x in ln.split()) for ln in lines[3:]]
     want = _expected_trials(MODEL["f_q_hz"], MODEL["A_f"], values)
     # at A = 1.5 mm the hold-in half-width is 0.72 Hz: the outer two fall outside the band

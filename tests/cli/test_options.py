@@ -459,6 +459,9 @@ def test_truncated_c3d_gives_exit_2(tmp_path):
 
 @pytest.mark.parametrize("args,message", [
     (["--cop-band", "1.0", "0.5"], "--cop-band (1, 0.5) needs 0 < lo < hi (Hz)"),
+    # a pair written as one list, as every list option is: read as the same two numbers
+    (["--cop-band", "1.0,0.5"], "--cop-band (1, 0.5) needs 0 < lo < hi (Hz)"),
+    (["--cop-band=1.0,0.5"], "--cop-band (1, 0.5) needs 0 < lo < hi (Hz)"),
     (["--ar-order", "x"], "--ar-order 'x' must be 'aic' or a positive integer"),
     (["--ci", "--replicates", "1"], "--replicates 1 must be >= 2"),
     (["--lock-alpha", "2"], "--lock-alpha 2 must lie in (0, 1)"),

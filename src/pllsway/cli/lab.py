@@ -6,7 +6,12 @@ from pathlib import Path
 
 import click
 
-from ..defaults import DEFAULT_NAME_HZ, DEFAULT_QUIET_BAND_HZ, TILT_CONVENTIONS
+from ..defaults import (
+    DEFAULT_MAX_AR_ORDER,
+    DEFAULT_NAME_HZ,
+    DEFAULT_QUIET_BAND_HZ,
+    TILT_CONVENTIONS,
+)
 from ..errors import PllswayInputError
 from ..io.atomic import atomic_write_text
 from ..io.outputs import check_output_file, json_text
@@ -103,6 +108,14 @@ def quiet_cmd(files, band, json_out, **kw):
                          f"{a.distinctness:5.2f} {a.ar_order:3d}  {peaks}")
     if not results:
         raise PllswayInputError("no quiet-standing part in the files given")
+    capped = [k for k, r in results.items() if r["ar_order"] >= DEFAULT_MAX_AR_ORDER]
+    lines += ["edge: yes when F_q lies within one DFT bin of an edge of --band (no distinct "
+              "peak: widen the band); dist: rho_max at F_q over its median across the band "
+              "(1: no peak, above 2: a clear one); AR: the order of the noise model (AIC)"]
+    if capped:
+        lines.append(f"AR order at its cap ({DEFAULT_MAX_AR_ORDER}) for {', '.join(capped)}: "
+                     f"the noise may want more (a strong drift or a narrow peak); the model "
+                     f"is the best of order {DEFAULT_MAX_AR_ORDER} or less")
     click.echo("\n".join(lines))
     if json_out:
         atomic_write_text(json_out, json_text(results))
@@ -112,7 +125,8 @@ def quiet_cmd(files, band, json_out, **kw):
 @click.option("--model", "model_path", type=click.Path(path_type=Path), default=None,
               help="A fitted model.json: suggest stimuli inside its hold-in range.")
 @click.option("--amplitudes", default="0.5,1.5", show_default=True, metavar="LIST",
-              help="Platform amplitudes of the suggested trials: a comma list or LO:HI:N.")
+              help="Platform amplitudes of the suggested trials (mm, or deg for a tilt "
+                   "model): a comma list or LO:HI:N.")
 @reader_options
 @handle_errors
 def design_cmd(quiet, model_path, amplitudes, **kw):
@@ -131,9 +145,11 @@ def design_cmd(quiet, model_path, amplitudes, **kw):
     if model_path is None:
         click.echo("pass --model model.json for trials spread over the hold-in range")
         return
-    _, model = read_model_json(model_path)
+    record, model = read_model_json(model_path)
+    unit = record.get("platform_unit") or "mm"
     amps = number_list(amplitudes, "--amplitudes")
-    click.echo("suggested trials (lambda spread over -0.75..0.75 at each amplitude):")
-    click.echo(f"{'f Hz':>7} {'A':>6} {'lambda':>7}")
+    click.echo(f"suggested trials (lambda spread over -0.75..0.75 at each amplitude; "
+               f"A in {unit} of platform motion):")
+    click.echo(f"{'f Hz':>7} {'A ' + unit:>6} {'lambda':>7}")
     for row in suggest_stimuli(model.f_q_hz, model.A_f, amplitudes=amps):
         click.echo(f"{row['f_hz']:7.3f} {row['amplitude']:6.2f} {row['lambda']:7.2f}")

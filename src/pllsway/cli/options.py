@@ -113,10 +113,44 @@ def restart_in_utf8_mode() -> None:
                               b"pllsway.cli", *argv])
 
 
+#: Options that take two numbers, which may also be given as one "LO,HI" (the way every
+#: list option is written: ``--amplitudes 0.5,1.5``).
+PAIR_OPTIONS = ("--cop-band",)
+
+
+def split_pairs(args: list) -> list:
+    """`args` with each pair option's "LO,HI" (or ``--cop-band=LO,HI``) as two values.
+
+    Examples
+    --------
+    >>> split_pairs(["fit", "c", "--cop-band", "0.05,0.6"])
+    ['fit', 'c', '--cop-band', '0.05', '0.6']
+    >>> split_pairs(["--cop-band=0.05,0.6", "--cop-band", "0.1", "0.5"])
+    ['--cop-band', '0.05', '0.6', '--cop-band', '0.1', '0.5']
+    """
+    out: list = []
+    it = iter(args)
+    for a in it:
+        name, eq, value = str(a).partition("=")
+        if name in PAIR_OPTIONS:
+            value = value if eq else next(it, None)
+            out.append(name)
+            if value is None:
+                break
+            out += value.split(",", 1) if value.count(",") == 1 else [value]
+        else:
+            out.append(a)
+    return out
+
+
 class OneLineGroup(click.Group):
     """The command group: a usage error (a missing argument, an unknown option, a bad
     value) is one line, ``pllsway: error: ... (see 'pllsway CMD --help')``, exit 2, like
-    every other error, instead of click's three (usage, hint, error)."""
+    every other error, instead of click's three (usage, hint, error). A pair option may be
+    written "LO,HI" (`split_pairs`)."""
+
+    def parse_args(self, ctx, args):
+        return super().parse_args(ctx, split_pairs(args))
 
     def main(self, args=None, prog_name=None, complete_var=None, standalone_mode=True,
              **extra):
@@ -273,7 +307,8 @@ def parse_segment(text: str):
 
 band_option = click.option(
     "--cop-band", nargs=2, type=FINITE, default=DEFAULT_COP_BAND_HZ, show_default=True,
-    metavar="LO HI", help="CoP frequency search band, Hz (drift dominates below 0.3 Hz).")
+    metavar="LO HI", help="CoP frequency search band, Hz (drift dominates below 0.3 Hz); "
+                          "'LO HI' or 'LO,HI'.")
 rho_option = click.option(
     "--rho-threshold", type=FINITE, default=DEFAULT_RHO_THRESHOLD, show_default=True,
     help="Phase lock needs the CoP's rho_max above this (paper: 0.2).")

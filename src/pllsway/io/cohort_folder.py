@@ -43,7 +43,7 @@ def _check_header(header, columns, path):
             if sep in header[0]:
                 raise PllswayInputError(
                     f"the header is separated by {name}; the cohort format is comma separated "
-                    f"(convert it, or read it with pllsway import --sep)", source=path)
+                    f"(convert it, or import it naming its separator: `sep`)", source=path)
     for col in columns:
         if col not in header:
             close = difflib.get_close_matches(col, header, n=1, cutoff=0.6)

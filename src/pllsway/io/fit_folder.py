@@ -144,7 +144,7 @@ def check_fit_output(out, cohort=None, *, force: bool = False) -> None:
         names = ", ".join(p.name for p in foreign[:3]) + (" ..." if len(foreign) > 3 else "")
         raise PllswayInputError(
             f"out={out} holds files a fit did not write ({names}); choose another folder, "
-            f"or pass force to write there (they are left alone)", parameter="out")
+            f"or pass `force` to write there (they are left alone)", parameter="out")
 
 
 def _holder(lock: Path):
