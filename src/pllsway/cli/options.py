@@ -131,12 +131,13 @@ def split_pairs(args: list) -> list:
     out: list = []
     it = iter(args)
     for a in it:
-        name, eq, value = str(a).partition("=")
+        name, eq, given = str(a).partition("=")
         if name in PAIR_OPTIONS:
-            value = value if eq else next(it, None)
+            value = given if eq else next(it, None)
             out.append(name)
             if value is None:
                 break
+            value = str(value)
             out += value.split(",", 1) if value.count(",") == 1 else [value]
         else:
             out.append(a)
