@@ -14,8 +14,6 @@ from pathlib import Path
 import numpy as np
 
 import pllsway
-from pllsway.app.describe import describe_file
-from pllsway.io.delimited import DelimitedOptions
 
 folder = Path(tempfile.mkdtemp())
 fs = 100.0
@@ -31,8 +29,9 @@ for f in (0.5, 0.6, 0.7):
     (folder / f"trial_{f}Hz.txt").write_text(
         "exported by a lab system\ntime (ms)\tplatform [cm]\tCoP AP [cm]\n" + rows + "\n")
 
-opt = DelimitedOptions(sep="\t", skiprows=1, time_col="0", platform_col="1", cop_col="2")
-print(describe_file(folder / "trial_0.5Hz.txt", delimited=opt).to_text())
+opt = pllsway.DelimitedOptions(sep="\t", skiprows=1, time_col="0", platform_col="1",
+                               cop_col="2")
+print(pllsway.describe_file(folder / "trial_0.5Hz.txt", delimited=opt).to_text())
 
 # %%
 # Import: each file is cut into its still part (a quiet-standing candidate) and its moving

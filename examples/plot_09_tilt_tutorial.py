@@ -14,24 +14,21 @@ import tempfile
 from pathlib import Path
 
 import pllsway
-from pllsway.app.describe import describe_file
-from pllsway.io.delimited import DelimitedOptions
 
 raw = pllsway.datasets.fetch("mosickosci-tilt", "s00[12]-yo-*.brute")
-opt = DelimitedOptions(sep="\t", skiprows=1, encoding="latin-1", time_col="0",
-                       platform_col="1", cop_col="7")
-print(describe_file(raw / "s001-yo-f2.brute", delimited=opt).to_text())
+opt = pllsway.DelimitedOptions(sep="\t", skiprows=1, encoding="latin-1", time_col="0",
+                               platform_col="1", cop_col="7")
+print(pllsway.describe_file(raw / "s001-yo-f2.brute", delimited=opt).to_text())
 
 # %%
 # 2. Import each subject's three files. The time is in ms, the angle in degrees and the
 # CoP in mm, all named in the header; the files do not say which sign of the angle raises
 # the toes, so the import warns that the phase is defined only up to 180 deg.
 work = Path(tempfile.mkdtemp())
-from pllsway.app.importer import import_subject  # noqa: E402 - the CLI's import, to a folder
 
 for s in ("s001", "s002"):
-    report = import_subject(sorted(raw.glob(f"{s}-yo-*.brute")), f"{s}-yo", work / "cohort",
-                            pllsway.ImportOptions(delimited=opt))
+    report = pllsway.import_subject(sorted(raw.glob(f"{s}-yo-*.brute")), f"{s}-yo",
+                                    work / "cohort", pllsway.ImportOptions(delimited=opt))
     print(s, [(name, round(f, 3)) for name, f, _ in report.trials], report.warnings[:1])
 
 # %%
@@ -50,7 +47,6 @@ fig = fit.subjects["s001-yo"].plot_extraction(0)
 
 # %%
 # 4. Save and write the report (report.html, self-contained, with every figure).
-from pllsway.app.report import build_report  # noqa: E402
-
 out = fit.save(work / "fit")
-print(build_report(out).name, "written;", len(pllsway.read_fit(out).subjects), "subjects")
+report_file = pllsway.build_report(out)
+print(report_file.name, "written;", len(pllsway.read_fit(out).subjects), "subjects")

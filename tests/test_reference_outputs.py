@@ -41,6 +41,11 @@ RTOL = 1e-6
 ILL_CONDITIONED = {"aicc_pll", "aicc_linear", "p_fit", "linear_tau_s", "linear_phase_deg",
                    "statistic_deg"}
 ILL_RTOL = 1e-2
+#: The adequacy's bootstrap p-values (`pllsway.fit.model_comparison`, 199 sets): a count
+#: of sets whose statistic passes the data's, under the same weights; a change of the
+#: weights by 9e-4 can move a set or two across, 1 / 200 each: 0.02 allows four
+BOOTSTRAP_P = {"p_pll", "p_linear"}
+BOOTSTRAP_ATOL = 0.02
 P_FACTOR = 10.0
 #: Not compared: the version (a release changes it, not the results) and the input
 #: hashes (sha256 of the cohort's CSV text, which differs in its last digits on another CPU;
@@ -55,6 +60,8 @@ def _numbers_close(a, b, key) -> bool:
     if key == "lock_p":
         lo = min(a, b)
         return max(a, b) <= P_FACTOR * lo if lo > 0 else a == b
+    if key in BOOTSTRAP_P:
+        return bool(abs(a - b) <= BOOTSTRAP_ATOL)
     rtol = ILL_RTOL if key in ILL_CONDITIONED else RTOL
     return bool(np.isclose(a, b, rtol=rtol, atol=1e-12, equal_nan=True))
 

@@ -7,13 +7,16 @@ Conventions (units, phase, signs) are in docs/conventions.md.
 The whole pipeline is here, each name loaded on first use (``import pllsway`` itself loads
 only numpy):
 
-- a cohort: `read_cohort`, `import_recording`, `fit_cohort` (a `CohortFit`), `read_fit`;
+- a cohort: `read_cohort`, `describe_file` (what a lab file holds), `import_recording`
+  (into memory) and `import_subject` (into a cohort folder, as ``pllsway import``),
+  `fit_cohort` (a `CohortFit`), `read_fit`;
 - one subject: `fit_subject` (a `SubjectFit`), `analyse_quiet`;
 - the model: `PLLModel` (``.simulate`` gives a `SimulationResult`), `lock_phase`,
   `hold_in_halfwidth_hz`, `capture_map`, `dual_frequency_response`;
 - the signal steps: `extract_sinusoid` (eq. 5-10), `fit_ar` (eq. 3-4), `segment_recording`;
 - public recordings: `datasets` (`datasets.fetch`, `datasets.path`);
-- figures: `plotting` (every function takes results and ``ax=None``, returns the Figure).
+- figures: `plotting` (every function takes results and ``ax=None``, returns the Figure);
+  the report of a fit folder: `build_report` (what ``pllsway report`` writes).
 """
 
 from ._version import __version__
@@ -23,8 +26,11 @@ from .errors import PllswayInputError
 _LAZY = {
     "app.fitting": ("fit_cohort", "fit_subject", "fit_options"),
     "app.results": ("read_fit", "CohortFit", "SubjectFit"),
+    "app.report": ("build_report",),
     "io.cohort": ("read_cohort", "Cohort"),
-    "app.importer": ("import_recording", "ImportOptions", "ImportReport"),
+    "app.importer": ("import_recording", "import_subject", "ImportOptions", "ImportReport"),
+    "app.describe": ("describe_file", "FileDescription"),
+    "io.delimited": ("DelimitedOptions",),
     "fit.bootstrap": ("BootstrapResult", "bootstrap_fit"),
     "fit.data": ("SubjectData", "TrialData"),
     "fit.evaluate": ("Evaluation", "evaluate_model"),

@@ -165,22 +165,28 @@ def test_tilt_trials_are_in_degrees_and_units_never_share_an_axis():
 def test_cohort_figures_have_their_series_and_r2(fit):
     trials = fit.trials
     locked = trials[trials["locked"]]
+    # the model values (and lambda, which needs the model) of the subjects whose model the
+    # adequacy verdict keeps (docs/figures.md); the measured values of all
+    kept = [sid for sid, sf in fit.subjects.items()
+            if sf.record["adequacy"]["verdict"] in ("adequate", "indistinguishable")]
+    assert 0 < len(kept) < len(fit.subjects)  # the demo has both
+    modelled = locked[locked["subject"].isin(kept)]
     f7 = pllsway.plotting.plot_phase_vs_lambda(fit)
     ax = f7.axes[0]
     assert [ln.get_marker() for ln in markers(ax)] == ["o", "x"]  # data and model points
     for label, col in (("CoP", "theta_deg"), ("PLL", "theta_model_deg")):
-        ok = np.isfinite(locked["lambda"]) & np.isfinite(locked[col])
-        ref = stats.linregress(locked["lambda"][ok], locked[col][ok])
+        ok = np.isfinite(modelled["lambda"]) & np.isfinite(modelled[col])
+        ref = stats.linregress(modelled["lambda"][ok], modelled[col][ok])
         assert f7.stats[label][2] == pytest.approx(ref.rvalue ** 2, rel=1e-9)
     # the paper's A_f rule puts each subject's lowest locked trial at lambda = -sin 45 deg
-    n_design = int(np.sum(np.abs(locked["lambda"] + np.sin(np.pi / 4)) < 1e-6))
+    n_design = int(np.sum(np.abs(modelled["lambda"] + np.sin(np.pi / 4)) < 1e-6))
     assert n_design >= 2 and any(f"{n_design} trials placed there by the A_f rule" in t
                                  for t in texts(f7))
     assert "(eq. 29, dimensionless)" in ax.get_xlabel()
     f8 = pllsway.plotting.plot_gain(fit)
-    ok = np.isfinite(locked["B_model_mm"])
-    ref = stats.linregress(locked["f_platform_hz"][ok],
-                           (locked["B_model_mm"] / locked["A_platform_mm"])[ok])
+    ok = np.isfinite(modelled["B_model_mm"])
+    ref = stats.linregress(modelled["f_platform_hz"][ok],
+                           (modelled["B_model_mm"] / modelled["A_platform_mm"])[ok])
     assert f8.stats["PLL"][2] == pytest.approx(ref.rvalue ** 2, rel=1e-9)
     assert f8.axes[0].get_ylabel().endswith("(mm/mm)")
     for fig in (f7, f8):

@@ -24,9 +24,10 @@ FLAGS = ["--headless", "--no-sandbox", "--disable-gpu", "--disable-background-ne
          "--disable-component-update", "--disable-sync", "--no-first-run", "--disable-quic"]
 IMG = re.compile(r'<img alt="([^"]*)" src="data:image/webp;base64,([^"]*)"')
 HOSTILE = "a<b>&c"
-#: The demo subjects of the reported cohort: S3 has undetermined values (E_a), and both
-#: share the platform frequencies of the cohort Fig. 3 (0.5 and 0.75 Hz)
-REPORTED = ("S3", "S9")
+#: The demo subjects of the reported cohort: S3 has undetermined values (E_a) and a model
+#: its adequacy verdict does not keep; S7 and S9, kept, share the platform frequencies of
+#: the cohort Fig. 3 (0.5 and 0.75 Hz)
+REPORTED = ("S3", "S7", "S9")
 N = len(REPORTED)
 
 
@@ -216,13 +217,14 @@ def test_claims_are_the_ones_capture_map_states(reported, tmp_path):
     sid = re.search(r"observations A-D on subject (\S+)&#x27;s model|"
                     r"observations A-D on subject (\S+)'s model", text)
     sid = html.unescape(sid.group(1) or sid.group(2))
-    in_report = re.findall(r'<li class="(?:pass|fail)">([ABCD]): (pass|fail)', text)
+    # each claim is named in words (what the paper observes), then decided
+    in_report = re.findall(r'<li class="(?:pass|fail)">([ABCD]) \([^)]*\): (pass|fail)', text)
     r = CliRunner().invoke(main, ["capture-map", "--model",
                                   str(reported / "fit" / sid / "model.json"),
                                   "-o", str(tmp_path / "map"), "--amplitudes", "0.2:1:3",
                                   "--dpi", "60"])
     assert r.exit_code == 0, r.output
-    from_cli = re.findall(r"^claim ([ABCD]): (pass|fail)", r.output, re.M)
+    from_cli = re.findall(r"^claim ([ABCD]) \([^)]*\): (pass|fail)", r.output, re.M)
     assert len(from_cli) == 4 and in_report[:4] == from_cli
 
 

@@ -122,7 +122,10 @@ def test_summary_lists_every_table_i_parameter_with_its_unit():
         assert re.match(rf"{key}\s+{re.escape(values[key])}\s+{re.escape(unit)}(\s|$)",
                         line), line
     assert "phi_q_rad" not in text and "ar_coeffs" not in text  # not in Table I
-    assert "adequacy: adequate (the PLL explains the phases)" in text.splitlines()
+    (verdict,) = [ln for ln in text.splitlines() if ln.startswith("adequacy: ")]
+    # the verdict, its reason, and what it does not say (item: "adequate" is not "right")
+    assert verdict.startswith("adequacy: adequate (the PLL explains the phases); ")
+    assert "not that the values are right" in verdict
 
 
 def test_summary_says_the_basis_and_the_flag_of_each_value():
@@ -142,7 +145,7 @@ def test_summary_lists_warnings_and_an_undetermined_verdict():
     text = _fit(warnings=["trial 3 unlocked", "a <b>"], adequacy=None).summary()
     lines = text.splitlines()
     assert lines[-2:] == ["warning: trial 3 unlocked", "warning: a <b>"]
-    assert "adequacy: undetermined ()" in lines
+    assert any(ln.startswith("adequacy: undetermined ()") for ln in lines)
     assert "a &lt;b&gt;" in _fit(warnings=["a <b>"])._repr_html_()  # escaped for HTML
     assert str(_fit()) == _fit().summary()
 

@@ -71,6 +71,11 @@ def test_every_command_has_an_example_and_minus_o():
         if any("--out" in p.opts for p in cmd.params):
             assert any(p.opts == ["-o", "--out"] for p in cmd.params), name
     assert set(EXAMPLES) == set(main.commands)
+    # and every subcommand of a group
+    for name, group in main.commands.items():
+        for sub in getattr(group, "commands", {}):
+            text = invoke(name, sub, "--help").output
+            assert "Examples:" in text and f"pllsway {name} {sub}" in text, (name, sub)
 
 
 def test_lists_take_commas_or_a_range():

@@ -75,6 +75,9 @@ def test_an_error_outside_its_interval_is_flagged():
                               {"E_theta_deg": (0.7, 17.6)}, DATA)
     assert flags["E_theta_deg"]["kind"] == "interval" and "[0.7, 17.6]" in flags[
         "E_theta_deg"]["reason"]
+    # below its interval: the model fits better than its noise predicts; the error stands
+    assert flag_fit_measures({"E_theta_deg": 1.3}, "adequate", DOF,
+                             {"E_theta_deg": (1.6, 16.0)}, DATA) == {}
 
 
 def test_the_error_of_a_model_whose_parameters_all_sit_on_bounds_is_flagged():

@@ -64,7 +64,7 @@ def test_warning_summary_counts_by_kind():
                              "c": warning_counts(c)}, "OUT/SUBJECT/model.json")
     assert lines[0] == ("warnings: 2 of 3 subject(s) have warnings; adequacy: 2 adequate, "
                         "1 inadequate")
-    assert lines[1] == ("flagged values (left out of mean and std): 2 of a model not "
-                        "adequate, 1 outside the plausible range")
+    assert lines[1] == ("flagged values (left out of mean and std): 2 of a model "
+                        "inadequate or undetermined, 1 outside the plausible range")
     assert "OUT/SUBJECT/model.json" in lines[2]
     assert warning_summary({"c": warning_counts(c)}) == []

@@ -18,7 +18,7 @@ from .trial_table import locked_mask, platform_amplitude, platform_unit, trials_
 __all__ = ["plot_dual_frequency", "plot_capture_map"]
 
 
-def plot_dual_frequency(response, ax=None, unit: str = "mm"):
+def plot_dual_frequency(response, ax=None, unit: str = "mm", who: str | None = None):
     """Fig. 10: Welch PSD of a model's response to single and dual inputs.
 
     Parameters
@@ -28,6 +28,8 @@ def plot_dual_frequency(response, ax=None, unit: str = "mm"):
     ax : matplotlib Axes, optional
     unit : str, optional
         The platform's unit, "mm" or "deg".
+    who : str, optional
+        Whose model ("subject S1"), said in the title.
     """
     fig, ax = new_axes(ax)
     top = 0.0
@@ -40,8 +42,8 @@ def plot_dual_frequency(response, ax=None, unit: str = "mm"):
         ax.axvline(f0, color="0.7", lw=0.6, ls=":")
     ax.set(xlim=(0, 2), ylim=(top * 1e-5, top * 3), xlabel="frequency (Hz)",
            ylabel=r"PSD of the model CoP (mm$^2$/Hz)",
-           title=f"Fig. 10: single and dual inputs, A = {response.amplitude:g} "
-                 f"{unit_label(unit)} each (no superposition)")
+           title=f"Fig. 10{' (' + who + ')' if who else ''}: single and dual inputs, "
+                 f"A = {response.amplitude:g} {unit_label(unit)} each (no superposition)")
     ax.legend(fontsize=8)
     return fig
 

@@ -68,17 +68,34 @@ def plot_smoothed_frequency(results, ax=None, title: str | None = None):
     results = list(results)
     if not results:
         return empty_panel(ax, title or "Smoothed PLL frequency", "no simulation to draw")
+    # labels in order (subject S2 before S10), each series its own colour and, once the
+    # palette is used up, its own line style: no two series look alike
+    results = sorted(results, key=lambda lr: (isinstance(lr[0], str), _natural(lr[0])))
+    styles = ("-", "--", "-.", ":")
     for k, (label, r) in enumerate(results):
         color = SERIES_COLORS[k % len(SERIES_COLORS)]
+        ls = styles[(k // len(SERIES_COLORS)) % len(styles)]
         if isinstance(label, (int, float)):  # a platform frequency: F(t) locks onto it
-            ax.plot(r.time, r.F, lw=1.0, color=color, label=f"platform {label:.3g} Hz")
-            ax.axhline(label, color=color, lw=0.6, ls=":")
+            ax.plot(r.time, r.F, lw=1.0, color=color, ls=ls,
+                    label=f"model on the platform at {label:.3g} Hz")
+            ax.axhline(label, color=color, lw=0.6, ls=":",
+                       label=f"platform frequency {label:.3g} Hz")
         else:
-            ax.plot(r.time, r.F, lw=1.0, color=color, label=str(label))
+            ax.plot(r.time, r.F, lw=1.0, color=color, ls=ls, label=str(label))
     ax.set(xlabel="time (s)", ylabel="smoothed frequency F (Hz)",
-           title=title or "Fig. 3: smoothed PLL frequency")
+           title=title or "Fig. 3: smoothed PLL frequency (simulated)")
     ax.legend(fontsize=7, loc="best", ncols=2 if len(results) > 4 else 1)
     return fig
+
+
+def _natural(label):
+    """A sort key that puts "subject S2" before "subject S10"."""
+    import re
+
+    if not isinstance(label, str):
+        return [(0, float(label), "")]
+    return [(0, float(t), "") if t.isdigit() else (1, 0.0, t)
+            for t in re.split(r"(\d+)", label) if t]
 
 
 def _envelope(ax, t, y, color, bins: int = 200):
@@ -148,7 +165,9 @@ def plot_extraction(time_s, platform, cop, platform_sinusoid, cop_sinusoid, *,
     mid.set_xlabel("time (s)")
     _envelope(low, t, c, COLORS["cop_raw"])
     low.axvspan(t[win][0], t[win][-1], color=COLORS["yellow"], alpha=0.6, lw=0)
-    low.set(xlim=(t[0], t[-1]), yticks=[], xlabel="time (s)")
+    low.set(xlim=(t[0], t[-1]), xlabel="time (s)", ylabel="CoP (mm)")
+    low.tick_params(axis="y", labelsize=7)
+    low.yaxis.set_major_locator(plt.MaxNLocator(2))
     low.set_title(f"whole record, CoP ({t[-1] - t[0]:.0f} s; shaded: the window above)",
                   fontsize=8)
     return fig

@@ -31,7 +31,7 @@ from ..io.atomic import atomic_write_bytes, atomic_write_text
 from ..io.fit_files import TABLE_FILE, read_table
 from ..io.fit_folder import FIGURES_DIR, FIGURES_PDF, REPORT_FILE, figures_folder, stage_folder
 from ..io.outputs import check_subject_id
-from ..model.capture import paper_claims
+from ..model.capture import CLAIM_NAMES, paper_claims
 from ..model.dual import dual_frequency_response
 from ..model.pll import PLLModel
 from ..study.inclusion import model_kept
@@ -67,6 +67,56 @@ FIGURE_FILES = {
     "fig10_dual_frequency": "Fig. 10: single and dual-frequency PSD",
     "capture_map": "Capture-range map of one subject's model",
 }
+
+#: What each figure draws and from which equation, said after its caption in report.html
+#: (for readers, and as the image's text for screen readers), by the end of its file name.
+FIGURE_TEXT = {
+    "fig01_extraction": "CoP and platform over four platform cycles with their extracted "
+                        "sinusoids (eq. 5-10: the cross-correlation of eq. 5-8 and the "
+                        "amplitude and phase of eq. 9-10); below, the whole record",
+    "fig03_frequency": "the smoothed frequency F(t) of the model's oscillator (x_F / 2 pi, "
+                       "Fig. 4) simulated on each trial's platform; dotted: the platform "
+                       "frequencies",
+    "fig03_common_frequencies": "the smoothed frequency F(t) of each model simulated at a "
+                                "platform frequency two or more subjects share; dashed: the "
+                                "platform",
+    "fig05_phase": "measured phase shift theta of each trial against its platform frequency "
+                   "(filled: locked, hollow: not), the simulated model at each trial "
+                   "(crosses) and eq. 15 with the delay at each trial amplitude (dashed "
+                   "outside the hold-in range of eq. 16)",
+    "fig06_amplitude": "measured CoP amplitude B of each trial against its platform "
+                       "frequency, the simulated model at each trial (crosses) and eq. 23 at "
+                       "each trial amplitude",
+    "fig07_phase_vs_lambda": "phase shift of the locked trials, measured and simulated, "
+                             "against the normalised frequency lambda of eq. 29, with "
+                             "least-squares lines",
+    "fig08_gain": "amplitude gain B/A of the locked trials, measured and simulated, against "
+                  "platform frequency, with least-squares lines",
+    "fig09_residual_phase": "residual phase theta + omega tau_d (eq. 30) of the locked "
+                            "trials against platform amplitude, a series per shared "
+                            "frequency: observations C (its sign) and D (its size)",
+    "fig10_dual_frequency": "Welch power spectral density of the model's CoP driven at 0.5 "
+                            "Hz, at 0.9 Hz and at both: the response to both is not the sum "
+                            "of the two (no superposition)",
+    "capture_map": "the steady-state phase shift where the simulated model locks, over a "
+                   "grid of platform frequency and amplitude (hatched: no lock), with the "
+                   "hold-in edges of eq. 16 dashed",
+}
+
+
+CLAIMS_TEXT = ("The paper's observations A-D are properties of the model that the paper "
+               "states and its data show. They are checked here by simulating this one model "
+               "over the capture map's grid: a check of the fitted model, not a test of the "
+               "cohort's data (observations C and D on the data are tested below).")
+
+
+def figure_text(stem: str) -> str:
+    """`FIGURE_TEXT` of a figure file's stem ("S1_fig05_phase", "fig08_gain"), or ""."""
+    for key, text in FIGURE_TEXT.items():
+        if stem == key or stem.endswith("_" + key):
+            return text
+    return ""
+
 
 #: Resolution of the figures embedded in report.html, dpi: the few cohort figures, and the
 #: many subject figures. Embedded copies are reduced to a 32-colour palette and stored as
@@ -104,9 +154,13 @@ class _Figures:
         plt.close(fig)
         b64 = base64.b64encode(small).decode("ascii")
         css = ' class="wide"' if wide else ""
+        text = figure_text(stem)
+        # the picture's alt is its caption's title; the figcaption, which a screen reader
+        # reads with the figure, says what it draws
+        long = f"{caption}. {text[0].upper()}{text[1:]}." if text else caption
         return (f'<figure{css}><img alt="{html.escape(caption)}" '
                 f'src="data:image/webp;base64,{b64}">'
-                f"<figcaption>{html.escape(caption)}</figcaption></figure>")
+                f"<figcaption>{html.escape(long)}</figcaption></figure>")
 
     def _write(self, fig, stem: str, embed_dpi: int | None = None):
         """Write `fig`'s files; its picture at `embed_dpi` (None: no picture needed)."""
@@ -426,9 +480,9 @@ def _common_frequency_figure(common: dict, figs: _Figures, fit) -> str:
                              layout="constrained", sharey=True, squeeze=False)
     for ax, g in zip(axes[0], sorted(shared)):
         runs = [(sid, r) for (sid, f, r), gi in zip(items, groups) if gi == g]
+        ax.axhline(g, color="k", lw=0.8, ls="--", label=f"platform frequency {g:g} Hz")
         plot_smoothed_frequency([(f"subject {sid}", r) for sid, r in runs], ax=ax,
-                                title=f"Fig. 3: every model at {g:g} Hz")
-        ax.axhline(g, color="k", lw=0.8, ls="--")
+                                title=f"Fig. 3: every model at {g:g} Hz (simulated)")
     left_out = sorted(set(common) - drawn)
     caption = (f"Fig. 3: smoothed PLL frequency of each subject's model at "
                f"{', '.join(f'{g:g}' for g in sorted(shared))} Hz (dashed: the platform)"
@@ -444,8 +498,10 @@ def _claims_html(model: PLLModel, sid: str, trials, figs: _Figures) -> str:
     cmap, claims = paper_claims(model)
     out = [figs.add(plot_capture_map(cmap, trials=trials, who=f"subject {sid}"), "capture_map",
                     f"Capture map: subject {sid} (the grid the claims are decided on)")]
-    out.append(f"<h3>The paper's observations A-D on subject {escape(sid)}'s model</h3><ul>"
-               + "".join(f'<li class="{"pass" if c["passed"] else "fail"}">{escape(c["claim"])}: '
+    out.append(f"<h3>The paper's observations A-D on subject {escape(sid)}'s model</h3>"
+               + "<p class='note'>" + escape(CLAIMS_TEXT) + "</p><ul>"
+               + "".join(f'<li class="{"pass" if c["passed"] else "fail"}">{escape(c["claim"])}'
+                         f' ({escape(CLAIM_NAMES[c["claim"]])}): '
                          f'{"pass" if c["passed"] else "fail"} ({escape(c["detail"])})</li>'
                          for c in claims) + "</ul>")
     return "".join(out)
@@ -476,7 +532,8 @@ def _cohort_figures(fit, figs: _Figures) -> str:
     sf = usable[0]
     unit = sf.record.get("platform_unit") or "mm"
     verdict = (sf.record.get("adequacy") or {}).get("verdict") or UNDETERMINED
-    out.append(figs.add(plot_dual_frequency(dual_frequency_response(sf.model), unit=unit),
+    out.append(figs.add(plot_dual_frequency(dual_frequency_response(sf.model), unit=unit,
+                                            who=f"subject {sf.subject}'s model"),
                         "fig10_dual_frequency",
                         f"Fig. 10: subject {sf.subject}'s model (adequacy {verdict}; the "
                         f"first adequate subject with a complete model, else the first "

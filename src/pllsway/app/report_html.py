@@ -70,14 +70,16 @@ def html_table(rows: list, columns) -> str:
 
 def _table_i(rows: list) -> str:
     """Table I with its marks (design, flagged), each subject's adequacy and the footnotes."""
-    head, body = table_cells(rows)
+    head, body = table_cells(rows, short=False)
     th = "".join(f"<th>{escape(h)}</th>" for h in head)
     tr = []
     for cells in body:
-        css = {"yes": ' class="pass"', "no": ' class="fail"'}.get(cells[-1], "")
+        css = {"adequate": ' class="pass"', "inadequate": ' class="fail"',
+               "indistinguishable": ' class="warn"'}.get(cells[-1], "")
         tds = "".join(f"<td>{escape(c)}</td>" for c in cells[:-1])
         tr.append(f"<tr>{tds}<td{css}>{escape(cells[-1])}</td></tr>")
-    notes = "".join(f"<p class='note'>{escape(n)}</p>" for n in table_footnotes(rows))
+    notes = "".join(f"<p class='note'>{escape(n)}</p>"
+                    for n in table_footnotes(rows, short=False))
     return f"<table><tr>{th}</tr>{''.join(tr)}</table>{notes}"
 
 
@@ -193,7 +195,9 @@ def _phase_stats(fit) -> str:
         th = locked["theta_deg"].to_numpy(float)[groups == g]
         rows.append({"f_platform_hz": f"{g:.3g}", "n": str(len(th)),  # deg to 0.1
                      "circular_mean_deg": f"{circular_mean_deg(th):.1f}",
-                     "circular_std_deg": f"{abs(circular_std_deg(th)):.1f}"})
+                     # one trial has no spread to speak of: not 0.0
+                     "circular_std_deg": (f"{abs(circular_std_deg(th)):.1f}" if len(th) > 1
+                                          else "undefined (1 trial)")})
     if not rows:
         return "<p class='note'>no locked trial</p>"
     return html_table(rows, ("f_platform_hz", "n", "circular_mean_deg", "circular_std_deg"))

@@ -180,7 +180,10 @@ class SubjectFit:
                          f"{basis.get(p.key) or '':<8}{ci}  {flag}".rstrip())
         lines += [f"interval of {k}: {why}" for k, why in interval_remarks(d).items()]
         ad = d.get("adequacy") or {}
-        lines.append(f"adequacy: {format_value(ad.get('verdict'))} ({ad.get('reason', '')})")
+        lines.append(f"adequacy: {format_value(ad.get('verdict'))} ({ad.get('reason', '')}); "
+                     f"the verdict tests the shape of the phases (better than chance, better "
+                     f"than a linear system), not that the values are right: read the "
+                     f"basis, the flags and the intervals for that")
         lines += [f"warning: {w}" for w in self.warnings]
         return "\n".join(lines)
 
@@ -225,7 +228,7 @@ class SubjectFit:
         data : SubjectData, optional
             The subject's records (default: read again from `source`).
         """
-        from .plotting import plot_extraction
+        from .plotting import locked_mask, plot_extraction
 
         data = data or self.read_data()
         names = [t.name for t in data.trials]
@@ -237,11 +240,14 @@ class SubjectFit:
         band = tuple((self.record.get("options") or {}).get("cop_band_hz", (0.25, 1.2)))
         plat = extract_sinusoid(t.platform, data.fs, band=DEFAULT_PLATFORM_BAND_HZ)
         cop = extract_sinusoid(t.cop, data.fs, band=band)
+        row = self.trials[self.trials["trial"].astype(str) == str(t.name)]
+        locked = bool(locked_mask(row)[0]) if len(row) else None
+        said = {True: "locked", False: "not locked", None: ""}[locked]
         return plot_extraction(
             np.arange(t.cop.size) / data.fs, t.platform, t.cop, plat, cop, ax=ax,
             platform_unit=self.record.get("platform_unit") or "mm",
-            title=f"Fig. 1: subject {self.subject}, trial {t.name} at {plat.freq:.3g} Hz: "
-                  f"extracted sinusoids")
+            title=f"Fig. 1: subject {self.subject}, trial {t.name} at {plat.freq:.3g} Hz"
+                  + (f" ({said})" if said else "") + ": extracted sinusoids")
 
     def capture_map(self, *, n_freqs: int = 41, n_amplitudes: int = 10,
                     duration_s: float = 40.0, progress=None):

@@ -337,6 +337,21 @@ EXAMPLES = {
     "info": ["pllsway info trial.csv", "pllsway info walk.c3d"],
     "datasets": ["pllsway datasets list", "pllsway datasets fetch mosickosci-tilt"],
 }
+#: The same for the subcommands of a group, by "group subcommand".
+SUB_EXAMPLES = {
+    "datasets list": ["pllsway datasets list"],
+    "datasets fetch": ["pllsway datasets fetch mosickosci-tilt",
+                       "pllsway datasets fetch mosickosci-tilt --pattern 's001-*.brute'"],
+}
+
+
+def _epilog(lines) -> str:
+    return "\b\nExamples:\n" + "\n".join(f"  {x}" for x in lines)
+
+
 for _name, _lines in EXAMPLES.items():
-    main.commands[_name].epilog = "\b\nExamples:\n" + "\n".join(f"  {x}" for x in _lines)
+    main.commands[_name].epilog = _epilog(_lines)
+for _name, _lines in SUB_EXAMPLES.items():
+    _group, _sub = _name.split()
+    main.commands[_group].commands[_sub].epilog = _epilog(_lines)
 

@@ -43,7 +43,7 @@ def capture_cmd(model_path, out, freqs, amps, dpi):
     use_file_backend()
     from ..app import plotting
     from ..io.fit_files import read_model_json
-    from ..model.capture import capture_map, default_freq_range, paper_claims
+    from ..model.capture import CLAIM_NAMES, capture_map, default_freq_range, paper_claims
 
     _, model = read_model_json(model_path)
     F = (np.asarray(number_list(freqs, "--freqs")) if freqs else
@@ -66,7 +66,8 @@ def capture_cmd(model_path, out, freqs, amps, dpi):
     click.echo("the paper's observations A-D on this model (decided on pllsway's fixed claims "
                "grid, as in the report):")
     for c in claims:
-        click.echo(f"claim {c['claim']}: {'pass' if c['passed'] else 'fail'} ({c['detail']})")
+        click.echo(f"claim {c['claim']} ({CLAIM_NAMES[c['claim']]}): "
+                   f"{'pass' if c['passed'] else 'fail'} ({c['detail']})")
     click.echo(f"wrote {out}/capture_map.png, .svg, .csv")
 
 

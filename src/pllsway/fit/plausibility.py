@@ -91,9 +91,12 @@ def flag_fit_measures(values: dict, verdict: str | None, dof: dict, intervals: d
     ("adequacy"), when every free phase parameter of the model sits on a bound ("bound": the
     data did not fit the model whose error it is), when the fit left no residual degree of
     freedom ("dof": as many parameters as locked trials, so the model passes through the data
-    and the error is 0 by construction), or when its bootstrap interval excludes it
+    and the error is 0 by construction), or when it lies above its bootstrap interval
     ("interval": the replicates, simulated from the model, miss by less than the data do, a
-    lack of fit the model's noise does not explain).
+    lack of fit the model's noise does not explain). An error below its interval is kept: the
+    model fits better than its noise model predicts, which says the noise model overstates
+    the noise (`pllsway.fit.bootstrap.interval_remarks` says so), not that the error is
+    wrong.
 
     Parameters
     ----------
@@ -132,8 +135,8 @@ def flag_fit_measures(values: dict, verdict: str | None, dof: dict, intervals: d
         elif dof.get(key) is not None and dof[key] <= 0:
             why = (f"{dof[key]} residual degrees of freedom: the model has as many parameters "
                    f"as locked trials, so it passes through them", "dof")
-        elif iv is not None and not iv[0] <= v <= iv[1]:
-            why = (f"its bootstrap interval [{iv[0]:.4g}, {iv[1]:.4g}] excludes it: the data "
+        elif iv is not None and v > iv[1]:
+            why = (f"it lies above its bootstrap interval [{iv[0]:.4g}, {iv[1]:.4g}]: the data "
                    f"miss the model by more than the model's own noise explains", "interval")
         else:
             continue

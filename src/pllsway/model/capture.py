@@ -26,7 +26,8 @@ from .pll import PLLModel, simulate_batch
 
 __all__ = ["CaptureMap", "capture_map", "check_claims", "capture_grid", "default_freq_range",
            "phase_drift_hz",
-           "paper_claims", "CLAIMS_AMPLITUDES", "CLAIMS_N_FREQS", "CLAIMS_DURATION_S"]
+           "paper_claims", "CLAIMS_AMPLITUDES", "CLAIMS_N_FREQS", "CLAIMS_DURATION_S",
+           "CLAIM_NAMES"]
 
 #: Half-width of the default frequency axis around F_q, Hz (the paper's trials lie within).
 DEFAULT_SPAN_HZ = 0.6
@@ -206,6 +207,14 @@ def capture_map(model: PLLModel, freqs_hz, amplitudes, *, fs: float = 100.0,
                       tau_d_s=model.tau_d_s)
 
 
+#: The paper's observations A-D, each in a few words (`check_claims` decides them).
+CLAIM_NAMES = {"A": "the model locks over a finite range of platform frequencies",
+               "B": "that range widens with the platform amplitude",
+               "C": "the residual phase theta + omega tau_d falls with frequency, positive "
+                    "below F_q and negative above",
+               "D": "its magnitude falls as the amplitude rises"}
+
+
 def check_claims(cmap: CaptureMap) -> list:
     """The paper's observations A-D, checked on a capture map: [{claim, passed, detail}].
 
@@ -223,9 +232,10 @@ def check_claims(cmap: CaptureMap) -> list:
     bounded = bool(outside.sum(axis=1).max() <= 2)  # a cell either side of eq. 16's edges
     resid = delay_corrected_phase_deg(cmap.theta_deg, F[None, :], cmap.tau_d_s)
     out = [{"claim": "A", "passed": finite and bounded,
-            "detail": f"at A = {A[0]:.3g} the model locks over {width[0]:.3g} Hz and not on "
-                      f"either side: {finite}; locked points outside eq. 16's hold-in range: "
-                      f"{int(outside.sum())} (at most 2 per amplitude allowed: {bounded})"}]
+            "detail": f"at A = {A[0]:.3g} the model locks over {width[0]:.3g} Hz and "
+                      f"{'not' if finite else 'also'} on either side of it; locked points "
+                      f"outside eq. 16's hold-in range: {int(outside.sum())} ("
+                      f"{'within' if bounded else 'more than'} the 2 per amplitude allowed)"}]
     out.append({"claim": "B", "passed": bool(np.all(np.diff(width) >= -2 * cell)
                                              and width[-1] > width[0]),
                 "detail": f"width {width[0]:.3g} Hz at {A[0]:.3g} -> {width[-1]:.3g} Hz at "
@@ -239,8 +249,9 @@ def check_claims(cmap: CaptureMap) -> list:
                  np.all(row[above] < 1))
     out.append({"claim": "C", "passed": mono and signs,
                 "detail": f"at A = {A[i]:.3g}: residual phase from {np.nanmax(row):.3g} to "
-                          f"{np.nanmin(row):.3g} deg, falling: {mono}, sign change at F_q: "
-                          f"{signs}"})
+                          f"{np.nanmin(row):.3g} deg, {'falling' if mono else 'not falling'} "
+                          f"with frequency, {'changing' if signs else 'not changing'} sign "
+                          f"at F_q"})
     # D: at the frequencies locked at every amplitude, |residual| falls with amplitude
     cols = [j for j in range(F.size) if L[:, j].all() and abs(F[j] - cmap.f_q_hz) > 0.02]
     falls = [bool(np.all(np.diff(np.abs(resid[:, j])) <= 1.0)) for j in cols]

@@ -160,8 +160,9 @@ def cohort_table(fits) -> list[dict]:
     return table_with_summary([table_row(f.to_dict()) for f in fits])
 
 
-def table_footnotes(rows) -> list:
-    """The footnotes that the marks used in `rows` need, one line each."""
+def table_footnotes(rows, *, short: bool = True) -> list:
+    """The footnotes that the marks used in `rows` need, one line each (`short`: those of
+    the short cells of `table_cells` too)."""
     subjects = [r for r in rows if r["subject"] not in SUMMARY_ROWS]
     notes = []
     if any(r.get("design_determined") for r in rows):
@@ -171,19 +172,26 @@ def table_footnotes(rows) -> list:
         notes.append(f"{FLAG_MARK} flagged: on a bound of the fit, trading off with another "
                      f"parameter on this design, outside its plausible range, of a model that "
                      f"is inadequate or undetermined, or (E_theta, E_a) the error of a fit "
-                     f"with no residual degree of freedom or outside its interval; left out of "
+                     f"with no residual degree of freedom or above its interval; left out of "
                      f"mean and std (model.json: flagged)")
-    if any(_undetermined(r.get(k)) for r in rows for k in table_keys()):
+    if short and any(_undetermined(r.get(k)) for r in rows for k in table_keys()):
         notes.append(f"{UNDETERMINED_CELL} undetermined: the data do not determine it "
                      f"(model.json: null, and its basis_reason says why)")
     notes.append("A_f in rad/s per unit of platform motion (mm, or deg for a tilt: "
                  "model.json's A_f_unit)")
-    if subjects:
+    if subjects and short:
         notes.append("adequate (docs/trust.md): yes = the phases fit the PLL better than chance "
                      "and better than a linear system (delay plus constant phase); ~ = better "
                      "than chance, but on this design no better than the linear system "
                      "(values kept); no = inadequate (values flagged); - = not judged (too few "
                      "locked trials). It tests the phases' shape, not that the values are right")
+    elif subjects:
+        notes.append("adequacy (docs/trust.md): adequate = the phases fit the PLL better than "
+                     "chance and better than a linear system (delay plus constant phase); "
+                     "indistinguishable = better than chance, but on this design no better "
+                     "than the linear system (values kept); inadequate (values flagged); "
+                     "undetermined = not judged (too few locked trials). It tests the phases' "
+                     "shape, not that the values are right")
     return notes
 
 
@@ -197,10 +205,10 @@ def marks(key: str, design_keys, flagged_keys) -> str:
             + (FLAG_MARK if key in flagged_keys else ""))
 
 
-def _cell(r, col, fmt):
+def _cell(r, col, fmt, undetermined=UNDETERMINED_CELL):
     v = r.get(col)
     if v is None or not np.isfinite(v):
-        return UNDETERMINED_CELL
+        return undetermined
     if r["subject"] == "n":
         return f"{int(v)}"
     cell = fmt.format(v)
@@ -211,15 +219,30 @@ def _cell(r, col, fmt):
                         r.get("flagged", "").split())
 
 
-def table_cells(rows) -> tuple[list, list]:
+def table_cells(rows, *, short: bool = True) -> tuple[list, list]:
     """Table I as text cells: the header, then one list of cells per row (the paper's
-    columns and precision, `pllsway.parameters`; the marks; each subject's adequacy)."""
+    columns and precision, `pllsway.parameters`; the marks; each subject's adequacy).
+    `short`: undetermined values as `UNDETERMINED_CELL` and the verdicts as
+    `VERDICT_CELLS` (a table printed in a terminal, with `table_footnotes`); else in
+    words (a table with room, the report's)."""
     params = [parameter(col) for col in TABLE_COLUMNS[1:]]
-    head = ["subject"] + [p.header for p in params] + ["adequate"]
-    body = [[str(r["subject"])] + [_cell(r, p.key, p.fmt) for p in params]
-            + [_adequate_cell(r) if r["subject"] not in SUMMARY_ROWS else ""]
+    head = ["subject"] + [p.header for p in params] + ["adequacy" if not short else "adequate"]
+    missing = UNDETERMINED_CELL if short else UNDETERMINED
+    body = [[str(r["subject"])] + [_cell(r, p.key, p.fmt, missing) for p in params]
+            + [("" if r["subject"] in SUMMARY_ROWS else
+                _adequate_cell(r) if short else _verdict_word(r))]
             for r in rows]
     return head, body
+
+
+def _verdict_word(r) -> str:
+    """The row's verdict in words (from table.csv alone: adequate, inadequate, or
+    "indistinguishable or undetermined", which the file does not tell apart)."""
+    verdict = r.get("adequacy")
+    if verdict:
+        return str(verdict)
+    return {"yes": "adequate", "no": "inadequate"}.get(
+        r.get("adequate") or "", "indistinguishable or undetermined")
 
 
 def with_verdicts(rows, records: dict) -> list:
@@ -282,7 +305,7 @@ def warning_summary(counts: dict, where: str = "model.json") -> list:
              "range": "outside the plausible range",
              "adequacy": "of a model inadequate or undetermined",
              "dof": "errors of a fit with no residual degree of freedom",
-             "interval": "errors outside their interval"}
+             "interval": "errors above their interval"}
     lines = [f"warnings: {len(warned)} of {len(counts)} subject(s) have warnings; adequacy: "
              + ", ".join(f"{n} {v or 'not assessed'}" for v, n in sorted(
                  verdicts.items(), key=lambda kv: str(kv[0])))]
