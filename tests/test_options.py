@@ -19,7 +19,7 @@ def test_each_option_is_a_field_of_its_part():
 
 
 def test_model_json_records_every_option_under_its_key_in_order():
-    d = FitOptions(method="nls", surrogates=50, replicates=40).to_dict()
+    d = FitOptions(method="nls", lock_surrogates=50, replicates=40).to_dict()
     # the published order: the options of a model.json written before the table existed
     golden = Path(__file__).parent / "golden" / "nls20" / "S1" / "model.json"
     published = json.loads(golden.read_text(encoding="utf-8"))["options"]
@@ -47,3 +47,28 @@ def test_every_flag_is_an_option_of_the_fit_command_and_says_the_errors():
 
 def test_the_keywords_are_every_option_but_the_method():
     assert set(OPTION_NAMES) == {o.name for o in FIT_OPTIONS} - {"method"}
+
+
+def test_a_flag_is_its_keyword_with_hyphens():
+    # the names a user types agree: keyword rho_threshold, flag --rho-threshold; the two
+    # options given once per KEY=VALUE (fixed, bounds) have singular flags
+    singular = {"fixed": "--fix", "bounds": "--bound"}
+    for o in FIT_OPTIONS:
+        if o.flag is not None:
+            assert o.flag == singular.get(o.name, "--" + o.name.replace("_", "-")), o
+
+
+def test_the_key_model_json_records_is_accepted_as_the_keyword():
+    from pllsway.app.fitting import fit_options
+    assert fit_options("paper", lock_rho_threshold=0.4).lock.rho_threshold == 0.4
+    assert fit_options("nls", bootstrap_replicates=30).replicates == 30
+    assert fit_options("nls", cop_band_hz=[0.3, 1.0]).cop_band == (0.3, 1.0)
+
+
+def test_an_unknown_keyword_names_the_closest_option():
+    import pytest
+
+    from pllsway.app.fitting import fit_options
+    from pllsway.errors import PllswayInputError
+    with pytest.raises(PllswayInputError, match="did you mean 'lock_surrogates'"):
+        fit_options("paper", surrogates=10)

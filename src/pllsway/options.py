@@ -74,7 +74,7 @@ FIT_OPTIONS = (
     Option("lock_test", "", "lock_test", "--lock-test", "'paper' or 'pvalue'", "str"),
     Option("lock_alpha", "", "lock_alpha", "--lock-alpha", "lock p-value threshold",
            "float"),
-    Option("surrogates", "", "lock_surrogates", "--lock-surrogates",
+    Option("lock_surrogates", "", "lock_surrogates", "--lock-surrogates",
            "surrogate records per trial (0: exact null)", "int"),
     Option("seed", "", "seed", "--seed", "seed of surrogates and bootstrap", "int"),
     Option("fixed", "nls", "fixed", "--fix", "nls: {key: value} held fixed"),

@@ -164,9 +164,12 @@ def test_fit_in_memory_subjects_and_failures(demo_fit, tmp_path):
 
 def test_cohort_reads_subjects_on_use(demo_fit):
     c = pllsway.read_cohort(demo_fit / "cohort")
-    assert len(c) == 9 and c.subjects[0] == "S1"
+    assert len(c) == 9 and c.ids[0] == "S1"
     s = c["S3"]
     assert isinstance(s, pllsway.SubjectData) and s.subject == "S3"
+    # the subjects by id, as a CohortFit holds its fits: the same keys, read on look-up
+    assert list(c.subjects) == c.ids and "S3" in c.subjects and "S10" not in c.subjects
+    assert c.subjects["S3"].subject == "S3" and len(c.subjects) == 9
     with pytest.raises(pllsway.PllswayInputError, match="no subject 'S10'"):
         c["S10"]
 

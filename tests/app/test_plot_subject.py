@@ -87,7 +87,8 @@ def test_smoothed_frequency_with_many_runs_has_two_legend_columns():
     fig = plot_smoothed_frequency(sims)
     fig.canvas.draw()
     texts = fig.axes[0].get_legend().get_texts()
-    assert len(texts) == 5
+    # one entry a simulation and one that says what the dotted platform lines are
+    assert len(texts) == 6 and texts[1].get_text() == "dotted: its platform frequency"
     assert len({round(t.get_window_extent().x0) for t in texts}) == 2  # entries in 2 columns
 
 

@@ -235,7 +235,9 @@ def test_fig3_names_trials_by_frequency_and_fig10_states_its_stimulus():
     sims = [(f, MODEL.simulate(np.sin(2 * np.pi * f * t), FS)) for f in (0.5, 0.7)]
     fig = pllsway.plotting.plot_smoothed_frequency(sims)
     labels = [t.get_text() for t in fig.axes[0].get_legend().get_texts()]
-    assert labels == ["platform 0.5 Hz", "platform 0.7 Hz"]
+    assert labels == ["model on the platform at 0.5 Hz", "dotted: its platform frequency",
+                      "model on the platform at 0.7 Hz"]
+    assert "(simulated)" in fig.axes[0].get_title()
     assert fig.axes[0].get_ylabel() == "smoothed frequency F (Hz)"
     resp = dual_frequency_response(MODEL, duration_s=100)
     ax = pllsway.plotting.plot_dual_frequency(resp).axes[0]

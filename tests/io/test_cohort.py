@@ -44,7 +44,7 @@ def test_subjects_are_listed_sorted_and_nothing_else(tmp_path):
     (tmp_path / ".cache").mkdir()  # a dot folder is not a subject
     (tmp_path / "README.txt").write_text("notes")  # nor is a file beside them
     cohort = read_cohort(tmp_path)
-    assert cohort.subjects == ["A", "B", "C"]
+    assert list(cohort.subjects) == cohort.ids == ["A", "B", "C"]
     assert cohort.folders == (tmp_path / "A", tmp_path / "B", tmp_path / "C")
     assert len(cohort) == 3 and cohort.path == tmp_path
 
@@ -53,7 +53,7 @@ def test_listing_reads_no_subject(tmp_path):
     _subject(tmp_path / "A")
     (tmp_path / "B").mkdir()  # no trial file: reading it fails, listing it does not
     cohort = read_cohort(tmp_path)
-    assert cohort.subjects == ["A", "B"]
+    assert list(cohort.subjects) == ["A", "B"]
     with pytest.raises(PllswayInputError, match="no trial_<name>.csv file") as err:
         cohort["B"]
     assert str(tmp_path / "B") in str(err.value)
@@ -142,7 +142,7 @@ def test_repr_names_the_folder_and_at_most_six_subjects(tmp_path):
 def test_a_cohort_can_be_made_from_its_folders(tmp_path):
     _subject(tmp_path / "A")
     cohort = Cohort(path=tmp_path, folders=(tmp_path / "A",))
-    assert cohort.subjects == ["A"] and cohort["A"].subject == "A"
+    assert list(cohort.subjects) == ["A"] and cohort["A"].subject == "A"
     assert (cohort.max_gap_s, cohort.drop_bad_trials) == (0.0, False)
 
 

@@ -16,6 +16,8 @@ Examples
 
 from __future__ import annotations
 
+import difflib
+
 from dataclasses import replace
 from pathlib import Path
 
@@ -29,17 +31,22 @@ from ..fit.pipeline import estimate_with_intervals
 from ..fit.subject import FitOptions
 from ..io.cohort import Cohort, read_cohort
 from ..io.cohort_folder import read_subject
-from ..options import OPTION_NAMES, options_of
+from ..options import FIT_OPTIONS, OPTION_NAMES, options_of
 from ..study.table import check_table_subjects
 from .results import CohortFit, SubjectFit, read_fit
 from .run import input_hashes, nothing_fitted, run_cohort
 
 __all__ = ["fit_options", "fit_subject", "fit_cohort"]
 
+#: The keyword of each option by the key model.json records it under.
+_OPTION_OF_KEY = {o.key: o.name for o in FIT_OPTIONS if o.key != o.name and o.part != "nls"}
+
 
 def fit_options(method: str = "paper", **options) -> FitOptions:
     """`FitOptions` from flat keywords (`OPTION_NAMES`), e.g. ``fit_options("nls",
-    replicates=200, cop_band=(0.3, 1.2))``.
+    replicates=200, cop_band=(0.3, 1.2))``. The key under which model.json records an
+    option is accepted too (``lock_rho_threshold=0.3`` is ``rho_threshold=0.3``), so that
+    the options of one fit can be passed back from its file.
 
     Raises
     ------
@@ -51,9 +58,12 @@ def fit_options(method: str = "paper", **options) -> FitOptions:
     >>> fit_options("nls", replicates=40, refine=False).nls.refine
     False
     """
+    options = {_OPTION_OF_KEY.get(k, k): v for k, v in options.items()}
     unknown = sorted(set(options) - set(OPTION_NAMES))
     if unknown:
-        raise PllswayInputError(f"unknown option {unknown[0]!r}; the options are "
+        close = difflib.get_close_matches(unknown[0], OPTION_NAMES, n=1)
+        hint = f"; did you mean {close[0]!r}?" if close else ""
+        raise PllswayInputError(f"unknown option {unknown[0]!r}{hint} The options are "
                                 f"{', '.join(OPTION_NAMES)}", parameter=unknown[0])
     parts = {"lock": LockCriterion, "paper": PaperOptions, "nls": NLSOptions}
     built = {part: cls(**{o.name: options.pop(o.name) for o in options_of(part)

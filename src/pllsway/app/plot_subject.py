@@ -6,6 +6,8 @@ The conventions every figure follows are in `pllsway.app.plotting`.
 
 from __future__ import annotations
 
+import re
+
 import matplotlib.pyplot as plt
 import numpy as np
 
@@ -79,7 +81,7 @@ def plot_smoothed_frequency(results, ax=None, title: str | None = None):
             ax.plot(r.time, r.F, lw=1.0, color=color, ls=ls,
                     label=f"model on the platform at {label:.3g} Hz")
             ax.axhline(label, color=color, lw=0.6, ls=":",
-                       label=f"platform frequency {label:.3g} Hz")
+                       label=None if k else "dotted: its platform frequency")
         else:
             ax.plot(r.time, r.F, lw=1.0, color=color, ls=ls, label=str(label))
     ax.set(xlabel="time (s)", ylabel="smoothed frequency F (Hz)",
@@ -90,8 +92,6 @@ def plot_smoothed_frequency(results, ax=None, title: str | None = None):
 
 def _natural(label):
     """A sort key that puts "subject S2" before "subject S10"."""
-    import re
-
     if not isinstance(label, str):
         return [(0, float(label), "")]
     return [(0, float(t), "") if t.isdigit() else (1, 0.0, t)

@@ -120,10 +120,10 @@ def figure_text(stem: str) -> str:
 
 #: Resolution of the figures embedded in report.html, dpi: the few cohort figures, and the
 #: many subject figures. Embedded copies are reduced to a 32-colour palette and stored as
-#: lossless WebP, so that a report of 100 subjects stays under 5 MB (about 43 kB a subject);
+#: lossless WebP, so that a report of 100 subjects stays under 5 MB (about 45 kB a subject);
 #: the files in figures/ keep full quality.
 EMBED_DPI = 80
-SUBJECT_EMBED_DPI = 64
+SUBJECT_EMBED_DPI = 60
 _EMBED_COLOURS = 32
 
 class _Figures:

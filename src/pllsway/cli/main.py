@@ -58,7 +58,7 @@ if TYPE_CHECKING:  # the numerical code is imported when a command runs, not for
 
 def _fit_options(method, cop_band, rho_threshold, ar_order, *, fix=(), bound=(),
                  lock_test=None, lock_alpha=0.05, ci=False, replicates=200, level=0.95,
-                 seed=0, refine=True, surrogates=0, ci_method="percentile",
+                 seed=0, refine=True, lock_surrogates=0, ci_method="percentile",
                  ar_method=None) -> FitOptions:
     from ..fit.lock import LockCriterion
     from ..fit.nls import NLSOptions
@@ -77,7 +77,7 @@ def _fit_options(method, cop_band, rho_threshold, ar_order, *, fix=(), bound=(),
                       ar_order=_ar_order(ar_order), ar_method=ar_method, nls=nls,
                       lock_test=lock_test,
                       lock_alpha=lock_alpha, replicates=replicates if ci else 0, level=level,
-                      seed=seed, surrogates=surrogates, ci_method=ci_method)
+                      seed=seed, lock_surrogates=lock_surrogates, ci_method=ci_method)
 
 
 def _ar_order(text: str):
@@ -173,7 +173,7 @@ def fit(cohort, out, method, fix, bound, refine, lock_test, lock_alpha, lock_sur
     options = _fit_options(method, cop_band, rho_threshold, ar_order, fix=fix, bound=bound,
                            lock_test=lock_test, lock_alpha=lock_alpha, ci=ci,
                            replicates=replicates, level=level, seed=seed, refine=refine,
-                           surrogates=lock_surrogates, ci_method=ci_method,
+                           lock_surrogates=lock_surrogates, ci_method=ci_method,
                            ar_method=ar_method)
     if max_gap < 0:
         raise PllswayInputError(f"--max-gap {max_gap:g} must be >= 0")
@@ -353,5 +353,7 @@ for _name, _lines in EXAMPLES.items():
     main.commands[_name].epilog = _epilog(_lines)
 for _name, _lines in SUB_EXAMPLES.items():
     _group, _sub = _name.split()
-    main.commands[_group].commands[_sub].epilog = _epilog(_lines)
+    _cmd = main.commands[_group]
+    assert isinstance(_cmd, click.Group), _group
+    _cmd.commands[_sub].epilog = _epilog(_lines)
 

@@ -102,7 +102,7 @@ class FitOptions:
         Lock criterion (None: "paper" for method "paper", "pvalue" for "nls").
     lock_alpha : float
         p-value below which a trial counts as locked (lock_test "pvalue").
-    surrogates : int
+    lock_surrogates : int
         0 (default): lock_p from the exact null distribution (`pllsway.fit.lock`); K > 0:
         from K surrogate records per trial instead.
     seed : int
@@ -126,7 +126,7 @@ class FitOptions:
     ar_method: str | None = None
     lock_test: str | None = None
     lock_alpha: float = 0.05
-    surrogates: int = 0
+    lock_surrogates: int = 0
     seed: int = 0
     replicates: int = 0
     level: float = 0.95
@@ -144,10 +144,10 @@ class FitOptions:
         if self.ci_method not in CI_METHODS:
             raise PllswayInputError(f"ci_method={self.ci_method!r} must be one of "
                                     f"{', '.join(CI_METHODS)}", parameter="ci_method")
-        if not 0 <= self.surrogates <= SURROGATES_LIMIT:
-            raise PllswayInputError(f"surrogates={self.surrogates} must lie in 0-"
+        if not 0 <= self.lock_surrogates <= SURROGATES_LIMIT:
+            raise PllswayInputError(f"lock_surrogates={self.lock_surrogates} must lie in 0-"
                                     f"{SURROGATES_LIMIT} (each costs about 1 ms a trial)",
-                                    parameter="surrogates")
+                                    parameter="lock_surrogates")
         if self.replicates > REPLICATES_LIMIT:
             raise PllswayInputError(f"replicates={self.replicates} must be at most "
                                     f"{REPLICATES_LIMIT}", parameter="replicates")
@@ -196,8 +196,8 @@ class FitOptions:
             if o.part == "nls":
                 out.setdefault("nls", self.nls.to_dict())
                 continue
-            if o.name == "surrogates":
-                out["lock_null"] = "exact" if not self.surrogates else "surrogates"
+            if o.name == "lock_surrogates":
+                out["lock_null"] = "exact" if not self.lock_surrogates else "surrogates"
             out[o.key] = _recorded(getattr(getattr(self, o.part) if o.part else self, o.name),
                                    o.kind)
         return out
@@ -391,7 +391,7 @@ def _lock_tested(measurements, data: SubjectData, options: FitOptions, noise) ->
     return lock_decisions(measurements, [t.cop for t in data.trials], data.fs, noise,
                           test=options.lock_test, criterion=options.lock,
                           alpha=options.lock_alpha, band=options.cop_band,
-                          n_surrogates=options.surrogates or None, seed=options.seed)
+                          n_surrogates=options.lock_surrogates or None, seed=options.seed)
 
 
 def _adequacy(idn, measurements, evaluation, options, noise) -> Adequacy:

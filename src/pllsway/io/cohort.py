@@ -6,6 +6,7 @@ format is docs/input-format.md); a `Cohort` is what `pllsway.fit_cohort` takes.
 
 from __future__ import annotations
 
+from collections.abc import Iterator, Mapping
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -13,7 +14,7 @@ from ..errors import PllswayInputError
 from ..fit.data import SubjectData
 from .cohort_folder import read_subject, subject_folders
 
-__all__ = ["Cohort", "read_cohort"]
+__all__ = ["Cohort", "SubjectRecords", "read_cohort"]
 
 
 @dataclass(frozen=True)
@@ -42,8 +43,14 @@ class Cohort:
     drop_bad_trials: bool = False
 
     @property
-    def subjects(self) -> list:
-        """The subject ids (folder names)."""
+    def subjects(self) -> SubjectRecords:
+        """The subjects by id (folder name), as `pllsway.CohortFit.subjects` holds their
+        fits: ``list(cohort.subjects)`` are the ids, ``cohort.subjects["S1"]`` reads one."""
+        return SubjectRecords(self)
+
+    @property
+    def ids(self) -> list:
+        """The subject ids (folder names), sorted."""
         return [f.name for f in self.folders]
 
     def __len__(self) -> int:
@@ -62,7 +69,7 @@ class Cohort:
         highest_hz : float, optional
             Highest search frequency, Hz (trials sampled below twice it are refused).
         """
-        names = self.subjects
+        names = self.ids
         if subject not in names:
             raise PllswayInputError(f"no subject {subject!r} (there are {', '.join(names)})",
                                     source=self.path, parameter="subject")
@@ -74,11 +81,33 @@ class Cohort:
         return self.read(subject)
 
     def __iter__(self):
-        return (self.read(s) for s in self.subjects)
+        return (self.read(s) for s in self.ids)
 
     def __repr__(self) -> str:
-        shown = ", ".join(self.subjects[:6]) + (", ..." if len(self) > 6 else "")
+        shown = ", ".join(self.ids[:6]) + (", ..." if len(self) > 6 else "")
         return f"Cohort({str(self.path)!r}, {len(self)} subjects: {shown})"
+
+
+class SubjectRecords(Mapping):
+    """A cohort's subjects by id, each read when looked up (`Cohort.subjects`)."""
+
+    def __init__(self, cohort: Cohort):
+        self._cohort = cohort
+
+    def __getitem__(self, subject: str) -> SubjectData:
+        return self._cohort.read(subject)
+
+    def __iter__(self) -> Iterator[str]:
+        return iter(self._cohort.ids)
+
+    def __len__(self) -> int:
+        return len(self._cohort)
+
+    def __contains__(self, subject) -> bool:
+        return subject in self._cohort.ids
+
+    def __repr__(self) -> str:
+        return f"<{len(self)} subjects of {self._cohort!r}, read when looked up>"
 
 
 def read_cohort(path, *, max_gap_s: float = 0.0, drop_bad_trials: bool = False) -> Cohort:
