@@ -55,7 +55,7 @@ def test_table_has_one_row_per_subject_and_the_summary_apart(memory_fit, demo_fi
     t = memory_fit.table
     assert list(t.index) == [f"S{i}" for i in range(1, 10)]
     assert t["tau_d_s"].dtype == float
-    s = memory_fit.summary()
+    s = memory_fit.summary_frame()
     assert list(s.index) == ["mean", "std", "n"]
     # the mean row is the mean over the subjects neither undetermined nor flagged
     # flagged values are masked, so a column's mean is Table I's mean row
@@ -67,6 +67,31 @@ def test_table_has_one_row_per_subject_and_the_summary_apart(memory_fit, demo_fi
     np.testing.assert_allclose(kept["A_f"], raw.loc[t.index, "A_f"], rtol=0)
     flagged = [sid for sid in t.index if "A_f" in t.loc[sid, "flagged"]]
     assert t.loc[flagged, "A_f"].isna().all()
+
+
+def test_summaries_are_text_and_frames_alike(memory_fit):
+    # summary() is text for both (what is printed), summary_frame() a DataFrame for both
+    text = memory_fit.summary()
+    assert isinstance(text, str) and text.startswith(memory_fit.format_table())
+    s1 = memory_fit.subjects["S1"]
+    assert isinstance(s1.summary(), str)
+    frame = s1.summary_frame()
+    assert frame.loc["tau_d_s", "value"] == s1.record["tau_d_s"]
+    assert frame.loc["A_q_mm", "unit"] == "mm" and frame.loc["tau_d_s", "unit"] == "s"
+    # a short repr, whatever the cohort's size (the dataclass one was 51 kB on the demo)
+    assert len(repr(memory_fit)) < 200 and "9 subjects (S1, S2" in repr(memory_fit)
+    assert repr(s1).startswith("<SubjectFit S1: method paper, ") and len(repr(s1)) < 200
+
+
+def test_a_fit_in_one_process_and_in_a_pool_are_equal(memory_fit, demo_fit):
+    # memory_fit ran in a pool (jobs=None: every core); here in this process alone
+    serial = pllsway.fit_cohort(demo_fit / "cohort", jobs=1)
+    assert serial == memory_fit
+    subjects = [serial.subjects[s].data for s in ("S1", "S2")]
+    pooled = pllsway.fit_cohort(subjects, jobs=2)
+    # the records kept: the very objects given, not copies back from a worker
+    assert all(f.data is d for f, d in zip(pooled.subjects.values(), subjects))
+    assert pooled == pllsway.fit_cohort(subjects, jobs=1)
 
 
 def test_trials_of_every_subject_in_one_frame(memory_fit):

@@ -34,7 +34,8 @@ from ..io.cohort_folder import read_subject
 from ..options import FIT_OPTIONS, OPTION_NAMES, options_of
 from ..study.table import check_table_subjects
 from .results import CohortFit, SubjectFit, read_fit
-from .run import input_hashes, nothing_fitted, run_cohort
+from .run import default_jobs, input_hashes, nothing_fitted, run_cohort, warm_fitting
+from .workers import WorkerPool, check_jobs, share_tasks
 
 __all__ = ["fit_options", "fit_subject", "fit_cohort"]
 
@@ -132,19 +133,41 @@ def fit_subject(subject, method: str = "paper", *, options: FitOptions | None = 
                           options, progress=progress)
 
 
-def _fit_all_in_memory(items, options, cohort, progress):
-    fits, failures = [], []
+def _fit_all_in_memory(items, options, cohort, progress, jobs):
+    """(fits, failures) of `items`, in their order: here alone, or here and in a pool of
+    ``jobs - 1`` workers (`pllsway.app.workers.share_tasks`) at once."""
+    tasks = [(item, options, cohort) for item in items]
+    jobs = default_jobs(len(tasks)) if jobs is None else check_jobs(jobs)
     wrap = progress or (lambda x: x)
-    for item in wrap(items):
-        try:
-            fits.append(_fit_in_memory(item, options, cohort))
-        except PllswayInputError as exc:
-            failures.append({"subject": _name(item), "kind": "input", "error": str(exc)})
-    return fits, failures
+    if jobs <= 1 or len(tasks) <= 1:
+        results = [_fit_task(t) for t in wrap(tasks)]
+    else:
+        with WorkerPool(min(jobs, len(tasks)) - 1, warm=warm_fitting) as pool:
+            done = dict(wrap(share_tasks(tasks, _fit_task, _fit_task_there, pool=pool)))
+        results = [done[i] for i in range(len(tasks))]
+    fits = [r if r.data is not None or not isinstance(item, SubjectData) else
+            replace(r, data=item) for r, item in zip(results, items) if isinstance(r, SubjectFit)]
+    return fits, [r for r in results if not isinstance(r, SubjectFit)]
+
+
+def _fit_task(task):
+    """One subject of `_fit_all_in_memory`: its `SubjectFit`, or its failure (a dict)."""
+    item, options, cohort = task
+    try:
+        return _fit_in_memory(item, options, cohort)
+    except PllswayInputError as exc:
+        return {"subject": _name(item), "kind": "input", "error": str(exc)}
+
+
+def _fit_task_there(task):
+    """`_fit_task` in a worker: the fit comes back without the records (the caller has them
+    or their folder), so that only the results cross between processes."""
+    fit = _fit_task(task)
+    return replace(fit, data=None) if isinstance(fit, SubjectFit) else fit
 
 
 def fit_cohort(cohort, method: str = "paper", *, out=None, options: FitOptions | None = None,
-               jobs: int | None = 1, scheduler: str | None = None, force: bool = False,
+               jobs: int | None = None, scheduler: str | None = None, force: bool = False,
                resume: bool = False, max_gap_s: float = 0.0, drop_bad_trials: bool = False,
                progress=None, command: str = "fit", workers=None, **kwargs) -> CohortFit:
     """Fit every subject of a cohort: Table I, every trial, every subject's model.
@@ -164,9 +187,11 @@ def fit_cohort(cohort, method: str = "paper", *, out=None, options: FitOptions |
     options : FitOptions, optional
         Every option at once (then `method` and `kwargs` are not used).
     jobs : int or None
-        Processes that fit with `out`, this one included (None: every core, at most one a
-        subject, `pllsway.app.run.default_jobs`); without `out` subjects are fitted in this
-        process, one after another.
+        Processes that fit, this one included (None, the default: every core, at most one
+        a subject, `pllsway.app.run.default_jobs`; 1: this process alone). The results are
+        the same whatever the number. A script that fits with more than one must do so
+        under ``if __name__ == "__main__":``, as for any process pool (a notebook need
+        not).
     scheduler : str, optional
         A Dask scheduler's address (with `out`).
     workers : pllsway.app.workers.WorkerPool, optional
@@ -210,7 +235,7 @@ def fit_cohort(cohort, method: str = "paper", *, out=None, options: FitOptions |
         cohort = read_cohort(cohort, max_gap_s=max_gap_s, drop_bad_trials=drop_bad_trials)
     items, opened = _subjects_of(cohort)
     check_table_subjects(_name(x) for x in items)  # before any is fitted
-    fits, failures = _fit_all_in_memory(items, options, opened, progress)
+    fits, failures = _fit_all_in_memory(items, options, opened, progress, jobs)
     if not fits:
         nothing_fitted(failures, opened.path if opened else None)
     return CohortFit.from_subjects(fits, failures, opened.path if opened else None)

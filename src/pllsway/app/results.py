@@ -187,8 +187,32 @@ class SubjectFit:
         lines += [f"warning: {w}" for w in self.warnings]
         return "\n".join(lines)
 
+    def summary_frame(self):
+        """`summary` as a DataFrame: one row per parameter of Table I (index the key) with
+        ``value``, ``unit``, ``basis``, ``lower``, ``upper`` (the interval, NaN without one)
+        and ``flag`` (its kind, or "")."""
+        import pandas as pd
+
+        d, ivs = self.record, self.intervals
+        basis, flagged = d.get("basis") or {}, d.get("flagged") or {}
+        unit = d.get("platform_unit", "mm")
+        rows = {p.key: {"value": np.nan if d.get(p.key) is None else d[p.key],
+                        "unit": p.unit.replace("mm", unit) if p.key == "A_f" else p.unit,
+                        "basis": basis.get(p.key) or "",
+                        "lower": ivs.get(p.key, (np.nan, np.nan))[0],
+                        "upper": ivs.get(p.key, (np.nan, np.nan))[1],
+                        "flag": (flagged.get(p.key) or {}).get("kind", "")}
+                for p in PARAMETERS if p.in_table}
+        return pd.DataFrame.from_dict(rows, orient="index").rename_axis("parameter")
+
     def __str__(self) -> str:
         return self.summary()
+
+    def __repr__(self) -> str:
+        d = self.record
+        verdict = (d.get("adequacy") or {}).get("verdict")
+        return (f"<SubjectFit {self.subject}: method {self.method}, {d.get('n_locked')} of "
+                f"{d.get('n_trials')} trials locked, adequacy {verdict}>")
 
     def _repr_html_(self) -> str:
         import html
@@ -423,8 +447,15 @@ class CohortFit:
                 df.loc[sid, cols] = np.nan
         return df
 
-    def summary(self):
-        """Table I's mean, std and n rows (flagged and undetermined values left out)."""
+    def summary(self) -> str:
+        """Table I as ``pllsway fit`` prints it (marks, mean, std and n rows, footnotes),
+        then how many subjects warn: a string, as `SubjectFit.summary` (`summary_frame`
+        has the summary rows as a DataFrame)."""
+        return "\n".join([self.format_table(), *self.warning_summary()])
+
+    def summary_frame(self):
+        """Table I's mean, std and n rows as a DataFrame (flagged and undetermined values
+        left out: the mean row is the mean of `table`'s column)."""
         df = self._full_table
         return df[df["subject"].isin(SUMMARY_ROWS)].set_index("subject")
 
@@ -454,6 +485,13 @@ class CohortFit:
 
     def __str__(self) -> str:
         return self.format_table()
+
+    def __repr__(self) -> str:
+        ids = list(self.subjects)
+        shown = ", ".join(ids[:6]) + (", ..." if len(ids) > 6 else "")
+        failed = f", {len(self.failures)} failed" if self.failures else ""
+        where = f", cohort {str(self.cohort)!r}" if self.cohort is not None else ""
+        return f"<CohortFit: {len(ids)} subjects ({shown}){failed}{where}>"
 
     def _repr_html_(self) -> str:
         import html
