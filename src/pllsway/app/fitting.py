@@ -17,7 +17,6 @@ Examples
 from __future__ import annotations
 
 import difflib
-
 from dataclasses import replace
 from pathlib import Path
 
