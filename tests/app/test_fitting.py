@@ -270,3 +270,13 @@ def test_a_subject_named_like_a_summary_row_is_refused_before_any_fit():
     named = pllsway.SubjectData(subject="std", fs=100.0, quiet=None, trials=())
     with pytest.raises(pllsway.PllswayInputError, match="Table I's summary rows"):
         pllsway.fit_cohort([named])
+
+
+def test_no_demo_subject_is_called_inadequate(demo_fit):
+    """Every demo subject is a PLL by construction (synthesised from the model), so the
+    verdict's rejections would all be false: at its 5 % level, nine subjects give none in
+    63 % of cohorts and at most one in 93 %. Under method paper the chain took F_q and A_f
+    from the design, and judged with those S1 and S4 were rejected as linear systems."""
+    verdicts = {sid: json.loads((demo_fit / "fit" / sid / "model.json").read_text())
+                ["adequacy"]["verdict"] for sid in (f"S{i}" for i in range(1, 10))}
+    assert sum(v == "inadequate" for v in verdicts.values()) <= 1, verdicts

@@ -116,3 +116,20 @@ def test_too_few_trials_are_undetermined(noise_free_subject):
                         [0.0, 0.0, 0.0], n_phase_parameters=3)
     assert a.verdict == "undetermined" and a.p_chance is None
     assert "no degree of freedom" in a.reason
+
+
+def test_paper_three_trials_cannot_be_compared_with_a_linear_system(noise_free_subject):
+    """Method paper fits tau_d alone, so 3 locked trials judge its chain against chance;
+    the comparison with a linear system asks whether the phases are a PLL's, with tau_d, F_q
+    and A_f free, and 3 trials cannot answer that (3 parameters, no degree of freedom)."""
+    _, meas, _ = noise_free_subject
+    idn = {"tau_d_s": 0.2, "f_q_hz": 0.6, "A_f": 8.0}
+    f = np.array([m.f_platform_hz for m in meas[:3]])
+    A = np.array([m.A_platform for m in meas[:3]])
+    exact = lock_phase(f, A, idn["f_q_hz"], idn["A_f"], idn["tau_d_s"])
+    locked = [replace(m, locked=True, theta_rad=float(th)) for m, th in zip(meas[:3], exact)]
+    a = assess_adequacy("paper", idn, locked, exact, n_phase_parameters=1)
+    # phases the chain fits exactly: no set of random phases fits better, p_chance = 1/200
+    assert a.p_chance == pytest.approx(1 / 200)
+    assert a.verdict == "indistinguishable" and a.p_pll is None and a.p_linear is None
+    assert "3 locked trials cannot compare the PLL's 3 phase parameters" in a.reason

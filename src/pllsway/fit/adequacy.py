@@ -21,7 +21,11 @@ to, eq. 15 plus the delay):
   variance 2 S(omega_i) / (N_i B_i^2), S the noise spectrum of the quiet record at the
   trial's frequency (the variance of a least-squares phase at a known frequency), is
   simulated under each fitted model. ``p_pll`` small: the PLL is rejected; ``p_linear``
-  small: the linear system is rejected. AICc of both fits is reported too, but does not
+  small: the linear system is rejected. The PLL's side is its best fit of the phases, its
+  free parameters within the bounds, whatever the method: for method "paper" too, whose
+  chain takes F_q and A_f from the stimulus design (judged with those, the demo's PLLs were
+  rejected as linear systems: the question is whether the phases are a PLL's, and the
+  paper's values answer to E_theta and their flags). AICc of both fits is reported too, but does not
   decide: on 4-8 trials its small-sample penalty outweighs the misfit (30 for the PLL's
   three parameters against 10 for the linear model's two at n = 5), and it called most
   subjects simulated by the PLL inadequate.
@@ -34,6 +38,8 @@ The verdict, at level `ADEQUACY_ALPHA`:
   delay plus a constant phase explains the phases as well as the PLL. The values stay in the
   cohort's means (nothing says they are wrong), and the verdict says the design did not show
   that the subject is a PLL (trials at two or more amplitudes across the hold-in range do);
+  also when better than chance with too few locked trials for the comparison (as many as
+  the PLL's free phase parameters);
 * "undetermined": no model, fewer than 3 locked trials, or no degree of freedom.
 
 What the verdict checks is the phases' shape, not the values: "adequate" does not mean that
@@ -51,7 +57,7 @@ import numpy as np
 
 from .._phase import wrap
 from ..model.analytic import edge_lock_phase
-from .model_comparison import compare_phase_models
+from .model_comparison import PHASE_KEYS, compare_phase_models
 from .nls import DEFAULT_BOUNDS
 
 __all__ = ["Adequacy", "assess_adequacy", "phase_variances", "CHANCE_DRAWS",
@@ -284,16 +290,24 @@ def _linear_comparison(theta, locked, theta_model_rad, k: int, noise, bounds: di
                 linear_tau_s=test.linear_tau_s, linear_phase_deg=test.linear_phase_deg)
 
 
-def _verdict(p: float, stat: float, comparison: dict) -> Adequacy:
-    """The verdict from p_chance, the circular residual (rad) and `_linear_comparison`."""
-    common = dict(p_chance=p, statistic_deg=float(np.degrees(stat)), **comparison)
-    linear = (f"a linear system (delay {comparison['linear_tau_s']:.3g} s, constant phase "
-              f"{comparison['linear_phase_deg']:.3g} deg)")
-    p_pll, p_lin = comparison["p_pll"], comparison["p_linear"]
+def _verdict(p: float, stat: float, comparison: dict | None, n_free: int = 0,
+             n: int = 0) -> Adequacy:
+    """The verdict from p_chance, the circular residual (rad) and `_linear_comparison`
+    (None: too few trials, `n`, for the PLL's `n_free` phase parameters to be compared)."""
+    common = dict(p_chance=p, statistic_deg=float(np.degrees(stat)), **(comparison or {}))
     if p >= ADEQUACY_ALPHA:
         return Adequacy("inadequate", reason=(
             f"the phases fit the model no better than random phases do (p_chance = {p:.3g}, "
             f"circular residual {np.degrees(stat):.3g} deg)"), **common)
+    if comparison is None:
+        return Adequacy("indistinguishable", reason=(
+            f"the phases fit the model better than chance (p_chance = {p:.3g}), but {n} "
+            f"locked trials cannot compare the PLL's {n_free} phase parameters with a linear "
+            f"system (at least {n_free + 1} are needed): the values stand, but the design "
+            f"does not show that the subject is a PLL"), **common)
+    linear = (f"a linear system (delay {comparison['linear_tau_s']:.3g} s, constant phase "
+              f"{comparison['linear_phase_deg']:.3g} deg)")
+    p_pll, p_lin = comparison["p_pll"], comparison["p_linear"]
     if comparison["preferred"] == "linear":
         return Adequacy("inadequate", reason=(
             f"{linear} explains the phases better than the PLL's phases would let it "
@@ -347,7 +361,13 @@ def assess_adequacy(method, idn_values, locked, theta_model_rad, *, n_phase_para
             "to fit"))
     theta, stat, p = chance
     bounds = {**DEFAULT_BOUNDS, **(bounds or {})}
-    if method == "paper":  # the chain fits tau_d; F_q and A_f follow from the design
-        fixed = {"f_q_hz": idn_values["f_q_hz"], "A_f": idn_values["A_f"]}
+    if method == "paper":
+        # whether the phases are a PLL's is asked of the PLL's best fit of them (tau_d, F_q
+        # and A_f free within the bounds), not of the chain, whose F_q and A_f follow from
+        # the design: judged with them, true PLLs were rejected as a linear system
+        fixed = {}
+    free = [key for key in PHASE_KEYS if key not in (fixed or {})]
+    if len(locked) <= len(free):
+        return _verdict(p, stat, None, n_free=len(free), n=len(locked))
     return _verdict(p, stat, _linear_comparison(theta, locked, theta_model_rad, k, noise,
                                                 bounds, fixed or {}, seed))
