@@ -129,28 +129,29 @@ def test_extraction_overview_shows_the_end_of_the_record():
     assert band[:, 1].max() == pytest.approx((y - y.mean()).max())
 
 
-def test_fig5_draws_eq15_in_deg_solid_inside_the_hold_in_range_dashed_outside():
+def test_fig5_draws_eq15_in_deg_inside_the_hold_in_range_and_marks_the_range():
     # tilting platform, A = 2 deg, A_f = 1 rad/s per deg: half-width 2 / (4 pi) = 0.159 Hz
     model = {"tau_d_s": 0.1, "f_q_hz": 0.5, "A_f": 1.0}
     df = trials([0.4, 0.5, 0.6, 0.8], [2.0] * 4, [-10.0, -20.0, -40.0, -90.0], unit="deg")
     fig, ax = plt.subplots()
     assert plot_phase_vs_frequency(df, ax=ax, model=model) is fig
     (solid,) = lines_labelled(ax, "eq. 15 at A = 2 deg")
-    (dashed,) = [ln for ln in ax.lines if ln.get_linestyle() == "--"
-                 and len(ln.get_xdata()) > 2]
     f = solid.get_xdata()
-    np.testing.assert_array_equal(dashed.get_xdata(), f)
     w, wq = 2 * np.pi * f, 2 * np.pi * 0.5
     lam = 2 * (w - wq) / (2.0 * 1.0)
     inside = np.abs(lam) <= 1
     expect = wrap(np.degrees(-np.arcsin(np.clip(lam, -1, 1)) - 0.1 * w))
-    ys, yd = solid.get_ydata(), dashed.get_ydata()
+    ys = solid.get_ydata()
     assert np.isfinite(ys[inside]).all() and np.isnan(ys[~inside]).all()
     np.testing.assert_allclose(ys[inside], expect[inside], atol=1e-9)  # same formula
-    # outside, the edge value -asin(+-1) continues as a dashed line (no lock there)
-    out = ~inside & np.isfinite(yd)
-    assert out.sum() >= (~inside).sum() and f[out].max() > 0.5 + 2 / (4 * np.pi)
-    np.testing.assert_allclose(yd[out], expect[out], atol=1e-9)
+    # outside eq. 16's range no phase is drawn (there is none); a bar of the curve's
+    # colour marks the range, 0.5 +- 2 / (4 pi) Hz within the drawn frequencies, to the
+    # grid's resolution
+    (bar,) = [ln for ln in ax.lines if ln.get_label() == "_hold-in"]
+    assert bar.get_color() == solid.get_color()
+    edges = [max(0.5 - 1 / (2 * np.pi), f[0]), min(0.5 + 1 / (2 * np.pi), f[-1])]
+    np.testing.assert_allclose(bar.get_xdata(), edges, atol=np.diff(f)[0])
+    assert not [ln for ln in ax.lines if ln.get_linestyle() == "--"]
     assert ax.get_ylabel() == r"phase shift $\theta$ (deg)"
 
 
@@ -202,8 +203,9 @@ def test_fig6_without_g_says_so_and_draws_no_curve():
     model = {"tau_d_s": 0.2, "f_q_hz": 0.6, "A_f": 4.0, "A_q_mm": 0.5, "g": None}
     ax = plot_amplitude_vs_frequency(trials([0.4, 0.6], [1.0, 1.0], [-10.0, -30.0]),
                                      model=model).axes[0]
-    assert "no eq. 23 curve: A_q_mm, g, f_q_hz, A_f not all determined" in [
-        t.get_text() for t in ax.texts]
+    # the note names what is missing, and only that (wrapped beside the axes)
+    assert ["no eq. 23 curve: g undetermined"] == [" ".join(t.get_text().split())
+                                                   for t in ax.texts]
     assert not lines_labelled(ax, "eq. 23")
     measured = [ln for ln in ax.lines if ln.get_marker() == "o"]
     np.testing.assert_array_equal(measured[0].get_xydata(), [[0.4, 1.0], [0.6, 2.0]])

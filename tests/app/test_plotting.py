@@ -93,7 +93,7 @@ def test_fig5_draws_eq15_at_the_trial_amplitude(fit):
     no_nan_text(fig)
 
 
-def test_fig5_fig6_unlocked_hollow_and_counted_and_dashed_outside_hold_in():
+def test_fig5_fig6_unlocked_hollow_and_counted_and_curves_inside_hold_in():
     # half-width of the hold-in range A A_f / (4 pi) = 0.32 Hz at A = 1: 1.1 Hz is outside
     df = trials_frame([0.4, 0.6, 1.1], [1.0, 1.0, 1.0], [True, True, False])
     for plot in (pllsway.plotting.plot_phase_vs_frequency,
@@ -104,11 +104,12 @@ def test_fig5_fig6_unlocked_hollow_and_counted_and_dashed_outside_hold_in():
         labels = [t.get_text() for t in ax.get_legend().get_texts()]
         assert any("not locked (1 of 3)" in lb for lb in labels)
         assert any("locked (2 of 3)" in lb for lb in labels)
-        dashed = [ln for ln in ax.lines if ln.get_linestyle() == "--" and
-                  len(ln.get_xdata()) > 2]
-        assert dashed and np.nanmax(dashed[0].get_xdata()[np.isfinite(
-            dashed[0].get_ydata())]) > 0.6 + 0.32
-        assert any("outside the hold-in range" in lb for lb in labels)
+        # the curve stops at the hold-in edge, 0.6 + 0.32 Hz at most; a bar marks the range
+        curve = [ln for ln in ax.lines if ln.get_label().startswith("eq. ")][0]
+        x = curve.get_xdata()[np.isfinite(curve.get_ydata())]
+        assert x.max() <= MODEL.f_q_hz + 0.32 + 0.01
+        assert [ln for ln in ax.lines if ln.get_label() == "_hold-in"]
+        assert any("hold-in range (eq. 16)" in lb for lb in labels)
     ylabel = pllsway.plotting.plot_amplitude_vs_frequency(df, model=MODEL).axes[0].get_ylabel()
     assert ylabel == "CoP amplitude B (mm)"
 
@@ -141,7 +142,8 @@ def test_empty_cases_draw_a_panel_that_says_why_and_warn_nothing():
         assert why in " ".join(texts(fig)), texts(fig)
         assert not fig.axes[0].lines  # a panel with a reason, not empty axes
     # unlocked trials are still drawn (hollow), and the missing model is said
-    assert "no eq. 15 curve: tau_d_s, f_q_hz, A_f not all determined" in " ".join(texts(f5))
+    assert "no eq. 15 curve: tau_d_s, f_q_hz, A_f undetermined" in " ".join(
+        " ".join(t.split()) for t in texts(f5))
     legend = [t.get_text() for t in f5.axes[0].get_legend().get_texts()]
     assert not any("eq. 15" in t for t in legend)  # no legend entry without a curve
     for fig in (f5, f7, f8, f9):
@@ -300,3 +302,29 @@ def test_figure_files_are_300_dpi_reproducible_and_one_pdf():
     pdfs = [pdf_bytes([draw(), draw(), draw()]) for _ in range(2)]
     assert pdfs[0] == pdfs[1] and pdfs[0].startswith(b"%PDF")
     assert len(re.findall(rb"/Type /Page\b", pdfs[0])) == 3
+
+
+def _hidden_points(fig) -> list:
+    """The data points (markers) of each axes of `fig` that its legend's box covers."""
+    fig.canvas.draw()
+    hidden = []
+    for ax in fig.axes:
+        leg = ax.get_legend()
+        if leg is None:
+            continue
+        box = leg.get_window_extent()
+        for ln in markers(ax):
+            xy = ax.transData.transform(np.column_stack([ln.get_xdata(), ln.get_ydata()]))
+            xy = xy[np.isfinite(xy).all(axis=1)]
+            hidden += [(ln.get_label(), tuple(p)) for p in xy if box.contains(*p)]
+    return hidden
+
+
+def test_no_legend_hides_a_data_point(fit):
+    # on the demo, S3's Fig. 5 legend covered its curves and Fig. 9's a trial: legends
+    # now stand beside the axes
+    figs = [fit.subjects["S3"].plot_phase(), fit.subjects["S3"].plot_amplitude(),
+            pllsway.plotting.plot_phase_vs_lambda(fit), pllsway.plotting.plot_gain(fit),
+            pllsway.plotting.plot_residual_phase(fit)]
+    for fig in figs:
+        assert _hidden_points(fig) == [], fig.axes[0].get_title()

@@ -435,3 +435,21 @@ def test_a_moved_fit_finds_its_records_and_a_report_without_them_is_refused(demo
         run_cli("report", moved / "fit", "--dpi", 60, "--skip-missing-records")
     finally:
         os.chdir(cwd)
+
+
+def test_a_figure_with_nothing_to_draw_gets_no_file_and_the_report_says_why(tmp_path):
+    import matplotlib.pyplot as plt
+
+    from pllsway.app.figstyle import empty_panel
+    from pllsway.app.report import _Figures
+
+    figs = _Figures(tmp_path, 50, ("png", "svg"))
+    _, ax = plt.subplots()
+    note = figs.add(empty_panel(ax, "Fig. 7", "no locked trial"), "fig07_phase_vs_lambda",
+                    "Fig. 7: phase shift")
+    assert "Fig. 7: phase shift: not drawn, no locked trial (no figure file)" in note
+    assert list(tmp_path.iterdir()) == [] and figs.skipped == ["fig07_phase_vs_lambda"]
+    fig, ax = plt.subplots()
+    ax.plot([0, 1], [0, 1])
+    assert "<img" in figs.add(fig, "fig08_gain", "Fig. 8")  # a figure with data: its files
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["fig08_gain.png", "fig08_gain.svg"]

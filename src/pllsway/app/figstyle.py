@@ -51,6 +51,26 @@ def new_axes(ax=None, size=(6.4, 4.0)):
     return ax.figure, ax
 
 
+#: Size of a figure whose legend stands beside its axes (`side_legend`), inches.
+WIDE = (8.4, 4.0)
+
+
+def side_legend(ax, **kwargs):
+    """The legend of `ax` beside its axes, on the right, where it hides no data (a figure of
+    `new_axes` makes room for it: constrained layout)."""
+    return ax.legend(fontsize=7, loc="upper left", bbox_to_anchor=(1.01, 1.0),
+                     borderaxespad=0.0, **kwargs)
+
+
+def side_note(ax, text: str, width: int = 44):
+    """A small note beside `ax`, under a `side_legend` (what is missing from the figure),
+    where it covers no data."""
+    import textwrap
+
+    ax.text(1.01, 0.0, textwrap.fill(text, width), transform=ax.transAxes, fontsize=7,
+            color="0.3", va="bottom", ha="left")
+
+
 def empty_panel(ax, title: str, reason: str):
     """Turn `ax` into a panel that says why there is nothing to draw; returns its figure."""
     ax.set(xticks=[], yticks=[], title=title)

@@ -16,7 +16,16 @@ import numpy as np
 from ..model.analytic import delay_corrected_phase_deg
 from ..study.inclusion import left_out_text, model_trials
 from ..study.stats import linear_fit
-from .figstyle import COLORS, SERIES_COLORS, corner_note, empty_panel, new_axes, unit_label
+from .figstyle import (
+    COLORS,
+    SERIES_COLORS,
+    WIDE,
+    corner_note,
+    empty_panel,
+    new_axes,
+    side_legend,
+    unit_label,
+)
 from .trial_table import (
     frequency_groups,
     locked_mask,
@@ -89,7 +98,7 @@ def _by_unit(trials, ax, title, draw, left_out=None):
     df = df[locked_mask(df)] if len(df) else df
     units = sorted(set(platform_unit(df))) if len(df) else []
     if ax is not None or len(units) <= 1:
-        fig, ax = new_axes(ax)
+        fig, ax = new_axes(ax, WIDE)
         if not units:
             return empty_panel(ax, title, "no locked trial: nothing the model describes")
         stats = draw(ax, df[platform_unit(df) == units[0]], units[0])
@@ -101,7 +110,7 @@ def _by_unit(trials, ax, title, draw, left_out=None):
         _say_left_out(fig, ax, dropped)
         fig.stats = stats
         return fig
-    fig, axes = plt.subplots(1, len(units), figsize=(6.4 * len(units), 4.0),
+    fig, axes = plt.subplots(1, len(units), figsize=(WIDE[0] * len(units), WIDE[1]),
                              layout="constrained")
     stats = {unit: draw(a, df[platform_unit(df) == unit], unit) for a, unit in zip(axes, units)}
     fig.stats = stats  # type: ignore[attr-defined]
@@ -119,7 +128,7 @@ def plot_phase_vs_lambda(trials, ax=None):
     at lambda = -sin 45 deg = -0.707 by construction; such a column is marked.
     """
     title = "Fig. 7: phase shift against normalised frequency"
-    fig, ax = new_axes(ax)
+    fig, ax = new_axes(ax, WIDE)
     df, dropped = _cohort_trials(trials)
     df = df[locked_mask(df)] if len(df) else df
     lam = df["lambda"].to_numpy(float) if len(df) else np.array([])
@@ -136,7 +145,7 @@ def plot_phase_vs_lambda(trials, ax=None):
            ylabel=r"phase shift $\theta$ (deg)", title=title)
     _say_left_out(fig, ax, dropped.replace("model values", "lambda and model values")
                   if dropped else "")
-    ax.legend(fontsize=7, loc="best")
+    side_legend(ax)
     return fig
 
 
@@ -148,7 +157,7 @@ def _draw_gain(ax, df, unit):
     ax.set(xlabel="platform frequency (Hz)",
            ylabel=rf"gain $\gamma = B/A$ (mm/{unit_label(unit)})",
            title=f"Fig. 8: amplitude gain ({unit_label(unit)} platform)")
-    ax.legend(fontsize=7, loc="best")
+    side_legend(ax)
     return stats
 
 
@@ -190,7 +199,7 @@ def _draw_residual(ax, df, unit, taus):
     ax.set(xlabel=f"platform amplitude A ({unit_label(unit)})",
            ylabel=r"residual phase $\theta + \omega\tau_d$ (deg)",
            title=r"Fig. 9: residual phase $\theta + \omega\tau_d$ (observations C, D)")
-    ax.legend(fontsize=7, loc="best")
+    side_legend(ax)
     return stats
 
 

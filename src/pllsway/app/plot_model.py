@@ -42,7 +42,7 @@ def plot_dual_frequency(response, ax=None, unit: str = "mm", who: str | None = N
         ax.axvline(f0, color="0.7", lw=0.6, ls=":")
     ax.set(xlim=(0, 2), ylim=(top * 1e-5, top * 3), xlabel="frequency (Hz)",
            ylabel=r"PSD of the model CoP (mm$^2$/Hz)",
-           title=f"Fig. 10{' (' + who + ')' if who else ''}: single and dual inputs, "
+           title=f"Fig. 10{' (' + who + ')' if who else ''}: single and dual inputs,\n"
                  f"A = {response.amplitude:g} {unit_label(unit)} each (no superposition)")
     ax.legend(fontsize=8)
     return fig

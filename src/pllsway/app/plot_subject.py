@@ -15,7 +15,16 @@ from .._phase import wrap_deg
 from ..model.analytic import edge_lock_phase, hold_in_halfwidth_hz
 from ..model.pll import amplitude_gain
 from ..study.inclusion import model_kept
-from .figstyle import COLORS, SERIES_COLORS, corner_note, empty_panel, new_axes, unit_label
+from .figstyle import (
+    COLORS,
+    SERIES_COLORS,
+    WIDE,
+    empty_panel,
+    new_axes,
+    side_legend,
+    side_note,
+    unit_label,
+)
 from .trial_table import (
     locked_mask,
     model_parameters,
@@ -208,43 +217,40 @@ def _amplitude_levels(df):
     return levels, unit_label(platform_unit(df)[0]) if len(df) else "mm"
 
 
-def _hold_in_split(ax, f, y, inside, color, label):
-    """y(f) as a line, solid inside eq. 16's hold-in range and dashed outside it; True
-    when some of it is outside."""
-    solid = np.where(inside, y, np.nan)
-    dashed = np.where(~inside, y, np.nan)
-    for i in np.flatnonzero(np.diff(inside.astype(int)) != 0):  # join the parts at the edges
-        dashed[i:i + 2] = y[i:i + 2]
-    ax.plot(f, solid, "-", lw=1.6, color=color, label=label)
-    if np.isfinite(dashed).any():
-        ax.plot(f, dashed, "--", lw=1.0, color=color)
-        return True
-    return False
-
-
-def _outside_legend(ax, any_outside: bool):
-    if any_outside:
-        ax.plot([], [], "--", color="0.4", lw=1.0,
-                label="dashed: outside the hold-in range (eq. 16), no lock predicted")
+def _hold_in_bar(ax, f, inside, color, row: int) -> None:
+    """The hold-in range (`inside` of the grid `f`) as a bar in `color` along the bottom of
+    `ax`, in row `row` (one row per amplitude, from the axis up)."""
+    if not inside.any():
+        return
+    lo, hi = f[inside][0], f[inside][-1]
+    y = 0.012 + 0.022 * row
+    ax.plot([lo, hi], [y, y], color=color, lw=3.0, solid_capstyle="butt",
+            transform=ax.get_xaxis_transform(), label="_hold-in")
 
 
 def _model_curves(ax, df, d, y_of, equation: str):
-    """`y_of(f, A)` of the model at each trial amplitude A, solid inside the hold-in range
-    of eq. 16 and dashed outside it."""
+    """`y_of(f, A)` of the model at each trial amplitude A, drawn where eq. 16 predicts a
+    lock (inside the hold-in range), its range a bar of the same colour at the bottom:
+    outside it the model has no steady phase or amplitude to draw."""
     f = _curve_grid(df)
     levels, unit = _amplitude_levels(df)
-    outside = False
     for k, A in enumerate(levels):
         inside = np.abs(f - d["f_q_hz"]) <= hold_in_halfwidth_hz(A, d["A_f"])
         color = COLORS["model"] if len(levels) == 1 else SERIES_COLORS[(k + 1) % 8]
-        outside |= _hold_in_split(ax, f, y_of(f, A), inside, color,
-                                  f"{equation} at A = {A:g} {unit}")
-    _outside_legend(ax, outside)
+        ax.plot(f, np.where(inside, y_of(f, A), np.nan), "-", lw=1.6, color=color,
+                label=f"{equation} at A = {A:g} {unit}")
+        _hold_in_bar(ax, f, inside, color, k)
+    ax.plot([], [], color="0.4", lw=3.0, solid_capstyle="butt",
+            label="bars: hold-in range (eq. 16)\nat each A (no lock outside)")
+    # room below the data for the bars, so that they cover no point or curve
+    share = 0.012 + 0.022 * len(levels) + 0.01
+    lo, hi = ax.get_ylim()
+    ax.set_ylim(lo - share * (hi - lo) / (1 - share), hi)
 
 
 def _eq15_deg(d):
-    """theta(f, A) of eq. 15 with the delay, deg; outside the hold-in range eq. 15 has no
-    solution, and the edge value asin(+-1) is continued (drawn dashed: no lock there)."""
+    """theta(f, A) of eq. 15 with the delay, deg (outside the hold-in range, where eq. 15
+    has no solution, the edge value asin(+-1), which `_model_curves` does not draw)."""
     def theta(f, A):
         rad, _ = edge_lock_phase(f, A, d["f_q_hz"], d["A_f"], d["tau_d_s"])
         th = wrap_deg(np.degrees(rad))
@@ -263,7 +269,7 @@ def _data_and_model(trials, model, ax, *, title, data_col, model_col, ylabel, eq
                     needs, y_of):
     """Fig. 5 or 6: one subject's measured values, the model at each trial and the model's
     closed form `y_of` at each trial amplitude (when every key in `needs` is known)."""
-    fig, ax = new_axes(ax)
+    fig, ax = new_axes(ax, WIDE)
     df = trials_frame(trials)
     title = _titled(title, source_label(trials))
     if not len(df):
@@ -272,19 +278,20 @@ def _data_and_model(trials, model, ax, *, title, data_col, model_col, ylabel, eq
     _measured(ax, df, data_col, "CoP")
     _model_at_trials(ax, df, model_col)
     d = model_parameters(trials, model)
-    if all(_finite(d.get(k)) for k in needs):
+    missing = [k for k in needs if not _finite(d.get(k))]
+    if not missing:
         _model_curves(ax, df, d, y_of(d), equation)
     else:
-        corner_note(ax, f"no {equation} curve: {', '.join(needs)} not all determined")
+        side_note(ax, f"no {equation} curve: {', '.join(missing)} undetermined")
     ax.set(xlabel="platform frequency (Hz)", ylabel=ylabel, title=title)
     record = getattr(trials, "record", None)
     if model is None and isinstance(record, dict) and not model_kept(record):
         verdict = (record.get("adequacy") or {}).get("verdict") or "not assessed"
-        ax.set_title(title, pad=14)
-        ax.text(0.5, 1.01, f"the model's adequacy is {verdict}: drawn for comparison, not "
+        ax.set_title(title, pad=22)
+        ax.text(0.5, 1.01, f"the model's adequacy is {verdict}: drawn for comparison, not\n"
                 f"shown to describe the subject (left out of the cohort's analyses)",
                 transform=ax.transAxes, ha="center", va="bottom", fontsize=7, color="C3")
-    ax.legend(fontsize=7, loc="best")
+    side_legend(ax)
     return fig
 
 
@@ -298,7 +305,8 @@ def plot_phase_vs_frequency(trials, ax=None, *, model=None):
     ax : matplotlib Axes, optional
     model : PLLModel or dict, optional
         The fitted model (default: the fit's own). Its eq. 15 (with the delay) is drawn at
-        each trial amplitude, dashed outside the hold-in range of eq. 16.
+        each trial amplitude inside its hold-in range (eq. 16), which a bar of the same
+        colour marks at the bottom: outside it no lock, and so no phase, is predicted.
     """
     return _data_and_model(trials, model, ax, title="Fig. 5: phase shift",
                            data_col="theta_deg", model_col="theta_model_deg",
@@ -308,7 +316,7 @@ def plot_phase_vs_frequency(trials, ax=None, *, model=None):
 
 def plot_amplitude_vs_frequency(trials, ax=None, *, model=None):
     """Fig. 6: measured CoP amplitude against platform frequency, with the model's eq. 23
-    at each trial amplitude (dashed outside the hold-in range). Parameters as
+    at each trial amplitude inside its hold-in range (a bar at the bottom). Parameters as
     `plot_phase_vs_frequency`."""
     return _data_and_model(trials, model, ax, title="Fig. 6: CoP amplitude",
                            data_col="B_mm", model_col="B_model_mm",

@@ -13,7 +13,10 @@ What every figure does (`pllsway.app.figstyle` has the colours and the file writ
   ``A_platform_deg``, and cohorts with both units get one panel per unit;
 * measured values are markers: filled where the trial locked, hollow where it did not, and
   the legend counts each; the model's values at the trials (simulated) are crosses; the
-  model's closed form is a continuous line, dashed outside eq. 16's hold-in range;
+  model's closed form is a line inside eq. 16's hold-in range, where it predicts a lock,
+  and the range itself a bar of the same colour along the bottom (outside it there is no
+  steady phase or amplitude to draw);
+* legends stand beside the axes, where they hide no data;
 * a figure with nothing to draw says why in its panel (no locked trial, no model);
 * trials are named by their frequency in Hz.
 

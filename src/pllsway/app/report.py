@@ -82,11 +82,12 @@ FIGURE_TEXT = {
                                 "platform",
     "fig05_phase": "measured phase shift theta of each trial against its platform frequency "
                    "(filled: locked, hollow: not), the simulated model at each trial "
-                   "(crosses) and eq. 15 with the delay at each trial amplitude (dashed "
-                   "outside the hold-in range of eq. 16)",
+                   "(crosses) and eq. 15 with the delay at each trial amplitude inside its "
+                   "hold-in range of eq. 16 (the bars at the bottom; outside it no lock is "
+                   "predicted)",
     "fig06_amplitude": "measured CoP amplitude B of each trial against its platform "
                        "frequency, the simulated model at each trial (crosses) and eq. 23 at "
-                       "each trial amplitude",
+                       "each trial amplitude inside its hold-in range (the bars at the bottom)",
     "fig07_phase_vs_lambda": "phase shift of the locked trials, measured and simulated, "
                              "against the normalised frequency lambda of eq. 29, with "
                              "least-squares lines",
@@ -129,10 +130,14 @@ _EMBED_COLOURS = 32
 class _Figures:
     """Draws each figure once, writes it to figures/ in the chosen `formats` (PNG from that
     drawing, SVG and a page of one PDF reusing its layout), keeps a reduced copy to embed,
-    and closes it (a report of many subjects holds one figure at a time)."""
+    and closes it (a report of many subjects holds one figure at a time). A figure with
+    nothing to draw (`pllsway.app.figstyle.empty_panel`) gets no file: the report says why
+    in its place."""
 
     def __init__(self, folder: Path, dpi: int, formats=DEFAULT_REPORT_FORMATS):
         self.folder, self.dpi, self.formats = folder, dpi, tuple(formats)
+        #: stems of the figures not drawn, since they had nothing to show
+        self.skipped: list = []
         self._pdf = self._pdf_buf = None
         if "pdf" in self.formats:
             from matplotlib.backends.backend_pdf import PdfPages
@@ -150,6 +155,12 @@ class _Figures:
             wide: bool = False) -> str:
         import matplotlib.pyplot as plt
 
+        reason = getattr(fig, "empty_reason", None) if len(fig.axes) == 1 else None
+        if reason:  # a panel that only says why: no file, a line in the report instead
+            plt.close(fig)
+            self.skipped.append(stem)
+            return (f"<p class='note'>{html.escape(caption)}: not drawn, "
+                    f"{html.escape(reason)} (no figure file).</p>")
         small = _compressed_webp(self._write(fig, stem, embed_dpi))
         plt.close(fig)
         b64 = base64.b64encode(small).decode("ascii")
