@@ -22,8 +22,8 @@ matplotlib.use("Agg")
 
 @pytest.fixture(scope="module")
 def memory_fit(demo_fit):
-    """The demo cohort fitted in this process with the defaults (method paper)."""
-    return pllsway.fit_cohort(demo_fit / "cohort")
+    """The demo cohort fitted in memory with the defaults (method paper), on every core."""
+    return pllsway.fit_cohort(demo_fit / "cohort", jobs=None)
 
 
 def _data_files(folder):
@@ -85,7 +85,7 @@ def test_summaries_are_text_and_frames_alike(memory_fit):
 
 def test_a_fit_in_one_process_and_in_a_pool_are_equal(memory_fit, demo_fit):
     # memory_fit ran in a pool (jobs=None: every core); here in this process alone
-    serial = pllsway.fit_cohort(demo_fit / "cohort", jobs=1)
+    serial = pllsway.fit_cohort(demo_fit / "cohort")
     assert serial == memory_fit
     subjects = [serial.subjects[s].data for s in ("S1", "S2")]
     pooled = pllsway.fit_cohort(subjects, jobs=2)

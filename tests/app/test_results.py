@@ -230,7 +230,7 @@ def test_the_table_has_the_subjects_and_the_summary_the_rest():
     assert str(t["adequate"].dtype) == "boolean"
     with pytest.raises(PllswayInputError, match="flagged"):
         fit.to_frame(flagged="drop")
-    s = fit.summary()
+    s = fit.summary_frame()
     assert list(s.index) == ["mean", "std", "n"]
     # the flagged 0.7 is left out: the mean and sample std of 0.2 and 0.3, over n = 2
     # (table.csv's 10 significant digits)

@@ -166,7 +166,7 @@ def _fit_task_there(task):
 
 
 def fit_cohort(cohort, method: str = "paper", *, out=None, options: FitOptions | None = None,
-               jobs: int | None = None, scheduler: str | None = None, force: bool = False,
+               jobs: int | None = 1, scheduler: str | None = None, force: bool = False,
                resume: bool = False, max_gap_s: float = 0.0, drop_bad_trials: bool = False,
                progress=None, command: str = "fit", workers=None, **kwargs) -> CohortFit:
     """Fit every subject of a cohort: Table I, every trial, every subject's model.
@@ -186,11 +186,12 @@ def fit_cohort(cohort, method: str = "paper", *, out=None, options: FitOptions |
     options : FitOptions, optional
         Every option at once (then `method` and `kwargs` are not used).
     jobs : int or None
-        Processes that fit, this one included (None, the default: every core, at most one
-        a subject, `pllsway.app.run.default_jobs`; 1: this process alone). The results are
-        the same whatever the number. A script that fits with more than one must do so
-        under ``if __name__ == "__main__":``, as for any process pool (a notebook need
-        not).
+        Processes that fit, this one included, with or without `out` (1, the default: this
+        process alone; None: every core, at most one a subject, as ``pllsway fit`` does,
+        `pllsway.app.run.default_jobs`). The results are the same whatever the number. A
+        script that fits with more than one must do so under ``if __name__ ==
+        "__main__":``, as for any process pool of spawned workers (a notebook need not):
+        that is why the default is one.
     scheduler : str, optional
         A Dask scheduler's address (with `out`).
     workers : pllsway.app.workers.WorkerPool, optional
