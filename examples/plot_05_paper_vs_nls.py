@@ -20,6 +20,10 @@ spec = SubjectSpec(subject="X", model=true, noise_sd_mm=0.6, noise_peaks_hz=(0.6
                                 ((0.45, 1.5), (0.55, 1.0), (0.62, 0.5), (0.7, 1.0),
                                  (0.8, 1.5))))
 data, truth = pllsway.synthesize_subject(spec, 100.0, seed=3)
+
+# %%
+# Both methods on the same subject; each value with its interval, then the paper's basis
+# and the truth the subject was made from:
 paper = pllsway.fit_subject(data, method="paper", replicates=30)
 nls = pllsway.fit_subject(data, method="nls", replicates=30, refine=False)
 for name, f in (("paper", paper), ("nls", nls)):

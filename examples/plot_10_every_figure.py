@@ -7,7 +7,8 @@ memory (the same functions, so this page is regenerated with the documentation a
 pasted). What the marks mean is the same in every figure: measured values are circles,
 filled where the trial locked and hollow where it did not; crosses are the model simulated
 at each trial; lines without markers are closed forms (eq. 15, eq. 23) or fitted lines;
-a dashed model line is outside the hold-in range of eq. 16. Colours are Okabe & Ito's,
+model curves are drawn where eq. 16 predicts a lock, and a bar of the curve's colour along the
+bottom marks that hold-in range. Colours are Okabe & Ito's,
 safe for colour-blind readers: CoP blue, platform vermillion, model black.
 """
 import pllsway

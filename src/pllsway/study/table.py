@@ -183,15 +183,17 @@ def table_footnotes(rows, *, short: bool = True) -> list:
         notes.append("adequate (docs/trust.md): yes = the phases fit the PLL better than chance "
                      "and better than a linear system (delay plus constant phase); ~ = better "
                      "than chance, but on this design no better than the linear system "
-                     "(values kept); no = inadequate (values flagged); - = not judged (too few "
-                     "locked trials). It tests the phases' shape, not that the values are right")
+                     "(values kept); no = inadequate (values flagged); - = not judged (no model, "
+                     "or no more locked trials than its phase parameters; values flagged). It "
+                     "tests the phases' shape, not that the values are right")
     elif subjects:
         notes.append("adequacy (docs/trust.md): adequate = the phases fit the PLL better than "
                      "chance and better than a linear system (delay plus constant phase); "
                      "indistinguishable = better than chance, but on this design no better "
                      "than the linear system (values kept); inadequate (values flagged); "
-                     "undetermined = not judged (too few locked trials). It tests the phases' "
-                     "shape, not that the values are right")
+                     "undetermined = not judged (no model, or no more locked trials than its "
+                     "phase parameters; values flagged). It tests the phases' shape, not that "
+                     "the values are right")
     return notes
 
 
