@@ -2,6 +2,7 @@
 
 import csv
 import json
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -132,6 +133,11 @@ def test_demo_prints_nine_subjects_with_mean_and_std(tmp_path):
                                                              100, 100]
     for line in ("Table I", "mean", "std"):
         assert line in r.output
+    # docs/demo.md shows the table as the demo prints it, footnotes and all
+    doc = (Path(__file__).parents[2] / "docs" / "demo.md").read_text(encoding="utf-8")
+    shown = doc.split("`pllsway demo` prints")[1].split("```\n")[1]
+    printed = r.output.split("Table I of the demo cohort (method 'paper'):\n")[1]
+    assert printed.startswith(shown), "docs/demo.md's Table I is not what the demo prints"
 
 
 def test_output_does_not_depend_on_the_locale(demo_fit, tmp_path):
