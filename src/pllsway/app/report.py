@@ -527,8 +527,9 @@ def _cohort_figures(fit, figs: _Figures) -> str:
 
     def add(fig, key):
         note = getattr(fig, "left_out", "")
+        # full width: their legends stand beside the axes (the text would be small)
         return figs.add(fig, key, f"{FIGURE_FILES[key]}: {n} subjects, method {method}"
-                        + (f"; {note}" if note else ""))
+                        + (f"; {note}" if note else ""), wide=True)
 
     out = [add(plot_phase_vs_lambda(fit), "fig07_phase_vs_lambda"),
            add(plot_gain(fit), "fig08_gain"), add(plot_residual_phase(fit), "fig09_residual_phase")]
