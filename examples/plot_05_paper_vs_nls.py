@@ -22,14 +22,14 @@ spec = SubjectSpec(subject="X", model=true, noise_sd_mm=0.6, noise_peaks_hz=(0.6
 data, truth = pllsway.synthesize_subject(spec, 100.0, seed=3)
 
 # %%
-# Both methods on the same subject; each value with its interval, then the paper's basis
-# and the truth the subject was made from:
+# Both methods on the same subject: the truth the subject was made from, then each method's
+# value with its 95 % interval and its basis (what determined it). The paper's tau_d
+# interval can exclude its estimate: the chain is biased, and the bootstrap shows it.
 paper = pllsway.fit_subject(data, method="paper", replicates=30)
 nls = pllsway.fit_subject(data, method="nls", replicates=30, refine=False)
-for name, f in (("paper", paper), ("nls", nls)):
-    iv = f.intervals
-    print(name, {k: (round(v, 3) if v else v, tuple(round(x, 3) for x in iv.get(k, ())))
-                 for k, v in f.parameters.items() if k in ("tau_d_s", "f_q_hz", "A_f")})
-print("paper basis:", {k: paper.record["basis"][k] for k in ("tau_d_s", "f_q_hz", "A_f")})
-print("truth", {k: getattr(true, k) for k in ("tau_d_s", "f_q_hz", "A_f")})
+for key in ("tau_d_s", "f_q_hz", "A_f"):
+    print(f"{key:8} truth {getattr(true, key):<6g}", *(
+        f"{name} {f.parameters[key]:.3g} [{f.intervals[key][0]:.3g}, {f.intervals[key][1]:.3g}]"
+        f" ({f.record['basis'][key]})" for name, f in (("paper", paper), ("nls", nls))),
+        sep="   ")
 fig = nls.plot_phase()

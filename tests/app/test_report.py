@@ -317,7 +317,11 @@ def test_report_of_real_tilt_subjects_opens_in_chromium(tmp_path):
     text = (tmp_path / "fit" / "report.html").read_text()
     assert "RuntimeWarning" not in text
     dom, n_images = _dom(tmp_path / "fit" / "report.html", tmp_path / "profile")
-    assert subject_ids(dom) == ["s001-yo", "s002-yo"] and n_images >= 2 * 3 + 3
+    # each subject's Fig. 1, 5 and 6, and the cohort's figures that have something to draw
+    # (no model: Fig. 7 has no lambda to draw, and says so in place of an image)
+    assert subject_ids(dom) == ["s001-yo", "s002-yo"] and n_images >= 2 * 3 + 1
+    assert "Fig. 7: phase shift against normalised frequency" in text
+    assert "not drawn, no locked trial with a model" in text
     fig = pllsway.read_fit(tmp_path / "fit").subjects["s001-yo"].plot_extraction(0)
     assert fig.axes[1].get_ylabel() == "platform (deg)"
 

@@ -219,3 +219,15 @@ def test_the_compiled_descent_is_the_twin_of_the_array_form_of_eq_15():
         starts_seen += len(starts)
         np.testing.assert_allclose(cost[close], cost_ref[close], rtol=1e-9, atol=1e-15)
     assert far <= 0.01 * starts_seen
+
+
+def test_an_exactly_determined_fit_does_not_promise_intervals_it_lacks():
+    # two trials, two free phase parameters, intervals asked for: one model.json said both
+    # "no confidence intervals" and that "the bootstrap intervals (ci) give its uncertainty"
+    truth, trials = TRUTHS[0]
+    fit = estimate_with_intervals(subject(truth, trials[:2]), FitOptions(
+        method="nls", replicates=10, nls=NLSOptions(fixed={"tau_d_s": 0.25, "tau_f_s": 1.0})))
+    warnings = fit.to_dict()["warnings"]  # every warning model.json holds
+    assert "give its uncertainty" not in " ".join(warnings)
+    if fit.ci is None or not fit.ci.intervals:
+        assert not any("intervals" in w and "give" in w for w in warnings), warnings
