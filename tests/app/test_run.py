@@ -3,10 +3,14 @@ serial, pool and Dask runs alike, the bootstrap's progress and reproducibility."
 
 import csv
 import json
+import os
+import shutil
 import signal
 import subprocess
 import sys
+import tempfile
 import time
+from pathlib import Path
 
 import pytest
 from click.testing import CliRunner
@@ -459,3 +463,52 @@ def test_the_default_is_every_core_and_at_most_one_process_a_subject(monkeypatch
     assert run_module.default_jobs(9) == 4
     assert run_module.default_jobs(2) == 2 and run_module.default_jobs(1) == 1
     assert run_module.default_jobs() == 4  # nothing known of the work: every core
+
+
+def _two_subjects(demo_fit, tmp_path):
+    cohort = tmp_path / "cohort"
+    for s in ("S1", "S2"):
+        shutil.copytree(demo_fit / "cohort" / s, cohort / s)
+    return cohort
+
+
+@pytest.mark.parametrize("dot", [".", "./"])
+def test_a_rerun_into_the_current_folder_keeps_the_results(demo_fit, tmp_path, monkeypatch,
+                                                           dot):
+    # the stage was out.parent / ".{name}.pllsway-new": for out "." that lies inside out,
+    # and clearing out removed it with the new results after the earlier ones
+    cohort = _two_subjects(demo_fit, tmp_path)
+    out = tmp_path / "out"
+    out.mkdir()
+    monkeypatch.chdir(out)
+    for rho in ("0.3", "0.4"):
+        r = CliRunner().invoke(main, ["fit", str(cohort), "-o", dot, "--rho-threshold", rho])
+        assert r.exit_code == 0, r.output
+        model = json.loads((out / "S2" / "model.json").read_text())
+        assert model["options"]["lock_rho_threshold"] == float(rho)
+    assert sorted(p.name for p in out.iterdir()) == ["S1", "S2", "pllsway-run.json",
+                                                     "table.csv"]
+
+
+@pytest.mark.skipif(not Path("/dev/shm").is_dir() or
+                    os.stat("/dev/shm").st_dev == os.stat(Path.home()).st_dev
+                    and os.stat("/dev/shm").st_dev == os.stat("/tmp").st_dev,
+                    reason="no second file system at hand")
+def test_a_rerun_into_a_link_to_another_file_system_keeps_the_results(demo_fit, tmp_path):
+    # the rename from a stage on the link's own file system failed ("Invalid cross-device
+    # link") after the earlier results were gone
+    cohort = _two_subjects(demo_fit, tmp_path)
+    target = Path(tempfile.mkdtemp(dir="/dev/shm"))
+    try:
+        assert os.stat(target).st_dev != os.stat(tmp_path).st_dev
+        link = tmp_path / "out"
+        link.symlink_to(target)
+        for rho in ("0.3", "0.4"):
+            r = CliRunner().invoke(main, ["fit", str(cohort), "-o", str(link), "--rho-threshold",
+                                          rho])
+            assert r.exit_code == 0, r.output
+            model = json.loads((target / "S1" / "model.json").read_text())
+            assert model["options"]["lock_rho_threshold"] == float(rho)
+        assert not [p for p in target.iterdir() if p.name.startswith(".")]
+    finally:
+        shutil.rmtree(target)

@@ -298,11 +298,13 @@ def test_a_subject_named_like_a_summary_row_is_refused(name):
         check_subject_names(["S1", name])
 
 
-def test_stage_folder_is_an_empty_sibling(tmp_path):
+def test_stage_folder_is_empty_and_inside_the_folder(tmp_path):
+    # inside: on the folder's own file system (a mount point, a link to another disk), and
+    # no write beside it (a parent that cannot be written)
     out = tmp_path / "fit"
     out.mkdir()
     stage = stage_folder(out)
-    assert stage == tmp_path / ".fit.pllsway-new" and stage.is_dir()
+    assert stage == out / ".pllsway-stage" and stage.is_dir()
     (stage / "S1").mkdir()
     (stage / "S1" / "model.json").write_text("{}")  # what a killed run left
     assert stage_folder(out) == stage and list(stage.iterdir()) == []

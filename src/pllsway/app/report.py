@@ -17,7 +17,6 @@ import contextlib
 import functools
 import html
 import io
-import os
 import re
 import shutil
 from pathlib import Path
@@ -29,7 +28,14 @@ from ..defaults import DEFAULT_REPORT_FORMATS, REPORT_FORMATS
 from ..errors import PllswayInputError
 from ..io.atomic import atomic_write_bytes, atomic_write_text
 from ..io.fit_files import TABLE_FILE, read_table
-from ..io.fit_folder import FIGURES_DIR, FIGURES_PDF, REPORT_FILE, figures_folder, stage_folder
+from ..io.fit_folder import (
+    FIGURES_DIR,
+    FIGURES_PDF,
+    REPORT_FILE,
+    figures_folder,
+    replace_figures,
+    stage_folder,
+)
 from ..io.outputs import check_subject_id
 from ..model.capture import CLAIM_NAMES, paper_claims
 from ..model.dual import dual_frequency_response
@@ -554,17 +560,6 @@ def _cohort_figures(fit, figs: _Figures) -> str:
     return "".join(out)
 
 
-#: The names of the figure files a report writes (stems of FIGURE_FILES, SUBJECT_figNN_...,
-#: SUBJECT_capture_map, figures.pdf): only these are replaced.
-_OWN_FIGURE = re.compile(r"^(.+_)?(fig\d\d_[a-z_]+|capture_map)\.(png|svg)$|^figures\.pdf$")
-
-
-def _clear_figures(folder: Path) -> None:
-    """Remove the figure files of an earlier report (so none is left of a subject gone)."""
-    for p in folder.iterdir():
-        if p.is_file() and not p.is_symlink() and _OWN_FIGURE.match(p.name):
-            p.unlink()
-
 
 def _file_of(stem: str, figs: _Figures) -> str:
     """Where a figure written but not embedded is, escaped: its PNG, else its SVG, else its
@@ -704,10 +699,7 @@ def build_report(fit_dir, *, cohort=None, out=None, dpi: int = DEFAULT_DPI,
     except BaseException:
         shutil.rmtree(stage, ignore_errors=True)
         raise
-    _clear_figures(figdir)
-    for p in stage.iterdir():
-        os.replace(p, figdir / p.name)
-    stage.rmdir()
+    replace_figures(stage, figdir)
     path = Path(out) if out else fit_dir / REPORT_FILE
     atomic_write_text(path, "\n".join(doc))
     return path

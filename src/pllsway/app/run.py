@@ -385,7 +385,7 @@ def _run_or_rerun(out: Path, args) -> CohortRun:
         return _run_locked(out, *args)
     stage = stage_folder(out)
     try:
-        run = _run_locked(stage, *args)
+        run = _run_locked(stage, *args, final=out)
     except BaseException:
         shutil.rmtree(stage, ignore_errors=True)
         raise
@@ -394,14 +394,16 @@ def _run_or_rerun(out: Path, args) -> CohortRun:
 
 
 def _run_locked(out, cohort, subjects, options, resume, read_options, progress, command,
-                jobs, scheduler, workers) -> CohortRun:
-    """`run_cohort` once it holds the lock on `out`."""
+                jobs, scheduler, workers, final=None) -> CohortRun:
+    """`run_cohort` once it holds the lock on `out` (the folder written: `final` itself,
+    or its stage, whose results go to `final`)."""
+    final = out if final is None else final
     max_gap_s, drop_bad_trials = read_options["max_gap_s"], read_options["drop_bad_trials"]
     _claim_output(out, resume, read_options)
     started = datetime.now(timezone.utc).isoformat(timespec="seconds")
-    # the marker first: an interrupted run leaves a folder that pllsway may write again
-    # the stage, when there is one, is a sibling of the final folder: the same relative path
-    write_run_marker(out, command, **cohort_fields(cohort, out), read_options=read_options,
+    # the marker first: an interrupted run leaves a folder that pllsway may write again;
+    # the cohort's path is given from the final folder, where the marker ends up
+    write_run_marker(out, command, **cohort_fields(cohort, final), read_options=read_options,
                      started_utc=started, status="running")
     tasks = [_Task(str(f), str(out), options, resume, float(max_gap_s), bool(drop_bad_trials))
              for f in subjects]
@@ -416,7 +418,7 @@ def _run_locked(out, cohort, subjects, options, resume, read_options, progress, 
     elif errors.exists():
         errors.unlink()
     write_run_marker(
-        out, command, **cohort_fields(cohort, out), options=options.to_dict(),
+        out, command, **cohort_fields(cohort, final), options=options.to_dict(),
         read_options=read_options, started_utc=started,
         finished_utc=datetime.now(timezone.utc).isoformat(timespec="seconds"),
         status="finished", jobs=jobs, scheduler=scheduler,

@@ -21,11 +21,21 @@ from ..study.table import SUMMARY_ROWS, check_table_subjects
 from .fit_files import MODEL_FILE, TABLE_FILE, TRIALS_FILE, parse_table
 from .input_files import read_input_text, read_json
 from .outputs import RUN_MARKER
+from .swap import (
+    STAGE_DIR,
+    SWAP_NAMES,
+    recover_swap,
+    remove_leftovers,
+    stage_in,
+    swap_pending,
+)
+from .swap import swap_in as swap_in_stage
 
 __all__ = ["ERRORS_FILE", "REPORT_FILE", "FIGURES_DIR", "FIGURES_PDF", "RESERVED_NAMES",
            "foreign_entries", "clear_fit_outputs", "check_fit_output", "check_subject_names",
            "figures_folder", "LOCK_FILE", "output_lock", "has_fit_outputs", "stage_folder",
-           "swap_in", "FitFolder", "read_fit_folder", "cohort_fields", "recorded_cohort"]
+           "swap_in", "replace_figures", "FitFolder", "read_fit_folder", "cohort_fields",
+           "recorded_cohort"]
 
 #: Subjects that could not be fitted, with the reason.
 ERRORS_FILE = "errors.csv"
@@ -48,9 +58,10 @@ _FIGURE_SUFFIXES = (".png", ".svg", ".pdf")
 
 
 def _tmp(p: Path) -> bool:
-    """A temporary file or staging folder of a write, or the run's lock."""
+    """A temporary file or staging folder of a write (`pllsway.io.swap`), or the run's
+    lock."""
     return (p.name.startswith(".") and p.name.endswith((".tmp", ".pllsway-new"))
-            or p.name == LOCK_FILE)
+            or p.name == LOCK_FILE or p.name in SWAP_NAMES)
 
 
 def _own_subject(p: Path) -> bool:
@@ -120,6 +131,17 @@ def figures_folder(out) -> Path:
                                 source=folder)
     folder.mkdir(exist_ok=True)
     return folder
+
+
+def replace_figures(stage, folder) -> None:
+    """Put the figures of `stage` (the one of `stage_folder(folder)`) in place of a report's
+    earlier figure files in `folder` (none is left of a subject gone), as `swap_in` does."""
+    folder = Path(folder)
+    if Path(stage) != folder / STAGE_DIR:
+        raise ValueError(f"{stage} is not the stage of {folder}")
+    old = [p.name for p in folder.iterdir() if not _tmp(p) and p.is_file()
+           and not p.is_symlink() and p.suffix in _FIGURE_SUFFIXES]
+    swap_in_stage(folder, old)
 
 
 def check_fit_output(out, cohort=None, *, force: bool = False) -> None:
@@ -202,6 +224,9 @@ def output_lock(out):
     with os.fdopen(fd, "w", encoding="utf-8") as fh:
         fh.write(json.dumps({"pid": os.getpid(), "host": socket.gethostname()}))
     try:
+        # what a killed run left: a swap is finished, a stage before its swap removed
+        recover_swap(out)
+        remove_leftovers(out)
         yield lock
     finally:
         lock.unlink(missing_ok=True)
@@ -216,34 +241,24 @@ def has_fit_outputs(out) -> bool:
 
 
 def stage_folder(out) -> Path:
-    """An empty sibling of `out` for a run to write into (one left by a killed run is
-    emptied first); `swap_in` moves its contents into `out` when the run succeeded."""
-    out = Path(out)
-    stage = out.parent / f".{out.name}.pllsway-new"
-    if stage.is_symlink() or stage.is_file():
-        stage.unlink()
-    shutil.rmtree(stage, ignore_errors=True)
-    stage.mkdir()
-    return stage
+    """An empty stage inside `out` for a run to write into (`pllsway.io.swap.stage_in`);
+    `swap_in` puts its contents in place of the earlier results when the run succeeded."""
+    return stage_in(out)
 
 
 def swap_in(stage, out) -> None:
-    """Replace what an earlier fit wrote in `out` by the contents of `stage` (renames on
-    one file system; the run marker last), leaving foreign files alone; removes `stage`."""
-    import os
-
+    """Replace what an earlier fit wrote in `out` by the contents of `stage` (the one of
+    `stage_folder`), leaving foreign files alone, so that `out` holds the earlier or the new
+    results whole at every moment a reader looks (`pllsway.io.swap`)."""
     stage, out = Path(stage), Path(out)
-    clear_fit_outputs(out)
-    entries = sorted(stage.iterdir(), key=lambda p: p.name == RUN_MARKER)
-    for p in entries:
-        dest = out / p.name
-        if p.is_dir() and dest.is_dir():  # a subject folder holding someone's files too
-            for c in p.iterdir():
-                os.replace(c, dest / c.name)
-            p.rmdir()
-        else:
-            os.replace(p, dest)
-    stage.rmdir()
+    if stage != out / STAGE_DIR:
+        raise ValueError(f"{stage} is not the stage of {out}")
+    entries = list(out.iterdir()) if (out / RUN_MARKER).is_file() else []
+    replaced = [p.name for p in entries if p.name == RUN_MARKER
+                or p.name not in (LOCK_FILE, *SWAP_NAMES) and not _tmp(p) and _own(p)]
+    merge = [p.name for p in entries if p.is_dir() and not p.is_symlink() and not _own(p)
+             and (stage / p.name).is_dir()]
+    swap_in_stage(out, replaced, last=RUN_MARKER, merge=merge)
 
 
 @dataclass(frozen=True)
@@ -277,6 +292,21 @@ class FitFolder:
     read_options: dict = field(default_factory=dict)
 
 
+def _finish_swap(out: Path) -> None:
+    """Finish the swap a killed run left in `out` before it is read (the new results are
+    whole in its stage), under the folder's lock."""
+    if not swap_pending(out):
+        return
+    try:
+        with output_lock(out):
+            pass  # taking the lock finishes the swap
+    except OSError as exc:
+        raise PllswayInputError(
+            f"an interrupted run left its new results half in place, and the folder cannot "
+            f"be written to finish it ({exc.strerror or exc}); read it where it can be "
+            f"written, or run the fit again", source=out) from None
+
+
 def read_fit_folder(out) -> FitFolder:
     """Read the top of a fit's output folder: table.csv, errors.csv and the run marker.
 
@@ -286,6 +316,7 @@ def read_fit_folder(out) -> FitFolder:
         When there is no table.csv (not the output of a fit) or it cannot be read.
     """
     out = Path(out)
+    _finish_swap(out)
     if not (out / TABLE_FILE).is_file():
         raise PllswayInputError("no table.csv: not the output folder of a pllsway fit",
                                 source=out)
