@@ -394,7 +394,7 @@ def _run_or_rerun(out: Path, args) -> CohortRun:
 
 
 def _run_locked(out, cohort, subjects, options, resume, read_options, progress, command,
-                jobs, scheduler, workers, final=None) -> CohortRun:
+                jobs, scheduler, workers, *, final=None) -> CohortRun:
     """`run_cohort` once it holds the lock on `out` (the folder written: `final` itself,
     or its stage, whose results go to `final`)."""
     final = out if final is None else final
