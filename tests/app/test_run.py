@@ -45,7 +45,7 @@ def _default_sigint():
     signal.signal(signal.SIGINT, signal.SIG_DFL)
 
 
-@pytest.mark.parametrize("sig", [signal.SIGINT, signal.SIGKILL])
+@pytest.mark.parametrize("sig", [signal.SIGINT, signal.SIGTERM, signal.SIGKILL])
 def test_interrupted_run_leaves_no_partial_file_and_resumes(demo_fit, tmp_path, sig):
     out = tmp_path / "out"
     # --jobs 1: a killed parent must not leave worker processes writing behind it
@@ -60,6 +60,11 @@ def test_interrupted_run_leaves_no_partial_file_and_resumes(demo_fit, tmp_path, 
     assert proc.returncode != 0, "the run finished before it could be interrupted"
     if sig == signal.SIGINT:
         assert proc.returncode == 130 and b"interrupted" in err
+    if sig == signal.SIGTERM:  # as SIGINT: one line, its own status, the lock removed
+        assert proc.returncode == 143, err
+        assert err.decode().strip() == "pllsway: error: terminated (SIGTERM)"
+    if sig != signal.SIGKILL:
+        assert not (out / ".pllsway.lock").exists()
     assert not (out / "table.csv").exists()
     assert_complete(out)
     r = CliRunner().invoke(main, ["fit", str(demo_fit / "cohort"), "--out", str(out), "--resume"])
@@ -512,3 +517,27 @@ def test_a_rerun_into_a_link_to_another_file_system_keeps_the_results(demo_fit, 
         assert not [p for p in target.iterdir() if p.name.startswith(".")]
     finally:
         shutil.rmtree(target)
+
+
+def test_sigterm_during_a_rerun_in_a_pool_keeps_the_earlier_results(demo_fit, tmp_path):
+    # SIGTERM (timeout, systemd, docker, Slurm) ended the run with -15 and no message,
+    # a "leaked semaphore" warning, and the lock and the stage left behind
+    cohort = _two_subjects(demo_fit, tmp_path)
+    for s in ("S3", "S4"):
+        shutil.copytree(demo_fit / "cohort" / s, cohort / s)
+    out = tmp_path / "out"
+    assert CliRunner().invoke(main, ["fit", str(cohort), "-o", str(out)]).exit_code == 0
+    before = outputs(out)
+    proc = subprocess.Popen([sys.executable, "-m", "pllsway.cli", "fit", str(cohort), "-o",
+                             str(out), "--method", "nls", "--jobs", "2"],
+                            stdout=subprocess.DEVNULL, stderr=subprocess.PIPE)
+    stage = out / ".pllsway-stage"
+    deadline = time.time() + 60
+    while not any(stage.glob("*/model.json")) and time.time() < deadline:
+        time.sleep(0.005)
+    proc.send_signal(signal.SIGTERM)
+    _, err = proc.communicate(timeout=60)
+    assert proc.returncode == 143, err
+    assert err.decode().strip() == "pllsway: error: terminated (SIGTERM)"
+    assert outputs(out) == before
+    assert sorted(p.name for p in out.iterdir() if p.name.startswith(".")) == []

@@ -9,6 +9,7 @@ import socket
 import subprocess
 import sys
 import time
+from pathlib import Path
 
 import pytest
 
@@ -187,8 +188,12 @@ def _lock_of(pid, host=None):
 def test_the_lock_holds_this_process_s_pid_and_is_removed_at_the_end(tmp_path):
     with output_lock(tmp_path) as lock:
         assert lock == tmp_path / LOCK_FILE
-        assert json.loads(lock.read_text()) == {"pid": os.getpid(),
-                                                "host": socket.gethostname()}
+        held = json.loads(lock.read_text())
+        assert {k: held[k] for k in ("pid", "host")} == {"pid": os.getpid(),
+                                                         "host": socket.gethostname()}
+        # its start time, which tells this process from a later one given the same pid
+        assert held["started"] == Path(f"/proc/{os.getpid()}/stat").read_text().rsplit(
+            ")", 1)[1].split()[19]
     assert not lock.exists()
     with pytest.raises(RuntimeError, match="inside"):
         with output_lock(tmp_path):
@@ -220,6 +225,38 @@ def test_a_stale_lock_is_taken_over(tmp_path):
     with output_lock(tmp_path) as lock:
         assert json.loads(lock.read_text())["pid"] == os.getpid()
     assert not lock.exists()
+
+
+@pytest.mark.parametrize("pid", ["99999999999", "1e30", "0", "-1", "true", '"12"', "1.5"])
+def test_a_lock_naming_a_pid_no_system_gives_is_broken_not_held(tmp_path, pid):
+    # 99999999999 and 1e30 made the run fail (OverflowError); 0, -1 and true counted as alive
+    lock = tmp_path / LOCK_FILE
+    lock.write_text(f'{{"pid": {pid}, "host": "{socket.gethostname()}"}}')
+    old = time.time() - 60
+    os.utime(lock, (old, old))
+    with output_lock(tmp_path):
+        assert json.loads(lock.read_text())["pid"] == os.getpid()
+
+
+def test_a_lock_whose_pid_another_program_now_has_is_taken_over(tmp_path):
+    # after a restart the pid of a dead run's lock can name a live process of another
+    # program: its start time differs from the one the lock recorded
+    other = subprocess.Popen([sys.executable, "-c", "import time; time.sleep(30)"])
+    try:
+        (tmp_path / LOCK_FILE).write_text(json.dumps(
+            {"pid": other.pid, "host": socket.gethostname(), "started": "1"}))
+        with output_lock(tmp_path) as lock:
+            assert json.loads(lock.read_text())["pid"] == os.getpid()
+        # with its own start time the same pid is a live holder
+        started = Path(f"/proc/{other.pid}/stat").read_text().rsplit(")", 1)[1].split()[19]
+        (tmp_path / LOCK_FILE).write_text(json.dumps(
+            {"pid": other.pid, "host": socket.gethostname(), "started": started}))
+        with pytest.raises(PllswayInputError, match=f"pid {other.pid} on"):
+            with output_lock(tmp_path):
+                pass
+    finally:
+        other.kill()
+        other.wait()
 
 
 def test_a_broken_lock_is_waited_on_while_fresh_and_taken_over_when_old(tmp_path):

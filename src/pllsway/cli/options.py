@@ -157,6 +157,7 @@ class OneLineGroup(click.Group):
              **extra):
         if args is None and standalone_mode:
             restart_in_utf8_mode()
+            terminate_as_interrupt()
         if not standalone_mode:
             return super().main(args, prog_name, complete_var, False, **extra)
         try:
@@ -169,9 +170,31 @@ class OneLineGroup(click.Group):
             _fail(f"{exc.format_message()} (see '{where} --help')", exc.exit_code)
         except click.ClickException as exc:
             _fail(exc.format_message(), exc.exit_code)
+        except Terminated:
+            _fail("terminated (SIGTERM)", EXIT_TERMINATED)
         except click.exceptions.Abort:
             _fail("interrupted", 130)
         sys.exit(code if isinstance(code, int) else 0)
+
+
+class Terminated(KeyboardInterrupt):
+    """SIGTERM, as `terminate_as_interrupt` raises it: a KeyboardInterrupt, so that every
+    clean-up an interrupt runs (the lock, the stage, the workers) runs for it too."""
+
+
+def terminate_as_interrupt() -> None:
+    """Make SIGTERM (what timeout, systemd, docker and Slurm send) end the command as
+    Ctrl-C does, with its own line and exit status 143 (128 + 15)."""
+    import signal
+
+    def raise_terminated(signum, frame):
+        signal.signal(signal.SIGTERM, signal.SIG_IGN)  # once: the clean-up runs undisturbed
+        raise Terminated
+
+    try:
+        signal.signal(signal.SIGTERM, raise_terminated)
+    except ValueError:  # pragma: no cover - not the main thread (an embedding program)
+        pass
 
 
 def cli_message(exc: PllswayInputError) -> str:
@@ -194,6 +217,7 @@ EXIT_BAD_INPUT = 2
 EXIT_SOME_FAILED = 3
 EXIT_INTERNAL = 1
 EXIT_ENVIRONMENT = 4
+EXIT_TERMINATED = 143
 
 
 def _fail(message: str, code: int):
@@ -210,6 +234,8 @@ def handle_errors(func):
             return func(*args, **kwargs)
         except PllswayInputError as exc:
             _fail(cli_message(exc), EXIT_BAD_INPUT)
+        except Terminated:
+            _fail("terminated (SIGTERM)", EXIT_TERMINATED)
         except KeyboardInterrupt:
             _fail("interrupted", 130)
         except (click.exceptions.Exit, click.ClickException, SystemExit):

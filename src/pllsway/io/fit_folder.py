@@ -169,22 +169,53 @@ def check_fit_output(out, cohort=None, *, force: bool = False) -> None:
             f"or pass `force` to write there (they are left alone)", parameter="out")
 
 
-def _holder(lock: Path):
-    """(pid, host) of a lock's holder, or None when the lock is stale (its process is gone,
-    or it was left empty long ago)."""
+#: The largest process id a system gives (Linux's largest pid_max); a lock naming another
+#: is broken, not held.
+_PID_MAX = 4194304
+
+
+def _start_time(pid: int) -> str | None:
+    """When process `pid` started (Linux: field 22 of /proc/PID/stat, clock ticks since
+    boot), or None where that cannot be read: with its pid it names the process, which a
+    pid alone does not once the pid is reused."""
+    try:
+        stat = Path(f"/proc/{pid}/stat").read_text(encoding="ascii", errors="replace")
+        return stat.rsplit(")", 1)[1].split()[19]
+    except (OSError, IndexError):
+        return None
+
+
+def _lock_content(lock: Path):
+    """(pid, host, start time or None) that a lock file names, or None when it is not what
+    `output_lock` writes (empty, broken, a pid no system gives)."""
     import json
+
+    try:
+        d = json.loads(lock.read_text(encoding="utf-8"))
+        pid, host, started = d["pid"], d["host"], d.get("started")
+    except (OSError, ValueError, KeyError, TypeError, AttributeError):
+        return None
+    if (type(pid) is not int or not 1 <= pid <= _PID_MAX or not isinstance(host, str)
+            or started is not None and not isinstance(started, str)):
+        return None
+    return pid, host, started
+
+
+def _holder(lock: Path):
+    """(pid, host) of a lock's holder, or None when the lock is stale: its process is gone,
+    its pid now names another process (started at another time), or the lock is broken and
+    was left long ago."""
     import os
     import socket
     import time
 
-    try:
-        d = json.loads(lock.read_text(encoding="utf-8"))
-        pid, host = int(d["pid"]), str(d["host"])
-    except (OSError, ValueError, KeyError, TypeError):
+    content = _lock_content(lock)
+    if content is None:
         try:  # being written this instant, or left broken by a crash
             return (None, "?") if time.time() - lock.stat().st_mtime < 10 else None
         except OSError:
             return None
+    pid, host, started = content
     if host != socket.gethostname():
         return pid, host  # another machine's: it cannot be checked from here
     try:
@@ -193,6 +224,9 @@ def _holder(lock: Path):
         return None
     except PermissionError:
         pass  # alive, another user's
+    now = _start_time(pid)
+    if started is not None and now is not None and now != started:
+        return None  # the pid was reused: its run is gone
     return pid, host
 
 
@@ -222,7 +256,8 @@ def output_lock(out):
         raise PllswayInputError(f"out={Path(out)} is being locked by another run",
                                 parameter="out")
     with os.fdopen(fd, "w", encoding="utf-8") as fh:
-        fh.write(json.dumps({"pid": os.getpid(), "host": socket.gethostname()}))
+        fh.write(json.dumps({"pid": os.getpid(), "host": socket.gethostname(),
+                             "started": _start_time(os.getpid())}))
     try:
         # what a killed run left: a swap is finished, a stage before its swap removed
         recover_swap(out)
