@@ -8,6 +8,7 @@ import os
 import re
 import shutil
 import subprocess
+import sys
 from pathlib import Path
 
 import pytest
@@ -457,3 +458,30 @@ def test_a_figure_with_nothing_to_draw_gets_no_file_and_the_report_says_why(tmp_
     ax.plot([0, 1], [0, 1])
     assert "<img" in figs.add(fig, "fig08_gain", "Fig. 8")  # a figure with data: its files
     assert sorted(p.name for p in tmp_path.iterdir()) == ["fig08_gain.png", "fig08_gain.svg"]
+
+
+def test_two_reports_of_one_folder_do_not_mix_their_figures(demo_fit, tmp_path):
+    # two reports at once kept 1-4 of the 26 figure files, and report.html linked to
+    # missing ones: a report holds the fit folder's lock, the second is refused
+    import shutil
+
+    from pllsway.io.fit_folder import output_lock
+
+    fit = tmp_path / "fit"
+    shutil.copytree(demo_fit / "fit", fit)
+    holder = subprocess.Popen(  # another process (a fit, a report) writing there
+        [sys.executable, "-c", "import sys, time\nfrom pllsway.io.fit_folder import "
+         "output_lock\nwith output_lock(sys.argv[1]):\n    print('held', flush=True)\n"
+         "    time.sleep(60)", str(fit)], stdout=subprocess.PIPE, text=True)
+    try:
+        assert holder.stdout.readline().strip() == "held"
+        r = CliRunner().invoke(main, ["report", str(fit), "--cohort", str(demo_fit / "cohort")])
+        assert r.exit_code == 2, r.output
+        assert "another pllsway run (pid" in r.output and "is writing here" in r.output
+    finally:
+        holder.kill()
+        holder.wait()
+        holder.stdout.close()
+    assert not (fit / "report.html").exists() and not (fit / "figures").exists()
+    with output_lock(fit):  # and in one process the lock is reentrant: read_fit inside
+        pass

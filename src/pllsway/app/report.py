@@ -33,6 +33,7 @@ from ..io.fit_folder import (
     FIGURES_PDF,
     REPORT_FILE,
     figures_folder,
+    output_lock,
     replace_figures,
     stage_folder,
 )
@@ -676,6 +677,19 @@ def build_report(fit_dir, *, cohort=None, out=None, dpi: int = DEFAULT_DPI,
     if jobs is not None:
         check_jobs(jobs)
     fit_dir = Path(fit_dir)
+    if not fit_dir.is_dir():
+        raise PllswayInputError("no such folder: not the output folder of a pllsway fit",
+                                source=fit_dir)
+    # one writer at a time: a report beside another, or beside a fit of the same folder,
+    # would mix their figures
+    with output_lock(fit_dir, parameter=None):
+        return _report_locked(fit_dir, out, dpi, formats, jobs, cohort, workers,
+                              missing_records)
+
+
+def _report_locked(fit_dir: Path, out, dpi, formats, jobs, cohort, workers,
+                   missing_records) -> Path:
+    """`build_report` once it holds the lock on `fit_dir`."""
     fit = read_fit(fit_dir)
     pooled = report_jobs(len(fit.subjects), formats)
     jobs = pooled if jobs is None else min(jobs, pooled)

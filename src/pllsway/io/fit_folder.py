@@ -230,16 +230,26 @@ def _holder(lock: Path):
     return pid, host
 
 
+#: The locks this process holds (their real paths).
+_HELD: set = set()
+
+
 @contextlib.contextmanager
-def output_lock(out):
+def output_lock(out, parameter: str | None = "out"):
     """Hold `out` for one run: a lock file created exclusively (O_EXCL) with this
     process's pid and host, removed at the end. A lock whose process is gone is stale and
-    taken over; a live one refuses the run (two runs would mix their files)."""
+    taken over; a live one refuses the run (two runs would mix their files), its message
+    naming `parameter` (None: the folder itself). Taken again by the process that holds
+    it, it is held once more (the inner hold does nothing)."""
     import json
     import os
     import socket
 
     lock = Path(out) / LOCK_FILE
+    key = os.path.realpath(lock)
+    if key in _HELD:  # this process holds it already (a report reading its fit): reentrant
+        yield lock
+        return
     for _ in range(2):
         try:
             fd = os.open(lock, os.O_CREAT | os.O_EXCL | os.O_WRONLY, 0o644)
@@ -247,10 +257,14 @@ def output_lock(out):
         except FileExistsError:
             holder = _holder(lock)
             if holder is not None:
+                who = f"another pllsway run (pid {holder[0]} on {holder[1]})"
+                if parameter is None:  # the folder is the argument itself: name it
+                    raise PllswayInputError(
+                        f"{who} is writing here; wait for it, or remove {LOCK_FILE} if it "
+                        f"is gone", source=Path(out)) from None
                 raise PllswayInputError(
-                    f"another pllsway run (pid {holder[0]} on {holder[1]}) is writing into "
-                    f"out={Path(out)}; wait for it, or remove {lock} if it is gone",
-                    parameter="out") from None
+                    f"{who} is writing into {parameter}={Path(out)}; wait for it, or "
+                    f"remove {lock} if it is gone", parameter=parameter) from None
             lock.unlink(missing_ok=True)  # stale: its run ended without removing it
     else:  # pragma: no cover - a stale lock re-created between unlink and open
         raise PllswayInputError(f"out={Path(out)} is being locked by another run",
@@ -258,12 +272,14 @@ def output_lock(out):
     with os.fdopen(fd, "w", encoding="utf-8") as fh:
         fh.write(json.dumps({"pid": os.getpid(), "host": socket.gethostname(),
                              "started": _start_time(os.getpid())}))
+    _HELD.add(key)
     try:
         # what a killed run left: a swap is finished, a stage before its swap removed
         recover_swap(out)
         remove_leftovers(out)
         yield lock
     finally:
+        _HELD.discard(key)
         lock.unlink(missing_ok=True)
 
 
@@ -333,7 +349,7 @@ def _finish_swap(out: Path) -> None:
     if not swap_pending(out):
         return
     try:
-        with output_lock(out):
+        with output_lock(out, parameter=None):
             pass  # taking the lock finishes the swap
     except OSError as exc:
         raise PllswayInputError(
