@@ -104,12 +104,36 @@ def test_import_replaces_a_subject_only_with_force(lab, tmp_path):
     (tmp_path / "P1").mkdir()
     (tmp_path / "P1" / "notes.txt").write_text("mine")
     r = invoke("import", lab / "walk_0.5hz.csv", "--subject", "P1", "-o", tmp_path)
-    _refused(r, str(tmp_path / "P1"), "subject folder exists; pass --force to replace it")
+    _refused(r, str(tmp_path / "P1"), "subject folder exists; pass --force to replace the "
+             "files an import writes there")
     assert [p.name for p in (tmp_path / "P1").iterdir()] == ["notes.txt"]
+    (tmp_path / "P1" / "raw").mkdir()
+    (tmp_path / "P1" / "raw" / "session.c3d").write_bytes(b"the lab's original")
+    (tmp_path / "P1" / "trial_old.csv").write_text("an earlier import's trial")
     r = invoke("import", lab / "walk_0.5hz.csv", "--subject", "P1", "-o", tmp_path, "--force")
     assert r.exit_code == 0, r.output
-    assert not (tmp_path / "P1" / "notes.txt").exists()  # the folder is replaced whole
-    assert (tmp_path / "P1" / "trial_walk_0.5hz.csv").is_file()
+    # the files an import writes are replaced (an earlier import's trial is gone); the
+    # user's own are left alone (force deleted them, raw data included)
+    assert sorted(p.name for p in (tmp_path / "P1").iterdir()) == [
+        "notes.txt", "quiet.csv", "raw", "subject.toml", "trial_walk_0.5hz.csv"]
+    assert (tmp_path / "P1" / "notes.txt").read_text() == "mine"
+    assert (tmp_path / "P1" / "raw" / "session.c3d").read_bytes() == b"the lab's original"
+
+
+def test_import_with_force_into_a_linked_subject_folder_writes_through_the_link(lab,
+                                                                                tmp_path):
+    # "Cannot call rmtree on a symbolic link": the folder is kept, the link too
+    store = tmp_path / "store" / "P1"
+    store.mkdir(parents=True)
+    (store / "notes.txt").write_text("mine")
+    cohort = tmp_path / "cohort"
+    cohort.mkdir()
+    (cohort / "P1").symlink_to(store)
+    r = invoke("import", lab / "walk_0.5hz.csv", "--subject", "P1", "-o", cohort, "--force")
+    assert r.exit_code == 0, r.output
+    assert (cohort / "P1").is_symlink()
+    assert sorted(p.name for p in store.iterdir()) == ["notes.txt", "quiet.csv",
+                                                      "subject.toml", "trial_walk_0.5hz.csv"]
 
 
 def test_import_of_a_missing_file_writes_nothing(tmp_path):

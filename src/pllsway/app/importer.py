@@ -29,10 +29,12 @@ from ..fit.data import SubjectData, TrialData
 from ..io.c3d import C3DOptions, read_c3d
 from ..io.cohort_folder import write_subject
 from ..io.delimited import DelimitedOptions, read_delimited
+from ..io.fit_folder import output_lock
 from ..io.input_files import check_input_file
 from ..io.matlab import MatOptions, read_mat
 from ..io.outputs import check_subject_id
 from ..io.recording import Recording, interpolate_gaps
+from ..io.swap import stage_in, swap_in
 from ..signal.segment import DEFAULT_MIN_QUIET_S, segment_recording
 
 __all__ = ["ImportOptions", "ImportReport", "import_subject", "import_recording",
@@ -237,15 +239,34 @@ def _tilt_convention(options: ImportOptions, got: _Collected, report: ImportRepo
     return conv
 
 
+#: The files of a subject folder that an import writes, and so replaces on ``force``.
+_IMPORTED = re.compile(r"^(quiet\.csv|trial_.+\.csv|subject\.toml)$")
+
+
 def _write_swapped(folder: Path, data: SubjectData, meta: dict):
-    """Write beside the target, then swap: an interrupted import leaves the old folder or none."""
-    tmp = folder.with_name(f".{folder.name}.importing")
-    if tmp.exists():
-        shutil.rmtree(tmp)
-    write_subject(tmp, data, metadata=meta)
-    if folder.exists():
-        shutil.rmtree(folder)
-    tmp.rename(folder)
+    """Write the subject folder so that an interrupted import leaves the old one or the new
+    one whole: a new folder is written beside its place and renamed; an existing one (a
+    link to a folder too) gets a stage inside it, swapped in under its lock
+    (`pllsway.io.swap`), which replaces the files an import writes and leaves the user's
+    own (notes, raw data) alone."""
+    if not folder.exists():
+        tmp = folder.with_name(f".{folder.name}.importing")
+        if tmp.is_symlink() or tmp.is_file():
+            tmp.unlink()
+        elif tmp.exists():
+            shutil.rmtree(tmp)
+        write_subject(tmp, data, metadata=meta)
+        tmp.rename(folder)
+        return
+    with output_lock(folder, parameter=None):
+        stage = stage_in(folder)
+        try:
+            write_subject(stage, data, metadata=meta)
+        except BaseException:
+            shutil.rmtree(stage, ignore_errors=True)
+            raise
+        old = [p.name for p in folder.iterdir() if p.is_file() and _IMPORTED.match(p.name)]
+        swap_in(folder, old)
 
 
 def _gather(files, subject: str, options: ImportOptions, folder: Path):
@@ -315,8 +336,9 @@ def import_subject(files, subject: str, cohort, options: ImportOptions | None = 
     check_subject_id(subject, field=None, parameter="subject")
     folder = Path(cohort) / subject
     if folder.exists() and any(folder.iterdir()) and not force:
-        raise PllswayInputError("subject folder exists; pass `force` to replace it",
-                                source=folder)
+        raise PllswayInputError("subject folder exists; pass `force` to replace the files "
+                                "an import writes there (quiet.csv, trial_*.csv, "
+                                "subject.toml; other files are left alone)", source=folder)
     data, report = _gather(files, subject, options, folder)
     _write_swapped(folder, replace(data, metadata={}, notes=()), data.metadata)
     return report
