@@ -146,3 +146,22 @@ def test_files_in_the_cohort_format_need_no_column_options(demo_fit, tmp_path):
     r = run("quiet", sub / "trial_1.csv")  # a trial that starts moving at once: no quiet part
     assert r.exit_code == 2 and r.stdout == ""  # no table header before the error
     assert "no quiet-standing part" in r.stderr
+
+
+def test_files_whose_clocks_differ_by_20_ppm_are_imported_together(tmp_path):
+    # crystal clocks differ by tens of ppm: such files were refused as "different sampling
+    # rates"; rates 1 % apart still are
+    files = []
+    for name, scale in (("a_0.5Hz.csv", 1.0), ("b_0.6Hz.csv", 1 + 20e-6),
+                        ("c_0.7Hz.csv", 1.01)):
+        t, p, c = standing_signals(int(100 * FS), f_platform=float(name[2:5]))
+        path = tmp_path / name
+        path.write_text("time_s,plat_mm,cop_cm\n" + "".join(
+            f"{a * scale:.7f},{b:.6f},{x / 10:.7f}\n" for a, b, x in zip(t, p, c)))
+        files.append(path)
+    args = ["--time-col", "time_s", "--platform-col", "plat_mm", "--cop-col", "cop_cm"]
+    r = run("import", *files[:2], "--subject", "P01", "--out", tmp_path / "cohort", *args)
+    assert r.exit_code == 0, r.output
+    r = run("import", files[0], files[2], "--subject", "P02", "--out", tmp_path / "cohort",
+            *args)
+    assert r.exit_code == 2 and "more than 0.1% apart" in r.output

@@ -143,3 +143,17 @@ def test_what_the_import_warned_about_stays_with_the_subject(tmp_path):
     (tmp_path / "S1" / "subject.toml").write_text("warnings = 5\n")
     with pytest.raises(PllswayInputError, match="field 'warnings': must be a list of text"):
         read_subject(tmp_path / "S1")
+
+
+def test_rates_a_clock_apart_are_one_rate(tmp_path):
+    # a 20 ppm clock difference between trial files (normal for crystal clocks) was refused
+    # because rates had to agree to 1e-6 Hz
+    _subject(tmp_path / "S1")
+    other = tmp_path / "S1" / "trial_a.csv"
+    t = np.arange(int(40 * FS)) / (FS * (1 + 20e-6))
+    _csv(tmp_path / "S1" / "trial_b.csv", ["time_s", "platform_mm", "cop_mm"], t,
+         np.sin(2 * np.pi * 0.5 * t), 3 * np.cos(2 * np.pi * 0.5 * t))
+    assert other.is_file()
+    data = read_subject(tmp_path / "S1")
+    assert data.fs == pytest.approx(FS, rel=3e-5)  # the median of the files' rates
+    assert len(data.trials) == 2

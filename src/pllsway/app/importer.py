@@ -22,12 +22,14 @@ from dataclasses import dataclass, field, replace
 from pathlib import Path
 from typing import Any
 
+import numpy as np
+
 from .._version import __version__
 from ..defaults import DEFAULT_NAME_HZ, TILT_CONVENTIONS
 from ..errors import PllswayInputError
 from ..fit.data import SubjectData, TrialData
 from ..io.c3d import C3DOptions, read_c3d
-from ..io.cohort_folder import write_subject
+from ..io.cohort_folder import RATE_TOLERANCE, write_subject
 from ..io.delimited import DelimitedOptions, read_delimited
 from ..io.fit_folder import output_lock
 from ..io.input_files import check_input_file
@@ -212,12 +214,15 @@ def _check_collected(got: _Collected, folder: Path) -> float:
     if not got.trials:
         raise PllswayInputError("no file has a moving platform: nothing to fit as a trial "
                                 "(check `platform_col` / `segment`)", source=folder)
-    rates = {round(fs, 6) for _, fs, _ in got.quiet_whole + got.quiet_pre}
-    rates |= {round(v["fs_hz"], 6) for v in got.parts.values()}
-    if len(rates) > 1:
-        raise PllswayInputError(f"the files have different sampling rates {sorted(rates)} Hz; "
-                                f"resample them to one rate", source=folder)
-    return float(rates.pop())
+    rates = [fs for _, fs, _ in got.quiet_whole + got.quiet_pre]
+    rates += [v["fs_hz"] for v in got.parts.values()]
+    fs = float(np.median(rates))
+    if max(abs(r / fs - 1) for r in rates) > RATE_TOLERANCE:  # clocks a few ppm apart pass
+        raise PllswayInputError(f"the files have sampling rates more than "
+                                f"{RATE_TOLERANCE:.1%} apart "
+                                f"{sorted({float(f'{r:.6g}') for r in rates})} Hz; resample "
+                                f"them to one rate", source=folder)
+    return fs
 
 
 def _tilt_convention(options: ImportOptions, got: _Collected, report: ImportReport) -> str:

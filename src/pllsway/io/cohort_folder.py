@@ -35,7 +35,7 @@ from .outputs import SIGNAL_FLOAT_FORMAT, array_csv_text
 from .recording import UNIFORM_TOLERANCE, fs_from_time, interpolate_gaps
 
 __all__ = ["subject_folders", "read_subject", "read_signal_csv", "read_platform_csv",
-           "write_subject", "UNIFORM_TOLERANCE"]
+           "write_subject", "UNIFORM_TOLERANCE", "RATE_TOLERANCE"]
 
 def _check_header(header, columns, path):
     if len(header) == 1 and len(columns) > 1:
@@ -214,13 +214,25 @@ def read_platform_csv(path) -> tuple[np.ndarray, float, str]:
     return cols[f"platform_{unit}"], fs, unit
 
 
+#: Relative difference of the files' sampling rates up to which they are one rate: crystal
+#: clocks differ by tens of ppm, and time stamps written with a few decimals jitter the
+#: estimated rate by far less than 0.1 %. A 0.1 % rate error moves a measured frequency by
+#: 0.1 % (0.5 mHz at 0.5 Hz) and no phase shift at all (CoP and platform of a trial share
+#: their clock).
+RATE_TOLERANCE = 1e-3
+
+
 def _same_fs(fs_values: dict, folder: Path) -> float:
-    rates = sorted(set(round(v, 6) for v in fs_values.values()))
-    if len(rates) > 1:
-        desc = ", ".join(f"{Path(p).name} {v:g} Hz" for p, v in fs_values.items())
-        raise PllswayInputError(f"sampling rates differ between files ({desc})",
+    """The subject's sampling rate, Hz: the median of its files' rates, which must agree
+    to `RATE_TOLERANCE` (else the files were recorded at different rates)."""
+    values = np.array(list(fs_values.values()), float)
+    fs = float(np.median(values))
+    if np.max(np.abs(values / fs - 1)) > RATE_TOLERANCE:
+        desc = ", ".join(f"{Path(p).name} {v:.6g} Hz" for p, v in fs_values.items())
+        raise PllswayInputError(f"sampling rates differ between files by more than "
+                                f"{RATE_TOLERANCE:.1%} ({desc}); resample them to one rate",
                                 source=folder, field="time_s")
-    return float(next(iter(fs_values.values())))
+    return fs
 
 
 def _check_rate(fs: float, highest_hz, path: Path) -> None:
