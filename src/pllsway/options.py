@@ -14,9 +14,12 @@ importing the numerical code.
 
 from __future__ import annotations
 
+import math
+import numbers
 from dataclasses import dataclass
 
-__all__ = ["Option", "FIT_OPTIONS", "OPTION_NAMES", "option", "options_of"]
+__all__ = ["Option", "FIT_OPTIONS", "OPTION_NAMES", "option", "options_of", "check_option",
+           "check_part"]
 
 
 @dataclass(frozen=True)
@@ -38,8 +41,10 @@ class Option:
     doc : str
         What it is, with its unit.
     kind : str
-        How model.json writes its value: "float", "int", "str" (or null), "band" (a list
-        of two floats, Hz) or "value" (as it is).
+        What its value is, checked by `check_option` whichever way it comes in (keyword,
+        flag, `FitOptions` itself), and how model.json writes it: "float" (finite), "int"
+        (whole), "bool", "str" (or null), "band" (a list of two floats, Hz) or "value" (as
+        it is; its part checks it).
     """
 
     name: str
@@ -81,7 +86,7 @@ FIT_OPTIONS = (
     Option("bounds", "nls", "bounds", "--bound", "nls: {key: (lo, hi)}"),
     Option("f_q_starts", "nls", "f_q_starts", None, "nls: starting values of F_q", "int"),
     Option("refine", "nls", "refine", "--refine",
-           "nls: refit on simulations of the full model"),
+           "nls: refit on simulations of the full model", "bool"),
     Option("replicates", "", "bootstrap_replicates", "--replicates",
            "bootstrap replicates (0: no intervals)", "int"),
     Option("level", "", "ci_level", "--level", "interval coverage", "float"),
@@ -103,3 +108,54 @@ def option(name: str) -> Option:
 def options_of(part: str) -> tuple:
     """The options whose fields are in `part` ("", "lock", "paper" or "nls"), in order."""
     return tuple(o for o in FIT_OPTIONS if o.part == part)
+
+
+def _real(value) -> bool:
+    return (isinstance(value, numbers.Real) and not isinstance(value, bool)
+            and not _is_bool(value) and math.isfinite(value))
+
+
+def _is_bool(value) -> bool:
+    """True or False, numpy's included (which are not Python bools)."""
+    return isinstance(value, bool) or getattr(getattr(value, "dtype", None), "kind", "") == "b"
+
+
+def check_option(o: Option, value):
+    """`value` of option `o`, checked against its kind and returned as its plain Python
+    type; PllswayInputError naming the option otherwise (a string "no" is not False, 2.7
+    processes are not 2)."""
+    from .errors import PllswayInputError
+
+    def bad(what: str):
+        return PllswayInputError(f"{o.name}={value!r} must be {what}", parameter=o.name)
+
+    if o.kind == "bool":
+        if not _is_bool(value):
+            raise bad("True or False")
+        return bool(value)
+    if o.kind == "int":
+        if not isinstance(value, numbers.Integral) or _is_bool(value):
+            raise bad("a whole number")
+        return int(value)
+    if o.kind == "float":
+        if not _real(value):
+            raise bad("a finite number")
+        return float(value)
+    if o.kind == "str":
+        if value is not None and not isinstance(value, str):
+            raise bad("text")
+        return value
+    if o.kind == "band":
+        if (isinstance(value, (str, bytes)) or not hasattr(value, "__len__")
+                or len(value) != 2 or not all(_real(v) for v in value)):
+            raise bad("two finite numbers (lo, hi), Hz")
+        return tuple(float(v) for v in value)
+    return value
+
+
+def check_part(obj, part: str) -> None:
+    """Check (`check_option`) and normalise, in place, the option fields of `obj`, a frozen
+    dataclass holding the options of `part`: the one check of every option, which the
+    keywords of the API and the flags of the command line both reach."""
+    for o in options_of(part):
+        object.__setattr__(obj, o.name, check_option(o, getattr(obj, o.name)))

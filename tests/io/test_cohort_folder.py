@@ -157,3 +157,18 @@ def test_rates_a_clock_apart_are_one_rate(tmp_path):
     data = read_subject(tmp_path / "S1")
     assert data.fs == pytest.approx(FS, rel=3e-5)  # the median of the files' rates
     assert len(data.trials) == 2
+
+
+def test_the_same_recording_as_two_trials_is_refused(tmp_path):
+    # the same recording as four trials (identical sha256) was fitted as four: F_q moved
+    # and the intervals narrowed; a copy under another name is no new trial
+    import shutil
+
+    _subject(tmp_path / "S1")
+    shutil.copy(tmp_path / "S1" / "trial_a.csv", tmp_path / "S1" / "trial_b.csv")
+    with pytest.raises(PllswayInputError, match="the same recording as trial_a.csv") as err:
+        read_subject(tmp_path / "S1")
+    assert "trial_b.csv" in str(err.value) and err.value.field == "cop_mm"
+    data = read_subject(tmp_path / "S1", drop_bad_trials=True)  # or the copy left out
+    assert [t.name for t in data.trials] == ["a"]
+    assert any("trial_b.csv dropped" in n and "same recording" in n for n in data.notes)

@@ -17,6 +17,7 @@ Examples
 from __future__ import annotations
 
 import difflib
+import os
 from dataclasses import replace
 from pathlib import Path
 
@@ -74,11 +75,30 @@ def fit_options(method: str = "paper", **options) -> FitOptions:
     return FitOptions(method=method, **built, **options)
 
 
+def _check_run_arguments(cohort, out, jobs, **flags) -> None:
+    """The arguments of `fit_cohort` that are not options of the fit, checked as the
+    command line's are: a string "no" is not False, 2.7 processes are not 2."""
+    if cohort is None:
+        raise PllswayInputError("cohort=None: give a cohort folder, a Cohort or SubjectData "
+                                "objects", parameter="cohort")
+    if out is not None and not isinstance(out, (str, os.PathLike)):
+        raise PllswayInputError(f"out={out!r} must be a folder's path", parameter="out")
+    for name, value in flags.items():
+        if not isinstance(value, bool):
+            raise PllswayInputError(f"{name}={value!r} must be True or False",
+                                    parameter=name)
+    if jobs is not None:
+        check_jobs(jobs)
+
+
 def _subjects_of(cohort):
     """(the subjects: SubjectData or subject folders, the Cohort or None)."""
     if isinstance(cohort, Cohort):
         return list(cohort.folders), cohort
-    items = [cohort] if isinstance(cohort, SubjectData) else list(cohort)
+    try:
+        items = [cohort] if isinstance(cohort, SubjectData) else list(cohort)
+    except TypeError:
+        items = []
     if not items or not all(isinstance(x, SubjectData) for x in items):
         raise PllswayInputError("cohort must be a cohort folder, a Cohort, or SubjectData "
                                 "objects", parameter="cohort")
@@ -218,6 +238,8 @@ def fit_cohort(cohort, method: str = "paper", *, out=None, options: FitOptions |
         For a bad option, a cohort that cannot be read, or when no subject could be fitted.
         A subject whose input is bad fails alone: it is listed in ``failures``.
     """
+    _check_run_arguments(cohort, out, jobs, force=force, resume=resume,
+                         drop_bad_trials=drop_bad_trials)
     options = options or fit_options(method, **kwargs)
     if out is not None:
         if isinstance(cohort, Cohort):

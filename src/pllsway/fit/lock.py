@@ -35,6 +35,7 @@ from .._phase import phasor
 from .._threads import one_blas_thread
 from ..defaults import DEFAULT_RHO_THRESHOLD, LOCK_TESTS
 from ..errors import PllswayInputError
+from ..options import check_part
 from ..signal.noise import ARNoise
 
 __all__ = ["LockCriterion", "lock_pvalue", "lock_decisions", "amplitude_at",
@@ -58,6 +59,7 @@ class LockCriterion:
     freq_tolerance_factor: float = 0.5
 
     def __post_init__(self):
+        check_part(self, "lock")
         r = self.rho_threshold
         if not (isinstance(r, (int, float)) and 0 <= r < 1):  # NaN fails here too
             raise PllswayInputError(f"rho_threshold={r!r} must be a number in [0, 1)",

@@ -25,6 +25,7 @@ Any parameter can be fixed (`fixed`) or bounded (`bounds`) by the user.
 
 from __future__ import annotations
 
+import numbers
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -35,6 +36,7 @@ from ..defaults import DEFAULT_MAX_AR_ORDER
 from ..errors import PllswayInputError
 from ..model.analytic import edge_lock_phase, normalized_frequency
 from ..model.pll import limits_text, within_limits
+from ..options import check_part
 from .amplitude import check_gain_domain, fit_amplitude_model
 from .paper import Identification, undetermined
 from .provenance import nls_basis
@@ -72,6 +74,11 @@ _COND_LIMIT = 1e6  # Jacobian condition number above which parameters are called
 _PARTNER_CORRELATION = 0.9
 
 
+def _number(x) -> bool:
+    """A real number (not a bool, not text); NaN and inf are `_check_physical`'s to refuse."""
+    return isinstance(x, numbers.Real) and not isinstance(x, bool)
+
+
 @dataclass(frozen=True)
 class NLSOptions:
     """Options of the "nls" fit.
@@ -103,6 +110,8 @@ class NLSOptions:
     refine: bool = True
 
     def __post_init__(self):
+        check_part(self, "nls")
+        self._check_types()
         for key in list(self.fixed) + list(self.bounds):
             if key == "tau_f_s" and key in self.fixed and key not in self.bounds:
                 if not float(self.fixed[key]) > 0:
@@ -118,6 +127,26 @@ class NLSOptions:
                 raise PllswayInputError(f"bounds {key}=({lo:g}, {hi:g}) need lo < hi",
                                         parameter="bounds")
         self._check_physical()
+
+    def _check_types(self):
+        """fixed: {key: number}; bounds: {key: (lo, hi)} of numbers; both made plain
+        (the checks of `pllsway.options.check_option`, by entry)."""
+        fixed, bounds = self.fixed, self.bounds
+        if not isinstance(fixed, dict) or not all(
+                isinstance(k, str) and _number(v) for k, v in fixed.items()):
+            raise PllswayInputError(f"fixed={fixed!r} must map parameter keys to numbers",
+                                    parameter="fixed")
+        if not isinstance(bounds, dict) or not all(
+                isinstance(k, str) and not isinstance(v, (str, bytes)) and hasattr(v, "__len__")
+                and len(v) == 2 and all(_number(x) for x in v) for k, v in bounds.items()):
+            raise PllswayInputError(f"bounds={bounds!r} must map parameter keys to (lo, hi) "
+                                    f"pairs of numbers", parameter="bounds")
+        object.__setattr__(self, "fixed", {k: float(v) for k, v in fixed.items()})
+        object.__setattr__(self, "bounds", {k: (float(v[0]), float(v[1]))
+                                            for k, v in bounds.items()})
+        if self.f_q_starts < 1:
+            raise PllswayInputError(f"f_q_starts={self.f_q_starts} must be >= 1",
+                                    parameter="f_q_starts")
 
     def _check_physical(self):
         """Fixed values and bounds within the model's physical ranges (`MODEL_LIMITS`):

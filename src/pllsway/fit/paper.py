@@ -29,6 +29,7 @@ from .._threads import one_blas_thread
 from ..defaults import DEFAULT_MAX_AR_ORDER
 from ..errors import PllswayInputError
 from ..model.pll import PLLModel
+from ..options import check_part
 from ..parameters import model_keys
 from ..signal.noise import ARNoise
 from .amplitude import check_gain_domain
@@ -54,6 +55,15 @@ class PaperOptions:
 
     theta_m_rad: float = np.pi / 4
     min_amplitude_mm: float = 0.2
+
+    def __post_init__(self):
+        check_part(self, "paper")
+        if not 0 < self.theta_m_rad < np.pi / 2:  # eq. 19: a phase inside the hold-in range
+            raise PllswayInputError(f"theta_m_rad={self.theta_m_rad:g} must lie in (0, pi/2)",
+                                    parameter="theta_m_rad")
+        if not self.min_amplitude_mm > 0:
+            raise PllswayInputError(f"min_amplitude_mm={self.min_amplitude_mm:g} must be > 0",
+                                    parameter="min_amplitude_mm")
 
 
 @dataclass(frozen=True)

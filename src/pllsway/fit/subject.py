@@ -28,7 +28,7 @@ from ..defaults import (
 )
 from ..errors import PllswayInputError
 from ..model.analytic import normalized_frequency
-from ..options import FIT_OPTIONS
+from ..options import FIT_OPTIONS, check_part
 from ..parameters import PARAMETERS, parameter
 from ..signal.noise import check_ar_method, check_ar_order
 from ..signal.sinusoids import Sinusoid
@@ -133,6 +133,7 @@ class FitOptions:
     ci_method: str = "percentile"
 
     def __post_init__(self):
+        check_part(self, "")
         if self.method not in METHODS:
             raise PllswayInputError(f"method={self.method!r} must be one of {METHODS}",
                                     parameter="method")
@@ -144,6 +145,23 @@ class FitOptions:
         if self.ci_method not in CI_METHODS:
             raise PllswayInputError(f"ci_method={self.ci_method!r} must be one of "
                                     f"{', '.join(CI_METHODS)}", parameter="ci_method")
+        self._check_counts()
+        for name in ("cop_band", "platform_band"):
+            lo, hi = (float(x) for x in getattr(self, name))
+            if not (np.isfinite(lo) and np.isfinite(hi) and 0 < lo < hi):
+                raise PllswayInputError(f"{name}=({lo:g}, {hi:g}) needs 0 < lo < hi (Hz)",
+                                        parameter=name)
+        check_ar_order(self.ar_order)
+        if not 0 < self.steady_state_fraction <= 1:
+            raise PllswayInputError(
+                f"steady_state_fraction={self.steady_state_fraction!r} must lie in (0, 1]",
+                parameter="steady_state_fraction")
+
+    def _check_counts(self):
+        """The seed, the surrogates, the lock level, the replicates and the intervals'
+        level within their ranges."""
+        if self.seed < 0:
+            raise PllswayInputError(f"seed={self.seed} must be >= 0", parameter="seed")
         if not 0 <= self.lock_surrogates <= SURROGATES_LIMIT:
             raise PllswayInputError(f"lock_surrogates={self.lock_surrogates} must lie in 0-"
                                     f"{SURROGATES_LIMIT} (each costs about 1 ms a trial)",
@@ -159,16 +177,6 @@ class FitOptions:
                                     parameter="replicates")
         if self.replicates and not 0 < self.level < 1:
             raise PllswayInputError(f"level={self.level:g} must lie in (0, 1)", parameter="level")
-        for name in ("cop_band", "platform_band"):
-            lo, hi = (float(x) for x in getattr(self, name))
-            if not (np.isfinite(lo) and np.isfinite(hi) and 0 < lo < hi):
-                raise PllswayInputError(f"{name}=({lo:g}, {hi:g}) needs 0 < lo < hi (Hz)",
-                                        parameter=name)
-        check_ar_order(self.ar_order)
-        if not 0 < self.steady_state_fraction <= 1:
-            raise PllswayInputError(
-                f"steady_state_fraction={self.steady_state_fraction!r} must lie in (0, 1]",
-                parameter="steady_state_fraction")
 
     def _method_defaults(self):
         """The paper's lock criterion and noise estimator for the paper's method; the noise

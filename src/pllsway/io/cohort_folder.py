@@ -12,6 +12,7 @@ is reported as a `PllswayInputError` naming the file and the field.
 from __future__ import annotations
 
 import difflib
+import hashlib
 import os
 from pathlib import Path
 
@@ -261,6 +262,18 @@ def _read_trial(p: Path, max_gap_s: float, lowest_hz, highest_hz=None):
     return trial, fs
 
 
+def _check_not_a_copy(trial: TrialData, path: Path, seen: dict) -> None:
+    """Refuse a trial whose CoP samples are those of an earlier trial file: one recording
+    counted twice (or 2000 times) narrows every interval and moves the fit toward it."""
+    digest = hashlib.sha256(np.ascontiguousarray(trial.cop, float).tobytes()).digest()
+    if digest in seen:
+        raise PllswayInputError(
+            f"the same recording as {seen[digest]} (identical CoP samples): a trial counted "
+            f"twice weighs twice in the fit and narrows its intervals; remove the copy",
+            source=path, field="cop_mm")
+    seen[digest] = path.name
+
+
 def read_subject(folder, *, max_gap_s: float = 0.0, lowest_hz: float | None = None,
                  highest_hz: float | None = None, drop_bad_trials: bool = False) -> SubjectData:
     """Read one subject folder (quiet.csv, trial_*.csv, optional subject.toml).
@@ -300,9 +313,12 @@ def read_subject(folder, *, max_gap_s: float = 0.0, lowest_hz: float | None = No
                                                   max_gap_s=max_gap_s)
         check_magnitudes(cols, qpath)
         quiet = cols["cop_mm"]
+    seen: dict = {}  # the digest of each trial's CoP samples, and its file
     for p in trial_files:
         try:
-            trial, rates[str(p)] = _read_trial(p, max_gap_s, lowest_hz, highest_hz)
+            trial, fs = _read_trial(p, max_gap_s, lowest_hz, highest_hz)
+            _check_not_a_copy(trial, p, seen)
+            rates[str(p)] = fs
             trials.append(trial)
         except PllswayInputError as exc:
             if not drop_bad_trials:
