@@ -261,6 +261,11 @@ def test_a_fit_may_hold_undetermined_and_implausible_values(demo_fit, tmp_path):
     d = json.loads(path.read_text())
     d.update({"tau_d_s": -0.002, "g": None})
     path.write_text(json.dumps(d))
+    lines = (out / "table.csv").read_text().splitlines(keepends=True)
+    col = lines[0].split(",").index("tau_d_s")  # the table says what model.json says
+    row = lines[1].split(",")
+    row[col] = "-0.002"
+    (out / "table.csv").write_text("".join([lines[0], ",".join(row), *lines[2:]]))
     fit = read_fit(out)
     assert fit.subjects["S1"].record["tau_d_s"] == -0.002 and fit.subjects["S1"].model is None
 

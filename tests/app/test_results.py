@@ -24,7 +24,7 @@ from pllsway.model.pll import PLLModel
 # Table I's columns and their units (docs/conventions.md, docs/data-dictionary.md)
 UNITS = {"tau_d_s": "s", "f_q_hz": "Hz", "A_q_mm": "mm", "tau_f_s": "s",
          "A_f": "rad/s per mm", "lock_pct": "%", "E_theta_deg": "deg", "E_a_mm": "mm"}
-TRIAL_COLUMNS = ("trial", "f_platform_hz", "A_platform_mm", "locked", "theta_deg")
+TRIAL_COLUMNS = ("trial", "f_platform_hz", "A_platform_mm", "locked", "theta_deg", "B_mm")
 
 
 def _record(subject="S1", **change):
@@ -43,11 +43,11 @@ def _record(subject="S1", **change):
 
 def _trials(theta=-40.0):
     rows = [{"trial": "1", "f_platform_hz": 0.5, "A_platform_mm": 1.0, "locked": True,
-             "theta_deg": theta},
+             "theta_deg": theta, "B_mm": 2.0},
             {"trial": "2", "f_platform_hz": 0.75, "A_platform_mm": 1.2, "locked": True,
-             "theta_deg": -95.0},
+             "theta_deg": -95.0, "B_mm": 1.5},
             {"trial": "3", "f_platform_hz": 1.0, "A_platform_mm": 1.0, "locked": False,
-             "theta_deg": None}]
+             "theta_deg": None, "B_mm": 0.8}]
     return csv_text(rows, TRIAL_COLUMNS)
 
 
@@ -411,3 +411,63 @@ def test_cohort_figures_leave_out_the_models_their_verdicts_reject():
         labels = [t.get_text() for t in fig.axes[0].get_legend().get_texts()]
         assert "PLL model (2 locked trials)" in labels, labels  # S1's two, not S2's
     assert "S2" in fig9.left_out
+
+
+def _edited_fit(demo_fit, tmp_path, edit):
+    import shutil
+
+    out = tmp_path / "fit"
+    shutil.copytree(demo_fit / "fit", out)
+    edit(out)
+    return out
+
+
+def _edit_table(out, change):
+    lines = (out / "table.csv").read_text().splitlines(keepends=True)
+    (out / "table.csv").write_text("".join(change(lines)))
+
+
+def _tau_edited(lines):
+    head = lines[0].rstrip("\n").split(",")
+    row = lines[1].rstrip("\n").split(",")
+    row[head.index("tau_d_s")] = "0.9"
+    return [lines[0], ",".join(row) + "\n", *lines[2:]]
+
+
+EDITS = {
+    "a value changed": (lambda out: _edit_table(out, _tau_edited),
+                        r"tau_d_s of subject S1 is 0.9 here but 0.3\d* in its model.json"),
+    "a row twice": (lambda out: _edit_table(out, lambda ls: [*ls[:2], ls[1], *ls[2:]]),
+                    "subject 'S1' has two rows"),
+    "a row deleted": (lambda out: _edit_table(out, lambda ls: [ls[0], *ls[1:2], *ls[3:]]),
+                      r"no row for subject\(s\) S2"),
+    "trials.csv garbage": (lambda out: (out / "S3" / "trials.csv").write_text("a,b\n1,2\n"),
+                           "no column trial"),
+    "locked not a flag": (lambda out: (out / "S3" / "trials.csv").write_text(
+        (out / "S3" / "trials.csv").read_text().replace(",true,", ",maybe,", 1)),
+        "could not convert string to float: 'maybe'"),
+}
+
+
+@pytest.mark.parametrize("edit", list(EDITS))
+def test_a_fit_folder_edited_by_hand_is_refused_naming_the_file(demo_fit, tmp_path, edit):
+    # each was read as it stood: an edited value shown in the report as the fit's, a
+    # duplicated row read, a deleted row dropping its subject silently, a garbage
+    # trials.csv ending the report with KeyError 'locked' (exit 1)
+    change, message = EDITS[edit]
+    out = _edited_fit(demo_fit, tmp_path, change)
+    with pytest.raises(PllswayInputError, match=message):
+        read_fit(out)
+    from click.testing import CliRunner
+
+    from pllsway.cli import main
+    r = CliRunner().invoke(main, ["report", str(out)])
+    assert r.exit_code == 2 and "pllsway: error:" in r.output, r.output
+
+
+def test_names_in_two_unicode_forms_are_one_subject():
+    from pllsway.io.fit_folder import check_subject_names
+
+    with pytest.raises(PllswayInputError, match="one name written in two Unicode forms"):
+        check_subject_names(["Jos\u00e9", "Jose\u0301", "S2"])
+    check_subject_names(["Jos\u00e9", "S2"])  # one form alone is a name like any other

@@ -465,7 +465,7 @@ def test_truncated_c3d_gives_exit_2(tmp_path):
     (["--ar-order", "x"], "--ar-order 'x' must be 'aic' or a positive integer"),
     (["--ci", "--replicates", "1"], "--replicates 1 must be >= 2"),
     (["--lock-alpha", "2"], "--lock-alpha 2 must lie in (0, 1)"),
-    (["--jobs", "0"], "--jobs 0 must be >= 1"),
+    (["--jobs", "0"], "--jobs 0 must be a whole number >= 1"),
     (["--method", "nls", "--bound", "A_f=5:1"], "--bound A_f=(5, 1) need lo < hi"),
     (["--method", "nls", "--fix", "f_x=1"],
      "--fix: 'f_x' cannot be fixed or bounded; the phase parameters are tau_d_s, f_q_hz, A_f"),

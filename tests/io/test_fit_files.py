@@ -28,7 +28,7 @@ from pllsway.io.fit_files import (
 from pllsway.study.table import MARK_COLUMNS, TABLE_COLUMNS, table_row, table_with_summary
 
 NAN = float("nan")
-COLUMNS = ("trial", "f_platform_hz", "A_platform_mm", "locked", "theta_deg")
+COLUMNS = ("trial", "f_platform_hz", "A_platform_mm", "locked", "theta_deg", "B_mm")
 
 
 def _record(subject="S1", **change):
@@ -60,11 +60,11 @@ class _Estimate:
 
 # trial names that look like numbers or booleans: text columns must stay text
 ROWS = [{"trial": "007", "f_platform_hz": 0.5, "A_platform_mm": 1.0, "locked": True,
-         "theta_deg": -40.0},
+         "theta_deg": -40.0, "B_mm": 2.0},
         {"trial": "true", "f_platform_hz": 0.75, "A_platform_mm": 1.25, "locked": False,
-         "theta_deg": NAN},
+         "theta_deg": NAN, "B_mm": 1.5},
         {"trial": "1e3", "f_platform_hz": 1 / 3, "A_platform_mm": 2.0, "locked": True,
-         "theta_deg": -91.5}]
+         "theta_deg": -91.5, "B_mm": 0.5}]
 
 
 @pytest.fixture
@@ -88,8 +88,8 @@ def test_trials_csv_has_one_line_per_trial_in_the_documented_cells(estimate):
     lines = subject_fit_texts(estimate)[TRIALS_FILE].splitlines()
     assert lines[0] == ",".join(COLUMNS)
     # 10 significant digits, true/false, an empty cell for an undetermined value
-    assert lines[1:] == ["007,0.5,1,true,-40", "true,0.75,1.25,false,",
-                         "1e3,0.3333333333,2,true,-91.5"]
+    assert lines[1:] == ["007,0.5,1,true,-40,2", "true,0.75,1.25,false,,1.5",
+                         "1e3,0.3333333333,2,true,-91.5,0.5"]
 
 
 def test_written_texts_read_back_the_same(estimate, tmp_path):

@@ -47,6 +47,7 @@ def _fit_folder(out, subjects=("S1", "S2"), marker=None):
                                              {"command": "fit", "status": "finished"}))
     (out / "table.csv").write_text(_table(*subjects))
     for s in subjects:
+        s = s[1:] if s.startswith("'") else s  # the folder of a row quoted as a formula
         (out / s).mkdir()
         (out / s / "model.json").write_text("{}")
         (out / s / "trials.csv").write_text("trial\n1\n")
@@ -202,13 +203,31 @@ def test_the_lock_holds_this_process_s_pid_and_is_removed_at_the_end(tmp_path):
 
 
 def test_a_live_holder_refuses_a_second_run(tmp_path):
-    with output_lock(tmp_path):
+    holder = subprocess.Popen(
+        [sys.executable, "-c", "import sys, time\nfrom pllsway.io.fit_folder import "
+         "output_lock\nwith output_lock(sys.argv[1]):\n    print('held', flush=True)\n"
+         "    time.sleep(60)", str(tmp_path)], stdout=subprocess.PIPE, text=True)
+    try:
+        assert holder.stdout.readline().strip() == "held"
         with pytest.raises(PllswayInputError,
-                           match=rf"another pllsway run \(pid {os.getpid()} on") as err:
+                           match=rf"another pllsway run \(pid {holder.pid} on") as err:
             with output_lock(tmp_path):
                 pass
         assert err.value.parameter == "out"
         assert (tmp_path / LOCK_FILE).exists()  # the holder's lock is left alone
+    finally:
+        holder.kill()
+        holder.wait()
+        holder.stdout.close()
+
+
+def test_the_lock_is_reentrant_within_the_process_that_holds_it(tmp_path):
+    # a report holds its fit folder's lock and reads the fit, which may finish a swap
+    with output_lock(tmp_path) as lock:
+        with output_lock(tmp_path):
+            assert lock.exists()
+        assert lock.exists()  # the inner hold leaves the lock to the outer one
+    assert not lock.exists()
 
 
 def test_a_lock_of_another_machine_is_not_taken_over(tmp_path):

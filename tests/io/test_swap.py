@@ -30,7 +30,7 @@ OLD = {RUN_MARKER: '{"command": "fit", "run": 1}', "table.csv": TABLE.format("S1
        "S1/model.json": '{"old": 1}', "S1/trials.csv": "old", "GONE/model.json": '{"old": 1}',
        "GONE/trials.csv": "old", "SHARED/model.json": '{"old": 1}'}
 FOREIGN = {"notes.txt": "mine", "SHARED/my-plot.png": "the user's"}
-NEW = {RUN_MARKER: '{"command": "fit", "run": 2}', "table.csv": TABLE.format("S1,0.3"),
+NEW = {RUN_MARKER: '{"command": "fit", "run": 2}', "table.csv": TABLE.format("S1,0.3\nADDED,0.3"),
        "S1/model.json": '{"new": 1}', "S1/trials.csv": "new", "ADDED/model.json": '{"new": 1}',
        "ADDED/trials.csv": "new", "SHARED/model.json": '{"new": 1}', "SHARED/trials.csv": "new"}
 

@@ -47,6 +47,7 @@ from ..io.fit_folder import (
     cohort_fields,
     output_lock,
     read_fit_folder,
+    unquoted,
 )
 from ..io.outputs import csv_text, prepare_output_dir, write_run_marker
 from ..model.pll import PLLModel
@@ -556,5 +557,25 @@ def read_fit(out) -> CohortFit:
         src = cohort / sid if cohort is not None and (cohort / sid).is_dir() else None
         subjects[sid] = replace(SubjectFit.read(folder.path / sid, source=src),
                                 read_options=folder.read_options)
+    _check_table_agrees(folder, subjects)
     return CohortFit(subjects=subjects, table_text=folder.table_text,
                      failures=folder.failures, cohort=cohort, run=folder.run)
+
+
+def _check_table_agrees(folder, subjects: dict) -> None:
+    """table.csv's values are its subjects' model.json values (10 significant digits): a
+    table edited by hand was shown in the report as if it were the fit."""
+    table = parse_table(folder.table_text)
+    table = table.set_index(table["subject"].map(unquoted))
+    for sid, f in subjects.items():
+        for col, want in table_row(f.record).items():
+            if col == "subject" or col not in table.columns or not isinstance(
+                    want, (int, float)) or isinstance(want, bool):
+                continue
+            got = float(table.loc[sid, col])
+            if not (np.isnan(got) and np.isnan(want) or np.isclose(got, want, rtol=1e-9,
+                                                                    atol=0)):
+                raise PllswayInputError(
+                    f"{col} of subject {sid} is {got:g} here but {want:g} in its model.json "
+                    f"(edited by hand?); rerun pllsway fit, or restore the file",
+                    source=folder.path / TABLE_FILE, field=col)

@@ -167,8 +167,28 @@ def read_subject_fit_texts(folder) -> dict:
     if record.get("fs_hz") is not None:  # the figures simulate at this rate
         check_fs(record["fs_hz"], source=folder / MODEL_FILE, field="fs_hz")
     try:
-        parse_trials(texts[TRIALS_FILE])
+        trials = parse_trials(texts[TRIALS_FILE])
     except ValueError as exc:
         raise PllswayInputError(f"not a pllsway fit ({exc})",
                                 source=folder / TRIALS_FILE) from None
+    _check_trials_frame(trials, folder / TRIALS_FILE)
     return texts
+
+
+#: Columns of trials.csv that the figures and the report read (docs/data-dictionary.md).
+_NEEDED_TRIAL_COLUMNS = ("trial", "f_platform_hz", "locked", "theta_deg", "B_mm")
+
+
+def _check_trials_frame(trials, path: Path) -> None:
+    """A trials.csv as a fit writes it: the columns read later, `locked` true or false, a
+    platform amplitude in mm or deg (a hand-edited file gave a KeyError in the report)."""
+    missing = [c for c in _NEEDED_TRIAL_COLUMNS if c not in trials.columns]
+    if missing:
+        raise PllswayInputError(f"not a pllsway fit: no column {', '.join(missing)}",
+                                source=path, field=missing[0])
+    if len(trials) and trials["locked"].dtype != bool:
+        raise PllswayInputError("must be true or false in every row", source=path,
+                                field="locked")
+    if not {"A_platform_mm", "A_platform_deg"} & set(trials.columns):
+        raise PllswayInputError("not a pllsway fit: no column A_platform_mm or "
+                                "A_platform_deg", source=path, field="A_platform_mm")

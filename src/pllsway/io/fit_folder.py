@@ -35,7 +35,7 @@ __all__ = ["ERRORS_FILE", "REPORT_FILE", "FIGURES_DIR", "FIGURES_PDF", "RESERVED
            "foreign_entries", "clear_fit_outputs", "check_fit_output", "check_subject_names",
            "figures_folder", "LOCK_FILE", "output_lock", "has_fit_outputs", "stage_folder",
            "swap_in", "replace_figures", "FitFolder", "read_fit_folder", "cohort_fields",
-           "recorded_cohort"]
+           "recorded_cohort", "unquoted"]
 
 #: Subjects that could not be fitted, with the reason.
 ERRORS_FILE = "errors.csv"
@@ -111,9 +111,22 @@ def clear_fit_outputs(out) -> None:
 
 
 def check_subject_names(names) -> None:
-    """Refuse subjects whose folder in a fit would be one of the fit's own files, or whose
-    row in table.csv would read as one of its summary rows (mean, std, n)."""
-    names = set(map(str, names))
+    """Refuse subjects whose folder in a fit would be one of the fit's own files, whose
+    row in table.csv would read as one of its summary rows (mean, std, n), or whose names
+    differ only in their Unicode form ("José" composed and decomposed: two folders, rows
+    that look alike)."""
+    import unicodedata
+
+    names = list(map(str, names))
+    forms: dict = {}
+    for n in names:
+        forms.setdefault(unicodedata.normalize("NFC", n), []).append(n)
+    twins = [v for v in forms.values() if len(v) > 1]
+    if twins:
+        raise PllswayInputError(f"subject folders {' and '.join(map(ascii, twins[0]))} are one "
+                                f"name written in two Unicode forms (composed and decomposed "
+                                f"accents); rename one")
+    names = set(names)
     bad = sorted(names & set(RESERVED_NAMES))
     if bad:
         raise PllswayInputError(f"subject folder(s) {', '.join(bad)}: these names are the "
@@ -343,6 +356,30 @@ class FitFolder:
     read_options: dict = field(default_factory=dict)
 
 
+def unquoted(cell: str) -> str:
+    """A text cell of table.csv as it was before `pllsway.io.outputs.csv_text` prefixed it
+    with a quote (a name a spreadsheet would run as a formula: "=SUM")."""
+    return cell[1:] if cell.startswith("'") else cell
+
+
+def _check_table_names(out: Path, names: list) -> None:
+    """table.csv as a fit writes it: each subject once, a row for each subject folder that
+    holds a fit (a deleted row dropped the subject silently, a duplicated one was read)."""
+    seen: set = set()
+    for name in names:
+        if name in seen:
+            raise PllswayInputError(f"subject {name!r} has two rows (edited by hand?); "
+                                    f"rerun pllsway fit, or remove the copy",
+                                    source=out / TABLE_FILE, field="subject")
+        seen.add(name)
+    rowless = sorted(p.name for p in out.iterdir() if p.name not in seen and _own_subject(p)
+                     and (p / MODEL_FILE).is_file())
+    if rowless:
+        raise PllswayInputError(f"no row for subject(s) {', '.join(rowless)}, whose folder "
+                                f"holds a fit (edited by hand?); rerun pllsway fit, or "
+                                f"restore the row", source=out / TABLE_FILE, field="subject")
+
+
 def _finish_swap(out: Path) -> None:
     """Finish the swap a killed run left in `out` before it is read (the new results are
     whole in its stage), under the folder's lock."""
@@ -372,7 +409,8 @@ def read_fit_folder(out) -> FitFolder:
         raise PllswayInputError("no table.csv: not the output folder of a pllsway fit",
                                 source=out)
     table_txt = read_input_text(out / TABLE_FILE)
-    names = [s for s in parse_table(table_txt)["subject"] if s not in SUMMARY_ROWS]
+    names = [unquoted(s) for s in parse_table(table_txt)["subject"] if s not in SUMMARY_ROWS]
+    _check_table_names(out, names)
     run = _run_marker(out)
     r = run.get("read_options")
     read = {k: r[k] for k in ("max_gap_s", "drop_bad_trials") if k in r} \
@@ -382,7 +420,7 @@ def read_fit_folder(out) -> FitFolder:
         with open(out / ERRORS_FILE, newline="", encoding="utf-8") as fh:
             failures = [dict(row) for row in csv.DictReader(fh)]
     return FitFolder(path=out, table_text=table_txt,
-                     subjects=[n[1:] if n.startswith("'") else n for n in names],
+                     subjects=names,
                      failures=failures, run=run, cohort=recorded_cohort(out, run),
                      read_options=read)
 
