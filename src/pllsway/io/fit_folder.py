@@ -362,6 +362,16 @@ def unquoted(cell: str) -> str:
     return cell[1:] if cell.startswith("'") else cell
 
 
+def _fit_of(folder: Path) -> bool:
+    """Whether `folder` holds a subject's fit: a model.json naming it (a folder of the
+    user's with a model.json of their own is not one)."""
+    try:
+        d = read_json(folder / MODEL_FILE)
+    except PllswayInputError:
+        return False
+    return isinstance(d, dict) and d.get("subject") == folder.name
+
+
 def _check_table_names(out: Path, names: list) -> None:
     """table.csv as a fit writes it: each subject once, a row for each subject folder that
     holds a fit (a deleted row dropped the subject silently, a duplicated one was read)."""
@@ -373,7 +383,7 @@ def _check_table_names(out: Path, names: list) -> None:
                                     source=out / TABLE_FILE, field="subject")
         seen.add(name)
     rowless = sorted(p.name for p in out.iterdir() if p.name not in seen and _own_subject(p)
-                     and (p / MODEL_FILE).is_file())
+                     and _fit_of(p))
     if rowless:
         raise PllswayInputError(f"no row for subject(s) {', '.join(rowless)}, whose folder "
                                 f"holds a fit (edited by hand?); rerun pllsway fit, or "
