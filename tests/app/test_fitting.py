@@ -285,3 +285,30 @@ def test_no_demo_subject_is_called_inadequate(demo_fit):
     verdicts = {sid: json.loads((demo_fit / "fit" / sid / "model.json").read_text())
                 ["adequacy"]["verdict"] for sid in (f"S{i}" for i in range(1, 10))}
     assert sum(v == "inadequate" for v in verdicts.values()) <= 1, verdicts
+
+
+def test_a_spike_is_said_where_it_is_and_despike_removes_it(demo_fit, tmp_path):
+    # one +300 mm CoP sample per trial took the lock of a simulated subject from 4 of 4 to
+    # 2 of 4 and moved F_q and A_f, without a word: now each trial's note names the sample,
+    # and despike gives back the clean fit
+    import shutil
+
+    cohort = tmp_path / "cohort"
+    shutil.copytree(demo_fit / "cohort" / "S1", cohort / "S1")
+    for trial in sorted((cohort / "S1").glob("trial_*.csv")):
+        lines = trial.read_text().splitlines(keepends=True)
+        t, u, y = lines[4001].rstrip("\n").split(",")
+        lines[4001] = f"{t},{u},{float(y) + 300:.9g}\n"  # sample 4000, at 40 s
+        trial.write_text("".join(lines))
+    clean = pllsway.fit_subject(demo_fit / "cohort" / "S1")
+    kept = pllsway.fit_cohort(cohort).subjects["S1"]
+    said = [w for w in kept.warnings if "spike" in w]
+    assert len(said) == 4 and all("sample 4000 (t = 40.00 s, +3" in w for w in said)
+    assert all("`despike`" in w for w in said)
+    fixed = pllsway.fit_cohort(cohort, despike=True).subjects["S1"]
+    assert all("replaced" in w for w in fixed.warnings if "spike" in w)
+    # one sample of 12000 interpolated: the clean fit's lock and values, to a fraction of
+    # the phase resolution
+    assert fixed.record["lock_pct"] == clean.record["lock_pct"] == 100
+    for key in ("tau_d_s", "f_q_hz", "A_f"):
+        assert fixed.record[key] == pytest.approx(clean.record[key], rel=0.02), key

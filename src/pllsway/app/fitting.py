@@ -119,7 +119,8 @@ def _fit_in_memory(item, options: FitOptions, cohort: Cohort | None = None, prog
         return SubjectFit.from_estimate(estimate_with_intervals(item, options,
                                                                 progress=progress), data=item)
     read: dict = ({} if cohort is None else
-                  {"max_gap_s": cohort.max_gap_s, "drop_bad_trials": cohort.drop_bad_trials})
+                  {"max_gap_s": cohort.max_gap_s, "drop_bad_trials": cohort.drop_bad_trials,
+                   "despike": cohort.despike})
     data = read_subject(item, **read, **options.frequency_range)
     return SubjectFit.from_estimate(estimate_with_intervals(data, options, progress=progress),
                                     inputs=input_hashes(item), source=item, data=data)
@@ -188,6 +189,7 @@ def _fit_task_there(task):
 def fit_cohort(cohort, method: str = "paper", *, out=None, options: FitOptions | None = None,
                jobs: int | None = 1, scheduler: str | None = None, force: bool = False,
                resume: bool = False, max_gap_s: float = 0.0, drop_bad_trials: bool = False,
+               despike: bool = False,
                progress=None, command: str = "fit", workers=None, **kwargs) -> CohortFit:
     """Fit every subject of a cohort: Table I, every trial, every subject's model.
 
@@ -223,6 +225,9 @@ def fit_cohort(cohort, method: str = "paper", *, out=None, options: FitOptions |
         Interpolate runs of undefined samples up to this length, s (default 0: refuse).
     drop_bad_trials : bool
         Leave out a trial file that fails validation, with a note.
+    despike : bool
+        Replace CoP spikes by the line between their neighbours, with a note (default:
+        keep them, and say where they are).
     progress : callable, optional
         Wraps the iterable of subjects (a progress bar, e.g. ``tqdm``).
     **kwargs
@@ -239,7 +244,7 @@ def fit_cohort(cohort, method: str = "paper", *, out=None, options: FitOptions |
         A subject whose input is bad fails alone: it is listed in ``failures``.
     """
     _check_run_arguments(cohort, out, jobs, force=force, resume=resume,
-                         drop_bad_trials=drop_bad_trials)
+                         drop_bad_trials=drop_bad_trials, despike=despike)
     options = options or fit_options(method, **kwargs)
     if out is not None:
         if isinstance(cohort, Cohort):
@@ -248,13 +253,14 @@ def fit_cohort(cohort, method: str = "paper", *, out=None, options: FitOptions |
             raise PllswayInputError("out= needs a cohort folder; fit subjects in memory "
                                     "without out= and save the result", parameter="out")
         run = run_cohort(cohort, out, options, force=force, resume=resume,
-                         max_gap_s=max_gap_s, drop_bad_trials=drop_bad_trials,
+                         max_gap_s=max_gap_s, drop_bad_trials=drop_bad_trials, despike=despike,
                          progress=progress, command=command, jobs=jobs, scheduler=scheduler,
                          workers=workers)
         fit = read_fit(out)
         return replace(fit, failures=list(run.failures), resumed=list(run.resumed))
     if isinstance(cohort, (str, Path)):
-        cohort = read_cohort(cohort, max_gap_s=max_gap_s, drop_bad_trials=drop_bad_trials)
+        cohort = read_cohort(cohort, max_gap_s=max_gap_s, drop_bad_trials=drop_bad_trials,
+                             despike=despike)
     items, opened = _subjects_of(cohort)
     check_table_subjects(_name(x) for x in items)  # before any is fitted
     fits, failures = _fit_all_in_memory(items, options, opened, progress, jobs)

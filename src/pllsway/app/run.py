@@ -133,6 +133,7 @@ class _Task:
     resume: bool
     max_gap_s: float
     drop_bad_trials: bool
+    despike: bool = False
     replicate_bar: bool = False  # a progress bar over the bootstrap replicates (serial runs)
 
 
@@ -163,7 +164,7 @@ def _fit_one_here(task: _Task) -> dict:
                 return {"subject": folder.name, "row": table_row(d), "resumed": True,
                         "warnings": warning_counts(d)}
         data = read_subject(folder, max_gap_s=task.max_gap_s,
-                            drop_bad_trials=task.drop_bad_trials,
+                            drop_bad_trials=task.drop_bad_trials, despike=task.despike,
                             **task.options.frequency_range)
         bar = _replicate_bar(folder.name) if task.replicate_bar else None
         fit = estimate_with_intervals(data, task.options, progress=bar)
@@ -326,7 +327,8 @@ def nothing_fitted(failures: list, cohort) -> None:
 
 
 def run_cohort(cohort, out, options: FitOptions, *, force=False, resume=False,
-               max_gap_s=0.0, drop_bad_trials=False, progress=None, command="fit",
+               max_gap_s=0.0, drop_bad_trials=False, despike=False, progress=None,
+               command="fit",
                jobs: int | None = None, scheduler: str | None = None,
                workers=None) -> CohortRun:
     """Fit every subject of `cohort` into `out` (see the module docstring).
@@ -353,7 +355,8 @@ def run_cohort(cohort, out, options: FitOptions, *, force=False, resume=False,
     check_subject_names(f.name for f in subjects)
     existed = out.exists()
     created = not existed or out.is_dir() and not any(out.iterdir())  # nothing to keep
-    read_options = {"max_gap_s": float(max_gap_s), "drop_bad_trials": bool(drop_bad_trials)}
+    read_options = {"max_gap_s": float(max_gap_s), "drop_bad_trials": bool(drop_bad_trials),
+                    "despike": bool(despike)}
     check_fit_output(out, cohort, force=force)
     prepare_output_dir(out, force=True)
     args = (cohort, subjects, options, resume, read_options, progress, command, jobs,
@@ -405,7 +408,8 @@ def _run_locked(out, cohort, subjects, options, resume, read_options, progress, 
     # the cohort's path is given from the final folder, where the marker ends up
     write_run_marker(out, command, **cohort_fields(cohort, final), read_options=read_options,
                      started_utc=started, status="running")
-    tasks = [_Task(str(f), str(out), options, resume, float(max_gap_s), bool(drop_bad_trials))
+    tasks = [_Task(str(f), str(out), options, resume, float(max_gap_s), bool(drop_bad_trials),
+                   bool(read_options.get("despike", False)))
              for f in subjects]
     run, rows = _collect(_run_tasks(tasks, jobs, scheduler, progress, workers))
     if not rows:

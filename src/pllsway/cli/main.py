@@ -39,6 +39,7 @@ from .options import (
     OneLineGroup,
     ar_option,
     band_option,
+    despike_option,
     drop_option,
     force_option,
     gap_option,
@@ -90,13 +91,15 @@ def _ar_order(text: str):
 
 def run_fit(cohort: Path, out: Path, options: FitOptions, *, force: bool, command: str,
             resume: bool = False, max_gap: float = 0.0, drop_bad_trials: bool = False,
-            jobs: int | None = None, scheduler: str | None = None, workers=None):
+            despike: bool = False, jobs: int | None = None, scheduler: str | None = None,
+            workers=None):
     """Fit every subject of `cohort` into `out`: a `pllsway.app.results.CohortFit`."""
     from ..app.fitting import fit_cohort
 
     return fit_cohort(cohort, out=out, options=options, force=force, resume=resume,
                       max_gap_s=max_gap,
-                      drop_bad_trials=drop_bad_trials, jobs=jobs, scheduler=scheduler,
+                      drop_bad_trials=drop_bad_trials, despike=despike, jobs=jobs,
+                      scheduler=scheduler,
                       progress=lambda items: progress(items, "fitting"), command=command,
                       workers=workers)
 
@@ -163,12 +166,13 @@ def main():
 @resume_option
 @gap_option
 @drop_option
+@despike_option
 @jobs_option
 @scheduler_option
 @handle_errors
 def fit(cohort, out, method, fix, bound, refine, lock_test, lock_alpha, lock_surrogates, ci,
         replicates, level, ci_method, seed, ar_method, cop_band, rho_threshold, ar_order,
-        force, resume, max_gap, drop_bad_trials, jobs, scheduler):
+        force, resume, max_gap, drop_bad_trials, despike, jobs, scheduler):
     """Fit every subject of COHORT (a cohort folder: docs/conventions.md) and print Table I."""
     options = _fit_options(method, cop_band, rho_threshold, ar_order, fix=fix, bound=bound,
                            lock_test=lock_test, lock_alpha=lock_alpha, ci=ci,
@@ -181,8 +185,8 @@ def fit(cohort, out, method, fix, bound, refine, lock_test, lock_alpha, lock_sur
         raise PllswayInputError("--jobs and --scheduler conflict: the Dask cluster decides "
                                 "how many workers run")
     run = run_fit(cohort, out, options, force=force, command="fit", resume=resume,
-                  max_gap=max_gap, drop_bad_trials=drop_bad_trials, jobs=jobs,
-                  scheduler=scheduler)
+                  max_gap=max_gap, drop_bad_trials=drop_bad_trials, despike=despike,
+                  jobs=jobs, scheduler=scheduler)
     click.echo(run.format_table())
     for line in run.warning_summary(f"{out}/SUBJECT/model.json"):
         click.echo(line, err=True)

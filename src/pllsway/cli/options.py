@@ -43,6 +43,7 @@ FLAGS = {o.name: o.flag for o in FIT_OPTIONS if o.flag} | {
     "max_gap_s": "--max-gap", "encoding": "--encoding",
     "skiprows": "--skiprows", "amplitudes": "--amplitudes", "freqs_hz": "--freqs",
     "formats": "--formats", "force": "--force", "drop_bad_trials": "--drop-bad-trials",
+    "despike": "--despike",
     "subject": "--subject", "segment": "--segment", "name_hz": "--name-hz",
     "sep": "--sep", "time_col": "--time-col",
     "time_unit": "--time-unit", "cop_col": "--cop-col", "platform_col": "--platform-col",
@@ -389,6 +390,11 @@ scheduler_option = click.option("--scheduler", default=None, metavar="ADDRESS",
 drop_option = click.option("--drop-bad-trials", is_flag=True,
                            help="Leave out trial files that fail validation (recorded as a "
                                 "warning in model.json) instead of failing the subject.")
+despike_option = click.option("--despike", is_flag=True,
+                              help="Replace CoP spikes (sensor glitches, found against the "
+                                   "record's own scale) by the line between their "
+                                   "neighbours; without it they are kept and said where "
+                                   "they are (docs/robustness.md).")
 
 
 def reader_options(func):

@@ -35,12 +35,15 @@ class Cohort:
         read, s (0: refused).
     drop_bad_trials : bool
         Leave out a trial file that fails validation, with a note.
+    despike : bool
+        Replace CoP spikes by interpolation when a subject is read (`read_subject`).
     """
 
     path: Path
     folders: tuple
     max_gap_s: float = 0.0
     drop_bad_trials: bool = False
+    despike: bool = False
 
     @property
     def subjects(self) -> SubjectRecords:
@@ -75,7 +78,7 @@ class Cohort:
                                     source=self.path, parameter="subject")
         return read_subject(self.path / subject, max_gap_s=self.max_gap_s,
                             lowest_hz=lowest_hz, highest_hz=highest_hz,
-                            drop_bad_trials=self.drop_bad_trials)
+                            drop_bad_trials=self.drop_bad_trials, despike=self.despike)
 
     def __getitem__(self, subject: str) -> SubjectData:
         return self.read(subject)
@@ -110,7 +113,8 @@ class SubjectRecords(Mapping):
         return f"<{len(self)} subjects of {self._cohort!r}, read when looked up>"
 
 
-def read_cohort(path, *, max_gap_s: float = 0.0, drop_bad_trials: bool = False) -> Cohort:
+def read_cohort(path, *, max_gap_s: float = 0.0, drop_bad_trials: bool = False,
+                despike: bool = False) -> Cohort:
     """Open a cohort folder (its subjects are read on use).
 
     Parameters
@@ -124,6 +128,10 @@ def read_cohort(path, *, max_gap_s: float = 0.0, drop_bad_trials: bool = False) 
     drop_bad_trials : bool, optional
         Leave out a trial file that fails validation, with a note, instead of failing the
         subject.
+    despike : bool, optional
+        Replace the CoP samples found to be spikes by the line between their neighbours,
+        with a note (default: keep them and say where they are;
+        `pllsway.signal.artifacts`).
 
     Returns
     -------
@@ -131,4 +139,5 @@ def read_cohort(path, *, max_gap_s: float = 0.0, drop_bad_trials: bool = False) 
     """
     folder = Path(path)
     return Cohort(path=folder, folders=tuple(subject_folders(folder)),
-                  max_gap_s=float(max_gap_s), drop_bad_trials=bool(drop_bad_trials))
+                  max_gap_s=float(max_gap_s), drop_bad_trials=bool(drop_bad_trials),
+                  despike=bool(despike))

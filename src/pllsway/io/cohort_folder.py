@@ -11,6 +11,7 @@ is reported as a `PllswayInputError` naming the file and the field.
 
 from __future__ import annotations
 
+import dataclasses
 import difflib
 import hashlib
 import os
@@ -23,6 +24,7 @@ from .._checks import check_positive
 from ..defaults import TILT_CONVENTIONS
 from ..errors import PllswayInputError, first_line
 from ..fit.data import SubjectData, TrialData
+from ..signal.artifacts import find_artifacts, remove_spikes
 from ..signal.sinusoids import MIN_CYCLES, lowest_resolvable_hz
 from .atomic import atomic_write_text
 from .input_files import (
@@ -274,8 +276,26 @@ def _check_not_a_copy(trial: TrialData, path: Path, seen: dict) -> None:
     seen[digest] = path.name
 
 
+def _artifact_notes(what: str, cop: np.ndarray, fs: float, despike: bool):
+    """(the CoP, spikes removed when `despike`; the notes on its spikes and steps,
+    `pllsway.signal.artifacts`)."""
+    found = find_artifacts(cop, fs)
+    if not found:
+        return cop, []
+    said = "; ".join(found.describe(fs))
+    if despike and found.spikes.size:
+        cop = remove_spikes(cop, found.spikes)
+        return cop, [f"{what}: {said}; the spike samples were replaced by the line between "
+                     f"their neighbours (`despike`)"]
+    hint = ("; `despike` replaces spike samples by the line between their neighbours"
+            if found.spikes.size else "")
+    return cop, [f"{what}: {said}: not sway (a sensor glitch, or the subject stepping), and "
+                 f"the fit takes it as sway{hint}"]
+
+
 def read_subject(folder, *, max_gap_s: float = 0.0, lowest_hz: float | None = None,
-                 highest_hz: float | None = None, drop_bad_trials: bool = False) -> SubjectData:
+                 highest_hz: float | None = None, drop_bad_trials: bool = False,
+                 despike: bool = False) -> SubjectData:
     """Read one subject folder (quiet.csv, trial_*.csv, optional subject.toml).
 
     Parameters
@@ -292,6 +312,10 @@ def read_subject(folder, *, max_gap_s: float = 0.0, lowest_hz: float | None = No
     drop_bad_trials : bool, optional
         Leave out a trial file that fails validation, with a note, instead of failing the
         subject (a bad trial changes the science, so this is off by default).
+    despike : bool, optional
+        Replace the CoP samples found to be spikes (`pllsway.signal.artifacts`) by the line
+        between their neighbours, with a note (default: keep them, and say where they are;
+        steps are always only said).
     """
     max_gap_s = check_positive(max_gap_s, "max_gap_s", allow_zero=True)
     folder = check_folder(folder, "subject folder")
@@ -312,14 +336,18 @@ def read_subject(folder, *, max_gap_s: float = 0.0, lowest_hz: float | None = No
         cols, rates[str(qpath)] = read_signal_csv(qpath, ("time_s", "cop_mm"),
                                                   max_gap_s=max_gap_s)
         check_magnitudes(cols, qpath)
-        quiet = cols["cop_mm"]
+        quiet, said = _artifact_notes("quiet.csv", cols["cop_mm"], rates[str(qpath)],
+                                      despike)
+        notes += said
     seen: dict = {}  # the digest of each trial's CoP samples, and its file
     for p in trial_files:
         try:
             trial, fs = _read_trial(p, max_gap_s, lowest_hz, highest_hz)
             _check_not_a_copy(trial, p, seen)
+            cop, said = _artifact_notes(p.name, trial.cop, fs, despike)
+            notes += said
             rates[str(p)] = fs
-            trials.append(trial)
+            trials.append(dataclasses.replace(trial, cop=cop))
         except PllswayInputError as exc:
             if not drop_bad_trials:
                 raise

@@ -423,7 +423,7 @@ def read_fit_folder(out) -> FitFolder:
     _check_table_names(out, names)
     run = _run_marker(out)
     r = run.get("read_options")
-    read = {k: r[k] for k in ("max_gap_s", "drop_bad_trials") if k in r} \
+    read = {k: r[k] for k in ("max_gap_s", "drop_bad_trials", "despike") if k in r} \
         if isinstance(r, dict) else {}
     failures = []
     if (out / ERRORS_FILE).is_file():
