@@ -541,3 +541,16 @@ def test_sigterm_during_a_rerun_in_a_pool_keeps_the_earlier_results(demo_fit, tm
     assert err.decode().strip() == "pllsway: error: terminated (SIGTERM)"
     assert outputs(out) == before
     assert sorted(p.name for p in out.iterdir() if p.name.startswith(".")) == []
+
+
+def test_a_report_of_an_interrupted_first_run_says_how_to_finish_it(demo_fit, tmp_path):
+    # it said "not a pllsway fit", with no hint of --resume
+    cohort = _two_subjects(demo_fit, tmp_path)
+    out = tmp_path / "out"
+    assert CliRunner().invoke(main, ["fit", str(cohort), "-o", str(out)]).exit_code == 0
+    (out / "table.csv").unlink()  # as a run killed before its table
+    marker = json.loads((out / "pllsway-run.json").read_text())
+    (out / "pllsway-run.json").write_text(json.dumps({**marker, "status": "running"}))
+    r = CliRunner().invoke(main, ["report", str(out)])
+    assert r.exit_code == 2
+    assert "was interrupted before it ended" in r.output and "with --resume" in r.output

@@ -172,3 +172,14 @@ def test_the_same_recording_as_two_trials_is_refused(tmp_path):
     data = read_subject(tmp_path / "S1", drop_bad_trials=True)  # or the copy left out
     assert [t.name for t in data.trials] == ["a"]
     assert any("trial_b.csv dropped" in n and "same recording" in n for n in data.notes)
+
+
+def test_a_trial_of_three_samples_is_too_short_not_a_unit_mistake(tmp_path):
+    # it was refused as "is the unit wrong (metres or cm written as mm)?"
+    _subject(tmp_path / "S1")
+    t = np.arange(3) / FS
+    _csv(tmp_path / "S1" / "trial_a.csv", ["time_s", "platform_mm", "cop_mm"], t,
+         np.sin(t), np.cos(t))
+    with pytest.raises(PllswayInputError, match="3 samples .* too short for a trial") as err:
+        read_subject(tmp_path / "S1")
+    assert err.value.field == "time_s"

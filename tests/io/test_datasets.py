@@ -67,3 +67,46 @@ def test_unknown_names_and_a_missing_origin_say_what_to_do(tmp_path, monkeypatch
     with pytest.raises(pllsway.PllswayInputError, match=datasets.ORIGIN_ENV):
         datasets.path("mosickosci-tilt", "mssq.csv")
     assert os.environ[datasets.ORIGIN_ENV] == str(tmp_path)
+
+
+@needs_data
+def test_a_file_of_the_wrong_size_is_refused_before_it_is_copied(tmp_path, monkeypatch):
+    # a 3 GB file was copied and hashed for 49 s before a 521 kB entry refused it
+    origin = tmp_path / "origin" / "santos-duarte-2016-bds"
+    origin.mkdir(parents=True)
+    (origin / "BDS00003.txt").write_bytes(b"x" * 10)
+    copied = []
+    monkeypatch.setattr(datasets.shutil, "copyfile", lambda *a: copied.append(a))
+    monkeypatch.setenv(datasets.ORIGIN_ENV, str(tmp_path / "origin"))
+    monkeypatch.setenv(datasets.CACHE_ENV, str(tmp_path / "cache"))
+    with pytest.raises(pllsway.PllswayInputError, match="has 10 bytes where the data set"):
+        datasets.path("santos-duarte-2016-bds", "BDS00003.txt")
+    assert copied == []
+
+
+@needs_data
+def test_a_cached_file_is_readable_as_any_output(tmp_path, monkeypatch):
+    # cached files were created 0600 (the download's temporary file)
+    monkeypatch.setenv(datasets.CACHE_ENV, str(tmp_path / "cache"))
+    old = os.umask(0o022)
+    try:
+        got = datasets.path("santos-duarte-2016-bds", "BDS00001.txt")
+    finally:
+        os.umask(old)
+    assert got.stat().st_mode & 0o777 == 0o644
+
+
+def test_a_full_disk_is_the_environment_s_error_not_a_missing_origin(tmp_path, monkeypatch):
+    # a full cache exited 2 with a hint to set the origin variable, even when it was set
+    import errno
+
+    def full(*a, **k):
+        raise OSError(errno.ENOSPC, "No space left on device")
+
+    monkeypatch.setenv(datasets.ORIGIN_ENV, str(tmp_path / "origin"))
+    monkeypatch.setenv(datasets.CACHE_ENV, str(tmp_path / "cache"))
+    monkeypatch.setattr(datasets, "_pooch", lambda name: type("P", (), {"fetch": full})())
+    with pytest.raises(OSError) as err:
+        datasets.path("santos-duarte-2016-bds", "BDS00001.txt")
+    assert err.value.errno == errno.ENOSPC and not isinstance(err.value,
+                                                              pllsway.PllswayInputError)

@@ -43,7 +43,7 @@ FLAGS = {o.name: o.flag for o in FIT_OPTIONS if o.flag} | {
     "max_gap_s": "--max-gap", "encoding": "--encoding",
     "skiprows": "--skiprows", "amplitudes": "--amplitudes", "freqs_hz": "--freqs",
     "formats": "--formats", "force": "--force", "drop_bad_trials": "--drop-bad-trials",
-    "despike": "--despike",
+    "despike": "--despike", "resume": "--resume",
     "subject": "--subject", "segment": "--segment", "name_hz": "--name-hz",
     "sep": "--sep", "time_col": "--time-col",
     "time_unit": "--time-unit", "cop_col": "--cop-col", "platform_col": "--platform-col",

@@ -164,6 +164,8 @@ def read_signal_csv(path, columns, *, max_gap_s: float = 0.0) -> tuple[dict, flo
 #: unit is probably wrong: metres read as mm give a CoP spanning a fraction of a mm.
 MAGNITUDE_RANGES = {"cop_mm": (0.2, 1000.0), "platform_mm": (0.0, 1000.0),
                     "platform_deg": (0.0, 90.0)}
+#: Fewer samples than this are no trial (not even a period at any usable rate).
+MIN_RECORD_SAMPLES = 16
 #: A platform spanning less than this (mm or deg) does not move.
 STILL_PTP = 0.1
 
@@ -251,9 +253,13 @@ def _check_rate(fs: float, highest_hz, path: Path) -> None:
 def _read_trial(p: Path, max_gap_s: float, lowest_hz, highest_hz=None):
     unit = _platform_unit(p)
     cols, fs = read_signal_csv(p, ("time_s", f"platform_{unit}", "cop_mm"), max_gap_s=max_gap_s)
+    n = cols["cop_mm"].size
+    if n < MIN_RECORD_SAMPLES:  # before the magnitudes: 3 samples read as a unit mistake
+        raise PllswayInputError(f"{n} samples ({n / fs:.3g} s): too short for a trial, which "
+                                f"needs several periods of its platform frequency",
+                                source=p, field="time_s")
     check_magnitudes(cols, p)
     _check_rate(fs, highest_hz, p)
-    n = cols["cop_mm"].size
     if lowest_hz and lowest_hz < lowest_resolvable_hz(n, fs):
         raise PllswayInputError(
             f"the trial lasts {n / fs:.3g} s: fewer than {MIN_CYCLES} periods of the lowest "

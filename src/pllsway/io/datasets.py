@@ -24,6 +24,7 @@ Examples
 from __future__ import annotations
 
 import csv
+import errno
 import os
 import shutil
 from dataclasses import dataclass
@@ -116,13 +117,19 @@ def cache_folder() -> Path:
     return Path(os.environ.get(CACHE_ENV) or pooch.os_cache("pllsway"))
 
 
-def _local_copy(src: Path):
-    """A pooch downloader that copies `src`, the local stand-in for a file's origin."""
+def _local_copy(src: Path, size: int):
+    """A pooch downloader that copies `src`, the local stand-in for a file's origin, once
+    its size is the registry's `size` (bytes): a wrong file is refused before it is copied
+    and hashed (a 3 GB file took 49 s to be refused for a 521 kB entry)."""
     def download(url, output_file, pooch_obj, check_only=False):
         if check_only:
             return src.is_file()
         if not src.is_file():
             raise FileNotFoundError(f"{src} is not in the folder {ORIGIN_ENV} names")
+        got = src.stat().st_size
+        if got != size:
+            raise ValueError(f"{src} has {got} bytes where the data set's file has {size}: "
+                             f"not the file the registry names")
         shutil.copyfile(src, output_file)
     return download
 
@@ -157,16 +164,34 @@ def path(name: str, file: str) -> Path:
     import pooch
 
     origin = os.environ.get(ORIGIN_ENV)
-    downloader = _local_copy(Path(origin) / name / file) if origin else None
+    downloader = _local_copy(Path(origin) / name / file, reg[file][1]) if origin else None
     pooch.get_logger().setLevel("WARNING")  # a library does not log each download
     try:
-        return Path(_pooch(name).fetch(file, downloader=downloader))
+        got = Path(_pooch(name).fetch(file, downloader=downloader))
     except ValueError as exc:  # pooch: the hash does not match (the file is not kept)
         raise PllswayInputError(f"refused: {exc}", source=f"{name}/{file}") from None
-    except OSError as exc:  # no network, no origin
-        raise PllswayInputError(
-            f"cannot fetch ({type(exc).__name__}: {exc}); on an offline machine set "
-            f"{ORIGIN_ENV} to a folder holding the data set", source=f"{name}/{file}") from None
+    except OSError as exc:
+        if exc.errno in _ENVIRONMENT_ERRNOS:  # the disk, not the data: the environment's
+            raise
+        hint = (f"the folder {ORIGIN_ENV} names ({origin}) must hold {name}/{file}" if origin
+                else f"on an offline machine set {ORIGIN_ENV} to a folder holding the data set")
+        raise PllswayInputError(f"cannot fetch ({type(exc).__name__}: {exc}); {hint}",
+                                source=f"{name}/{file}") from None
+    _readable(got)
+    return got
+
+
+#: Errors of the machine (a full disk, a quota, a file-size limit), which the command line
+#: reports as the environment's (exit 4), not as bad input.
+_ENVIRONMENT_ERRNOS = (errno.ENOSPC, errno.EDQUOT, errno.EFBIG)
+
+
+def _readable(path: Path) -> None:
+    """A cached file readable as any file the user writes (the download's temporary file
+    was private, 0600): the umask decides, as for every output."""
+    umask = os.umask(0)
+    os.umask(umask)
+    os.chmod(path, 0o666 & ~umask)
 
 
 def fetch(name: str, pattern: str = "*") -> Path:

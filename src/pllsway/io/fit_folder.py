@@ -416,6 +416,11 @@ def read_fit_folder(out) -> FitFolder:
     out = Path(out)
     _finish_swap(out)
     if not (out / TABLE_FILE).is_file():
+        if _run_marker(out).get("status") == "running":  # a first run, killed
+            raise PllswayInputError(
+                "no table.csv yet: the fit that writes here was interrupted before it "
+                "ended; finish it by running the same fit with `resume`, which fits only "
+                "the subjects still missing", source=out)
         raise PllswayInputError("no table.csv: not the output folder of a pllsway fit",
                                 source=out)
     table_txt = read_input_text(out / TABLE_FILE)
