@@ -86,3 +86,17 @@ def test_the_kistler_sample_says_its_point_units_are_empty():
     with pytest.raises(PllswayInputError, match=r"Kistler.c3d: field 'POINT:UNITS': "
                                                 r"POINT:UNITS is empty"):
         read_c3d(path, C3DOptions(ap_axis="x", plate=1))
+
+
+def test_the_time_limit_grows_with_the_file_not_a_fixed_minute(tmp_path):
+    # a corrupt 9 kB file that made the parser spin waited the fixed 60 s
+    from pllsway.io.c3d import C3D_TIME_BASE_S, C3D_TIME_LIMIT_S, c3d_time_limit
+
+    small = tmp_path / "small.c3d"
+    small.write_bytes(b"\0" * 9216)
+    assert c3d_time_limit(small) == pytest.approx(C3D_TIME_BASE_S + 2.0 * 0.009216)
+    assert c3d_time_limit(small) < 20  # a third of the old fixed limit
+    big = tmp_path / "big.c3d"
+    with open(big, "wb") as fh:
+        fh.truncate(int(1e9))  # sparse: 1 GB of file, no disk
+    assert c3d_time_limit(big) == C3D_TIME_LIMIT_S

@@ -221,8 +221,19 @@ def _platform_signal(c3d, opt: C3DOptions, path, fs_out):
     return x * LENGTH_TO_MM[unit], "mm"
 
 
-#: Seconds a C3D file may take to be parsed in its child process.
-C3D_TIME_LIMIT_S = 60.0
+#: Seconds a C3D file may take to be parsed in its child process: a base (the child's
+#: start, a few seconds on a busy machine) and a time per MB of file (ezc3d parses the
+#: samples here at about 10 MB/s; 2 s a MB is five times slower), at most 10 minutes. A
+#: corrupt 9 kB file that made ezc3d spin waited the whole 60 s of a fixed limit.
+C3D_TIME_BASE_S = 15.0
+C3D_TIME_PER_MB_S = 2.0
+C3D_TIME_LIMIT_S = 600.0
+
+
+def c3d_time_limit(path: Path) -> float:
+    """The seconds `path` may take to be parsed (the constants above)."""
+    mb = path.stat().st_size / 1e6
+    return min(C3D_TIME_BASE_S + C3D_TIME_PER_MB_S * mb, C3D_TIME_LIMIT_S)
 
 
 def read_c3d(path, options: C3DOptions) -> Recording:
@@ -230,13 +241,13 @@ def read_c3d(path, options: C3DOptions) -> Recording:
 
     ezc3d is a C++ parser, and a corrupt file can crash it (a segmentation fault takes the
     interpreter with it, with no message). So the file is parsed in a child process with a
-    time limit (`C3D_TIME_LIMIT_S`): a crash, a hang or any error of the parser is one
-    PllswayInputError naming the file.
+    time limit (`c3d_time_limit`, in proportion to its size): a crash, a hang or any error
+    of the parser is one PllswayInputError naming the file.
     """
     path = Path(path)
     check_input_file(path)
     return run_isolated(_read_c3d_here, path, options, what="C3D",
-                        time_limit_s=C3D_TIME_LIMIT_S)
+                        time_limit_s=c3d_time_limit(path))
 
 
 def _open(path: Path):
@@ -315,7 +326,7 @@ def c3d_parameters(path) -> dict:
     path = Path(path)
     check_input_file(path)
     return run_isolated(_c3d_parameters_here, path, None, what="C3D",
-                        time_limit_s=C3D_TIME_LIMIT_S)
+                        time_limit_s=c3d_time_limit(path))
 
 
 def _c3d_parameters_here(path: Path, _options) -> dict:
