@@ -41,6 +41,7 @@ from .nls import PHASE_PARAMETERS, NLSOptions, identify_nls
 from .paper import Identification, PaperOptions, identify_paper
 from .plausibility import FIT_MEASURES, flag_fit_measures, flag_values, flag_warnings
 from .quiet import residual_noise
+from .unit_check import gain_unit_warnings
 
 if TYPE_CHECKING:  # bootstrap imports this module
     from .bootstrap import BootstrapResult
@@ -493,6 +494,8 @@ def estimate_subject(data: SubjectData, options: FitOptions | None = None, *,
         f"trial {m.name}: the platform frequency {m.f_platform_hz:.4g} Hz lies outside the "
         f"CoP search band {lo:g}-{hi:g} Hz, so it cannot lock; widen `cop_band`"
         for m in measurements if not lo <= m.f_platform_hz <= hi]
+    if platforms is None:  # the data's, not a replicate's
+        notes += gain_unit_warnings(measurements, unit)
     if data.tilt_convention == "unknown":
         notes.append("tilting platform with an unknown sign convention (subject.toml "
                      "tilt_convention): theta, and so tau_d, are defined only up to 180 deg; "
