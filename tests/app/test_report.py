@@ -109,6 +109,7 @@ def test_by_default_each_figure_is_drawn_once_and_the_report_is_the_same_in_any_
     assert [a for a, _ in IMG.findall(one)] == [a for a, _ in IMG.findall(every)]
 
 
+@pytest.mark.slow  # 9 s of worker pools: make test-slow (CI runs it)
 def test_workers_started_ahead_draw_each_report_anew_or_are_replaced(demo_fit, tmp_path,
                                                                    monkeypatch):
     """`drawing_workers` started before a report draw it as one process does, from a

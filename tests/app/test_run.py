@@ -45,6 +45,7 @@ def _default_sigint():
     signal.signal(signal.SIGINT, signal.SIG_DFL)
 
 
+@pytest.mark.slow  # 12 s of processes signalled: make test-slow (CI runs it)
 @pytest.mark.parametrize("sig", [signal.SIGINT, signal.SIGTERM, signal.SIGKILL])
 def test_interrupted_run_leaves_no_partial_file_and_resumes(demo_fit, tmp_path, sig):
     out = tmp_path / "out"
@@ -113,6 +114,7 @@ def test_one_bad_subject_does_not_stop_the_others(demo_fit, tmp_path):
     assert not (out / "errors.csv").exists()
 
 
+@pytest.mark.slow  # 8 s of pools and a Dask cluster: make test-slow (CI runs it)
 def test_parallel_and_dask_runs_equal_the_serial_run(demo_fit, tmp_path):
     """The same bytes fitted here alone, here and in workers started ahead (ready, so they
     take subjects too), by `--jobs 2`, and on a Dask cluster."""
@@ -519,6 +521,7 @@ def test_a_rerun_into_a_link_to_another_file_system_keeps_the_results(demo_fit, 
         shutil.rmtree(target)
 
 
+@pytest.mark.slow  # a pool killed mid-fit: make test-slow (CI runs it)
 def test_sigterm_during_a_rerun_in_a_pool_keeps_the_earlier_results(demo_fit, tmp_path):
     # SIGTERM (timeout, systemd, docker, Slurm) ended the run with -15 and no message,
     # a "leaked semaphore" warning, and the lock and the stage left behind

@@ -110,6 +110,7 @@ def _designs(n, seed):
         yield _Problem(theta, f[inside], A[inside], NLSOptions(fixed=fixed))
 
 
+@pytest.mark.slow  # 12 s: make test-slow (CI runs it)
 def test_the_search_finds_the_minimum_that_a_blind_grid_of_starts_finds():
     """The eq.-15 fit (every start descended together, the best finished by least_squares)
     ends at a cost no higher than the 36 starts of the blind grid each finished by
