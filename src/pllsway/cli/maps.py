@@ -9,8 +9,8 @@ import numpy as np
 
 from .._checks import check_stimulus_axis
 from ..errors import PllswayInputError
-from ..io.atomic import atomic_write_bytes
-from ..io.outputs import prepare_output_dir, write_csv
+from ..io.fit_folder import write_files_swapped
+from ..io.outputs import csv_text, prepare_output_dir
 from .options import (
     OUT_PATH,
     dpi_option,
@@ -56,12 +56,13 @@ def capture_cmd(model_path, out, freqs, amps, dpi):
     prepare_output_dir(out, force=True)  # after the checks: a refused grid writes nothing
     cmap = capture_map(model, F, A,
                        progress=lambda c: progress(c, "simulating", unit="block"))
-    write_csv(out / "capture_map.csv", cmap.rows(),
-              ("f_platform_hz", "A_platform", "locked", "theta_deg", "mean_freq_hz",
-               "hold_in"))
+    table = csv_text(cmap.rows(), ("f_platform_hz", "A_platform", "locked", "theta_deg",
+                                   "mean_freq_hz", "hold_in"))
     fig = plotting.plot_capture_map(cmap)
-    atomic_write_bytes(out / "capture_map.png", plotting.figure_bytes(fig, "png", dpi=dpi))
-    atomic_write_bytes(out / "capture_map.svg", plotting.figure_bytes(fig, "svg", dpi=dpi))
+    # the three files as one: a killed run leaves the earlier three or the new three
+    write_files_swapped(out, {"capture_map.csv": table.encode("utf-8"),
+                              "capture_map.png": plotting.figure_bytes(fig, "png", dpi=dpi),
+                              "capture_map.svg": plotting.figure_bytes(fig, "svg", dpi=dpi)})
     _, claims = paper_claims(model)
     click.echo("the paper's observations A-D on this model (decided on pllsway's fixed claims "
                "grid, as in the report):")

@@ -18,6 +18,7 @@ from pathlib import Path
 
 from ..errors import PllswayInputError
 from ..study.table import SUMMARY_ROWS, check_table_subjects
+from .atomic import atomic_write_bytes
 from .fit_files import MODEL_FILE, TABLE_FILE, TRIALS_FILE, parse_table
 from .input_files import read_input_text, read_json
 from .outputs import RUN_MARKER
@@ -34,8 +35,8 @@ from .swap import swap_in as swap_in_stage
 __all__ = ["ERRORS_FILE", "REPORT_FILE", "FIGURES_DIR", "FIGURES_PDF", "RESERVED_NAMES",
            "foreign_entries", "clear_fit_outputs", "check_fit_output", "check_subject_names",
            "figures_folder", "LOCK_FILE", "output_lock", "has_fit_outputs", "stage_folder",
-           "swap_in", "replace_figures", "FitFolder", "read_fit_folder", "cohort_fields",
-           "recorded_cohort", "unquoted"]
+           "swap_in", "replace_figures", "write_files_swapped", "FitFolder",
+           "read_fit_folder", "cohort_fields", "recorded_cohort", "unquoted"]
 
 #: Subjects that could not be fitted, with the reason.
 ERRORS_FILE = "errors.csv"
@@ -144,6 +145,23 @@ def figures_folder(out) -> Path:
                                 source=folder)
     folder.mkdir(exist_ok=True)
     return folder
+
+
+def write_files_swapped(out, files: dict) -> None:
+    """Write `files` ({name: bytes}) into the folder `out` as one: under its lock, through a
+    stage swapped in (`pllsway.io.swap`), so that a reader finds all the earlier files or
+    all the new ones, never some of each (an interrupted ``capture-map`` left a new CSV
+    beside an old figure)."""
+    out = Path(out)
+    with output_lock(out):
+        stage = stage_in(out)
+        try:
+            for name, data in files.items():
+                atomic_write_bytes(stage / name, data)
+        except BaseException:
+            shutil.rmtree(stage, ignore_errors=True)
+            raise
+        swap_in_stage(out, [n for n in files if (out / n).is_file()])
 
 
 def replace_figures(stage, folder) -> None:
