@@ -312,3 +312,15 @@ def test_a_spike_is_said_where_it_is_and_despike_removes_it(demo_fit, tmp_path):
     assert fixed.record["lock_pct"] == clean.record["lock_pct"] == 100
     for key in ("tau_d_s", "f_q_hz", "A_f"):
         assert fixed.record[key] == pytest.approx(clean.record[key], rel=0.02), key
+
+
+def test_subjects_in_memory_with_a_trial_twice_are_refused(demo_fit):
+    # a cohort folder refuses a copied trial file; records built in memory are the same
+    # recording counted twice all the same
+    from dataclasses import replace
+
+    data = pllsway.read_cohort(demo_fit / "cohort")["S1"]
+    twice = replace(data, trials=(*data.trials, replace(data.trials[0], name="copy")))
+    with pytest.raises(pllsway.PllswayInputError,
+                       match="trial 'copy' is the same recording as trial '1'"):
+        pllsway.fit_subject(twice)

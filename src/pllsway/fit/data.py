@@ -6,6 +6,7 @@ fit never sees a file.
 
 from __future__ import annotations
 
+import hashlib
 from dataclasses import dataclass, field, replace
 
 import numpy as np
@@ -13,7 +14,8 @@ import numpy as np
 from ..defaults import TILT_CONVENTIONS
 from ..errors import PllswayInputError
 
-__all__ = ["TrialData", "SubjectData", "PLATFORM_UNITS", "phase_reference", "toes_up"]
+__all__ = ["TrialData", "SubjectData", "PLATFORM_UNITS", "phase_reference", "toes_up",
+           "cop_digest", "check_distinct_recordings"]
 
 #: Platform units: translation in mm, tilt in deg (docs/conventions.md).
 PLATFORM_UNITS = ("mm", "deg")
@@ -121,3 +123,21 @@ def toes_up(data: SubjectData) -> SubjectData:
     return replace(data, trials=trials, metadata=meta,
                    notes=tuple(data.notes) + ("the tilt was recorded toes-down positive; its "
                                               "sign is reversed to toes-up positive",))
+
+
+def cop_digest(cop) -> bytes:
+    """A digest of a record's CoP samples: equal for the same recording, whatever its name."""
+    return hashlib.sha256(np.ascontiguousarray(cop, float).tobytes()).digest()
+
+
+def check_distinct_recordings(data: "SubjectData") -> None:
+    """Refuse a subject two of whose trials are one recording (identical CoP samples): a
+    trial counted twice weighs twice in the fit and narrows its intervals (the same
+    recording as four trials moved F_q from 0.698 to 0.624 Hz, unsaid)."""
+    seen: dict = {}
+    for t in data.trials:
+        first = seen.setdefault(cop_digest(t.cop), t.name)
+        if first != t.name:
+            raise PllswayInputError(
+                f"subject {data.subject!r}: trial {t.name!r} is the same recording as trial "
+                f"{first!r} (identical CoP samples); remove the copy", parameter="cohort")

@@ -33,7 +33,7 @@ from ..parameters import PARAMETERS, parameter
 from ..signal.noise import check_ar_method, check_ar_order
 from ..signal.sinusoids import Sinusoid
 from .adequacy import Adequacy, assess_adequacy
-from .data import SubjectData, phase_reference, toes_up
+from .data import SubjectData, check_distinct_recordings, phase_reference, toes_up
 from .evaluate import DEFAULT_STEADY_STATE_FRACTION, Evaluation, evaluate_model
 from .lock import LockCriterion, lock_decisions
 from .measure import TrialMeasurement, measure_trial
@@ -471,6 +471,8 @@ def estimate_subject(data: SubjectData, options: FitOptions | None = None, *,
     options = options or FitOptions()
     if not data.trials:
         raise PllswayInputError(f"subject {data.subject!r} has no trial to fit")
+    if platforms is None:  # the data's (a replicate's trials are simulated, never copies)
+        check_distinct_recordings(data)
     data = toes_up(data)  # one tilt convention for every subject
     unit = data.platform_unit
     known = [None] * len(data.trials) if platforms is None else [

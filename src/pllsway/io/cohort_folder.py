@@ -13,7 +13,6 @@ from __future__ import annotations
 
 import dataclasses
 import difflib
-import hashlib
 import os
 from pathlib import Path
 
@@ -23,7 +22,7 @@ import pandas as pd
 from .._checks import check_positive
 from ..defaults import TILT_CONVENTIONS
 from ..errors import PllswayInputError, first_line
-from ..fit.data import SubjectData, TrialData
+from ..fit.data import SubjectData, TrialData, cop_digest
 from ..signal.artifacts import find_artifacts, remove_spikes
 from ..signal.sinusoids import MIN_CYCLES, lowest_resolvable_hz
 from .atomic import atomic_write_text
@@ -273,7 +272,7 @@ def _read_trial(p: Path, max_gap_s: float, lowest_hz, highest_hz=None):
 def _check_not_a_copy(trial: TrialData, path: Path, seen: dict) -> None:
     """Refuse a trial whose CoP samples are those of an earlier trial file: one recording
     counted twice (or 2000 times) narrows every interval and moves the fit toward it."""
-    digest = hashlib.sha256(np.ascontiguousarray(trial.cop, float).tobytes()).digest()
+    digest = cop_digest(trial.cop)
     if digest in seen:
         raise PllswayInputError(
             f"the same recording as {seen[digest]} (identical CoP samples): a trial counted "
