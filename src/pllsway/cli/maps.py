@@ -9,7 +9,6 @@ import numpy as np
 
 from .._checks import check_stimulus_axis
 from ..errors import PllswayInputError
-from ..io.fit_folder import write_files_swapped
 from ..io.outputs import csv_text, prepare_output_dir
 from .options import (
     OUT_PATH,
@@ -43,6 +42,7 @@ def capture_cmd(model_path, out, freqs, amps, dpi):
     use_file_backend()
     from ..app import plotting
     from ..io.fit_files import read_model_json
+    from ..io.fit_folder import write_files_swapped
     from ..model.capture import CLAIM_NAMES, capture_map, default_freq_range, paper_claims
 
     _, model = read_model_json(model_path)
