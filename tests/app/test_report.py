@@ -160,7 +160,8 @@ def test_an_abandoned_report_leaves_nothing_drawing_behind_it(demo_fit, tmp_path
     with report.drawing_workers(1) as workers:
         assert workers.wait_started(120)  # started and warm (the initializer ran)
         old = signal.signal(signal.SIGALRM, alarm)
-        signal.setitimer(signal.ITIMER_REAL, 1.5)  # a few parts in, many left
+        # a few parts in, many left (a warm machine drew the whole report in 1.5 s)
+        signal.setitimer(signal.ITIMER_REAL, 0.8)
         try:
             with pytest.raises(Abandoned):
                 report.build_report(fit, cohort=demo_fit / "cohort", dpi=60, workers=workers)
@@ -168,8 +169,9 @@ def test_an_abandoned_report_leaves_nothing_drawing_behind_it(demo_fit, tmp_path
             signal.setitimer(signal.ITIMER_REAL, 0)
             signal.signal(signal.SIGALRM, old)
         time.sleep(3)  # what a worker still drawing would have written by now
-        stage = fit / f".{figures.name}.pllsway-new"
+        stage = figures / ".pllsway-stage"  # where the report draws (pllsway.io.swap)
         assert not stage.exists(), sorted(p.name for p in stage.iterdir())
+        assert not list(fit.glob(".*pllsway*")), list(fit.glob(".*pllsway*"))
     assert (sorted(p.name for p in figures.iterdir()) if figures.exists() else []) == before
 
 
