@@ -206,7 +206,7 @@ def test_ctrl_c_ends_the_demo_with_one_line(tmp_path, moment):
             os.killpg(proc.pid, signal.SIGKILL)
     assert proc.returncode == 130, err.decode()
     assert b"interrupted" in err and b"Traceback" not in err, err.decode()
-    assert not list(out.glob("**/.*pllsway-new"))
+    assert not list(out.glob("**/.pllsway-stage")) and not list(out.glob("**/.pllsway-old"))
 
 
 def test_undetermined_values_read_one_way(reported):

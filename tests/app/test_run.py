@@ -423,7 +423,9 @@ def test_a_failed_rerun_leaves_the_earlier_results_as_they_were(demo_fit, tmp_pa
         after = {str(p.relative_to(out)): p.read_bytes() for p in out.rglob("*")
                  if p.is_file()}
         assert after == before  # the marker included: still "finished"
+        # no stage left, inside the folder (where it is now) or beside it (where it was)
         assert not list(tmp_path.glob(".out.pllsway-new*"))
+        assert not list(out.glob(".pllsway-*"))
     # a rerun that succeeds replaces the results (here: other options)
     assert runner.invoke(main, ["fit", str(cohort), "-o", str(out), "--rho-threshold",
                                 "0.3"]).exit_code == 0

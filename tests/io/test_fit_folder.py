@@ -69,7 +69,10 @@ def test_a_fit_s_own_entries_are_not_foreign(tmp_path):
     (out / "S4").mkdir()
     (out / "S4" / ".model.json.tmp").write_text("{")
     (out / ".table.csv.tmp").write_text("")
-    (out / ".figures.pllsway-new").mkdir()  # a report's staging folder
+    (out / ".figures.pllsway-new").mkdir()  # a report's staging folder, as it was
+    (out / ".pllsway-stage").mkdir()  # a rerun's stage, and a swap's own entries
+    (out / ".pllsway-old").mkdir()
+    (out / ".pllsway-swap.json").write_text("{}")
     (out / LOCK_FILE).write_text("{}")
     assert foreign_entries(out) == []
 
