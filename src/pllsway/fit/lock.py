@@ -59,12 +59,11 @@ class LockCriterion:
     freq_tolerance_factor: float = 0.5
 
     def __post_init__(self):
-        check_part(self, "lock")
+        check_part(self, "lock")  # finite floats from here on
         r = self.rho_threshold
-        if not (isinstance(r, (int, float)) and 0 <= r < 1):  # NaN fails here too
+        if not 0 <= r < 1:
             raise PllswayInputError(f"rho_threshold={r!r} must be a number in [0, 1)",
                                     parameter="rho_threshold")
-        object.__setattr__(self, "rho_threshold", float(r))
         object.__setattr__(self, "freq_tolerance_factor",
                            check_positive(self.freq_tolerance_factor, "freq_tolerance_factor"))
 

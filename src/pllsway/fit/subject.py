@@ -147,9 +147,9 @@ class FitOptions:
             raise PllswayInputError(f"ci_method={self.ci_method!r} must be one of "
                                     f"{', '.join(CI_METHODS)}", parameter="ci_method")
         self._check_counts()
-        for name in ("cop_band", "platform_band"):
-            lo, hi = (float(x) for x in getattr(self, name))
-            if not (np.isfinite(lo) and np.isfinite(hi) and 0 < lo < hi):
+        for name in ("cop_band", "platform_band"):  # finite pairs (check_part)
+            lo, hi = getattr(self, name)
+            if not 0 < lo < hi:
                 raise PllswayInputError(f"{name}=({lo:g}, {hi:g}) needs 0 < lo < hi (Hz)",
                                         parameter=name)
         check_ar_order(self.ar_order)
