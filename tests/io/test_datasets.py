@@ -110,3 +110,36 @@ def test_a_full_disk_is_the_environment_s_error_not_a_missing_origin(tmp_path, m
         datasets.path("santos-duarte-2016-bds", "BDS00001.txt")
     assert err.value.errno == errno.ENOSPC and not isinstance(err.value,
                                                               pllsway.PllswayInputError)
+
+
+@needs_data
+def test_a_fetch_holds_the_cache_folder_and_cleans_what_a_killed_one_left(tmp_path, monkeypatch):
+    # issue: datasets was the one writing command outside the lock discipline
+    import subprocess
+    import sys
+
+    from pllsway.io.fit_folder import LOCK_FILE
+
+    monkeypatch.setenv(datasets.CACHE_ENV, str(tmp_path / "cache"))
+    monkeypatch.setenv(datasets.ORIGIN_ENV, str(DATA))
+    folder = tmp_path / "cache" / "santos-duarte-2016-bds"
+    folder.mkdir(parents=True)
+    (folder / "tmpab12cd").write_bytes(b"half a download")  # pooch's temporary, killed
+    # another process holding the folder's lock refuses the fetch, naming the folder
+    holder = subprocess.Popen(
+        [sys.executable, "-c", "import sys, time; from pllsway.io.fit_folder import output_lock\n"
+         "with output_lock(sys.argv[1]):\n    print('held', flush=True); time.sleep(30)",
+         str(folder)], stdout=subprocess.PIPE, text=True)
+    try:
+        assert holder.stdout.readline().strip() == "held"
+        with pytest.raises(pllsway.PllswayInputError, match="another pllsway run"):
+            datasets.fetch("santos-duarte-2016-bds", "BDS00001.txt")
+        assert (folder / "tmpab12cd").exists()  # nothing touched under another's lock
+    finally:
+        holder.kill()  # SIGKILL: its lock stays behind, naming a process that is gone
+        holder.wait()
+        holder.stdout.close()
+    assert (folder / LOCK_FILE).exists()
+    # its process gone, the lock is stale: the fetch takes it, removes the leftover
+    got = datasets.fetch("santos-duarte-2016-bds", "BDS00001.txt")
+    assert sorted(p.name for p in got.iterdir()) == ["BDS00001.txt"]

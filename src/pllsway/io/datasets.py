@@ -23,6 +23,7 @@ Examples
 
 from __future__ import annotations
 
+import contextlib
 import csv
 import errno
 import os
@@ -167,7 +168,8 @@ def path(name: str, file: str) -> Path:
     downloader = _local_copy(Path(origin) / name / file, reg[file][1]) if origin else None
     pooch.get_logger().setLevel("WARNING")  # a library does not log each download
     try:
-        got = Path(_pooch(name).fetch(file, downloader=downloader))
+        with _held(name):
+            got = Path(_pooch(name).fetch(file, downloader=downloader))
     except ValueError as exc:  # pooch: the hash does not match (the file is not kept)
         raise PllswayInputError(f"refused: {exc}", source=f"{name}/{file}") from None
     except OSError as exc:
@@ -184,6 +186,24 @@ def path(name: str, file: str) -> Path:
 #: Errors of the machine (a full disk, a quota, a file-size limit), which the command line
 #: reports as the environment's (exit 4), not as bad input.
 _ENVIRONMENT_ERRNOS = (errno.ENOSPC, errno.EDQUOT, errno.EFBIG)
+
+
+@contextlib.contextmanager
+def _held(name: str):
+    """Hold data set `name`'s cache folder as every command holds the folder it writes
+    (`pllsway.io.fit_folder.output_lock`): two fetches at once wait for neither's file, and
+    what a killed fetch left (pooch's temporary ``tmp*`` files, never a registered file) is
+    removed by the next."""
+    from .fit_folder import output_lock  # its module reads fit tables: imported when used
+
+    folder = cache_folder() / name
+    folder.mkdir(parents=True, exist_ok=True)
+    with output_lock(folder, parameter=None):
+        known = set(files(name))
+        for left in folder.glob("tmp*"):
+            if left.name not in known and left.is_file():
+                left.unlink(missing_ok=True)
+        yield folder
 
 
 def _readable(path: Path) -> None:
@@ -208,6 +228,7 @@ def fetch(name: str, pattern: str = "*") -> Path:
     chosen = [f for f in files(name) if fnmatch(f, pattern)]
     if not chosen:
         raise PllswayInputError(f"no file of {name} matches {pattern!r}", parameter="pattern")
-    for f in chosen:
-        path(name, f)
-    return cache_folder() / name
+    with _held(name) as folder:
+        for f in chosen:
+            path(name, f)
+    return folder
