@@ -15,6 +15,8 @@ only numpy):
   `hold_in_halfwidth_hz`, `capture_map`, `dual_frequency_response`;
 - the signal steps: `extract_sinusoid` (eq. 5-10), `fit_ar` (eq. 3-4), `segment_recording`;
 - public recordings: `datasets` (`datasets.fetch`, `datasets.path`);
+- designing an experiment: `predict_precision`, `optimize_protocol`, `prior_from_quiet`
+  (``pllsway.design``);
 - figures: `plotting` (every function takes results and ``ax=None``, returns the Figure);
   the report of a fit folder: `build_report` (what ``pllsway report`` writes).
 """
@@ -27,6 +29,8 @@ _LAZY = {
     "app.fitting": ("fit_cohort", "fit_subject", "fit_options"),
     "app.results": ("read_fit", "CohortFit", "SubjectFit"),
     "app.report": ("build_report",),
+    "app.design": ("predict_precision", "optimize_protocol", "prior_from_quiet", "Precision",
+                   "Prior"),
     "io.cohort": ("read_cohort", "Cohort"),
     "app.importer": ("import_recording", "import_subject", "ImportOptions", "ImportReport"),
     "app.describe": ("describe_file", "FileDescription"),
@@ -53,8 +57,9 @@ _LAZY = {
     "study.table": ("cohort_table",),
 }
 _WHERE = {name: mod for mod, names in _LAZY.items() for name in names}
-#: Modules offered as attributes: ``pllsway.plotting``, ``pllsway.datasets``.
-_MODULES = {"plotting": "app.plotting", "datasets": "io.datasets"}
+#: Modules offered as attributes: ``pllsway.plotting``, ``pllsway.datasets``,
+#: ``pllsway.design``.
+_MODULES = {"plotting": "app.plotting", "datasets": "io.datasets", "design": "app.design"}
 
 __all__ = ["__version__", "PllswayInputError", *_WHERE, *_MODULES]
 

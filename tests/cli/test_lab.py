@@ -212,57 +212,44 @@ def test_quiet_refuses_a_band_that_is_not_numbers(lab):
 
 # -- design -------------------------------------------------------------------------------
 
-def test_design_prints_the_two_largest_psd_peaks(lab):
-    r = invoke("design", lab / "q.csv")
+def _design_rows(stdout):
+    """{design: (tau_d half-width ms, determined)} from the printed table."""
+    out = {}
+    for line in stdout.splitlines():
+        m = re.match(r"(paper|spread|optimised|yours)\s+(\d+)\s+(\d+)\s+([\d.e+inf]+) ms(\*?)",
+                     line)
+        if m:
+            out[m[1]] = (float(m[4]), m[5] != "*", int(m[2]), float(m[3]))
+    return out
+
+
+def test_design_with_a_model_beats_the_paper_kind_of_design_and_writes_protocol_csv(lab,
+                                                                                  tmp_path):
+    from pllsway.io.protocol import read_protocol
+
+    out = tmp_path / "protocol.csv"
+    r = invoke("design", lab / "q.csv", "--model", lab / "model.json", "--trials", "4",
+               "-o", out)
     assert r.exit_code == 0, r.output
-    first, hint = r.stdout.splitlines()
-    assert first.startswith("the paper's protocol: the two largest quiet-standing PSD peaks "
-                            "in 0.3-1.1 Hz: ")
-    peaks = [float(x) for x in re.findall(r"([\d.]+) Hz", first.rsplit(": ", 1)[1])]
-    # largest first: 2 mm at 0.45 Hz, then 1 mm at 0.85 Hz; Welch with 20 s segments,
-    # zero-padded 8x, reads the peak on a 0.006 Hz grid
-    assert peaks == pytest.approx([0.45, 0.85], abs=0.01)
-    assert hint == "pass --model model.json for trials spread over the hold-in range"
+    rows = _design_rows(r.stdout)
+    assert set(rows) == {"paper", "spread", "optimised"}
+    paper, opt = rows["paper"], rows["optimised"]
+    assert opt[2] == 4 and opt[3] == paper[3] == 240  # equal platform time
+    assert opt[1] and opt[0] <= paper[0] / 2
+    written = read_protocol(out)
+    assert written.n_trials == 4 and written.platform_time_s == 240
+    # judged again as the user's own protocol, it is the optimised one
+    r2 = invoke("design", lab / "q.csv", "--model", lab / "model.json", "--trials", "4",
+                "--protocol", out)
+    assert _design_rows(r2.stdout)["yours"][0] == pytest.approx(opt[0], rel=0.01)
 
 
-def _expected_trials(f_q, A_f, amplitudes, lambdas=(-0.75, -0.25, 0.25, 0.75)):
-    """Eq. 16 and 29: f = F_q + lambda A A_f / (4 pi), kept inside 0.3-1.1 Hz."""
-    rows = []
-    for a in amplitudes:
-        for lam in lambdas:
-            f = f_q + lam * a * A_f / (4 * math.pi)
-            if 0.3 <= f <= 1.1:
-                rows.append((f, a, lam))
-    return rows
-
-
-@pytest.mark.parametrize("amplitudes, values", [(None, (0.5, 1.5)),
-                                                ("0.5:1.5:3", (0.5, 1.0, 1.5))])
-def test_design_with_a_model_spreads_trials_over_the_hold_in_range(lab, amplitudes, values):
-    extra = [] if amplitudes is None else ["--amplitudes", amplitudes]
-    r = invoke("design", lab / "q.csv", "--model", lab / "model.json", *extra)
-    assert r.exit_code == 0, r.output
-    lines = r.stdout.splitlines()
-    assert lines[1] == ("suggested trials (lambda spread over -0.75..0.75 at each amplitude; "
-                        "A in mm of platform motion):")
-    assert lines[2].split() == ["f", "Hz", "A", "mm", "lambda"]
-    got = [tuple(float(x) for x in ln.split()) for ln in lines[3:]]
-    want = _expected_trials(MODEL["f_q_hz"], MODEL["A_f"], values)
-    # at A = 1.5 mm the hold-in half-width is 0.72 Hz: the outer two fall outside the band
-    assert len(got) == len(want) and len(want) < 4 * len(values)
-    for g, w in zip(got, want):
-        # printed with 3 and 2 decimals
-        assert g == pytest.approx(w, abs=5e-3) and abs(g[0] - w[0]) <= 5e-4
-
-
-@pytest.mark.parametrize("args, says", [
-    (["--amplitudes", "a,b"], "--amplitudes 'a,b' must be numbers"),
-    (["--amplitudes", "0,1"], "--amplitudes must be finite, > 0"),
-])
-def test_design_refuses_bad_amplitudes(lab, args, says):
-    r = invoke("design", lab / "q.csv", "--model", lab / "model.json", *args)
+def test_design_refuses_a_protocol_that_is_not_one(lab, tmp_path):
+    bad = tmp_path / "p.csv"
+    bad.write_text("frequency,amplitude\n0.5,1\n")
+    r = invoke("design", lab / "q.csv", "--model", lab / "model.json", "--protocol", bad)
     assert r.exit_code == 2 and len(r.stderr.strip().splitlines()) == 1, r.output
-    assert says in r.stderr
+    assert str(bad) in r.stderr and "f_hz" in r.stderr
 
 
 def test_design_refuses_a_missing_quiet_record_or_model(lab, tmp_path):

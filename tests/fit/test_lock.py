@@ -42,13 +42,13 @@ def test_exact_lock_pvalues_are_uniform_under_the_null():
     assert stats.kstest(ps, "uniform").pvalue > 0.01
 
 
-def test_the_null_covariance_is_the_toeplitz_quadratic_form():
+def test_thephasor_noise_covariance_is_the_toeplitz_quadratic_form():
     """The 2 x 2 covariance of (Re Y, Im Y) computed through a circulant embedding equals
     B' T B with T built densely by scipy.linalg.toeplitz, at even and odd lengths and at a
     frequency off the DFT grid (rtol 1e-12: round-off of FFTs of a few hundred points)."""
     from scipy.linalg import toeplitz
 
-    from pllsway.fit.lock import _null_covariance
+    from pllsway.fit.lock import phasor_noise_covariance
 
     noise = ARNoise(coeffs=(-1.6, 0.7), sigma2_mm2=0.01)
     for n, f in ((300, 0.5), (301, 0.7137), (257, 2.0)):
@@ -56,5 +56,5 @@ def test_the_null_covariance_is_the_toeplitz_quadratic_form():
         c -= c.mean()
         basis = np.stack([c.real, c.imag], axis=1)
         dense = basis.T @ toeplitz(noise.autocovariance(n)) @ basis
-        np.testing.assert_allclose(_null_covariance(n, 100.0, f, noise), dense, rtol=1e-12,
+        np.testing.assert_allclose(phasor_noise_covariance(n, 100.0, f, noise), dense, rtol=1e-12,
                                    atol=1e-12 * np.abs(dense).max())

@@ -20,7 +20,6 @@ from .options import (
     OUT_PATH,
     build_import_options,
     handle_errors,
-    number_list,
     reader_options,
 )
 
@@ -123,33 +122,37 @@ def quiet_cmd(files, band, json_out, **kw):
 @click.command("design")
 @click.argument("quiet", type=click.Path(path_type=Path))
 @click.option("--model", "model_path", type=click.Path(path_type=Path), default=None,
-              help="A fitted model.json: suggest stimuli inside its hold-in range.")
-@click.option("--amplitudes", default="0.5,1.5", show_default=True, metavar="LIST",
-              help="Platform amplitudes of the suggested trials (mm, or deg for a tilt "
-                   "model): a comma list or LO:HI:N.")
+              help="A fitted model.json to design for (default: a prior from the quiet "
+                   "record and population ranges).")
+@click.option("--trials", type=click.IntRange(3, 40), default=6, show_default=True,
+              help="Trials of the optimised protocol.")
+@click.option("--duration", "duration_s", type=click.FloatRange(5, 3600), default=60.0,
+              show_default=True, help="Length of each trial, s.")
+@click.option("--max-amplitude", type=click.FloatRange(0, None, min_open=True), default=2.0,
+              show_default=True, help="Largest platform amplitude (mm, deg for a tilt).")
+@click.option("--min-amplitude", type=click.FloatRange(0, None, min_open=True), default=None,
+              help="Smallest platform amplitude [default: max / 4].")
+@click.option("--protocol", "protocol_path", type=click.Path(path_type=Path), default=None,
+              help="A protocol CSV (f_hz, amplitude[, duration_s, repeats]) to judge too.")
+@click.option("-o", "--out", type=click.Path(path_type=Path), default=None,
+              help="Write the optimised protocol here (protocol.csv).")
 @reader_options
 @handle_errors
-def design_cmd(quiet, model_path, amplitudes, **kw):
-    """Stimulus design: the paper's two PSD peaks, and a well-conditioned set of trials."""
+def design_cmd(quiet, model_path, trials, duration_s, max_amplitude, min_amplitude,
+               protocol_path, out, **kw):
+    """Experiment design: the paper's kind of protocol, the spread rule and an optimised
+    protocol side by side, with the precision each is predicted to give."""
+    from ..app.design import design_report
     from ..app.importer import read_recordings
-    from ..io.fit_files import read_model_json
-    from ..signal.spectrum import psd_peaks
-    from ..study.design import suggest_stimuli
 
-
+    if out is not None:
+        check_output_file(out, inputs=[(p, o) for p, o in ((quiet, "QUIET"),
+                                       (model_path, "--model"), (protocol_path, "--protocol")) if p])
     recs = read_recordings(Path(quiet), build_import_options(kw, name_hz=""))
-    rec = recs[0]
-    peaks, power = psd_peaks(rec.cop_mm, rec.fs)
-    click.echo("the paper's protocol: the two largest quiet-standing PSD peaks in "
-               "0.3-1.1 Hz: " + ", ".join(f"{p:.3f} Hz" for p in peaks))
-    if model_path is None:
-        click.echo("pass --model model.json for trials spread over the hold-in range")
-        return
-    record, model = read_model_json(model_path)
-    unit = record.get("platform_unit") or "mm"
-    amps = number_list(amplitudes, "--amplitudes")
-    click.echo(f"suggested trials (lambda spread over -0.75..0.75 at each amplitude; "
-               f"A in {unit} of platform motion):")
-    click.echo(f"{'f Hz':>7} {'A ' + unit:>6} {'lambda':>7}")
-    for row in suggest_stimuli(model.f_q_hz, model.A_f, amplitudes=amps):
-        click.echo(f"{row['f_hz']:7.3f} {row['amplitude']:6.2f} {row['lambda']:7.2f}")
+    text, csv_text = design_report(
+        recs[0].cop_mm, recs[0].fs, model=model_path, trials=trials, duration_s=duration_s,
+        max_amplitude=max_amplitude, min_amplitude=min_amplitude, protocol=protocol_path)
+    click.echo(text)
+    if out is not None:
+        atomic_write_text(out, csv_text)
+        click.echo(f"wrote {out}")

@@ -39,7 +39,7 @@ from ..options import check_part
 from ..signal.noise import ARNoise
 
 __all__ = ["LockCriterion", "lock_pvalue", "lock_decisions", "amplitude_at",
-           "DEFAULT_SURROGATES"]
+           "phasor_noise_covariance", "DEFAULT_SURROGATES"]
 
 
 @dataclass(frozen=True)
@@ -93,7 +93,7 @@ def amplitude_at(y: np.ndarray, fs: float, f_hz: float) -> np.ndarray:
     return 2 * np.abs(phasor(y, fs, f_hz)) / y.shape[-1]
 
 
-def _null_covariance(n: int, fs: float, f_hz: float, noise: ARNoise) -> np.ndarray:
+def phasor_noise_covariance(n: int, fs: float, f_hz: float, noise: ARNoise) -> np.ndarray:
     """2 x 2 covariance of (Re Y, Im Y), Y = sum_k (d_k - mean d) e^{-iwk}, d ~ the AR model.
 
     That is B' T B, B the (n, 2) basis (real and imaginary part of the mean-removed
@@ -168,7 +168,7 @@ def lock_pvalue(cop, fs, f_hz, noise: ARNoise, *, n_surrogates: int | None = Non
     observed = float(amplitude_at(cop, fs, f_hz)[0])
     n = cop.size
     if n_surrogates is None:
-        return _gaussian_exceedance(observed * n / 2, _null_covariance(n, fs, f_hz, noise))
+        return _gaussian_exceedance(observed * n / 2, phasor_noise_covariance(n, fs, f_hz, noise))
     if n_surrogates < 1:
         raise PllswayInputError(f"{n_surrogates=} must be >= 1")
     rng = rng if isinstance(rng, np.random.Generator) else np.random.default_rng(rng)

@@ -1,0 +1,155 @@
+"""Predicted precision against simulation: does `pllsway.predict_precision` tell the truth?
+
+    python -m benchmarks.design [--draws 30] [--jobs 2]
+
+The generator is written here, apart from the package's own (`pllsway.study.synth`) and
+from the predictor's: the full model (`PLLModel.simulate`: ripple, the 0.1 Hz filters, the
+start-up transient) driven by a platform with a 2 s linear ramp, plus CoP noise that
+drifts as quiet standing does, an AR(2) with real poles at 0.995 (a 2 s drift at 100 Hz)
+and 0.9, 2 mm standard deviation, made with scipy.signal.lfilter. The model handed to the
+predictor carries the same AR coefficients (what a Burg fit of a long quiet record gives).
+
+For each design (the paper's four trials near F_q, the spread rule, and the protocol
+`pllsway.optimize_protocol` gives at the paper's platform time) it prints the predicted sd
+of tau_d, F_q and A_f, the sd of the estimates of `--draws` simulated subjects fitted with
+method "nls" (and a robust sd beside it, 1.4826 x the median absolute deviation, which a
+few fits far out do not decide), their ratio and how many fits gave a value. The target is
+a ratio within 1/1.33..1.33 wherever the design determines the parameter. docs/design.md
+has the table.
+"""
+
+from __future__ import annotations
+
+import argparse
+import time
+from concurrent.futures import ProcessPoolExecutor
+from multiprocessing import get_context
+
+import numpy as np
+from scipy.signal import lfilter
+
+from pllsway import PLLModel
+from pllsway.fit.data import SubjectData, TrialData
+from pllsway.fit.subject import FitOptions, estimate_subject
+from pllsway.study.optimal import optimize
+from pllsway.study.precision import Protocol, predict
+
+FS = 100.0
+KEYS = ("tau_d_s", "f_q_hz", "A_f")
+POLES = (0.995, 0.9)
+NOISE_SD_MM = 2.0
+QUIET_S = 60.0
+TRIAL_S = 60.0
+
+
+def noise_coeffs() -> tuple:
+    """AR coefficients (eq. 4's sign: x_k + a_1 x_{k-1} + ... = e_k) and the innovation
+    variance giving `NOISE_SD_MM`."""
+    den = np.poly(POLES)
+    impulse = lfilter([1.0], den, np.r_[1.0, np.zeros(20000)])
+    return tuple(float(a) for a in den[1:]), NOISE_SD_MM ** 2 / float(np.sum(impulse ** 2))
+
+
+def truth() -> PLLModel:
+    """The subject every draw is simulated from."""
+    a, s2 = noise_coeffs()
+    return PLLModel(tau_d_s=0.25, f_q_hz=0.62, A_q_mm=0.6, phi_q_rad=0.4, tau_f_s=0.8,
+                    A_f=8.0, g=(1.5, 0.0, 0.25), ar_coeffs=a, ar_sigma2_mm2=s2)
+
+
+def _noise(n, rng):
+    a, s2 = noise_coeffs()
+    e = rng.normal(0.0, np.sqrt(s2), n + 5000)
+    return lfilter([1.0], np.r_[1.0, a], e)[5000:]
+
+
+def _platform(f, A, n):
+    t = np.arange(n) / FS
+    return A * np.minimum(t / 2.0, 1.0) * np.sin(2 * np.pi * f * t)
+
+
+def subject(protocol: Protocol, model: PLLModel, seed: int) -> SubjectData:
+    """One simulated subject of `protocol`: quiet record and trials, fresh noise in each."""
+    rng = np.random.default_rng([seed, 3030])
+    nq = int(QUIET_S * FS)
+    t = np.arange(nq) / FS
+    quiet = model.A_q_mm * np.cos(2 * np.pi * model.f_q_hz * t + model.phi_q_rad) + _noise(nq,
+                                                                                          rng)
+    trials = []
+    k = 0
+    for row in protocol.rows():
+        for _ in range(row["repeats"]):
+            n = int(row["duration_s"] * FS)
+            u = _platform(row["f_hz"], row["amplitude"], n)
+            cop = model.simulate(u, FS).cop + _noise(n, rng)
+            k += 1
+            trials.append(TrialData(name=str(k), platform=u, cop=cop))
+    return SubjectData(subject=f"S{seed}", fs=FS, quiet=quiet, trials=tuple(trials))
+
+
+def designs(model: PLLModel) -> dict:
+    """The paper's design, the spread rule's, and the optimiser's at the paper's time."""
+    from pllsway.study.design import suggest_stimuli
+
+    paper = Protocol.from_trials([model.f_q_hz - 0.06, model.f_q_hz - 0.02,
+                                  model.f_q_hz + 0.03, model.f_q_hz + 0.08],
+                                 [1.0, 1.2, 0.8, 1.0], TRIAL_S)
+    rows = suggest_stimuli(model.f_q_hz, model.A_f, amplitudes=(0.8, 1.6))
+    spread = Protocol.from_trials([r["f_hz"] for r in rows], [r["amplitude"] for r in rows],
+                                  TRIAL_S)
+    opt = optimize(model, trials=paper.n_trials, duration_s=TRIAL_S, max_amplitude=2.0,
+                   fs=FS).protocol
+    return {"paper": paper, "spread": spread, "optimised": opt}
+
+
+def _fit(args):
+    protocol, seed = args
+    est = estimate_subject(subject(protocol, truth(), seed), FitOptions(method="nls"))
+    idn = est.identification
+    return [np.nan if getattr(idn, k) is None else float(getattr(idn, k)) for k in KEYS]
+
+
+def run(draws: int = 30, jobs: int = 1) -> list:
+    """Rows of the table: design, key, predicted sd, empirical and robust sd, ratio
+    (empirical / predicted), fits that gave a value, and whether the design determines it."""
+    model = truth()
+    rows = []
+    for name, protocol in designs(model).items():
+        pred = predict(protocol, model, fs=FS, quiet_s=QUIET_S)
+        tasks = [(protocol, seed) for seed in range(draws)]
+        if jobs > 1:
+            with ProcessPoolExecutor(jobs, mp_context=get_context("spawn")) as pool:
+                est = np.array(list(pool.map(_fit, tasks)))
+        else:
+            est = np.array([_fit(t) for t in tasks])
+        for j, k in enumerate(KEYS):
+            x = est[:, j][np.isfinite(est[:, j])]
+            robust = 1.4826 * float(np.median(np.abs(x - np.median(x)))) if x.size else np.nan
+            plain = float(np.std(x, ddof=1)) if x.size > 1 else np.nan
+            rows.append({"design": name, "key": k, "predicted_sd": pred.sd[k],
+                         "empirical_sd": plain, "robust_sd": robust,
+                         "ratio": plain / pred.sd[k], "n": int(x.size),
+                         "determined": pred.determined[k],
+                         "trials": protocol.n_trials, "time_s": protocol.platform_time_s})
+    return rows
+
+
+def main(argv=None):
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--draws", type=int, default=30)
+    ap.add_argument("--jobs", type=int, default=1)
+    a = ap.parse_args(argv)
+    t0 = time.time()
+    rows = run(a.draws, a.jobs)
+    print("| design | trials | key | predicted sd | realised sd | robust sd | ratio | "
+          "fits with a value | determined |")
+    print("|---|---|---|---|---|---|---|---|---|")
+    for r in rows:
+        print(f"| {r['design']} | {r['trials']} | {r['key']} | {r['predicted_sd']:.4g} | "
+              f"{r['empirical_sd']:.4g} | {r['robust_sd']:.4g} | {r['ratio']:.2f} | "
+              f"{r['n']}/{a.draws} | {'yes' if r['determined'] else 'no'} |")
+    print(f"\n{time.time() - t0:.0f} s")
+
+
+if __name__ == "__main__":
+    main()
