@@ -6,7 +6,6 @@ range (eq. 16, 29); bad input is exit 2 with one line naming the problem, nothin
 The records are synthetic, with the frequencies and amplitudes the tests look for."""
 
 import json
-import math
 import re
 
 import numpy as np

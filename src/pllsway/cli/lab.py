@@ -146,8 +146,8 @@ def design_cmd(quiet, model_path, trials, duration_s, max_amplitude, min_amplitu
     from ..app.importer import read_recordings
 
     if out is not None:
-        check_output_file(out, inputs=[(p, o) for p, o in ((quiet, "QUIET"),
-                                       (model_path, "--model"), (protocol_path, "--protocol")) if p])
+        given = ((quiet, "QUIET"), (model_path, "--model"), (protocol_path, "--protocol"))
+        check_output_file(out, inputs=[(p, o) for p, o in given if p])
     recs = read_recordings(Path(quiet), build_import_options(kw, name_hz=""))
     text, csv_text = design_report(
         recs[0].cop_mm, recs[0].fs, model=model_path, trials=trials, duration_s=duration_s,
