@@ -13,9 +13,10 @@ For each design (the paper's four trials near F_q, the spread rule, and the prot
 `pllsway.optimize_protocol` gives at the paper's platform time) it prints the predicted sd
 of tau_d, F_q and A_f, the sd of the estimates of `--draws` simulated subjects fitted with
 method "nls" (and a robust sd beside it, 1.4826 x the median absolute deviation, which a
-few fits far out do not decide), their ratio and how many fits gave a value. The target is
-a ratio within 1/1.33..1.33 wherever the design determines the parameter. docs/design.md
-has the table.
+few fits far out do not decide), their ratio, how many fits gave a value, and the predicted
+bias (where the fit converges on noise-free data, minus the truth) against the realised one
+(mean estimate minus the truth). The target is a ratio within 1/1.33..1.33 wherever the
+design determines the parameter. docs/design.md has the table.
 """
 
 from __future__ import annotations
@@ -129,6 +130,8 @@ def run(draws: int = 30, jobs: int = 1) -> list:
             rows.append({"design": name, "key": k, "predicted_sd": pred.sd[k],
                          "empirical_sd": plain, "robust_sd": robust,
                          "ratio": plain / pred.sd[k], "n": int(x.size),
+                         "predicted_bias": pred.bias[k],
+                         "realised_bias": float(np.mean(x)) - getattr(model, k),
                          "determined": pred.determined[k],
                          "trials": protocol.n_trials, "time_s": protocol.platform_time_s})
     return rows
@@ -142,11 +145,12 @@ def main(argv=None):
     t0 = time.time()
     rows = run(a.draws, a.jobs)
     print("| design | trials | key | predicted sd | realised sd | robust sd | ratio | "
-          "fits with a value | determined |")
-    print("|---|---|---|---|---|---|---|---|---|")
+          "predicted bias | realised bias | fits with a value | determined |")
+    print("|---|---|---|---|---|---|---|---|---|---|---|")
     for r in rows:
         print(f"| {r['design']} | {r['trials']} | {r['key']} | {r['predicted_sd']:.4g} | "
               f"{r['empirical_sd']:.4g} | {r['robust_sd']:.4g} | {r['ratio']:.2f} | "
+              f"{r['predicted_bias']:.3g} | {r['realised_bias']:.3g} | "
               f"{r['n']}/{a.draws} | {'yes' if r['determined'] else 'no'} |")
     print(f"\n{time.time() - t0:.0f} s")
 

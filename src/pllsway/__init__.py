@@ -15,7 +15,8 @@ only numpy):
   `hold_in_halfwidth_hz`, `capture_map`, `dual_frequency_response`;
 - the signal steps: `extract_sinusoid` (eq. 5-10), `fit_ar` (eq. 3-4), `segment_recording`;
 - public recordings: `datasets` (`datasets.fetch`, `datasets.path`);
-- designing an experiment: `predict_precision`, `optimize_protocol`, `prior_from_quiet`
+- designing an experiment: `predict_precision`, `optimize_protocol`, `next_trial`,
+  `prior_from_quiet`
   (``pllsway.design``);
 - figures: `plotting` (every function takes results and ``ax=None``, returns the Figure);
   the report of a fit folder: `build_report` (what ``pllsway report`` writes).
@@ -29,8 +30,8 @@ _LAZY = {
     "app.fitting": ("fit_cohort", "fit_subject", "fit_options"),
     "app.results": ("read_fit", "CohortFit", "SubjectFit"),
     "app.report": ("build_report",),
-    "app.design": ("predict_precision", "optimize_protocol", "prior_from_quiet", "Precision",
-                   "Prior"),
+    "app.design": ("predict_precision", "optimize_protocol", "next_trial", "prior_from_quiet",
+                   "Precision", "Prior"),
     "io.cohort": ("read_cohort", "Cohort"),
     "app.importer": ("import_recording", "import_subject", "ImportOptions", "ImportReport"),
     "app.describe": ("describe_file", "FileDescription"),

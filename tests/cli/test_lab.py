@@ -265,3 +265,18 @@ def test_design_refuses_a_model_with_a_missing_key(lab, tmp_path):
     r = invoke("design", lab / "q.csv", "--model", tmp_path / "m.json")
     assert r.exit_code == 2 and len(r.stderr.strip().splitlines()) == 1, r.output
     assert str(tmp_path / "m.json") in r.stderr and "A_f" in r.stderr
+
+
+def test_design_next_proposes_a_trial_within_the_platform_s_limits(demo_fit):
+    r = invoke("design-next", demo_fit / "cohort" / "S1", "--max-amplitude", "1.5")
+    assert r.exit_code == 0, r.output
+    first, second = r.stdout.splitlines()
+    assert first.startswith("next: ") or first.startswith("stop: ")
+    if first.startswith("next: "):
+        got = dict(kv.split("=") for kv in second.split())
+        assert 1.5 / 4 <= float(got["amplitude"]) <= 1.5 and float(got["duration_s"]) == 60
+
+
+def test_design_next_refuses_a_target_that_is_not_key_equals_number(demo_fit):
+    r = invoke("design-next", demo_fit / "cohort" / "S1", "--target", "tau_d_s")
+    assert r.exit_code == 2 and "KEY=HALF_WIDTH" in r.stderr

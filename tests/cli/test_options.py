@@ -317,10 +317,10 @@ CORPUS = {
                                      name="--replicates 0 must be >= 2"),
     "--lock-surrogates too many": _fit_with("--lock-surrogates", "100000000",
                                             name="--lock-surrogates 100000000 must lie in"),
-    "design with negative amplitudes": lambda root: (
+    "design with a negative amplitude": lambda root: (
         model_case(lambda d: None)(root) and good_cohort(root) and
         ["design", root / "cohort" / "S1" / "quiet.csv", "--model", root / "model.json",
-         "--amplitudes=-1,-2"], "--amplitudes must be finite, > 0 and <= 500", root / "x"),
+         "--max-amplitude=-1"], "--max-amplitude", root / "x"),
     "capture-map amplitude absurd": lambda root: (
         model_case(lambda d: None)(root) and
         ["capture-map", "--model", root / "model.json", "-o", root / "map", "--amplitudes",

@@ -84,3 +84,18 @@ def test_bad_protocols_and_models_name_what_is_wrong(tmp_path):
                                   {k: v for k, v in MODEL.items() if not k.startswith("ar_")})
     with pytest.raises(pllsway.PllswayInputError, match="trials"):
         pllsway.optimize_protocol(MODEL, trials=2, max_amplitude=2.0)
+
+
+def test_next_trial_stops_when_the_targets_are_met_and_proposes_one_when_not():
+    from benchmarks import design as bench
+
+    model = bench.truth()
+    data = bench.subject(Protocol.from_trials([0.45, 0.62, 0.8], [0.8, 1.6, 0.8], 60), model, 7)
+    # three trials determine tau_d to +-43 ms, F_q to +-0.12 Hz, A_f to +-24 % (predicted)
+    stop = pllsway.next_trial(data, targets={"tau_d_s": 0.1, "f_q_hz": 0.3, "A_f": 0.5})
+    assert stop["stop"] and stop["reason"].startswith("stop: tau_d +-")
+    go = pllsway.next_trial(data, targets={"tau_d_s": 0.01, "f_q_hz": 0.01, "A_f": 0.1},
+                            max_amplitude=2.0)
+    assert not go["stop"] and 0.5 <= go["amplitude"] <= 2.0 and 0.3 <= go["f_hz"] <= 1.1
+    before, after = go["half_widths"], go["half_widths_after"]
+    assert after["tau_d_s"] < before["tau_d_s"] or after["f_q_hz"] < before["f_q_hz"]

@@ -25,8 +25,8 @@ from ..study.optimal import DEFAULT_TARGETS, optimize
 from ..study.precision import PRECISION_KEYS, PredictedPrecision, Protocol, predict
 from ..study.prior import Prior, prior_from_quiet
 
-__all__ = ["Precision", "predict_precision", "optimize_protocol", "as_protocol", "as_model",
-           "prior_from_quiet", "Prior"]
+__all__ = ["Precision", "predict_precision", "optimize_protocol", "next_trial", "as_protocol",
+           "as_model", "prior_from_quiet", "Prior", "design_report"]
 
 _UNITS = {"tau_d_s": "s", "f_q_hz": "Hz", "A_f": "rad/s per mm", "A_q_mm": "mm",
           "g1": "mm/mm", "g2": "mm per rad/s", "g3": "per rad/s"}
@@ -72,10 +72,12 @@ class Precision:
 
     @property
     def table(self) -> pd.DataFrame:
-        """Per parameter key: value, sd, half_width_95, determined, unit, reason."""
+        """Per parameter key: value, bias (where the fit converges minus the value: tau_d,
+        F_q, A_f), sd, half_width_95, determined, unit, reason."""
         r = self.result
         hw = r.half_width_95
-        rows = [{"key": k, "value": r.values[k], "sd": r.sd[k], "half_width_95": hw[k],
+        rows = [{"key": k, "value": r.values[k], "bias": r.bias.get(k, float("nan")),
+                 "sd": r.sd[k], "half_width_95": hw[k],
                  "determined": bool(r.determined[k]), "unit": _UNITS[k],
                  "reason": r.reasons.get(k, "")} for k in r.keys]
         return pd.DataFrame(rows).set_index("key")
@@ -317,3 +319,99 @@ def design_report(quiet, fs: float, *, model=None, trials: int = 6, duration_s: 
     lines += ["", "optimised protocol (A-optimal in target units, docs/design.md):",
               protocol_text(opt.protocol).rstrip()]
     return "\n".join(lines), protocol_text(opt.protocol)
+
+
+#: The phase parameters, which `next_trial` judges by default
+PHASE_KEYS = ("tau_d_s", "f_q_hz", "A_f")
+#: Keys `next_trial` says the stop in, with their units: ms, Hz, %.
+_STOP_UNITS = {"tau_d_s": ("tau_d", 1e3, " ms"), "f_q_hz": ("F_q", 1.0, " Hz"),
+               "A_f": ("A_f", None, " %")}
+
+
+def _fitted_model(fit, data) -> PLLModel | None:
+    """The fitted model when the fit determined every parameter the prediction needs."""
+    r = fit.record
+    keys = ("tau_d_s", "f_q_hz", "A_q_mm", "A_f", "g")
+    if any(r.get(k) is None for k in keys) or not r.get("ar_coeffs"):
+        return None
+    d = {k: r[k] for k in ("tau_d_s", "f_q_hz", "A_q_mm", "phi_q_rad", "tau_f_s", "A_f", "g",
+                           "ar_coeffs", "ar_sigma2_mm2")}
+    d["phi_q_rad"] = d["phi_q_rad"] or 0.0
+    return PLLModel.from_dict(d)
+
+
+def _stop_text(hw: dict, model: PLLModel) -> str:
+    parts = []
+    for k, (name, scale, unit) in _STOP_UNITS.items():
+        v = hw[k] * scale if scale else 100 * hw[k] / model.A_f
+        parts.append(f"{name} +-{v:.3g}{unit}")
+    return ", ".join(parts)
+
+
+def next_trial(subject, prior=None, *, targets=None, max_amplitude: float = 2.0,
+               min_amplitude: float | None = None, band=STIMULUS_BAND_HZ,
+               duration_s: float = 60.0) -> dict:
+    """The next trial to run on a subject, or a stop when the targets are met.
+
+    The trials recorded so far are fitted (method "nls"); their predicted precision at the
+    fitted model (`predict_precision`, the observed locks counted as they are) is judged by
+    `targets`. Where they are not met, the candidate trial that lowers the criterion of
+    `optimize_protocol` most is proposed. Where the fit does not determine the model yet,
+    the proposal is made for `prior` (default: `prior_from_quiet` of the subject's quiet
+    record), for the trials added to those done.
+
+    Parameters
+    ----------
+    subject : SubjectData or path-like
+        The subject's records so far (a cohort subject folder).
+    prior : Prior, optional
+    targets : dict, optional
+        {key: 95 % half-width}, as `optimize_protocol` (default: 10 ms, 0.01 Hz, 10 % for
+        tau_d, F_q and A_f).
+    max_amplitude, min_amplitude, band, duration_s
+        The platform's limits and the next trial's length, as `optimize_protocol`.
+
+    Returns
+    -------
+    dict
+        ``{"stop": True, "reason": "stop: tau_d +-8 ms, ..."}`` or ``{"stop": False,
+        "f_hz", "amplitude", "duration_s", "reason", "half_widths_after"}``; both with
+        ``"half_widths"`` of the trials so far (None where no model is fitted yet).
+    """
+    from ..fit.data import SubjectData
+    from ..io.cohort_folder import read_subject
+    from ..study.optimal import best_addition, half_widths, targets_met
+    from ..study.precision import covariance_of, quiet_variance, trial_responses
+    from .fitting import fit_subject
+
+    data = subject if isinstance(subject, SubjectData) else read_subject(Path(subject))
+    fit = fit_subject(data, "nls")
+    judged = _targets(targets) or {k: DEFAULT_TARGETS[k] for k in PHASE_KEYS}
+    trials = fit.trials
+    amp_col = [c for c in trials.columns if c.startswith("A_platform_")][0]
+    durations = [t.cop.size / data.fs for t in data.trials]
+    done = Protocol.from_trials(trials["f_platform_hz"].to_numpy(float),
+                                trials[amp_col].to_numpy(float), durations)
+    locked = trials["locked"].astype(bool).to_numpy(float)
+    model = _fitted_model(fit, data)
+    current = None
+    if model is not None:
+        cov, _ = covariance_of(trial_responses(done, model, fs=data.fs), locked, model,
+                               quiet_variance(model, data.fs, data.quiet.size / data.fs
+                                              if data.quiet is not None else 60.0))
+        current = half_widths(cov)
+        if targets_met(cov, model, judged):
+            return {"stop": True, "reason": "stop: " + _stop_text(current, model),
+                    "half_widths": current}
+    models = [model] if model is not None else list(
+        (prior or prior_from_quiet(data.quiet, data.fs)).models)
+    adds = [best_addition(m, done, locked, duration_s=duration_s, max_amplitude=max_amplitude,
+                          min_amplitude=min_amplitude, band=tuple(band), targets=judged,
+                          fs=data.fs) for m in models]
+    # over a prior: the proposal most models agree on (the median frequency and amplitude)
+    f = float(np.median([a.f_hz for a in adds]))
+    amp = float(np.median([a.amplitude for a in adds]))
+    basis = "the fit of the trials so far" if model is not None else "the prior"
+    return {"stop": False, "f_hz": f, "amplitude": amp, "duration_s": float(duration_s),
+            "reason": f"next: {f:.3g} Hz at {amp:.3g} (for {basis}); targets not met yet",
+            "half_widths": current, "half_widths_after": adds[0].half_widths_after}

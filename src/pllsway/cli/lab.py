@@ -23,7 +23,7 @@ from .options import (
     reader_options,
 )
 
-__all__ = ["import_cmd", "quiet_cmd", "design_cmd"]
+__all__ = ["import_cmd", "quiet_cmd", "design_cmd", "design_next_cmd"]
 
 
 @click.command("import")
@@ -156,3 +156,41 @@ def design_cmd(quiet, model_path, trials, duration_s, max_amplitude, min_amplitu
     if out is not None:
         atomic_write_text(out, csv_text)
         click.echo(f"wrote {out}")
+
+
+def _target(text: str) -> tuple:
+    key, sep, value = text.partition("=")
+    try:
+        number = float(value)
+    except ValueError:
+        number = float("nan")
+    if not sep or not number > 0:
+        raise click.BadParameter(f"{text!r} must be KEY=HALF_WIDTH, e.g. tau_d_s=0.01 (A_f "
+                                 f"relative: 0.1 is 10 %)", param_hint="--target")
+    return key.strip(), number
+
+
+@click.command("design-next")
+@click.argument("subject", type=click.Path(path_type=Path))
+@click.option("--target", "targets", multiple=True, metavar="KEY=HW",
+              help="A 95 % half-width to reach (tau_d_s, f_q_hz, A_f relative, A_q_mm, g1-g3); "
+                   "repeat it [default: tau_d_s=0.01 f_q_hz=0.01 A_f=0.1].")
+@click.option("--max-amplitude", type=click.FloatRange(0, None, min_open=True), default=2.0,
+              show_default=True, help="Largest platform amplitude (mm, deg for a tilt).")
+@click.option("--min-amplitude", type=click.FloatRange(0, None, min_open=True), default=None,
+              help="Smallest platform amplitude [default: max / 4].")
+@click.option("--duration", "duration_s", type=click.FloatRange(5, 3600), default=60.0,
+              show_default=True, help="Length of the next trial, s.")
+@handle_errors
+def design_next_cmd(subject, targets, max_amplitude, min_amplitude, duration_s):
+    """During an experiment: fit a subject's trials so far and propose the next one, or
+    say that the targets are met."""
+    from ..app.design import next_trial
+
+    chosen = dict(_target(t) for t in targets) or None
+    out = next_trial(subject, targets=chosen, max_amplitude=max_amplitude,
+                     min_amplitude=min_amplitude, duration_s=duration_s)
+    click.echo(out["reason"])
+    if not out["stop"]:
+        click.echo(f"f_hz={out['f_hz']:.4g} amplitude={out['amplitude']:.4g} "
+                   f"duration_s={out['duration_s']:g}")

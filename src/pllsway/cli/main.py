@@ -316,7 +316,8 @@ def simulate(model_path, platform_path, out, noise, seed):
     click.echo(f"wrote {out} ({u.size} samples at {fs:g} Hz)")
 
 
-for _command in (lab.import_cmd, lab.quiet_cmd, lab.design_cmd, maps.capture_cmd,
+for _command in (lab.import_cmd, lab.quiet_cmd, lab.design_cmd, lab.design_next_cmd,
+                 maps.capture_cmd,
                  maps.report_cmd, data.info_cmd, data.datasets_group):
     main.add_command(_command)
 
@@ -334,7 +335,8 @@ EXAMPLES = {
                "--skiprows 1 --encoding latin-1 --time-col 0 --platform-col 1 --cop-col 7"],
     "quiet": ["pllsway quiet BDS00001.txt --time-col 'Time[s]' --cop-col 'COPx[cm]'"],
     "design": ["pllsway design cohort/S1/quiet.csv --model fit/S1/model.json "
-               "--amplitudes 0.5,1.5"],
+               "-o protocol.csv"],
+    "design-next": ["pllsway design-next cohort/S1 --max-amplitude 2 --target tau_d_s=0.01"],
     "capture-map": ["pllsway capture-map --model fit/S1/model.json -o map "
                     "--amplitudes 0.1:2:12"],
     "report": ["pllsway report fit"],

@@ -38,7 +38,8 @@ from .precision import (
     trial_responses,
 )
 
-__all__ = ["optimize", "DEFAULT_TARGETS", "MIN_LOCK_CHANCE", "MAX_ABS_LAMBDA", "OptimisedProtocol"]
+__all__ = ["optimize", "DEFAULT_TARGETS", "MIN_LOCK_CHANCE", "MAX_ABS_LAMBDA", "OptimisedProtocol",
+           "Addition", "best_addition", "half_widths", "targets_met"]
 
 #: Targets of the criterion (95 % half-widths): 10 ms, 0.01 Hz and 10 % for the phase
 #: parameters (the recovery targets of the trust benchmark), and the determination limits
@@ -222,3 +223,54 @@ def optimize(models, *, trials: int = 6, duration_s: float = 60.0, max_amplitude
         if targets is not None and met:
             break
     return OptimisedProtocol(_protocol(cand, chosen, duration_s), best, judged, met)
+
+
+@dataclass(frozen=True)
+class Addition:
+    """The next trial proposed (`best_addition`): its frequency (Hz) and amplitude, the
+    criterion before and after it, and the predicted 95 % half-widths after it."""
+
+    f_hz: float
+    amplitude: float
+    criterion_before: float
+    criterion_after: float
+    half_widths_after: dict
+
+
+def half_widths(cov) -> dict:
+    """{key: predicted 95 % half-width} from a covariance of `PRECISION_KEYS`."""
+    return {k: float(1.959963984540054 * np.sqrt(cov[i, i]))
+            for i, k in enumerate(PRECISION_KEYS)}
+
+
+def targets_met(cov, model: PLLModel, targets: dict) -> bool:
+    """Whether the half-widths of `cov` reach every target under `model`."""
+    return all(_scaled(cov, model, {k: targets[k]}) <= 1.0 for k in targets)
+
+
+def best_addition(model: PLLModel, done: Protocol, locked, *, duration_s: float,
+                  max_amplitude: float, min_amplitude: float | None = None,
+                  band=STIMULUS_BAND_HZ, targets=None, fs: float = 100.0,
+                  cop_band=DEFAULT_COP_BAND_HZ, quiet_s: float = 60.0) -> Addition:
+    """The candidate trial that, added to the trials `done` (whose lock is known: `locked`,
+    0 or 1 each), lowers the criterion most under `model` (the fit of the trials so far)."""
+    judged = dict(DEFAULT_TARGETS if targets is None else targets)
+    lo = max_amplitude / 4 if min_amplitude is None else min_amplitude
+    f, A = _grid(band, lo, max_amplitude)
+    cand = _Candidates([model], f, A, duration_s, fs, cop_band, quiet_s)
+    old = trial_responses(done, model, fs=fs)
+    w_old = np.asarray(locked, float) * np.asarray(done.repeats, float)
+    qv = cand.quiet_var[0]
+    before = min(_scaled(covariance_of(old, w_old, model, qv)[0], model, judged), _UNDETERMINED)
+    best, best_i, best_cov = float("inf"), -1, None
+    for i in np.flatnonzero(cand.usable):
+        rows = old + [cand.responses[0][i]]
+        w = np.r_[w_old, cand.p_lock[0][i]]
+        cov, _ = covariance_of(rows, w, model, qv)
+        value = min(_scaled(cov, model, judged), _UNDETERMINED)
+        if value < best:
+            best, best_i, best_cov = value, int(i), cov
+    if best_i < 0:
+        raise PllswayInputError(f"no trial in {band[0]:g}-{band[1]:g} Hz at {lo:g}-"
+                                f"{max_amplitude:g} is likely to lock", parameter="band")
+    return Addition(float(f[best_i]), float(A[best_i]), before, best, half_widths(best_cov))

@@ -146,7 +146,7 @@ class _Response:
     """One trial row of the noise-free model: frequency (Hz), phase (rad), amplitude B (mm),
     the phase sensitivities (rad per tau_d s, per F_q Hz, per log A_f), the noise variances
     of the phase (rad^2) and of B (mm^2), the phasor's noise covariance, lambda, and the
-    platform and CoP signals."""
+    platform and CoP signals, and the phase of the fit's model (rad)."""
 
     f: float
     amplitude: float
@@ -159,13 +159,14 @@ class _Response:
     lam: float
     platform: np.ndarray
     cop: np.ndarray
+    theta_fit: float = float("nan")
 
 
-def _perturbed(model: PLLModel, tau_f_s: float) -> list:
-    """The model, then pairs of it with tau_d, F_q and log A_f moved by +-`_STEPS` and tau_f
-    at `tau_f_s`, the fit's (its phases are simulated with that tau_f)."""
-    d = dict(model.to_dict(), tau_f_s=float(tau_f_s))
-    out = [model]
+def _perturbed(data: PLLModel, around: PLLModel) -> list:
+    """The data's model, the fit's model `around` (its tau_f the fit's), then pairs of
+    `around` with tau_d, F_q and log A_f moved by +-`_STEPS`."""
+    d = around.to_dict()
+    out = [data, around]
     for key, h in zip(PHASE_PARAMETERS, _STEPS):
         for sign in (1.0, -1.0):
             e = dict(d)
@@ -175,16 +176,16 @@ def _perturbed(model: PLLModel, tau_f_s: float) -> list:
 
 
 def _response(model: PLLModel, f: float, A: float, duration: float, fs: float,
-              ramp_s: float, tau_f_s: float) -> _Response:
-    """`_Response` of one trial row (seven simulations in one batch): the phase and amplitude
-    of `model` (the data's), the sensitivities of the fit's model (tau_f at `tau_f_s`)."""
+              ramp_s: float, around: PLLModel) -> _Response:
+    """`_Response` of one trial row (eight simulations in one batch): the phase and amplitude
+    of `model` (the data's), the phase and sensitivities of the fit's model `around`."""
     n = int(round(duration * fs))
     u = platform_signal(f, A, n, fs, ramp_s)
-    models = _perturbed(model, tau_f_s)
+    models = _perturbed(model, around)
     cops = simulate_batch(models, np.broadcast_to(u, (len(models), n)), fs,
                           signals=("cop",)).kept("cop")
     thetas = np.array([ls_phase_shift(c, u, fs, f) for c in cops])
-    jac = wrap(thetas[1::2] - thetas[2::2]) / (2 * np.array(_STEPS))
+    jac = wrap(thetas[2::2] - thetas[3::2]) / (2 * np.array(_STEPS))
     y = complex(phasor(cops[0], fs, f))
     B = 2 * abs(y) / n
     cov = phasor_noise_covariance(n, fs, f, _noise_of(model))
@@ -193,7 +194,8 @@ def _response(model: PLLModel, f: float, A: float, duration: float, fs: float,
     lam = float(normalized_frequency(f, A, model.f_q_hz, model.A_f))
     return _Response(f, A, float(thetas[0]), B, jac,
                      float(across @ cov @ across) / max(abs(y), 1e-300) ** 2,
-                     float(along @ cov @ along) * (2 / n) ** 2, cov, lam, u, cops[0])
+                     float(along @ cov @ along) * (2 / n) ** 2, cov, lam, u, cops[0],
+                     float(thetas[1]))
 
 
 def _amplitude_test_chance(resp: _Response, fs: float, alpha: float, rng) -> float:
@@ -255,6 +257,11 @@ class PredictedPrecision:
     adequacy_reason : str
     platform_time_s : float
         Total time the platform moves, s.
+    bias : dict
+        Predicted bias of tau_d, F_q and A_f: where the fit converges on noise-free data
+        (`pseudo_true`) minus the truth (NaN where not predicted).
+    settings : dict
+        The prediction's own settings.
     """
 
     keys: tuple
@@ -268,6 +275,7 @@ class PredictedPrecision:
     adequacy_power: float | None
     adequacy_reason: str
     platform_time_s: float
+    bias: dict = field(default_factory=dict)
     settings: dict = field(default_factory=dict)
 
     @property
@@ -281,6 +289,7 @@ class PredictedPrecision:
             return None if x is None or not np.isfinite(x) else float(x)
 
         return {"parameters": {k: {"value": num(self.values[k]), "sd": num(self.sd[k]),
+                                   "bias": num(self.bias.get(k)),
                                    "half_width_95": num(self.half_width_95[k]),
                                    "determined": bool(self.determined[k]),
                                    "reason": self.reasons.get(k)} for k in self.keys},
@@ -483,15 +492,60 @@ def fit_filter_time_constant(protocol: Protocol) -> float:
 
 
 def trial_responses(protocol: Protocol, model: PLLModel, *, fs: float = 100.0,
-                    ramp_s: float = 2.0, tau_f_s: float | None = None) -> list:
+                    ramp_s: float = 2.0, tau_f_s: float | None = None,
+                    around: PLLModel | None = None) -> list:
     """The noise-free response of each trial row (`_Response`), for `predict` and the
     optimiser, which re-weights the same rows. The sensitivities are those of the fit's
-    model, whose tau_f is `tau_f_s` (default: `fit_filter_time_constant`): the data follow
-    the subject's own tau_f, the fit's simulations its eq.-17 value."""
+    model: `around` (default: `model` with tau_f at `tau_f_s`, by default
+    `fit_filter_time_constant`): the data follow the subject's own tau_f, the fit's
+    simulations its eq.-17 value."""
     _check_model(model)
-    tau_f = fit_filter_time_constant(protocol) if tau_f_s is None else tau_f_s
-    return [_response(model, f, a, d, fs, ramp_s, tau_f) for f, a, d in
+    if around is None:
+        tau_f = fit_filter_time_constant(protocol) if tau_f_s is None else tau_f_s
+        around = PLLModel.from_dict(dict(model.to_dict(), tau_f_s=float(tau_f)))
+    return [_response(model, f, a, d, fs, ramp_s, around) for f, a, d in
             zip(protocol.f_hz, protocol.amplitude, protocol.duration_s)]
+
+
+def _gauss_newton_step(resps, w, around: PLLModel) -> PLLModel | None:
+    """One Gauss-Newton step of the fit's phase problem on the noise-free phases: the point
+    the fit moves to from `around`, or None where the sensitivities are singular."""
+    K, cond = _phase_map(resps, w, 1.0)
+    if K is None:
+        return None
+    r = wrap(np.array([x.theta - x.theta_fit for x in resps])) * np.sqrt(w)
+    dx = K @ r  # tau_d, F_q, log A_f
+    d = around.to_dict()
+    d.update(tau_d_s=d["tau_d_s"] + dx[0], f_q_hz=d["f_q_hz"] + dx[1],
+             A_f=d["A_f"] * float(np.exp(dx[2])))
+    try:
+        return PLLModel.from_dict(d)
+    except PllswayInputError:
+        return None
+
+
+def pseudo_true(protocol: Protocol, model: PLLModel, w, *, fs: float, ramp_s: float,
+                resps) -> tuple[PLLModel | None, list]:
+    """Where the fit converges on noise-free data of `model`, and the responses there.
+
+    The fit simulates with its own tau_f (eq. 17), not the subject's, so it converges to
+    parameters a little off the true ones: two Gauss-Newton steps of its phase problem on
+    the true model's phases find that point. Returns (its model, or None where the phases
+    cannot be fitted; the responses with sensitivities there)."""
+    around = None
+    for _ in range(2):
+        step = _gauss_newton_step(resps, w, around or resps_around(protocol, model))
+        if step is None:
+            return None, resps
+        around = step
+        resps = trial_responses(protocol, model, fs=fs, ramp_s=ramp_s, around=around)
+    return around, resps
+
+
+def resps_around(protocol: Protocol, model: PLLModel) -> PLLModel:
+    """The fit's model at the true parameters (tau_f the fit's)."""
+    return PLLModel.from_dict(dict(model.to_dict(),
+                                   tau_f_s=fit_filter_time_constant(protocol)))
 
 
 def predict(protocol: Protocol, model: PLLModel, *, fs: float = 100.0, quiet_s: float = 60.0,
@@ -532,8 +586,15 @@ def predict(protocol: Protocol, model: PLLModel, *, fs: float = 100.0, quiet_s: 
     p_lock = lock_chances(resps, model, fs, cop_band=cop_band, alpha=lock_alpha,
                           draws=lock_draws, seed=seed)
     w = p_lock * np.asarray(protocol.repeats, float)
+    converged = None
+    if responses is None and float(np.sum(w)) >= len(PHASE_PARAMETERS):
+        converged, resps = pseudo_true(protocol, model, w, fs=fs, ramp_s=ramp_s,
+                                       resps=resps)
+    bias = {k: float("nan") for k in PRECISION_KEYS}
+    if converged is not None:
+        bias.update({k: getattr(converged, k) - getattr(model, k) for k in PHASE_PARAMETERS})
     quiet_var = quiet_variance(model, fs, quiet_s)
-    cov, reasons = covariance_of(resps, w, model, quiet_var)
+    cov, reasons = covariance_of(resps, w, converged or model, quiet_var)
     values = _values(model)
     sd = {k: float(np.sqrt(cov[i, i])) for i, k in enumerate(PRECISION_KEYS)}
     expected = float(np.sum(w))
@@ -550,7 +611,7 @@ def predict(protocol: Protocol, model: PLLModel, *, fs: float = 100.0, quiet_s: 
               for row, r, p in zip(protocol.rows(), resps, p_lock)]
     return PredictedPrecision(
         PRECISION_KEYS, values, sd, determined, reasons, corr, trials, expected, power,
-        power_reason, protocol.platform_time_s,
+        power_reason, protocol.platform_time_s, bias=bias,
         settings={"fs_hz": fs, "quiet_s": quiet_s, "cop_band_hz": list(cop_band),
                   "lock_draws": lock_draws, "lock_alpha": lock_alpha, "seed": seed,
                   "ramp_s": ramp_s})
