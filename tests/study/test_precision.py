@@ -99,3 +99,17 @@ def test_next_trial_stops_when_the_targets_are_met_and_proposes_one_when_not():
     assert not go["stop"] and 0.5 <= go["amplitude"] <= 2.0 and 0.3 <= go["f_hz"] <= 1.1
     before, after = go["half_widths"], go["half_widths_after"]
     assert after["tau_d_s"] < before["tau_d_s"] or after["f_q_hz"] < before["f_q_hz"]
+
+
+def test_a_fit_records_what_its_protocol_could_determine():
+    from benchmarks import design as bench
+
+    model = bench.truth()
+    d = bench.designs(model)
+    good = pllsway.fit_subject(bench.subject(d["optimised"], model, 3), "nls").record
+    bad = pllsway.fit_subject(bench.subject(d["paper"], model, 3), "nls").record
+    g, b = good["design_precision"], bad["design_precision"]
+    assert g["basis"] == "fitted model" and g["advice"] is None
+    assert all(g["parameters"][k]["determined"] for k in ("tau_d_s", "f_q_hz", "A_f"))
+    assert not b["parameters"]["tau_d_s"]["determined"]
+    assert b["advice"].startswith("4 trials at 3 amplitudes: tau_d")

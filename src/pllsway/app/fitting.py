@@ -32,6 +32,7 @@ from ..fit.subject import FitOptions
 from ..io.cohort import Cohort, read_cohort
 from ..io.cohort_folder import read_subject
 from ..options import FIT_OPTIONS, OPTION_NAMES, options_of
+from ..study.protocol_check import design_extra
 from ..study.table import check_table_subjects
 from .results import CohortFit, SubjectFit, read_fit
 from .run import default_jobs, input_hashes, nothing_fitted, run_cohort, warm_fitting
@@ -116,14 +117,15 @@ def _fit_in_memory(item, options: FitOptions, cohort: Cohort | None = None, prog
     subjects; None: with the defaults), in one BLAS thread as a cohort run fits (so the
     numbers are the same bytes as ``pllsway fit``'s)."""
     if isinstance(item, SubjectData):
-        return SubjectFit.from_estimate(estimate_with_intervals(item, options,
-                                                                progress=progress), data=item)
+        est = estimate_with_intervals(item, options, progress=progress)
+        return SubjectFit.from_estimate(est, data=item, extra=design_extra(est, item))
     read: dict = ({} if cohort is None else
                   {"max_gap_s": cohort.max_gap_s, "drop_bad_trials": cohort.drop_bad_trials,
                    "despike": cohort.despike})
     data = read_subject(item, **read, **options.frequency_range)
-    return SubjectFit.from_estimate(estimate_with_intervals(data, options, progress=progress),
-                                    inputs=input_hashes(item), source=item, data=data)
+    est = estimate_with_intervals(data, options, progress=progress)
+    return SubjectFit.from_estimate(est, inputs=input_hashes(item), source=item, data=data,
+                                    extra=design_extra(est, data))
 
 
 def fit_subject(subject, method: str = "paper", *, options: FitOptions | None = None,

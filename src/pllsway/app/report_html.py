@@ -110,6 +110,9 @@ def trust_html(record: dict) -> str:
                      if isinstance(a.get(k), (int, float)))
     out = [f'<p class="{css}">adequacy: {escape(verdict)} '
            f'({escape(a.get("reason", ""))}{"; " + nums if nums else ""})</p>']
+    advice = (record.get("design_precision") or {}).get("advice")
+    if advice:  # what the protocol run could determine, and what would determine more
+        out.append(f'<p class="warn">protocol: {escape(advice)}</p>')
     if record.get("platform_unit") == "deg":
         out.append(f'<p class="warn">phase reference: {escape(record.get("phase_reference"))}'
                    f'</p>')

@@ -107,9 +107,11 @@ class SubjectFit:
             texts[TRIALS_FILE]), texts=dict(texts), **extra)
 
     @classmethod
-    def from_estimate(cls, estimate, *, inputs=None, source=None, data=None) -> "SubjectFit":
-        """A fit from a `SubjectEstimate` (`pllsway.fit.pipeline.estimate_with_intervals`)."""
-        return cls.from_texts(subject_fit_texts(estimate, inputs), estimate=estimate,
+    def from_estimate(cls, estimate, *, inputs=None, source=None, data=None,
+                      extra=None) -> "SubjectFit":
+        """A fit from a `SubjectEstimate` (`pllsway.fit.pipeline.estimate_with_intervals`),
+        with `extra` keys of model.json (``design_precision``)."""
+        return cls.from_texts(subject_fit_texts(estimate, inputs, extra), estimate=estimate,
                               source=source, data=data)
 
     @classmethod

@@ -47,6 +47,7 @@ from ..io.fit_folder import (
 )
 from ..io.input_files import check_folder, check_input_file, read_json
 from ..io.outputs import RUN_MARKER, prepare_output_dir, write_csv, write_run_marker
+from ..study.protocol_check import design_extra
 from ..study.table import table_row, table_with_summary, warning_counts
 from .workers import WorkerPool, share_tasks, usable_cores
 
@@ -168,7 +169,7 @@ def _fit_one_here(task: _Task) -> dict:
                             **task.options.frequency_range)
         bar = _replicate_bar(folder.name) if task.replicate_bar else None
         fit = estimate_with_intervals(data, task.options, progress=bar)
-        d = write_subject_fit(out, fit, hashes)
+        d = write_subject_fit(out, fit, hashes, design_extra(fit, data))
         res = {"subject": folder.name, "row": table_row(d), "warnings": warning_counts(d)}
         if fit.ci is not None:
             res["bootstrap_seconds"] = round(fit.ci.seconds, 1)

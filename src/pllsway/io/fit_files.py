@@ -30,7 +30,7 @@ MODEL_FILE = "model.json"
 TRIALS_FILE = "trials.csv"
 
 
-def subject_fit_texts(fit, inputs: dict | None = None) -> dict:
+def subject_fit_texts(fit, inputs: dict | None = None, extra: dict | None = None) -> dict:
     """The text of ``model.json`` and ``trials.csv`` of one `SubjectEstimate`, by file name.
 
     These are the bytes a fit writes (`write_subject_fit`); the results of the Python API
@@ -38,6 +38,7 @@ def subject_fit_texts(fit, inputs: dict | None = None) -> dict:
     files hold.
     """
     model = fit.to_dict()
+    model.update(extra or {})  # what the application adds (``design_precision``)
     if inputs is not None:
         model["inputs"] = inputs
     return {MODEL_FILE: json_text(model),
@@ -50,7 +51,7 @@ def write_fit_texts(folder, texts: dict) -> None:
         atomic_write_text(Path(folder) / name, text)
 
 
-def write_subject_fit(out, fit, inputs: dict | None = None) -> dict:
+def write_subject_fit(out, fit, inputs: dict | None = None, extra: dict | None = None) -> dict:
     """Write ``out/<subject>/model.json`` and ``trials.csv`` of one `SubjectEstimate`.
 
     Parameters
@@ -67,7 +68,7 @@ def write_subject_fit(out, fit, inputs: dict | None = None) -> dict:
     dict
         The contents of the model.json written.
     """
-    texts = subject_fit_texts(fit, inputs)
+    texts = subject_fit_texts(fit, inputs, extra)
     write_fit_texts(Path(out) / fit.subject, texts)
     return json.loads(texts[MODEL_FILE])
 

@@ -288,12 +288,34 @@ def warning_counts(d: dict) -> dict:
     kinds: dict = {}
     for f in (d.get("flagged") or {}).values():
         kinds[f["kind"]] = kinds.get(f["kind"], 0) + 1
+    design = (d.get("design_precision") or {}).get("parameters") or {}
+    lost = [k for k in ("tau_d_s", "f_q_hz", "A_f")
+            if k in design and not design[k].get("determined")]
     return {"warnings": len(d.get("warnings") or []),
-            "verdict": (d.get("adequacy") or {}).get("verdict"), "flags": kinds}
+            "verdict": (d.get("adequacy") or {}).get("verdict"), "flags": kinds,
+            "design_lost": lost,
+            "design_advice": (d.get("design_precision") or {}).get("advice")}
 
 
 def warning_summary(counts: dict, where: str = "model.json") -> list:
-    """A few lines on a cohort's warnings from `warning_counts` by subject (none: [])."""
+    """A few lines on a cohort's warnings from `warning_counts` by subject (none: []), and
+    one on what the protocol run could determine (model.json's ``design_precision``)."""
+    return _warning_lines(counts, where) + _design_lines(counts)
+
+
+def _design_lines(counts: dict) -> list:
+    lost = {s: c for s, c in counts.items() if c.get("design_lost")}
+    if not lost:
+        return []
+    first = next(iter(lost))
+    names = {"tau_d_s": "tau_d", "f_q_hz": "F_q", "A_f": "A_f"}
+    which = ", ".join(names[k] for k in lost[first]["design_lost"])
+    return [f"protocol: the trials run cannot determine {which} for {len(lost)} of {len(counts)} "
+            f"subject(s) (design_precision in model.json); {first}: "
+            f"{lost[first]['design_advice']}"]
+
+
+def _warning_lines(counts: dict, where: str) -> list:
     warned = [s for s, c in counts.items() if c["warnings"]]
     if not warned:
         return []
