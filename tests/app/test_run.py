@@ -330,7 +330,7 @@ def test_environment_errors_exit_4_and_unwritable_paths_exit_2(demo_fit, tmp_pat
     shutil.copytree(demo_fit / "cohort" / "S1", tmp_path / "cohort" / "S1")
     args = ["fit", str(tmp_path / "cohort"), "-o", str(tmp_path / "out"), "--jobs", "1"]
 
-    def full(out, fit, inputs=None):
+    def full(out, fit, inputs=None, extra=None):
         raise OSError(errno.ENOSPC, "No space left on device", str(out / "S1" / "model.json"))
 
     monkeypatch.setattr(run_module, "write_subject_fit", full)
@@ -339,7 +339,7 @@ def test_environment_errors_exit_4_and_unwritable_paths_exit_2(demo_fit, tmp_pat
     assert "environment: " in r.output and "the disk is full" in r.output
     assert not (tmp_path / "out").exists()
 
-    def denied(out, fit, inputs=None):
+    def denied(out, fit, inputs=None, extra=None):
         raise PermissionError(errno.EACCES, "Permission denied", str(out / "S1"))
 
     monkeypatch.setattr(run_module, "write_subject_fit", denied)

@@ -69,8 +69,8 @@ def _draws(ranges: dict, n: int, seed: int) -> list:
 
 def prior_around(base: dict, *, ranges: dict | None = None, draws: int = 8,
                  seed: int = 0, source: str = "") -> Prior:
-    """Models with `base`'s keys (model.json's: f_q_hz, A_q_mm, phi_q_rad, ar_coeffs,
-    ar_sigma2_mm2 at least) and the others drawn over `ranges` (default
+    """Models with `base`'s keys (model.json's: A_q_mm, phi_q_rad, ar_coeffs, ar_sigma2_mm2
+    and f_q_hz unless `ranges` has it) and the others drawn over `ranges` (default
     `POPULATION_RANGES`, updated by the ones given)."""
     ranges = {**POPULATION_RANGES, **(ranges or {})}
     models = []
@@ -80,14 +80,28 @@ def prior_around(base: dict, *, ranges: dict | None = None, draws: int = 8,
     return Prior(tuple(models), source or "population ranges")
 
 
+#: How far F_q may lie from the quiet record's oscillator, Hz: the oscillator of a drifting
+#: quiet record is an uncertain guess of F_q (the paper's quiet trials gave 0.54 Hz on
+#: average against 0.55-0.89 Hz fitted; on the demo's subject S1, 0.28 Hz against 0.55 Hz)
+QUIET_F_Q_SPREAD_HZ = 0.3
+#: The plausible F_q range the spread is clipped to, Hz (`pllsway.parameters`)
+_F_Q_RANGE = (0.1, 1.5)
+
+
 def prior_from_quiet(quiet, fs: float, *, ranges: dict | None = None, draws: int = 8,
                      seed: int = 0) -> Prior:
-    """A prior from a quiet-standing record (CoP, mm, at `fs` Hz) and population ranges."""
+    """A prior from a quiet-standing record (CoP, mm, at `fs` Hz) and population ranges:
+    A_q, phi_q and the noise from the record, F_q within `QUIET_F_Q_SPREAD_HZ` of its
+    oscillator, the rest over `POPULATION_RANGES`."""
     from ..fit.quiet import analyse_quiet
 
     q = analyse_quiet(quiet, fs)
-    base = {"f_q_hz": q.f_q_hz, "A_q_mm": q.A_q_mm, "phi_q_rad": q.phi_q_rad,
+    base = {"A_q_mm": q.A_q_mm, "phi_q_rad": q.phi_q_rad,
             "ar_coeffs": list(q.ar_coeffs), "ar_sigma2_mm2": q.ar_sigma2_mm2}
+    f_range = (max(_F_Q_RANGE[0], q.f_q_hz - QUIET_F_Q_SPREAD_HZ),
+               min(_F_Q_RANGE[1], q.f_q_hz + QUIET_F_Q_SPREAD_HZ))
+    ranges = {"f_q_hz": f_range, **(ranges or {})}
     return prior_around(base, ranges=ranges, draws=draws, seed=seed,
-                        source=f"quiet record (F_q {q.f_q_hz:.3g} Hz, A_q {q.A_q_mm:.3g} mm, "
+                        source=f"quiet record (its oscillator at {q.f_q_hz:.3g} Hz, so F_q in "
+                               f"{f_range[0]:.3g}-{f_range[1]:.3g} Hz; A_q {q.A_q_mm:.3g} mm, "
                                f"AR({q.ar_order}) noise) and population ranges")

@@ -16,7 +16,6 @@ from ..errors import PllswayInputError
 from ..fit.nls import PHASE_PARAMETERS
 from ..model.pll import PLLModel
 from .precision import PRECISION_KEYS, Protocol, covariance_of, quiet_variance, trial_responses
-from .prior import prior_around
 
 __all__ = ["design_precision_record", "design_extra"]
 
@@ -120,16 +119,13 @@ def design_precision_record(estimate, data) -> dict | None:
     if model is not None:
         models, basis = [model], "fitted model"
     elif data.quiet is not None:
-        from ..fit.quiet import analyse_quiet
+        from .prior import prior_from_quiet
 
         try:
-            q = analyse_quiet(data.quiet, data.fs)
+            models = list(prior_from_quiet(data.quiet, data.fs,
+                                           draws=RECORD_PRIOR_DRAWS).models)
         except PllswayInputError:
             return None
-        models = list(prior_around({"f_q_hz": q.f_q_hz, "A_q_mm": q.A_q_mm,
-                                    "phi_q_rad": q.phi_q_rad, "ar_coeffs": list(q.ar_coeffs),
-                                    "ar_sigma2_mm2": q.ar_sigma2_mm2},
-                                   draws=RECORD_PRIOR_DRAWS).models)
         basis = "prior (quiet record and population ranges): the fit is undetermined"
     else:
         return None
