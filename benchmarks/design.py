@@ -107,7 +107,9 @@ def _fit(args):
     protocol, seed = args
     est = estimate_subject(subject(protocol, truth(), seed), FitOptions(method="nls"))
     idn = est.identification
-    return [np.nan if getattr(idn, k) is None else float(getattr(idn, k)) for k in KEYS]
+    p_linear = est.adequacy.p_linear if est.adequacy is not None else None
+    return [np.nan if getattr(idn, k) is None else float(getattr(idn, k)) for k in KEYS] + [
+        np.nan if p_linear is None else float(p_linear)]
 
 
 def run(draws: int = 30, jobs: int = 1) -> list:
@@ -123,6 +125,11 @@ def run(draws: int = 30, jobs: int = 1) -> list:
                 est = np.array(list(pool.map(_fit, tasks)))
         else:
             est = np.array([_fit(t) for t in tasks])
+        p_lin = est[:, len(KEYS)]
+        judged = p_lin[np.isfinite(p_lin)]
+        rows.append({"design": name, "key": "adequacy power", "predicted_power":
+                     pred.adequacy_power, "realised_power": float(np.mean(judged < 0.05))
+                     if judged.size else np.nan, "n": int(judged.size)})
         for j, k in enumerate(KEYS):
             x = est[:, j][np.isfinite(est[:, j])]
             robust = 1.4826 * float(np.median(np.abs(x - np.median(x)))) if x.size else np.nan
@@ -148,10 +155,19 @@ def main(argv=None):
           "predicted bias | realised bias | fits with a value | determined |")
     print("|---|---|---|---|---|---|---|---|---|---|---|")
     for r in rows:
+        if r["key"] == "adequacy power":
+            continue
         print(f"| {r['design']} | {r['trials']} | {r['key']} | {r['predicted_sd']:.4g} | "
               f"{r['empirical_sd']:.4g} | {r['robust_sd']:.4g} | {r['ratio']:.2f} | "
               f"{r['predicted_bias']:.3g} | {r['realised_bias']:.3g} | "
               f"{r['n']}/{a.draws} | {'yes' if r['determined'] else 'no'} |")
+    print("\n| design | predicted power | realised (p_linear < 0.05) | fits judged |")
+    print("|---|---|---|---|")
+    for r in rows:
+        if r["key"] == "adequacy power":
+            pp = r["predicted_power"]
+            print(f"| {r['design']} | {'none' if pp is None else f'{pp:.2f}'} | "
+                  f"{r['realised_power']:.2f} | {r['n']}/{a.draws} |")
     print(f"\n{time.time() - t0:.0f} s")
 
 

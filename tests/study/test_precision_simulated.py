@@ -17,7 +17,7 @@ FACTOR = 1.33 * 1.26
 
 
 def _realised(protocol):
-    est = np.array([bench._fit((protocol, seed)) for seed in range(DRAWS)])
+    est = np.array([bench._fit((protocol, seed)) for seed in range(DRAWS)])[:, :len(bench.KEYS)]
     # robust sd (1.4826 x MAD): the bulk of the estimates, which a linear prediction describes
     return [1.4826 * np.median(np.abs(x - np.median(x))) for x in est.T], est
 

@@ -264,7 +264,9 @@ def _spread(models, amplitudes) -> Protocol:
 
 def _judged(name: str, proto: Protocol, models, fs: float) -> str:
     """One line: the protocol's median predicted half-widths over the models."""
-    preds = [predict(proto, m, fs=fs, lock_draws=0) for m in models]
+    # the power from the first model only (it simulates the comparison: seconds a model)
+    preds = [predict(proto, m, fs=fs, lock_draws=0, power_sets=40 if i == 0 else 0)
+             for i, m in enumerate(models)]
     hw = {k: float(np.median([p.half_width_95[k] for p in preds])) for k in PRECISION_KEYS}
     det = {k: np.mean([p.determined[k] for p in preds]) >= 0.5 for k in PRECISION_KEYS}
     power = [p.adequacy_power for p in preds if p.adequacy_power is not None]
@@ -312,7 +314,9 @@ def design_report(quiet, fs: float, *, model=None, trials: int = 6, duration_s: 
                "spread": _spread(models, (lo, max_amplitude)), "optimised": opt.protocol}
     if protocol is not None:
         designs["yours"] = as_protocol(protocol)
-    lines = [f"Designed for {source}.", "Predicted 95 % half-widths (* : not determined):", "",
+    lines = [f"Designed for {source}.", "Predicted 95 % half-widths (* : not determined); "
+             "power: of the comparison with a linear system, not yet validated "
+             "(docs/design.md)", "",
              f"{'design':<10} {'trials':>6} {'time s':>7} {'tau_d':>12} {'F_q':>12} "
              f"{'A_f':>10} {'g':>3} {'power':>6}"]
     lines += [_judged(name, p, models, fs_design) for name, p in designs.items()]

@@ -32,8 +32,10 @@ fresh noise, each measured and judged by the fit's own lock rule (the p-value te
 Gaussian) times whether the noise-free response locks.
 
 The power of the adequacy comparison (PLL against a delay plus a constant phase) is
-predicted from the noncentral F distribution: the noncentrality is what the best linear
-phases leave of the PLL's, weighted by the phase variances.
+predicted by running the comparison itself (`pllsway.fit.model_comparison`) on
+`ADEQUACY_SETS` simulated sets of the model's phases with the predicted noise: the linear
+alternative fits its delay over the whole circle, so a closed form (a noncentral F with the
+nearest linear phases) overstated the power severalfold.
 """
 
 from __future__ import annotations
@@ -405,30 +407,65 @@ def covariance_of(resps, w, model: PLLModel, quiet_var: float):
     return cov, reasons
 
 
-def _adequacy_power(resps, w, alpha: float = 0.05) -> tuple[float | None, str]:
-    """Predicted power of the comparison with a linear system (module docstring) and a
-    sentence saying what it rests on."""
-    from scipy import stats
+#: Phase sets simulated for the power of the adequacy comparison, and the comparison's own
+#: simulated sets for each (99: p-values resolve to 0.01, enough at the 5 % level)
+ADEQUACY_SETS = 100
+ADEQUACY_DRAWS = 99
 
-    n = int(np.floor(np.sum(w) + 1e-9))
+
+def _assumed_phase_variances(resps, model: PLLModel, fs: float, quiet_s: float,
+                             seed: int) -> np.ndarray:
+    """The phase variances the fit's comparison will assume, rad^2: 2 S(omega) / (N B^2)
+    with S the spectrum of the AR model (Burg) of a whole quiet record, as the fit estimates
+    its noise (`pllsway.fit.subject`). That record holds the QS oscillator too, whose line
+    the AR model spreads over neighbouring frequencies: near F_q it assumes far more noise
+    than there is (a factor of 4 in sd at 0.85 Hz on the validation subject)."""
+    from ..fit.quiet import residual_noise
+
+    n_q = int(round(quiet_s * fs))
+    quiet = model.simulate(np.zeros(n_q), fs, noise=True,
+                           seed=np.random.default_rng([int(seed), 3033])).cop
+    noise = residual_noise(quiet, None, ar_order="aic", ar_method="burg")
+    out = []
+    for r in resps:
+        z = np.exp(-1j * 2 * np.pi * r.f / fs * np.arange(noise.order + 1))
+        spectrum = noise.sigma2_mm2 / abs(np.r_[1.0, noise.coeffs] @ z) ** 2
+        out.append(2.0 * spectrum / (r.cop.size * max(r.B, 1e-12) ** 2))
+    return np.array(out)
+
+
+def _adequacy_power(resps, w, assumed, alpha: float = 0.05, seed: int = 0,
+                    sets: int = ADEQUACY_SETS) -> tuple[float | None, str]:
+    """Predicted power of the comparison with a linear system (module docstring): the
+    phases drawn with their true noise, the comparison weighted by the variances the fit
+    will assume (`assumed`); and a sentence saying what it rests on."""
+    from ..fit.model_comparison import compare_phase_models
+    from ..fit.nls import DEFAULT_BOUNDS
+
+    counts = np.floor(np.asarray(w, float) + 0.5).astype(int)  # trials expected to lock
+    rows = [r for r, c in zip(resps, counts) for _ in range(c)]
+    v_fit = np.array([a for a, c in zip(assumed, counts) for _ in range(c)])
+    n = len(rows)
     if n <= len(PHASE_PARAMETERS):
         return None, (f"{n} trial(s) expected to lock: no more than the PLL's "
                       f"{len(PHASE_PARAMETERS)} phase parameters, so no comparison can be made")
-    theta = np.array([r.theta for r in resps])
-    omega = 2 * np.pi * np.array([r.f for r in resps])
-    weight = w / np.array([r.phase_var for r in resps])
-    X = np.column_stack([-omega, np.ones_like(omega)])
-    target = theta.copy()
-    for _ in range(4):  # least squares on the circle: refit on the wrapped residuals
-        coef = np.linalg.lstsq(X * np.sqrt(weight)[:, None], target * np.sqrt(weight),
-                               rcond=None)[0]
-        fitted = X @ coef
-        target = fitted + wrap(theta - fitted)
-    delta = float(np.sum(weight * wrap(theta - X @ coef) ** 2))
-    df2 = n - len(PHASE_PARAMETERS)
-    power = float(stats.ncf.sf(stats.f.ppf(1 - alpha, 1, df2), 1, df2, delta))
-    return power, (f"noncentral F(1, {df2}) with noncentrality {delta:.3g}: what the best "
-                   f"delay plus a constant phase leaves of the PLL's phases")
+    theta = np.array([r.theta for r in rows])
+    f = np.array([r.f for r in rows])
+    A = np.array([r.amplitude for r in rows])
+    v = np.array([r.phase_var for r in rows])
+    rng = np.random.default_rng([int(seed), 3032])
+    if sets == 0:
+        return None, "not predicted (power_sets=0)"
+    rejected = 0
+    for k in range(sets):
+        sample = theta + rng.normal(size=n) * np.sqrt(v)
+        cmp = compare_phase_models(sample, f, A, v_fit, bounds=DEFAULT_BOUNDS, seed=k,
+                                   draws=ADEQUACY_DRAWS)
+        rejected += cmp.p_linear < alpha
+    return rejected / sets, (
+        f"the comparison run on {sets} simulated sets of the {n} trials' phases; not yet "
+        f"validated: on the validation benchmark's optimised design it predicted 0.41 where "
+        f"the fits of simulated subjects rejected the linear system in 0.09 (docs/design.md)")
 
 
 def _determined(values: dict, sd: dict, reasons: dict, expected_locked: float) -> dict:
@@ -550,7 +587,8 @@ def resps_around(protocol: Protocol, model: PLLModel) -> PLLModel:
 
 def predict(protocol: Protocol, model: PLLModel, *, fs: float = 100.0, quiet_s: float = 60.0,
             cop_band=DEFAULT_COP_BAND_HZ, lock_draws: int = 20, lock_alpha: float = 0.05,
-            seed: int = 0, ramp_s: float = 2.0, responses=None) -> PredictedPrecision:
+            seed: int = 0, ramp_s: float = 2.0, responses=None,
+            power_sets: int = ADEQUACY_SETS) -> PredictedPrecision:
     """Predicted precision of the default fit (method "nls") of `model` on `protocol`.
 
     Parameters
@@ -576,6 +614,8 @@ def predict(protocol: Protocol, model: PLLModel, *, fs: float = 100.0, quiet_s: 
         The platform's start-up ramp, s.
     responses : list, optional
         `trial_responses` computed before (the optimiser's).
+    power_sets : int, optional
+        Simulated phase sets for the power of the adequacy comparison (0: not predicted).
 
     Returns
     -------
@@ -599,7 +639,9 @@ def predict(protocol: Protocol, model: PLLModel, *, fs: float = 100.0, quiet_s: 
     sd = {k: float(np.sqrt(cov[i, i])) for i, k in enumerate(PRECISION_KEYS)}
     expected = float(np.sum(w))
     determined = _determined(values, sd, reasons, expected)
-    power, power_reason = _adequacy_power(resps, w)
+    assumed = (_assumed_phase_variances(resps, model, fs, quiet_s, seed) if power_sets
+               else np.zeros(len(resps)))
+    power, power_reason = _adequacy_power(resps, w, assumed, seed=seed, sets=power_sets)
     with np.errstate(invalid="ignore", divide="ignore"):
         d = np.sqrt(np.diag(cov))
         corr = cov / np.outer(d, d)
