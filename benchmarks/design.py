@@ -1,6 +1,7 @@
 """Predicted precision against simulation: does `pllsway.predict_precision` tell the truth?
 
     python -m benchmarks.design [--draws 30] [--jobs 2]
+    python -m benchmarks.design --adaptive 10      (the simulated adaptive experiment)
 
 The generator is written here, apart from the package's own (`pllsway.study.synth`) and
 from the predictor's: the full model (`PLLModel.simulate`: ripple, the 0.1 Hz filters, the
@@ -144,12 +145,52 @@ def run(draws: int = 30, jobs: int = 1) -> list:
     return rows
 
 
+#: Targets of the adaptive experiment: 95 % half-widths of 20 ms, 0.02 Hz and 20 %
+ADAPTIVE_TARGETS = {"tau_d_s": 0.02, "f_q_hz": 0.02, "A_f": 0.2}
+ADAPTIVE_MAX_TRIALS = 12
+
+
+def adaptive(subjects: int = 10) -> list:
+    """Trials `pllsway.next_trial` needs to reach `ADAPTIVE_TARGETS` from three starting
+    trials (0.5, 0.62 and 0.8 Hz at 1 mm), one simulated session per subject seed, against
+    the fixed designs' predicted half-widths at the same number of trials."""
+    import pllsway
+
+    model = truth()
+    out = []
+    for seed in range(subjects):
+        proto = Protocol.from_trials([0.5, 0.62, 0.8], [1.0] * 3, TRIAL_S)
+        while True:
+            nxt = pllsway.next_trial(subject(proto, model, 100 + seed), targets=ADAPTIVE_TARGETS,
+                                     max_amplitude=2.0)
+            if nxt["stop"] or proto.n_trials >= ADAPTIVE_MAX_TRIALS:
+                break
+            proto = Protocol(proto.f_hz + (nxt["f_hz"],), proto.amplitude + (nxt["amplitude"],),
+                             proto.duration_s + (TRIAL_S,), proto.repeats + (1.0,))
+        out.append({"seed": seed, "trials": proto.n_trials, "stopped": bool(nxt["stop"]),
+                    "reason": nxt["reason"]})
+    fixed = pllsway.optimize_protocol(model, trials=ADAPTIVE_MAX_TRIALS, max_amplitude=2.0,
+                                      targets=ADAPTIVE_TARGETS)
+    out.append({"seed": "optimised fixed design (predicted)", "trials": int(fixed["repeats"].sum()),
+                "stopped": bool(fixed.attrs["met"]), "reason": "optimize_protocol(targets=...)"})
+    return out
+
+
 def main(argv=None):
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--draws", type=int, default=30)
     ap.add_argument("--jobs", type=int, default=1)
+    ap.add_argument("--adaptive", type=int, default=0, metavar="SUBJECTS")
     a = ap.parse_args(argv)
     t0 = time.time()
+    if a.adaptive:
+        print("| session | trials | targets met | last word |")
+        print("|---|---|---|---|")
+        for r in adaptive(a.adaptive):
+            print(f"| {r['seed']} | {r['trials']} | {'yes' if r['stopped'] else 'no'} | "
+                  f"{r['reason']} |")
+        print(f"\n{time.time() - t0:.0f} s")
+        return
     rows = run(a.draws, a.jobs)
     print("| design | trials | key | predicted sd | realised sd | robust sd | ratio | "
           "predicted bias | realised bias | fits with a value | determined |")

@@ -222,6 +222,7 @@ def _design_rows(stdout):
     return out
 
 
+@pytest.mark.slow  # two design runs with the adequacy power simulated: 6 s
 def test_design_with_a_model_beats_the_paper_kind_of_design_and_writes_protocol_csv(lab,
                                                                                   tmp_path):
     from pllsway.io.protocol import read_protocol
@@ -267,6 +268,7 @@ def test_design_refuses_a_model_with_a_missing_key(lab, tmp_path):
     assert str(tmp_path / "m.json") in r.stderr and "A_f" in r.stderr
 
 
+@pytest.mark.slow  # a fit and a search over 99 candidates: 4 s
 def test_design_next_proposes_a_trial_within_the_platform_s_limits(demo_fit):
     r = invoke("design-next", demo_fit / "cohort" / "S1", "--max-amplitude", "1.5")
     assert r.exit_code == 0, r.output

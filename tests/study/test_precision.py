@@ -86,6 +86,7 @@ def test_bad_protocols_and_models_name_what_is_wrong(tmp_path):
         pllsway.optimize_protocol(MODEL, trials=2, max_amplitude=2.0)
 
 
+@pytest.mark.slow  # two fits and a search over 99 candidates: 11 s
 def test_next_trial_stops_when_the_targets_are_met_and_proposes_one_when_not():
     from benchmarks import design as bench
 
