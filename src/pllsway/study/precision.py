@@ -457,10 +457,14 @@ def _adequacy_power(resps, w, assumed, alpha: float = 0.05, seed: int = 0,
     if sets == 0:
         return None, "not predicted (power_sets=0)"
     rejected = 0
+    B = np.array([r.B for r in rows])
+    sd_B = np.sqrt([r.amp_var for r in rows])
     for k in range(sets):
         sample = theta + rng.normal(size=n) * np.sqrt(v)
-        cmp = compare_phase_models(sample, f, A, v_fit, bounds=DEFAULT_BOUNDS, seed=k,
-                                   draws=ADEQUACY_DRAWS)
+        # the fit weighs each phase by 1 / B^2 of its own measured, noisy amplitude
+        B_hat = np.hypot(B + rng.normal(size=n) * sd_B, rng.normal(size=n) * sd_B)
+        cmp = compare_phase_models(sample, f, A, v_fit * (B / np.maximum(B_hat, 1e-12)) ** 2,
+                                   bounds=DEFAULT_BOUNDS, seed=k, draws=ADEQUACY_DRAWS)
         rejected += cmp.p_linear < alpha
     return rejected / sets, (
         f"the comparison run on {sets} simulated sets of the {n} trials' phases; not yet "
