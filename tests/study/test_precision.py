@@ -22,7 +22,7 @@ def test_the_phase_sd_is_what_noisy_simulations_of_the_trial_give():
 
     m = PLLModel.from_dict(MODEL)
     proto = Protocol.from_trials([0.5, 0.9], [0.8, 1.6], 60)
-    pred = predict(proto, m, fs=FS, lock_draws=0)
+    pred = predict(proto, m, fs=FS, lock_draws=0, power_sets=0)
     rng = np.random.default_rng(1)
     for row, resp in zip(pred.trials, trial_responses(proto, m, fs=FS)):
         n = resp.cop.size
@@ -47,8 +47,8 @@ def test_three_trials_at_one_amplitude_determine_no_phase_parameter():
 def test_the_spread_rule_determines_what_the_paper_kind_of_design_does_not():
     paper = {"f_hz": [0.56, 0.6, 0.65, 0.7], "amplitude": [1.0, 1.2, 0.8, 1.0]}
     spread = {"f_hz": [0.49, 0.75, 1.0, 0.37, 0.87], "amplitude": [0.8] * 3 + [1.6] * 2}
-    a = pllsway.predict_precision(paper, MODEL, lock_draws=0).table
-    b = pllsway.predict_precision(spread, MODEL, lock_draws=0).table
+    a = pllsway.predict_precision(paper, MODEL, lock_draws=0, power_sets=0).table
+    b = pllsway.predict_precision(spread, MODEL, lock_draws=0, power_sets=0).table
     assert not a.loc["tau_d_s", "determined"] and b.loc["tau_d_s", "determined"]
     assert b.loc["tau_d_s", "sd"] < a.loc["tau_d_s", "sd"]
 
@@ -57,8 +57,8 @@ def test_the_optimised_protocol_beats_the_paper_kind_of_design_at_equal_platform
     paper = {"f_hz": [0.56, 0.6, 0.65, 0.7], "amplitude": [1.0, 1.2, 0.8, 1.0]}
     opt = pllsway.optimize_protocol(MODEL, trials=4, duration_s=60, max_amplitude=2.0)
     assert (opt["duration_s"] * opt["repeats"]).sum() == 240
-    a = pllsway.predict_precision(paper, MODEL, lock_draws=0).table
-    b = pllsway.predict_precision(opt, MODEL, lock_draws=0).table
+    a = pllsway.predict_precision(paper, MODEL, lock_draws=0, power_sets=0).table
+    b = pllsway.predict_precision(opt, MODEL, lock_draws=0, power_sets=0).table
     assert b.loc["tau_d_s", "sd"] <= a.loc["tau_d_s", "sd"] / 2
     assert b.loc[["tau_d_s", "f_q_hz", "A_f"], "determined"].all()
     assert opt["amplitude"].between(0.5, 2.0).all()
@@ -68,7 +68,7 @@ def test_targets_give_the_fewest_trials_that_reach_them():
     loose = pllsway.optimize_protocol(MODEL, trials=8, max_amplitude=2.0,
                                       targets={"tau_d_s": 0.05, "f_q_hz": 0.1})
     assert loose.attrs["met"] and loose["repeats"].sum() == 3  # three phase parameters
-    p = pllsway.predict_precision(loose, MODEL, lock_draws=0).table
+    p = pllsway.predict_precision(loose, MODEL, lock_draws=0, power_sets=0).table
     assert p.loc["tau_d_s", "half_width_95"] <= 0.05 and p.loc["f_q_hz", "half_width_95"] <= 0.1
 
 

@@ -127,8 +127,8 @@ class Precision:
 
 
 def predict_precision(protocol, model, *, fs: float | None = None, quiet_s: float = 60.0,
-                      cop_band=DEFAULT_COP_BAND_HZ, lock_draws: int = 20,
-                      seed: int = 0) -> Precision:
+                      cop_band=DEFAULT_COP_BAND_HZ, lock_draws: int = 20, seed: int = 0,
+                      power_sets: int = 100) -> Precision:
     """Predicted precision of the default fit (method "nls") of `model` on `protocol`.
 
     Parameters
@@ -149,6 +149,9 @@ def predict_precision(protocol, model, *, fs: float | None = None, quiet_s: floa
         Noisy simulations per trial for its chance of locking (0: the exact amplitude test).
     seed : int, optional
         Seed of those simulations.
+    power_sets : int, optional
+        Simulated phase sets for the power of the adequacy comparison (each runs the
+        comparison: about 30 ms; 0 leaves the power out).
 
     Returns
     -------
@@ -169,7 +172,8 @@ def predict_precision(protocol, model, *, fs: float | None = None, quiet_s: floa
     m, model_fs = as_model(model)
     fs = float(fs or model_fs or 100.0)
     return Precision(predict(proto, m, fs=fs, quiet_s=quiet_s, cop_band=tuple(cop_band),
-                             lock_draws=int(lock_draws), seed=int(seed)))
+                             lock_draws=int(lock_draws), seed=int(seed),
+                             power_sets=int(power_sets)))
 
 
 def _targets(targets) -> dict | None:
