@@ -361,6 +361,11 @@ def next_trial(subject, prior=None, *, targets=None, max_amplitude: float = 2.0,
                duration_s: float = 60.0) -> dict:
     """The next trial to run on a subject, or a stop when the targets are met.
 
+    One trial at a time, this rule needs more trials than a protocol optimised as a whole
+    (docs/design.md: twelve against six on the validation subject): design the session
+    with `optimize_protocol`, and use this to check the targets and to replace a trial
+    that did not lock.
+
     The trials recorded so far are fitted (method "nls"); their predicted precision at the
     fitted model (`predict_precision`, the observed locks counted as they are) is judged by
     `targets`. Where they are not met, the candidate trial that lowers the criterion of
