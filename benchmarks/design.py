@@ -106,7 +106,11 @@ def designs(model: PLLModel) -> dict:
 
 def _fit(args):
     protocol, seed = args
-    est = estimate_subject(subject(protocol, truth(), seed), FitOptions(method="nls"))
+    # each fit its own seed: the adequacy comparison's simulated sets come from it, and with
+    # one seed for all the realised power is that of those 199 sets (0.125 against 0.375
+    # over seeds on the optimised design), not the comparison's
+    est = estimate_subject(subject(protocol, truth(), seed),
+                           FitOptions(method="nls", seed=seed))
     idn = est.identification
     p_linear = est.adequacy.p_linear if est.adequacy is not None else None
     return [np.nan if getattr(idn, k) is None else float(getattr(idn, k)) for k in KEYS] + [

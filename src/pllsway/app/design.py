@@ -319,8 +319,7 @@ def design_report(quiet, fs: float, *, model=None, trials: int = 6, duration_s: 
     if protocol is not None:
         designs["yours"] = as_protocol(protocol)
     lines = [f"Designed for {source}.", "Predicted 95 % half-widths (* : not determined); "
-             "power: of the comparison with a linear system, not yet validated "
-             "(docs/design.md)", "",
+             "power: the chance that the fit tells the PLL from a linear system", "",
              f"{'design':<10} {'trials':>6} {'time s':>7} {'tau_d':>12} {'F_q':>12} "
              f"{'A_f':>10} {'g':>3} {'power':>6}"]
     lines += [_judged(name, p, models, fs_design) for name, p in designs.items()]

@@ -467,9 +467,8 @@ def _adequacy_power(resps, w, assumed, alpha: float = 0.05, seed: int = 0,
                                    bounds=DEFAULT_BOUNDS, seed=k, draws=ADEQUACY_DRAWS)
         rejected += cmp.p_linear < alpha
     return rejected / sets, (
-        f"the comparison run on {sets} simulated sets of the {n} trials' phases; not yet "
-        f"validated: on the validation benchmark's optimised design it predicted 0.34 where "
-        f"the fits of simulated subjects rejected the linear system in 0.09 (docs/design.md)")
+        f"the comparison run on {sets} simulated sets of the {n} trials' phases, weighted "
+        f"as the fit weighs them")
 
 
 def _determined(values: dict, sd: dict, reasons: dict, expected_locked: float) -> dict:
