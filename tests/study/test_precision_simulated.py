@@ -65,3 +65,16 @@ def test_the_optimised_protocol_halves_the_paper_design_s_realised_sd_of_tau_d()
     (paper, *_), _ = _realised(d["paper"])
     (opt, *_), _ = _realised(d["optimised"])
     assert opt <= paper / 2
+
+
+def test_the_predicted_power_of_the_adequacy_comparison_is_what_the_fits_show():
+    # each fit has its own seed (bench._fit), so the realised rate is the comparison's, not
+    # that of one set of its simulated draws
+    model = bench.truth()
+    protocol = bench.designs(model)["optimised"]
+    pred = predict(protocol, model, fs=bench.FS, quiet_s=bench.QUIET_S)
+    p_linear = np.array([bench._fit((protocol, seed))[len(bench.KEYS)] for seed in range(DRAWS)])
+    judged = p_linear[np.isfinite(p_linear)]
+    realised = float(np.mean(judged < 0.05))
+    # binomial standard error of a rate near 0.35 from 30 fits: 0.087; 2.5 of them
+    assert abs(realised - pred.adequacy_power) <= 0.22, (realised, pred.adequacy_power)
