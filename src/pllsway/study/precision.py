@@ -164,13 +164,13 @@ class _Response:
     theta_fit: float = float("nan")
 
 
-def _perturbed(data: PLLModel, around: PLLModel) -> list:
-    """The data's model, the fit's model `around` (its tau_f the fit's), then pairs of
-    `around` with tau_d, F_q and log A_f moved by +-`_STEPS`."""
+def _perturbed(data: PLLModel, around: PLLModel, central: bool = True) -> list:
+    """The data's model, the fit's model `around` (its tau_f the fit's), then `around` with
+    tau_d, F_q and log A_f moved by +-`_STEPS` (pairs; `central` False: by + only)."""
     d = around.to_dict()
     out = [data, around]
     for key, h in zip(PHASE_PARAMETERS, _STEPS):
-        for sign in (1.0, -1.0):
+        for sign in ((1.0, -1.0) if central else (1.0,)):
             e = dict(d)
             e[key] = d[key] * np.exp(sign * h) if key == "A_f" else d[key] + sign * h
             out.append(PLLModel.from_dict(e))
@@ -178,16 +178,19 @@ def _perturbed(data: PLLModel, around: PLLModel) -> list:
 
 
 def _response(model: PLLModel, f: float, A: float, duration: float, fs: float,
-              ramp_s: float, around: PLLModel) -> _Response:
-    """`_Response` of one trial row (eight simulations in one batch): the phase and amplitude
-    of `model` (the data's), the phase and sensitivities of the fit's model `around`."""
+              ramp_s: float, around: PLLModel, central: bool = True) -> _Response:
+    """`_Response` of one trial row (one batch of simulations): the phase and amplitude
+    of `model` (the data's), the phase and sensitivities of the fit's model `around`, by
+    central differences (or forward ones, half the simulations, where `central` is False)."""
     n = int(round(duration * fs))
     u = platform_signal(f, A, n, fs, ramp_s)
-    models = _perturbed(model, around)
+    models = _perturbed(model, around, central)
     cops = simulate_batch(models, np.broadcast_to(u, (len(models), n)), fs,
                           signals=("cop",)).kept("cop")
     thetas = np.array([ls_phase_shift(c, u, fs, f) for c in cops])
-    jac = wrap(thetas[2::2] - thetas[3::2]) / (2 * np.array(_STEPS))
+    steps = np.array(_STEPS)
+    jac = (wrap(thetas[2::2] - thetas[3::2]) / (2 * steps) if central
+           else wrap(thetas[2:] - thetas[1]) / steps)
     y = complex(phasor(cops[0], fs, f))
     B = 2 * abs(y) / n
     cov = phasor_noise_covariance(n, fs, f, _noise_of(model))
@@ -533,17 +536,18 @@ def fit_filter_time_constant(protocol: Protocol) -> float:
 
 def trial_responses(protocol: Protocol, model: PLLModel, *, fs: float = 100.0,
                     ramp_s: float = 2.0, tau_f_s: float | None = None,
-                    around: PLLModel | None = None) -> list:
+                    around: PLLModel | None = None, central: bool = True) -> list:
     """The noise-free response of each trial row (`_Response`), for `predict` and the
     optimiser, which re-weights the same rows. The sensitivities are those of the fit's
     model: `around` (default: `model` with tau_f at `tau_f_s`, by default
     `fit_filter_time_constant`): the data follow the subject's own tau_f, the fit's
-    simulations its eq.-17 value."""
+    simulations its eq.-17 value. `central` False takes forward differences (half the
+    simulations: what a fit's record of its protocol uses)."""
     _check_model(model)
     if around is None:
         tau_f = fit_filter_time_constant(protocol) if tau_f_s is None else tau_f_s
         around = PLLModel.from_dict(dict(model.to_dict(), tau_f_s=float(tau_f)))
-    return [_response(model, f, a, d, fs, ramp_s, around) for f, a, d in
+    return [_response(model, f, a, d, fs, ramp_s, around, central) for f, a, d in
             zip(protocol.f_hz, protocol.amplitude, protocol.duration_s)]
 
 

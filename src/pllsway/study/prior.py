@@ -48,11 +48,16 @@ class Prior:
             raise PllswayInputError("a prior needs one or more PLLModel", parameter="prior")
 
 
-def _draws(ranges: dict, n: int, seed: int) -> list:
-    from scipy.stats import qmc
+def _latin_hypercube(n: int, d: int, rng) -> np.ndarray:
+    """n points in [0, 1)^d, one in each of n strata of every axis (a Latin hypercube: what
+    scipy.stats.qmc.LatinHypercube draws, without importing scipy.stats into every fit)."""
+    strata = np.stack([rng.permutation(n) for _ in range(d)], axis=1)
+    return (strata + rng.uniform(size=(n, d))) / n
 
+
+def _draws(ranges: dict, n: int, seed: int) -> list:
     keys = list(ranges)
-    u = qmc.LatinHypercube(d=len(keys), seed=np.random.default_rng([int(seed), 3031])).random(n)
+    u = _latin_hypercube(n, len(keys), np.random.default_rng([int(seed), 3031]))
     out = []
     for row in u:
         d = {}

@@ -39,7 +39,7 @@ def _judge(protocol: Protocol, models, weights, fs: float, quiet_s: float) -> di
 
     hw: dict = {k: [] for k in PRECISION_KEYS}
     for m in models:
-        cov, _ = covariance_of(trial_responses(protocol, m, fs=fs), weights, m,
+        cov, _ = covariance_of(trial_responses(protocol, m, fs=fs, central=False), weights, m,
                                quiet_variance(m, fs, quiet_s))
         values = {"tau_d_s": m.tau_d_s, "f_q_hz": m.f_q_hz, "A_f": m.A_f, "A_q_mm": m.A_q_mm,
                   "g1": 1.0, "g2": 1.0, "g3": 1.0}
