@@ -269,7 +269,7 @@ def _spread(models, amplitudes) -> Protocol:
 def _judged(name: str, proto: Protocol, models, fs: float) -> str:
     """One line: the protocol's median predicted half-widths over the models."""
     # the power from the first model only (it simulates the comparison: seconds a model)
-    preds = [predict(proto, m, fs=fs, lock_draws=0, power_sets=40 if i == 0 else 0)
+    preds = [predict(proto, m, fs=fs, lock_draws=0, power_sets=20 if i == 0 else 0)
              for i, m in enumerate(models)]
     hw = {k: float(np.median([p.half_width_95[k] for p in preds])) for k in PRECISION_KEYS}
     det = {k: np.mean([p.determined[k] for p in preds]) >= 0.5 for k in PRECISION_KEYS}
@@ -299,6 +299,7 @@ def design_report(quiet, fs: float, *, model=None, trials: int = 6, duration_s: 
     from ..fit.quiet import analyse_quiet
     from ..io.protocol import protocol_text
 
+    yours = None if protocol is None else as_protocol(protocol)  # refused before any work
     if model is not None:
         m, model_fs = as_model(model)
         source = f"the model {model}"
@@ -316,8 +317,8 @@ def design_report(quiet, fs: float, *, model=None, trials: int = 6, duration_s: 
                    min_amplitude=lo, fs=fs_design)
     designs = {"paper": _paper_kind(quiet, fs, float(np.median([m.f_q_hz for m in models]))),
                "spread": _spread(models, (lo, max_amplitude)), "optimised": opt.protocol}
-    if protocol is not None:
-        designs["yours"] = as_protocol(protocol)
+    if yours is not None:
+        designs["yours"] = yours
     lines = [f"Designed for {source}.", "Predicted 95 % half-widths (* : not determined); "
              "power: the chance that the fit tells the PLL from a linear system", "",
              f"{'design':<10} {'trials':>6} {'time s':>7} {'tau_d':>12} {'F_q':>12} "

@@ -77,7 +77,8 @@ class _Candidates:
         self.f, self.A = f, A
         proto = Protocol.from_trials(f, A, duration_s)
         self.models = models
-        self.responses = [trial_responses(proto, m, fs=fs) for m in models]
+        # forward differences: half the simulations of central ones, enough to rank designs
+        self.responses = [trial_responses(proto, m, fs=fs, central=False) for m in models]
         self.p_lock = [lock_chances(r, m, fs, cop_band=cop_band, draws=0)
                        for r, m in zip(self.responses, models)]
         self.quiet_var = [quiet_variance(m, fs, quiet_s) for m in models]
@@ -258,7 +259,7 @@ def best_addition(model: PLLModel, done: Protocol, locked, *, duration_s: float,
     lo = max_amplitude / 4 if min_amplitude is None else min_amplitude
     f, A = _grid(band, lo, max_amplitude)
     cand = _Candidates([model], f, A, duration_s, fs, cop_band, quiet_s)
-    old = trial_responses(done, model, fs=fs)
+    old = trial_responses(done, model, fs=fs, central=False)
     w_old = np.asarray(locked, float) * np.asarray(done.repeats, float)
     qv = cand.quiet_var[0]
     before = min(_scaled(covariance_of(old, w_old, model, qv)[0], model, judged), _UNDETERMINED)
