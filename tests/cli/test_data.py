@@ -86,6 +86,7 @@ def test_lists_take_commas_or_a_range():
             number_list(bad, "--amplitudes")
 
 
+@pytest.mark.slow  # every command's example, the two design ones included: 10 s
 def test_the_examples_on_the_demo_files_run_as_written(demo_fit, tmp_path, monkeypatch):
     import shutil
 
