@@ -273,10 +273,11 @@ def test_design_next_proposes_a_trial_within_the_platform_s_limits(demo_fit):
     r = invoke("design-next", demo_fit / "cohort" / "S1", "--max-amplitude", "1.5")
     assert r.exit_code == 0, r.output
     first, second = r.stdout.splitlines()
-    assert first.startswith("next: ") or first.startswith("stop: ")
-    if first.startswith("next: "):
-        got = dict(kv.split("=") for kv in second.split())
-        assert 1.5 / 4 <= float(got["amplitude"]) <= 1.5 and float(got["duration_s"]) == 60
+    # the demo's paper-kind protocol is far from the default targets (10 ms, 0.01 Hz, 10 %:
+    # its predicted tau_d half-width is 0.1 s or more), so a trial is proposed, not a stop
+    assert first.startswith("next: ")
+    got = dict(kv.split("=") for kv in second.split())
+    assert 1.5 / 4 <= float(got["amplitude"]) <= 1.5 and float(got["duration_s"]) == 60
 
 
 def test_design_next_refuses_a_target_that_is_not_key_equals_number(demo_fit):

@@ -22,15 +22,19 @@ def _realised(protocol):
     return [1.4826 * np.median(np.abs(x - np.median(x))) for x in est.T], est
 
 
-@pytest.mark.parametrize("design", ["spread", "optimised"])
-def test_predicted_sd_is_within_the_factor_of_the_realised(design):
+# the keys each design determines (docs/design.md): the spread rule's F_q half-width, 0.095 Hz,
+# is above the 0.05 Hz limit, so its sd is not held to the factor
+@pytest.mark.parametrize("design, determined", [
+    ("spread", ("tau_d_s", "A_f")), ("optimised", ("tau_d_s", "f_q_hz", "A_f"))])
+def test_predicted_sd_is_within_the_factor_of_the_realised(design, determined):
     model = bench.truth()
     protocol = bench.designs(model)[design]
     pred = predict(protocol, model, fs=bench.FS, quiet_s=bench.QUIET_S)
+    assert tuple(k for k in bench.KEYS if pred.determined[k]) == determined
     realised, est = _realised(protocol)
     assert np.all(np.isfinite(est))
     for k, sd in zip(bench.KEYS, realised):
-        if pred.determined[k]:
+        if k in determined:
             assert 1 / FACTOR <= sd / pred.sd[k] <= FACTOR, (k, sd, pred.sd[k])
 
 
