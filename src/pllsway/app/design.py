@@ -393,8 +393,8 @@ def next_trial(subject, prior=None, *, targets=None, max_amplitude: float = 2.0,
     """
     from ..fit.data import SubjectData
     from ..io.cohort_folder import read_subject
-    from ..study.optimal import best_addition, half_widths, targets_met
-    from ..study.precision import covariance_of, quiet_variance, trial_responses
+    from ..study.optimal import best_addition, targets_met
+    from ..study.precision import covariance_of, half_widths, quiet_variance, trial_responses
     from .fitting import fit_subject
 
     data = subject if isinstance(subject, SubjectData) else read_subject(Path(subject))

@@ -33,13 +33,16 @@ from .precision import (
     PRECISION_KEYS,
     Protocol,
     covariance_of,
+    half_widths,
+    limit_of,
     lock_chances,
+    model_values,
     quiet_variance,
     trial_responses,
 )
 
 __all__ = ["optimize", "DEFAULT_TARGETS", "MIN_LOCK_CHANCE", "MAX_ABS_LAMBDA", "OptimisedProtocol",
-           "Addition", "best_addition", "half_widths", "targets_met"]
+           "Addition", "best_addition", "targets_met"]
 
 #: Targets of the criterion (95 % half-widths): 10 ms, 0.01 Hz and 10 % for the phase
 #: parameters (the recovery targets of the trust benchmark), and the determination limits
@@ -101,15 +104,10 @@ class _Candidates:
 
 
 def _scaled(cov, model: PLLModel, targets: dict) -> float:
-    values = {"tau_d_s": model.tau_d_s, "f_q_hz": model.f_q_hz, "A_f": model.A_f,
-              "A_q_mm": model.A_q_mm, "g1": 1.0, "g2": 1.0, "g3": 1.0}
-    out = 0.0
-    for i, k in enumerate(PRECISION_KEYS):
-        if k not in targets:
-            continue
-        t, relative = targets[k]
-        scale = t * (abs(values[k]) if relative else 1.0)
-        out += 1.959963984540054 ** 2 * cov[i, i] / scale ** 2
+    """Sum over `targets` of (predicted 95 % half-width / target)^2 (inf: undetermined)."""
+    values, hw = model_values(model), half_widths(cov)
+    out = sum((hw[k] / limit_of(targets[k], values[k])) ** 2 for k in PRECISION_KEYS
+              if k in targets)
     return float(out) if np.isfinite(out) else float("inf")
 
 
@@ -236,12 +234,6 @@ class Addition:
     criterion_before: float
     criterion_after: float
     half_widths_after: dict
-
-
-def half_widths(cov) -> dict:
-    """{key: predicted 95 % half-width} from a covariance of `PRECISION_KEYS`."""
-    return {k: float(1.959963984540054 * np.sqrt(cov[i, i]))
-            for i, k in enumerate(PRECISION_KEYS)}
 
 
 def targets_met(cov, model: PLLModel, targets: dict) -> bool:

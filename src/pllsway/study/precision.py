@@ -47,6 +47,7 @@ import numpy as np
 from .._phase import ls_phase_shift, phasor, wrap
 from ..defaults import DEFAULT_COP_BAND_HZ
 from ..errors import PllswayInputError
+from ..fit.amplitude import AMPLITUDE_COND_LIMIT
 from ..fit.lock import lock_decisions, phasor_noise_covariance
 from ..fit.measure import measure_trial
 from ..fit.nls import PHASE_PARAMETERS
@@ -57,7 +58,8 @@ from .synth import platform_signal
 
 __all__ = ["Protocol", "PredictedPrecision", "predict", "DETERMINED_LIMITS", "COND_LIMIT",
            "PRECISION_KEYS", "DEFAULT_DURATION_S", "trial_responses", "lock_chances",
-           "covariance_of", "quiet_variance"]
+           "covariance_of", "quiet_variance", "Z95", "half_widths", "limit_of",
+           "model_values", "fit_model"]
 
 #: Duration of a trial when the protocol does not give one, s (the paper's trials: 60 s).
 DEFAULT_DURATION_S = 60.0
@@ -78,7 +80,8 @@ COND_LIMIT = 1e6
 #: Central-difference steps of the sensitivities: tau_d (s), F_q (Hz), log A_f. Small
 #: against the parameters' own scales, large against the simulation's rounding.
 _STEPS = (2e-3, 2e-3, 1e-2)
-_Z95 = 1.959963984540054  # the normal quantile of 0.975
+#: The normal quantile of 0.975: a 95 % half-width is Z95 standard deviations
+Z95 = 1.959963984540054
 _GAUSS_DRAWS = 4000  # draws of the 2-D Gaussian behind the amplitude test's chance
 
 
@@ -286,7 +289,7 @@ class PredictedPrecision:
     @property
     def half_width_95(self) -> dict:
         """Half-width of the predicted 95 % interval of each key, its unit."""
-        return {k: _Z95 * v for k, v in self.sd.items()}
+        return {k: Z95 * v for k, v in self.sd.items()}
 
     def to_dict(self) -> dict:
         """Plain dictionary (model.json's ``design_precision``)."""
@@ -350,8 +353,6 @@ def _amplitude_map(resps, w, f_q: float, a_q: float, phase_fq_row):
 def _eq23_map(resps, w, f_q: float, a_q: float, phase_fq_row, intercept: bool):
     """`_amplitude_map`'s maps for one way of fitting eq. 23, or None where the trials
     expected to lock cannot separate its terms (the fit's condition-number rule)."""
-    from ..fit.amplitude import AMPLITUDE_COND_LIMIT
-
     n = len(resps)
     f = np.array([r.f for r in resps])
     A = np.array([r.amplitude for r in resps])
@@ -474,17 +475,28 @@ def _adequacy_power(resps, w, assumed, alpha: float = 0.05, seed: int = 0,
         f"as the fit weighs them")
 
 
+def limit_of(spec: tuple, value: float) -> float:
+    """A half-width limit (`DETERMINED_LIMITS`, or a target) in the key's unit: (limit,
+    relative) is `limit` times |value| when relative, else `limit`."""
+    limit, relative = spec
+    return limit * (abs(value) if relative else 1.0)
+
+
+def half_widths(cov) -> dict:
+    """{key: predicted 95 % half-width} from a covariance of `PRECISION_KEYS`."""
+    return {k: float(Z95 * np.sqrt(cov[i, i])) for i, k in enumerate(PRECISION_KEYS)}
+
+
 def _determined(values: dict, sd: dict, reasons: dict, expected_locked: float) -> dict:
     """{key: determined}, with the reasons of those that are not added to `reasons`."""
     out = {}
     for k in PRECISION_KEYS:
         limit, relative = DETERMINED_LIMITS[k]
-        scale = abs(values[k]) if relative else 1.0
-        hw = _Z95 * sd[k]
+        hw = Z95 * sd[k]
         if k in PHASE_PARAMETERS and expected_locked < len(PHASE_PARAMETERS):
             reasons.setdefault(k, f"{expected_locked:.1f} trials expected to lock for "
                                   f"{len(PHASE_PARAMETERS)} phase parameters")
-        elif k not in reasons and not hw <= limit * scale:
+        elif k not in reasons and not hw <= limit_of(DETERMINED_LIMITS[k], values[k]):
             reasons[k] = (f"predicted 95 % half-width {hw:.3g} exceeds "
                           f"{limit:g}{' x the value' if relative else ''}")
         out[k] = k not in reasons
@@ -507,7 +519,8 @@ def quiet_variance(model: PLLModel, fs: float, quiet_s: float) -> float:
     return float(np.trace(cov)) / 2 * (2 / nq) ** 2
 
 
-def _values(model: PLLModel) -> dict:
+def model_values(model: PLLModel) -> dict:
+    """The model's value of each of `PRECISION_KEYS` (g by its terms; NaN without g)."""
     g = model.g or (np.nan,) * 3
     return {"tau_d_s": model.tau_d_s, "f_q_hz": model.f_q_hz, "A_f": model.A_f,
             "A_q_mm": model.A_q_mm, "g1": g[0], "g2": g[1], "g3": g[2]}
@@ -545,8 +558,7 @@ def trial_responses(protocol: Protocol, model: PLLModel, *, fs: float = 100.0,
     simulations: what a fit's record of its protocol uses)."""
     _check_model(model)
     if around is None:
-        tau_f = fit_filter_time_constant(protocol) if tau_f_s is None else tau_f_s
-        around = PLLModel.from_dict(dict(model.to_dict(), tau_f_s=float(tau_f)))
+        around = fit_model(protocol, model, tau_f_s)
     return [_response(model, f, a, d, fs, ramp_s, around, central) for f, a, d in
             zip(protocol.f_hz, protocol.amplitude, protocol.duration_s)]
 
@@ -578,7 +590,7 @@ def pseudo_true(protocol: Protocol, model: PLLModel, w, *, fs: float, ramp_s: fl
     cannot be fitted; the responses with sensitivities there)."""
     around = None
     for _ in range(2):
-        step = _gauss_newton_step(resps, w, around or resps_around(protocol, model))
+        step = _gauss_newton_step(resps, w, around or fit_model(protocol, model))
         if step is None:
             return None, resps
         around = step
@@ -586,10 +598,11 @@ def pseudo_true(protocol: Protocol, model: PLLModel, w, *, fs: float, ramp_s: fl
     return around, resps
 
 
-def resps_around(protocol: Protocol, model: PLLModel) -> PLLModel:
-    """The fit's model at the true parameters (tau_f the fit's)."""
-    return PLLModel.from_dict(dict(model.to_dict(),
-                                   tau_f_s=fit_filter_time_constant(protocol)))
+def fit_model(protocol: Protocol, model: PLLModel, tau_f_s: float | None = None) -> PLLModel:
+    """The fit's model at `model`'s parameters: tau_f at `tau_f_s`, by default the fit's
+    (`fit_filter_time_constant`)."""
+    tau_f = fit_filter_time_constant(protocol) if tau_f_s is None else tau_f_s
+    return PLLModel.from_dict(dict(model.to_dict(), tau_f_s=float(tau_f)))
 
 
 def predict(protocol: Protocol, model: PLLModel, *, fs: float = 100.0, quiet_s: float = 60.0,
@@ -642,7 +655,7 @@ def predict(protocol: Protocol, model: PLLModel, *, fs: float = 100.0, quiet_s: 
         bias.update({k: getattr(converged, k) - getattr(model, k) for k in PHASE_PARAMETERS})
     quiet_var = quiet_variance(model, fs, quiet_s)
     cov, reasons = covariance_of(resps, w, converged or model, quiet_var)
-    values = _values(model)
+    values = model_values(model)
     sd = {k: float(np.sqrt(cov[i, i])) for i, k in enumerate(PRECISION_KEYS)}
     expected = float(np.sum(w))
     determined = _determined(values, sd, reasons, expected)

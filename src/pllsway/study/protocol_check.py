@@ -15,7 +15,17 @@ import numpy as np
 from ..errors import PllswayInputError
 from ..fit.nls import PHASE_PARAMETERS
 from ..model.pll import PLLModel
-from .precision import PRECISION_KEYS, Protocol, covariance_of, quiet_variance, trial_responses
+from .precision import (
+    DETERMINED_LIMITS,
+    PRECISION_KEYS,
+    Protocol,
+    covariance_of,
+    half_widths,
+    limit_of,
+    model_values,
+    quiet_variance,
+    trial_responses,
+)
 
 __all__ = ["design_precision_record", "design_extra"]
 
@@ -23,7 +33,6 @@ _NAMES = {"tau_d_s": "tau_d", "f_q_hz": "F_q", "A_f": "A_f"}
 #: Models of the prior a record is judged over where the fit is undetermined: enough for a
 #: median and a majority, and each costs eight simulations of every trial in every fit
 RECORD_PRIOR_DRAWS = 4
-_Z95 = 1.959963984540054
 
 
 def _fitted(idn) -> PLLModel | None:
@@ -35,18 +44,13 @@ def _fitted(idn) -> PLLModel | None:
 
 def _judge(protocol: Protocol, models, weights, fs: float, quiet_s: float) -> dict:
     """Median half-width and majority 'determined' over `models`, per key."""
-    from .precision import DETERMINED_LIMITS
-
     hw: dict = {k: [] for k in PRECISION_KEYS}
     for m in models:
         cov, _ = covariance_of(trial_responses(protocol, m, fs=fs, central=False), weights, m,
                                quiet_variance(m, fs, quiet_s))
-        values = {"tau_d_s": m.tau_d_s, "f_q_hz": m.f_q_hz, "A_f": m.A_f, "A_q_mm": m.A_q_mm,
-                  "g1": 1.0, "g2": 1.0, "g3": 1.0}
-        for i, k in enumerate(PRECISION_KEYS):
-            limit, relative = DETERMINED_LIMITS[k]
-            h = _Z95 * float(np.sqrt(cov[i, i]))
-            hw[k].append((h, h <= limit * (abs(values[k]) if relative else 1.0)))
+        values, widths = model_values(m), half_widths(cov)
+        for k in PRECISION_KEYS:
+            hw[k].append((widths[k], widths[k] <= limit_of(DETERMINED_LIMITS[k], values[k])))
     return {k: {"half_width_95": _finite(np.median([h for h, _ in v])),
                 "determined": bool(np.mean([d for _, d in v]) > 0.5)} for k, v in hw.items()}
 
