@@ -17,7 +17,9 @@ carries that forward. How far it carries it depends on the quantity, so:
 * the adequacy statistics (`ILL_CONDITIONED`) to 1e-2: they weigh the phases by their
   variances under the AR model of the quiet record, and the demo's quiet records are so
   smooth (innovations of ~1e-6 mm against ~5 mm of sway) that this model, and with it the
-  weights, moves far more than its inputs: 9e-4 between the two CPUs (S7's p_fit);
+  weights, moves far more than its inputs: 9e-4 between the two CPUs (S7's p_fit); the
+  predicted half-widths of model.json's design_precision use the same noise model (its
+  spectrum at each trial's frequency): 5e-4 between two CPUs (S1's tau_d of nls20);
 * lock p-values (`lock_p`) to within a factor of 10: the same model is their null, and
   between the two CPUs they differed by up to a factor of 2.8 (S2, 4.6e-12 against 1.6e-12),
   as they do when the records are perturbed by 1e-12 of their size. The lock decision they
@@ -39,7 +41,7 @@ GOLDEN = Path(__file__).parent / "golden"
 RTOL = 1e-6
 #: Fields computed with the weights of the quiet record's AR model (see the docstring)
 ILL_CONDITIONED = {"aicc_pll", "aicc_linear", "p_fit", "linear_tau_s", "linear_phase_deg",
-                   "statistic_deg"}
+                   "statistic_deg", "half_width_95"}
 ILL_RTOL = 1e-2
 #: The adequacy's bootstrap p-values (`pllsway.fit.model_comparison`, 199 sets): a count
 #: of sets whose statistic passes the data's, under the same weights; a change of the

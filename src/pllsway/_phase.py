@@ -20,7 +20,7 @@ import numpy as np
 
 __all__ = ["wrap", "wrap_deg", "phase_shift", "phasor", "phasor_kernel", "phasor_phase",
            "ls_phase_shift", "ls_sinusoid",
-           "circular_mean_deg", "circular_std_deg"]
+           "circular_mean", "circular_mean_deg", "circular_std_deg"]
 
 
 def wrap(angle):
@@ -158,6 +158,19 @@ def ls_sinusoid(y, fs: float, f_hz: float) -> np.ndarray:
     basis = np.column_stack([np.cos(k), np.sin(k)])
     coef, *_ = np.linalg.lstsq(basis, y, rcond=None)
     return basis @ coef
+
+
+def circular_mean(angles, axis=-1):
+    """Mean direction of angles in rad along `axis`, in (-pi, pi] (arrays of resamples or
+    permutations at once; NaN not allowed).
+
+    Examples
+    --------
+    >>> round(float(circular_mean(np.radians([170.0, -170.0]))), 6) == round(np.pi, 6)
+    True
+    """
+    a = np.asarray(angles, float)
+    return np.arctan2(np.sin(a).mean(axis=axis), np.cos(a).mean(axis=axis))
 
 
 def circular_mean_deg(angles_deg) -> float:

@@ -27,7 +27,7 @@ import numpy as np
 from .._version import __version__
 from ..defaults import DEFAULT_NAME_HZ, TILT_CONVENTIONS
 from ..errors import PllswayInputError
-from ..fit.data import SubjectData, TrialData
+from ..fit.data import IDENTITY_KEYS, SubjectData, TrialData
 from ..io.c3d import C3DOptions, read_c3d
 from ..io.cohort_folder import RATE_TOLERANCE, write_subject
 from ..io.delimited import DelimitedOptions, read_delimited
@@ -55,6 +55,8 @@ class ImportOptions:
     name_hz_scale: float = 1.0
     max_gap_s: float = 0.0
     condition: str | None = None
+    participant: str | None = None
+    group: str | None = None
     tilt_convention: str | None = None
     delimited: DelimitedOptions = field(default_factory=DelimitedOptions)
     mat: MatOptions = field(default_factory=MatOptions)
@@ -295,14 +297,16 @@ def _gather(files, subject: str, options: ImportOptions, folder: Path):
     meta: dict[str, Any] = {"subject": subject, "importer": f"pllsway {__version__} import"}
     if got.units == {"deg"}:
         meta["tilt_convention"] = _tilt_convention(options, got, report)
-    if options.condition:
-        meta["condition"] = options.condition
+    for key in IDENTITY_KEYS:  # who is who (pllsway.io.participants)
+        if getattr(options, key):
+            meta[key] = str(getattr(options, key))
     if report.warnings:
         meta["warnings"] = list(report.warnings)
     meta["parts"] = got.parts
     data = SubjectData(subject=subject, fs=fs, quiet=quiet[0][0] if quiet else None,
                        trials=tuple(got.trials), metadata=meta,
-                       notes=tuple(report.warnings))
+                       notes=tuple(report.warnings),
+                       identity={k: meta.get(k) for k in IDENTITY_KEYS})
     return data, report
 
 

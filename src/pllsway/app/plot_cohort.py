@@ -34,7 +34,8 @@ from .trial_table import (
     trials_frame,
 )
 
-__all__ = ["plot_phase_vs_lambda", "plot_gain", "plot_residual_phase", "DESIGN_LAMBDA"]
+__all__ = ["plot_phase_vs_lambda", "plot_gain", "plot_residual_phase", "plot_level_responses",
+           "DESIGN_LAMBDA"]
 
 #: lambda of the lowest-frequency locked trial under the paper's A_f rule (eq. 18-19 set
 #: A_f so that this trial sits at theta_M = 45 deg): -sin(45 deg).
@@ -226,3 +227,57 @@ def plot_residual_phase(trials, tau_d_by_subject: dict | None = None, ax=None):
             f"flagged ({', '.join(missing)})" if missing else "")
     return _by_unit(trials, ax, "Fig. 9: residual phase",
                     lambda a, df, unit: _draw_residual(a, df, unit, taus), left_out=note)
+
+
+def plot_level_responses(table, *, by: str = "condition", unit: str | None = None, ax=None):
+    """Gain and phase against platform frequency, one series per level, with Student's 95 %
+    intervals over participants (`pllsway.CohortFit.responses`): the figure a
+    comparison of conditions or groups prints.
+
+    Parameters
+    ----------
+    table : DataFrame
+        `pllsway.study.compare.level_responses` (level, f_hz, gain, gain_lo, gain_hi,
+        phase_deg, phase_lo_deg, phase_hi_deg, n).
+    by : str
+        What the levels are, for the legend.
+    unit : str, optional
+        The platform's unit ("mm" or "deg"), for the gain's axis.
+    ax : (Axes, Axes), optional
+        The gain and the phase panel (default: a new figure with both).
+
+    Returns
+    -------
+    matplotlib.figure.Figure
+    """
+    if ax is None:
+        fig, ax = plt.subplots(2, 1, figsize=(6.4, 6.0), sharex=True, layout="constrained")
+    gain_ax, phase_ax = ax
+    fig = gain_ax.figure
+    if table is None or len(table) == 0:
+        return empty_panel(gain_ax, "response per frequency", f"no trial has a {by}")
+    levels = sorted(table["level"].unique())
+    width = 0.012 * (len(levels) - 1)
+    for i, (lev, color) in enumerate(zip(levels, SERIES_COLORS)):
+        d = table[table["level"] == lev].sort_values("f_hz")
+        f = d["f_hz"].to_numpy(float) * (1 + width * (i - (len(levels) - 1) / 2))
+        g, p = d["gain"].to_numpy(float), d["phase_deg"].to_numpy(float)
+        label = f"{by} {lev} (n = {int(d['n'].max())} participants)"
+        gain_ax.errorbar(f, g, yerr=[g - d["gain_lo"], d["gain_hi"] - g], fmt="o-",
+                         color=color, capsize=3, label=label)
+        phase_ax.errorbar(f, p, yerr=[p - d["phase_lo_deg"], d["phase_hi_deg"] - p],
+                          fmt="o-", color=color, capsize=3, label=label)
+    from matplotlib.ticker import FuncFormatter
+
+    gain_ax.set(yscale="log", ylabel=f"gain B/A (mm/{unit_label(unit)}, geometric mean)",
+                title=f"response per frequency and {by}, 95 % intervals over participants")
+    for axis in (gain_ax.yaxis,):  # plain numbers on the log axis, not 4x10^0
+        axis.set_major_formatter(FuncFormatter(lambda v, _: f"{v:g}"))
+        axis.set_minor_formatter(FuncFormatter(lambda v, _: f"{v:g}"))
+    if table[["gain_lo", "phase_lo_deg"]].isna().any(axis=None):
+        corner_note(phase_ax, "no interval where a level has one participant")
+    phase_ax.set(xlabel="platform frequency (Hz)",
+                 ylabel="phase (deg, circular mean; < 0: CoP lags)")
+    phase_ax.axhline(0, color="0.7", lw=0.8)
+    gain_ax.legend(fontsize=7)
+    return fig

@@ -406,7 +406,8 @@ class CohortFit:
     def table(self):
         """Table I as a DataFrame, safe to average: `to_frame` with flagged values masked.
 
-        ``fit.table["tau_d_s"].mean()`` is Table I's mean row; ``fit.to_frame(flagged=
+        ``fit.table["tau_d_s"].mean()`` is Table I's mean row (of a cohort in one condition
+        and group; else ``fit.table.groupby("condition")``); ``fit.to_frame(flagged=
         "keep")`` has the values as fitted.
         """
         return self.to_frame()
@@ -470,6 +471,67 @@ class CohortFit:
         frames = [f.trials.assign(subject=s)[["subject", *f.trials.columns]]
                   for s, f in self.subjects.items()]
         return pd.concat(frames, ignore_index=True) if frames else pd.DataFrame()
+
+    def compare(self, by: str = "condition", *, levels=None, paired=None,
+                trials: str = "all", covariate: str | None = None, seed: int = 0,
+                mixed: bool = False):
+        """Compare two conditions or groups at every platform frequency: the gain, the phase
+        and the complex response, with bootstrap intervals and permutation p-values
+        (docs/statistics.md; `pllsway.study.compare`).
+
+        Parameters
+        ----------
+        by : {"condition", "group"}
+            What the levels are (subject.toml's condition; subject.toml's or the
+            participants table's group).
+        levels : (str, str), optional
+            (a, b): b is compared against a (default: the two levels there are, sorted).
+        paired : bool, optional
+            Default: paired when participants have both levels (conditions), else unpaired.
+        trials : {"all", "locked"}
+            Which trials (default all: an unlocked trial's response is a response too).
+        covariate : str, optional
+            A participants-table column: its correlation with gain and phase, per level and
+            frequency, is added (rows with ``covariate`` set).
+        seed : int
+            Seed of the bootstrap and of random permutations.
+        mixed : bool
+            Estimate the level effects from a linear mixed model (gain and phase against
+            frequency x level, a random intercept per participant; Wald intervals and
+            p-values) instead (`pllsway.study.mixed`).
+
+        Returns
+        -------
+        pandas.DataFrame
+            comparisons.csv's rows (`pllsway.study.compare.COMPARISON_COLUMNS`, then
+            unit, the trials used per level, which trials, the covariate); ``.attrs`` holds
+            by, levels, paired, trials and the notes (what was left out).
+        """
+        from .comparisons import compare_fit
+
+        result = compare_fit(self, by=by, levels=levels, paired=paired, trials=trials,
+                             covariate=covariate, seed=seed, mixed=mixed)
+        table = result.table.copy()
+        table.attrs.update({k: v for k, v in result.to_dict().items() if k != "rows"})
+        return table
+
+    def responses(self, by: str = "condition", *, trials: str = "all"):
+        """Each level's gain (geometric mean over participants) and phase (circular mean,
+        deg) per platform frequency, with Student's 95 % intervals over participants: a
+        DataFrame (`pllsway.study.compare.level_responses`)."""
+        from .comparisons import level_table
+
+        return level_table(self, by=by, trials=trials)
+
+    def plot_responses(self, by: str = "condition", *, trials: str = "all", ax=None):
+        """Gain and phase per frequency and level with their intervals (`responses`): the
+        figure a paper prints. `ax`: two Axes (gain, phase), or None."""
+        from .plot_cohort import plot_level_responses
+
+        table = self.responses(by, trials=trials)  # refuses subjects of two platform units
+        amp = [c for c in self.trials.columns if c.startswith("A_platform_")]
+        unit = amp[0].removeprefix("A_platform_") if len(amp) == 1 else None
+        return plot_level_responses(table, by=by, unit=unit, ax=ax)
 
     @property
     def warnings(self) -> dict:

@@ -47,6 +47,7 @@ from ..io.fit_folder import (
 )
 from ..io.input_files import check_folder, check_input_file, read_json
 from ..io.outputs import RUN_MARKER, prepare_output_dir, write_csv, write_run_marker
+from ..io.participants import participants_file
 from ..study.protocol_check import design_extra
 from ..study.table import table_row, table_with_summary, warning_counts
 from .workers import WorkerPool, share_tasks, usable_cores
@@ -82,12 +83,15 @@ class CohortRun:
 
 
 def input_hashes(folder: Path) -> dict:
-    """sha256 of every input file of a subject folder, by file name."""
+    """sha256 of every input file of a subject folder, by file name, and of the cohort's
+    participants table (``../participants.csv``) when there is one."""
     out = {}
-    for p in sorted(check_folder(folder, "subject folder").iterdir()):
-        if p.is_file() and (p.suffix in (".csv", ".toml")) and not p.name.startswith("."):
-            with open(check_input_file(p), "rb") as fh:
-                out[p.name] = "sha256:" + hashlib.file_digest(fh, "sha256").hexdigest()
+    files = [(p.name, p) for p in sorted(check_folder(folder, "subject folder").iterdir())
+             if p.is_file() and p.suffix in (".csv", ".toml") and not p.name.startswith(".")]
+    table = participants_file(folder.parent)
+    for name, p in files + ([("../" + table.name, table)] if table else []):
+        with open(check_input_file(p), "rb") as fh:
+            out[name] = "sha256:" + hashlib.file_digest(fh, "sha256").hexdigest()
     return out
 
 

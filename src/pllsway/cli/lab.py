@@ -42,7 +42,11 @@ __all__ = ["import_cmd", "quiet_cmd", "design_cmd", "design_next_cmd"]
 @click.option("--max-gap", type=FINITE, default=0.0, show_default=True,
               help="Longest run of undefined samples (s) to interpolate; longer fails.")
 @click.option("--condition", default=None, help="Condition recorded in subject.toml "
-              "(e.g. eyes-closed); import conditions as separate subjects to fit apart.")
+              "(e.g. eyes-closed); import each condition as its own subject folder.")
+@click.option("--participant", default=None, help="Participant recorded in subject.toml "
+              "(default: the subject id); one participant's conditions share it.")
+@click.option("--group", default=None, help="Group recorded in subject.toml (e.g. patients); "
+              "or give it once per participant in the cohort's participants.csv.")
 @click.option("--tilt-sign", type=click.Choice(TILT_CONVENTIONS), default=None,
               help="Tilting platform: what a positive angle does (toes-up: raises the toes); "
                    "default: what the files state, else unknown, with a warning.")
@@ -50,13 +54,14 @@ __all__ = ["import_cmd", "quiet_cmd", "design_cmd", "design_next_cmd"]
 @reader_options
 @handle_errors
 def import_cmd(files, subject, out, segment, name_hz, name_hz_scale, max_gap, condition,
-               tilt_sign, force, **kw):
+               participant, group, tilt_sign, force, **kw):
     """Turn lab files of one subject (C3D, MAT, delimited) into a cohort subject."""
     from ..app.importer import import_subject
 
     options = build_import_options(kw, segment=segment, name_hz=name_hz,
                                    name_hz_scale=name_hz_scale, max_gap=max_gap,
-                                   condition=condition, tilt_convention=tilt_sign)
+                                   condition=condition, tilt_convention=tilt_sign,
+                                   participant=participant, group=group)
     report = import_subject(files, subject, out, options, force=force)
     for w in report.warnings:
         click.echo(f"pllsway: warning: {w}", err=True)

@@ -29,7 +29,7 @@ from ..io.outputs import (
     write_json,
     write_run_marker,
 )
-from . import data, lab, maps
+from . import compare, data, lab, maps
 from .options import (
     EXIT_INTERNAL,
     EXIT_SOME_FAILED,
@@ -317,7 +317,7 @@ def simulate(model_path, platform_path, out, noise, seed):
 
 
 for _command in (lab.import_cmd, lab.quiet_cmd, lab.design_cmd, lab.design_next_cmd,
-                 maps.capture_cmd,
+                 compare.compare_cmd, maps.capture_cmd,
                  maps.report_cmd, data.info_cmd, data.datasets_group):
     main.add_command(_command)
 
@@ -331,12 +331,17 @@ EXAMPLES = {
     "simulate": ["pllsway simulate --model fit/S1/model.json --platform platform.csv "
                  "-o cop.csv --noise"],
     "import": ["pllsway info s001-yo-f2.brute --sep '\\t' --skiprows 1 --encoding latin-1",
-               "pllsway import s001-yo-f*.brute --subject s001 -o cohort --sep '\\t' "
-               "--skiprows 1 --encoding latin-1 --time-col 0 --platform-col 1 --cop-col 7"],
+               "pllsway import s001-yo-f*.brute --subject s001-yo --participant s001 "
+               "--condition yo -o cohort --sep '\\t' --skiprows 1 --encoding latin-1 "
+               "--time-col 0 --platform-col 1 --cop-col 7"],
     "quiet": ["pllsway quiet BDS00001.txt --time-col 'Time[s]' --cop-col 'COPx[cm]'"],
     "design": ["pllsway design cohort/S1/quiet.csv --model fit/S1/model.json "
                "-o protocol.csv"],
     "design-next": ["pllsway design-next cohort/S1 --max-amplitude 2 --target tau_d_s=0.01"],
+    "compare": ["pllsway compare fit --by condition --levels eyes-open,eyes-closed "
+                "-o comparisons.csv",
+                "pllsway compare fit --by group --unpaired --figure responses.png "
+                "-o comparisons.csv"],
     "capture-map": ["pllsway capture-map --model fit/S1/model.json -o map "
                     "--amplitudes 0.1:2:12"],
     "report": ["pllsway report fit"],

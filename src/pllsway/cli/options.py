@@ -53,6 +53,7 @@ FLAGS = {o.name: o.flag for o in FIT_OPTIONS if o.flag} | {
     "fs_var": "--fs-var", "plate": "--plate", "ap_axis": "--ap-axis",
     "platform_channel": "--platform-channel", "platform_marker": "--platform-marker",
     "cohort": "--cohort", "missing_records": "--skip-missing-records",
+    "by": "--by", "levels": "--levels", "paired": "--paired", "covariate": "--covariate",
 }
 
 #: A parameter named in a library message: its name in backticks (``pass `time_col` ``).
@@ -445,7 +446,8 @@ def reader_options(func):
 
 
 def build_import_options(kw, *, segment="auto", name_hz=DEFAULT_NAME_HZ, name_hz_scale=1.0,
-                         max_gap=0.0, condition=None, tilt_convention=None):
+                         max_gap=0.0, condition=None, tilt_convention=None,
+                         participant=None, group=None):
     """`pllsway.app.importer.ImportOptions` from the shared reader options."""
     from ..app.importer import ImportOptions
     from ..io.c3d import C3DOptions
@@ -459,6 +461,7 @@ def build_import_options(kw, *, segment="auto", name_hz=DEFAULT_NAME_HZ, name_hz
         fmt=kw["fmt"], segment=parse_segment(segment), name_hz=name_hz or None,
         name_hz_scale=name_hz_scale,
         max_gap_s=max_gap, condition=condition, tilt_convention=tilt_convention,
+        participant=participant, group=group,
         delimited=DelimitedOptions(
             sep=sep, skiprows=kw["skiprows"], encoding=kw["encoding"], time_col=kw["time_col"],
             platform_col=kw["platform_col"], cop_col=kw["cop_col"], time_unit=kw["time_unit"],

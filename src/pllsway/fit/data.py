@@ -14,8 +14,8 @@ import numpy as np
 from ..defaults import TILT_CONVENTIONS
 from ..errors import PllswayInputError
 
-__all__ = ["TrialData", "SubjectData", "PLATFORM_UNITS", "phase_reference", "toes_up",
-           "cop_digest", "check_distinct_recordings"]
+__all__ = ["TrialData", "SubjectData", "IDENTITY_KEYS", "PLATFORM_UNITS", "phase_reference",
+           "toes_up", "cop_digest", "check_distinct_recordings"]
 
 #: Platform units: translation in mm, tilt in deg (docs/conventions.md).
 PLATFORM_UNITS = ("mm", "deg")
@@ -63,6 +63,11 @@ def phase_reference(platform_unit: str, tilt_convention: str | None = None) -> s
             f"the paper's model and phase reference are for a translating platform")
 
 
+#: The keys that say who a subject folder is: one participant in one condition, of a
+#: group (subject.toml, model.json, table.csv, trials.csv).
+IDENTITY_KEYS = ("participant", "condition", "group")
+
+
 @dataclass(frozen=True)
 class SubjectData:
     """Everything recorded for one subject.
@@ -81,6 +86,12 @@ class SubjectData:
     notes : tuple of str
         What the reader noticed (dropped trials, interpolated gaps), carried into the
         fit's warnings.
+    identity : dict
+        ``participant`` (default: `subject`), ``condition`` and ``group`` (None where
+        nothing says), from subject.toml and the cohort's participants table
+        (`pllsway.io.participants`).
+    covariates : dict
+        The participant's other columns of the participants table (age, a score, ...).
     """
 
     subject: str
@@ -89,6 +100,14 @@ class SubjectData:
     trials: tuple
     metadata: dict = field(default_factory=dict)
     notes: tuple = ()
+    identity: dict = field(default_factory=dict)
+    covariates: dict = field(default_factory=dict)
+
+    def __post_init__(self):
+        # who is who, complete: the participant is the subject unless something says
+        ident = {k: self.subject if k == "participant" else None for k in IDENTITY_KEYS}
+        ident.update({k: v for k, v in self.identity.items() if v is not None})
+        object.__setattr__(self, "identity", ident)
 
     @property
     def tilt_convention(self) -> str | None:

@@ -33,7 +33,7 @@ from ..parameters import PARAMETERS, parameter
 from ..signal.noise import check_ar_method, check_ar_order
 from ..signal.sinusoids import Sinusoid
 from .adequacy import Adequacy, assess_adequacy
-from .data import SubjectData, check_distinct_recordings, phase_reference, toes_up
+from .data import IDENTITY_KEYS, SubjectData, check_distinct_recordings, phase_reference, toes_up
 from .evaluate import DEFAULT_STEADY_STATE_FRACTION, Evaluation, evaluate_model
 from .lock import LockCriterion, lock_decisions
 from .measure import TrialMeasurement, measure_trial
@@ -53,7 +53,8 @@ __all__ = ["FitOptions", "SubjectEstimate", "estimate_subject", "TRIAL_COLUMNS",
 TRIAL_COLUMNS = ("trial", "f_platform_hz", "A_platform_mm", "phi_platform_rad", "f_cop_hz",
                  "rho_max", "locked", "theta_deg", "B_mm", "theta_model_deg", "B_model_mm",
                  "lambda", "rho_platform", "f_model_hz", "rho_model", "model_locked",
-                 "lock_p", "theta_ls_deg", "theta_model_lo_deg", "theta_model_hi_deg")
+                 "lock_p", "theta_ls_deg", "theta_model_lo_deg", "theta_model_hi_deg",
+                 *IDENTITY_KEYS)
 
 
 def trial_columns(platform_unit: str = "mm") -> tuple:
@@ -251,6 +252,10 @@ class SubjectEstimate:
     tilt_convention : str or None
         Sign of a tilting platform's angle (`pllsway.defaults.TILT_CONVENTIONS`); None for
         a translating platform.
+    identity : dict
+        ``participant``, ``condition``, ``group`` (`pllsway.fit.data.SubjectData.identity`).
+    covariates : dict
+        The participant's covariates (`pllsway.fit.data.SubjectData.covariates`).
     """
 
     subject: str
@@ -264,6 +269,8 @@ class SubjectEstimate:
     ci: BootstrapResult | None = None
     adequacy: Adequacy | None = None
     tilt_convention: str | None = None
+    identity: dict = field(default_factory=dict)
+    covariates: dict = field(default_factory=dict)
 
     @property
     def warnings(self) -> list:
@@ -328,6 +335,8 @@ class SubjectEstimate:
         ar_method = noise_keys.pop("ar_method")
         return {
             "subject": self.subject,
+            **self.identity_record(),
+            "covariates": dict(self.covariates),
             "fs_hz": float(self.fs),
             "method": idn.method,
             **values["model"],
@@ -358,6 +367,7 @@ class SubjectEstimate:
         idn = self.identification
         model_rows = self.evaluation.trials if self.evaluation else [None] * len(self.measurements)
         nan = float("nan")
+        identity = self._identity()
         rows = []
         for i, (m, r) in enumerate(zip(self.measurements, model_rows)):
             lam = nan
@@ -378,9 +388,19 @@ class SubjectEstimate:
                 "rho_model": r.rho_model if r else nan,
                 "model_locked": r.model_locked if r else False,
                 "lock_p": m.lock_p, "theta_ls_deg": float(np.degrees(m.theta_ls_rad)),
-                **self._trial_ci(i),
+                **self._trial_ci(i), **identity,
             })
         return rows
+
+    def _identity(self) -> dict:
+        """participant, condition, group (empty where nothing says)."""
+        ident = self.identity_record()
+        return {k: "" if ident[k] is None else ident[k] for k in IDENTITY_KEYS}
+
+    def identity_record(self) -> dict:
+        """model.json's participant, condition and group (None where nothing says)."""
+        return {k: self.identity.get(k, self.subject if k == "participant" else None)
+                for k in IDENTITY_KEYS}
 
     def _trial_ci(self, i: int) -> dict:
         iv = self.ci.intervals.get(f"theta_model_deg[{i}]") if self.ci is not None else None
@@ -515,4 +535,5 @@ def estimate_subject(data: SubjectData, options: FitOptions | None = None, *,
     return SubjectEstimate(subject=data.subject, fs=data.fs, identification=idn,
                       measurements=measurements, evaluation=evaluation, options=options,
                       platform_unit=unit, notes=notes, adequacy=adequacy,
-                      tilt_convention=data.tilt_convention)
+                      tilt_convention=data.tilt_convention, identity=dict(data.identity),
+                      covariates=dict(data.covariates))

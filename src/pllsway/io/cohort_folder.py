@@ -34,6 +34,7 @@ from .input_files import (
     read_toml,
 )
 from .outputs import SIGNAL_FLOAT_FORMAT, array_csv_text
+from .participants import participants_file, read_participants, subject_identity
 from .recording import UNIFORM_TOLERANCE, fs_from_time, interpolate_gaps
 
 __all__ = ["subject_folders", "read_subject", "read_signal_csv", "read_platform_csv",
@@ -301,7 +302,8 @@ def _artifact_notes(what: str, cop: np.ndarray, fs: float, despike: bool):
 def read_subject(folder, *, max_gap_s: float = 0.0, lowest_hz: float | None = None,
                  highest_hz: float | None = None, drop_bad_trials: bool = False,
                  despike: bool = False) -> SubjectData:
-    """Read one subject folder (quiet.csv, trial_*.csv, optional subject.toml).
+    """Read one subject folder (quiet.csv, trial_*.csv, optional subject.toml), with its
+    row of the cohort's participants table (the folder's parent; `pllsway.io.participants`).
 
     Parameters
     ----------
@@ -374,8 +376,13 @@ def read_subject(folder, *, max_gap_s: float = 0.0, lowest_hz: float | None = No
                                 source=toml, field="warnings")
     # what the import warned about stays with the subject: its fit's warnings carry it
     notes = [f"import: {w}" for w in said] + notes
+    table = participants_file(folder.parent)
+    identity, covariates = subject_identity(
+        folder.name, meta, read_participants(table) if table else None, source=toml,
+        table=table)
     return SubjectData(subject=folder.name, fs=_same_fs(rates, folder), quiet=quiet,
-                       trials=tuple(trials), metadata=meta, notes=tuple(notes))
+                       trials=tuple(trials), metadata=meta, notes=tuple(notes),
+                       identity=identity, covariates=covariates)
 
 
 def subject_folders(folder) -> list[Path]:

@@ -12,6 +12,7 @@ from pathlib import Path
 
 from .._checks import check_fs
 from ..errors import PllswayInputError
+from ..fit.data import IDENTITY_KEYS
 from ..model.pll import PLLModel
 from ..study.table import MARK_COLUMNS, table_columns
 from .atomic import atomic_write_text
@@ -111,7 +112,7 @@ def parse_trials(source):
     column names (docs/data-dictionary.md)."""
     if not isinstance(source, str):
         source = Path(source).read_text(encoding="utf-8")
-    return _frame(source, ("trial",))
+    return _frame(source, ("trial", *IDENTITY_KEYS))
 
 
 def parse_table(source):

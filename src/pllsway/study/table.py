@@ -22,6 +22,7 @@ from typing import Any
 import numpy as np
 
 from ..errors import PllswayInputError
+from ..fit.data import IDENTITY_KEYS
 from ..parameters import parameter, table_interval_keys, table_keys
 
 __all__ = ["TABLE_COLUMNS", "MARK_COLUMNS", "SUMMARY_ROWS", "check_table_subjects", "table_row",
@@ -64,8 +65,8 @@ DESIGN_MARK, FLAG_MARK = "\u2020", "*"
 #: Value columns of table.csv (docs/conventions.md), the paper's Table I.
 TABLE_COLUMNS = ("subject",) + table_keys()
 
-#: The marks of each subject's row, after the values.
-MARK_COLUMNS = ("design_determined", "adequate", "flagged")
+#: The marks of each subject's row, after the values, and who the subject is.
+MARK_COLUMNS = ("design_determined", "adequate", "flagged", *IDENTITY_KEYS)
 
 #: Labels of the summary rows after the subjects.
 SUMMARY_ROWS = ("mean", "std", "n")
@@ -105,6 +106,9 @@ def table_row(d: dict) -> dict:
     row["adequate"] = _ADEQUATE.get(str(verdict), "")
     row["adequacy"] = verdict  # the printed table's mark; table.csv keeps yes / no / empty
     row["flagged"] = " ".join(k for k in table_keys() if k in (d.get("flagged") or {}))
+    for k in IDENTITY_KEYS:  # a fit written before they were recorded: the subject alone
+        v = d.get(k, d["subject"] if k == "participant" else None)
+        row[k] = "" if v is None else str(v)
     ci = d.get("ci")
     if ci:
         for key in table_interval_keys():
@@ -121,23 +125,15 @@ def table_columns(rows) -> tuple:
     return TABLE_COLUMNS + MARK_COLUMNS + tuple(extra)
 
 
-def table_with_summary(rows: list[dict]) -> list[dict]:
-    """Table I: one row per subject, then a mean, a standard-deviation and an ``n`` row.
+def summary_levels(rows) -> list:
+    """The (condition, group) levels that Table I's summary rows average within: one
+    empty level when the subjects share one, else each level found (sorted)."""
+    keys = sorted({(r.get("condition") or "", r.get("group") or "") for r in rows})
+    return [("", "")] if len(keys) <= 1 else keys
 
-    The mean and the (sample, ddof = 1, as the paper's sigma row) standard deviation of
-    each column are taken over the subjects for which the value is determined and not
-    flagged; ``n`` counts them. Intervals are per subject: they get no mean or std. The
-    summary rows' ``design_determined`` lists the columns that average design values.
 
-    Examples
-    --------
-    >>> rows = [{"subject": "a", "tau_d_s": 0.2}, {"subject": "b", "tau_d_s": 0.3},
-    ...         {"subject": "c", "tau_d_s": 2.0, "flagged": "tau_d_s"}]
-    >>> summary = table_with_summary(rows)[-3:]
-    >>> round(summary[0]["tau_d_s"], 3), summary[2]["tau_d_s"]
-    (0.25, 2)
-    """
-    rows = list(rows)
+def _summary(rows: list, level: tuple) -> list:
+    """The mean, std and n rows of `rows` (see `table_with_summary`)."""
     mean: dict[str, Any] = {"subject": SUMMARY_ROWS[0]}
     std: dict[str, Any] = {"subject": SUMMARY_ROWS[1]}
     count: dict[str, Any] = {"subject": SUMMARY_ROWS[2]}
@@ -151,8 +147,40 @@ def table_with_summary(rows: list[dict]) -> list[dict]:
     design = " ".join(k for k in table_keys()
                       if any(k in r.get("design_determined", "").split() for r in rows))
     for summary in (mean, std, count):
-        summary.update(design_determined=design, adequate="", flagged="")
-    return rows + [mean, std, count]
+        summary.update(design_determined=design, adequate="", flagged="", participant="",
+                       condition=level[0], group=level[1])
+    return [mean, std, count]
+
+
+def table_with_summary(rows: list[dict]) -> list[dict]:
+    """Table I: one row per subject, then a mean, a standard-deviation and an ``n`` row.
+
+    The mean and the (sample, ddof = 1, as the paper's sigma row) standard deviation of
+    each column are taken over the subjects for which the value is determined and not
+    flagged; ``n`` counts them. Where the subjects come from more than one condition or
+    group, the three rows are given for each (condition, group) level, which their
+    ``condition`` and ``group`` columns name (a mean over two conditions is a number of
+    neither), and the subjects are listed level by level. Intervals are per subject: they
+    get no mean or std. The summary rows' ``design_determined`` lists the columns that
+    average design values.
+
+    Examples
+    --------
+    >>> rows = [{"subject": "a", "tau_d_s": 0.2}, {"subject": "b", "tau_d_s": 0.3},
+    ...         {"subject": "c", "tau_d_s": 2.0, "flagged": "tau_d_s"}]
+    >>> summary = table_with_summary(rows)[-3:]
+    >>> round(summary[0]["tau_d_s"], 3), summary[2]["tau_d_s"]
+    (0.25, 2)
+    """
+    rows = list(rows)
+    levels = summary_levels(rows)
+    out = list(rows) if len(levels) == 1 else sorted(  # subjects grouped by level
+        rows, key=lambda r: ((r.get("condition") or ""), (r.get("group") or "")))
+    for level in levels:
+        within = rows if len(levels) == 1 else [
+            r for r in rows if ((r.get("condition") or ""), (r.get("group") or "")) == level]
+        out += _summary(within, level)
+    return out
 
 
 def cohort_table(fits) -> list[dict]:
@@ -228,9 +256,12 @@ def table_cells(rows, *, short: bool = True) -> tuple[list, list]:
     `VERDICT_CELLS` (a table printed in a terminal, with `table_footnotes`); else in
     words (a table with room, the report's)."""
     params = [parameter(col) for col in TABLE_COLUMNS[1:]]
-    head = ["subject"] + [p.header for p in params] + ["adequacy" if not short else "adequate"]
+    who = [k for k in ("condition", "group") if any(r.get(k) for r in rows)]
+    head = (["subject"] + who + [p.header for p in params]
+            + ["adequacy" if not short else "adequate"])
     missing = UNDETERMINED_CELL if short else UNDETERMINED
-    body = [[str(r["subject"])] + [_cell(r, p.key, p.fmt, missing) for p in params]
+    body = [[str(r["subject"])] + [str(r.get(k) or "") for k in who]
+            + [_cell(r, p.key, p.fmt, missing) for p in params]
             + [("" if r["subject"] in SUMMARY_ROWS else
                 _adequate_cell(r) if short else _verdict_word(r))]
             for r in rows]

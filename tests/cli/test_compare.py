@@ -1,0 +1,125 @@
+"""Who is who through import, fit, read_fit, the report and `pllsway compare`, on a small
+two-condition cohort whose effect is known (condition "closed" has 1.5 times the output
+amplitude: A_q and g scaled, so the gain B/A is 1.5 times larger at every frequency)."""
+
+import csv
+import shutil
+
+import pytest
+from click.testing import CliRunner
+
+import pllsway
+from pllsway.cli.main import main
+from pllsway.io.cohort_folder import write_subject
+from pllsway.study.synth import SubjectSpec, TrialSpec, synthesize_subject
+
+from conftest import run_cli
+
+GAIN = 1.5
+FREQS = (0.4, 0.6, 0.8)
+
+
+def _model(i: int, scale: float = 1.0):
+    return pllsway.PLLModel(tau_d_s=0.2 + 0.02 * i, f_q_hz=0.6, A_q_mm=0.8 * scale,
+                            phi_q_rad=0.3, tau_f_s=0.2, A_f=8.0 + i,
+                            g=(1.0 * scale, 0.0, 0.2 * scale))
+
+
+@pytest.fixture(scope="module")
+def two_conditions(tmp_path_factory):
+    """Five participants x {open, closed}, three 40 s trials each; participants.csv gives
+    each participant's group and age."""
+    root = tmp_path_factory.mktemp("conditions")
+    cohort = root / "cohort"
+    for i in range(5):
+        for cond, scale in (("open", 1.0), ("closed", GAIN)):
+            spec = SubjectSpec(subject=f"p{i}-{cond}", model=_model(i, scale),
+                               trials=tuple(TrialSpec(f, 1.5) for f in FREQS),
+                               noise_sd_mm=0.3, quiet_s=30.0, trial_s=40.0,
+                               metadata={"participant": f"p{i}", "condition": cond})
+            data, _ = synthesize_subject(spec, 100.0, seed=[i, len(cond)])
+            write_subject(cohort / spec.subject, data)
+    (cohort / "participants.csv").write_text(
+        "participant,group,age\n" + "".join(f"p{i},{'young' if i < 3 else 'old'},{20 + 9 * i}\n"
+                                            for i in range(5)))
+    run_cli("fit", cohort, "--out", root / "fit")
+    return root
+
+
+def test_who_is_who_reaches_every_output(two_conditions):
+    fit = pllsway.read_fit(two_conditions / "fit")
+    rec = fit.subjects["p3-closed"].record
+    assert (rec["participant"], rec["condition"], rec["group"]) == ("p3", "closed", "old")
+    assert rec["covariates"] == {"age": 47.0}
+    trials = fit.subjects["p3-closed"].trials
+    assert set(trials["participant"]) == {"p3"} and set(trials["condition"]) == {"closed"}
+    with open(two_conditions / "fit" / "table.csv", newline="") as fh:
+        rows = list(csv.DictReader(fh))
+    subjects = [r for r in rows if r["subject"] not in ("mean", "std", "n")]
+    assert {(r["subject"], r["group"]) for r in subjects} >= {("p0-open", "young")}
+    # the summary rows average within a level: two conditions x two groups, three rows each
+    summary = [r for r in rows if r["subject"] in ("mean", "std", "n")]
+    assert sorted({(r["condition"], r["group"]) for r in summary}) == [
+        ("closed", "old"), ("closed", "young"), ("open", "old"), ("open", "young")]
+    assert len(summary) == 12
+    n_rows = [r for r in summary if r["subject"] == "n"]
+    assert sorted(int(float(r["lock_pct"])) for r in n_rows) == [2, 2, 3, 3]
+    run_cli("report", two_conditions / "fit", "--dpi", 60)
+    html = (two_conditions / "fit" / "report.html").read_text()
+    assert "<th>condition</th>" in html and "<th>group</th>" in html
+
+
+def test_compare_finds_the_known_gain_ratio(two_conditions, tmp_path):
+    out = tmp_path / "comparisons.csv"
+    run_cli("compare", two_conditions / "fit", "--levels", "open,closed", "-o", out,
+            "--figure", tmp_path / "responses.png")
+    with open(out, newline="") as fh:
+        rows = list(csv.DictReader(fh))
+    assert list(rows[0])[:11] == ["f_hz", "quantity", "level_a", "level_b", "estimate",
+                                  "ci_lower", "ci_upper", "p", "p_adjusted", "n", "test"]
+    gains = [r for r in rows if r["quantity"] == "gain"]
+    assert sorted(round(float(r["f_hz"]), 2) for r in gains) == list(FREQS)
+    # noise of 0.3 mm against responses of ~1 mm: 10 % on each ratio
+    assert all(abs(float(r["estimate"]) / GAIN - 1) < 0.1 for r in gains)
+    # five pairs: every ratio above 1 gives the smallest two-sided sign-flip p, 2 / 32
+    assert all(float(r["p"]) == pytest.approx(2 / 32) for r in gains)
+    assert all(r["n"] == "5" and r["level_b"] == "closed" for r in rows)
+    assert (tmp_path / "responses.png").stat().st_size > 1000
+
+
+def test_groups_are_compared_unpaired_and_a_covariate_is_correlated(two_conditions):
+    fit = pllsway.read_fit(two_conditions / "fit")
+    t = fit.compare("group", levels=("young", "old"))
+    assert not t.attrs["paired"] and (t["test"].str.startswith("unpaired")).all()
+    assert "both levels" not in " ".join(t.attrs["notes"])
+    c = fit.compare("condition", levels=("open", "closed"), covariate="age")
+    cor = c[c["covariate"] == "age"]
+    assert len(cor) == 2 * 2 * len(FREQS)  # two levels x gain and phase x frequencies
+    assert cor["n"].eq(5).all()
+
+
+def test_bad_requests_are_one_line_and_exit_2(two_conditions, tmp_path):
+    for args, said in ((["--levels", "open,shut"], "--levels: condition has no level shut"),
+                       (["--levels", "open"], "--levels 'open' must be two levels"),
+                       (["--covariate", "height"], "--covariate: no participant has"),
+                       (["--by", "group", "--paired"], "--paired")):
+        out = tmp_path / "c.csv"
+        r = CliRunner().invoke(main, ["compare", str(two_conditions / "fit"), "-o", str(out),
+                                      *args])
+        assert r.exit_code == 2, r.output
+        assert said in r.output and len(r.output.strip().splitlines()) == 1, r.output
+        assert not out.exists()
+
+
+def test_participants_table_errors_name_the_file_and_field(tmp_path, two_conditions):
+    cohort = tmp_path / "cohort"
+    shutil.copytree(two_conditions / "cohort", cohort)
+    (cohort / "participants.csv").write_text("participant,group\np1,young\np1,old\n")
+    r = CliRunner().invoke(main, ["fit", str(cohort), "-o", str(tmp_path / "f")])
+    assert r.exit_code in (2, 3)
+    assert "participants.csv" in r.output and "listed twice" in r.output
+    (cohort / "participants.csv").write_text("participant,group\np0,old\n")
+    (cohort / "p0-open" / "subject.toml").write_text(
+        'participant = "p0"\ncondition = "open"\ngroup = "young"\n')
+    r = CliRunner().invoke(main, ["fit", str(cohort), "-o", str(tmp_path / "g")])
+    assert "p0-open" in r.output and "group" in r.output and "disagrees" in r.output
