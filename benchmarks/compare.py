@@ -1,7 +1,7 @@
 """Error rates and power of the comparisons of conditions and groups (`pllsway compare`),
 on synthetic cohorts of a generator written for the purpose.
 
-    python -m benchmarks.compare [--cohorts 200] [--participants 12] [--jobs 2]
+    python -m benchmarks.compare [--cohorts 200] [--participants 12] [--jobs 2] [--only TEXT]
 
 The generator is written here, not taken from `pllsway.study.synth`: each participant is a
 PLL of its own (tau_d 0.15-0.35 s, F_q 0.45-0.75 Hz, A_f 5-12 rad/s per mm, A_q 0.4-1 mm,
@@ -20,13 +20,14 @@ same in both. The condition's effect:
 * "gain": in condition b A_q and g are 1.4 times larger (the gain B/A x1.4 at every
   frequency).
 
-Each trial is measured as the fit measures it (`pllsway.fit.measure.measure_trial`: B at the
-platform frequency, the least-squares phase, the paper's lock criterion), every trial used.
-For "groups", the two levels are different participants (unpaired); for "conditions" the
-same (paired). The table gives, per case, the share of rows with p < 0.05 and of cohorts in
-which any row's Holm-adjusted p is below 0.05 (the family-wise rate), how often the 95 %
-intervals of gain and phase hold the truth (`truth`), and for an effect the share of
-cohorts in which it is found at its frequency (p_adjusted < 0.05).
+Each trial is measured as the fit measures it (`pllsway.fit.measure.measure_trial`: B at
+the platform frequency, the least-squares phase, the paper's lock criterion), every trial
+used. For "groups", the two levels are different participants (unpaired); for "conditions"
+the same (paired). The "mixed model" cases fit `pllsway.study.mixed` to the same responses.
+The table gives, per case, the share of rows with p < 0.05 and of cohorts in which any
+row's Holm-adjusted p is below 0.05 (the family-wise rate), how often the 95 % intervals of
+gain and phase hold the truth (`truth`), and for an effect the share of cohorts in which it
+is found at its frequency (p_adjusted < 0.05).
 docs/statistics.md has the numbers.
 """
 
@@ -43,6 +44,7 @@ from scipy.signal import lfilter
 from pllsway import PLLModel
 from pllsway.fit.measure import measure_trial
 from pllsway.study.compare import compare_levels, participant_responses
+from pllsway.study.mixed import mixed_model
 
 FS = 100.0
 TRIAL_S = 60.0
@@ -120,17 +122,24 @@ def cohort(seed: int, participants: int, effect: str, paired: bool) -> pd.DataFr
 
 
 def one(args) -> pd.DataFrame:
-    """The comparison table of one cohort."""
-    seed, participants, effect, paired = args
+    """The comparison table of one cohort (``mixed``: of the mixed model)."""
+    seed, participants, effect, paired, *mixed = args
     t = cohort(seed, participants, effect, paired)
     resp = participant_responses(t, "condition")
+    if mixed and mixed[0]:
+        return mixed_model(resp, by="condition", levels=("a", "b"))[0].assign(cohort=seed)
     return compare_levels(resp, by="condition", levels=("a", "b"), paired=paired,
                           seed=seed).table.assign(cohort=seed)
 
 
-CASES = (("conditions, no effect", "none", True), ("groups, no effect", "none", False),
-         ("conditions, phase lag 20 deg at 0.5 Hz", "phase", True),
-         ("conditions, gain x1.4", "gain", True))
+CASES = (("conditions, no effect", "none", True, False),
+         ("groups, no effect", "none", False, False),
+         ("conditions, phase lag 20 deg at 0.5 Hz", "phase", True, False),
+         ("conditions, gain x1.4", "gain", True, False),
+         ("mixed model: conditions, no effect", "none", True, True),
+         ("mixed model: groups, no effect", "none", False, True),
+         ("mixed model: conditions, phase lag 20 deg at 0.5 Hz", "phase", True, True),
+         ("mixed model: conditions, gain x1.4", "gain", True, True))
 
 
 def truth(rows: pd.DataFrame, effect: str) -> np.ndarray:
@@ -161,17 +170,15 @@ def rates(tables: pd.DataFrame, effect: str) -> dict:
     return out
 
 
-def run(cohorts: int, participants: int, jobs: int, cases=CASES) -> list:
-    """One row per case."""
-    out = []
+def run(cohorts: int, participants: int, jobs: int, cases=CASES):
+    """One row per case, each as soon as it is done."""
     with ProcessPoolExecutor(jobs) as pool:
-        for name, effect, paired in cases:
+        for name, effect, paired, mixed in cases:
             t0 = time.perf_counter()
-            tables = pd.concat(pool.map(one, [(s, participants, effect, paired)
+            tables = pd.concat(pool.map(one, [(s, participants, effect, paired, mixed)
                                               for s in range(cohorts)]), ignore_index=True)
-            out.append({"case": name, "cohorts": cohorts, **rates(tables, effect),
-                        "seconds": round(time.perf_counter() - t0, 1)})
-    return out
+            yield {"case": name, "cohorts": cohorts, **rates(tables, effect),
+                   "seconds": round(time.perf_counter() - t0, 1)}
 
 
 def main(argv=None):
@@ -179,10 +186,12 @@ def main(argv=None):
     ap.add_argument("--cohorts", type=int, default=200)
     ap.add_argument("--participants", type=int, default=12)
     ap.add_argument("--jobs", type=int, default=2)
+    ap.add_argument("--only", default="", help="run the cases whose name holds this text")
     a = ap.parse_args(argv)
-    for row in run(a.cohorts, a.participants, a.jobs):
+    for row in run(a.cohorts, a.participants, a.jobs,
+                   [c for c in CASES if a.only in c[0]]):
         print("  ".join(f"{k} {v:.3f}" if isinstance(v, float) else f"{k} {v}"
-                        for k, v in row.items()))
+                        for k, v in row.items()), flush=True)
 
 
 if __name__ == "__main__":

@@ -42,7 +42,7 @@ def two_conditions(tmp_path_factory):
     (cohort / "participants.csv").write_text(
         "participant,group,age\n" + "".join(f"p{i},{'young' if i < 3 else 'old'},{20 + 9 * i}\n"
                                             for i in range(5)))
-    run_cli("fit", cohort, "--out", root / "fit")
+    run_cli("fit", cohort, "--out", root / "fit", "--pool", "group")
     return root
 
 
@@ -67,6 +67,7 @@ def test_who_is_who_reaches_every_output(two_conditions):
     run_cli("report", two_conditions / "fit", "--dpi", 60)
     html = (two_conditions / "fit" / "report.html").read_text()
     assert "<th>condition</th>" in html and "<th>group</th>" in html
+    assert "Subject p0-open (participant p0, condition open, group young)" in html
 
 
 def test_compare_finds_the_known_gain_ratio(two_conditions, tmp_path):
@@ -123,3 +124,20 @@ def test_participants_table_errors_name_the_file_and_field(tmp_path, two_conditi
         'participant = "p0"\ncondition = "open"\ngroup = "young"\n')
     r = CliRunner().invoke(main, ["fit", str(cohort), "-o", str(tmp_path / "g")])
     assert "p0-open" in r.output and "group" in r.output and "disagrees" in r.output
+
+
+def test_a_pooled_fit_writes_the_population_of_each_level(two_conditions, tmp_path):
+    with open(two_conditions / "fit" / "population.csv", newline="") as fh:
+        rows = list(csv.DictReader(fh))
+    assert list(rows[0])[:8] == ["level", "parameter", "estimate", "ci_lower", "ci_upper",
+                                 "sd_between", "n_subjects", "basis"]
+    assert sorted({(r["level"], r["parameter"]) for r in rows}) == sorted(
+        (g, k) for g in ("old", "young") for k in ("tau_d_s", "f_q_hz", "A_f"))
+    for r in rows:  # a value, or none and why
+        assert (r["basis"] == "data") == (r["estimate"] != "")
+        assert r["reason"]
+    fit = pllsway.read_fit(two_conditions / "fit")
+    assert fit.pool == "group"
+    fit.save(tmp_path / "again")
+    assert (tmp_path / "again" / "population.csv").read_text() == (
+        two_conditions / "fit" / "population.csv").read_text()

@@ -172,3 +172,18 @@ def test_an_interval_excludes_no_difference_exactly_when_p_is_below_005(rng, pai
             r = t[t["quantity"] == q].iloc[0]
             excluded = not r["ci_lower"] <= null <= r["ci_upper"]
             assert excluded == (r["p"] <= 0.05), (shift, q, r.to_dict())
+
+
+def test_the_mixed_models_effect_of_a_balanced_paired_design_is_the_mean_difference(rng):
+    # in a balanced design with a random intercept per participant, the GLS estimate of the
+    # level effect is the mean within-participant difference (the intercepts cancel)
+    from pllsway.study.mixed import mixed_model
+
+    a = rng.normal(0, 1.0, 10)  # participants differ much more than their two levels
+    b = a + 0.2 + rng.normal(0, 0.1, 10)
+    values = {**{(f"p{i}", "a"): (np.exp(x), 0.0) for i, x in enumerate(a)},
+              **{(f"p{i}", "b"): (np.exp(x), 0.0) for i, x in enumerate(b)}}
+    table, _ = mixed_model(_responses(values), by="condition", levels=("a", "b"))
+    gain = table[table["quantity"] == "gain"].iloc[0]
+    assert np.log(gain["estimate"]) == pytest.approx(np.mean(b - a), rel=1e-4)
+    assert gain["ci_lower"] < gain["estimate"] < gain["ci_upper"] and gain["p"] < 0.01

@@ -22,9 +22,10 @@ from ..study.compare import (
     participant_responses,
 )
 from ..study.mixed import mixed_model
+from ..study.population import POPULATION_COLUMNS, population_estimates
 
-__all__ = ["response_trials", "compare_fit", "responses_of_fit", "BY_CHOICES",
-           "TRIALS_CHOICES"]
+__all__ = ["response_trials", "compare_fit", "responses_of_fit", "population_table",
+           "population_csv_text", "BY_CHOICES", "TRIALS_CHOICES"]
 
 #: What a comparison can be by.
 BY_CHOICES = ("condition", "group")
@@ -134,3 +135,28 @@ def level_table(fit, *, by: str = "condition", trials: str = "all",
                 tolerance: float = FREQUENCY_TOLERANCE) -> pd.DataFrame:
     """Each level's gain and phase per frequency with intervals (`level_responses`)."""
     return level_responses(_responses_with_levels(fit, by, trials, tolerance))
+
+
+def population_table(records: dict, pool: str | None = None) -> pd.DataFrame:
+    """Population estimates of tau_d, F_q and A_f per level of `pool` ("condition",
+    "group", or None: all subjects as one) from the subjects' model.json contents
+    (`pllsway.study.population`)."""
+    if pool is not None:
+        _check_choice(pool, "pool", BY_CHOICES)
+        levels = {s: (str(r[pool]) if r.get(pool) not in (None, "") else None)
+                  for s, r in records.items()}
+        if not any(levels.values()):
+            raise PllswayInputError(f"no subject has a {pool} to pool by (subject.toml "
+                                    f"{pool}, or the participants table's group)",
+                                    parameter="pool")
+    else:
+        levels = None
+    return population_estimates(records, levels)
+
+
+def population_csv_text(table: pd.DataFrame) -> str:
+    """population.csv's text (docs/data-dictionary.md)."""
+    from ..io.outputs import csv_text
+
+    return csv_text(table.to_dict("records"),
+                    tuple(POPULATION_COLUMNS) + ("se_source", "reason"))

@@ -191,8 +191,8 @@ def _fit_task_there(task):
 def fit_cohort(cohort, method: str = "paper", *, out=None, options: FitOptions | None = None,
                jobs: int | None = 1, scheduler: str | None = None, force: bool = False,
                resume: bool = False, max_gap_s: float = 0.0, drop_bad_trials: bool = False,
-               despike: bool = False,
-               progress=None, command: str = "fit", workers=None, **kwargs) -> CohortFit:
+               despike: bool = False, progress=None, command: str = "fit", workers=None,
+               pool: str | None = None, **kwargs) -> CohortFit:
     """Fit every subject of a cohort: Table I, every trial, every subject's model.
 
     Parameters
@@ -232,6 +232,9 @@ def fit_cohort(cohort, method: str = "paper", *, out=None, options: FitOptions |
         keep them, and say where they are).
     progress : callable, optional
         Wraps the iterable of subjects (a progress bar, e.g. ``tqdm``).
+    pool : {"condition", "group"}, optional
+        Also estimate each level's population values of tau_d, F_q and A_f
+        (`CohortFit.population`), written as population.csv with `out` or by `save`.
     **kwargs
         Options by name (`OPTION_NAMES`), e.g. ``replicates=200``, ``cop_band=(0.3, 1.2)``.
 
@@ -247,6 +250,9 @@ def fit_cohort(cohort, method: str = "paper", *, out=None, options: FitOptions |
     """
     _check_run_arguments(cohort, out, jobs, force=force, resume=resume,
                          drop_bad_trials=drop_bad_trials, despike=despike)
+    if pool not in (None, "condition", "group"):
+        raise PllswayInputError(f"pool={pool!r} must be None, 'condition' or 'group'",
+                                parameter="pool")
     options = options or fit_options(method, **kwargs)
     if out is not None:
         if isinstance(cohort, Cohort):
@@ -257,9 +263,10 @@ def fit_cohort(cohort, method: str = "paper", *, out=None, options: FitOptions |
         run = run_cohort(cohort, out, options, force=force, resume=resume,
                          max_gap_s=max_gap_s, drop_bad_trials=drop_bad_trials, despike=despike,
                          progress=progress, command=command, jobs=jobs, scheduler=scheduler,
-                         workers=workers)
+                         workers=workers, pool=pool)
         fit = read_fit(out)
-        return replace(fit, failures=list(run.failures), resumed=list(run.resumed))
+        return replace(fit, failures=list(run.failures), resumed=list(run.resumed),
+                       notes=list(run.notes))
     if isinstance(cohort, (str, Path)):
         cohort = read_cohort(cohort, max_gap_s=max_gap_s, drop_bad_trials=drop_bad_trials,
                              despike=despike)
@@ -268,4 +275,4 @@ def fit_cohort(cohort, method: str = "paper", *, out=None, options: FitOptions |
     fits, failures = _fit_all_in_memory(items, options, opened, progress, jobs)
     if not fits:
         nothing_fitted(failures, opened.path if opened else None)
-    return CohortFit.from_subjects(fits, failures, opened.path if opened else None)
+    return CohortFit.from_subjects(fits, failures, opened.path if opened else None, pool=pool)

@@ -274,7 +274,10 @@ def _subject_section(sf, figs: _Figures, common: dict | None) -> str:
     stem = _stem(sid)
     verdict = (rec.get("adequacy") or {}).get("verdict") or UNDETERMINED
     n_warn = len(sf.warnings)
-    head = (f"Subject {escape(sid)}: {escape(rec.get('n_locked', '?'))} of "
+    who = ", ".join(f"{k} {rec[k]}" for k in ("participant", "condition", "group")
+                    if rec.get(k) and not (k == "participant" and rec[k] == sid))
+    head = (f"Subject {escape(sid)}{' (' + escape(who) + ')' if who else ''}: "
+            f"{escape(rec.get('n_locked', '?'))} of "
             f"{escape(rec.get('n_trials', '?'))} trials locked; adequacy {escape(verdict)}; "
             f"{n_warn} warning(s)")
     parts = [f'<details id="subject-{escape(sid)}"><summary>{head}</summary>',

@@ -42,6 +42,7 @@ from ..io.fit_files import (
 )
 from ..io.fit_folder import (
     ERRORS_FILE,
+    POPULATION_FILE,
     check_fit_output,
     clear_fit_outputs,
     cohort_fields,
@@ -358,6 +359,10 @@ class CohortFit:
     run : dict
         The run's provenance (pllsway-run.json: version, command, times, options, workers,
         bootstrap seconds per subject); empty for a fit made in memory.
+    pool : str or None
+        "condition" or "group" when the fit writes population.csv (`population`).
+    notes : list of str
+        What the fit could not do beyond its subjects (a population.csv not written).
 
     Two fits are equal when their files are (provenance aside).
     """
@@ -368,6 +373,8 @@ class CohortFit:
     cohort: Path | None = None
     resumed: list = field(default_factory=list)
     run: dict = field(default_factory=dict, repr=False)
+    pool: str | None = None
+    notes: list = field(default_factory=list, repr=False)
 
     def __eq__(self, other) -> bool:
         if not isinstance(other, CohortFit):
@@ -379,13 +386,13 @@ class CohortFit:
 
     @classmethod
     def from_subjects(cls, subject_fits: list, failures: Iterable = (), cohort=None,
-                      resumed=()) -> "CohortFit":
+                      resumed=(), pool: str | None = None) -> "CohortFit":
         """The cohort's fit of its subjects' fits: Table I with its summary rows built from
         their model.json (`pllsway.study.table`)."""
         check_table_subjects(f.subject for f in subject_fits)
         rows = table_with_summary([table_row(f.record) for f in subject_fits])
         return cls(subjects={f.subject: f for f in subject_fits}, table_text=table_text(rows),
-                   failures=list(failures), cohort=cohort, resumed=list(resumed))
+                   failures=list(failures), cohort=cohort, resumed=list(resumed), pool=pool)
 
     def with_cohort(self, cohort) -> "CohortFit":
         """This fit with its subjects' records read from `cohort` (a cohort folder), for the
@@ -515,6 +522,16 @@ class CohortFit:
         table.attrs.update({k: v for k, v in result.to_dict().items() if k != "rows"})
         return table
 
+    def population(self, by: str | None = None):
+        """Population values of tau_d, F_q and A_f per condition or group (`by`; None:
+        the whole cohort as one): the random-effects mean over the subjects that
+        determine each, with its 95 % interval and the between-subject sd, null where
+        fewer than three subjects do (`pllsway.study.population`): population.csv's
+        rows, a DataFrame."""
+        from .comparisons import population_table
+
+        return population_table({s: f.record for s, f in self.subjects.items()}, by)
+
     def responses(self, by: str = "condition", *, trials: str = "all"):
         """Each level's gain (geometric mean over participants) and phase (circular mean,
         deg) per platform frequency, with Student's 95 % intervals over participants: a
@@ -587,6 +604,11 @@ class CohortFit:
         for sid, f in self.subjects.items():
             write_fit_texts(out / sid, f.texts)
         write_fit_texts(out, {TABLE_FILE: self.table_text})
+        if self.pool is not None:
+            from .comparisons import population_csv_text
+
+            write_fit_texts(out, {POPULATION_FILE: population_csv_text(
+                self.population(self.pool))})
         errors = out / ERRORS_FILE
         if self.failures:
             write_fit_texts(out, {ERRORS_FILE: csv_text(self.failures,
@@ -596,7 +618,7 @@ class CohortFit:
         first = next(iter(self.subjects.values()))
         write_run_marker(out, "fit", **cohort_fields(self.cohort, out),
                          options=first.record.get("options"), status="finished",
-                         subjects=list(self.subjects),
+                         subjects=list(self.subjects), pool=self.pool,
                          failed=[f["subject"] for f in self.failures])
 
 
@@ -622,8 +644,10 @@ def read_fit(out) -> CohortFit:
         subjects[sid] = replace(SubjectFit.read(folder.path / sid, source=src),
                                 read_options=folder.read_options)
     _check_table_agrees(folder, subjects)
+    pool = folder.run.get("pool") if isinstance(folder.run, dict) else None
     return CohortFit(subjects=subjects, table_text=folder.table_text,
-                     failures=folder.failures, cohort=cohort, run=folder.run)
+                     failures=folder.failures, cohort=cohort, run=folder.run,
+                     pool=pool if pool in ("condition", "group") else None)
 
 
 def _check_table_agrees(folder, subjects: dict) -> None:

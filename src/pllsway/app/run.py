@@ -31,11 +31,13 @@ from ..errors import (
 )
 from ..fit.pipeline import estimate_with_intervals
 from ..fit.subject import FitOptions
+from ..io.atomic import atomic_write_text
 from ..io.cohort_folder import read_subject, subject_folders
-from ..io.fit_files import write_subject_fit, write_table
+from ..io.fit_files import MODEL_FILE, write_subject_fit, write_table
 from ..io.fit_folder import (
     ERRORS_FILE,
     LOCK_FILE,
+    POPULATION_FILE,
     check_fit_output,
     check_subject_names,
     clear_fit_outputs,
@@ -73,6 +75,8 @@ class CohortRun:
         Wall time of each subject's bootstrap, s (provenance: pllsway-run.json only).
     warnings : dict
         `pllsway.study.table.warning_counts` of each subject.
+    notes : list of str
+        What the run could not do beyond the subjects (population.csv).
     """
 
     rows: list = field(default_factory=list)
@@ -80,6 +84,26 @@ class CohortRun:
     resumed: list = field(default_factory=list)
     bootstrap_seconds: dict = field(default_factory=dict)
     warnings: dict = field(default_factory=dict)
+    notes: list = field(default_factory=list)
+
+
+def write_population(out: Path, subjects: list, pool: str | None) -> list:
+    """Write (`pool` given) or remove (None) out/population.csv from the subjects'
+    model.json; returns what could not be done, in words."""
+    target = out / POPULATION_FILE
+    if pool is None:
+        target.unlink(missing_ok=True)
+        return []
+    from .comparisons import population_csv_text, population_table
+
+    records = {s: read_json(out / s / MODEL_FILE) for s in subjects}
+    try:
+        table = population_table(records, pool)
+    except PllswayInputError as exc:
+        target.unlink(missing_ok=True)
+        return [f"population.csv not written: {exc.problem}"]
+    atomic_write_text(target, population_csv_text(table))
+    return []
 
 
 def input_hashes(folder: Path) -> dict:
@@ -335,11 +359,14 @@ def run_cohort(cohort, out, options: FitOptions, *, force=False, resume=False,
                max_gap_s=0.0, drop_bad_trials=False, despike=False, progress=None,
                command="fit",
                jobs: int | None = None, scheduler: str | None = None,
-               workers=None) -> CohortRun:
+               workers=None, pool: str | None = None) -> CohortRun:
     """Fit every subject of `cohort` into `out` (see the module docstring).
 
     Parameters
     ----------
+    pool : {"condition", "group"}, optional
+        Also write population.csv: the population estimates per level
+        (`pllsway.app.comparisons.population_table`).
     jobs : int, optional
         Processes that fit, this one included (default `default_jobs`: every core, at most
         one a subject); 1 fits in this process alone. The others are workers that take
@@ -365,7 +392,7 @@ def run_cohort(cohort, out, options: FitOptions, *, force=False, resume=False,
     check_fit_output(out, cohort, force=force)
     prepare_output_dir(out, force=True)
     args = (cohort, subjects, options, resume, read_options, progress, command, jobs,
-            scheduler, workers)
+            scheduler, workers, pool)
     failed_first_run = False
     try:
         with output_lock(out):  # what follows (clean-up included) happens only to our run
@@ -402,7 +429,7 @@ def _run_or_rerun(out: Path, args) -> CohortRun:
 
 
 def _run_locked(out, cohort, subjects, options, resume, read_options, progress, command,
-                jobs, scheduler, workers, *, final=None) -> CohortRun:
+                jobs, scheduler, workers, pool, *, final=None) -> CohortRun:
     """`run_cohort` once it holds the lock on `out` (the folder written: `final` itself,
     or its stage, whose results go to `final`)."""
     final = out if final is None else final
@@ -421,6 +448,7 @@ def _run_locked(out, cohort, subjects, options, resume, read_options, progress, 
         nothing_fitted(run.failures, cohort)
     run.rows = table_with_summary(rows)
     write_table(out, run.rows)
+    run.notes += write_population(out, [r["subject"] for r in rows], pool)
     errors = out / ERRORS_FILE
     if run.failures:
         write_csv(errors, run.failures, ("subject", "kind", "error"))
@@ -430,7 +458,7 @@ def _run_locked(out, cohort, subjects, options, resume, read_options, progress, 
         out, command, **cohort_fields(cohort, final), options=options.to_dict(),
         read_options=read_options, started_utc=started,
         finished_utc=datetime.now(timezone.utc).isoformat(timespec="seconds"),
-        status="finished", jobs=jobs, scheduler=scheduler,
+        status="finished", jobs=jobs, scheduler=scheduler, pool=pool,
         subjects=[r["subject"] for r in rows], resumed=run.resumed,
         failed=[f["subject"] for f in run.failures],
         bootstrap_seconds=run.bootstrap_seconds)

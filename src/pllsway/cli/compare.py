@@ -79,7 +79,7 @@ def compare_cmd(fit_dir, by, levels, paired, locked_only, covariate, mixed, seed
 
 def _echo(table) -> None:
     a = table.attrs
-    how = ("mixed model" if table["test"].str.startswith("MixedLM").any() else
+    how = ("mixed model" if table["test"].str.contains("at this frequency").any() else
            "paired" if a["paired"] else "unpaired")
     click.echo(f"{a['by']} {a['levels'][1]} against {a['levels'][0]} "
                f"({how}, {a['trials']} trials); gain: "

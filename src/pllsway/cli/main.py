@@ -92,7 +92,7 @@ def _ar_order(text: str):
 def run_fit(cohort: Path, out: Path, options: FitOptions, *, force: bool, command: str,
             resume: bool = False, max_gap: float = 0.0, drop_bad_trials: bool = False,
             despike: bool = False, jobs: int | None = None, scheduler: str | None = None,
-            workers=None):
+            workers=None, pool: str | None = None):
     """Fit every subject of `cohort` into `out`: a `pllsway.app.results.CohortFit`."""
     from ..app.fitting import fit_cohort
 
@@ -101,7 +101,7 @@ def run_fit(cohort: Path, out: Path, options: FitOptions, *, force: bool, comman
                       drop_bad_trials=drop_bad_trials, despike=despike, jobs=jobs,
                       scheduler=scheduler,
                       progress=lambda items: progress(items, "fitting"), command=command,
-                      workers=workers)
+                      workers=workers, pool=pool)
 
 
 def _report_failures(run):
@@ -169,10 +169,13 @@ def main():
 @despike_option
 @jobs_option
 @scheduler_option
+@click.option("--pool", type=click.Choice(("condition", "group")), default=None,
+              help="Also write population.csv: each condition's or group's population "
+                   "values of tau_d, F_q and A_f over its subjects (docs/statistics.md).")
 @handle_errors
 def fit(cohort, out, method, fix, bound, refine, lock_test, lock_alpha, lock_surrogates, ci,
         replicates, level, ci_method, seed, ar_method, cop_band, rho_threshold, ar_order,
-        force, resume, max_gap, drop_bad_trials, despike, jobs, scheduler):
+        force, resume, max_gap, drop_bad_trials, despike, jobs, scheduler, pool):
     """Fit every subject of COHORT (a cohort folder: docs/conventions.md) and print Table I."""
     options = _fit_options(method, cop_band, rho_threshold, ar_order, fix=fix, bound=bound,
                            lock_test=lock_test, lock_alpha=lock_alpha, ci=ci,
@@ -186,8 +189,12 @@ def fit(cohort, out, method, fix, bound, refine, lock_test, lock_alpha, lock_sur
                                 "how many workers run")
     run = run_fit(cohort, out, options, force=force, command="fit", resume=resume,
                   max_gap=max_gap, drop_bad_trials=drop_bad_trials, despike=despike,
-                  jobs=jobs, scheduler=scheduler)
+                  jobs=jobs, scheduler=scheduler, pool=pool)
     click.echo(run.format_table())
+    if pool is not None and not run.notes:
+        _echo_population(run.population(pool), out)
+    for note in run.notes:
+        click.echo(f"pllsway: warning: {note}", err=True)
     for line in run.warning_summary(f"{out}/SUBJECT/model.json"):
         click.echo(line, err=True)
     seconds = run.run.get("bootstrap_seconds") or {}
@@ -198,6 +205,18 @@ def fit(cohort, out, method, fix, bound, refine, lock_test, lock_alpha, lock_sur
     if run.resumed:
         click.echo(f"resumed {len(run.resumed)} subject(s) from the previous run", err=True)
     _report_failures(run)
+
+
+def _echo_population(table, out: Path) -> None:
+    """A few lines of population.csv."""
+    click.echo(f"population ({out / 'population.csv'}):")
+    for r in table.to_dict("records"):
+        if r["estimate"] is None or r["estimate"] != r["estimate"]:
+            click.echo(f"  {r['level']:>10} {r['parameter']:>8}  -  ({r['reason']})")
+        else:
+            click.echo(f"  {r['level']:>10} {r['parameter']:>8}  {r['estimate']:.4g} "
+                       f"[{r['ci_lower']:.4g}, {r['ci_upper']:.4g}]  sd between "
+                       f"{r['sd_between']:.3g}  n {r['n_subjects']}")
 
 
 def run_synth(specs, out: Path, *, seed: int, fs: float, force: bool):

@@ -32,7 +32,8 @@ from .swap import (
 )
 from .swap import swap_in as swap_in_stage
 
-__all__ = ["ERRORS_FILE", "REPORT_FILE", "FIGURES_DIR", "FIGURES_PDF", "RESERVED_NAMES",
+__all__ = ["ERRORS_FILE", "REPORT_FILE", "POPULATION_FILE", "FIGURES_DIR", "FIGURES_PDF",
+           "RESERVED_NAMES",
            "foreign_entries", "clear_fit_outputs", "check_fit_output", "check_subject_names",
            "figures_folder", "LOCK_FILE", "output_lock", "has_fit_outputs", "stage_folder",
            "swap_in", "replace_figures", "write_files_swapped", "FitFolder",
@@ -47,7 +48,10 @@ FIGURES_DIR = "figures"
 #: Every figure of a report, a page each.
 FIGURES_PDF = "figures.pdf"
 
-_TOP_FILES = (RUN_MARKER, TABLE_FILE, ERRORS_FILE, REPORT_FILE)
+#: Population estimates of a pooled fit (``pllsway fit --pool``).
+POPULATION_FILE = "population.csv"
+
+_TOP_FILES = (RUN_MARKER, TABLE_FILE, ERRORS_FILE, REPORT_FILE, POPULATION_FILE)
 
 #: The lock a run holds on its output folder while it writes there (pid and host inside).
 LOCK_FILE = ".pllsway.lock"

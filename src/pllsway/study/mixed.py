@@ -1,16 +1,22 @@
 """A linear mixed model of the same responses that `pllsway.study.compare` compares, for
 studies that report it that way (docs/statistics.md).
 
-For each quantity, one model over all frequencies (statsmodels MixedLM, REML):
+For each quantity, the level x frequency model with a participant random effect, its
+variances apart at each frequency (statsmodels MixedLM, REML, fitted frequency by
+frequency):
 
-    y ~ C(f) + C(f):b   with a random intercept per participant,
+    y ~ 1 + b   with a random intercept per participant, at each frequency,
 
-where y is ln G (gain) or theta in deg (phase, unwrapped at each frequency around its
-circular mean), C(f) a mean per frequency group and b is 1 in level b, 0 in level a. The
-coefficient of C(f):b is the level effect at that frequency: exp of it is the gain ratio
-b/a, itself the phase difference b - a (deg). Intervals and p-values are Wald's (normal),
-which with a dozen participants are somewhat liberal; the permutation tests of
-`compare_levels` are exact (docs/statistics.md has both error rates).
+where y is ln G (gain) or theta in deg (phase, unwrapped around its circular mean) and b is
+1 in level b, 0 in level a (with one response per participant, between groups, the random
+intercept is the residual and the model is least squares). The coefficient of b is the
+level effect at that frequency: exp of it is the gain ratio b/a, itself the phase
+difference b - a (deg), with Wald intervals and p-values on Student's t
+(`_degrees_of_freedom`; the normal's rejected 7.7 % of null rows with twelve participants).
+One model over all frequencies (y ~ C(f) + C(f):b) would share one residual variance among
+them, and the responses near the drift (0.3 Hz) vary several times more than those at 0.8
+Hz: its tests then rejected 15 % of null cohorts (family-wise, against 5 % nominal). The
+permutation tests of `compare_levels` are exact; docs/statistics.md has both error rates.
 """
 
 from __future__ import annotations
@@ -39,21 +45,42 @@ def _frame(responses: pd.DataFrame, levels) -> pd.DataFrame:
     return d
 
 
-def _fit(d: pd.DataFrame, y: str, notes: list):
-    """The fitted MixedLM of `y`, or None (and a note) when it cannot be fitted."""
+def _degrees_of_freedom(g: pd.DataFrame) -> int:
+    """Degrees of freedom of the level effect's Wald t: participants - 1 when every one has
+    both levels (then the estimate and its error are the paired t test's), else
+    participants - 2 (the two-sample t test's)."""
+    n = g["participant"].nunique()
+    both = (g.groupby("participant")["b"].nunique() == 2).all()
+    return max(n - 1 if both else n - 2, 1)
+
+
+def _test_name(g: pd.DataFrame) -> str:
+    if (g.groupby("participant").size() == 1).all():
+        return (f"least squares at this frequency (one response per participant), t "
+                f"({_degrees_of_freedom(g)} df)")
+    return (f"MixedLM (REML) at this frequency, participant random intercept, Wald t "
+            f"({_degrees_of_freedom(g)} df)")
+
+
+def _fit(d: pd.DataFrame, y: str, notes: list, f: str):
+    """The fitted MixedLM of `y` at one frequency `f`, or None (and a note) when it
+    cannot be fitted."""
     import statsmodels.formula.api as smf
 
+    one_each = bool((d.groupby("participant").size() == 1).all())
     with warnings.catch_warnings(record=True) as caught:
         warnings.simplefilter("always")
         try:
-            res = smf.mixedlm(f"{y} ~ C(f) + C(f):b", d, groups=d["participant"]).fit(
-                reml=True)
+            if one_each:  # a random intercept per response is the residual: least squares
+                res = smf.ols(f"{y} ~ b", d).fit()
+            else:
+                res = smf.mixedlm(f"{y} ~ b", d, groups=d["participant"]).fit(reml=True)
         except (ValueError, np.linalg.LinAlgError) as exc:
-            notes.append(f"{y}: the mixed model could not be fitted ({exc})")
+            notes.append(f"{y} at {f} Hz: the mixed model could not be fitted ({exc})")
             return None
     said = sorted({str(w.message).split("\n")[0] for w in caught})
     if said:
-        notes.append(f"{y}: " + "; ".join(said))
+        notes.append(f"{y} at {f} Hz: " + "; ".join(said))
     return res
 
 
@@ -84,26 +111,28 @@ def mixed_model(responses: pd.DataFrame, *, by: str, levels, trials: str = "all"
     if d["participant"].nunique() < 3:
         raise PllswayInputError(f"a mixed model of {by} needs three participants or more",
                                 parameter="levels")
-    from scipy.stats import norm
+    from scipy.stats import t as student
 
-    z = float(norm.ppf((1 + CONFIDENCE) / 2))  # Wald intervals at CONFIDENCE
     notes: list = []
     rows = []
     for q, y in (("gain", "ln_gain"), ("phase", "phase_deg")):
-        res = _fit(d, y, notes)
         for f, g in d.groupby("f", sort=False):
-            term = f"C(f)[{f}]:b"
+            res = _fit(g, y, notes, f)
             est = lo = hi = p = np.nan
-            if res is not None and term in res.params.index:
-                c, se = float(res.params[term]), float(res.bse[term])
-                est, lo, hi, p = c, c - z * se, c + z * se, float(res.pvalues[term])
+            se = float(res.bse["b"]) if res is not None and "b" in res.params.index else 0.0
+            if np.isfinite(se) and se > 0:
+                c = float(res.params["b"])
+                df = _degrees_of_freedom(g)
+                q_t = float(student.ppf((1 + CONFIDENCE) / 2, df))
+                est, lo, hi = c, c - q_t * se, c + q_t * se
+                p = float(2 * student.sf(abs(c / se), df))
                 if q == "gain":
                     est, lo, hi = np.exp(est), np.exp(lo), np.exp(hi)
             rows.append({"f_hz": float(g["f_hz"].iloc[0]), "quantity": q,
                          "level_a": levels[0], "level_b": levels[1], "estimate": est,
                          "ci_lower": lo, "ci_upper": hi, "p": p,
                          "n": int(g["participant"].nunique()),
-                         "test": "MixedLM (REML), participant random intercept, Wald z",
+                         "test": _test_name(g),
                          "unit": "ratio b/a" if q == "gain" else "deg (b - a)",
                          "n_trials_a": int(g.loc[g["b"] == 0, "n_trials"].sum()),
                          "n_trials_b": int(g.loc[g["b"] == 1, "n_trials"].sum()),
