@@ -42,9 +42,8 @@ import pandas as pd
 from scipy.signal import lfilter
 
 from pllsway import PLLModel
+from pllsway.app.comparison_tables import compare_levels, mixed_model, participant_responses
 from pllsway.fit.measure import measure_trial
-from pllsway.study.compare import compare_levels, participant_responses
-from pllsway.study.mixed import mixed_model
 
 FS = 100.0
 TRIAL_S = 60.0

@@ -85,8 +85,7 @@ def summarise(cohorts: list) -> pd.DataFrame:
     for key in MEANS:
         hit, width, single, n, est = [], [], [], [], []
         for records in cohorts:
-            t = population_estimates(records)
-            r = t[t["parameter"] == key].iloc[0]
+            r = next(x for x in population_estimates(records) if x["parameter"] == key)
             n.append(r["n_subjects"])
             if r["estimate"] is None or not np.isfinite(r["estimate"]):
                 continue

@@ -6,7 +6,13 @@ import pandas as pd
 import pytest
 from scipy import stats
 
-from pllsway.study.population import population_estimates
+from pllsway.study.population import POPULATION_COLUMNS
+from pllsway.study.population import population_estimates as _rows
+
+
+def population_estimates(records, levels=None):
+    return pd.DataFrame(_rows(records, levels), columns=[*POPULATION_COLUMNS, "se_source",
+                                                        "reason"])
 
 
 def _record(tau, hw=0.002, *, flagged=None, basis="data", f_q=0.6, A_f=8.0, group="g"):

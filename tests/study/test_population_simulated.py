@@ -23,8 +23,8 @@ def cohorts():
 def test_the_population_mean_is_covered(cohorts, key):
     hits = []
     for records in cohorts:
-        row = population_estimates(records).set_index("parameter").loc[key]
-        if np.isfinite(row["estimate"]):
+        row = next(r for r in population_estimates(records) if r["parameter"] == key)
+        if row["estimate"] is not None:
             hits.append(row["ci_lower"] <= bench.MEANS[key] <= row["ci_upper"])
     # 95 % nominal over at least 15 cohorts: below 80 % has probability < 0.03
     assert len(hits) >= 15 and np.mean(hits) >= 0.8, (len(hits), np.mean(hits))

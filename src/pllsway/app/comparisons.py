@@ -1,6 +1,7 @@
 """Comparisons of a fitted cohort's conditions and groups (`CohortFit.compare`,
-``pllsway compare``): the trials of every subject with who they are, handed to
-`pllsway.study.compare` (the statistics, docs/statistics.md).
+``pllsway compare``) and its population values (`CohortFit.population`): the trials and
+records of every subject with who they are, handed to `pllsway.app.comparison_tables` and
+`pllsway.study.population` (the statistics, docs/statistics.md).
 """
 
 from __future__ import annotations
@@ -9,20 +10,17 @@ import pandas as pd
 
 from ..errors import PllswayInputError
 from ..fit.data import IDENTITY_KEYS
-from ..study.compare import (
-    COMPARISON_COLUMNS,
-    EXTRA_COLUMNS,
-    FREQUENCY_TOLERANCE,
+from ..study.compare import COMPARISON_COLUMNS, EXTRA_COLUMNS, FREQUENCY_TOLERANCE, holm
+from ..study.population import POPULATION_COLUMNS, population_estimates
+from .comparison_tables import (
     Comparison,
     choose_levels,
     compare_levels,
     covariate_correlations,
-    holm,
     level_responses,
+    mixed_model,
     participant_responses,
 )
-from ..study.mixed import mixed_model
-from ..study.population import POPULATION_COLUMNS, population_estimates
 
 __all__ = ["response_trials", "compare_fit", "responses_of_fit", "population_table",
            "population_csv_text", "BY_CHOICES", "TRIALS_CHOICES"]
@@ -151,7 +149,8 @@ def population_table(records: dict, pool: str | None = None) -> pd.DataFrame:
                                     parameter="pool")
     else:
         levels = None
-    return population_estimates(records, levels)
+    return pd.DataFrame(population_estimates(records, levels),
+                        columns=list(POPULATION_COLUMNS) + ["se_source", "reason"])
 
 
 def population_csv_text(table: pd.DataFrame) -> str:

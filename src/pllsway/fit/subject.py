@@ -335,8 +335,6 @@ class SubjectEstimate:
         ar_method = noise_keys.pop("ar_method")
         return {
             "subject": self.subject,
-            **self.identity_record(),
-            "covariates": dict(self.covariates),
             "fs_hz": float(self.fs),
             "method": idn.method,
             **values["model"],
@@ -344,6 +342,8 @@ class SubjectEstimate:
             "n_trials": int(idn.n_trials),
             "n_locked": int(idn.n_locked),
             "warnings": self.warnings,
+            **self.identity_record(),
+            "covariates": dict(self.covariates),
             "platform_unit": self.platform_unit,
             "A_f_unit": f"rad/s per {self.platform_unit}",
             "phase_reference": phase_reference(self.platform_unit, self.tilt_convention),

@@ -1,5 +1,6 @@
-"""Comparisons of conditions and groups: the model-free analysis of frequency responses
-that studies publish (docs/statistics.md).
+"""Comparisons of conditions and groups: the statistics of the model-free analysis of
+frequency responses that studies publish (docs/statistics.md). The tables of a cohort's
+responses are built in `pllsway.app.comparison_tables`; here, arrays of one frequency.
 
 Each trial gives the response at its platform frequency: the gain G = B / A (the CoP's
 amplitude at the platform frequency over the platform's amplitude: mm per mm, or mm per
@@ -38,19 +39,15 @@ from __future__ import annotations
 import itertools
 import math
 import warnings
-from dataclasses import dataclass, field
 
 import numpy as np
-import pandas as pd
 
 from .._checks import check_positive
 from .._phase import circular_mean, wrap
-from ..errors import PllswayInputError
 
-__all__ = ["COMPARISON_COLUMNS", "EXTRA_COLUMNS", "FREQUENCY_TOLERANCE", "inverted_interval",
-           "Comparison", "frequency_groups",
-           "participant_responses", "compare_levels", "level_responses",
-           "covariate_correlations", "holm", "choose_levels"]
+__all__ = ["COMPARISON_COLUMNS", "EXTRA_COLUMNS", "FREQUENCY_TOLERANCE", "CONFIDENCE",
+           "UNITS", "frequency_groups", "paired_comparison", "unpaired_comparison",
+           "inverted_interval", "holm", "level_summary", "covariate_correlation"]
 
 #: Columns of comparisons.csv (docs/output-format.md), then `EXTRA_COLUMNS`.
 COMPARISON_COLUMNS = ("f_hz", "quantity", "level_a", "level_b", "estimate", "ci_lower",
@@ -73,7 +70,8 @@ INTERVAL_BISECTIONS = 30
 #: Level of the intervals.
 CONFIDENCE = 0.95
 
-_UNITS = {"gain": "ratio b/a", "phase": "deg (b - a)", "response": "|d ln z|"}
+#: The unit of each quantity's estimate.
+UNITS = {"gain": "ratio b/a", "phase": "deg (b - a)", "response": "|d ln z|"}
 
 
 def frequency_groups(f_hz, tolerance: float = FREQUENCY_TOLERANCE) -> tuple:
@@ -110,52 +108,6 @@ def frequency_groups(f_hz, tolerance: float = FREQUENCY_TOLERANCE) -> tuple:
         labels[i] = group
     centres = np.array([np.median(f[labels == g]) for g in range(group + 1)])
     return labels, centres
-
-
-def participant_responses(trials: pd.DataFrame, by: str, *, locked_only: bool = False,
-                          tolerance: float = FREQUENCY_TOLERANCE) -> pd.DataFrame:
-    """Each participant's response per level of `by` and frequency group.
-
-    Parameters
-    ----------
-    trials : DataFrame
-        One row per trial: ``participant``, `by`, ``f_platform_hz``, ``gain``,
-        ``theta_deg`` and ``locked``.
-    by : str
-        The column whose values are the levels ("condition" or "group").
-    locked_only : bool
-        Use only the trials that locked (default: all, since an unlocked trial's response
-        is a response too).
-    tolerance : float
-        `frequency_groups`'s.
-
-    Returns
-    -------
-    DataFrame
-        ``participant, level, f_hz, ln_gain, theta_rad, n_trials``.
-    """
-    need = ["participant", by, "f_platform_hz", "gain", "theta_deg", "locked"]
-    missing = [c for c in need if c not in trials.columns]
-    if missing:
-        raise PllswayInputError(f"trials need the column(s) {', '.join(missing)}",
-                                parameter="trials")
-    t = trials[need].copy()
-    t = t[t[by].notna() & (t[by].astype(str) != "")]
-    if locked_only:
-        t = t[t["locked"].astype(bool)]
-    t = t[np.isfinite(t["gain"]) & (t["gain"] > 0) & np.isfinite(t["theta_deg"])
-          & np.isfinite(t["f_platform_hz"])]
-    if t.empty:
-        return pd.DataFrame(columns=["participant", "level", "f_hz", "ln_gain", "theta_rad",
-                                     "n_trials"])
-    labels, centres = frequency_groups(t["f_platform_hz"].to_numpy(float), tolerance)
-    t = t.assign(f_hz=centres[labels], ln_gain=np.log(t["gain"].to_numpy(float)),
-                 theta_rad=np.radians(t["theta_deg"].to_numpy(float)),
-                 level=t[by].astype(str), participant=t["participant"].astype(str))
-    rows = [{"participant": p, "level": lev, "f_hz": f, "ln_gain": g["ln_gain"].mean(),
-             "theta_rad": float(circular_mean(g["theta_rad"].to_numpy())), "n_trials": len(g)}
-            for (p, lev, f), g in t.groupby(["participant", "level", "f_hz"], sort=True)]
-    return pd.DataFrame(rows)
 
 
 # --- statistics of one frequency -------------------------------------------------------
@@ -300,7 +252,7 @@ def _reach(x: np.ndarray, *, spread: bool = False) -> float:
     return 1.01 * float(np.ptp(x) if spread else np.max(np.abs(x))) + 1e-9
 
 
-def _paired(d: np.ndarray, rng) -> tuple[dict, str]:
+def paired_comparison(d: np.ndarray, rng) -> tuple[dict, str]:
     """{quantity: (estimate, lo, hi, p)} of paired differences d (n x 2: ln ratio, phase
     difference rad), and how p was made."""
     flips = _Flips(len(d), rng)
@@ -321,8 +273,8 @@ def _paired(d: np.ndarray, rng) -> tuple[dict, str]:
     return out, flips.how
 
 
-def _unpaired(a: np.ndarray, b: np.ndarray, rng) -> tuple[dict, str]:
-    """As `_paired`, between groups a and b (rows: ln G, theta rad)."""
+def unpaired_comparison(a: np.ndarray, b: np.ndarray, rng) -> tuple[dict, str]:
+    """As `paired_comparison`, between groups a and b (rows: ln G, theta rad)."""
     perm = _Labels(len(a), len(b), rng)
     g = float(b[:, 0].mean() - a[:, 0].mean())
     th = float(wrap(circular_mean(b[:, 1]) - circular_mean(a[:, 1])))
@@ -349,7 +301,7 @@ def _unpaired(a: np.ndarray, b: np.ndarray, rng) -> tuple[dict, str]:
     return out, perm.how
 
 
-def _t_half_width(x: np.ndarray) -> float:
+def t_half_width(x: np.ndarray) -> float:
     """Half-width of Student's 95 % interval of the mean of `x` (NaN below two values)."""
     from scipy.stats import t
 
@@ -370,250 +322,30 @@ def holm(p) -> np.ndarray:
     return out
 
 
-@dataclass(frozen=True)
-class Comparison:
-    """A comparison of two levels (`compare_levels`).
-
-    Attributes
-    ----------
-    table : DataFrame
-        One row per frequency and quantity: `COMPARISON_COLUMNS`, then `EXTRA_COLUMNS`.
-    by : str
-        "condition" or "group".
-    levels : tuple of str
-        (a, b): estimates are b against a.
-    paired : bool
-    trials : str
-        "all" or "locked".
-    notes : list of str
-        What was left out, and why.
-    """
-
-    table: pd.DataFrame
-    by: str
-    levels: tuple
-    paired: bool
-    trials: str
-    notes: list = field(default_factory=list)
-
-    def to_dict(self) -> dict:
-        """Plain values (the table as a list of rows)."""
-        rows = self.table.astype(object).where(self.table.notna(), None).to_dict("records")
-        return {"by": self.by, "levels": list(self.levels), "paired": self.paired,
-                "trials": self.trials, "notes": list(self.notes), "rows": rows}
-
-    def summary(self) -> str:
-        """The table as aligned text, then the notes."""
-        a, b = self.levels
-        head = (f"{self.by} {b} against {a} ({'paired' if self.paired else 'unpaired'}, "
-                f"{self.trials} trials); gain: ratio b/a, phase: b - a deg (negative: {b} "
-                f"lags more); p_adjusted: Holm over the rows")
-        t = self.table
-        lines = [head, f"{'f_hz':>6} {'quantity':>8} {'estimate':>9} {'95% interval':>19} "
-                       f"{'p':>7} {'p_adj':>7} {'n':>3}"]
-        for r in t.itertuples():
-            lines.append(f"{r.f_hz:6.3g} {r.quantity:>8} {r.estimate:9.3g} "
-                         f"[{r.ci_lower:8.3g}, {r.ci_upper:8.3g}] {r.p:7.3g} "
-                         f"{r.p_adjusted:7.3g} {r.n:3d}")
-        return "\n".join(lines + [f"note: {n}" for n in self.notes])
-
-    def __str__(self) -> str:
-        return self.summary()
-
-    def _repr_html_(self) -> str:
-        return self.table.to_html(index=False, float_format=lambda v: f"{v:.3g}")
+def level_summary(ln_gain: np.ndarray, theta_rad: np.ndarray) -> dict:
+    """One level's response at one frequency over its participants: the geometric mean gain
+    and the circular mean phase (deg), with Student's 95 % intervals (of ln G, and of the
+    phases' deviations from their circular mean)."""
+    ln, th = np.asarray(ln_gain, float), np.asarray(theta_rad, float)
+    est = float(circular_mean(th))
+    gh, ph = t_half_width(ln), t_half_width(wrap(th - est))
+    return {"gain": float(np.exp(ln.mean())), "gain_lo": float(np.exp(ln.mean() - gh)),
+            "gain_hi": float(np.exp(ln.mean() + gh)), "phase_deg": float(np.degrees(est)),
+            "phase_lo_deg": float(np.degrees(est - ph)),
+            "phase_hi_deg": float(np.degrees(est + ph)), "n": int(ln.size)}
 
 
-def choose_levels(resp: pd.DataFrame, by: str, levels=None) -> tuple:
-    """The two levels (a, b) to compare: `levels` checked against those of `resp`
-    (`participant_responses`), or, when None, the two there are (sorted)."""
-    found = sorted(resp["level"].unique())
-    if levels is None:
-        if len(found) != 2:
-            raise PllswayInputError(
-                f"{by} has {len(found)} level(s) ({', '.join(found) or 'none'}); give the two "
-                f"to compare", parameter="levels")
-        return tuple(found)
-    levels = tuple(str(v) for v in levels)
-    if len(levels) != 2 or levels[0] == levels[1]:
-        raise PllswayInputError(f"levels={levels} must be two different levels of {by}",
-                                parameter="levels")
-    absent = [v for v in levels if v not in found]
-    if absent:
-        raise PllswayInputError(f"{by} has no level {', '.join(absent)} (found "
-                                f"{', '.join(found) or 'none'})", parameter="levels")
-    return levels
-
-
-def _row(f, q, levels, est, lo, hi, p, n, test, unit, na, nb, trials):
-    return {"f_hz": float(f), "quantity": q, "level_a": levels[0], "level_b": levels[1],
-            "estimate": est, "ci_lower": lo, "ci_upper": hi, "p": p, "n": int(n),
-            "test": test, "unit": unit, "n_trials_a": int(na), "n_trials_b": int(nb),
-            "trials": trials, "covariate": ""}
-
-
-def _paired_frequency(g: pd.DataFrame, levels, rng, notes) -> tuple:
-    """(rows dict, test, n, trials a, trials b) of one frequency, paired."""
-    wide = g.pivot(index="participant", columns="level",
-                   values=["ln_gain", "theta_rad", "n_trials"])
-    both = wide.dropna()
-    alone = len(wide) - len(both)
-    f = g["f_hz"].iloc[0]
-    if alone:
-        notes.append(f"{f:.3g} Hz: {alone} participant(s) with one level only left out")
-    d = np.column_stack([both[("ln_gain", levels[1])] - both[("ln_gain", levels[0])],
-                         wrap(both[("theta_rad", levels[1])] - both[("theta_rad", levels[0])])])
-    counts = (both[("n_trials", levels[0])].sum(), both[("n_trials", levels[1])].sum())
-    if len(d) < 2:
-        return None, "too few participants with both levels", len(d), *counts
-    values, how = _paired(d, rng)
-    return values, f"paired, {how}", len(d), *counts
-
-
-def _unpaired_frequency(g: pd.DataFrame, levels, rng, notes) -> tuple:
-    """As `_paired_frequency`, unpaired."""
-    parts = [g[g["level"] == v] for v in levels]
-    a, b = (np.column_stack([x["ln_gain"], x["theta_rad"]]) for x in parts)
-    counts = (parts[0]["n_trials"].sum(), parts[1]["n_trials"].sum())
-    n = len(a) + len(b)
-    if min(len(a), len(b)) < 2:
-        return None, "too few participants in a level", n, *counts
-    values, how = _unpaired(a, b, rng)
-    return values, f"unpaired, {how}", n, *counts
-
-
-def compare_levels(responses: pd.DataFrame, *, by: str, levels=None, paired=None,
-                   trials: str = "all", seed: int = 0) -> Comparison:
-    """Compare two levels of `by` at every frequency (module docstring).
-
-    Parameters
-    ----------
-    responses : DataFrame
-        `participant_responses`.
-    by : str
-        "condition" or "group" (named in the result and in messages).
-    levels : (str, str), optional
-        (a, b): b is compared against a (default: the two levels there are, sorted).
-    paired : bool, optional
-        Default: paired when some participant has both levels (conditions), else unpaired
-        (groups).
-    trials : str
-        Which trials the responses came from ("all" or "locked"), recorded.
-    seed : int
-        Seed of the bootstrap and of random permutations (results repeat exactly).
-
-    Returns
-    -------
-    Comparison
-    """
-    if responses.empty:
-        raise PllswayInputError(f"no trial has a {by} and a measured response",
-                                parameter="by")
-    levels = choose_levels(responses, by, levels)
-    resp = responses[responses["level"].isin(levels)]
-    shared = set(resp.loc[resp["level"] == levels[0], "participant"]) & set(
-        resp.loc[resp["level"] == levels[1], "participant"])
-    if paired is None:
-        paired = len(shared) >= 2
-    elif paired and len(shared) < 2:
-        raise PllswayInputError(f"paired: fewer than two participants have both {levels[0]} "
-                                f"and {levels[1]}", parameter="paired")
-    rng = np.random.default_rng(seed)
-    notes: list = []
-    if not paired and shared:
-        notes.append(f"{len(shared)} participant(s) are in both levels: an unpaired "
-                     f"comparison treats their responses as independent")
-    rows, pvals = [], []
-    one = _paired_frequency if paired else _unpaired_frequency
-    for f, g in resp.groupby("f_hz", sort=True):
-        values, test, n, na, nb = one(g, levels, rng, notes)
-        for q in ("gain", "phase", "response"):
-            est, lo, hi, pq = values[q] if values else (np.nan,) * 4
-            rows.append(_row(f, q, levels, est, lo, hi, pq, n,
-                             test if q != "response" or np.isfinite(pq) else
-                             test + "; too few participants for T^2", _UNITS[q], na, nb,
-                             trials))
-            pvals.append(pq)
-    table = pd.DataFrame(rows)
-    table.insert(COMPARISON_COLUMNS.index("p_adjusted"), "p_adjusted", holm(pvals))
-    return Comparison(table[list(COMPARISON_COLUMNS + EXTRA_COLUMNS)], by, levels,
-                      bool(paired), trials, notes)
-
-
-def level_responses(responses: pd.DataFrame) -> pd.DataFrame:
-    """Each level's response per frequency, with Student's 95 % intervals over participants
-    (of ln G, and of the phases' deviations from their circular mean): what a paper plots
-    (gain and phase per frequency and condition).
-
-    Returns
-    -------
-    DataFrame
-        ``level, f_hz, gain, gain_lo, gain_hi, phase_deg, phase_lo_deg, phase_hi_deg,
-        n`` (gain: geometric mean over participants; phase: circular mean, deg).
-    """
-    rows = []
-    for (lev, f), g in responses.groupby(["level", "f_hz"], sort=True):
-        ln, th = g["ln_gain"].to_numpy(float), g["theta_rad"].to_numpy(float)
-        est = float(circular_mean(th))
-        gh, ph = _t_half_width(ln), _t_half_width(wrap(th - est))
-        glo, ghi = np.exp(ln.mean() - gh), np.exp(ln.mean() + gh)
-        plo, phi = np.degrees(est - ph), np.degrees(est + ph)
-        rows.append({"level": lev, "f_hz": float(f), "gain": float(np.exp(ln.mean())),
-                     "gain_lo": glo, "gain_hi": ghi, "phase_deg": float(np.degrees(est)),
-                     "phase_lo_deg": plo, "phase_hi_deg": phi, "n": len(g)})
-    return pd.DataFrame(rows)
-
-
-def covariate_correlations(responses: pd.DataFrame, covariate: pd.Series, *, name: str,
-                           trials: str = "all", seed: int = 0) -> pd.DataFrame:
-    """Pearson's r of each level's ln gain and phase with a participant-level number, per
-    frequency (phase centred on its circular mean and wrapped); p by permutation of the
-    pairings and a 95 % bootstrap interval (scipy.stats.pearsonr), Holm over the rows.
-
-    Parameters
-    ----------
-    responses : DataFrame
-        `participant_responses`.
-    covariate : Series
-        The number of each participant (index: participant).
-    name : str
-        The covariate's name (the participants table's column).
-
-    Returns
-    -------
-    DataFrame
-        The columns of a `Comparison` table: ``level_a`` the level, ``level_b`` empty,
-        ``estimate`` r.
-    """
+def covariate_correlation(x: np.ndarray, y: np.ndarray, rng) -> tuple:
+    """(r, lo, hi, p): Pearson's r of `x` and `y`, its permutation p-value and 95 %
+    bootstrap interval (scipy.stats.pearsonr); NaN below three pairs or without spread."""
     from scipy.stats import BootstrapMethod, PermutationMethod, pearsonr
 
-    rng = np.random.default_rng(seed)
-    x_of = pd.to_numeric(covariate, errors="coerce")
-    rows, pvals = [], []
-    for (lev, f), g in responses.groupby(["level", "f_hz"], sort=True):
-        x = x_of.reindex(g["participant"]).to_numpy(float)
-        ok = np.isfinite(x)
-        ys = {"gain": g["ln_gain"].to_numpy(float),
-              "phase": wrap(g["theta_rad"].to_numpy(float)
-                             - circular_mean(g["theta_rad"].to_numpy(float)))}
-        for q, y in ys.items():
-            est = lo = hi = p = np.nan
-            if ok.sum() >= 3 and np.ptp(x[ok]) > 0 and np.ptp(y[ok]) > 0:
-                with warnings.catch_warnings():
-                    warnings.simplefilter("ignore")
-                    res = pearsonr(x[ok], y[ok], method=PermutationMethod(
-                        n_resamples=RANDOM_PERMUTATIONS, rng=rng))
-                    ci = res.confidence_interval(CONFIDENCE, method=BootstrapMethod(
-                        n_resamples=BOOTSTRAP_RESAMPLES, rng=rng))
-                est, p, lo, hi = float(res.statistic), float(res.pvalue), ci.low, ci.high
-            row = _row(f, q, (lev, ""), est, lo, hi, p, ok.sum(),
-                       "Pearson r, permutation p, bootstrap interval", "r", g["n_trials"].sum(),
-                       0, trials)
-            row["covariate"] = name
-            rows.append(row)
-            pvals.append(p)
-    table = pd.DataFrame(rows)
-    if table.empty:
-        return pd.DataFrame(columns=list(COMPARISON_COLUMNS + EXTRA_COLUMNS))
-    table.insert(COMPARISON_COLUMNS.index("p_adjusted"), "p_adjusted", holm(pvals))
-    return table[list(COMPARISON_COLUMNS + EXTRA_COLUMNS)]
+    if len(x) < 3 or np.ptp(x) == 0 or np.ptp(y) == 0:
+        return (float("nan"),) * 4
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")
+        res = pearsonr(x, y, method=PermutationMethod(n_resamples=RANDOM_PERMUTATIONS,
+                                                      rng=rng))
+        ci = res.confidence_interval(CONFIDENCE, method=BootstrapMethod(
+            n_resamples=BOOTSTRAP_RESAMPLES, rng=rng))
+    return float(res.statistic), float(ci.low), float(ci.high), float(res.pvalue)

@@ -1,5 +1,6 @@
 """A linear mixed model of the same responses that `pllsway.study.compare` compares, for
-studies that report it that way (docs/statistics.md).
+studies that report it that way (docs/statistics.md): the level effect at one frequency
+(`level_effect`; the table of every frequency is `pllsway.app.comparison_tables.mixed_model`).
 
 For each quantity, the level x frequency model with a participant random effect, its
 variances apart at each frequency (statsmodels MixedLM, REML, fitted frequency by
@@ -12,7 +13,7 @@ where y is ln G (gain) or theta in deg (phase, unwrapped around its circular mea
 intercept is the residual and the model is least squares). The coefficient of b is the
 level effect at that frequency: exp of it is the gain ratio b/a, itself the phase
 difference b - a (deg), with Wald intervals and p-values on Student's t
-(`_degrees_of_freedom`; the normal's rejected 7.7 % of null rows with twelve participants).
+(`degrees_of_freedom`; the normal's rejected 7.7 % of null rows with twelve participants).
 One model over all frequencies (y ~ C(f) + C(f):b) would share one residual variance among
 them, and the responses near the drift (0.3 Hz) vary several times more than those at 0.8
 Hz: its tests then rejected 15 % of null cohorts (family-wise, against 5 % nominal). The
@@ -24,120 +25,65 @@ from __future__ import annotations
 import warnings
 
 import numpy as np
-import pandas as pd
 
-from .._phase import circular_mean, wrap
-from ..errors import PllswayInputError
-from .compare import COMPARISON_COLUMNS, CONFIDENCE, EXTRA_COLUMNS, holm
+from .compare import CONFIDENCE
 
-__all__ = ["mixed_model"]
-
-def _frame(responses: pd.DataFrame, levels) -> pd.DataFrame:
-    """The model's data: one row per participant, level and frequency."""
-    d = responses[responses["level"].isin(levels)].copy()
-    d["b"] = (d["level"] == levels[1]).astype(float)
-    d["f"] = [f"{f:.4g}" for f in d["f_hz"]]
-    d["phase_deg"] = 0.0
-    for idx in d.groupby("f").groups.values():
-        th = d.loc[idx, "theta_rad"].to_numpy(float)
-        centre = float(circular_mean(th))
-        d.loc[idx, "phase_deg"] = np.degrees(centre + wrap(th - centre))
-    return d
+__all__ = ["level_effect", "degrees_of_freedom"]
 
 
-def _degrees_of_freedom(g: pd.DataFrame) -> int:
+def degrees_of_freedom(b: np.ndarray, groups: np.ndarray) -> int:
     """Degrees of freedom of the level effect's Wald t: participants - 1 when every one has
     both levels (then the estimate and its error are the paired t test's), else
     participants - 2 (the two-sample t test's)."""
-    n = g["participant"].nunique()
-    both = (g.groupby("participant")["b"].nunique() == 2).all()
-    return max(n - 1 if both else n - 2, 1)
+    names = np.unique(groups)
+    both = all(np.unique(b[groups == g]).size == 2 for g in names)
+    return max(names.size - 1 if both else names.size - 2, 1)
 
 
-def _test_name(g: pd.DataFrame) -> str:
-    if (g.groupby("participant").size() == 1).all():
-        return (f"least squares at this frequency (one response per participant), t "
-                f"({_degrees_of_freedom(g)} df)")
-    return (f"MixedLM (REML) at this frequency, participant random intercept, Wald t "
-            f"({_degrees_of_freedom(g)} df)")
-
-
-def _fit(d: pd.DataFrame, y: str, notes: list, f: str):
-    """The fitted MixedLM of `y` at one frequency `f`, or None (and a note) when it
-    cannot be fitted."""
-    import statsmodels.formula.api as smf
-
-    one_each = bool((d.groupby("participant").size() == 1).all())
-    with warnings.catch_warnings(record=True) as caught:
-        warnings.simplefilter("always")
-        try:
-            if one_each:  # a random intercept per response is the residual: least squares
-                res = smf.ols(f"{y} ~ b", d).fit()
-            else:
-                res = smf.mixedlm(f"{y} ~ b", d, groups=d["participant"]).fit(reml=True)
-        except (ValueError, np.linalg.LinAlgError) as exc:
-            notes.append(f"{y} at {f} Hz: the mixed model could not be fitted ({exc})")
-            return None
-    said = sorted({str(w.message).split("\n")[0] for w in caught})
-    if said:
-        notes.append(f"{y} at {f} Hz: " + "; ".join(said))
-    return res
-
-
-def mixed_model(responses: pd.DataFrame, *, by: str, levels, trials: str = "all"
-                ) -> tuple[pd.DataFrame, list]:
-    """The level effect at each frequency from a mixed model (module docstring).
+def level_effect(y, b, groups) -> dict:
+    """The level effect on `y` at one frequency (module docstring).
 
     Parameters
     ----------
-    responses : DataFrame
-        `pllsway.study.compare.participant_responses`.
-    by : str
-        What the levels are (named in messages).
-    levels : (str, str)
-        (a, b): effects are b against a.
-    trials : str
-        Which trials the responses came from, recorded.
+    y : array_like
+        The response of each participant and level (ln G, or theta in deg).
+    b : array_like
+        1 in level b, 0 in level a.
+    groups : array_like
+        The participant of each response.
 
     Returns
     -------
-    table : DataFrame
-        The columns of a comparison (`COMPARISON_COLUMNS`, `EXTRA_COLUMNS`), one row per
-        frequency and quantity (gain, phase).
-    notes : list of str
-        What the fit said (convergence, a boundary variance).
+    dict
+        ``estimate, lo, hi, p`` (NaN where the model cannot be fitted), ``df``, ``test``
+        (how it was made) and ``notes`` (what the fit said: convergence, a boundary).
     """
-    d = _frame(responses, levels)
-    if d["participant"].nunique() < 3:
-        raise PllswayInputError(f"a mixed model of {by} needs three participants or more",
-                                parameter="levels")
+    import statsmodels.api as sm
     from scipy.stats import t as student
 
-    notes: list = []
-    rows = []
-    for q, y in (("gain", "ln_gain"), ("phase", "phase_deg")):
-        for f, g in d.groupby("f", sort=False):
-            res = _fit(g, y, notes, f)
-            est = lo = hi = p = np.nan
-            se = float(res.bse["b"]) if res is not None and "b" in res.params.index else 0.0
-            if np.isfinite(se) and se > 0:
-                c = float(res.params["b"])
-                df = _degrees_of_freedom(g)
-                q_t = float(student.ppf((1 + CONFIDENCE) / 2, df))
-                est, lo, hi = c, c - q_t * se, c + q_t * se
-                p = float(2 * student.sf(abs(c / se), df))
-                if q == "gain":
-                    est, lo, hi = np.exp(est), np.exp(lo), np.exp(hi)
-            rows.append({"f_hz": float(g["f_hz"].iloc[0]), "quantity": q,
-                         "level_a": levels[0], "level_b": levels[1], "estimate": est,
-                         "ci_lower": lo, "ci_upper": hi, "p": p,
-                         "n": int(g["participant"].nunique()),
-                         "test": _test_name(g),
-                         "unit": "ratio b/a" if q == "gain" else "deg (b - a)",
-                         "n_trials_a": int(g.loc[g["b"] == 0, "n_trials"].sum()),
-                         "n_trials_b": int(g.loc[g["b"] == 1, "n_trials"].sum()),
-                         "trials": trials, "covariate": ""})
-    table = pd.DataFrame(rows).sort_values(["f_hz", "quantity"], kind="stable")
-    table.insert(COMPARISON_COLUMNS.index("p_adjusted"), "p_adjusted",
-                 holm(table["p"].to_numpy(float)))
-    return table[list(COMPARISON_COLUMNS + EXTRA_COLUMNS)].reset_index(drop=True), notes
+    y, b, groups = np.asarray(y, float), np.asarray(b, float), np.asarray(groups)
+    df = degrees_of_freedom(b, groups)
+    one_each = np.unique(groups).size == groups.size
+    test = ("least squares at this frequency (one response per participant), t" if one_each
+            else "MixedLM (REML) at this frequency, participant random intercept, Wald t")
+    out = {"estimate": np.nan, "lo": np.nan, "hi": np.nan, "p": np.nan, "df": df,
+           "test": f"{test} ({df} df)", "notes": []}
+    exog = np.column_stack([np.ones_like(b), b])
+    with warnings.catch_warnings(record=True) as caught:
+        warnings.simplefilter("always")
+        try:
+            res = (sm.OLS(y, exog).fit() if one_each else  # the random intercept: residual
+                   sm.MixedLM(y, exog, groups=groups).fit(reml=True))
+        except (ValueError, np.linalg.LinAlgError) as exc:
+            out["notes"].append(f"the mixed model could not be fitted ({exc})")
+            return out
+    out["notes"] += sorted({str(w.message).split("\n")[0] for w in caught})
+    se = float(np.asarray(res.bse)[1])
+    if not (np.isfinite(se) and se > 0):
+        out["notes"].append("the level effect has no standard error")
+        return out
+    c = float(np.asarray(res.params)[1])
+    q = float(student.ppf((1 + CONFIDENCE) / 2, df))
+    out.update(estimate=c, lo=c - q * se, hi=c + q * se,
+               p=float(2 * student.sf(abs(c / se), df)))
+    return out

@@ -23,7 +23,6 @@ from __future__ import annotations
 import warnings
 
 import numpy as np
-import pandas as pd
 
 from ..errors import PllswayInputError
 from .inclusion import usable_value
@@ -84,7 +83,7 @@ def _pool(values: np.ndarray, se: np.ndarray) -> dict:
             "ci_upper": float(hi), "sd_between": float(np.sqrt(max(res.tau2, 0.0)))}
 
 
-def population_estimates(records: dict, levels: dict | None = None) -> pd.DataFrame:
+def population_estimates(records: dict, levels: dict | None = None) -> list:
     """The population value of each parameter per level (module docstring).
 
     Parameters
@@ -97,8 +96,9 @@ def population_estimates(records: dict, levels: dict | None = None) -> pd.DataFr
 
     Returns
     -------
-    DataFrame
-        `POPULATION_COLUMNS`, then ``se_source`` and ``reason``.
+    list of dict
+        One row per level and parameter: `POPULATION_COLUMNS`, then ``se_source`` and
+        ``reason``.
     """
     levels = levels if levels is not None else {s: "all" for s in records}
     named = sorted({v for v in levels.values() if v})
@@ -109,7 +109,7 @@ def population_estimates(records: dict, levels: dict | None = None) -> pd.DataFr
         subjects = [s for s in records if levels.get(s) == level]
         for key in POPULATION_KEYS:
             rows.append(_level_row(level, key, [records[s] for s in subjects]))
-    return pd.DataFrame(rows, columns=list(POPULATION_COLUMNS) + ["se_source", "reason"])
+    return rows
 
 
 def _left_out(recs: list, key: str) -> str:
