@@ -66,8 +66,9 @@ def level_effect(y, b, groups) -> dict:
     one_each = np.unique(groups).size == groups.size
     test = ("least squares at this frequency (one response per participant), t" if one_each
             else "MixedLM (REML) at this frequency, participant random intercept, Wald t")
-    out = {"estimate": np.nan, "lo": np.nan, "hi": np.nan, "p": np.nan, "df": df,
-           "test": f"{test} ({df} df)", "notes": []}
+    notes: list = []
+    out: dict = {"estimate": np.nan, "lo": np.nan, "hi": np.nan, "p": np.nan, "df": df,
+                 "test": f"{test} ({df} df)", "notes": notes}
     exog = np.column_stack([np.ones_like(b), b])
     with warnings.catch_warnings(record=True) as caught:
         warnings.simplefilter("always")
@@ -75,12 +76,12 @@ def level_effect(y, b, groups) -> dict:
             res = (sm.OLS(y, exog).fit() if one_each else  # the random intercept: residual
                    sm.MixedLM(y, exog, groups=groups).fit(reml=True))
         except (ValueError, np.linalg.LinAlgError) as exc:
-            out["notes"].append(f"the mixed model could not be fitted ({exc})")
+            notes.append(f"the mixed model could not be fitted ({exc})")
             return out
-    out["notes"] += sorted({str(w.message).split("\n")[0] for w in caught})
+    notes += sorted({str(w.message).split("\n")[0] for w in caught})
     se = float(np.asarray(res.bse)[1])
     if not (np.isfinite(se) and se > 0):
-        out["notes"].append("the level effect has no standard error")
+        notes.append("the level effect has no standard error")
         return out
     c = float(np.asarray(res.params)[1])
     q = float(student.ppf((1 + CONFIDENCE) / 2, df))
