@@ -166,3 +166,26 @@ def test_a_line_through_equal_gains_says_its_r2_is_undefined():
     labels = [line.get_label() for line in ax.lines]
     assert any("r$^2$ undefined" in lab for lab in labels)
     assert not any("nan" in lab for lab in labels)
+
+
+def test_level_responses_draw_each_levels_gain_and_phase():
+    import pandas as pd
+
+    from pllsway.app.plot_cohort import plot_level_responses
+
+    table = pd.DataFrame({
+        "level": ["a", "a", "b", "b"], "f_hz": [0.3, 0.5, 0.3, 0.5],
+        "gain": [1.0, 2.0, 1.5, 3.0], "gain_lo": [0.8, 1.6, 1.2, float("nan")],
+        "gain_hi": [1.2, 2.4, 1.8, float("nan")], "phase_deg": [-10.0, -40.0, -20.0, -60.0],
+        "phase_lo_deg": [-15, -45, -25, -65], "phase_hi_deg": [-5, -35, -15, -55],
+        "n": [4, 4, 4, 4]})
+    fig = plot_level_responses(table, by="condition", unit="mm")
+    gain_ax, phase_ax = fig.axes[:2]
+    drawn = sorted(tuple(line.get_ydata()) for line in gain_ax.get_lines()
+                   if len(line.get_ydata()) == 2)
+    assert (1.0, 2.0) in drawn and (1.5, 3.0) in drawn
+    phases = sorted(tuple(line.get_ydata()) for line in phase_ax.get_lines()
+                    if len(line.get_ydata()) == 2 and line.get_ydata()[0] != 0)
+    assert (-10.0, -40.0) in phases and (-20.0, -60.0) in phases
+    assert "mm/mm" in gain_ax.get_ylabel()
+    assert any("no interval" in t.get_text() for t in phase_ax.texts)  # b at 0.5 Hz has none

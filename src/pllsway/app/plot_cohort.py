@@ -267,17 +267,27 @@ def plot_level_responses(table, *, by: str = "condition", unit: str | None = Non
                          color=color, capsize=3, label=label)
         phase_ax.errorbar(f, p, yerr=[p - d["phase_lo_deg"], d["phase_hi_deg"] - p],
                           fmt="o-", color=color, capsize=3, label=label)
-    from matplotlib.ticker import FuncFormatter
+    _response_axes(gain_ax, phase_ax, table, by, unit)
+    return fig
 
-    gain_ax.set(yscale="log", ylabel=f"gain B/A (mm/{unit_label(unit)}, geometric mean)",
-                title=f"response per frequency and {by}, 95 % intervals over participants")
-    for axis in (gain_ax.yaxis,):  # plain numbers on the log axis, not 4x10^0
-        axis.set_major_formatter(FuncFormatter(lambda v, _: f"{v:g}"))
-        axis.set_minor_formatter(FuncFormatter(lambda v, _: f"{v:g}"))
-    if table[["gain_lo", "phase_lo_deg"]].isna().any(axis=None):
-        corner_note(phase_ax, "no interval where a level has one participant")
-    phase_ax.set(xlabel="platform frequency (Hz)",
-                 ylabel="phase (deg, circular mean; < 0: CoP lags)")
+
+def _response_axes(gain_ax, phase_ax, table, by: str, unit) -> None:
+    """Labels, plain numbers on the log gain axis, and limits around the estimates (an
+    interval from two participants can span decades: it runs off the axis, and a note
+    says where intervals are missing)."""
+    from matplotlib.ticker import FuncFormatter, NullFormatter
+
+    g, p = table["gain"].to_numpy(float), table["phase_deg"].to_numpy(float)
+    gain_ax.set(yscale="log", ylabel=f"gain B/A (mm/{unit_label(unit)})",
+                title=f"response per frequency and {by}\n(geometric and circular means, 95 % "
+                      f"intervals over participants)")
+    gain_ax.yaxis.set_major_formatter(FuncFormatter(lambda v, _: f"{v:g}"))
+    gain_ax.yaxis.set_minor_formatter(NullFormatter())
+    gain_ax.set_ylim(np.nanmin(g) / 4, np.nanmax(g) * 4)
+    phase_ax.set(xlabel="platform frequency (Hz)", ylabel="phase (deg; < 0: CoP lags)",
+                 ylim=(np.nanmin(p) - 90, np.nanmax(p) + 90))
     phase_ax.axhline(0, color="0.7", lw=0.8)
     gain_ax.legend(fontsize=7)
-    return fig
+    if table[["gain_lo", "phase_lo_deg"]].isna().any(axis=None):
+        corner_note(phase_ax, "no interval where a level has one participant, or where the "
+                              "phase's would go round the circle")

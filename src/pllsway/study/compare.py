@@ -325,10 +325,13 @@ def holm(p) -> np.ndarray:
 def level_summary(ln_gain: np.ndarray, theta_rad: np.ndarray) -> dict:
     """One level's response at one frequency over its participants: the geometric mean gain
     and the circular mean phase (deg), with Student's 95 % intervals (of ln G, and of the
-    phases' deviations from their circular mean)."""
+    phases' deviations from their circular mean; none, NaN, where it would go round the
+    circle)."""
     ln, th = np.asarray(ln_gain, float), np.asarray(theta_rad, float)
     est = float(circular_mean(th))
     gh, ph = t_half_width(ln), t_half_width(wrap(th - est))
+    if not ph < np.pi:  # an interval around the whole circle says nothing: none
+        ph = float("nan")
     return {"gain": float(np.exp(ln.mean())), "gain_lo": float(np.exp(ln.mean() - gh)),
             "gain_hi": float(np.exp(ln.mean() + gh)), "phase_deg": float(np.degrees(est)),
             "phase_lo_deg": float(np.degrees(est - ph)),
