@@ -88,7 +88,8 @@ def test_tilt_recordings_import_segment_and_fit(tmp_path):
             # the files do not state the tilt's sign: s001-yo leaves it to the default
             sign = [] if (s, cond) == ("s001", "yo") else ["--tilt-sign", "toes-up"]
             r = run("import", *files, "--subject", f"{s}-{cond}", "--out", cohort,
-                    "--condition", cond, *TILT_OPTIONS, *sign)
+                    "--participant", s, "--condition", cond, "--group", "adults",
+                    *TILT_OPTIONS, *sign)
             assert r.exit_code == 0, r.output
             warnings += r.stderr.splitlines()
     # the default sign is "unknown", said once; the mislabelled file is reported
@@ -115,6 +116,17 @@ def test_tilt_recordings_import_segment_and_fit(tmp_path):
     assert "A_platform_deg" in rows[0]
     assert [round(float(r["f_platform_hz"]), 3) for r in rows] == [0.1, 0.2, 0.4]
     assert all(3.7 < float(r["A_platform_deg"]) < 4.1 for r in rows)  # +-4 deg tilt
+    # who is who, from the import's flags through the fit
+    assert (model["participant"], model["condition"], model["group"]) == ("s001", "yo",
+                                                                        "adults")
+    assert {(r["participant"], r["condition"]) for r in rows} == {("s001", "yo")}
+    # compared by measured frequency: s002-yf's "f2" file moved at 0.1 Hz (the data's
+    # README), so at 0.2 Hz two participants have both conditions, at 0.1 and 0.4 Hz three
+    r = run("compare", tmp_path / "fit", "--levels", "yo,yf", "-o", tmp_path / "c.csv")
+    assert r.exit_code == 0, r.output
+    with open(tmp_path / "c.csv") as fh:
+        n = {(round(float(x["f_hz"]), 1), x["quantity"]): int(x["n"]) for x in csv.DictReader(fh)}
+    assert (n[(0.1, "gain")], n[(0.2, "gain")], n[(0.4, "gain")]) == (3, 2, 3)
 
 
 def test_a_segment_given_by_hand_imports_and_says_the_frequency_is_not_measured(demo_fit,
