@@ -68,6 +68,12 @@ def test_who_is_who_reaches_every_output(two_conditions):
     html = (two_conditions / "fit" / "report.html").read_text()
     assert "<th>condition</th>" in html and "<th>group</th>" in html
     assert "Subject p0-open (participant p0, condition open, group young)" in html
+    # the conditions and the groups, each compared and drawn; phases per condition
+    assert "<h3>Conditions and groups</h3>" in html
+    assert "condition open against closed (paired" in html
+    assert "group young against old (unpaired" in html
+    assert "Gain and phase per frequency and condition: 2 conditions" in html
+    assert "<th>condition</th><th>group</th><th>f_platform_hz</th>" in html
 
 
 def test_compare_finds_the_known_gain_ratio(two_conditions, tmp_path):

@@ -73,6 +73,8 @@ FIGURE_FILES = {
     "fig09_residual_phase": "Fig. 9: residual phase against amplitude",
     "fig10_dual_frequency": "Fig. 10: single and dual-frequency PSD",
     "capture_map": "Capture-range map of one subject's model",
+    "responses_by_condition": "Gain and phase per frequency and condition",
+    "responses_by_group": "Gain and phase per frequency and group",
 }
 
 #: What each figure draws and from which equation, said after its caption in report.html
@@ -106,6 +108,12 @@ FIGURE_TEXT = {
     "fig10_dual_frequency": "Welch power spectral density of the model's CoP driven at 0.5 "
                             "Hz, at 0.9 Hz and at both: the response to both is not the sum "
                             "of the two (no superposition)",
+    "responses_by_condition": "each condition's geometric-mean gain B/A and circular-mean "
+                              "phase over its participants at every platform frequency, with "
+                              "Student's 95 % intervals (docs/statistics.md)",
+    "responses_by_group": "each group's geometric-mean gain B/A and circular-mean phase over "
+                          "its participants at every platform frequency, with Student's 95 % "
+                          "intervals (docs/statistics.md)",
     "capture_map": "the steady-state phase shift where the simulated model locks, over a "
                    "grid of platform frequency and amplitude (hatched: no lock), with the "
                    "hold-in edges of eq. 16 dashed",
@@ -528,8 +536,48 @@ def _claims_html(model: PLLModel, sid: str, trials, figs: _Figures) -> str:
     return "".join(out)
 
 
+#: Comparison columns the report shows.
+_COMPARISON_SHOWN = ("f_hz", "quantity", "estimate", "ci_lower", "ci_upper", "p", "p_adjusted",
+                     "n", "test")
+
+
+def _levels_html(fit, figs: _Figures) -> str:
+    """Conditions and groups: each one's responses, and the comparison of two
+    (`CohortFit.compare`), for every kind of level with two or more; "" with none."""
+    from .comparisons import response_trials
+
+    trials = response_trials(fit) if fit.subjects else None
+    out = []
+    for by in ("condition", "group"):
+        if trials is None or len({v for v in trials[by] if v}) < 2:
+            continue
+        n = len({v for v in trials[by] if v})
+        out.append(figs.add(fit.plot_responses(by), f"responses_by_{by}",
+                            f"{FIGURE_FILES[f'responses_by_{by}']}: {n} {by}s, every trial",
+                            wide=True))
+        if n != 2:
+            out.append(f"<p class='note'>{n} {by}s: pllsway compare FIT --by {by} --levels "
+                       f"A,B compares two of them</p>")
+            continue
+        table = fit.compare(by)
+        a = table.attrs
+        rows = [{c: ((f"{r[c]:.3g}" if np.isfinite(r[c]) else "") if isinstance(r[c], float)
+                     else str(r[c])) for c in _COMPARISON_SHOWN}
+                for r in table.to_dict("records")]
+        out.append(f"<p>{escape(by)} {escape(a['levels'][1])} against "
+                   f"{escape(a['levels'][0])} ({'paired' if a['paired'] else 'unpaired'}, "
+                   f"every trial): gain as the ratio b/a, phase as b - a in deg (negative: "
+                   f"{escape(a['levels'][1])} lags more), p_adjusted by Holm over the rows; "
+                   f"intervals are empty where too few participants can exclude anything "
+                   f"(pllsway compare writes comparisons.csv; docs/statistics.md)</p>"
+                   + html_table(rows, _COMPARISON_SHOWN)
+                   + "".join(f"<p class='note'>{escape(x)}</p>" for x in a["notes"]))
+    return ("<h3>Conditions and groups</h3>" + "".join(out)) if out else ""
+
+
 def _cohort_figures(fit, figs: _Figures) -> str:
-    """The cohort's figures after Fig. 3 (Fig. 7-10 and the claims' capture map)."""
+    """The cohort's figures after Fig. 3 (conditions and groups, Fig. 7-10 and the claims'
+    capture map)."""
     from .plotting import plot_dual_frequency, plot_gain, plot_phase_vs_lambda, plot_residual_phase
 
     method = ", ".join(sorted({sf.method for sf in fit.subjects.values()}))
@@ -541,7 +589,7 @@ def _cohort_figures(fit, figs: _Figures) -> str:
         return figs.add(fig, key, f"{FIGURE_FILES[key]}: {n} subjects, method {method}"
                         + (f"; {note}" if note else ""), wide=True)
 
-    out = [add(plot_phase_vs_lambda(fit), "fig07_phase_vs_lambda"),
+    out = [_levels_html(fit, figs), add(plot_phase_vs_lambda(fit), "fig07_phase_vs_lambda"),
            add(plot_gain(fit), "fig08_gain"), add(plot_residual_phase(fit), "fig09_residual_phase")]
     kept = [sf for sf in fit.subjects.values() if model_kept(sf.record)]
     usable = sorted((sf for sf in kept if sf.model is not None and sf.model.g is not None),

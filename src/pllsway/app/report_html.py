@@ -186,24 +186,37 @@ def _observations(fit) -> str:
 
 
 def _phase_stats(fit) -> str:
+    """Circular mean and spread of the locked trials' phase shifts per platform frequency,
+    per condition and group where the cohort has more than one (a mean over two conditions
+    is a number of neither)."""
     from .trial_table import frequency_groups, locked_mask
 
     df = fit.trials
     if not len(df):
         return "<p class='note'>no trials</p>"
     locked = df[locked_mask(df)]
+    who = [k for k in ("condition", "group") if k in locked.columns
+           and len({v for v in locked[k] if isinstance(v, str) and v}) > 1]
     rows = []
     groups = frequency_groups(locked["f_platform_hz"])
-    for g in sorted(set(groups[np.isfinite(groups)])):
-        th = locked["theta_deg"].to_numpy(float)[groups == g]
-        rows.append({"f_platform_hz": f"{g:.3g}", "n": str(len(th)),  # deg to 0.1
-                     "circular_mean_deg": f"{circular_mean_deg(th):.1f}",
-                     # one trial has no spread to speak of: not 0.0
-                     "circular_std_deg": (f"{abs(circular_std_deg(th)):.1f}" if len(th) > 1
-                                          else "undefined (1 trial)")})
+    levels = (sorted({tuple(r) for r in locked[who].astype(str).to_numpy()}) if who
+              else [()])
+    for level in levels:
+        mine = np.ones(len(locked), bool)
+        for k, v in zip(who, level):
+            mine &= locked[k].astype(str).to_numpy() == v
+        for g in sorted(set(groups[np.isfinite(groups) & mine])):
+            th = locked["theta_deg"].to_numpy(float)[(groups == g) & mine]
+            rows.append({**dict(zip(who, level)), "f_platform_hz": f"{g:.3g}",
+                         "n": str(len(th)),  # deg to 0.1
+                         "circular_mean_deg": f"{circular_mean_deg(th):.1f}",
+                         # one trial has no spread to speak of: not 0.0
+                         "circular_std_deg": (f"{abs(circular_std_deg(th)):.1f}"
+                                              if len(th) > 1 else "undefined (1 trial)")})
     if not rows:
         return "<p class='note'>no locked trial</p>"
-    return html_table(rows, ("f_platform_hz", "n", "circular_mean_deg", "circular_std_deg"))
+    return html_table(rows, (*who, "f_platform_hz", "n", "circular_mean_deg",
+                             "circular_std_deg"))
 
 
 def _provenance(fit) -> str:
