@@ -64,6 +64,10 @@ def test_who_is_who_reaches_every_output(two_conditions):
     assert len(summary) == 12
     n_rows = [r for r in summary if r["subject"] == "n"]
     assert sorted(int(float(r["lock_pct"])) for r in n_rows) == [2, 2, 3, 3]
+
+
+@pytest.mark.slow  # a report of ten subjects: 10 s
+def test_the_report_says_who_is_who_and_compares_the_levels(two_conditions):
     run_cli("report", two_conditions / "fit", "--dpi", 60)
     html = (two_conditions / "fit" / "report.html").read_text()
     assert "<th>condition</th>" in html and "<th>group</th>" in html

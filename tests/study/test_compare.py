@@ -155,10 +155,11 @@ def test_the_sign_flips_enumerate_every_arrangement_once():
 @pytest.mark.parametrize("paired", [True, False])
 def test_an_interval_excludes_no_difference_exactly_when_p_is_below_005(rng, paired):
     # the intervals invert the permutation test: the duality of a test and its interval,
-    # checked on draws around the threshold (effects of 0 to 0.6 sd)
-    for shift in np.linspace(0.0, 0.6, 6):
-        a, b = rng.normal(0, 0.3, 9), rng.normal(shift * 0.3, 0.3, 9)
-        ph_a, ph_b = rng.normal(0, 0.2, 9), rng.normal(shift * 0.2, 0.2, 9)
+    # checked on draws around the threshold (effects of 0 to 1.2 sd), both sides of it met
+    seen = set()
+    for shift in np.linspace(0.0, 1.2, 8):
+        a, b = rng.normal(0, 0.3, 7), rng.normal(shift * 0.3, 0.3, 7)
+        ph_a, ph_b = rng.normal(0, 0.2, 7), rng.normal(shift * 0.2, 0.2, 7)
         if paired:
             values = {**{(f"p{i}", "a"): (np.exp(x), np.degrees(y)) for i, (x, y)
                          in enumerate(zip(a, ph_a))},
@@ -174,6 +175,8 @@ def test_an_interval_excludes_no_difference_exactly_when_p_is_below_005(rng, pai
             r = t[t["quantity"] == q].iloc[0]
             excluded = not r["ci_lower"] <= null <= r["ci_upper"]
             assert excluded == (r["p"] <= 0.05), (shift, q, r.to_dict())
+            seen.add(excluded)
+    assert seen == {True, False}
 
 
 def test_the_mixed_models_effect_of_a_balanced_paired_design_is_the_mean_difference(rng):

@@ -556,8 +556,8 @@ def _levels_html(fit, figs: _Figures) -> str:
                             f"{FIGURE_FILES[f'responses_by_{by}']}: {n} {by}s, every trial",
                             wide=True))
         if n != 2:
-            out.append(f"<p class='note'>{n} {by}s: pllsway compare FIT --by {by} --levels "
-                       f"A,B compares two of them</p>")
+            out.append(f"<p class='note'>{n} {by}s: a comparison takes two of them, named "
+                       f"(docs/statistics.md)</p>")
             continue
         table = fit.compare(by)
         a = table.attrs
