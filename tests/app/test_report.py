@@ -81,6 +81,7 @@ def test_report_is_escaped_offline_and_has_every_figure(reported):
     assert len(re.findall(rb"/Type /Page\b", pdf)) == len(pngs)  # a page per figure
 
 
+@pytest.mark.slow  # make test's 5 min: 8-13 s, a robustness check
 def test_by_default_each_figure_is_drawn_once_and_the_report_is_the_same_in_any_process(
         reported, tmp_path, monkeypatch):
     """The default report writes PNG only and draws each figure once (the embedded copy is
@@ -416,6 +417,7 @@ def test_a_figure_only_written_is_pointed_to_where_it_is():
         assert _file_of("S1_fig03", SimpleNamespace(formats=formats)) == where
 
 
+@pytest.mark.slow  # make test's 5 min: 8-13 s, a robustness check
 def test_a_moved_fit_finds_its_records_and_a_report_without_them_is_refused(demo_fit,
                                                                            tmp_path):
     """The run marker names the cohort relative to the fit folder: the fit and its cohort

@@ -140,6 +140,7 @@ def test_demo_prints_nine_subjects_with_mean_and_std(tmp_path):
     assert printed.startswith(shown), "docs/demo.md's Table I is not what the demo prints"
 
 
+@pytest.mark.slow  # make test's 5 min: 8-13 s, a robustness check
 def test_output_does_not_depend_on_the_locale(demo_fit, tmp_path):
     """Under LC_ALL=C with PYTHONUTF8=0 a non-ASCII cohort path used to end in
     UnicodeEncodeError (exit 1): Python decoded file names as ASCII. The command restarts
