@@ -2,6 +2,7 @@
 
     python -m benchmarks.design [--draws 30] [--jobs 2]
     python -m benchmarks.design --adaptive 10      (the simulated adaptive experiment)
+    python -m benchmarks.design --robust 30        (designs for a wrong guess of the subject)
 
 The generator is written here, apart from the package's own (`pllsway.study.synth`) and
 from the predictor's: the full model (`PLLModel.simulate`: ripple, the 0.1 Hz filters, the
@@ -180,13 +181,51 @@ def adaptive(subjects: int = 10) -> list:
     return out
 
 
+def robustness(subjects: int = 30) -> dict:
+    """How many subjects each design determines when the lab's guess is wrong: subjects of
+    `truth` with F_q off by N(0, 0.04 Hz) and A_f by 30 % (tau_f as the fit sets it), each
+    simulated and fitted (method nls) on the protocol optimised for the guess, on the one
+    optimised over a prior around it (8 draws: F_q 0.52-0.72 Hz, A_f 5-13, tau_d
+    0.15-0.35 s) and on the spread rule for the guess. A subject counts when its fit
+    determines tau_d, F_q and A_f from the data, none flagged."""
+    from dataclasses import replace
+
+    from pllsway.app.fitting import fit_subject
+    from pllsway.study.prior import prior_around
+
+    guess = truth()
+    prior = prior_around(guess.to_dict(), ranges={"f_q_hz": (0.52, 0.72), "A_f": (5.0, 13.0),
+                                                  "tau_d_s": (0.15, 0.35)}, draws=8)
+    protocols = {"optimised for the guess": designs(guess)["optimised"],
+                 "optimised over a prior": optimize(list(prior.models), trials=6,
+                                                    duration_s=TRIAL_S, max_amplitude=2.0,
+                                                    fs=FS).protocol,
+                 "spread rule": designs(guess)["spread"]}
+    rng = np.random.default_rng(7)
+    out = dict.fromkeys(protocols, 0)
+    for i in range(subjects):
+        m = replace(guess, f_q_hz=guess.f_q_hz + rng.normal(0, 0.04),
+                    A_f=guess.A_f * float(np.exp(rng.normal(0, 0.3))))
+        for name, proto in protocols.items():
+            m2 = replace(m, tau_f_s=max(1 / (4 * np.pi * f) for f in proto.f_hz))
+            rec = fit_subject(subject(proto, m2, 500 + i), "nls", seed=i).record
+            out[name] += all((rec["basis"] or {}).get(k) == "data" and k not in rec["flagged"]
+                             for k in KEYS)
+    return out
+
+
 def main(argv=None):
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--draws", type=int, default=30)
     ap.add_argument("--jobs", type=int, default=1)
     ap.add_argument("--adaptive", type=int, default=0, metavar="SUBJECTS")
+    ap.add_argument("--robust", type=int, default=0, metavar="SUBJECTS")
     a = ap.parse_args(argv)
     t0 = time.time()
+    if a.robust:
+        for name, n in robustness(a.robust).items():
+            print(f"{name}: {n} of {a.robust} subjects determined")
+        return
     if a.adaptive:
         print("| session | trials | targets met | last word |")
         print("|---|---|---|---|")
