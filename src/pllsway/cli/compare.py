@@ -85,10 +85,13 @@ def _echo(table) -> None:
                f"({how}, {a['trials']} trials); gain: "
                f"ratio b/a; phase: b - a, deg (negative: {a['levels'][1]} lags more); "
                f"p_adjusted: Holm over the rows")
+    def num(v) -> str:  # an empty interval or p: too few participants
+        return f"{v:.3g}" if v == v else "-"
+
     for r in table.to_dict("records"):
         who = f" r with {r['covariate']} in {r['level_a']}" if r["covariate"] else ""
-        click.echo(f"  {r['f_hz']:6.3g} Hz  {r['quantity']:>8}{who}  {r['estimate']:9.3g}  "
-                   f"[{r['ci_lower']:.3g}, {r['ci_upper']:.3g}]  p {r['p']:.3g}  "
-                   f"p_adj {r['p_adjusted']:.3g}  n {r['n']}")
+        click.echo(f"  {r['f_hz']:6.3g} Hz  {r['quantity']:>8}{who}  {num(r['estimate']):>9}  "
+                   f"[{num(r['ci_lower'])}, {num(r['ci_upper'])}]  p {num(r['p'])}  "
+                   f"p_adj {num(r['p_adjusted'])}  n {r['n']}")
     for note in a.get("notes", []):
         click.echo(f"note: {note}")
