@@ -277,7 +277,11 @@ def test_design_next_proposes_a_trial_within_the_platform_s_limits(demo_fit):
     # its predicted tau_d half-width is 0.1 s or more), so a trial is proposed, not a stop
     assert first.startswith("next: ")
     got = dict(kv.split("=") for kv in second.split())
-    assert 1.5 / 4 <= float(got["amplitude"]) <= 1.5 and float(got["duration_s"]) == 60
+    # the candidates' amplitudes are the limits and their geometric mean (docs/design.md):
+    # 0.375, 0.75 and 1.5 mm for --max-amplitude 1.5; the default 2 mm would give 0.5, 1
+    # and 2, none of them these, so a flag that did not reach the search fails here
+    assert min(abs(float(got["amplitude"]) - a) for a in (0.375, 0.75, 1.5)) < 1e-3, got
+    assert float(got["duration_s"]) == 60
 
 
 def test_design_next_refuses_a_target_that_is_not_key_equals_number(demo_fit):

@@ -33,9 +33,10 @@ def test_predicted_sd_is_within_the_factor_of_the_realised(design, determined):
     assert tuple(k for k in bench.KEYS if pred.determined[k]) == determined
     realised, est = _realised(protocol)
     assert np.all(np.isfinite(est))
-    for k, sd in zip(bench.KEYS, realised):
-        if k in determined:
-            assert 1 / FACTOR <= sd / pred.sd[k] <= FACTOR, (k, sd, pred.sd[k])
+    ratios = {k: sd / pred.sd[k] for k, sd in zip(bench.KEYS, realised) if k in determined}
+    assert set(ratios) == set(determined)  # every determined key is held to the factor
+    outside = {k: r for k, r in ratios.items() if not 1 / FACTOR <= r <= FACTOR}
+    assert outside == {}, ratios
 
 
 def test_the_tilt_protocol_is_undetermined_by_prediction_and_by_simulation():
