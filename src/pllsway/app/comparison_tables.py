@@ -110,19 +110,32 @@ class Comparison:
         return {"by": self.by, "levels": list(self.levels), "paired": self.paired,
                 "trials": self.trials, "notes": list(self.notes), "rows": rows}
 
+    @classmethod
+    def from_frame(cls, table: pd.DataFrame) -> "Comparison":
+        """The comparison of a table that `pllsway.CohortFit.compare` returned (its
+        ``attrs``)."""
+        a = table.attrs
+        return cls(table, a["by"], tuple(a["levels"]), bool(a["paired"]), a["trials"],
+                   list(a.get("notes", [])))
+
     def summary(self) -> str:
-        """The table as aligned text, then the notes."""
+        """The table as text, a line a row ("-" where too few participants give a value),
+        then the notes."""
         a, b = self.levels
-        head = (f"{self.by} {b} against {a} ({'paired' if self.paired else 'unpaired'}, "
-                f"{self.trials} trials); gain: ratio b/a, phase: b - a deg (negative: {b} "
-                f"lags more); p_adjusted: Holm over the rows")
-        t = self.table
-        lines = [head, f"{'f_hz':>6} {'quantity':>8} {'estimate':>9} {'95% interval':>19} "
-                       f"{'p':>7} {'p_adj':>7} {'n':>3}"]
-        for r in t.itertuples():
-            lines.append(f"{r.f_hz:6.3g} {r.quantity:>8} {r.estimate:9.3g} "
-                         f"[{r.ci_lower:8.3g}, {r.ci_upper:8.3g}] {r.p:7.3g} "
-                         f"{r.p_adjusted:7.3g} {r.n:3d}")
+        how = ("mixed model" if self.table["test"].str.contains("at this frequency").any()
+               else "paired" if self.paired else "unpaired")
+        lines = [f"{self.by} {b} against {a} ({how}, {self.trials} trials); gain: ratio b/a; "
+                 f"phase: b - a, deg (negative: {b} lags more); p_adjusted: Holm over the rows"]
+
+        def num(v) -> str:
+            return f"{v:.3g}" if v == v else "-"
+
+        for r in self.table.to_dict("records"):
+            who = f" r with {r['covariate']} in {r['level_a']}" if r["covariate"] else ""
+            lines.append(f"  {r['f_hz']:6.3g} Hz  {r['quantity']:>8}{who}  "
+                         f"{num(r['estimate']):>9}  [{num(r['ci_lower'])}, "
+                         f"{num(r['ci_upper'])}]  p {num(r['p'])}  "
+                         f"p_adj {num(r['p_adjusted'])}  n {r['n']}")
         return "\n".join(lines + [f"note: {n}" for n in self.notes])
 
     def __str__(self) -> str:

@@ -9,7 +9,7 @@ from __future__ import annotations
 import pandas as pd
 
 from ..errors import PllswayInputError
-from ..fit.data import IDENTITY_KEYS
+from ..fit.data import IDENTITY_KEYS, identity_of
 from ..study.compare import COMPARISON_COLUMNS, EXTRA_COLUMNS, FREQUENCY_TOLERANCE, holm
 from ..study.population import POPULATION_COLUMNS, population_estimates
 from .comparison_tables import (
@@ -55,9 +55,8 @@ def response_trials(fit) -> pd.DataFrame:
         if not amp or t.empty:
             continue
         units[sid] = amp[0].removeprefix("A_platform_")
-        who = {k: rec.get(k, sid if k == "participant" else None) for k in IDENTITY_KEYS}
         frames.append(pd.DataFrame({
-            "subject": sid, **{k: ("" if v is None else str(v)) for k, v in who.items()},
+            "subject": sid, **identity_of(sid, rec, text=True),
             "trial": t["trial"].astype(str), "f_platform_hz": t["f_platform_hz"],
             "gain": t["B_mm"] / t[amp[0]], "theta_deg": t["theta_ls_deg"],
             "locked": t["locked"].astype(bool)}))
@@ -77,7 +76,7 @@ def _covariate(fit, name: str) -> pd.Series:
         rec = f.record
         cov = rec.get("covariates") or {}
         if name in cov:
-            values[str(rec.get("participant", f.subject))] = cov[name]
+            values[identity_of(f.subject, rec)["participant"]] = cov[name]
     if not values:
         known = sorted({k for f in fit.subjects.values()
                         for k in (f.record.get("covariates") or {})})

@@ -51,6 +51,7 @@ def compare_cmd(fit_dir, by, levels, paired, locked_only, covariate, mixed, seed
     """Compare two conditions or groups of a fitted cohort at every platform frequency:
     gain ratio, phase difference and the complex response, with bootstrap intervals over
     participants, permutation p-values and Holm's adjustment (docs/statistics.md)."""
+    from ..app.comparison_tables import Comparison
     from ..app.results import read_fit
     from ..io.atomic import atomic_write_text
     from ..io.outputs import check_output_file, csv_text
@@ -73,25 +74,5 @@ def compare_cmd(fit_dir, by, levels, paired, locked_only, covariate, mixed, seed
         from ..io.atomic import atomic_write_bytes
 
         atomic_write_bytes(figure, figure_bytes(fig, figure.suffix.lower().lstrip(".")))
-    _echo(table)
+    click.echo(Comparison.from_frame(table).summary())
     click.echo(f"wrote {out}" + (f" and {figure}" if figure else ""))
-
-
-def _echo(table) -> None:
-    a = table.attrs
-    how = ("mixed model" if table["test"].str.contains("at this frequency").any() else
-           "paired" if a["paired"] else "unpaired")
-    click.echo(f"{a['by']} {a['levels'][1]} against {a['levels'][0]} "
-               f"({how}, {a['trials']} trials); gain: "
-               f"ratio b/a; phase: b - a, deg (negative: {a['levels'][1]} lags more); "
-               f"p_adjusted: Holm over the rows")
-    def num(v) -> str:  # an empty interval or p: too few participants
-        return f"{v:.3g}" if v == v else "-"
-
-    for r in table.to_dict("records"):
-        who = f" r with {r['covariate']} in {r['level_a']}" if r["covariate"] else ""
-        click.echo(f"  {r['f_hz']:6.3g} Hz  {r['quantity']:>8}{who}  {num(r['estimate']):>9}  "
-                   f"[{num(r['ci_lower'])}, {num(r['ci_upper'])}]  p {num(r['p'])}  "
-                   f"p_adj {num(r['p_adjusted'])}  n {r['n']}")
-    for note in a.get("notes", []):
-        click.echo(f"note: {note}")

@@ -14,8 +14,8 @@ import numpy as np
 from ..defaults import TILT_CONVENTIONS
 from ..errors import PllswayInputError
 
-__all__ = ["TrialData", "SubjectData", "IDENTITY_KEYS", "PLATFORM_UNITS", "phase_reference",
-           "toes_up", "cop_digest", "check_distinct_recordings"]
+__all__ = ["TrialData", "SubjectData", "IDENTITY_KEYS", "identity_of", "PLATFORM_UNITS",
+           "phase_reference", "toes_up", "cop_digest", "check_distinct_recordings"]
 
 #: Platform units: translation in mm, tilt in deg (docs/conventions.md).
 PLATFORM_UNITS = ("mm", "deg")
@@ -68,6 +68,15 @@ def phase_reference(platform_unit: str, tilt_convention: str | None = None) -> s
 IDENTITY_KEYS = ("participant", "condition", "group")
 
 
+def identity_of(subject: str, given: dict, *, text: bool = False) -> dict:
+    """Who a subject is: ``participant`` (default: `subject`), ``condition`` and ``group``
+    from `given` (subject.toml's, or a model.json's, where a fit written before they were
+    recorded has none), None where nothing says; `text`: as the CSV cells, "" for None."""
+    ident = {k: subject if k == "participant" else None for k in IDENTITY_KEYS}
+    ident.update({k: given[k] for k in IDENTITY_KEYS if given.get(k) is not None})
+    return {k: "" if v is None else str(v) for k, v in ident.items()} if text else ident
+
+
 @dataclass(frozen=True)
 class SubjectData:
     """Everything recorded for one subject.
@@ -105,9 +114,7 @@ class SubjectData:
 
     def __post_init__(self):
         # who is who, complete: the participant is the subject unless something says
-        ident = {k: self.subject if k == "participant" else None for k in IDENTITY_KEYS}
-        ident.update({k: v for k, v in self.identity.items() if v is not None})
-        object.__setattr__(self, "identity", ident)
+        object.__setattr__(self, "identity", identity_of(self.subject, self.identity))
 
     @property
     def tilt_convention(self) -> str | None:

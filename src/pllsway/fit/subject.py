@@ -33,7 +33,14 @@ from ..parameters import PARAMETERS, parameter
 from ..signal.noise import check_ar_method, check_ar_order
 from ..signal.sinusoids import Sinusoid
 from .adequacy import Adequacy, assess_adequacy
-from .data import IDENTITY_KEYS, SubjectData, check_distinct_recordings, phase_reference, toes_up
+from .data import (
+    IDENTITY_KEYS,
+    SubjectData,
+    check_distinct_recordings,
+    identity_of,
+    phase_reference,
+    toes_up,
+)
 from .evaluate import DEFAULT_STEADY_STATE_FRACTION, Evaluation, evaluate_model
 from .lock import LockCriterion, lock_decisions
 from .measure import TrialMeasurement, measure_trial
@@ -367,7 +374,7 @@ class SubjectEstimate:
         idn = self.identification
         model_rows = self.evaluation.trials if self.evaluation else [None] * len(self.measurements)
         nan = float("nan")
-        identity = self._identity()
+        identity = identity_of(self.subject, self.identity, text=True)
         rows = []
         for i, (m, r) in enumerate(zip(self.measurements, model_rows)):
             lam = nan
@@ -392,15 +399,9 @@ class SubjectEstimate:
             })
         return rows
 
-    def _identity(self) -> dict:
-        """participant, condition, group (empty where nothing says)."""
-        ident = self.identity_record()
-        return {k: "" if ident[k] is None else ident[k] for k in IDENTITY_KEYS}
-
     def identity_record(self) -> dict:
         """model.json's participant, condition and group (None where nothing says)."""
-        return {k: self.identity.get(k, self.subject if k == "participant" else None)
-                for k in IDENTITY_KEYS}
+        return identity_of(self.subject, self.identity)
 
     def _trial_ci(self, i: int) -> dict:
         iv = self.ci.intervals.get(f"theta_model_deg[{i}]") if self.ci is not None else None

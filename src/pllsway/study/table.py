@@ -22,7 +22,7 @@ from typing import Any
 import numpy as np
 
 from ..errors import PllswayInputError
-from ..fit.data import IDENTITY_KEYS
+from ..fit.data import IDENTITY_KEYS, identity_of
 from ..parameters import parameter, table_interval_keys, table_keys
 
 __all__ = ["TABLE_COLUMNS", "MARK_COLUMNS", "SUMMARY_ROWS", "check_table_subjects", "table_row",
@@ -106,9 +106,7 @@ def table_row(d: dict) -> dict:
     row["adequate"] = _ADEQUATE.get(str(verdict), "")
     row["adequacy"] = verdict  # the printed table's mark; table.csv keeps yes / no / empty
     row["flagged"] = " ".join(k for k in table_keys() if k in (d.get("flagged") or {}))
-    for k in IDENTITY_KEYS:  # a fit written before they were recorded: the subject alone
-        v = d.get(k, d["subject"] if k == "participant" else None)
-        row[k] = "" if v is None else str(v)
+    row.update(identity_of(d["subject"], d, text=True))
     ci = d.get("ci")
     if ci:
         for key in table_interval_keys():
