@@ -221,7 +221,7 @@ def compare_levels(responses: pd.DataFrame, *, by: str, levels=None, paired=None
     trials : str
         Which trials the responses came from ("all" or "locked"), recorded.
     seed : int
-        Seed of the bootstrap and of random permutations (results repeat exactly).
+        Seed of random permutations (and of a covariate's bootstrap) (results repeat exactly).
 
     Returns
     -------

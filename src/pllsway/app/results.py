@@ -483,8 +483,8 @@ class CohortFit:
                 trials: str = "all", covariate: str | None = None, seed: int = 0,
                 mixed: bool = False):
         """Compare two conditions or groups at every platform frequency: the gain, the phase
-        and the complex response, with bootstrap intervals and permutation p-values
-        (docs/statistics.md; `pllsway.study.compare`).
+        and the complex response, with permutation p-values and the 95 % intervals that
+        invert them (docs/statistics.md; `pllsway.study.compare`).
 
         Parameters
         ----------
@@ -501,7 +501,7 @@ class CohortFit:
             A participants-table column: its correlation with gain and phase, per level and
             frequency, is added (rows with ``covariate`` set).
         seed : int
-            Seed of the bootstrap and of random permutations.
+            Seed of random permutations (and of a covariate's bootstrap).
         mixed : bool
             Estimate the level effects from a linear mixed model (gain and phase against
             frequency x level, a random intercept per participant; Wald intervals and

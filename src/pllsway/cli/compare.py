@@ -40,7 +40,7 @@ def _levels(text: str | None):
               help="Level effects from a linear mixed model (participant random intercept, "
                    "Wald tests) instead of permutation tests.")
 @click.option("--seed", type=SEED, default=0, show_default=True,
-              help="Seed of the bootstrap and of random permutations.")
+              help="Seed of random permutations (and of a covariate's bootstrap).")
 @click.option("--figure", type=click.Path(path_type=Path), default=None,
               help="Also draw gain and phase per frequency and level (PNG or SVG).")
 @click.option("-o", "--out", required=True, type=click.Path(path_type=Path),
@@ -49,8 +49,8 @@ def _levels(text: str | None):
 def compare_cmd(fit_dir, by, levels, paired, locked_only, covariate, mixed, seed, figure,
                 out):
     """Compare two conditions or groups of a fitted cohort at every platform frequency:
-    gain ratio, phase difference and the complex response, with bootstrap intervals over
-    participants, permutation p-values and Holm's adjustment (docs/statistics.md)."""
+    gain ratio, phase difference and the complex response, with permutation p-values, the
+    95 % intervals that invert them, and Holm's adjustment (docs/statistics.md)."""
     from ..app.comparison_tables import Comparison
     from ..app.results import read_fit
     from ..io.atomic import atomic_write_text
