@@ -151,3 +151,43 @@ def test_a_pooled_fit_writes_the_population_of_each_level(two_conditions, tmp_pa
     fit.save(tmp_path / "again")
     assert (tmp_path / "again" / "population.csv").read_text() == (
         two_conditions / "fit" / "population.csv").read_text()
+
+
+def test_share_fits_each_participant_and_writes_shared_csv(two_conditions, tmp_path):
+    # the two conditions differ only in output amplitude: one PLL each participant
+    out = tmp_path / "shared.csv"
+    said = run_cli("compare", two_conditions / "fit", "--share", "tau_d_s,f_q_hz",
+                   "--replicates", 19, "-o", out).output
+    with open(out, newline="") as fh:
+        rows = list(csv.DictReader(fh))
+    from pllsway.app.shared_table import SHARED_TABLE_COLUMNS
+
+    assert tuple(rows[0]) == SHARED_TABLE_COLUMNS
+    # per participant: tau_d and F_q once for both conditions, A_f once per condition
+    assert [(r["parameter"], r["condition"]) for r in rows if r["participant"] == "p3"] == [
+        ("tau_d_s", "closed+open"), ("f_q_hz", "closed+open"), ("A_f", "closed"),
+        ("A_f", "open")]
+    assert len(rows) == 5 * 4
+    shared = [r for r in rows if r["shared"] == "true"]
+    assert {r["n_locked"] for r in shared} == {"6"}
+    # three frequencies at one amplitude hardly tell F_q from A_f (lambda is then a
+    # straight line in f whatever they are): the fit says so rather than hide it
+    assert all("weakly determined" in r["reason"] for r in rows if r["parameter"] == "f_q_hz")
+    for r in shared:  # a bootstrap p of 19 replicates is k / 20; Holm never lowers it
+        p, adj = float(r["p_differs"]), float(r["p_adjusted"])
+        assert round(p * 20, 9) == int(round(p * 20)) and 0.05 <= p <= 1 and adj >= p
+    assert "p3: tau_d_s differs between closed+open? p = " in said
+
+
+def test_bad_share_requests_are_one_line_and_exit_2(two_conditions, tmp_path):
+    for args, said in ((["--share", "tau"], "--share 'tau': name some of"),
+                       (["--share", "tau_d_s", "--mixed"], "--mixed do not apply"),
+                       (["--share", "tau_d_s", "--by", "group"], "--by must be condition"),
+                       (["--replicates", "9"], "--replicates is --share's"),
+                       (["--share", "tau_d_s", "--replicates", "9"], "--replicates 9 must be 0")):
+        out = tmp_path / "s.csv"
+        r = CliRunner().invoke(main, ["compare", str(two_conditions / "fit"), "-o", str(out),
+                                      *args])
+        assert r.exit_code == 2, r.output
+        assert said in r.output and len(r.output.strip().splitlines()) == 1, r.output
+        assert not out.exists()

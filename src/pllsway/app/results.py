@@ -522,6 +522,39 @@ class CohortFit:
         table.attrs.update({k: v for k, v in result.to_dict().items() if k != "rows"})
         return table
 
+    def share(self, share=("tau_d_s", "f_q_hz"), *, replicates: int | None = None,
+              seed: int = 0, levels=None, progress=None):
+        """Fit each participant's conditions together with the parameters `share` shared,
+        and test each shared parameter for a difference between the conditions
+        (`pllsway.fit.shared`: a parametric-bootstrap likelihood-ratio test).
+
+        Parameters
+        ----------
+        share : sequence of str
+            Some of tau_d_s, f_q_hz, A_f.
+        replicates : int, optional
+            Bootstrap replicates a participant (default
+            `pllsway.fit.shared.DEFAULT_SHARED_REPLICATES`; 0: estimates only).
+        seed : int
+            Seed of the replicates.
+        levels : sequence of str, optional
+            The conditions fitted together (default: all of a participant's).
+        progress : callable, optional
+            ``progress(participant)`` returns a wrapper of the replicates' range.
+
+        Returns
+        -------
+        pandas.DataFrame
+            shared.csv's rows (`pllsway.app.shared_table.SHARED_TABLE_COLUMNS`);
+            ``.attrs["notes"]`` says who was left out.
+        """
+        from ..fit.shared import DEFAULT_SHARED_REPLICATES
+        from .shared_table import shared_table
+
+        return shared_table(self, share, seed=seed, levels=levels, progress=progress,
+                            replicates=DEFAULT_SHARED_REPLICATES if replicates is None
+                            else replicates)
+
     def population(self, by: str | None = None):
         """Population values of tau_d, F_q and A_f per condition or group (`by`; None:
         the whole cohort as one): the random-effects mean over the subjects that

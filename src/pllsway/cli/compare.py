@@ -39,15 +39,24 @@ def _levels(text: str | None):
 @click.option("--mixed", is_flag=True,
               help="Level effects from a linear mixed model (participant random intercept, "
                    "Wald tests) instead of permutation tests.")
+@click.option("--share", default=None, metavar="KEYS",
+              help="Instead: fit each participant's conditions together with these phase "
+                   "parameters shared (some of tau_d_s,f_q_hz,A_f) and test each for a "
+                   "difference between conditions (parametric bootstrap); -o gets "
+                   "shared.csv.")
+@click.option("--replicates", type=click.IntRange(min=0), default=None,
+              help="Bootstrap replicates a participant of --share  [default: 199; 0: "
+                   "estimates only].")
 @click.option("--seed", type=SEED, default=0, show_default=True,
-              help="Seed of random permutations (and of a covariate's bootstrap).")
+              help="Seed of random permutations (and of a covariate's or --share's "
+                   "bootstrap).")
 @click.option("--figure", type=click.Path(path_type=Path), default=None,
               help="Also draw gain and phase per frequency and level (PNG or SVG).")
 @click.option("-o", "--out", required=True, type=click.Path(path_type=Path),
               help="comparisons.csv to write.")
 @handle_errors
-def compare_cmd(fit_dir, by, levels, paired, locked_only, covariate, mixed, seed, figure,
-                out):
+def compare_cmd(fit_dir, by, levels, paired, locked_only, covariate, mixed, share,
+                replicates, seed, figure, out):
     """Compare two conditions or groups of a fitted cohort at every platform frequency:
     gain ratio, phase difference and the complex response, with permutation p-values, the
     95 % intervals that invert them, and Holm's adjustment (docs/statistics.md)."""
@@ -61,6 +70,14 @@ def compare_cmd(fit_dir, by, levels, paired, locked_only, covariate, mixed, seed
         check_output_file(figure)
         if figure.suffix.lower() not in (".png", ".svg", ".pdf"):
             raise PllswayInputError("--figure must end in .png, .svg or .pdf", source=figure)
+    if share is not None:
+        return _share(read_fit(fit_dir), by, share, replicates, seed, _levels(levels), out,
+                      {"--paired/--unpaired": paired is not None,
+                       "--locked-only": locked_only, "--covariate": covariate is not None,
+                       "--mixed": mixed, "--figure": figure is not None})
+    if replicates is not None:
+        raise PllswayInputError("--replicates is --share's (the comparisons' p-values are "
+                                "permutation tests)")
     fit = read_fit(fit_dir)
     table = fit.compare(by, levels=_levels(levels), paired=paired,
                         trials="locked" if locked_only else "all", covariate=covariate,
@@ -76,3 +93,45 @@ def compare_cmd(fit_dir, by, levels, paired, locked_only, covariate, mixed, seed
         atomic_write_bytes(figure, figure_bytes(fig, figure.suffix.lower().lstrip(".")))
     click.echo(Comparison.from_frame(table).summary())
     click.echo(f"wrote {out}" + (f" and {figure}" if figure else ""))
+
+
+def _share_keys(text: str) -> tuple:
+    keys = tuple(k.strip() for k in text.split(",") if k.strip())
+    from ..fit.nls import PHASE_PARAMETERS
+
+    bad = [k for k in keys if k not in PHASE_PARAMETERS]
+    if not keys or bad:
+        raise PllswayInputError(f"--share {text!r}: name some of "
+                                f"{','.join(PHASE_PARAMETERS)}, separated by commas")
+    return keys
+
+
+def _share(fit, by, text, replicates, seed, levels, out, others: dict):
+    """`compare --share`: shared.csv of every participant with two or more conditions."""
+    from tqdm import tqdm
+
+    from ..io.atomic import atomic_write_text
+    from ..io.outputs import csv_text
+
+    given = [flag for flag, on in others.items() if on]
+    if given:
+        raise PllswayInputError(f"--share fits the locked trials of each participant's "
+                                f"conditions; {', '.join(given)} do not apply to it")
+    if by != "condition":
+        raise PllswayInputError("--share fits a participant's conditions together: --by "
+                                "must be condition")
+    keys = _share_keys(text)
+
+    def bar(participant):
+        return lambda it: tqdm(it, desc=f"participant {participant}", leave=False,
+                               unit="replicate")
+
+    table = fit.share(keys, replicates=replicates, seed=seed, levels=levels, progress=bar)
+    atomic_write_text(out, csv_text(table.to_dict("records"), tuple(table.columns)))
+    for note in table.attrs.get("notes", []):
+        click.echo(f"note: {note}")
+    tested = table[table["p_differs"].notna()]
+    for row in tested.itertuples():
+        click.echo(f"{row.participant}: {row.parameter} differs between {row.condition}? "
+                   f"p = {row.p_differs:.3g} (Holm {row.p_adjusted:.3g})")
+    click.echo(f"wrote {out}")

@@ -59,7 +59,7 @@ from .quiet import residual_noise
 from .subject import SubjectEstimate, estimate_subject
 
 __all__ = ["BootstrapResult", "bootstrap_subject", "bootstrap_fit", "bootstrap_interval",
-           "interval_defect", "trial_noises", "interval_remarks"]
+           "interval_defect", "trial_noises", "trial_noise", "interval_remarks"]
 
 
 @dataclass(frozen=True)
@@ -116,12 +116,15 @@ def trial_noises(data: SubjectData, measurements) -> list:
     quiet record's (sway drifts more in one trial than in another); replicate trials draw
     their noise from these.
     """
-    out = []
-    for t, m in zip(data.trials, measurements, strict=True):
-        y = np.asarray(t.cop, float) - np.mean(t.cop)
-        out.append(fit_ar(y - ls_sinusoid(y, data.fs, m.f_platform_hz), "aic",
-                          method="burg"))
-    return out
+    return [trial_noise(t.cop, data.fs, m.f_platform_hz)
+            for t, m in zip(data.trials, measurements, strict=True)]
+
+
+def trial_noise(cop, fs: float, f_hz: float):
+    """Burg's AR model (white innovations, order by AIC) of one trial's CoP minus its mean
+    and its least-squares sinusoid at `f_hz` (Hz): `trial_noises` of one trial."""
+    y = np.asarray(cop, float) - np.mean(cop)
+    return fit_ar(y - ls_sinusoid(y, fs, f_hz), "aic", method="burg")
 
 
 def _trial_models(model, measurements) -> list:

@@ -43,7 +43,8 @@ from .provenance import nls_basis
 from .quiet import oscillator_near, qs_oscillator, residual_noise
 from .refine import refine_by_simulation
 
-__all__ = ["NLSOptions", "identify_nls", "PHASE_PARAMETERS", "DEFAULT_BOUNDS"]
+__all__ = ["NLSOptions", "identify_nls", "PHASE_PARAMETERS", "DEFAULT_BOUNDS",
+           "phase_residuals", "HOLD_IN_PENALTY", "SENSITIVITY_LIMITS"]
 
 PHASE_PARAMETERS = ("tau_d_s", "f_q_hz", "A_f")
 
@@ -51,9 +52,11 @@ PHASE_PARAMETERS = ("tau_d_s", "f_q_hz", "A_f")
 DEFAULT_BOUNDS = {"tau_d_s": (0.0, 1.0), "f_q_hz": (0.05, 3.0), "A_f": (0.01, 1000.0)}
 
 _PENALTY = 10.0  # rad of residual per unit of |lambda| beyond 1
+HOLD_IN_PENALTY = _PENALTY
 #: Largest move of a parameter per degree of phase error before the design is said not to
 #: determine it: 10 ms, 0.01 Hz, 10 % (twice the recovery targets of docs/trust.md)
 _SENSITIVITY_LIMITS = {"tau_d_s": 0.010, "f_q_hz": 0.010, "A_f": 0.10}
+SENSITIVITY_LIMITS = _SENSITIVITY_LIMITS
 _REFINE_ROUNDS = 2  # amplitude model, then phases by simulation; twice
 #: Delay grid step of the geometric starts, s: a phase moves by omega times it, 4 deg at
 #: 1.2 Hz, well inside the basin of a minimum of eq. 15 (which spans tens of degrees)
@@ -168,6 +171,10 @@ class NLSOptions:
         return {"fixed": {k: float(v) for k, v in sorted(self.fixed.items())},
                 "bounds": {k: list(self.bound(k)) for k in PHASE_PARAMETERS},
                 "f_q_starts": int(self.f_q_starts), "refine": bool(self.refine)}
+
+
+#: No parameter fixed, the default bounds (`phase_residuals`)
+_FREE = NLSOptions()
 
 
 def _predict(tau_d, f_q, A_f, f, A):
@@ -360,6 +367,29 @@ class _Problem:
             i = self.free.index(key)
             return self.lo[i], self.hi[i]
         return self.fixed[key], self.fixed[key]
+
+
+def phase_residuals(theta, f, A, params: dict) -> tuple[np.ndarray, np.ndarray]:
+    """The fit's residuals of eq. 15 at one point, and their Jacobian.
+
+    Parameters
+    ----------
+    theta, f, A : ndarray, shape (n,)
+        Measured phase shifts (rad), platform frequencies (Hz) and amplitudes (mm, deg).
+    params : dict
+        tau_d_s (s), f_q_hz (Hz) and A_f (rad/s per mm).
+
+    Returns
+    -------
+    (ndarray, ndarray)
+        The wrapped phase residuals (rad) followed by the hold-in penalties
+        (`HOLD_IN_PENALTY` per unit of |lambda| beyond 1), shape (2 n,), and their
+        derivatives in (tau_d, F_q, log A_f), shape (2 n, 3).
+    """
+    problem = _Problem(np.asarray(theta, float), np.asarray(f, float), np.asarray(A, float),
+                       _FREE)
+    x = np.array([params["tau_d_s"], params["f_q_hz"], np.log(params["A_f"])])
+    return problem.residuals(x), problem.jacobian(x)
 
 
 def _fit_phases(problem: _Problem, n_starts: int):

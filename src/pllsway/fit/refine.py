@@ -25,7 +25,7 @@ import numpy as np
 from .._phase import phase_shift, phasor_kernel, phasor_phase, wrap
 from ..model.pll import PLLModel, simulate_batch
 
-__all__ = ["refine_by_simulation", "MIN_GAIN_DEG"]
+__all__ = ["refine_by_simulation", "MIN_GAIN_DEG", "SimulatedTrials"]
 
 #: Smallest drop of the RMS phase residual, deg, for which the refinement is kept: below
 #: it the simulated fit is not measurably better than the formula's.
@@ -34,7 +34,7 @@ MIN_GAIN_DEG = 0.05
 _MAX_NFEV = 60  # residual evaluations: each simulates every locked trial once
 
 
-class _Trials:
+class SimulatedTrials:
     """What the refinement measures again and again, made once: each locked trial's
     platform without its mean (the simulation's input), its phase (rad) and the phasor
     kernel at its frequency (`pllsway._phase.phasor_kernel`)."""
@@ -47,9 +47,15 @@ class _Trials:
                         else [u[None, :] for u in inputs])
         self.platform_phase = [phasor_phase(u, fs, f) for u, f in zip(platforms, freqs_hz)]
         self.kernels = [phasor_kernel(len(u), fs, f) for u, f in zip(platforms, freqs_hz)]
+        self.fs = fs
+
+    def phases(self, p: dict, tau_f: float, phi_q: float = 0.0, amplitude=None) -> np.ndarray:
+        """The full model's phase shift of each trial at the phase parameters `p`
+        (tau_d_s, f_q_hz, A_f), rad: `refine_by_simulation`'s model phases."""
+        return _model_phases(p, tau_f, phi_q, self, self.fs, amplitude)
 
 
-def _model_phases(p, tau_f, phi_q, trials: _Trials, fs, amplitude=None):
+def _model_phases(p, tau_f, phi_q, trials: SimulatedTrials, fs, amplitude=None):
     """Phase shift of each simulated trial: of the CoP when the amplitude model (A_q, g) is
     given (the data's phase is the CoP's: G, which follows the platform's envelope through
     the 0.1 Hz filters, weights the record's start and end differently), else of x_p."""
@@ -98,7 +104,7 @@ def refine_by_simulation(problem, x0, *, tau_f, phi_q, platforms, freqs_hz, fs, 
         formula and of the simulation at both points (deg), whether it was kept, and the
         number of simulations of each trial.
     """
-    trials = _Trials(platforms, freqs_hz, fs)
+    trials = SimulatedTrials(platforms, freqs_hz, fs)
 
     def residuals(x):
         pred = _model_phases(problem.params(x), tau_f, phi_q, trials, fs, amplitude)
