@@ -60,3 +60,13 @@ print(comparison.attrs["notes"])
 # 4. The figure a paper prints: each condition's gain and phase per frequency, with
 # Student's 95 % intervals over participants.
 fig = fit.plot_responses("condition")
+
+# %%
+# 5. Could a participant's two conditions, fitted together with tau_d and F_q shared,
+# determine what each condition cannot alone, and say whether tau_d differs between them?
+# Only if the shared model leaves a degree of freedom and determines its parameters: the
+# table says, participant by participant, why not here (statistics: shared parameters).
+shared = fit.share(("tau_d_s", "f_q_hz"), replicates=199)
+print(shared[["participant", "parameter", "condition", "estimate", "p_differs",
+              "reason"]].to_string(index=False))
+print("\n".join(shared.attrs["notes"]))

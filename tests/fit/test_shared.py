@@ -128,3 +128,19 @@ def test_one_condition_or_a_repeated_name_is_refused():
     for conds in ([a], [a, a]):
         with pytest.raises(PllswayInputError, match="two or more"):
             fit_shared(conds, ("tau_d_s",))
+
+
+def test_a_fit_where_the_full_model_rings_gets_no_test():
+    # a loop gain A A_f of 42 rad/s with a delay of 0.3 s: the full model's phase at 0.9 Hz
+    # is 100 deg from eq. 15's (its lock rings); the bootstrap, drawn about eq. 15, would not
+    # stand for it (on simulated participants fitted there it rejected 11 % of true nulls)
+    rng = np.random.default_rng(7)
+    ringing = ((0.4, 1.5), (0.6, 1.5), (0.8, 1.5), (0.5, 3.0), (0.9, 3.0))
+    a = _condition("a", 0.3, 0.6, 14.0, rng, design=ringing)
+    b = _condition("b", 0.3, 0.6, 14.0, rng, design=ringing)
+    fit = fit_shared([a, b], ("tau_d_s", "f_q_hz", "A_f"), replicates=19)
+    assert max(abs(v) for v in fit.offsets_deg["a"]) > 10
+    test = fit.tests["tau_d_s"]
+    assert test.p is None and "full model's lock rings in condition a" in test.reason
+    assert fit.intervals["a"]["tau_d_s"] is None
+    assert any("lock rings or slips" in w for w in fit.warnings)

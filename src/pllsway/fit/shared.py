@@ -28,7 +28,7 @@ current values, driven by its own platform record, tau_f of eq. 17 per condition
 as the data's phase is, `pllsway.fit.refine.SimulatedTrials`), as the "nls" fit refines its
 own. The full model's offsets from eq. 15 at the estimates are reported (``offsets_deg``);
 beyond `_STEADY_STATE_DEG` (a loop gain so high for its delay that the lock rings) a warning
-says that the condition's test and intervals are approximate.
+says so, and there is no test and no interval (`_untestable`).
 
 The test of a shared parameter k refits the model in which k takes one value per condition
 (the others still shared) and takes the drop of the weighted cost, in units of the phase
@@ -503,17 +503,15 @@ def _offsets(part: "_Participant", x) -> list:
 def _steady_state_warning(c: ConditionTrials, offsets) -> list:
     """A warning when the full model, simulated at the fitted values, does not bring a
     trial within `_STEADY_STATE_DEG` of eq. 15's phase (a loop gain so high for its delay
-    that the lock rings or slips, or a filter too slow for the trial): the bootstrap, which
-    draws its phases about eq. 15, then stands on a model that describes the trials
-    poorly."""
+    that the lock rings or slips, or a filter too slow for the trial)."""
     off = np.degrees(np.abs(offsets))
     if not np.max(off) > _STEADY_STATE_DEG:
         return []
     i = int(np.argmax(off))
     return [f"condition {c.condition}: at the fitted values the full model's phase at "
             f"{c.f_hz[i]:.3g} Hz is {off[i]:.0f} deg from eq. 15's (the lock rings or slips "
-            f"at this loop gain and delay); its test and intervals, drawn about eq. 15, are "
-            f"approximate"]
+            f"at this loop gain and delay): these values are not those of a PLL that locks "
+            f"as the trials did, and they get no test or interval"]
 
 
 class _FullModel(_Problem):
@@ -542,11 +540,15 @@ class _FullModel(_Problem):
                                         "max_nfev": _FULL_MODEL_NFEV, **options})
 
 
-def _full_model_fit(part: "_Participant", thetas, x0, alts) -> tuple:
-    """The shared model and each alternative refitted on full-model phases from the eq. 15
-    solutions (an alternative also from the shared one, so that its cost is no higher):
+def _full_model_fit(part: "_Participant", thetas, null_starts, alts) -> tuple:
+    """The shared model and each alternative refitted on full-model phases: the shared one
+    from the eq. 15 solution of each grid start (eq. 15's best can sit where the full model
+    rings, and another basin hold the full model's best), an alternative from the shared
+    solution (so that its cost is no higher) and from its eq. 15 solution:
     (x0, S0, {k: (x1, S1)})."""
-    x0, s0 = _FullModel(thetas, part, part.null).solve([x0])
+    eq15 = part.problem(thetas, part.null)
+    starts = [eq15.solve([x])[0] for x in null_starts]
+    x0, s0 = _FullModel(thetas, part, part.null).solve(starts)
     p0 = part.null.params(x0)
     out: dict = {}
     for k, layout in part.alternatives.items():
@@ -599,11 +601,18 @@ def _weakly_determined(problem: _Problem, x, names) -> dict:
             for name, at in zip(names, layout.index)}
 
 
-def _untestable(undetermined: dict, n_locked: int, n_params: int) -> str:
+def _untestable(undetermined: dict, n_locked: int, n_params: int, ringing: list) -> str:
     """Why the shared model cannot be tested ("" when it can): a test needs a degree of
-    freedom left by the shared model and every one of its parameters determined (the
+    freedom left by the shared model, every one of its parameters determined (the
     bootstrap draws its replicates from that model; from one on a bound or in a trade-off
-    its p-value would describe a model the data do not give)."""
+    its p-value would describe a model the data do not give), and a full model that behaves
+    as eq. 15 at the estimates (`ringing`: the conditions where it does not; the replicates
+    are drawn about eq. 15. On simulated participants whose fit ended there, the test
+    rejected a true null 11 % of the time, docs/statistics.md)."""
+    if ringing:
+        return (f"not tested: at the fitted values the full model's lock rings in condition "
+                f"{', '.join(ringing)} (its phase is more than {_STEADY_STATE_DEG:g} deg from "
+                f"eq. 15's), where the bootstrap's phases would not stand for it")
     if n_locked <= n_params:
         return (f"not tested: {n_locked} locked trials for the shared model's {n_params} "
                 f"parameters leave no degree of freedom")
@@ -700,15 +709,17 @@ def fit_shared(conditions, share, *, replicates: int = DEFAULT_SHARED_REPLICATES
     null_starts = _grid_starts(thetas, conditions, part.weights, part.null)
     alt_starts = {k: _grid_starts(thetas, conditions, part.weights, layout)
                   for k, layout in part.alternatives.items()}
-    x0, _, alts = part.fit(thetas, null_starts, alt_starts)
-    x0, s0, alts = _full_model_fit(part, thetas, x0, alts)
+    _, _, alts = part.fit(thetas, null_starts, alt_starts)
+    x0, s0, alts = _full_model_fit(part, thetas, null_starts, alts)
     offsets = _offsets(part, x0)
     warnings = [w for c, o in zip(conditions, offsets) for w in _steady_state_warning(c, o)]
     names = [c.condition for c in conditions]
     undetermined = _identifiability(part.problem(thetas, part.null), x0, names)
     weak = _weakly_determined(part.problem(thetas, part.null), x0, names)
     n_params, n_locked = part.null.size, sum(c.n for c in conditions)
-    untestable = _untestable(undetermined, n_locked, n_params)
+    ringing = [c.condition for c, o in zip(conditions, offsets)
+               if np.degrees(np.max(np.abs(o))) > _STEADY_STATE_DEG]
+    untestable = _untestable(undetermined, n_locked, n_params, ringing)
     estimates, stats = (_replicates(part, x0, alts, replicates, seed, progress)
                         if replicates and not untestable else ([], {}))
     if n_locked <= n_params:
