@@ -27,6 +27,21 @@ FS = 100.0
 TARGETS: list = []
 
 
+def work_unit(repeat: int = 21) -> float:
+    """W, the unit of the cohort-scale targets, s: ten numpy rfft and ten numpy cos of
+    12000 samples, the median of `repeat` runs (timed again wherever a target is given in
+    W, so that a target's ratio does not move with the machine's speed)."""
+    y = np.random.default_rng(0).normal(size=12000)
+
+    def work():
+        for _ in range(10):
+            np.fft.rfft(y)
+            np.cos(y)
+
+    work()
+    return _median(work, repeat)
+
+
 def target(name: str, measured: str, ratio: str, met: bool | None) -> None:
     """Record a target's outcome (met None: stated, not a pass/fail target)."""
     TARGETS.append((name, measured, ratio, met))
@@ -122,8 +137,8 @@ def _bootstrap_cost(opts_point, opts, replicates: int):
 
 
 def bench_bootstrap(replicates: int) -> None:
-    """`replicates` replicates of demo S2, one core, scaled to 200: with the eq.-15 fit (the
-    target) and with the full-model fit (stated)."""
+    """`replicates` replicates of demo S2, one core, scaled to 200: with the eq.-15 fit and
+    with the full-model fit (the default, whose target is 3125 W)."""
     from pllsway.fit.nls import NLSOptions
     from pllsway.fit.subject import FitOptions
 
@@ -140,9 +155,11 @@ def bench_bootstrap(replicates: int) -> None:
                    f"{at_200:.1f} s (scaled from R = {replicates})",
                    f"{per / point:.2f} point fits a replicate", at_200 <= 5.0)
         else:
-            target("bootstrap with the full-model fit: cost stated", f"{per * 1e3:.0f} ms a "
-                   f"replicate; R = 200 {at_200:.1f} s", f"{per / point:.2f} point fits",
-                   None)
+            unit = work_unit()
+            target("bootstrap R = 200 of one subject, full model (the default) <= 3125 W",
+                   f"{at_200:.1f} s, {per * 1e3:.0f} ms a replicate (scaled from R = "
+                   f"{replicates})", f"{at_200 / unit:,.0f} W (W = {unit * 1e3:.2f} ms)",
+                   at_200 / unit <= 3125)
 
 
 # ----------------------------------------------------------------- report, demo, --jobs
@@ -164,26 +181,38 @@ def _demo_fit(root: Path) -> Path:
     return root
 
 
+def _cohort_of(root: Path, n: int) -> Path:
+    """A cohort of `n` subjects, the demo's nine copied in turn (made once per run)."""
+    folder = root / f"cohort-{n}"
+    if not folder.exists():
+        demo = sorted((root / "cohort").iterdir())
+        for i in range(n):
+            shutil.copytree(demo[i % len(demo)], folder / f"C{i:03d}")
+    return folder
+
+
 def bench_jobs(root: Path) -> None:
-    """The demo cohort's fit with the default --jobs against --jobs 1."""
-    from pllsway.app.run import default_jobs, run_cohort
+    """A cohort's fit with the default --jobs against --jobs 1: the demo's nine subjects,
+    one of them, and 100 (the nine copied)."""
+    from pllsway.app.run import run_cohort
     from pllsway.fit.subject import FitOptions
 
-    times = {1: [], None: []}
-    for _ in range(3):  # in turn, the fastest of three: runs of 0.7 s vary by 10 %
-        for jobs in (1, None):
-            out = root / f"fit-jobs-{jobs}"
-            shutil.rmtree(out, ignore_errors=True)
-            t0 = time.perf_counter()
-            run_cohort(root / "cohort", out, FitOptions(), jobs=jobs)
-            times[jobs].append(time.perf_counter() - t0)
-    base, ours = min(times[1]), min(times[None])
-    chosen = default_jobs(9)
-    ratio = _row("demo cohort fit, default --jobs", base, ours, "9 subjects",
-                 f"baseline: --jobs 1; the default chose {chosen} process(es)")
-    target("default --jobs never slower than --jobs 1 (demo)", f"{ours:.2f} s against "
-           f"{base:.2f} s ({chosen} process(es))", f"{ratio:.2f}x",
-           ours <= 1.1 * base)
+    for n in (9, 1, 100):
+        cohort = root / "cohort" if n == 9 else _cohort_of(root, n)
+        times: dict = {1: [], None: []}
+        for _ in range(3 if n < 100 else 2):  # in turn, the fastest: short runs vary by 10 %
+            for jobs in (1, None):
+                out = root / f"fit-{n}-jobs-{jobs}"
+                shutil.rmtree(out, ignore_errors=True)
+                t0 = time.perf_counter()
+                run_cohort(cohort, out, FitOptions(), jobs=jobs)
+                times[jobs].append(time.perf_counter() - t0)
+        base, ours = min(times[1]), min(times[None])
+        ratio = _row(f"cohort fit of {n} subject(s), default --jobs", base, ours,
+                     f"{n} subjects", "baseline: --jobs 1")
+        target(f"default --jobs never slower than --jobs 1 ({n} subject(s)) <= 1.1x",
+               f"{ours:.2f} s against {base:.2f} s", f"{1 / ratio:.2f}x the time",
+               ours <= 1.1 * base)
 
 
 def bench_report(root: Path) -> None:
@@ -206,13 +235,30 @@ def bench_report(root: Path) -> None:
     bare = time.perf_counter() - t0
     ratio = _row("report of the demo fit (9 subjects, 51 figures)", base, ours, "51 figures",
                  f"baseline: PNG, SVG and PDF in one process; --formats none {bare:.1f} s")
+    cpu = _report_cpu(fit)
+    target("the report's CPU a subject (default settings) <= 0.5 s", f"{cpu:.2f} s a subject "
+           f"(9 subjects, every process)", f"{cpu / 0.5:.1f}x the target", cpu <= 0.5)
     target("pllsway report on the demo <= 3 s", f"{ours:.1f} s (PNG); {bare:.1f} s "
            f"(--formats none)", f"{ratio:.1f}x every format", ours <= 3.0)
 
 
+def _report_cpu(fit: Path) -> float:
+    """CPU seconds a subject of `pllsway report` at its default settings, this process and
+    its workers together, in a fresh process."""
+    code = ("import resource, sys; from pllsway.app.report import build_report; "
+            "build_report(sys.argv[1]); "
+            "s = resource.getrusage(resource.RUSAGE_SELF); "
+            "c = resource.getrusage(resource.RUSAGE_CHILDREN); "
+            "print(s.ru_utime + s.ru_stime + c.ru_utime + c.ru_stime)")
+    out = subprocess.run([sys.executable, "-c", code, str(fit)], check=True,
+                         capture_output=True, text=True, env={**os.environ, "MPLBACKEND": "Agg"})
+    n = sum(1 for p in fit.iterdir() if (p / "model.json").exists())
+    return float(out.stdout.split()[-1]) / max(n, 1)
+
+
 def bench_demo() -> None:
     """`pllsway demo` end to end in a fresh process, against the interpreter's start with
-    numpy and click."""
+    numpy and click; its target is 5000 W."""
     out = Path(tempfile.mkdtemp(prefix="pllsway-bench-demo-"))
     try:
         t0 = time.perf_counter()
@@ -227,8 +273,10 @@ def bench_demo() -> None:
     print(f"| pllsway demo, end to end (fresh process) | {base * 1e3:,.0f} ms | "
           f"{ours * 1e3:,.0f} ms | {ours / base:,.0f}x the baseline's time | 9 subjects | "
           f"baseline: python -c 'import numpy, click' |", flush=True)
-    target("pllsway demo <= 8 s end to end", f"{ours:.1f} s", f"{ours / base:.0f}x an "
-           f"interpreter's start", ours <= 8.0)
+    unit = work_unit()
+    target("pllsway demo <= 5000 W end to end", f"{ours:.1f} s ({ours / base:.0f}x an "
+           f"interpreter's start)", f"{ours / unit:,.0f} W (W = {unit * 1e3:.2f} ms)",
+           ours / unit <= 5000)
 
 
 # ----------------------------------------------------------------- BLAS under load

@@ -11,7 +11,8 @@ from multiprocessing.connection import wait
 
 import pytest
 
-from pllsway.app.workers import WorkerPool, share_tasks
+from pllsway.app import workers
+from pllsway.app.workers import WorkerPool, pool_pays, share_tasks, share_when_it_pays
 from pllsway.errors import PllswayInputError
 
 
@@ -126,7 +127,8 @@ def test_jobs_must_be_a_whole_number_of_at_least_one():
 
 _SCRIPT = """
 import os, sys, time
-from pllsway.app.workers import WorkerPool, share_tasks
+from pllsway.app import workers
+from pllsway.app.workers import WorkerPool, pool_pays, share_tasks, share_when_it_pays
 
 def task(i):
     time.sleep(0.05)
@@ -154,3 +156,29 @@ def test_a_stopped_worker_loses_no_result_and_none_of_its_output(tmp_path):
     lines = sorted((int(ln.split()[2]), ln.split()[1]) for ln in out[:-1])
     assert [i for i, _ in lines] == list(range(12))
     assert {pid for _, pid in lines} - {parent}, "no task ran in the worker"
+
+
+def test_a_pool_pays_only_when_the_work_left_exceeds_twice_a_start_and_a_task():
+    # the demo fit: 8 subjects of 0.3 s left and a worker that takes 2 s to start: 2.4 s of
+    # work here against 2 x 2 + 0.3 s: serial; 99 of them (29.7 s) pay for the pool
+    assert not pool_pays(8, 0.3, 2.0)
+    assert pool_pays(99, 0.3, 2.0)
+    # one task left never pays (the wait for the worker's last task is the whole task)
+    assert not pool_pays(1, 100.0, 0.0)
+
+
+def test_tasks_too_small_to_pay_for_a_pool_are_done_here_in_order(monkeypatch):
+    monkeypatch.setattr(workers, "_measured_start_s", 5.0)  # 5 s: 8 tasks of 20 ms never pay
+    out = list(share_when_it_pays(list(range(8)), _square, workers=3))
+    assert [i for i, _ in out] == list(range(8))
+    assert [r[0] for _, r in out] == [i * i for i in range(8)]
+    assert {r[1] for _, r in out} == {os.getpid()}
+
+
+def test_tasks_that_pay_for_a_pool_are_shared_with_it(monkeypatch):
+    # a start measured at 0 s: from the second task on, the pool pays (10 x 0.5 s > 0.5 s)
+    monkeypatch.setattr(workers, "_measured_start_s", 0.0)
+    out = dict(share_when_it_pays(list(range(12)), _half_second, workers=1))
+    assert sorted(out) == list(range(12))
+    assert out[0] == os.getpid()  # the first task, whose cost the rule needs, is done here
+    assert len(set(out.values())) == 2  # the rest shared with the worker

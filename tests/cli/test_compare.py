@@ -173,10 +173,13 @@ def test_share_fits_each_participant_and_writes_shared_csv(two_conditions, tmp_p
     # three frequencies at one amplitude hardly tell F_q from A_f (lambda is then a
     # straight line in f whatever they are): the fit says so rather than hide it
     assert all("weakly determined" in r["reason"] for r in rows if r["parameter"] == "f_q_hz")
-    for r in shared:  # a bootstrap p of 19 replicates is k / 20; Holm never lowers it
-        p, adj = float(r["p_differs"]), float(r["p_adjusted"])
-        assert round(p * 20, 9) == int(round(p * 20)) and 0.05 <= p <= 1 and adj >= p
-    assert "p3: tau_d_s differs between closed+open? p = " in said
+    # at 0.4 Hz the full model's phase is 12-15 deg from eq. 15's (the ripple of eq. 17's
+    # short tau_f) in every participant here, which the test refuses (a phase the
+    # bootstrap's replicates would not stand for): each shared row says so, with no p
+    for r in shared:
+        assert r["p_differs"] == "" and r["p_adjusted"] == ""
+        assert "not tested: at the fitted values the full model's lock rings" in r["reason"]
+    assert "5 participant(s) not tested: the reason column" in said
 
 
 def test_bad_share_requests_are_one_line_and_exit_2(two_conditions, tmp_path):

@@ -52,7 +52,7 @@ from ..io.outputs import RUN_MARKER, prepare_output_dir, write_csv, write_run_ma
 from ..io.participants import participants_file
 from ..study.protocol_check import design_extra
 from ..study.table import table_row, table_with_summary, warning_counts
-from .workers import WorkerPool, share_tasks, usable_cores
+from .workers import WorkerPool, share_tasks, share_when_it_pays, usable_cores
 
 __all__ = ["CohortRun", "run_cohort", "input_hashes", "default_jobs", "nothing_fitted",
            "warm_fitting"]
@@ -267,13 +267,17 @@ def warm_fitting() -> None:
         estimate_with_intervals(data, FitOptions(method=method))
 
 
-def _run_tasks(tasks, jobs, scheduler, progress, workers=None):
+def _run_tasks(tasks, jobs, scheduler, progress, workers=None, adaptive=False):
     """Results of `_fit_one` for every task, in task order: here, here and in a pool of
     workers (`pllsway.app.workers.share_tasks`: `workers` when given, else ``jobs - 1``
-    processes of its own), or on a Dask cluster."""
+    processes of its own, started at once, or, `adaptive`, once they pay:
+    `pllsway.app.workers.share_when_it_pays`), or on a Dask cluster."""
     wrap = progress or (lambda items: items)
     if scheduler:
         return _run_on_dask(tasks, scheduler, wrap)
+    if adaptive and workers is None and jobs > 1 and len(tasks) > 1:
+        results = dict(wrap(share_when_it_pays(tasks, _fit_one, jobs - 1, warm=warm_fitting)))
+        return [results[i] for i in range(len(tasks))]
     if workers is None and (jobs <= 1 or len(tasks) <= 1):
         # in this process alone the bootstrap can show its own bar (workers' would interleave)
         return [_fit_one(replace(t, replicate_bar=progress is not None)) for t in wrap(tasks)]
@@ -301,10 +305,11 @@ def _run_on_dask(tasks, scheduler: str, wrap):
 
 
 def default_jobs(n_subjects: int | None = None) -> int:
-    """Processes that fit by default: every core this process may run on (`usable_cores`),
-    at most one a subject. The pool's workers only take subjects once they have started
-    (`pllsway.app.workers`), so a cohort too small to pay for them is fitted here, about as
-    fast as with one process.
+    """Processes that fit by default, at most: every core this process may run on
+    (`usable_cores`), at most one a subject. By default the subjects are fitted here until
+    the pool pays, at the measured cost of a subject and of a worker's start
+    (`pllsway.app.workers.share_when_it_pays`), so a cohort too small to pay for it is
+    fitted here alone.
 
     Parameters
     ----------
@@ -368,9 +373,10 @@ def run_cohort(cohort, out, options: FitOptions, *, force=False, resume=False,
         Also write population.csv: the population estimates per level
         (`pllsway.app.comparisons.population_table`).
     jobs : int, optional
-        Processes that fit, this one included (default `default_jobs`: every core, at most
-        one a subject); 1 fits in this process alone. The others are workers that take
-        subjects once they have started (`pllsway.app.workers`).
+        Processes that fit, this one included; 1 fits in this process alone. The others
+        are workers that take subjects once they have started (`pllsway.app.workers`).
+        Default: `default_jobs` at most, started only once they pay for their start, as
+        measured on the subjects fitted so far (`pllsway.app.workers.share_when_it_pays`).
     scheduler : str, optional
         Address of a Dask scheduler; the subjects then run on its cluster. The results are
         the same files, byte for byte, however the work is spread.
@@ -381,6 +387,7 @@ def run_cohort(cohort, out, options: FitOptions, *, force=False, resume=False,
     if jobs is not None and int(jobs) < 1:
         raise PllswayInputError(f"jobs={jobs} must be >= 1", parameter="jobs")
     subjects = subject_folders(cohort)
+    adaptive = jobs is None and workers is None  # a pool only once it pays
     jobs = default_jobs(len(subjects)) if jobs is None else int(jobs)
     if workers is not None:  # the processes that fit: this one and the workers given
         jobs = workers.workers + 1
@@ -392,7 +399,7 @@ def run_cohort(cohort, out, options: FitOptions, *, force=False, resume=False,
     check_fit_output(out, cohort, force=force)
     prepare_output_dir(out, force=True)
     args = (cohort, subjects, options, resume, read_options, progress, command, jobs,
-            scheduler, workers, pool)
+            scheduler, workers, pool, adaptive)
     failed_first_run = False
     try:
         with output_lock(out):  # what follows (clean-up included) happens only to our run
@@ -429,7 +436,7 @@ def _run_or_rerun(out: Path, args) -> CohortRun:
 
 
 def _run_locked(out, cohort, subjects, options, resume, read_options, progress, command,
-                jobs, scheduler, workers, pool, *, final=None) -> CohortRun:
+                jobs, scheduler, workers, pool, adaptive=False, *, final=None) -> CohortRun:
     """`run_cohort` once it holds the lock on `out` (the folder written: `final` itself,
     or its stage, whose results go to `final`)."""
     final = out if final is None else final
@@ -443,7 +450,7 @@ def _run_locked(out, cohort, subjects, options, resume, read_options, progress, 
     tasks = [_Task(str(f), str(out), options, resume, float(max_gap_s), bool(drop_bad_trials),
                    bool(read_options.get("despike", False)))
              for f in subjects]
-    run, rows = _collect(_run_tasks(tasks, jobs, scheduler, progress, workers))
+    run, rows = _collect(_run_tasks(tasks, jobs, scheduler, progress, workers, adaptive))
     if not rows:
         nothing_fitted(run.failures, cohort)
     run.rows = table_with_summary(rows)

@@ -30,6 +30,18 @@ the futures that sharing the tasks with this process needs. Every worker (`start
 * runs each task in the parent's working directory at the time the tasks were given, so
   that relative paths mean the same in a pool started ahead of its work.
 
+`share_when_it_pays` is the default of a cohort fit: it runs tasks here, one after the
+other, and starts a pool only once the work left, at the cost measured of the tasks done,
+is more than twice what a worker costs to start plus one task (the wait for a worker's
+last task). What a worker costs to start is measured too: the time from a pool's start to
+its first ready worker, once this process has started one; before that, the CPU time this
+process had spent when pllsway's workers module was imported (the interpreter and the
+imports a worker repeats) plus how much longer the first task took than the later ones
+(the loading of compiled code and caches a worker's warm-up repeats). A pool that starts
+beside this process on a machine with as many cores as processes costs this process
+nothing but the tail; on 2 cores a pool started at once for the nine-subject demo fit made
+it 1.26 times as long as a serial fit.
+
 Results are the same, byte for byte, whichever process computes them: every task runs in
 one BLAS thread (`pllsway._threads`). They come back as they finish, each with its task's
 index, and the callers put them in task order.
@@ -42,14 +54,23 @@ import functools
 import os
 import queue
 import signal
+import statistics
 import sys
 import threading
+import time
 from concurrent.futures.process import BrokenProcessPool
 
 from ..errors import PllswayInputError
 
-__all__ = ["usable_cores", "WorkerPool", "share_tasks", "start_worker", "watch_parent",
-           "check_jobs", "PARENT_POLL_S"]
+__all__ = ["usable_cores", "WorkerPool", "share_tasks", "share_when_it_pays", "pool_pays",
+           "start_worker", "watch_parent", "check_jobs", "PARENT_POLL_S"]
+
+#: CPU seconds this process had spent when this module was imported: the interpreter and
+#: the imports that a worker repeats before it can take a task.
+_IMPORT_CPU_S = time.process_time()
+#: Seconds from a pool's start to its first ready worker, as last measured in this process
+#: (None until a pool has started).
+_measured_start_s: float | None = None
 
 #: How often a worker checks that its parent is alive, s.
 PARENT_POLL_S = 0.5
@@ -145,6 +166,9 @@ class WorkerPool:
         self.free: queue.Queue = queue.Queue()
         self._started = 0
         self._all_started = threading.Event()
+        self._created = time.perf_counter()
+        #: seconds from the pool's start to its first ready worker (None until then)
+        self.first_ready_s: float | None = None
         self.executor = ProcessPoolExecutor(workers, mp_context=ctx, initializer=start_worker,
                                             initargs=(os.getpid(), warm, self._says_started))
         threading.Thread(target=self._watch_ready, name="pllsway-ready", daemon=True).start()
@@ -161,6 +185,8 @@ class WorkerPool:
             pid = self._says_started.get()
             if pid is None:
                 return
+            if self.first_ready_s is None:
+                self.first_ready_s = time.perf_counter() - self._created
             self.free.put(pid)
             self._started += 1
             if self._started == self.workers:
@@ -367,3 +393,55 @@ def _shared_run(items, here, there, pool):
         shared.stop.set()
         pool.end()
         raise
+
+
+def pool_pays(remaining: int, task_s: float, start_s: float) -> bool:
+    """Whether a pool pays for the `remaining` tasks: their work here alone (at `task_s`
+    seconds each) is more than twice a worker's start (`start_s`, s) plus one task, the
+    wait for a worker's last task at the end."""
+    return remaining * task_s > 2.0 * start_s + task_s
+
+
+def _task_cost(times: list) -> float:
+    """A task's cost, s: the later tasks' median (the first pays for loading code)."""
+    return statistics.median(times[1:]) if len(times) > 1 else times[0]
+
+
+def _start_cost(times: list) -> float:
+    """What a worker costs to start, s (module docstring): measured when a pool has started
+    in this process, else this process's import time plus its first task's extra cost (the
+    whole first task while it is the only one)."""
+    if _measured_start_s is not None:
+        return _measured_start_s
+    extra = max(0.0, times[0] - _task_cost(times)) if len(times) > 1 else times[0]
+    return _IMPORT_CPU_S + extra
+
+
+def share_when_it_pays(items, here, workers: int, there=None, warm=None) -> _Results:
+    """Run a task for every item here, one after the other, until a pool of at most
+    `workers` processes pays (`pool_pays`, module docstring); the rest is then shared with
+    it (`share_tasks`). Same returns as `share_tasks`."""
+    return _Results(_serial_then_pool(items, here, there, workers, warm), len(items))
+
+
+def _serial_then_pool(items, here, there, workers, warm):
+    """The generator of `share_when_it_pays`."""
+    global _measured_start_s
+    times: list = []
+    n = len(items)
+    i = 0
+    while i < n:
+        if times and workers >= 1 and pool_pays(n - i, _task_cost(times), _start_cost(times)):
+            break
+        t0 = time.perf_counter()
+        result = here(items[i])
+        times.append(time.perf_counter() - t0)
+        yield i, result
+        i += 1
+    if i == n:
+        return
+    with WorkerPool(min(workers, n - i - 1), warm=warm) as pool:
+        for j, result in share_tasks(items[i:], here, there, pool=pool):
+            yield i + j, result
+        if pool.first_ready_s is not None:
+            _measured_start_s = pool.first_ready_s

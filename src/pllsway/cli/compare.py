@@ -134,4 +134,8 @@ def _share(fit, by, text, replicates, seed, levels, out, others: dict):
     for row in tested.itertuples():
         click.echo(f"{row.participant}: {row.parameter} differs between {row.condition}? "
                    f"p = {row.p_differs:.3g} (Holm {row.p_adjusted:.3g})")
+    untested = table[table["shared"] & table["p_differs"].isna()]["participant"].nunique()
+    if untested:
+        click.echo(f"{untested} participant(s) not tested: the reason column of {out} says "
+                   f"why")
     click.echo(f"wrote {out}")

@@ -32,6 +32,18 @@ __all__ = ["refine_by_simulation", "MIN_GAIN_DEG", "SimulatedTrials"]
 MIN_GAIN_DEG = 0.05
 
 _MAX_NFEV = 60  # residual evaluations: each simulates every locked trial once
+#: Relative step of the finite-difference Jacobian (scipy's ``diff_step``): phases move by
+#: ~1e-4 of a parameter's scale, far above the simulation's rounding
+_DIFF_STEP = 1e-4
+#: Relative drop of the cost below which a good step ends the fit (scipy's ``ftol``). At a
+#: least-squares minimum F = sigma^2 (m - n) / 2 for m phases and n parameters, and a point
+#: whose cost is dF above it lies sqrt(2 dF) / sigma standard errors away: a last step that
+#: lowered F by less than 1e-4 F leaves the fit within about sqrt(1e-4 (m - n)) standard
+#: errors of the minimum (0.03 for ten trials). scipy's default of 1e-8 spent a third of a
+#: fit's simulations on steps of less than that (measured on the demo's bootstrap
+#: replicates: 111 simulations a replicate of S2 against 173, 58 of S4 against 87, the
+#: replicates' values within 0.002 of their standard deviation in the median).
+_FTOL = 1e-4
 
 
 class SimulatedTrials:
@@ -40,11 +52,7 @@ class SimulatedTrials:
     kernel at its frequency (`pllsway._phase.phasor_kernel`)."""
 
     def __init__(self, platforms, freqs_hz, fs):
-        inputs = [u - np.mean(u) for u in platforms]
-        # trials of one length are simulated together (a batch row equals the single run
-        # bit for bit): one call of the kernel instead of one a trial
-        self.batches = ([np.stack(inputs)] if len({u.size for u in inputs}) == 1
-                        else [u[None, :] for u in inputs])
+        self.inputs = [u - np.mean(u) for u in platforms]
         self.platform_phase = [phasor_phase(u, fs, f) for u, f in zip(platforms, freqs_hz)]
         self.kernels = [phasor_kernel(len(u), fs, f) for u, f in zip(platforms, freqs_hz)]
         self.fs = fs
@@ -52,24 +60,45 @@ class SimulatedTrials:
     def phases(self, p: dict, tau_f: float, phi_q: float = 0.0, amplitude=None) -> np.ndarray:
         """The full model's phase shift of each trial at the phase parameters `p`
         (tau_d_s, f_q_hz, A_f), rad: `refine_by_simulation`'s model phases."""
-        return _model_phases(p, tau_f, phi_q, self, self.fs, amplitude)
+        return self.phases_many([p], tau_f, phi_q, amplitude)[0]
+
+    def phases_many(self, points: list, tau_f: float, phi_q: float = 0.0,
+                    amplitude=None) -> np.ndarray:
+        """`phases` at each of `points` (dicts of the phase parameters), (len(points),
+        n_trials) rad. Every point's trials of one length are simulated in one call of the
+        compiled kernel, which runs its rows side by side (a batch row equals the single
+        run bit for bit): a finite-difference Jacobian costs about one call, not one a
+        parameter."""
+        a_q, g = amplitude if amplitude is not None else (0.0, (0.0, 0.0, 0.0))
+        models = [PLLModel(tau_d_s=p["tau_d_s"], f_q_hz=p["f_q_hz"], A_q_mm=a_q,
+                           phi_q_rad=phi_q, tau_f_s=tau_f, A_f=p["A_f"], g=g)
+                  for p in points]
+        signal = "cop" if amplitude is not None else "x_p"
+        out = np.empty((len(points), len(self.inputs)))
+        for idx in _by_length(self.inputs):
+            U = np.stack([self.inputs[i] for i in idx] * len(points))
+            rows = getattr(simulate_batch([m for m in models for _ in idx], U, self.fs,
+                                          signals=(signal,)), signal)
+            for r, y in enumerate(rows):
+                i = idx[r % len(idx)]
+                psi = float(np.angle(np.sum((y - y.mean()) * self.kernels[i])))
+                out[r // len(idx), i] = phase_shift(psi, self.platform_phase[i])
+        return out
 
 
-def _model_phases(p, tau_f, phi_q, trials: SimulatedTrials, fs, amplitude=None):
-    """Phase shift of each simulated trial: of the CoP when the amplitude model (A_q, g) is
-    given (the data's phase is the CoP's: G, which follows the platform's envelope through
-    the 0.1 Hz filters, weights the record's start and end differently), else of x_p."""
-    a_q, g = amplitude if amplitude is not None else (0.0, (0.0, 0.0, 0.0))
-    model = PLLModel(tau_d_s=p["tau_d_s"], f_q_hz=p["f_q_hz"], A_q_mm=a_q, phi_q_rad=phi_q,
-                     tau_f_s=tau_f, A_f=p["A_f"], g=g)
-    signal = "cop" if amplitude is not None else "x_p"
-    rows = [y for U in trials.batches
-            for y in getattr(simulate_batch(model, U, fs, signals=(signal,)), signal)]
-    out = []
-    for y, kernel, phi_u in zip(rows, trials.kernels, trials.platform_phase):
-        psi = float(np.angle(np.sum((y - y.mean()) * kernel)))  # phasor_phase(y, fs, f)
-        out.append(phase_shift(psi, phi_u))
-    return np.array(out)
+def _by_length(inputs) -> list:
+    """The trials' indices grouped by record length (each group one kernel call)."""
+    groups: dict = {}
+    for i, u in enumerate(inputs):
+        groups.setdefault(u.size, []).append(i)
+    return list(groups.values())
+
+
+def _steps(x, lo, hi) -> np.ndarray:
+    """Forward-difference steps of `x`, scipy's relative rule (`_DIFF_STEP` times
+    max(1, |x|), signed as x), turned back where a step would leave the bounds."""
+    h = _DIFF_STEP * np.where(x >= 0, 1.0, -1.0) * np.maximum(1.0, np.abs(x))
+    return np.where((x + h > hi) | (x + h < lo), -h, h)
 
 
 def refine_by_simulation(problem, x0, *, tau_f, phi_q, platforms, freqs_hz, fs, amplitude=None):
@@ -105,10 +134,24 @@ def refine_by_simulation(problem, x0, *, tau_f, phi_q, platforms, freqs_hz, fs, 
         number of simulations of each trial.
     """
     trials = SimulatedTrials(platforms, freqs_hz, fs)
+    last: dict = {}
 
     def residuals(x):
-        pred = _model_phases(problem.params(x), tau_f, phi_q, trials, fs, amplitude)
-        return wrap(problem.theta - pred)
+        key = np.asarray(x, float).tobytes()
+        if key not in last:
+            last.clear()
+            pred = trials.phases(problem.params(x), tau_f, phi_q, amplitude)
+            last[key] = wrap(problem.theta - pred)
+        return last[key]
+
+    def jacobian(x):
+        """Forward differences as scipy takes them (``diff_step``), every step in one batch
+        (`SimulatedTrials.phases_many`)."""
+        x = np.asarray(x, float)
+        dx = (x + _steps(x, problem.lo, problem.hi)) - x
+        pred = trials.phases_many([problem.params(x + np.eye(x.size)[j] * dx[j])
+                                   for j in range(x.size)], tau_f, phi_q, amplitude)
+        return ((wrap(problem.theta - pred) - residuals(x)) / dx[:, None]).T
 
     def rms_deg(r):
         return float(np.degrees(np.sqrt(np.mean(r * r))))
@@ -116,8 +159,8 @@ def refine_by_simulation(problem, x0, *, tau_f, phi_q, platforms, freqs_hz, fs, 
     r0 = residuals(x0)
     from scipy.optimize import least_squares  # slow to import: only when used
 
-    sol = least_squares(residuals, x0, bounds=(problem.lo, problem.hi), method="trf",
-                        x_scale="jac", diff_step=1e-4, max_nfev=_MAX_NFEV)
+    sol = least_squares(residuals, x0, jac=jacobian, bounds=(problem.lo, problem.hi),
+                        method="trf", x_scale="jac", ftol=_FTOL, max_nfev=_MAX_NFEV)
     before, after = rms_deg(r0), rms_deg(sol.fun)
     kept = after <= before - MIN_GAIN_DEG
     record = {

@@ -712,19 +712,13 @@ def fit_shared(conditions, share, *, replicates: int = DEFAULT_SHARED_REPLICATES
     _, _, alts = part.fit(thetas, null_starts, alt_starts)
     x0, s0, alts = _full_model_fit(part, thetas, null_starts, alts)
     offsets = _offsets(part, x0)
-    warnings = [w for c, o in zip(conditions, offsets) for w in _steady_state_warning(c, o)]
     names = [c.condition for c in conditions]
     undetermined = _identifiability(part.problem(thetas, part.null), x0, names)
     weak = _weakly_determined(part.problem(thetas, part.null), x0, names)
     n_params, n_locked = part.null.size, sum(c.n for c in conditions)
-    ringing = [c.condition for c, o in zip(conditions, offsets)
-               if np.degrees(np.max(np.abs(o))) > _STEADY_STATE_DEG]
-    untestable = _untestable(undetermined, n_locked, n_params, ringing)
+    untestable = _untestable(undetermined, n_locked, n_params, _ringing(conditions, offsets))
     estimates, stats = (_replicates(part, x0, alts, replicates, seed, progress)
                         if replicates and not untestable else ([], {}))
-    if n_locked <= n_params:
-        warnings.insert(0, f"{n_locked} locked trials for {n_params} parameters: no degree "
-                           f"of freedom is left; share more parameters or add trials")
     values = part.null.params(x0)
     return SharedFit(
         conditions=tuple(names), share=part.null.share,
@@ -736,11 +730,28 @@ def fit_shared(conditions, share, *, replicates: int = DEFAULT_SHARED_REPLICATES
                      part.unit),
         n_locked={c.condition: c.n for c in conditions}, reasons=undetermined,
         cost=float(s0 * part.unit), dof=n_locked - n_params, replicates=int(replicates),
-        level=level, warnings=warnings,
+        level=level, warnings=_warnings(conditions, offsets, n_locked, n_params),
         flags={n: {k: v for k, v in weak[n].items() if k not in undetermined[n]}
                for n in names},
         offsets_deg={c.condition: [float(v) for v in np.degrees(o)]
                      for c, o in zip(conditions, offsets)})
+
+
+def _ringing(conditions, offsets) -> list:
+    """The conditions whose full model rings at the estimates: its phase more than
+    `_STEADY_STATE_DEG` from eq. 15's in some trial."""
+    return [c.condition for c, o in zip(conditions, offsets)
+            if np.degrees(np.max(np.abs(o))) > _STEADY_STATE_DEG]
+
+
+def _warnings(conditions, offsets, n_locked: int, n_params: int) -> list:
+    """The fit's warnings: no degree of freedom left, and each trial whose full model is
+    far from its steady state."""
+    out = [w for c, o in zip(conditions, offsets) for w in _steady_state_warning(c, o)]
+    if n_locked <= n_params:
+        out.insert(0, f"{n_locked} locked trials for {n_params} parameters: no degree "
+                      f"of freedom is left; share more parameters or add trials")
+    return out
 
 
 def _tests(alts: dict, t0: float, stats: dict, df: int, untestable: str, unit: float
