@@ -3,6 +3,7 @@
 for the purpose.
 
     python -m benchmarks.shared [--participants 200] [--replicates 99] [--jobs 2]
+                                [--first-seed 0]
 
 The generator is `benchmarks.compare`'s: each participant its own PLL (tau_d 0.15-0.35 s,
 F_q 0.45-0.75 Hz, A_f 5-12), simulated by the full model (ripple, filters, start-up
@@ -89,10 +90,12 @@ def main(argv=None) -> None:
     ap.add_argument("--replicates", type=int, default=99)
     ap.add_argument("--jobs", type=int, default=2)
     ap.add_argument("--cases", default="none,tau_d")
+    ap.add_argument("--first-seed", type=int, default=0,
+                    help="participant i is drawn from the seed (first-seed + i, 7)")
     args = ap.parse_args(argv)
     t0 = time.perf_counter()
     tasks = [(case, s, args.replicates) for case in args.cases.split(",")
-             for s in range(args.participants)]
+             for s in range(args.first_seed, args.first_seed + args.participants)]
     with ProcessPoolExecutor(args.jobs) as pool:
         rows = [r for r in pool.map(one, tasks, chunksize=4) if r is not None]
     print(f"{len(rows)} participants fitted in {time.perf_counter() - t0:.0f} s "

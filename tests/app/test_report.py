@@ -95,7 +95,16 @@ def test_by_default_each_figure_is_drawn_once_and_the_report_is_the_same_in_any_
     raster = figstyle.figure_raster
     monkeypatch.setattr(report, "figure_raster", lambda fig, dpi: draws.append(dpi)
                         or raster(fig, dpi))
-    one = report.build_report(fit, cohort=reported / "cohort", dpi=100, jobs=1).read_text()
+    seen: list = []
+
+    def progress(parts):  # a progress bar's view: the parts, counted as they are drawn
+        for part in parts:
+            seen.append(len(draws))
+            yield part
+
+    one = report.build_report(fit, cohort=reported / "cohort", dpi=100, jobs=1,
+                              progress=progress).read_text()
+    assert len(seen) == N and seen == sorted(seen)  # one step a subject, in order
     pngs = sorted((fit / "figures").glob("*.png"))
     assert len(draws) == len(pngs) == 6 + 5 * N and set(draws) == {100}
     assert not list((fit / "figures").glob("*.svg"))
@@ -103,7 +112,10 @@ def test_by_default_each_figure_is_drawn_once_and_the_report_is_the_same_in_any_
     assert report.report_jobs(9, ("png",)) == min(11, len(os.sched_getaffinity(0)))
     assert report.report_jobs(9, ("png", "pdf")) == 1  # its pages are added in one process
     first = {p.name: p.read_bytes() for p in pngs}
-    many = report.build_report(fit, cohort=reported / "cohort", dpi=100, jobs=2).read_text()
+    seen.clear()
+    many = report.build_report(fit, cohort=reported / "cohort", dpi=100, jobs=2,
+                               progress=progress).read_text()
+    assert len(seen) == N + 2  # every subject, Fig. 3 and the other cohort figures
     assert many == one
     assert {p.name: p.read_bytes() for p in sorted((fit / "figures").glob("*.png"))} == first
     every = (reported / "fit" / "report.html").read_text()

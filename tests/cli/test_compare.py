@@ -174,12 +174,18 @@ def test_share_fits_each_participant_and_writes_shared_csv(two_conditions, tmp_p
     # straight line in f whatever they are): the fit says so rather than hide it
     assert all("weakly determined" in r["reason"] for r in rows if r["parameter"] == "f_q_hz")
     # at 0.4 Hz the full model's phase is 12-15 deg from eq. 15's (the ripple of eq. 17's
-    # short tau_f) in every participant here, which the test refuses (a phase the
-    # bootstrap's replicates would not stand for): each shared row says so, with no p
+    # short tau_f), with eq. 15's sensitivities (within 8 %) in p1-p4: the bootstrap stands
+    # for it, and they are tested; p0's fit lands where the lock rings (sensitivities 5x
+    # eq. 15's in one condition) and it is refused, saying why
     for r in shared:
-        assert r["p_differs"] == "" and r["p_adjusted"] == ""
-        assert "not tested: at the fitted values the full model's lock rings" in r["reason"]
-    assert "5 participant(s) not tested: the reason column" in said
+        if r["participant"] == "p0":
+            assert r["p_differs"] == "" and "the full model's lock rings" in r["reason"]
+            continue
+        p, adj = float(r["p_differs"]), float(r["p_adjusted"])
+        # a bootstrap p of 19 replicates is k / 20; Holm never lowers it
+        assert round(p * 20, 9) == int(round(p * 20)) and 0.05 <= p <= 1 and adj >= p
+    assert "p3: tau_d_s differs between closed+open? p = " in said
+    assert "1 participant(s) not tested: the reason column" in said
 
 
 def test_bad_share_requests_are_one_line_and_exit_2(two_conditions, tmp_path):

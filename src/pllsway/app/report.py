@@ -442,7 +442,7 @@ def report_jobs(n_subjects: int, formats) -> int:
     return 1 if "pdf" in formats else max(1, min(usable_cores(), n_subjects + 2))
 
 
-def _pooled_parts(fit, job: tuple, figs: _Figures, workers: WorkerPool) -> tuple:
+def _pooled_parts(fit, job: tuple, figs: _Figures, workers: WorkerPool, wrap) -> tuple:
     """The HTML of every subject's part, of the cohort figures after Fig. 3, and of Fig. 3
     (`_report_part`), drawn here and by `workers`:
     ``([subject html, ...], cohort html, fig3 html)``.
@@ -453,7 +453,7 @@ def _pooled_parts(fit, job: tuple, figs: _Figures, workers: WorkerPool) -> tuple
     parts = [_COHORT_PART, _FIG3_PART, *range(len(fit.subjects))]
     here = functools.partial(_drawn_here, fit, figs)
     there = functools.partial(_worker_part, job)
-    html = dict(share_tasks(parts, here, there, workers))
+    html = dict(wrap(share_tasks(parts, here, there, workers)))
     later, fig3, *sections = [html[k] for k in range(len(parts))]
     return sections, later, fig3
 
@@ -627,17 +627,20 @@ def _runs(parts) -> dict:
     return {sid: runs for _, c in parts for sid, runs in c.items()}
 
 
-def _document(fit, fit_dir: Path, figs: _Figures, workers=None, cohort=None) -> tuple:
+def _document(fit, fit_dir: Path, figs: _Figures, workers=None, cohort=None,
+              progress=None) -> tuple:
     """The report's HTML lines (drawing every figure into `figs`, with `workers` when
     given) and the figures' PDF; `cohort` is the cohort folder given to `build_report`
-    (None: the run marker's)."""
+    (None: the run marker's); `progress` wraps the parts as they are drawn."""
+    wrap = progress or (lambda items: items)
     if workers is None:  # in the paper's order, as the pages of figures.pdf
-        parts = [_report_part(fit, figs, i) for i in range(len(fit.subjects))]
+        parts = [_report_part(fit, figs, i) for i in wrap(range(len(fit.subjects)))]
         sections = [h for h, _ in parts]
         fig3 = _common_frequency_figure(_runs(parts), figs, fit)
         cohort_figs = fig3 + _cohort_figures(fit, figs)
     else:
-        sections, later, fig3 = _pooled_parts(fit, _job(fit_dir, cohort, figs), figs, workers)
+        sections, later, fig3 = _pooled_parts(fit, _job(fit_dir, cohort, figs), figs, workers,
+                                              wrap)
         cohort_figs = fig3 + later
     rows = with_verdicts(read_table(fit_dir / TABLE_FILE),
                          {sid: f.record for sid, f in fit.subjects.items()})
@@ -682,7 +685,7 @@ def _check_records(fit, missing_records: str) -> None:
 
 def build_report(fit_dir, *, cohort=None, out=None, dpi: int = DEFAULT_DPI,
                  formats=DEFAULT_REPORT_FORMATS, jobs: int | None = None,
-                 workers=None, missing_records: str = "fail") -> Path:
+                 workers=None, missing_records: str = "fail", progress=None) -> Path:
     """Write fit_dir/report.html and the figure files in fit_dir/figures.
 
     Parameters
@@ -715,6 +718,10 @@ def build_report(fit_dir, *, cohort=None, out=None, dpi: int = DEFAULT_DPI,
         are not found: "fail" (default; a report without its Fig. 1 and Fig. 3 should not
         pass unnoticed) raises PllswayInputError, "skip" writes the report without them and
         says so in it.
+    progress : callable, optional
+        Wraps the report's parts (each subject's, and the cohort's figures when more than
+        one process draws) as they are drawn: a tqdm bar, for example (the command line
+        shows one on a terminal).
 
     Returns
     -------
@@ -735,11 +742,11 @@ def build_report(fit_dir, *, cohort=None, out=None, dpi: int = DEFAULT_DPI,
     # would mix their figures
     with output_lock(fit_dir, parameter=None):
         return _report_locked(fit_dir, out, dpi, formats, jobs, cohort, workers,
-                              missing_records)
+                              missing_records, progress)
 
 
 def _report_locked(fit_dir: Path, out, dpi, formats, jobs, cohort, workers,
-                   missing_records) -> Path:
+                   missing_records, progress=None) -> Path:
     """`build_report` once it holds the lock on `fit_dir`."""
     fit = read_fit(fit_dir)
     pooled = report_jobs(len(fit.subjects), formats)
@@ -758,7 +765,7 @@ def _report_locked(fit_dir: Path, out, dpi, formats, jobs, cohort, workers,
                 workers = None  # drawn in this process
             elif workers is None:
                 workers = stack.enter_context(drawing_workers(jobs - 1))
-            doc, pdf = _document(fit, fit_dir, figs, workers, cohort)
+            doc, pdf = _document(fit, fit_dir, figs, workers, cohort, progress)
         if pdf is not None:
             atomic_write_bytes(stage / FIGURES_PDF, pdf)
     except BaseException:

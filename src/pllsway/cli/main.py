@@ -279,7 +279,8 @@ def demo(out, seed, report, force):
         if report:
             from ..app.report import build_report
 
-            path = build_report(out / "fit", cohort=out / "cohort", workers=workers)
+            path = build_report(out / "fit", cohort=out / "cohort", workers=workers,
+                                progress=lambda parts: progress(parts, "drawing", unit="part"))
             click.echo(f"report: {path}")
     click.echo(f"outputs in {out / 'fit'}; {time.perf_counter() - t0:.1f} s")
     _report_failures(run)

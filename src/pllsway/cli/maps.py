@@ -94,5 +94,6 @@ def report_cmd(fit_dir, cohort, skip_missing_records, dpi, formats):
     from ..app.report import build_report
 
     path = build_report(fit_dir, cohort=cohort, dpi=dpi, formats=formats,
-                        missing_records="skip" if skip_missing_records else "fail")
+                        missing_records="skip" if skip_missing_records else "fail",
+                        progress=lambda parts: progress(parts, "drawing", unit="part"))
     click.echo(f"wrote {path}")

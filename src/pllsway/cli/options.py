@@ -385,9 +385,10 @@ gap_option = click.option("--max-gap", type=FINITE, default=0.0, show_default=Tr
                           help="Interpolate runs of empty/NaN samples up to this many "
                                "seconds (default: refuse them).")
 jobs_option = click.option("--jobs", type=int, default=None,
-                           help="Processes that fit, this one included (default: every "
-                                "core, at most one a subject; workers take subjects once "
-                                "started; 1: in this process alone).")
+                           help="Processes that fit, this one included (default: up to "
+                                "every core, at most one a subject, the workers started only "
+                                "once the subjects fitted so far say they pay for their "
+                                "start; 1: in this process alone).")
 scheduler_option = click.option("--scheduler", default=None, metavar="ADDRESS",
                                 help="Run the subjects on a Dask cluster (tcp://host:port).")
 drop_option = click.option("--drop-bad-trials", is_flag=True,

@@ -74,7 +74,7 @@ from .nls import (
 from .refine import SimulatedTrials
 
 __all__ = ["ConditionTrials", "SharedFit", "ParameterTest", "fit_shared", "phase_variance",
-           "DEFAULT_SHARED_REPLICATES", "SHARED_COLUMNS", "COND_LIMIT"]
+           "DEFAULT_SHARED_REPLICATES", "SHARED_COLUMNS", "COND_LIMIT", "SENSITIVITY_GAP_LIMIT"]
 
 #: Replicates of the test's bootstrap: p-values in steps of 1/200, enough to tell
 #: p < 0.05 from p > 0.05 (the standard error of a bootstrap p of 0.05 is 0.015)
@@ -93,6 +93,12 @@ _STARTS = 3
 #: values before a warning (`_steady_state_warning`): the ripple alone moves it by up to a
 #: few degrees at the lowest frequencies
 _STEADY_STATE_DEG = 10.0
+#: Relative finite-difference step of `_sensitivity_gaps`
+_DIFF_STEP = 1e-4
+#: Largest `_sensitivity_gaps` of a condition whose full model is far from eq. 15 for a
+#: test (`_ringing`). On simulated participants the gap was below 0.1 for half of them and
+#: above 1 for most of the rest (docs/statistics.md)
+SENSITIVITY_GAP_LIMIT = 0.25
 #: Residual evaluations of a fit on full-model phases (each simulates every trial once)
 _FULL_MODEL_NFEV = 60
 #: shared.csv's columns (`SharedFit.rows`)
@@ -215,6 +221,10 @@ class SharedFit:
     flags : dict
         ``{condition: {key: flag}}``: values that stand but that the design determines
         weakly (`_weakly_determined`).
+    sensitivity_gaps : dict
+        ``{condition: gap}``: how far the full model's sensitivities to the parameters are
+        from eq. 15's at the estimates, relative (`_sensitivity_gaps`); beyond
+        `SENSITIVITY_GAP_LIMIT` there is no test.
     """
 
     conditions: tuple
@@ -231,6 +241,7 @@ class SharedFit:
     warnings: list = field(default_factory=list)
     offsets_deg: dict = field(default_factory=dict)
     flags: dict = field(default_factory=dict)
+    sensitivity_gaps: dict = field(default_factory=dict)
 
     def rows(self) -> list:
         """shared.csv's rows (`SHARED_COLUMNS`): a shared parameter once, its condition
@@ -271,7 +282,8 @@ class SharedFit:
                 "n_locked": dict(self.n_locked), "reasons": self.reasons,
                 "cost": self.cost, "dof": self.dof, "replicates": self.replicates,
                 "level": self.level, "warnings": list(self.warnings),
-                "offsets_deg": self.offsets_deg, "flags": self.flags}
+                "offsets_deg": self.offsets_deg, "flags": self.flags,
+                "sensitivity_gaps": self.sensitivity_gaps}
 
 
 class _Layout:
@@ -500,6 +512,30 @@ def _offsets(part: "_Participant", x) -> list:
     return out
 
 
+def _sensitivity_gaps(part: "_Participant", x) -> dict:
+    """{condition: how far the full model's sensitivities at `x` are from eq. 15's}: the
+    norm of the difference of the two weighted Jacobians (a row a trial, a column for each
+    of tau_d, F_q and log A_f; forward differences of 1e-4, the full model's in one batch of
+    simulations, `SimulatedTrials.phases_many`) over the norm of eq. 15's. The bootstrap's
+    replicates are drawn and fitted with eq. 15 (module docstring): its p-value stands for the
+    full model's where the two have the same sensitivities, whatever their offset."""
+    out = {}
+    for c, sim, weight, p in zip(part.conditions, part.simulated, part.weights,
+                                 part.null.params(x)):
+        points = [dict(p)]
+        for k in PHASE_PARAMETERS:
+            step = p[k] * _DIFF_STEP if k == "A_f" else _DIFF_STEP * max(1.0, abs(p[k]))
+            points.append({**p, k: p[k] + step})
+        full = sim.phases_many(points, _tau_f(c))
+        eq = np.array([edge_lock_phase(c.f_hz, c.amplitude, q["f_q_hz"], q["A_f"],
+                                       q["tau_d_s"])[0] for q in points])
+        w = np.sqrt(weight)[None, :]
+        j_full, j_eq = w * wrap(full[1:] - full[0]), w * wrap(eq[1:] - eq[0])
+        out[c.condition] = float(np.linalg.norm(j_full - j_eq) / max(np.linalg.norm(j_eq),
+                                                                      1e-300))
+    return out
+
+
 def _steady_state_warning(c: ConditionTrials, offsets) -> list:
     """A warning when the full model, simulated at the fitted values, does not bring a
     trial within `_STEADY_STATE_DEG` of eq. 15's phase (a loop gain so high for its delay
@@ -606,13 +642,15 @@ def _untestable(undetermined: dict, n_locked: int, n_params: int, ringing: list)
     freedom left by the shared model, every one of its parameters determined (the
     bootstrap draws its replicates from that model; from one on a bound or in a trade-off
     its p-value would describe a model the data do not give), and a full model that behaves
-    as eq. 15 at the estimates (`ringing`: the conditions where it does not; the replicates
-    are drawn about eq. 15. On simulated participants whose fit ended there, the test
-    rejected a true null 11 % of the time, docs/statistics.md)."""
+    as eq. 15 at the estimates (`ringing`: the conditions where it does not, `_ringing`;
+    the replicates are drawn with eq. 15. On simulated participants whose fit ended there,
+    the test rejected a true null 8-11 % of the time, docs/statistics.md)."""
     if ringing:
         return (f"not tested: at the fitted values the full model's lock rings in condition "
                 f"{', '.join(ringing)} (its phase is more than {_STEADY_STATE_DEG:g} deg from "
-                f"eq. 15's), where the bootstrap's phases would not stand for it")
+                f"eq. 15's and its sensitivities to the parameters differ from eq. 15's by "
+                f"more than {SENSITIVITY_GAP_LIMIT:.0%}), where the bootstrap's phases, drawn "
+                f"with eq. 15, would not stand for it")
     if n_locked <= n_params:
         return (f"not tested: {n_locked} locked trials for the shared model's {n_params} "
                 f"parameters leave no degree of freedom")
@@ -716,7 +754,9 @@ def fit_shared(conditions, share, *, replicates: int = DEFAULT_SHARED_REPLICATES
     undetermined = _identifiability(part.problem(thetas, part.null), x0, names)
     weak = _weakly_determined(part.problem(thetas, part.null), x0, names)
     n_params, n_locked = part.null.size, sum(c.n for c in conditions)
-    untestable = _untestable(undetermined, n_locked, n_params, _ringing(conditions, offsets))
+    gaps = _sensitivity_gaps(part, x0)
+    untestable = _untestable(undetermined, n_locked, n_params, _ringing(conditions, offsets,
+                                                                        gaps))
     estimates, stats = (_replicates(part, x0, alts, replicates, seed, progress)
                         if replicates and not untestable else ([], {}))
     values = part.null.params(x0)
@@ -734,14 +774,20 @@ def fit_shared(conditions, share, *, replicates: int = DEFAULT_SHARED_REPLICATES
         flags={n: {k: v for k, v in weak[n].items() if k not in undetermined[n]}
                for n in names},
         offsets_deg={c.condition: [float(v) for v in np.degrees(o)]
-                     for c, o in zip(conditions, offsets)})
+                     for c, o in zip(conditions, offsets)},
+        sensitivity_gaps=gaps)
 
 
-def _ringing(conditions, offsets) -> list:
-    """The conditions whose full model rings at the estimates: its phase more than
-    `_STEADY_STATE_DEG` from eq. 15's in some trial."""
+def _ringing(conditions, offsets, gaps: dict) -> list:
+    """The conditions where the full model rings at the estimates: its phase more than
+    `_STEADY_STATE_DEG` from eq. 15's in some trial, and its sensitivities to the
+    parameters more than `SENSITIVITY_GAP_LIMIT` from eq. 15's. An offset alone (the ripple
+    of eq. 17's short tau_f moves the lowest frequency's phase by 10-15 deg) leaves the
+    bootstrap's replicates standing for the full model, as do sensitivities that differ
+    where the offset is small."""
     return [c.condition for c, o in zip(conditions, offsets)
-            if np.degrees(np.max(np.abs(o))) > _STEADY_STATE_DEG]
+            if np.degrees(np.max(np.abs(o))) > _STEADY_STATE_DEG
+            and gaps[c.condition] > SENSITIVITY_GAP_LIMIT]
 
 
 def _warnings(conditions, offsets, n_locked: int, n_params: int) -> list:
