@@ -26,9 +26,11 @@ frequencies, which with three trials a condition moved F_q by 0.3 Hz. So the eq.
 solution is refitted on the full model's phases (`_FullModel`: each trial simulated at the
 current values, driven by its own platform record, tau_f of eq. 17 per condition, measured
 as the data's phase is, `pllsway.fit.refine.SimulatedTrials`), as the "nls" fit refines its
-own. The full model's offsets from eq. 15 at the estimates are reported (``offsets_deg``);
-beyond `_STEADY_STATE_DEG` (a loop gain so high for its delay that the lock rings) a warning
-says so, and there is no test and no interval (`_untestable`).
+own. The full model's offsets from eq. 15 at the estimates are reported (``offsets_deg``),
+with a warning beyond `_STEADY_STATE_DEG`, and so is how far its sensitivities to the
+parameters are from eq. 15's (``sensitivity_gaps``); where both are large (a loop gain so
+high for its delay that the lock rings) there is no test and no interval (`_ringing`,
+`_untestable`).
 
 The test of a shared parameter k refits the model in which k takes one value per condition
 (the others still shared) and takes the drop of the weighted cost, in units of the phase
@@ -545,9 +547,9 @@ def _steady_state_warning(c: ConditionTrials, offsets) -> list:
         return []
     i = int(np.argmax(off))
     return [f"condition {c.condition}: at the fitted values the full model's phase at "
-            f"{c.f_hz[i]:.3g} Hz is {off[i]:.0f} deg from eq. 15's (the lock rings or slips "
-            f"at this loop gain and delay): these values are not those of a PLL that locks "
-            f"as the trials did, and they get no test or interval"]
+            f"{c.f_hz[i]:.3g} Hz is {off[i]:.0f} deg from eq. 15's (the ripple of a short "
+            f"tau_f at a low frequency, or a lock that rings or slips at this loop gain and "
+            f"delay; offsets_deg, sensitivity_gaps)"]
 
 
 class _FullModel(_Problem):
