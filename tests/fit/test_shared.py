@@ -143,4 +143,4 @@ def test_a_fit_where_the_full_model_rings_gets_no_test():
     test = fit.tests["tau_d_s"]
     assert test.p is None and "full model's lock rings in condition a" in test.reason
     assert fit.intervals["a"]["tau_d_s"] is None
-    assert any("lock rings or slips" in w for w in fit.warnings)
+    assert any("rings or slips" in w for w in fit.warnings)

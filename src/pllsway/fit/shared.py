@@ -533,8 +533,8 @@ def _sensitivity_gaps(part: "_Participant", x) -> dict:
                                        q["tau_d_s"])[0] for q in points])
         w = np.sqrt(weight)[None, :]
         j_full, j_eq = w * wrap(full[1:] - full[0]), w * wrap(eq[1:] - eq[0])
-        out[c.condition] = float(np.linalg.norm(j_full - j_eq) / max(np.linalg.norm(j_eq),
-                                                                      1e-300))
+        scale = max(float(np.linalg.norm(j_eq)), 1e-300)
+        out[c.condition] = float(np.linalg.norm(j_full - j_eq)) / scale
     return out
 
 
