@@ -44,6 +44,13 @@ _DIFF_STEP = 1e-4
 #: replicates: 111 simulations a replicate of S2 against 173, 58 of S4 against 87, the
 #: replicates' values within 0.002 of their standard deviation in the median).
 _FTOL = 1e-4
+#: Relative step below which the fit ends (scipy's ``xtol``: |dx| < xtol (xtol + |x|)): a
+#: step of 1e-4 of the parameters' size (0.03 ms of a 0.3 s tau_d) is a hundredth of their
+#: standard errors. With scipy's 1e-8 the fits of bumpy costs ended in long runs of rejected
+#: steps of that size (measured on the demo's bootstrap, R = 40: samples simulated a
+#: replicate 6.0 M -> 3.3 M for S2, 2.9 -> 2.5 M for S4 and S6; the replicates' values moved
+#: by 0.004 standard deviations in the median and the standard deviations by <= 6 %).
+_XTOL = 1e-4
 
 
 class SimulatedTrials:
@@ -160,7 +167,7 @@ def refine_by_simulation(problem, x0, *, tau_f, phi_q, platforms, freqs_hz, fs, 
     from scipy.optimize import least_squares  # slow to import: only when used
 
     sol = least_squares(residuals, x0, jac=jacobian, bounds=(problem.lo, problem.hi),
-                        method="trf", x_scale="jac", ftol=_FTOL, max_nfev=_MAX_NFEV)
+                        method="trf", x_scale="jac", ftol=_FTOL, xtol=_XTOL, max_nfev=_MAX_NFEV)
     before, after = rms_deg(r0), rms_deg(sol.fun)
     kept = after <= before - MIN_GAIN_DEG
     record = {
