@@ -1,4 +1,4 @@
-"""Library calls run with one BLAS thread.
+"""Library calls run with one BLAS thread; a process among a pool's runs its compiled loops on one.
 
 Much of pllsway's arithmetic is dot products of one record (eq. 9's least-squares
 amplitude, Burg's recursion, phasors): microseconds of work each. OpenBLAS splits a dot
@@ -10,15 +10,25 @@ rounds differently). So every public entry point that computes limits BLAS to on
 for its own work (`one_blas_thread`), whatever the caller set, and gives the setting back
 when it returns: a cohort run, a notebook and a script get the same bytes, and the same
 speed under load.
+
+The compiled simulation (numba, `pllsway.model`) splits a batch of cases over the cores. A
+process that shares a run with worker processes is one of as many processes as there are
+cores, so its loops get one thread (`one_kernel_thread`, and ``NUMBA_NUM_THREADS=1`` in
+each worker, `kernel_threads_for_worker`): two threads in each of two processes on 2 cores
+made a pooled cohort fit slower than one process (100 demo subjects: 16.3 s against
+14.8 s; the lone process used 21.8 s of CPU in its 14.8 s, its second thread gaining it
+nothing there).
 """
 
 from __future__ import annotations
 
+import contextlib
 import functools
+import os
 import sys
 import threading
 
-__all__ = ["one_blas_thread"]
+__all__ = ["one_blas_thread", "one_kernel_thread", "kernel_threads_for_worker"]
 
 _STATE = threading.local()
 #: (number of imported modules when it was made, the controller)
@@ -54,3 +64,23 @@ def one_blas_thread(func):
         finally:
             _STATE.inside = False
     return limited
+
+
+@contextlib.contextmanager
+def one_kernel_thread():
+    """Inside, the compiled loops called from this thread use one thread (numba's
+    ``set_num_threads``, a setting of the calling thread); the setting is given back on
+    leaving. Imports numba (what the loops need anyway)."""
+    import numba
+
+    before = numba.get_num_threads()
+    numba.set_num_threads(1)
+    try:
+        yield
+    finally:
+        numba.set_num_threads(before)
+
+
+def kernel_threads_for_worker() -> None:
+    """In a worker process, before numba is imported: its compiled loops use one thread."""
+    os.environ["NUMBA_NUM_THREADS"] = "1"

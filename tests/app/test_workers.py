@@ -182,3 +182,25 @@ def test_tasks_that_pay_for_a_pool_are_shared_with_it(monkeypatch):
     assert sorted(out) == list(range(12))
     assert out[0] == os.getpid()  # the first task, whose cost the rule needs, is done here
     assert len(set(out.values())) == 2  # the rest shared with the worker
+
+
+def _kernel_threads(x):
+    import numba
+
+    time.sleep(0.2)
+    return numba.get_num_threads(), os.getpid()
+
+
+def test_every_process_of_a_shared_run_runs_its_compiled_loops_on_one_thread():
+    """One process a core: two threads in each of two processes on two cores made a pooled
+    cohort fit slower than one process (pllsway._threads). After the run this process has
+    its threads back."""
+    import numba
+
+    before = numba.get_num_threads()
+    with WorkerPool(1) as pool:
+        assert pool.wait_started(120)
+        got = dict(share_tasks(list(range(6)), _kernel_threads, pool=pool))
+    assert {threads for threads, _ in got.values()} == {1}
+    assert len({pid for _, pid in got.values()}) == 2  # both processes took tasks
+    assert numba.get_num_threads() == before

@@ -60,6 +60,7 @@ import threading
 import time
 from concurrent.futures.process import BrokenProcessPool
 
+from .._threads import kernel_threads_for_worker, one_kernel_thread
 from ..errors import PllswayInputError
 
 __all__ = ["usable_cores", "WorkerPool", "share_tasks", "share_when_it_pays", "pool_pays",
@@ -102,6 +103,7 @@ def start_worker(parent_pid: int, warm=None, ready=None) -> None:
     on `ready` (a queue, or None) that this worker is free to take a task."""
     watch_parent(parent_pid)
     signal.signal(signal.SIGINT, signal.SIG_IGN)
+    kernel_threads_for_worker()  # one process a core: the pool's, and the parent's
     if warm is not None:
         warm()
     if ready is not None:
@@ -374,25 +376,31 @@ def _shared_run(items, here, there, pool):
                      args=(pool, shared, there or here, items, os.getcwd())).start()
     redo: list = []
     try:
-        while True:
-            i = redo.pop() if redo else shared.take_back()
-            if i is not None:
-                yield i, here(items[i])
-            idle = shared.pool_idle()  # before the results: none comes after it
-            results = shared.received(block=False)
-            if i is None and not results:
-                if idle:
-                    return
-                results = shared.received(block=True)
-            for j, f in results:
-                if f is None:
-                    redo.append(j)
-                else:
-                    yield j, f.result()
+        with one_kernel_thread():  # this process is one of the pool's: one core each
+            yield from _take_and_receive(shared, items, here, redo)
     except BaseException:
         shared.stop.set()
         pool.end()
         raise
+
+
+def _take_and_receive(shared, items, here, redo):
+    """`_shared_run`'s loop: the tasks this process takes back, and the pool's results."""
+    while True:
+        i = redo.pop() if redo else shared.take_back()
+        if i is not None:
+            yield i, here(items[i])
+        idle = shared.pool_idle()  # before the results: none comes after it
+        results = shared.received(block=False)
+        if i is None and not results:
+            if idle:
+                return
+            results = shared.received(block=True)
+        for j, f in results:
+            if f is None:
+                redo.append(j)
+            else:
+                yield j, f.result()
 
 
 def pool_pays(remaining: int, task_s: float, start_s: float) -> bool:
