@@ -42,6 +42,7 @@ import pandas as pd
 from scipy.signal import lfilter
 
 from pllsway import PLLModel
+from pllsway._threads import kernel_threads_for_worker  # one core a worker
 from pllsway.app.comparison_tables import compare_levels, mixed_model, participant_responses
 from pllsway.fit.measure import measure_trial
 
@@ -171,7 +172,7 @@ def rates(tables: pd.DataFrame, effect: str) -> dict:
 
 def run(cohorts: int, participants: int, jobs: int, cases=CASES):
     """One row per case, each as soon as it is done."""
-    with ProcessPoolExecutor(jobs) as pool:
+    with ProcessPoolExecutor(jobs, initializer=kernel_threads_for_worker) as pool:
         for name, effect, paired, mixed in cases:
             t0 = time.perf_counter()
             tables = pd.concat(pool.map(one, [(s, participants, effect, paired, mixed)

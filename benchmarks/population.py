@@ -30,6 +30,7 @@ import pandas as pd
 
 from benchmarks import design as base
 from pllsway import PLLModel
+from pllsway._threads import kernel_threads_for_worker  # one core a worker
 from pllsway.app.fitting import fit_subject
 from pllsway.study.design import suggest_stimuli
 from pllsway.study.population import population_estimates, subject_standard_error
@@ -112,7 +113,7 @@ def main(argv=None):
     ap.add_argument("--subjects", type=int, default=8)
     ap.add_argument("--jobs", type=int, default=2)
     a = ap.parse_args(argv)
-    with ProcessPoolExecutor(a.jobs) as pool:
+    with ProcessPoolExecutor(a.jobs, initializer=kernel_threads_for_worker) as pool:
         cohorts = list(pool.map(one, [(s, a.subjects) for s in range(a.cohorts)]))
     print(summarise(cohorts).to_string(index=False))
 

@@ -82,5 +82,9 @@ def one_kernel_thread():
 
 
 def kernel_threads_for_worker() -> None:
-    """In a worker process, before numba is imported: its compiled loops use one thread."""
+    """In a worker process (a pool's initializer): its compiled loops use one thread. A
+    spawned worker has not imported numba yet (``NUMBA_NUM_THREADS``); a forked one may
+    have, with its parent's setting (``set_num_threads`` of its main thread)."""
     os.environ["NUMBA_NUM_THREADS"] = "1"
+    if "numba" in sys.modules:
+        sys.modules["numba"].set_num_threads(1)
