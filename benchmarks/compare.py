@@ -35,14 +35,13 @@ from __future__ import annotations
 
 import argparse
 import time
-from concurrent.futures import ProcessPoolExecutor
 
 import numpy as np
 import pandas as pd
 from scipy.signal import lfilter
 
+from benchmarks import process_pool
 from pllsway import PLLModel
-from pllsway._threads import kernel_threads_for_worker  # one core a worker
 from pllsway.app.comparison_tables import compare_levels, mixed_model, participant_responses
 from pllsway.fit.measure import measure_trial
 
@@ -172,7 +171,7 @@ def rates(tables: pd.DataFrame, effect: str) -> dict:
 
 def run(cohorts: int, participants: int, jobs: int, cases=CASES):
     """One row per case, each as soon as it is done."""
-    with ProcessPoolExecutor(jobs, initializer=kernel_threads_for_worker) as pool:
+    with process_pool(jobs) as pool:
         for name, effect, paired, mixed in cases:
             t0 = time.perf_counter()
             tables = pd.concat(pool.map(one, [(s, participants, effect, paired, mixed)

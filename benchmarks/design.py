@@ -25,14 +25,13 @@ from __future__ import annotations
 
 import argparse
 import time
-from concurrent.futures import ProcessPoolExecutor
 from multiprocessing import get_context
 
 import numpy as np
 from scipy.signal import lfilter
 
+from benchmarks import process_pool
 from pllsway import PLLModel
-from pllsway._threads import kernel_threads_for_worker  # one core a worker
 from pllsway.fit.data import SubjectData, TrialData
 from pllsway.fit.subject import FitOptions, estimate_subject
 from pllsway.study.optimal import optimize
@@ -128,8 +127,7 @@ def run(draws: int = 30, jobs: int = 1) -> list:
         pred = predict(protocol, model, fs=FS, quiet_s=QUIET_S)
         tasks = [(protocol, seed) for seed in range(draws)]
         if jobs > 1:
-            with ProcessPoolExecutor(jobs, mp_context=get_context("spawn"),
-                                     initializer=kernel_threads_for_worker) as pool:
+            with process_pool(jobs, mp_context=get_context("spawn")) as pool:
                 est = np.array(list(pool.map(_fit, tasks)))
         else:
             est = np.array([_fit(t) for t in tasks])

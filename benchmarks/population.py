@@ -22,15 +22,14 @@ docs/statistics.md has the numbers.
 from __future__ import annotations
 
 import argparse
-from concurrent.futures import ProcessPoolExecutor
 from dataclasses import replace
 
 import numpy as np
 import pandas as pd
 
 from benchmarks import design as base
+from benchmarks import process_pool
 from pllsway import PLLModel
-from pllsway._threads import kernel_threads_for_worker  # one core a worker
 from pllsway.app.fitting import fit_subject
 from pllsway.study.design import suggest_stimuli
 from pllsway.study.population import population_estimates, subject_standard_error
@@ -113,7 +112,7 @@ def main(argv=None):
     ap.add_argument("--subjects", type=int, default=8)
     ap.add_argument("--jobs", type=int, default=2)
     a = ap.parse_args(argv)
-    with ProcessPoolExecutor(a.jobs, initializer=kernel_threads_for_worker) as pool:
+    with process_pool(a.jobs) as pool:
         cohorts = list(pool.map(one, [(s, a.subjects) for s in range(a.cohorts)]))
     print(summarise(cohorts).to_string(index=False))
 

@@ -26,15 +26,14 @@ from __future__ import annotations
 
 import argparse
 import time
-from concurrent.futures import ProcessPoolExecutor
 from dataclasses import replace
 
 import numpy as np
 
-from pllsway._threads import kernel_threads_for_worker  # one core a worker
 from pllsway.fit.measure import measure_trial
 from pllsway.fit.shared import ConditionTrials, fit_shared
 
+from . import process_pool
 from .compare import COP_BAND, FS, drift_noise, participant_model
 
 TRIAL_S = 60.0
@@ -97,7 +96,7 @@ def main(argv=None) -> None:
     t0 = time.perf_counter()
     tasks = [(case, s, args.replicates) for case in args.cases.split(",")
              for s in range(args.first_seed, args.first_seed + args.participants)]
-    with ProcessPoolExecutor(args.jobs, initializer=kernel_threads_for_worker) as pool:
+    with process_pool(args.jobs) as pool:
         rows = [r for r in pool.map(one, tasks, chunksize=4) if r is not None]
     print(f"{len(rows)} participants fitted in {time.perf_counter() - t0:.0f} s "
           f"(R = {args.replicates})")

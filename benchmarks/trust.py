@@ -28,14 +28,13 @@ from __future__ import annotations
 
 import argparse
 import time
-from concurrent.futures import ProcessPoolExecutor
 from dataclasses import replace
 
 import numpy as np
 from scipy.signal import lfilter
 
+from benchmarks import process_pool
 from pllsway import PLLModel
-from pllsway._threads import kernel_threads_for_worker  # one core a worker
 from pllsway.fit.bootstrap import bootstrap_fit, bootstrap_interval
 from pllsway.fit.data import SubjectData, TrialData
 from pllsway.fit.nls import NLSOptions
@@ -152,7 +151,7 @@ def _coverage_one(args):
 
 def coverage(subjects, replicates, jobs, amplitude="model"):
     t0 = time.perf_counter()
-    with ProcessPoolExecutor(jobs, initializer=kernel_threads_for_worker) as pool:
+    with process_pool(jobs) as pool:
         rows = [r for r in pool.map(_coverage_one, [(i, replicates, amplitude)
                                                     for i in range(subjects)])
                 if r is not None]

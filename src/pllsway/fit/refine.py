@@ -25,16 +25,17 @@ import numpy as np
 from .._phase import phase_shift, phasor_kernel, phasor_phase, wrap
 from ..model.pll import PLLModel, simulate_batch
 
-__all__ = ["refine_by_simulation", "MIN_GAIN_DEG", "SimulatedTrials"]
+__all__ = ["refine_by_simulation", "MIN_GAIN_DEG", "SimulatedTrials", "DIFF_STEP"]
 
 #: Smallest drop of the RMS phase residual, deg, for which the refinement is kept: below
 #: it the simulated fit is not measurably better than the formula's.
 MIN_GAIN_DEG = 0.05
 
 _MAX_NFEV = 60  # residual evaluations: each simulates every locked trial once
-#: Relative step of the finite-difference Jacobian (scipy's ``diff_step``): phases move by
-#: ~1e-4 of a parameter's scale, far above the simulation's rounding
-_DIFF_STEP = 1e-4
+#: Relative step of the finite-difference Jacobians of the full model (scipy's
+#: ``diff_step``; also `pllsway.fit.shared`'s sensitivities): phases move by ~1e-4 of a
+#: parameter's scale, far above the simulation's rounding
+DIFF_STEP = 1e-4
 #: Relative drop of the cost below which a good step ends the fit (scipy's ``ftol``). At a
 #: least-squares minimum F = sigma^2 (m - n) / 2 for m phases and n parameters, and a point
 #: whose cost is dF above it lies sqrt(2 dF) / sigma standard errors away: a last step that
@@ -102,9 +103,9 @@ def _by_length(inputs) -> list:
 
 
 def _steps(x, lo, hi) -> np.ndarray:
-    """Forward-difference steps of `x`, scipy's relative rule (`_DIFF_STEP` times
+    """Forward-difference steps of `x`, scipy's relative rule (`DIFF_STEP` times
     max(1, |x|), signed as x), turned back where a step would leave the bounds."""
-    h = _DIFF_STEP * np.where(x >= 0, 1.0, -1.0) * np.maximum(1.0, np.abs(x))
+    h = DIFF_STEP * np.where(x >= 0, 1.0, -1.0) * np.maximum(1.0, np.abs(x))
     return np.where((x + h > hi) | (x + h < lo), -h, h)
 
 

@@ -73,7 +73,7 @@ from .nls import (
     SENSITIVITY_LIMITS,
     phase_residuals,
 )
-from .refine import SimulatedTrials
+from .refine import DIFF_STEP, SimulatedTrials
 
 __all__ = ["ConditionTrials", "SharedFit", "ParameterTest", "fit_shared", "phase_variance",
            "DEFAULT_SHARED_REPLICATES", "SHARED_COLUMNS", "COND_LIMIT", "SENSITIVITY_GAP_LIMIT"]
@@ -95,8 +95,6 @@ _STARTS = 3
 #: values before a warning (`_steady_state_warning`): the ripple alone moves it by up to a
 #: few degrees at the lowest frequencies
 _STEADY_STATE_DEG = 10.0
-#: Relative finite-difference step of `_sensitivity_gaps`
-_DIFF_STEP = 1e-4
 #: Largest `_sensitivity_gaps` of a condition whose full model is far from eq. 15 for a
 #: test (`_ringing`). On simulated participants the gap was below 0.1 for half of them and
 #: above 1 for most of the rest (docs/statistics.md)
@@ -526,7 +524,7 @@ def _sensitivity_gaps(part: "_Participant", x) -> dict:
                                  part.null.params(x)):
         points = [dict(p)]
         for k in PHASE_PARAMETERS:
-            step = p[k] * _DIFF_STEP if k == "A_f" else _DIFF_STEP * max(1.0, abs(p[k]))
+            step = p[k] * DIFF_STEP if k == "A_f" else DIFF_STEP * max(1.0, abs(p[k]))
             points.append({**p, k: p[k] + step})
         full = sim.phases_many(points, _tau_f(c))
         eq = np.array([edge_lock_phase(c.f_hz, c.amplitude, q["f_q_hz"], q["A_f"],
