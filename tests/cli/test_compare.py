@@ -5,6 +5,7 @@ amplitude: A_q and g scaled, so the gain B/A is 1.5 times larger at every freque
 import csv
 import shutil
 
+import numpy as np
 import pytest
 from click.testing import CliRunner
 
@@ -197,6 +198,42 @@ def test_bad_share_requests_are_one_line_and_exit_2(two_conditions, tmp_path):
         out = tmp_path / "s.csv"
         r = CliRunner().invoke(main, ["compare", str(two_conditions / "fit"), "-o", str(out),
                                       *args])
+        assert r.exit_code == 2, r.output
+        assert said in r.output and len(r.output.strip().splitlines()) == 1, r.output
+        assert not out.exists()
+
+
+def test_population_fits_each_levels_trials_together(two_conditions, tmp_path):
+    # Each condition's five subjects: tau_d 0.20-0.28 s (mean 0.24), F_q 0.6 Hz, A_f 8-12
+    # (exp of the mean of ln A_f 9.9), three trials at one amplitude each
+    out = tmp_path / "population.csv"
+    said = run_cli("compare", two_conditions / "fit", "--population", "--by", "condition",
+                   "-o", out).output
+    with open(out, newline="") as fh:
+        rows = list(csv.DictReader(fh))
+    assert list(rows[0])[:8] == ["level", "parameter", "estimate", "ci_lower", "ci_upper",
+                                 "sd_between", "n_subjects", "basis"]
+    assert sorted((r["level"], r["parameter"]) for r in rows) == sorted(
+        (c, k) for c in ("closed", "open") for k in ("tau_d_s", "f_q_hz", "A_f"))
+    truth = {"tau_d_s": 0.24, "f_q_hz": 0.6, "A_f": float(np.exp(np.mean(np.log(
+        [8.0, 9.0, 10.0, 11.0, 12.0]))))}
+    for r in rows:  # a value whose interval holds the truth, or none and why
+        assert r["n_subjects"] == "5" and r["reason"]
+        if r["estimate"]:
+            assert r["basis"] == "data"
+            assert float(r["ci_lower"]) <= truth[r["parameter"]] <= float(r["ci_upper"]), r
+        else:
+            assert r["basis"] == "" and r["ci_lower"] == ""
+    assert f"wrote {out}" in said
+
+
+def test_bad_population_requests_are_one_line_and_exit_2(two_conditions, tmp_path):
+    for args, said in ((["--share", "tau_d_s"], "--share do not apply"),
+                       (["--mixed"], "--mixed do not apply"),
+                       (["--levels", "open,closed"], "--levels do not apply")):
+        out = tmp_path / "p.csv"
+        r = CliRunner().invoke(main, ["compare", str(two_conditions / "fit"), "-o", str(out),
+                                      "--population", *args])
         assert r.exit_code == 2, r.output
         assert said in r.output and len(r.output.strip().splitlines()) == 1, r.output
         assert not out.exists()

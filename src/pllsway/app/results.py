@@ -555,12 +555,30 @@ class CohortFit:
                             replicates=DEFAULT_SHARED_REPLICATES if replicates is None
                             else replicates)
 
-    def population(self, by: str | None = None):
+    def population(self, by: str | None = None, *, estimator: str = "two-stage"):
         """Population values of tau_d, F_q and A_f per condition or group (`by`; None:
-        the whole cohort as one): the random-effects mean over the subjects that
-        determine each, with its 95 % interval and the between-subject sd, null where
-        fewer than three subjects do (`pllsway.study.population`): population.csv's
-        rows, a DataFrame."""
+        the whole cohort as one), with their 95 % intervals and the between-subject sd:
+        population.csv's rows, a DataFrame.
+
+        Parameters
+        ----------
+        by : {"condition", "group"}, optional
+        estimator : {"two-stage", "hierarchical"}
+            "two-stage": the random-effects mean over the subjects whose own fit
+            determines each value, null where fewer than three do
+            (`pllsway.study.population`). "hierarchical": one model of every subject's
+            locked trials together, each subject's PLL drawn from the population's
+            (`pllsway.study.hierarchical`): it can determine the population where no
+            subject determines its own, and is null where the pooled trials do not
+            either. It reads the trials again from the cohort folder.
+        """
+        if estimator == "hierarchical":
+            from .population_fit import hierarchical_population_table
+
+            return hierarchical_population_table(self, by)
+        if estimator != "two-stage":
+            raise PllswayInputError(f"estimator={estimator!r} must be 'two-stage' or "
+                                    f"'hierarchical'", parameter="estimator")
         from .comparisons import population_table
 
         return population_table({s: f.record for s, f in self.subjects.items()}, by)

@@ -15,15 +15,16 @@ from ..fit.shared import SHARED_COLUMNS, ConditionTrials, fit_shared
 from ..study.compare import holm
 from .trial_table import amplitude_column, locked_mask
 
-__all__ = ["shared_table", "SHARED_TABLE_COLUMNS"]
+__all__ = ["shared_table", "locked_trials", "SHARED_TABLE_COLUMNS"]
 
 #: shared.csv's columns: the participant, then `pllsway.fit.shared.SHARED_COLUMNS`, then
 #: the Holm adjustment of p_differs over the table's tests
 SHARED_TABLE_COLUMNS = ("participant", *SHARED_COLUMNS, "p_adjusted")
 
 
-def _condition_trials(subject_fit, condition: str) -> ConditionTrials | None:
-    """The subject's locked trials with their records (None: no locked trial)."""
+def locked_trials(subject_fit, condition: str) -> ConditionTrials | None:
+    """The subject's locked trials with their records, named `condition` (None: no locked
+    trial): what `pllsway.fit.shared` and `pllsway.study.hierarchical` fit."""
     t = subject_fit.trials
     if t.empty:
         return None
@@ -65,7 +66,7 @@ def _one(participant: str, subjects: dict, share, replicates, seed, progress) ->
     """Rows of one participant and the notes of what was left out."""
     notes, conds = [], []
     for condition in sorted(subjects):
-        c = _condition_trials(subjects[condition], condition)
+        c = locked_trials(subjects[condition], condition)
         if c is None:
             notes.append(f"participant {participant}: condition {condition} has no locked "
                          f"trial; left out")

@@ -44,6 +44,10 @@ def _levels(text: str | None):
                    "parameters shared (some of tau_d_s,f_q_hz,A_f) and test each for a "
                    "difference between conditions (parametric bootstrap); -o gets "
                    "shared.csv.")
+@click.option("--population", is_flag=True,
+              help="Instead: each --by level's population mean and between-subject sd of "
+                   "tau_d, F_q and A_f from all its subjects' locked trials together (a "
+                   "hierarchical fit); -o gets population.csv.")
 @click.option("--replicates", type=click.IntRange(min=0), default=None,
               help="Bootstrap replicates a participant of --share  [default: 199; 0: "
                    "estimates only].")
@@ -56,7 +60,7 @@ def _levels(text: str | None):
               help="comparisons.csv to write.")
 @handle_errors
 def compare_cmd(fit_dir, by, levels, paired, locked_only, covariate, mixed, share,
-                replicates, seed, figure, out):
+                population, replicates, seed, figure, out):
     """Compare two conditions or groups of a fitted cohort at every platform frequency:
     gain ratio, phase difference and the complex response, with permutation p-values, the
     95 % intervals that invert them, and Holm's adjustment (docs/statistics.md)."""
@@ -70,6 +74,12 @@ def compare_cmd(fit_dir, by, levels, paired, locked_only, covariate, mixed, shar
         check_output_file(figure)
         if figure.suffix.lower() not in (".png", ".svg", ".pdf"):
             raise PllswayInputError("--figure must end in .png, .svg or .pdf", source=figure)
+    if population:
+        return _population(read_fit(fit_dir), by, out, {
+            "--levels": levels is not None, "--paired/--unpaired": paired is not None,
+            "--locked-only": locked_only, "--covariate": covariate is not None,
+            "--mixed": mixed, "--figure": figure is not None, "--share": share is not None,
+            "--replicates": replicates is not None})
     if share is not None:
         return _share(read_fit(fit_dir), by, share, replicates, seed, _levels(levels), out,
                       {"--paired/--unpaired": paired is not None,
@@ -138,4 +148,27 @@ def _share(fit, by, text, replicates, seed, levels, out, others: dict):
     if untested:
         click.echo(f"{untested} participant(s) not tested: the reason column of {out} says "
                    f"why")
+    click.echo(f"wrote {out}")
+
+
+def _population(fit, by, out, others: dict):
+    """`compare --population`: population.csv from every level's trials together."""
+    from ..io.atomic import atomic_write_text
+    from ..io.outputs import csv_text
+
+    given = [flag for flag, on in others.items() if on]
+    if given:
+        raise PllswayInputError(f"--population fits the locked trials of each --by level's "
+                                f"subjects; {', '.join(given)} do not apply to it")
+    table = fit.population(by, estimator="hierarchical")
+    atomic_write_text(out, csv_text(table.to_dict("records"), tuple(table.columns)))
+    for note in table.attrs.get("notes", []):
+        click.echo(f"note: {note}")
+    for r in table.to_dict("records"):
+        if r["estimate"] is None or r["estimate"] != r["estimate"]:  # None or NaN
+            click.echo(f"{r['level']:>10} {r['parameter']:>8}  -  ({r['reason']})")
+        else:
+            click.echo(f"{r['level']:>10} {r['parameter']:>8}  {r['estimate']:.4g} "
+                       f"[{r['ci_lower']:.4g}, {r['ci_upper']:.4g}], between-subject sd "
+                       f"{r['sd_between']:.3g}{' (of ln A_f)' if r['parameter'] == 'A_f' else ''}")
     click.echo(f"wrote {out}")
