@@ -104,7 +104,8 @@ def summarise(rows: list) -> pd.DataFrame:
                     else np.nan, "truth": truth,
                     "median 95 % width": float(np.median([g[2] - g[1] for g in got])) if got
                     else np.nan,
-                    "median sd_between": float(np.median([r["sd"][key] for r in rows])),
+                    "median sd_between": float(np.median(
+                        [r["sd"][key] for r in rows if r["sd"][key] is not None] or [np.nan])),
                     "true sd": SDS[key]})
     return pd.DataFrame(out)
 
