@@ -203,6 +203,7 @@ def test_bad_share_requests_are_one_line_and_exit_2(two_conditions, tmp_path):
         assert not out.exists()
 
 
+@pytest.mark.slow  # 7 s: make test is near its 5 minutes
 def test_population_fits_each_levels_trials_together(two_conditions, tmp_path):
     # Each condition's five subjects: tau_d 0.20-0.28 s (mean 0.24), F_q 0.6 Hz, A_f 8-12
     # (exp of the mean of ln A_f 9.9), three trials at one amplitude each
