@@ -17,10 +17,15 @@ def cohorts():
     return [bench.one((seed, 12, "varied")) for seed in range(100, 100 + COHORTS)]
 
 
+#: Fewest of the 10 cohorts that must get a value: the benchmark gave tau_d in 49 of 50
+#: and A_f in 45, F_q in only 19 (the design rule empties it where a 1 deg error common to
+#: the trials would move it by more than 0.05 Hz)
+MIN_VALUES = {"tau_d_s": 7, "f_q_hz": 0, "A_f": 6}
+
+
 @pytest.mark.parametrize("key", ["tau_d_s", "f_q_hz", "A_f"])
 def test_the_population_mean_is_covered(cohorts, key):
     got = [r[key] for r in cohorts if r[key] is not None]
     hits = [lo <= bench.MEANS[key] <= hi for _, lo, hi in got]
-    # 95 % nominal: 7 or more of 10 (at most 6 hits has probability 0.001); most cohorts
-    # determine each mean (the benchmark: 42-50 of 50)
-    assert len(got) >= 7 and sum(hits) >= len(got) - 3, (len(got), sum(hits))
+    # 95 % nominal: at most 3 misses of 10 or fewer (4 or more has probability 0.001)
+    assert len(got) >= MIN_VALUES[key] and len(got) - sum(hits) <= 3, (len(got), sum(hits))
