@@ -154,6 +154,7 @@ def test_a_pooled_fit_writes_the_population_of_each_level(two_conditions, tmp_pa
         two_conditions / "fit" / "population.csv").read_text()
 
 
+@pytest.mark.slow  # 15 s: make test is near its 5 minutes
 def test_share_fits_each_participant_and_writes_shared_csv(two_conditions, tmp_path):
     # the two conditions differ only in output amplitude: one PLL each participant
     out = tmp_path / "shared.csv"
