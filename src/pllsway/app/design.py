@@ -164,7 +164,7 @@ def predict_precision(protocol, model, *, fs: float | None = None, quiet_s: floa
     >>> m = dict(tau_d_s=0.25, f_q_hz=0.62, A_q_mm=0.6, phi_q_rad=0.0, tau_f_s=0.8,
     ...          A_f=8.0, g=[1.5, 0.0, 0.25], **noise)
     >>> p = pllsway.predict_precision({"f_hz": [0.1, 0.2, 0.4], "amplitude": [1, 1, 1]},
-    ...                               m, lock_draws=0)
+    ...                               m, lock_draws=0, power_sets=0)
     >>> bool(p.table.loc[["tau_d_s", "f_q_hz", "A_f"], "determined"].any())
     False
     """
