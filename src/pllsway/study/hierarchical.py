@@ -53,11 +53,12 @@ MIN_SUBJECTS = 3
 #: range of each)
 HALF_WIDTH_LIMITS = {"tau_d_s": 0.15, "f_q_hz": 0.3, "A_f": 1.0}
 #: Largest move of a population mean per degree of phase error common to every trial
-#: (`systematic_sensitivity`): 50 ms, 0.05 Hz, 50 %, five times what flags a subject's own
-#: value weakly determined (`pllsway.fit.nls.SENSITIVITY_LIMITS`). Three trials at one
-#: amplitude for everyone move it by 280 ms, 1 Hz and 170 % per degree; at amplitudes of 1,
-#: 1.5 and 2.5 mm between subjects, by 8 ms, 0.026 Hz and 6 % (docs/statistics.md)
-SYSTEMATIC_LIMITS = {"tau_d_s": 0.05, "f_q_hz": 0.05, "A_f": 0.5}
+#: (`systematic_sensitivity`): 50 ms, 0.05 Hz, 25 %. Chosen between the two designs of
+#: `benchmarks.hierarchical` (cohorts 0-49): three trials at one amplitude for everyone
+#: moved the means by 0.1-0.3 s, 0.2-1 Hz and 40-190 % per degree; at amplitudes of 1, 1.5
+#: and 2.5 mm between subjects, by 9-11 ms, 0.03-0.08 Hz and 8-15 % (docs/statistics.md
+#: has the check on fresh cohorts)
+SYSTEMATIC_LIMITS = {"tau_d_s": 0.05, "f_q_hz": 0.05, "A_f": 0.25}
 #: Designs beyond this many times `SYSTEMATIC_LIMITS` in every mean at the search's start
 #: are not searched: nothing could come of it
 _HOPELESS = 10.0
@@ -306,6 +307,21 @@ def _covariance(H) -> tuple:
     return cov, ""
 
 
+def _robust(cov, modes, mu, omega) -> np.ndarray:
+    """`cov` with each variance raised to the sandwich estimate's where that is larger:
+    cov B cov, B the sum over subjects of the outer products of their scores in mu,
+    (psi_i* - mu) / omega^2, times k / (k - 1). The model's own variance assumes that the
+    between-subject sds are right; where the fit sets one near zero (it cannot tell a
+    subject's spread in F_q from noise), the spread shows up in the subjects' scores
+    instead."""
+    pull = (modes - mu) / omega ** 2
+    k = len(pull)
+    sandwich = cov @ (pull.T @ pull * k / max(k - 1, 1)) @ cov
+    out = np.array(cov, float)
+    np.fill_diagonal(out, np.maximum(np.diag(cov), np.diag(sandwich)))
+    return out
+
+
 def _offsets(subjects: list, trials: _Trials, psi) -> np.ndarray:
     """The full model's phase minus eq. 15's at each subject's `psi`, rad, (k, m)."""
     out = np.zeros_like(trials.theta)
@@ -372,12 +388,16 @@ def fit_population(subjects, *, level: float = 0.95, full_model: bool = True
     deviance = marginal.deviance(mu, omega)
     modes = marginal.psi.copy()
     cov, why = _covariance(_hessian(marginal, mu, omega))
+    if cov is not None:
+        cov = _robust(cov, modes, mu, omega)
     q = float(student.ppf((1 + level) / 2, len(subjects) - 1))
-    per_deg = systematic_sensitivity(trials, modes)
+    points = (modes, np.tile(mu, (len(subjects), 1)))
+    per_deg = np.max([systematic_sensitivity(trials, p) for p in points], axis=0)
     ends = {key: _systematic(key, per_deg[k]) or _interval(marginal, x, deviance, k, cov,
                                                             why, q)
             for k, key in enumerate(PHASE_PARAMETERS)}
-    per_deg = _worst_sensitivity(trials, modes, mu, ends, per_deg)
+    per_deg = np.max([_worst_sensitivity(trials, p, mu, ends, per_deg) for p in points],
+                     axis=0)
     ends = {key: _systematic(key, per_deg[k]) or ends[key]
             for k, key in enumerate(PHASE_PARAMETERS)}
     fit = _result(subjects, trials, mu, omega, ends, modes, deviance, level)
@@ -419,9 +439,11 @@ def systematic_sensitivity(trials: _Trials, modes) -> np.ndarray:
 
 
 def _worst_sensitivity(trials: _Trials, modes, mu, ends: dict, per_deg) -> np.ndarray:
-    """`systematic_sensitivity` at its worst over the modes and the modes moved to each end
-    of each interval: a design can look determined at an estimate near the hold-in edge,
-    where eq. 15 bends, and not a little way off, where it is straight."""
+    """`systematic_sensitivity` at its worst over `per_deg` and the points `modes` (each
+    subject's: its conditional mode, or the population mean) moved to each end of each
+    interval. A design can look determined where eq. 15 bends and not a little way off,
+    where it is straight; and at the modes alone when the subjects' modes spread along the
+    lines their trials leave them on (each subject's design then seems to be another)."""
     worst = np.array(per_deg, float)
     for k, key in enumerate(PHASE_PARAMETERS):
         if isinstance(ends[key], str):
