@@ -24,7 +24,9 @@ on its own (`pllsway.fit.nls`, design precision) gives one.
 from __future__ import annotations
 
 import argparse
+import json
 import time
+from pathlib import Path
 
 import numpy as np
 import pandas as pd
@@ -85,7 +87,10 @@ def one(args) -> dict:
     cohort = [s for i in range(subjects)
               if (s := subject_trials(rng, f"S{i}", design)) is not None]
     fit = fit_population(cohort)
-    out = {"n": len(cohort), "sd": fit.sd_between, "seed": seed}
+    out = {"n": len(cohort), "sd": fit.sd_between, "seed": seed,
+           "modes_tau": [m["tau_d_s"] for m in fit.modes.values()],
+           "max_offset_deg": max((max(abs(v) for v in o) for o in fit.offsets_deg.values()
+                                  if o), default=0.0)}
     for key in MEANS:
         v, ci = fit.estimates[key], fit.intervals[key]
         out[key] = None if v is None else (v, ci[0], ci[1])
@@ -117,12 +122,15 @@ def main(argv=None) -> None:
     ap.add_argument("--jobs", type=int, default=2)
     ap.add_argument("--design", choices=sorted(AMPLITUDES), default="varied")
     ap.add_argument("--first-seed", type=int, default=0)
+    ap.add_argument("--save", default=None, help="also write each cohort's result (JSON)")
     a = ap.parse_args(argv)
     t0 = time.perf_counter()
     tasks = [(s, a.subjects, a.design)
              for s in range(a.first_seed, a.first_seed + a.cohorts)]
     with process_pool(a.jobs) as pool:
         rows = list(pool.map(one, tasks))
+    if a.save:
+        Path(a.save).write_text(json.dumps(rows, indent=1))
     print(f"{len(rows)} cohorts of {a.subjects} subjects ({a.design} amplitudes) in "
           f"{time.perf_counter() - t0:.0f} s")
     print(summarise(rows).to_string(index=False, float_format="%.4g"))

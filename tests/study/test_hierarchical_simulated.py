@@ -4,8 +4,11 @@ drift-like AR(2) noise, three trials a subject at one amplitude that differs bet
 subjects, so that no subject determines its own PLL): the smaller version of
 ``python -m benchmarks.hierarchical``."""
 
+import numpy as np
 import pytest
 from benchmarks import hierarchical as bench
+
+from pllsway.study.hierarchical import fit_population
 
 pytestmark = pytest.mark.slow
 
@@ -29,3 +32,13 @@ def test_the_population_mean_is_covered(cohorts, key):
     hits = [lo <= bench.MEANS[key] <= hi for _, lo, hi in got]
     # 95 % nominal: at most 3 misses of 10 or fewer (4 or more has probability 0.001)
     assert len(got) >= MIN_VALUES[key] and len(got) - sum(hits) <= 3, (len(got), sum(hits))
+
+
+def test_a_cohort_whose_lock_rings_is_warned_of():
+    # Cohort 1017 of the benchmark: its fit lands at tau_d 0.38 s (the population's 0.25),
+    # where the full model is 49 deg from eq. 15 in some trial: its interval misses
+    rng = np.random.default_rng([1017, 5151])
+    cohort = [s for i in range(12) if (s := bench.subject_trials(rng, f"S{i}", "varied"))
+              is not None]
+    fit = fit_population(cohort)
+    assert any("the lock rings" in w for w in fit.warnings), fit.warnings

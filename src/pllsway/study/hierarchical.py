@@ -46,6 +46,10 @@ from ..model.analytic import edge_lock_phase
 __all__ = ["PopulationFit", "fit_population", "HALF_WIDTH_LIMITS", "COND_LIMIT",
            "MIN_SUBJECTS", "SYSTEMATIC_LIMITS", "systematic_sensitivity"]
 
+#: Offset of the full model from eq. 15 (deg) beyond which the fit warns that the lock rings:
+#: the ripple of eq. 17's tau_f alone reaches 10-18 deg at 0.3 Hz; on simulated cohorts the
+#: intervals that missed the population's delay had offsets of 20-50 deg
+RINGING_DEG = 20.0
 #: Fewest subjects with a locked trial for a population fit
 MIN_SUBJECTS = 3
 #: Largest 95 % half-width of a population mean that is reported (tau_d s, F_q Hz, ln A_f):
@@ -307,6 +311,20 @@ def _covariance(H) -> tuple:
     return cov, ""
 
 
+def _ringing_warning(subjects, trials: _Trials) -> list:
+    """A warning where the full model's phase is more than `RINGING_DEG` from eq. 15's at
+    some subject's mode: there the lock rings, the held offsets no longer stand for the
+    full model, and the intervals are too narrow (docs/statistics.md)."""
+    worst = np.degrees(np.abs(trials.offset)) * trials.mask
+    if not worst.size or worst.max() <= RINGING_DEG:
+        return []
+    i = int(np.argmax(worst.max(axis=1)))
+    n = int(np.sum(worst.max(axis=1) > RINGING_DEG))
+    return [f"the full model's phase is up to {worst.max():.0f} deg from eq. 15's at the "
+            f"modes of {n} subject(s) ({subjects[i].condition} the most): the lock rings "
+            f"there, and the population's intervals are too narrow"]
+
+
 def _robust(cov, modes, mu, omega) -> np.ndarray:
     """`cov` with each variance raised to the sandwich estimate's where that is larger:
     cov B cov, B the sum over subjects of the outer products of their scores in mu,
@@ -401,6 +419,7 @@ def fit_population(subjects, *, level: float = 0.95, full_model: bool = True
     ends = {key: _systematic(key, per_deg[k]) or ends[key]
             for k, key in enumerate(PHASE_PARAMETERS)}
     fit = _result(subjects, trials, mu, omega, ends, modes, deviance, level)
+    fit.warnings += _ringing_warning(subjects, trials)
     fit.sensitivity_per_deg = {key: float(per_deg[k]) for k, key in enumerate(PHASE_PARAMETERS)}
     fit.weakly_determined = tuple(key for k, key in enumerate(PHASE_PARAMETERS)
                                   if fit.estimates[key] is not None
