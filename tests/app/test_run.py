@@ -172,6 +172,7 @@ def test_a_serial_run_shows_the_bootstrap_progress(demo_fit, tmp_path, monkeypat
     assert [s for s, _ in seen] == [src.name] * 3
 
 
+@pytest.mark.slow  # 7-8 s: make test is near its 5 minutes
 def test_bootstrap_runs_are_byte_identical(demo_fit, tmp_path):
     import shutil
 

@@ -35,6 +35,7 @@ def test_a_fifo_is_refused_not_waited_on(cohort, tmp_path, name):
     assert f"{name}: is not a regular file" in (tmp_path / "out" / "errors.csv").read_text()
 
 
+@pytest.mark.slow  # 7-8 s: make test is near its 5 minutes
 def test_folders_empty_names_and_oversized_files_are_refused(cohort, tmp_path):
     with pytest.raises(PllswayInputError, match="is a folder, not a file"):
         check_input_file(cohort)

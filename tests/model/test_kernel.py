@@ -92,6 +92,7 @@ print(_kernel.CACHE, cop.tobytes().hex(), np.array([s.freq, s.rho]).tobytes().he
 '''
 
 
+@pytest.mark.slow  # 7-8 s: make test is near its 5 minutes
 def test_the_kernel_compiles_without_a_writable_cache_folder():
     """A read-only install with an unwritable HOME made numba raise at import ("cannot
     cache function: no locator available"), so every fit failed; the compiled loops (the
