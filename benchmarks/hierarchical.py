@@ -39,6 +39,7 @@ from pllsway.study.hierarchical import fit_population
 from . import process_pool
 from .compare import COP_BAND, FS, drift_noise
 from .population import MEANS, SDS
+from .shared import measured_trials, platform
 
 TRIAL_S = 60.0
 FREQS = (0.3, 0.5, 0.8)
@@ -55,11 +56,6 @@ def subject_model(rng) -> PLLModel:
                     g=(1.0, 0.0, 0.2))
 
 
-def _platform(f, amplitude, n):
-    t = np.arange(n) / FS
-    return amplitude * np.minimum(t / 2.0, 1.0) * np.sin(2 * np.pi * f * t)
-
-
 def subject_trials(rng, name: str, design: str) -> ConditionTrials | None:
     """One subject's locked trials (None: none locked)."""
     model = subject_model(rng)
@@ -67,17 +63,12 @@ def subject_trials(rng, name: str, design: str) -> ConditionTrials | None:
     n = int(TRIAL_S * FS)
     kept = []
     for f0 in FREQS:
-        u = _platform(f0 * rng.uniform(0.99, 1.01), amplitude, n)
+        u = platform(f0 * rng.uniform(0.99, 1.01), amplitude, n)
         y = model.simulate(u, FS).cop + drift_noise(rng, n)
         m = measure_trial(u, y, FS, cop_band=COP_BAND)
         if m.locked:
             kept.append((u, y, m))
-    if not kept:
-        return None
-    return ConditionTrials(name, FS, [m.f_platform_hz for *_, m in kept],
-                           [m.A_platform for *_, m in kept],
-                           [m.theta_ls_rad for *_, m in kept], [m.B_mm for *_, m in kept],
-                           tuple(u for u, *_ in kept), tuple(y for _, y, _ in kept))
+    return measured_trials(name, kept)
 
 
 def one(args) -> dict:

@@ -42,26 +42,33 @@ SHARE = ("tau_d_s", "f_q_hz")
 EFFECT_S = 0.1
 
 
-def _platform(f, amplitude, n):
+def platform(f, amplitude, n):
+    """The platform (mm) at `f` Hz with a 2 s ramp, `n` samples."""
     t = np.arange(n) / FS
     return amplitude * np.minimum(t / 2.0, 1.0) * np.sin(2 * np.pi * f * t)
 
 
-def _condition(rng, model, name) -> ConditionTrials | None:
-    n = int(TRIAL_S * FS)
-    kept = []
-    for f, amplitude in DESIGN:
-        u = _platform(f, amplitude, n)
-        y = model.simulate(u, FS).cop + drift_noise(rng, n)
-        m = measure_trial(u, y, FS, cop_band=COP_BAND)
-        if m.locked:
-            kept.append((u, y, m))
+def measured_trials(name: str, kept: list) -> ConditionTrials | None:
+    """The ConditionTrials of `kept` ((platform, CoP, measurement) of each locked trial);
+    None when there is none."""
     if not kept:
         return None
     return ConditionTrials(name, FS, [m.f_platform_hz for *_, m in kept],
                            [m.A_platform for *_, m in kept],
                            [m.theta_ls_rad for *_, m in kept], [m.B_mm for *_, m in kept],
                            tuple(u for u, *_ in kept), tuple(y for _, y, _ in kept))
+
+
+def _condition(rng, model, name) -> ConditionTrials | None:
+    n = int(TRIAL_S * FS)
+    kept = []
+    for f, amplitude in DESIGN:
+        u = platform(f, amplitude, n)
+        y = model.simulate(u, FS).cop + drift_noise(rng, n)
+        m = measure_trial(u, y, FS, cop_band=COP_BAND)
+        if m.locked:
+            kept.append((u, y, m))
+    return measured_trials(name, kept)
 
 
 def one(args) -> dict | None:

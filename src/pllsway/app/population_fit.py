@@ -10,7 +10,7 @@ import pandas as pd
 
 from ..errors import PllswayInputError
 from ..fit.nls import PHASE_PARAMETERS
-from ..study.hierarchical import MIN_SUBJECTS, fit_population
+from ..study.hierarchical import MIN_SUBJECTS, fit_population, format_move
 from ..study.population import POPULATION_COLUMNS
 from .shared_table import locked_trials
 
@@ -69,9 +69,7 @@ def _fitted(result, key: str) -> str:
     said = (f"hierarchical fit of {result.n_trials} locked trials of "
             f"{len(result.subjects)} subjects")
     if key in result.weakly_determined:
-        v = result.sensitivity_per_deg[key]
-        move = {"tau_d_s": f"{v * 1e3:.0f} ms", "f_q_hz": f"{v:.3f} Hz",
-                "A_f": f"{100 * v:.0f} %"}[key]
+        move = format_move(key, result.sensitivity_per_deg[key])
         said += (f"; weakly determined: a 1 deg error common to the trials moves it by "
                  f"{move}")
     return said

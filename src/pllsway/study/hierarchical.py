@@ -44,7 +44,7 @@ from ..fit.shared import ConditionTrials, phase_variance
 from ..model.analytic import edge_lock_phase
 
 __all__ = ["PopulationFit", "fit_population", "HALF_WIDTH_LIMITS", "COND_LIMIT",
-           "MIN_SUBJECTS", "SYSTEMATIC_LIMITS", "systematic_sensitivity"]
+           "MIN_SUBJECTS", "SYSTEMATIC_LIMITS", "systematic_sensitivity", "format_move"]
 
 #: Offset of the full model from eq. 15 (deg) beyond which the fit warns that the lock rings:
 #: the ripple of eq. 17's tau_f alone reaches 10-18 deg at 0.3 Hz; on simulated cohorts the
@@ -474,15 +474,19 @@ def _worst_sensitivity(trials: _Trials, modes, mu, ends: dict, per_deg) -> np.nd
     return worst
 
 
+def format_move(key: str, per_deg: float) -> str:
+    """A move per degree of `key` in words: ms of tau_d, Hz of F_q, % of A_f."""
+    return {"tau_d_s": f"{per_deg * 1e3:.0f} ms", "f_q_hz": f"{per_deg:.3f} Hz",
+            "A_f": f"{100 * per_deg:.0f} %"}[key]
+
+
 def _systematic(key: str, per_deg: float) -> str:
     """Why the population's `key` is not determined by the design, or ""."""
     if per_deg <= SYSTEMATIC_LIMITS[key]:
         return ""
-    unit = {"tau_d_s": f"{per_deg * 1e3:.0f} ms", "f_q_hz": f"{per_deg:.3f} Hz",
-            "A_f": f"{100 * per_deg:.0f} %"}[key]
     return (f"the subjects' designs do not determine it: a 1 deg error common to their "
-            f"trials moves it by {unit}; trials at two or more amplitudes, or subjects at "
-            f"different ones, separate tau_d, F_q and A_f")
+            f"trials moves it by {format_move(key, per_deg)}; trials at two or more "
+            f"amplitudes, or subjects at different ones, separate tau_d, F_q and A_f")
 
 
 def _profile_rise(marginal: _Marginal, x, k: int, value: float, deviance: float) -> float:
